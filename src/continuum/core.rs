@@ -1,0 +1,311 @@
+//! The defect cell: a frustum of a regular n-gon pyramid (slant height h̃ at the lateral face
+//! centres, half opening angle δ/2, apical edge a, basal edge b) with spherical caps on its apical
+//! and basal faces (`sec:continuum`, `eq:extrusion_continuum_bubbly_core_energy`).
+//!
+//! The cap heights follow from the volume constraint V = 1 and Young–Laplace with equal outside
+//! pressures, R_a/Γ_a = R_b/Γ_b. One cap is free (a bracketed 1D root); the other takes the smaller
+//! root h = R − sqrt(R² − t²). Curvatures c = 1/R = 2h/(t² + h²) are used instead of radii, so that
+//! flat caps (c = 0) and whole spheres (t = 0) need no special case.
+
+use super::{Result, infeasible};
+use crate::params::{FreeCap, Polygon, Tensions};
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// A defect cell: its polygon, its own apical/basal tensions and the tissue's slant height h̃.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DefectCell {
+    pub polygon: Polygon,
+    pub tensions: Tensions,
+    /// Lateral slant height h̃ (the tissue's equilibrium height).
+    pub height: f64,
+    pub free_cap: FreeCap,
+}
+
+/// The solved state of the cell at one (δ/2, a).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CoreState {
+    pub half_angle: f64,
+    pub a: f64,
+    pub b: f64,
+    /// Cap heights h_S^a, h_S^b (≥ 0).
+    pub h_a: f64,
+    pub h_b: f64,
+    /// Cap curvatures 1/R_S^a, 1/R_S^b (0 for a flat face).
+    pub c_a: f64,
+    pub c_b: f64,
+    /// Interfacial areas: apical and basal caps (ζ edge² + π h²) and the lateral surface.
+    pub area_a: f64,
+    pub area_b: f64,
+    pub area_lateral: f64,
+    /// E_core.
+    pub energy: f64,
+    /// Total volume (1 up to the root tolerance).
+    pub volume: f64,
+}
+
+/// Volume of a spherical cap of base radius t and height h: πh(3t² + h²)/6.
+pub fn cap_volume(t: f64, h: f64) -> f64 {
+    PI * h * (3.0 * t * t + h * h) / 6.0
+}
+
+/// Area of a spherical cap of base radius t and height h: π(t² + h²).
+pub fn cap_area(t: f64, h: f64) -> f64 {
+    PI * (t * t + h * h)
+}
+
+/// Curvature 1/R of a cap of base radius t and height h, R = (t² + h²)/(2h); 0 for h = 0.
+pub fn cap_curvature(t: f64, h: f64) -> f64 {
+    if h == 0.0 { 0.0 } else { 2.0 * h / (t * t + h * h) }
+}
+
+/// Smaller cap height for base radius t and curvature c: h = R − sqrt(R² − t²), written as
+/// t² c / (1 + sqrt(1 − c² t²)) so it has no cancellation for flat caps. None if c t > 1.
+pub fn cap_height_smaller(t: f64, c: f64) -> Option<f64> {
+    let ct = c * t;
+    if ct > 1.0 {
+        // A rounding excess of a few ulp at the hemisphere is the hemisphere itself.
+        if ct <= 1.0 + 4.0 * f64::EPSILON { Some(t) } else { None }
+    } else {
+        Some(t * ct / (1.0 + (1.0 - ct * ct).sqrt()))
+    }
+}
+
+/// Absolute tolerances on the free cap height and the volume residual of the root solve.
+#[derive(Debug, Clone, Copy)]
+struct RootTol {
+    x: f64,
+    f: f64,
+    max_iter: usize,
+}
+
+impl roots::Convergency<f64> for RootTol {
+    fn is_root_found(&mut self, y: f64) -> bool {
+        y.abs() <= self.f
+    }
+    fn is_converged(&mut self, a: f64, b: f64) -> bool {
+        (a - b).abs() <= self.x
+    }
+    fn is_iteration_limit_reached(&mut self, iter: usize) -> bool {
+        iter >= self.max_iter
+    }
+}
+
+/// Default tolerance of the cap-height root: volume residual and step in h, both absolute.
+pub const CAP_TOL: f64 = 1e-14;
+
+impl DefectCell {
+    pub fn new(polygon: Polygon, tensions: Tensions, height: f64, free_cap: FreeCap) -> Result<Self> {
+        crate::params::positive("height", height)?;
+        Ok(Self { polygon, tensions, height, free_cap })
+    }
+
+    /// Basal edge b = a + sin(δ/2) h̃/η.
+    pub fn basal_edge(&self, half_angle: f64, a: f64) -> f64 {
+        a + half_angle.sin() * self.height / self.polygon.eta
+    }
+
+    /// Frustum volume h̃ cos(δ/2)/3 · ζ (a² + ab + b²).
+    pub fn frustum_volume(&self, half_angle: f64, a: f64) -> f64 {
+        let b = self.basal_edge(half_angle, a);
+        self.height * half_angle.cos() / 3.0 * self.polygon.zeta * (a * a + a * b + b * b)
+    }
+
+    /// Lateral area n h̃ (a + b)/2: n trapezoids of height h̃ at the face centres.
+    pub fn lateral_area(&self, half_angle: f64, a: f64) -> f64 {
+        let b = self.basal_edge(half_angle, a);
+        self.polygon.n as f64 * self.height * (a + b) / 2.0
+    }
+
+    /// The vertex line: the largest a at which the frustum alone has volume 1 (h_a = h_b = 0).
+    /// None where even a = 0 overfills the cell (δ/2 beyond [`Self::max_half_angle`]) or cos(δ/2) ≤ 0.
+    pub fn a_max(&self, half_angle: f64) -> Option<f64> {
+        let cos = half_angle.cos();
+        if !(half_angle >= 0.0) || cos <= 0.0 {
+            return None;
+        }
+        // 3a² + 3ad + d² = K with d = b − a, K = 3/(ζ h̃ cos).
+        let d = half_angle.sin() * self.height / self.polygon.eta;
+        let k = 3.0 / (self.polygon.zeta * self.height * cos);
+        let disc = 12.0 * k - 3.0 * d * d;
+        if d * d > k {
+            return None;
+        }
+        // Root of 3a² + 3da + (d² − K) = 0 in the form without cancellation.
+        let c0 = d * d - k; // ≤ 0
+        let q = -0.5 * (3.0 * d + disc.max(0.0).sqrt());
+        let a = if q != 0.0 { c0 / q } else { 0.0 };
+        Some(a.max(0.0))
+    }
+
+    /// The half angle at which the vertex line reaches a = 0 (the small face collapses in the VM):
+    /// sin²(δ/2) cos(δ/2) = 3η²/(ζ h̃³).
+    pub fn max_half_angle(&self) -> f64 {
+        let target = 3.0 * self.polygon.eta.powi(2) / (self.polygon.zeta * self.height.powi(3));
+        // g(x) = sin²x cos x rises on [0, arctan √2]; beyond its maximum every angle is feasible up to it.
+        let x_peak = 2f64.sqrt().atan();
+        let g = |x: f64| x.sin().powi(2) * x.cos() - target;
+        if g(x_peak) <= 0.0 {
+            // sin²x cos x never reaches the target: every angle below π/2 keeps a ≥ 0 feasible.
+            return std::f64::consts::FRAC_PI_2;
+        }
+        let mut tol = RootTol { x: 1e-16, f: 0.0, max_iter: 200 };
+        roots::find_root_brent(0.0, x_peak, g, &mut tol).unwrap_or(x_peak)
+    }
+
+    /// Solve the cap heights at (δ/2, a) with the default tolerance.
+    pub fn solve(&self, half_angle: f64, a: f64) -> Result<CoreState> {
+        self.solve_with_tol(half_angle, a, CAP_TOL)
+    }
+
+    /// Solve the cap heights at (δ/2, a): a bracketed Brent root in the free cap height with
+    /// absolute tolerance `tol` on both the height and the volume residual.
+    pub fn solve_with_tol(&self, half_angle: f64, a: f64, tol: f64) -> Result<CoreState> {
+        if !(half_angle.is_finite() && a.is_finite()) {
+            return Err(infeasible("non-finite input", half_angle, a));
+        }
+        if a < 0.0 || half_angle < 0.0 {
+            return Err(infeasible("negative edge or angle", half_angle, a));
+        }
+        let a_max = self.a_max(half_angle).ok_or_else(|| infeasible("no vertex-line point (δ/2 too large)", half_angle, a))?;
+        if a > a_max * (1.0 + 1e-14) + 1e-300 {
+            return Err(infeasible("above the vertex line", half_angle, a));
+        }
+        let b = self.basal_edge(half_angle, a);
+        let zeta_pi = (self.polygon.zeta / PI).sqrt();
+        let (t_a, t_b) = (zeta_pi * a, zeta_pi * b);
+        let (gamma_a, gamma_b) = (self.tensions.gamma_a, self.tensions.gamma_b);
+        // (free base radius, dependent base radius, c_dep / c_free = Γ_free/Γ_dep).
+        let (t_f, t_d, ratio) = match self.free_cap {
+            FreeCap::Basal => (t_b, t_a, gamma_b / gamma_a),
+            FreeCap::Apical => (t_a, t_b, gamma_a / gamma_b),
+        };
+        let v_frustum = self.frustum_volume(half_angle, a);
+        let deficit = 1.0 - v_frustum;
+        let dep_height = |h_f: f64| cap_height_smaller(t_d, ratio * cap_curvature(t_f, h_f));
+        let residual = |h_f: f64| -> f64 {
+            match dep_height(h_f) {
+                Some(h_d) => cap_volume(t_f, h_f) + cap_volume(t_d, h_d) - deficit,
+                None => f64::NAN,
+            }
+        };
+        let h_f = if deficit <= 0.0 {
+            0.0
+        } else {
+            // The free cap alone exceeds the deficit here, so [0, hi] brackets the root whenever the
+            // dependent cap exists on it.
+            let hi = (6.0 * deficit / PI).cbrt().min(2.0 * deficit / (PI * t_f * t_f)) * (1.0 + 1e-12);
+            let r_hi = residual(hi);
+            if r_hi.is_nan() {
+                // The dependent cap passes its hemisphere before the volume is filled: search the
+                // largest feasible free height below hi (the dependent cap exists for h_f < h_1).
+                let h1 = self.dependent_limit(t_f, t_d, ratio, hi);
+                match h1 {
+                    Some(h1) if residual(h1) >= 0.0 => self.root(&residual, 0.0, h1, tol, half_angle, a)?,
+                    _ => return Err(infeasible("no cap root: the dependent cap would pass its hemisphere", half_angle, a)),
+                }
+            } else {
+                self.root(&residual, 0.0, hi, tol, half_angle, a)?
+            }
+        };
+        let h_d = dep_height(h_f).ok_or_else(|| infeasible("no dependent cap height", half_angle, a))?;
+        let (h_a, h_b) = match self.free_cap {
+            FreeCap::Basal => (h_d, h_f),
+            FreeCap::Apical => (h_f, h_d),
+        };
+        let area_a = cap_area(t_a, h_a);
+        let area_b = cap_area(t_b, h_b);
+        let area_lateral = self.lateral_area(half_angle, a);
+        Ok(CoreState {
+            half_angle,
+            a,
+            b,
+            h_a,
+            h_b,
+            c_a: cap_curvature(t_a, h_a),
+            c_b: cap_curvature(t_b, h_b),
+            area_a,
+            area_b,
+            area_lateral,
+            energy: e_core(self.tensions, area_a, area_b, area_lateral),
+            volume: v_frustum + cap_volume(t_a, h_a) + cap_volume(t_b, h_b),
+        })
+    }
+
+    fn root(&self, f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, tol: f64, half_angle: f64, a: f64) -> Result<f64> {
+        let mut conv = RootTol { x: tol, f: tol, max_iter: 200 };
+        roots::find_root_brent(lo, hi, f, &mut conv).map_err(|_| infeasible("cap-height root did not converge", half_angle, a))
+    }
+
+    /// The largest free height h ≤ hi at which the dependent cap still exists (c_d t_d ≤ 1).
+    /// c_f(h) = 2h/(t_f² + h²) rises on [0, t_f], so the limit is the first crossing there.
+    fn dependent_limit(&self, t_f: f64, t_d: f64, ratio: f64, hi: f64) -> Option<f64> {
+        let c_lim = 1.0 / (ratio * t_d);
+        let g = |h: f64| c_lim - cap_curvature(t_f, h);
+        let top = t_f.min(hi);
+        if g(top) >= 0.0 {
+            return Some(top);
+        }
+        let mut conv = RootTol { x: 1e-16, f: 0.0, max_iter: 200 };
+        roots::find_root_brent(0.0, top, g, &mut conv).ok().map(|h| {
+            // Step back onto the feasible side of the crossing.
+            let mut h = h;
+            while g(h) < 0.0 && h > 0.0 {
+                h = h * (1.0 - 1e-15) - 1e-300;
+            }
+            h.max(0.0)
+        })
+    }
+
+    /// The extruded corner (δ/2, a) = (0, 0): a sphere of volume 1 wrapped by the free face,
+    /// E = Γ_free (36π)^{1/3}.
+    pub fn extruded_energy(&self) -> f64 {
+        let gamma = match self.free_cap {
+            FreeCap::Basal => self.tensions.gamma_b,
+            FreeCap::Apical => self.tensions.gamma_a,
+        };
+        gamma * (36.0 * PI).cbrt()
+    }
+}
+
+/// E_core = Γ_a A_a + Γ_b A_b + ½ Γ_l A_lat with Γ_l = 1
+/// (`eq:extrusion_continuum_bubbly_core_energy`; cap areas ζ edge² + π h², lateral n h̃ (a+b)/2).
+pub fn e_core(tensions: Tensions, area_a: f64, area_b: f64, area_lateral: f64) -> f64 {
+    tensions.gamma_a * area_a + tensions.gamma_b * area_b + 0.5 * area_lateral
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Tissue;
+    use approx::assert_relative_eq;
+
+    fn pentagon(gamma: f64) -> DefectCell {
+        let t = Tensions::equal(gamma).unwrap();
+        DefectCell::new(Polygon::pentagon(), t, Tissue::new(t).height, FreeCap::Basal).unwrap()
+    }
+
+    #[test]
+    fn extruded_corner_is_a_sphere() {
+        let cell = pentagon(0.9);
+        let s = cell.solve(0.0, 0.0).unwrap();
+        assert_relative_eq!(s.energy, 0.9 * (36.0 * PI).cbrt(), max_relative = 1e-12);
+        assert_relative_eq!(s.energy, cell.extruded_energy(), max_relative = 1e-12);
+        assert!((s.volume - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn vertex_line_is_the_flat_frustum() {
+        let cell = pentagon(0.65);
+        for deg in [0.0, 5.0, 10.0, 20.0] {
+            let h = f64::to_radians(deg);
+            let a = cell.a_max(h).unwrap();
+            assert_relative_eq!(cell.frustum_volume(h, a), 1.0, max_relative = 1e-13);
+            let s = cell.solve(h, a).unwrap();
+            assert!(s.h_a < 1e-9 && s.h_b < 1e-9, "{s:?}");
+        }
+        let top = cell.max_half_angle();
+        assert!(cell.a_max(top).unwrap() < 1e-6);
+        assert!(cell.a_max(top + 1e-3).is_none());
+    }
+}

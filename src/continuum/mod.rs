@@ -1,0 +1,33 @@
+//! Continuum calculator: one defect cell (a regular n-gon frustum with spherical caps) in a
+//! mean-field tissue (`sec:continuum`).
+//!
+//! - [`core`]: the defect cell itself: vertex line, cap heights from the volume constraint, E_core.
+//! - [`tissue`]: the mean-field tissue terms, one function per term of the paper.
+//! - [`scene`]: plain data naming which terms a figure uses, and its energy.
+//! - [`solve`]: R_B minimisation, VM reference, landscapes, local minima, folds.
+
+pub mod core;
+pub mod scene;
+pub mod solve;
+pub mod tissue;
+
+use crate::params::ParamError;
+
+/// What went wrong in the continuum calculator, with the point at which it happened.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ContinuumError {
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    #[error("infeasible: {reason} at δ/2 = {half_angle_deg:.6}°, a = {a:.6}")]
+    Infeasible { reason: &'static str, half_angle_deg: f64, a: f64 },
+    #[error("outside the domain: {0}")]
+    Domain(String),
+    #[error("solver failed: {0}")]
+    Solver(String),
+}
+
+pub type Result<T> = std::result::Result<T, ContinuumError>;
+
+pub(crate) fn infeasible(reason: &'static str, half_angle: f64, a: f64) -> ContinuumError {
+    ContinuumError::Infeasible { reason, half_angle_deg: half_angle.to_degrees(), a }
+}

@@ -1,0 +1,477 @@
+//! Solvers over scenes: the R_B minimum, the VM reference, landscapes, the local minimum reached
+//! from the VM reference, the extruded and fully bulged states, and folds (critical tensions).
+//!
+//! Each solver returns a report, never a bare number. The 1D minimisations use argmin's BrentOpt on
+//! a bracket found by expansion; the 2D descent is a small projected Newton method on the box
+//! (δ/2, s) with a = s · a_max(δ/2), so the vertex line is the face s = 1.
+
+use super::scene::{CoreTerm, Evaluation, Scene, SceneKind, SceneSpec};
+use super::{ContinuumError, Result};
+use crate::params::Tensions;
+use argmin::core::{CostFunction, Executor, State};
+use argmin::solver::brent::BrentOpt;
+use rayon::prelude::*;
+use serde::Serialize;
+
+struct Scalar<F>(F);
+
+impl<F: Fn(f64) -> f64> CostFunction for Scalar<F> {
+    type Param = f64;
+    type Output = f64;
+    fn cost(&self, x: &f64) -> std::result::Result<f64, argmin::core::Error> {
+        Ok((self.0)(*x))
+    }
+}
+
+/// Brent minimisation of f on [lo, hi] (a bracket of its minimum). Returns (x, f(x)).
+pub fn brent_min(f: impl Fn(f64) -> f64, lo: f64, hi: f64, xtol: f64) -> Result<(f64, f64)> {
+    let solver = BrentOpt::new(lo, hi).set_tolerance(1.5e-8, xtol);
+    let res = Executor::new(Scalar(&f), solver)
+        .configure(|s| s.max_iters(200))
+        .timer(false)
+        .run()
+        .map_err(|e| ContinuumError::Solver(format!("Brent minimisation on [{lo}, {hi}]: {e}")))?;
+    let st = res.state();
+    let x = *st.get_best_param().ok_or_else(|| ContinuumError::Solver("Brent returned no point".into()))?;
+    Ok((x, st.get_best_cost()))
+}
+
+/// The buckling radius minimising the R_B-dependent tissue energy `f(R_B)` on R_B > r0 (unique
+/// minimum, `app:verification_mean_field_ico_shells`). Works in u = ln R_B; brackets by doubling
+/// steps from the inner edge, where the energy diverges.
+pub fn minimise_rb(f: impl Fn(f64) -> Result<f64>, r0: f64) -> Result<f64> {
+    let g = |u: f64| f(u.exp()).unwrap_or(f64::INFINITY);
+    let (u_lo, mut step) = if r0 > 0.0 { (r0.ln(), 0.25) } else { (f64::NEG_INFINITY, 1.0) };
+    // Walk outward until the energy rises: then [previous-but-one, current] brackets the minimum.
+    let mut u_prev2 = if r0 > 0.0 { u_lo } else { -10.0 };
+    let mut u_prev = if r0 > 0.0 { u_lo + step } else { -9.0 };
+    let mut f_prev = g(u_prev);
+    let mut found = false;
+    for _ in 0..80 {
+        step *= 2.0;
+        let u = u_prev + step;
+        let fu = g(u);
+        if fu > f_prev && f_prev.is_finite() {
+            let (x, _) = brent_min(g, u_prev2.max(u_lo + 1e-14), u, 1e-12)?;
+            return Ok(x.exp());
+        }
+        if !fu.is_finite() && !f_prev.is_finite() {
+            // Still inside the divergent region near r0.
+        }
+        u_prev2 = u_prev;
+        u_prev = u;
+        f_prev = fu;
+        found |= fu.is_finite();
+    }
+    Err(ContinuumError::Solver(format!(
+        "no minimum of the tissue energy in R_B (r0 = {r0}, finite values seen: {found})"
+    )))
+}
+
+/// The VM reference: the minimum over δ/2 of the scene's energy on the vertex line (caps flat).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct VmReference {
+    pub half_angle: f64,
+    pub a: f64,
+    pub b: f64,
+    pub r_b: Option<f64>,
+    pub energy: f64,
+    /// Apical/basal face area ratio a²/b².
+    pub area_ratio: f64,
+    /// True when the minimum sits at the vertex line's end (the small face has collapsed).
+    pub collapsed: bool,
+}
+
+/// The scene evaluated on the vertex line a = a_max(δ/2).
+pub fn vertex_line_energy(scene: &Scene, half_angle: f64) -> Result<Evaluation> {
+    let a = scene
+        .cell
+        .a_max(half_angle)
+        .ok_or_else(|| super::infeasible("beyond the vertex line's end", half_angle, 0.0))?;
+    scene.evaluate(half_angle, a)
+}
+
+/// Minimise a function of δ/2 on [0, top]: a scan of `samples` points, then Brent around the best.
+fn minimise_angle(f: &dyn Fn(f64) -> f64, top: f64, samples: usize) -> Result<(f64, f64)> {
+    let xs: Vec<f64> = (0..=samples).map(|i| top * i as f64 / samples as f64).collect();
+    let fs: Vec<f64> = xs.iter().map(|&x| f(x)).collect();
+    let (i, &fbest) = fs
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.is_finite())
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .ok_or_else(|| ContinuumError::Solver("no feasible angle".into()))?;
+    let lo = xs[i.saturating_sub(1)];
+    let hi = xs[(i + 1).min(samples)];
+    if i == 0 || i == samples {
+        // A boundary minimum: refine within the end cell, keep the better of Brent and the end.
+        let (x, fx) = brent_min(f, lo, hi, 1e-12)?;
+        return Ok(if fx < fbest { (x, fx) } else { (xs[i], fbest) });
+    }
+    brent_min(f, lo, hi, 1e-12)
+}
+
+/// The VM reference of a scene (`fig:extrusion_comparison_mean_field_VM` (b, c)).
+pub fn vm_reference(scene: &Scene) -> Result<VmReference> {
+    let top = scene.half_angle_max();
+    let f = |x: f64| vertex_line_energy(scene, x).map(|e| e.terms.total).unwrap_or(f64::INFINITY);
+    let (x, _) = minimise_angle(&f, top, 48)?;
+    let e = vertex_line_energy(scene, x)?;
+    Ok(VmReference {
+        half_angle: x,
+        a: e.core.a,
+        b: e.core.b,
+        r_b: e.r_b,
+        energy: e.terms.total,
+        area_ratio: if e.core.b > 0.0 { (e.core.a / e.core.b).powi(2) } else { f64::NAN },
+        collapsed: top - x < 1e-6 * top.max(1.0),
+    })
+}
+
+/// A (δ/2, a) grid of total energies; infeasible points are `None`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Landscape {
+    pub half_angles: Vec<f64>,
+    pub edges: Vec<f64>,
+    /// Row-major: `energies[i * edges.len() + j]` at (half_angles[i], edges[j]).
+    pub energies: Vec<Option<f64>>,
+}
+
+/// Energies on an n_half × n_a grid over δ/2 ∈ [0, δ_max/2], a ∈ [0, a_max(0)]. Rows run in
+/// parallel (rayon); each row is computed serially, so the output does not depend on threads.
+pub fn landscape(scene: &Scene, n_half: usize, n_a: usize) -> Result<Landscape> {
+    if n_half < 2 || n_a < 2 {
+        return Err(ContinuumError::Domain(format!("a landscape needs at least 2x2 points, got {n_half}x{n_a}")));
+    }
+    let top = scene.half_angle_max();
+    let a_top = scene.cell.a_max(0.0).unwrap_or(0.0);
+    let half_angles: Vec<f64> = (0..n_half).map(|i| top * i as f64 / (n_half - 1) as f64).collect();
+    let edges: Vec<f64> = (0..n_a).map(|j| a_top * j as f64 / (n_a - 1) as f64).collect();
+    let rows: Vec<Vec<Option<f64>>> = half_angles
+        .par_iter()
+        .map(|&h| edges.iter().map(|&a| scene.energy(h, a).ok()).collect())
+        .collect();
+    Ok(Landscape { half_angles, edges, energies: rows.into_iter().flatten().collect() })
+}
+
+/// A local minimum found by descent, with its report.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LocalMinimum {
+    pub half_angle: f64,
+    pub a: f64,
+    pub energy: f64,
+    pub iterations: usize,
+    /// Norm of the projected gradient in (δ/2, s) at the end.
+    pub projected_gradient: f64,
+    pub converged: bool,
+    /// At the extruded corner (δ/2, a) = (0, 0).
+    pub extruded: bool,
+}
+
+/// Box-constrained descent in (δ/2, s), a = s a_max(δ/2): projected Newton steps (finite-difference
+/// gradient and Hessian; steepest descent where the Hessian is not positive definite), a step cap
+/// that keeps the path local, and Armijo backtracking. Infeasible points cost +∞.
+pub fn local_minimum(scene: &Scene, half_angle: f64, a: f64) -> Result<LocalMinimum> {
+    let top = scene.half_angle_max();
+    let to_a = |x: [f64; 2]| scene.cell.a_max(x[0]).map(|m| x[1] * m);
+    let cost = |x: [f64; 2]| -> f64 {
+        match to_a(x) {
+            Some(a) => scene.energy(x[0], a).unwrap_or(f64::INFINITY),
+            None => f64::INFINITY,
+        }
+    };
+    let s0 = match scene.cell.a_max(half_angle) {
+        Some(m) if m > 0.0 => (a / m).clamp(0.0, 1.0),
+        _ => 0.0,
+    };
+    let lo = [0.0, 0.0];
+    let hi = [top, 1.0];
+    let rep = box_newton(&cost, [half_angle.clamp(0.0, top), s0], lo, hi, 1e-9, 400);
+    let a_end = to_a(rep.x).unwrap_or(0.0);
+    Ok(LocalMinimum {
+        half_angle: rep.x[0],
+        a: a_end,
+        energy: rep.f,
+        iterations: rep.iterations,
+        projected_gradient: rep.pg,
+        converged: rep.converged,
+        extruded: rep.x[0] < 1e-5 && a_end < 1e-5,
+    })
+}
+
+struct BoxReport {
+    x: [f64; 2],
+    f: f64,
+    iterations: usize,
+    pg: f64,
+    converged: bool,
+}
+
+fn box_newton(f: &dyn Fn([f64; 2]) -> f64, x0: [f64; 2], lo: [f64; 2], hi: [f64; 2], gtol: f64, max_iter: usize) -> BoxReport {
+    let project = |x: [f64; 2]| [x[0].clamp(lo[0], hi[0]), x[1].clamp(lo[1], hi[1])];
+    let mut x = project(x0);
+    let mut fx = f(x);
+    let mut trust = 0.05;
+    let h = 1e-6;
+    let mut pg = f64::INFINITY;
+    for it in 0..max_iter {
+        // Finite differences that stay inside the box.
+        let mut g = [0.0; 2];
+        let mut hd = [0.0; 2];
+        for i in 0..2 {
+            let mut xp = x;
+            let mut xm = x;
+            let (up, down) = (hi[i] - x[i] >= h, x[i] - lo[i] >= h);
+            if up && down {
+                xp[i] += h;
+                xm[i] -= h;
+                let (fp, fm) = (f(xp), f(xm));
+                g[i] = (fp - fm) / (2.0 * h);
+                hd[i] = (fp - 2.0 * fx + fm) / (h * h);
+            } else if up {
+                xp[i] += h;
+                let mut xpp = x;
+                xpp[i] += 2.0 * h;
+                let (fp, fpp) = (f(xp), f(xpp));
+                g[i] = (-3.0 * fx + 4.0 * fp - fpp) / (2.0 * h);
+                hd[i] = (fx - 2.0 * fp + fpp) / (h * h);
+            } else {
+                xm[i] -= h;
+                let mut xmm = x;
+                xmm[i] -= 2.0 * h;
+                let (fm, fmm) = (f(xm), f(xmm));
+                g[i] = (3.0 * fx - 4.0 * fm + fmm) / (2.0 * h);
+                hd[i] = (fx - 2.0 * fm + fmm) / (h * h);
+            }
+        }
+        // Active set: at a bound with the gradient pushing outward.
+        let active = [0, 1].map(|i| (x[i] <= lo[i] + 1e-14 && g[i] > 0.0) || (x[i] >= hi[i] - 1e-14 && g[i] < 0.0));
+        let gf = [0, 1].map(|i| if active[i] { 0.0 } else { g[i] });
+        pg = (gf[0] * gf[0] + gf[1] * gf[1]).sqrt();
+        if !pg.is_finite() {
+            return BoxReport { x, f: fx, iterations: it, pg, converged: false };
+        }
+        if pg < gtol {
+            return BoxReport { x, f: fx, iterations: it, pg, converged: true };
+        }
+        // Newton direction on the free subspace when the Hessian there is positive definite.
+        let mut d = [-gf[0], -gf[1]];
+        let free: Vec<usize> = (0..2).filter(|&i| !active[i]).collect();
+        if free.len() == 2 && hd[0] > 0.0 && hd[1] > 0.0 {
+            let (mut xc1, mut xc2) = (x, x);
+            let s0 = if hi[0] - x[0] >= h { h } else { -h };
+            let s1 = if hi[1] - x[1] >= h { h } else { -h };
+            xc1[0] += s0;
+            xc1[1] += s1;
+            xc2[0] += s0;
+            let mut xc3 = x;
+            xc3[1] += s1;
+            let h01 = (f(xc1) - f(xc2) - f(xc3) + fx) / (s0 * s1);
+            let det = hd[0] * hd[1] - h01 * h01;
+            if det > 0.0 && det.is_finite() {
+                d = [-(hd[1] * g[0] - h01 * g[1]) / det, -(-h01 * g[0] + hd[0] * g[1]) / det];
+            }
+        } else if free.len() == 1 && hd[free[0]] > 0.0 {
+            let i = free[0];
+            d = [0.0; 2];
+            d[i] = -g[i] / hd[i];
+        }
+        if d[0] * gf[0] + d[1] * gf[1] >= 0.0 {
+            d = [-gf[0], -gf[1]];
+        }
+        let norm = (d[0] * d[0] + d[1] * d[1]).sqrt();
+        if norm > trust {
+            d = [d[0] * trust / norm, d[1] * trust / norm];
+        }
+        let mut alpha = 1.0;
+        let mut accepted = false;
+        for _ in 0..60 {
+            let xn = project([x[0] + alpha * d[0], x[1] + alpha * d[1]]);
+            let fnew = f(xn);
+            let decrease = g[0] * (xn[0] - x[0]) + g[1] * (xn[1] - x[1]);
+            if fnew.is_finite() && fnew <= fx + 1e-4 * decrease.min(0.0) && (fnew < fx || xn == x) {
+                let moved = ((xn[0] - x[0]).powi(2) + (xn[1] - x[1]).powi(2)).sqrt();
+                x = xn;
+                let df = fx - fnew;
+                fx = fnew;
+                accepted = true;
+                if alpha == 1.0 {
+                    trust = (trust * 2.0).min(0.2);
+                }
+                if moved < 1e-13 || df.abs() < 1e-15 * fx.abs().max(1.0) {
+                    return BoxReport { x, f: fx, iterations: it + 1, pg, converged: pg < 1e-5 };
+                }
+                break;
+            }
+            alpha *= 0.5;
+        }
+        if !accepted {
+            trust *= 0.25;
+            if trust < 1e-12 {
+                return BoxReport { x, f: fx, iterations: it + 1, pg, converged: pg < 1e-5 };
+            }
+        }
+    }
+    BoxReport { x, f: fx, iterations: max_iter, pg, converged: false }
+}
+
+/// The fully bulged state: a = 0 (apical face collapsed), δ/2 minimised.
+pub fn fully_bulged(scene: &Scene) -> Result<(f64, f64)> {
+    let f = |x: f64| scene.energy(x, 0.0).unwrap_or(f64::INFINITY);
+    minimise_angle(&f, scene.half_angle_max(), 48)
+}
+
+/// Everything the `tip` and `screened` commands report, energies relative to `reference_energy`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SceneSummary {
+    pub vm_reference: VmReference,
+    pub reference_energy: f64,
+    pub local_min: LocalMinimum,
+    pub local_min_delta_e: f64,
+    /// Area of the outer (basal) interface at the local minimum: ζ b² + π h_b².
+    pub local_min_outer_area: f64,
+    pub extruded_energy: f64,
+    pub extruded_delta_e: f64,
+    pub fully_bulged_half_angle: f64,
+    pub fully_bulged_delta_e: f64,
+}
+
+/// Summarise a bubbly scene: VM reference (of `reference`, the scene with the defect at the tissue's
+/// tensions), local minimum descended from this scene's own VM reference, extruded and fully bulged.
+pub fn summarise(scene: &Scene, reference: &Scene) -> Result<SceneSummary> {
+    if scene.terms.core != CoreTerm::Bubbly || !scene.terms.has_tissue() {
+        return Err(ContinuumError::Domain("summaries need a bubbly scene with tissue terms (tip, screened, line)".into()));
+    }
+    let vm_ref = vm_reference(reference)?;
+    let own_ref = if scene == reference { vm_ref } else { vm_reference(scene)? };
+    let lm = local_minimum(scene, own_ref.half_angle, own_ref.a)?;
+    let st = scene.evaluate(lm.half_angle, lm.a)?;
+    let e_ex = scene.energy(0.0, 0.0)?;
+    let (fb_half, fb_e) = fully_bulged(scene)?;
+    Ok(SceneSummary {
+        vm_reference: vm_ref,
+        reference_energy: vm_ref.energy,
+        local_min: lm,
+        local_min_delta_e: lm.energy - vm_ref.energy,
+        local_min_outer_area: st.core.area_b,
+        extruded_energy: e_ex,
+        extruded_delta_e: e_ex - vm_ref.energy,
+        fully_bulged_half_angle: fb_half,
+        fully_bulged_delta_e: fb_e - vm_ref.energy,
+    })
+}
+
+/// The screened (or line) scene with the defect cell at Γ_defect (both faces).
+pub fn with_defect_tension(spec: &SceneSpec, gamma_defect: f64) -> Result<Scene> {
+    let mut s = *spec;
+    s.defect = Some(Tensions::equal(gamma_defect)?);
+    Scene::new(s)
+}
+
+/// The critical defect tension: the fold below which the bulged local minimum reached from the VM
+/// reference disappears (descent then ends at the extruded corner).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CriticalTension {
+    pub gamma_defect_crit: f64,
+    /// Bracket width at the end of the bisection.
+    pub bracket: f64,
+    /// The last bulged minimum (just above the fold).
+    pub last_bulged: LocalMinimum,
+    pub evaluations: usize,
+}
+
+/// Solve for Γ_defect^crit: continuation downward from Γ_defect = Γ (warm-started descents), then
+/// bisection on the existence of the tracked bulged minimum, to `tol` in Γ_defect.
+pub fn critical_defect_tension(spec: &SceneSpec, tol: f64) -> Result<CriticalTension> {
+    if !matches!(spec.kind, SceneKind::Screened | SceneKind::Line | SceneKind::Tip) {
+        return Err(ContinuumError::Domain("critical tensions are defined for the tip, screened and line scenes".into()));
+    }
+    let g0 = spec.tissue.gamma_a.min(spec.tissue.gamma_b);
+    let descend = |gd: f64, from: (f64, f64)| -> Result<LocalMinimum> {
+        let sc = with_defect_tension(spec, gd)?;
+        local_minimum(&sc, from.0, from.1)
+    };
+    // Start: the descent from the VM reference of the scene at Γ_defect = Γ.
+    let start_scene = with_defect_tension(spec, g0)?;
+    let vm = vm_reference(&start_scene)?;
+    let mut evals = 1;
+    let mut hi = g0;
+    let mut hi_min = descend(hi, (vm.half_angle, vm.a))?;
+    if hi_min.extruded {
+        return Err(ContinuumError::Domain(format!("no bulged minimum even at Γ_defect = Γ = {g0}: nothing to destabilise")));
+    }
+    // Continuation: step down until the tracked minimum is lost.
+    let mut step = 0.05 * g0;
+    let mut lo;
+    loop {
+        let g = hi - step;
+        if g <= 1e-6 {
+            return Err(ContinuumError::Solver(format!("the bulged minimum survives down to Γ_defect = {:.3e}", g.max(0.0))));
+        }
+        let m = descend(g, (hi_min.half_angle, hi_min.a))?;
+        evals += 1;
+        if m.extruded {
+            lo = g;
+            break;
+        }
+        hi = g;
+        hi_min = m;
+    }
+    // Bisection, warm-started from the last bulged minimum above the fold.
+    while hi - lo > tol {
+        let mid = 0.5 * (lo + hi);
+        let m = descend(mid, (hi_min.half_angle, hi_min.a))?;
+        evals += 1;
+        if m.extruded {
+            lo = mid;
+        } else {
+            hi = mid;
+            hi_min = m;
+        }
+        step = hi - lo;
+    }
+    let _ = step;
+    Ok(CriticalTension { gamma_defect_crit: 0.5 * (lo + hi), bracket: hi - lo, last_bulged: hi_min, evaluations: evals })
+}
+
+/// The tissue tension Γ at which the luminal (apical) face of the local minimum collapses (a → 0),
+/// by bisection on Γ in [lo, hi] (the minimum must be open at lo and collapsed at hi).
+pub fn luminal_collapse_gamma(spec: &SceneSpec, lo: f64, hi: f64, tol: f64) -> Result<f64> {
+    let collapsed = |g: f64| -> Result<bool> {
+        let mut s = *spec;
+        s.tissue = Tensions::equal(g)?;
+        s.defect = None;
+        let sc = Scene::new(s)?;
+        let vm = vm_reference(&sc)?;
+        let m = local_minimum(&sc, vm.half_angle, vm.a)?;
+        Ok(m.a < 1e-6)
+    };
+    let (mut lo, mut hi) = (lo, hi);
+    if collapsed(lo)? || !collapsed(hi)? {
+        return Err(ContinuumError::Domain(format!("the luminal face does not collapse between Γ = {lo} and Γ = {hi}")));
+    }
+    while hi - lo > tol {
+        let mid = 0.5 * (lo + hi);
+        if collapsed(mid)? { hi = mid } else { lo = mid }
+    }
+    Ok(0.5 * (lo + hi))
+}
+
+/// Γ at which the VM reference reaches the vertex line's end (the small face collapses in the VM).
+pub fn vm_collapse_gamma(spec: &SceneSpec, lo: f64, hi: f64, tol: f64) -> Result<f64> {
+    let collapsed = |g: f64| -> Result<bool> {
+        let mut s = *spec;
+        s.tissue = Tensions::equal(g)?;
+        s.defect = None;
+        Ok(vm_reference(&Scene::new(s)?)?.collapsed)
+    };
+    let (mut lo, mut hi) = (lo, hi);
+    if collapsed(lo)? || !collapsed(hi)? {
+        return Err(ContinuumError::Domain(format!("the VM minimum does not reach the vertex line's end between Γ = {lo} and Γ = {hi}")));
+    }
+    while hi - lo > tol {
+        let mid = 0.5 * (lo + hi);
+        if collapsed(mid)? { hi = mid } else { lo = mid }
+    }
+    Ok(0.5 * (lo + hi))
+}

@@ -1,0 +1,224 @@
+//! The mean-field tissue around the defect cell (`app:mean_field_energies`): a spherical-arc ring
+//! ("cap segment") from the cut-out radius r0 to the buckling radius R_B, then a cone.
+//!
+//! One function per energy term; each names the paper's equation and our erratum where there is one.
+
+use super::{ContinuumError, Result};
+use crate::params::{Formulas, Polygon};
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// The cap arc f(r) = R0 − sqrt(R0² − (ρ + r)²) on r0 ≤ r ≤ R_B. Its slope angle is δ/2 at r0 and
+/// θ_B = π/2 − γ/2 at R_B: (ρ + r0)/R0 = sin(δ/2), (ρ + R_B)/R0 = cos(γ/2) = sin θ_B.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CapArc {
+    pub r0: f64,
+    pub r_b: f64,
+    /// Slope angle at r0: the defect's half opening angle δ/2.
+    pub half_angle: f64,
+    /// Slope angle at R_B: θ_B = π/2 − γ/2.
+    pub theta_b: f64,
+    /// Meridional radius of curvature R0 > 0.
+    pub radius: f64,
+    /// Radial offset ρ (any sign).
+    pub rho: f64,
+}
+
+impl CapArc {
+    /// The arc through the two slope conditions. Needs 0 ≤ r0 < R_B and 0 ≤ δ/2 < θ_B < π/2.
+    pub fn new(r0: f64, r_b: f64, half_angle: f64, theta_b: f64) -> Result<Self> {
+        if !(r0 >= 0.0 && r_b > r0 && r_b.is_finite()) {
+            return Err(ContinuumError::Domain(format!("cap ring needs 0 <= r0 < R_B, got r0 = {r0}, R_B = {r_b}")));
+        }
+        if !(half_angle >= 0.0 && half_angle < theta_b && theta_b < PI / 2.0) {
+            return Err(ContinuumError::Domain(format!(
+                "cap arc needs 0 <= δ/2 < π/2 − γ/2 < π/2, got δ/2 = {:.6}°, π/2 − γ/2 = {:.6}°",
+                half_angle.to_degrees(),
+                theta_b.to_degrees()
+            )));
+        }
+        // sin θ_B − sin(δ/2) = 2 cos((θ_B+δ/2)/2) sin((θ_B−δ/2)/2), free of cancellation.
+        let dsin = 2.0 * (0.5 * (theta_b + half_angle)).cos() * (0.5 * (theta_b - half_angle)).sin();
+        let radius = (r_b - r0) / dsin;
+        let rho = radius * half_angle.sin() - r0;
+        Ok(Self { r0, r_b, half_angle, theta_b, radius, rho })
+    }
+
+    /// ∫ dθ / r(θ) over the arc, r(θ) = R0 sin θ − ρ: the ρ² part of the mean-curvature integral,
+    /// since dr / sqrt(R0² − (ρ+r)²) = dθ. Closed form in t = tan(θ/2), written through
+    /// φ(w) = artanh(√w)/√w (w = A v² ≥ 0, A = R0² − ρ²) or its continuation atan2 (A < 0), so that
+    /// the A → 0 limit has no cancellation. This is the paper's artanh (really arcoth) branch for
+    /// ρ² < R0² and the arcsin branch for ρ² > R0², in one formula.
+    pub fn inverse_radius_integral(&self) -> f64 {
+        let (r, rho) = (self.radius, self.rho);
+        let t1 = (0.5 * self.half_angle).tan();
+        let t2 = (0.5 * self.theta_b).tan();
+        let a = (r - rho) * (r + rho);
+        let neg_dn = r * (t1 + t2) - rho * (1.0 + t1 * t2);
+        let dt = t2 - t1;
+        if a >= 0.0 {
+            let v = dt / neg_dn;
+            2.0 * v * artanh_over(a * v * v)
+        } else {
+            let sigma = (-a).sqrt();
+            2.0 / sigma * (sigma * dt).atan2(neg_dn)
+        }
+    }
+}
+
+/// φ(w) = artanh(√w)/√w for 0 ≤ w < 1 (series near 0).
+fn artanh_over(w: f64) -> f64 {
+    if w < 1e-4 {
+        1.0 + w * (1.0 / 3.0 + w * (1.0 / 5.0 + w * (1.0 / 7.0 + w / 9.0)))
+    } else {
+        let s = w.sqrt();
+        s.atanh() / s
+    }
+}
+
+/// E_mean = κ/2 ∫ H² dS over the cap ring (`eq:extrusion_mean_bending_energy_cap`),
+/// H = 2/R0 + ρ/(r R0). Evaluated as κπ [4 (cos(δ/2) − sin(γ/2)) + (ρ²/R0) ∫dθ/r].
+///
+/// ERRATUM: the ρ² term is ρ²/(R0 sqrt(R0² − ρ²)) · arcoth(...); the printed form lacks the 1/R0
+/// (and its artanh argument exceeds 1). `Formulas::Printed` keeps the printed ρ² prefactor.
+pub fn e_mean(kappa: f64, arc: &CapArc, formulas: Formulas) -> f64 {
+    kappa * PI * (e_mean_sphere_part(arc) + e_mean_rho_part(arc, formulas))
+}
+
+/// The spherical part of E_mean/(κπ): 4 (cos(δ/2) − cos θ_B). Independent of R_B.
+pub fn e_mean_sphere_part(arc: &CapArc) -> f64 {
+    4.0 * (arc.half_angle.cos() - arc.theta_b.cos())
+}
+
+/// The ρ² part of E_mean/(κπ): (ρ²/R0) ∫dθ/r (corrected) or ρ² ∫dθ/r (printed).
+pub fn e_mean_rho_part(arc: &CapArc, formulas: Formulas) -> f64 {
+    if arc.rho == 0.0 {
+        return 0.0;
+    }
+    let i = arc.inverse_radius_integral();
+    match formulas {
+        Formulas::Corrected => arc.rho * arc.rho / arc.radius * i,
+        Formulas::Printed => arc.rho * arc.rho * i,
+    }
+}
+
+/// E_Gauss = 2π κ_G [cos(δ/2) − sin(γ/2)] (`eq:extrusion_gauss_bending_energy_cap`, Gauss–Bonnet
+/// over the ring), with sin(γ/2) = cos θ_B.
+pub fn e_gauss(kappa_g: f64, half_angle: f64, theta_b: f64) -> f64 {
+    2.0 * PI * kappa_g * (half_angle.cos() - theta_b.cos())
+}
+
+/// Cone slope f1_cone = [1/(1 − s/2π)² − 1]^{1/2} = [1/(1 − q_s)² − 1]^{1/2}: a cone whose base
+/// circumference is that of a disc with a wedge s = 2π q_s removed. Needs 0 ≤ q_s < 1.
+pub fn cone_slope(q_s: f64) -> f64 {
+    (1.0 / (1.0 - q_s).powi(2) - 1.0).max(0.0).sqrt()
+}
+
+/// Outer slope angle θ_B = π/2 − γ/2 of the cone: sin(γ/2) = 1 − q_s, i.e. θ_B = arccos(1 − q_s).
+pub fn cone_outer_angle(q_s: f64) -> f64 {
+    (1.0 - q_s).acos()
+}
+
+/// E_cone = P πκ log(R/R_B) (`eq:extrusion_bending_energy_cone`) with the log R term dropped (a
+/// constant in energy differences): −P πκ ln R_B.
+///
+/// ERRATUM: P = f1²/sqrt(1 + f1²) (quadrature of κ/2 H² dS on the cone; → s for small s, Seung–Nelson);
+/// the printed P = f1/sqrt(1 + f1²) is kept as `Formulas::Printed`.
+pub fn e_cone(kappa: f64, q_s: f64, r_b: f64, formulas: Formulas) -> f64 {
+    -cone_prefactor(q_s, formulas) * PI * kappa * r_b.ln()
+}
+
+/// P of [`e_cone`].
+pub fn cone_prefactor(q_s: f64, formulas: Formulas) -> f64 {
+    let f1 = cone_slope(q_s);
+    match formulas {
+        Formulas::Corrected => f1 * f1 / (1.0 + f1 * f1).sqrt(),
+        Formulas::Printed => f1 / (1.0 + f1 * f1).sqrt(),
+    }
+}
+
+/// Δs = q_s − (1 − 1/sqrt(1 + f1²)) with f1 = tan(δ/2), i.e. q_s − (1 − cos(δ/2))
+/// (`eq:extrusion_delta_s_with_pentagon`). Zero at δ/2 = arccos(1 − q_s) (≈ 33.56° for a pentagon,
+/// not π/6 as printed).
+pub fn delta_s(q_s: f64, half_angle: f64) -> f64 {
+    // 1 − cos x = 2 sin²(x/2), without cancellation for small angles.
+    q_s - 2.0 * (0.5 * half_angle).sin().powi(2)
+}
+
+/// The ring bracket (R_B² − r0²)/8 − ½ R_B² r0²/(R_B² − r0²) ln²(R_B/r0) of E_stretch: r0² g(x),
+/// x = ln(R_B/r0), with a Taylor series of g for small x (the two terms cancel to O(x³)).
+pub fn stretch_ring_factor(r0: f64, r_b: f64) -> f64 {
+    if r0 == 0.0 {
+        return r_b * r_b / 8.0;
+    }
+    let x = (r_b / r0).ln();
+    let g = if x < 0.1 {
+        // g(x) = x³/12 + x⁴/12 + 7x⁵/180 + x⁶/90 + x⁷/378 + x⁸/1260 + 13x⁹/56700 + x¹⁰/28350
+        //        + x¹¹/935550 + x¹²/935550 + 901x¹³/1277025750 + …
+        const C: [f64; 11] = [
+            1.0 / 12.0,
+            1.0 / 12.0,
+            7.0 / 180.0,
+            1.0 / 90.0,
+            1.0 / 378.0,
+            1.0 / 1260.0,
+            13.0 / 56700.0,
+            1.0 / 28350.0,
+            1.0 / 935550.0,
+            1.0 / 935550.0,
+            901.0 / 1277025750.0,
+        ];
+        let poly = C.iter().rev().fold(0.0, |acc, c| acc * x + c);
+        x * x * x * poly
+    } else {
+        let e = (2.0 * x).exp_m1();
+        e / 8.0 - x * x * (1.0 + e) / (2.0 * e)
+    };
+    r0 * r0 * g
+}
+
+/// E_stretch = πY sqrt(1 + f1²) Δs² [(R_B² − r0²)/8 − ½ R_B² r0²/(R_B² − r0²) ln²(R_B/r0)]
+/// (`eq:extrusion_stretching_energy_cap`), f1 = tan(δ/2): an annulus with a disclination of
+/// strength 2πΔs and stress-free inner and outer edges, on a cone of slope f1.
+pub fn e_stretch(young: f64, q_s: f64, half_angle: f64, r0: f64, r_b: f64) -> f64 {
+    let ds = delta_s(q_s, half_angle);
+    PI * young / half_angle.cos() * ds * ds * stretch_ring_factor(r0, r_b)
+}
+
+/// E_bndry = n h̃/4 (2a + h̃ sin(δ/2)/η) − π r0 h̃ (`eq:extrusion_boundary_defect_energy`, with n for
+/// the printed 5): the defect's other half of its lateral energy, less the mean field's lateral
+/// energy along a circular cut-out of radius r0 and slant h̃.
+pub fn e_bndry(polygon: &Polygon, height: f64, a: f64, half_angle: f64, r0: f64) -> f64 {
+    polygon.n as f64 * height / 4.0 * (2.0 * a + height / polygon.eta * half_angle.sin()) - PI * r0 * height
+}
+
+/// E_line = n τ a (`eq:line_tension_energy`): apical (luminal) line tension on the defect's edges.
+pub fn e_line(n: u32, tau: f64, a: f64) -> f64 {
+    n as f64 * tau * a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn delta_s_vanishes_at_arccos_five_sixths() {
+        let x = (5.0f64 / 6.0).acos();
+        assert!(delta_s(1.0 / 6.0, x).abs() < 1e-15);
+        assert!((x.to_degrees() - 33.557).abs() < 1e-3);
+        assert!(delta_s(1.0 / 6.0, PI / 6.0).abs() > 1e-3);
+    }
+
+    #[test]
+    fn ring_factor_series_joins_the_direct_form() {
+        for &x in &[0.0999999, 0.1, 0.1000001] {
+            let r_b: f64 = f64::exp(x);
+            let direct = {
+                let (rb2, r02) = (r_b * r_b, 1.0);
+                (rb2 - r02) / 8.0 - 0.5 * rb2 * r02 / (rb2 - r02) * x * x
+            };
+            let v = stretch_ring_factor(1.0, r_b);
+            assert!(((v - direct) / direct).abs() < 1e-11, "{x}: {v} vs {direct}");
+        }
+    }
+}

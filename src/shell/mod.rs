@@ -1,0 +1,1 @@
+//! Discrete vertex-model shells (issue: discrete VM shells). Built in its own modules below.
