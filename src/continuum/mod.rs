@@ -7,6 +7,7 @@
 //! - [`solve`]: R_B minimisation, VM reference, landscapes, local minima, folds.
 
 pub mod core;
+pub mod products;
 pub mod scene;
 pub mod solve;
 pub mod tissue;

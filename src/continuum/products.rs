@@ -1,0 +1,1 @@
+//! Derived products the figures plot (minimum lines, curves over Γ, ...), built on [`super::solve`].
