@@ -276,6 +276,12 @@ fn box_newton(f: &dyn Fn([f64; 2]) -> f64, x0: [f64; 2], lo: [f64; 2], hi: [f64;
             d = [0.0; 2];
             d[i] = -g[i] / hd[i];
         }
+        // Never push against an active bound; fall back to steepest descent if not a descent direction.
+        for i in 0..2 {
+            if active[i] {
+                d[i] = 0.0;
+            }
+        }
         if d[0] * gf[0] + d[1] * gf[1] >= 0.0 {
             d = [-gf[0], -gf[1]];
         }
@@ -289,7 +295,10 @@ fn box_newton(f: &dyn Fn([f64; 2]) -> f64, x0: [f64; 2], lo: [f64; 2], hi: [f64;
             let xn = project([x[0] + alpha * d[0], x[1] + alpha * d[1]]);
             let fnew = f(xn);
             let decrease = g[0] * (xn[0] - x[0]) + g[1] * (xn[1] - x[1]);
-            if fnew.is_finite() && fnew <= fx + 1e-4 * decrease.min(0.0) && (fnew < fx || xn == x) {
+            if xn == x {
+                break;
+            }
+            if fnew.is_finite() && fnew <= fx + 1e-4 * decrease.min(0.0) && fnew < fx {
                 let moved = ((xn[0] - x[0]).powi(2) + (xn[1] - x[1]).powi(2)).sqrt();
                 x = xn;
                 let df = fx - fnew;
@@ -298,7 +307,8 @@ fn box_newton(f: &dyn Fn([f64; 2]) -> f64, x0: [f64; 2], lo: [f64; 2], hi: [f64;
                 if alpha == 1.0 {
                     trust = (trust * 2.0).min(0.2);
                 }
-                if moved < 1e-13 || df.abs() < 1e-15 * fx.abs().max(1.0) {
+                if moved < 1e-14 && df.abs() < 1e-15 * fx.abs().max(1.0) {
+                    // Stalled at the resolution of the finite differences.
                     return BoxReport { x, f: fx, iterations: it + 1, pg, converged: pg < 1e-5 };
                 }
                 break;

@@ -54,8 +54,11 @@ impl CapArc {
         let t1 = (0.5 * self.half_angle).tan();
         let t2 = (0.5 * self.theta_b).tan();
         let a = (r - rho) * (r + rho);
-        let neg_dn = r * (t1 + t2) - rho * (1.0 + t1 * t2);
-        let dt = t2 - t1;
+        // t2 − t1 = sin((θ_B − δ/2)/2) / (cos(δ/4) cos(θ_B/2)), accurate when the arc is short.
+        let dt = (0.5 * (self.theta_b - self.half_angle)).sin() / ((0.5 * self.half_angle).cos() * (0.5 * self.theta_b).cos());
+        // R0 (t1 + t2) − ρ (1 + t1 t2) with ρ = R0 sin(δ/2) − r0 simplifies to
+        // R0 (t2 − t1) cos(δ/2) + r0 (1 + t1 t2): no cancellation as R0 → ∞ (δ/2 → θ_B).
+        let neg_dn = r * dt * self.half_angle.cos() + self.r0 * (1.0 + t1 * t2);
         if a >= 0.0 {
             let v = dt / neg_dn;
             2.0 * v * artanh_over(a * v * v)
