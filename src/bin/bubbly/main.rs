@@ -288,6 +288,13 @@ fn echo(spec: &SceneSpec) -> Value {
 fn cmd_core(a: &CoreArgs) -> Result<(), ContinuumError> {
     let s = spec(SceneKind::Core, a.n, &a.tensions, &a.opts)?;
     let scene = Scene::new(s)?;
+    // Outside the domain (an error) is not the same as infeasible (reported as such).
+    if !(a.a.is_finite() && a.a >= 0.0) {
+        return Err(ContinuumError::Domain(format!("--a must be finite and >= 0, got {}", a.a)));
+    }
+    if !(a.half_angle_deg.is_finite() && (0.0..90.0).contains(&a.half_angle_deg)) {
+        return Err(ContinuumError::Domain(format!("--half-angle-deg must be in [0, 90), got {}", a.half_angle_deg)));
+    }
     let h = a.half_angle_deg.to_radians();
     let mut inputs = echo(&s);
     inputs["half_angle_deg"] = json!(a.half_angle_deg);

@@ -1,0 +1,187 @@
+//! Scenes and solvers: the R_B minimum, the VM reference, landscapes, descents and folds.
+
+use bubbly::continuum::scene::{Scene, SceneKind, SceneSpec};
+use bubbly::continuum::solve;
+use bubbly::params::Tensions;
+use proptest::prelude::*;
+
+fn scene(kind: SceneKind, n: u32, gamma: f64) -> Scene {
+    let mut s = SceneSpec::new(kind, n, gamma).unwrap();
+    if matches!(kind, SceneKind::Screened | SceneKind::Line) {
+        s.rbg_over_h = Some(5.0);
+    }
+    Scene::new(s).unwrap()
+}
+
+#[test]
+fn buckling_radius_is_the_minimum_of_the_total_energy() {
+    // Perturbing R_B away from the solver's choice must raise the energy; a brute-force scan over
+    // R_B finds no lower value.
+    let tip = scene(SceneKind::Tip, 5, 0.9);
+    for &(deg, frac) in &[(3.0, 0.5), (12.0, 0.3), (20.0, 0.0), (25.0, 0.9)] {
+        let h = f64::to_radians(deg);
+        let a = tip.cell.a_max(h).unwrap() * frac;
+        let ev = tip.evaluate(h, a).unwrap();
+        let r_b = ev.r_b.unwrap();
+        let r0 = ev.r0.unwrap();
+        let at = |rb: f64| {
+            let mut sc = tip;
+            sc.rb = bubbly::continuum::scene::RbMode::Fixed(rb);
+            sc.energy(h, a).unwrap()
+        };
+        let e0 = at(r_b);
+        assert!((e0 - ev.terms.total).abs() < 1e-12 * e0.abs());
+        let mut best = f64::INFINITY;
+        for k in 1..2000 {
+            let rb = r0 * (1.0 + 0.005 * k as f64);
+            best = best.min(at(rb));
+        }
+        assert!(e0 <= best + 1e-12 * e0.abs(), "δ/2 = {deg}°: {e0} vs scan {best}");
+        assert!(at(r_b * 1.01) > e0 && at(r_b * 0.99) > e0);
+    }
+}
+
+#[test]
+fn tip_landscape_on_the_vertex_line_equals_the_tip_vm_curve() {
+    let tip = scene(SceneKind::Tip, 5, 0.9);
+    let vm = scene(SceneKind::TipVm, 5, 0.9);
+    for deg in [0.0, 5.0, 10.0, 20.0, 28.0] {
+        let h = f64::to_radians(deg);
+        let a = tip.cell.a_max(h).unwrap();
+        let e_tip = tip.energy(h, a).unwrap();
+        let e_vm = solve::vertex_line_energy(&vm, h).unwrap().terms.total;
+        assert!((e_tip - e_vm).abs() < 1e-10 * e_vm.abs(), "{deg}: {e_tip} vs {e_vm}");
+    }
+    let r1 = solve::vm_reference(&tip).unwrap();
+    let r2 = solve::vm_reference(&vm).unwrap();
+    assert!((r1.energy - r2.energy).abs() < 1e-12 * r1.energy.abs());
+}
+
+#[test]
+fn vm_reference_is_a_minimum_along_the_vertex_line() {
+    for g in [0.5, 0.9, 1.3] {
+        let vm = scene(SceneKind::TipVm, 5, g);
+        let r = solve::vm_reference(&vm).unwrap();
+        let top = vm.half_angle_max();
+        for k in 0..=400 {
+            let h = top * k as f64 / 400.0;
+            if let Ok(e) = solve::vertex_line_energy(&vm, h) {
+                assert!(e.terms.total >= r.energy - 1e-10, "Γ = {g}: δ/2 = {h} beats the reference");
+            }
+        }
+    }
+}
+
+#[test]
+fn landscape_is_deterministic_across_thread_counts() {
+    let tip = scene(SceneKind::Tip, 5, 0.9);
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let l1 = one.install(|| solve::landscape(&tip, 31, 29).unwrap());
+    let l2 = solve::landscape(&tip, 31, 29).unwrap();
+    assert_eq!(l1, l2);
+    // Points above the vertex line are infeasible, points below feasible.
+    for (i, &h) in l1.half_angles.iter().enumerate() {
+        let m = tip.cell.a_max(h);
+        for (j, &a) in l1.edges.iter().enumerate() {
+            let v = l1.energies[i * l1.edges.len() + j];
+            match m {
+                Some(m) if a <= m => assert!(v.is_some_and(f64::is_finite), "({h}, {a})"),
+                Some(m) if a > m * (1.0 + 1e-12) => assert!(v.is_none(), "({h}, {a}) above the vertex line"),
+                None => assert!(v.is_none()),
+                _ => {}
+            }
+        }
+    }
+}
+
+#[test]
+fn descent_ends_at_a_stationary_point_below_its_start() {
+    for (kind, g) in [(SceneKind::Tip, 0.65), (SceneKind::Tip, 0.9), (SceneKind::Tip, 1.3), (SceneKind::Screened, 0.9)] {
+        let sc = scene(kind, 5, g);
+        let r = solve::vm_reference(&sc).unwrap();
+        let m = solve::local_minimum(&sc, r.half_angle, r.a).unwrap();
+        assert!(m.converged, "{kind:?} Γ = {g}: {m:?}");
+        assert!(m.energy <= r.energy + 1e-12);
+        // No feasible neighbour is lower (a local minimum on the box, in (δ/2, a)).
+        for (dh, da) in [(1e-4, 0.0), (-1e-4, 0.0), (0.0, 1e-4), (0.0, -1e-4), (1e-4, 1e-4), (-1e-4, -1e-4)] {
+            if let Ok(e) = sc.energy(m.half_angle + dh, m.a + da) {
+                assert!(e >= m.energy - 1e-9, "{kind:?} Γ = {g}: neighbour lower by {}", m.energy - e);
+            }
+        }
+    }
+}
+
+#[test]
+fn papers_tip_regimes_below_and_above_half() {
+    // `sec:continuum`: for Γ < 0.5 extrusion is reached from the VM reference without a barrier;
+    // for Γ > 0.5 a bulged minimum and the extruded corner coexist.
+    let low = scene(SceneKind::Tip, 5, 0.4);
+    let r = solve::vm_reference(&low).unwrap();
+    assert!(solve::local_minimum(&low, r.half_angle, r.a).unwrap().extruded);
+    for g in [0.65, 0.9] {
+        let sc = scene(SceneKind::Tip, 5, g);
+        let r = solve::vm_reference(&sc).unwrap();
+        let m = solve::local_minimum(&sc, r.half_angle, r.a).unwrap();
+        assert!(!m.extruded, "Γ = {g}");
+        let corner = solve::local_minimum(&sc, 1e-3, 1e-3).unwrap();
+        assert!(corner.extruded, "Γ = {g}: the extruded corner is a local minimum too");
+    }
+}
+
+#[test]
+fn critical_tension_brackets_the_fold() {
+    let mut spec = SceneSpec::new(SceneKind::Screened, 5, 0.9).unwrap();
+    spec.rbg_over_h = Some(5.0);
+    let c = solve::critical_defect_tension(&spec, 1e-7).unwrap();
+    assert!(c.bracket <= 1e-7);
+    let above = solve::with_defect_tension(&spec, c.gamma_defect_crit + 1e-5).unwrap();
+    let m = solve::local_minimum(&above, c.last_bulged.half_angle, c.last_bulged.a).unwrap();
+    assert!(!m.extruded, "just above the fold the bulged minimum exists");
+    let below = solve::with_defect_tension(&spec, c.gamma_defect_crit - 1e-5).unwrap();
+    let m = solve::local_minimum(&below, c.last_bulged.half_angle, c.last_bulged.a).unwrap();
+    assert!(m.extruded, "just below the fold the descent reaches the extruded corner");
+}
+
+#[test]
+fn scenes_reject_bad_input() {
+    assert!(SceneSpec::new(SceneKind::Tip, 5, -0.1).is_err());
+    assert!(Scene::new(SceneSpec::new(SceneKind::Tip, 6, 0.9).unwrap()).is_err(), "no cone for a hexagon");
+    assert!(Scene::new(SceneSpec::new(SceneKind::Tip, 2, 0.9).unwrap()).is_err());
+    let mut s = SceneSpec::new(SceneKind::Screened, 5, 0.9).unwrap();
+    assert!(Scene::new(s).is_err(), "screened needs R_bg");
+    s.rbg_over_h = Some(0.5);
+    assert!(Scene::new(s).is_err(), "R_bg <= R_B");
+    s.rbg_over_h = Some(5.0);
+    s.tau = -1.0;
+    assert!(Scene::new(s).is_err());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+    /// Every scene, anywhere in (and beyond) its domain: a finite energy or an error, never NaN.
+    #[test]
+    fn scene_energies_are_finite_or_errors(
+        kind in prop_oneof![Just(SceneKind::Core), Just(SceneKind::Tip), Just(SceneKind::TipVm), Just(SceneKind::Screened), Just(SceneKind::Line)],
+        n in 3u32..10,
+        g in 0.05f64..4.0,
+        gd in 0.05f64..4.0,
+        rbg in 0.5f64..30.0,
+        h in -0.1f64..1.7,
+        frac in -0.1f64..1.2,
+    ) {
+        let mut s = SceneSpec::new(kind, n, g).unwrap();
+        s.rbg_over_h = Some(rbg);
+        s.tau = 0.05;
+        s.defect = Some(Tensions::equal(gd).unwrap());
+        if let Ok(sc) = Scene::new(s) {
+            let a = sc.cell.a_max(h.max(0.0)).unwrap_or(1.0) * frac;
+            match sc.evaluate(h, a) {
+                Ok(ev) => {
+                    prop_assert!(ev.terms.total.is_finite(), "{ev:?}");
+                    prop_assert!((ev.core.volume - 1.0).abs() < 1e-12);
+                }
+                Err(_) => {}
+            }
+        }
+    }
+}
