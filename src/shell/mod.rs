@@ -1,1 +1,37 @@
-//! Discrete vertex-model shells (issue: discrete VM shells). Built in its own modules below.
+//! Discrete vertex-model shells (SPEC.md "Discrete shells"): closed monolayers of polyhedral cells
+//! with exact volume constraints.
+//!
+//! - [`mesh`]: topology (cells, lateral faces) and the flat vertex array;
+//! - [`build`]: Caspar–Klug icosahedral shells and random (RSA + spherical Voronoi) shells;
+//! - [`energy`]: surface energy and cell volumes with analytic gradients (classical VM: each polygon
+//!   triangulated around the mean of its corners);
+//! - [`minimise`]: L-BFGS on the manifold {V_c = 1 for every cell}, with Newton restoration;
+//! - [`measure`]: neighbour numbers, opening angles, areas, heights, asphericity;
+//! - [`io`]: JSON summary, legacy VTK, Surface Evolver `.fe`.
+
+pub mod build;
+pub mod energy;
+pub mod hull;
+pub mod io;
+pub mod measure;
+pub mod mesh;
+pub mod minimise;
+
+pub use build::{caspar_klug, random_shell};
+pub use mesh::Shell;
+pub use minimise::{MinimiseOptions, MinimiseReport, minimise};
+
+/// Errors of the discrete-shell wing, each with the context a user needs.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ShellError {
+    #[error("invalid shell input: {0}")]
+    Input(String),
+    #[error("shell construction failed: {0}")]
+    Build(String),
+    #[error("volume restoration failed: {0}")]
+    Restore(String),
+    #[error("i/o error: {0}")]
+    Io(String),
+}
+
+pub type Result<T> = std::result::Result<T, ShellError>;

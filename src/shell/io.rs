@@ -1,0 +1,1 @@
+//! Output (filled in below).

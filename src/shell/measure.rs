@@ -1,0 +1,184 @@
+//! Measurements of a shell (SPEC.md "Discrete shells"): neighbour numbers, opening angles from a PCA
+//! of each lateral face, apical/basal areas, heights, asphericity, and statistics per class.
+
+use super::energy::{V3, add, dot, face_area, norm, scale, sub};
+use super::mesh::Shell;
+use nalgebra::{Matrix3, SymmetricEigen};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Per-cell measurements.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CellMeasure {
+    pub neighbours: usize,
+    pub apical_area: f64,
+    pub basal_area: f64,
+    /// Distance between apical and basal face centroids (corner means).
+    pub height: f64,
+    /// Opening half-angle δ/2 in radians, averaged over the cell's lateral faces; > 0 when the cell
+    /// widens from apical (luminal) to basal.
+    pub half_angle: f64,
+    /// Distance of the cell centre (mean of apical and basal centroids) from the shell centre.
+    pub radius: f64,
+}
+
+/// Statistics of one neighbour class.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClassStats {
+    pub neighbours: usize,
+    pub count: usize,
+    pub half_angle_deg_mean: f64,
+    pub half_angle_deg_std: f64,
+    /// Mean over the class of A_apical / A_basal.
+    pub area_ratio_mean: f64,
+    pub apical_area_mean: f64,
+    pub basal_area_mean: f64,
+    pub height_mean: f64,
+}
+
+/// Whole-shell measurements.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShellMeasure {
+    pub cells: Vec<CellMeasure>,
+    pub classes: Vec<ClassStats>,
+    /// α = ⟨(R − ⟨R⟩)²⟩ / ⟨R²⟩.
+    pub asphericity: f64,
+    pub mean_radius: f64,
+}
+
+fn centroid(shell: &Shell, verts: &[usize]) -> V3 {
+    let mut m = [0.0; 3];
+    for &v in verts {
+        m = add(m, shell.pos(v));
+    }
+    scale(m, 1.0 / verts.len() as f64)
+}
+
+/// Unit normal of the best-fit plane of `pts` (eigenvector of the smallest covariance eigenvalue).
+pub fn pca_normal(pts: &[V3]) -> V3 {
+    let n = pts.len() as f64;
+    let mut m = [0.0; 3];
+    for p in pts {
+        m = add(m, *p);
+    }
+    m = scale(m, 1.0 / n);
+    let mut c = Matrix3::<f64>::zeros();
+    for p in pts {
+        let d = sub(*p, m);
+        for i in 0..3 {
+            for j in 0..3 {
+                c[(i, j)] += d[i] * d[j];
+            }
+        }
+    }
+    let eig = SymmetricEigen::new(c);
+    let mut imin = 0;
+    for i in 1..3 {
+        if eig.eigenvalues[i] < eig.eigenvalues[imin] {
+            imin = i;
+        }
+    }
+    let v = eig.eigenvectors.column(imin);
+    [v[0], v[1], v[2]]
+}
+
+/// Measure every cell and summarise by class.
+pub fn measure(shell: &Shell) -> ShellMeasure {
+    let n = shell.n_cells();
+    let mut centres = Vec::with_capacity(n);
+    let mut cells = Vec::with_capacity(n);
+    let mut shell_centre = [0.0; 3];
+    let mut pre = Vec::with_capacity(n);
+    for c in 0..n {
+        let poly = &shell.cells[c];
+        let ap: Vec<usize> = poly.iter().map(|&j| shell.apical(j)).collect();
+        let ba: Vec<usize> = poly.iter().map(|&j| shell.basal(j)).collect();
+        let ca = centroid(shell, &ap);
+        let cb = centroid(shell, &ba);
+        let cc = scale(add(ca, cb), 0.5);
+        shell_centre = add(shell_centre, cc);
+        centres.push(cc);
+        let axis = sub(cb, ca);
+        let height = norm(axis);
+        let axis_u = scale(axis, 1.0 / height.max(1e-300));
+        let k = poly.len();
+        let mut sum_angle = 0.0;
+        for i in 0..k {
+            let q = shell.lateral_quad(poly[i], poly[(i + 1) % k]);
+            let pts: Vec<V3> = q.iter().map(|&v| shell.pos(v)).collect();
+            let mut nrm = pca_normal(&pts);
+            let fc = scale(add(add(pts[0], pts[1]), add(pts[2], pts[3])), 0.25);
+            if dot(nrm, sub(cc, fc)) < 0.0 {
+                nrm = scale(nrm, -1.0);
+            }
+            // δ/2 = π/2 − φ with cos φ = n_in · axis, i.e. δ/2 = asin(n_in · axis).
+            sum_angle += dot(nrm, axis_u).clamp(-1.0, 1.0).asin();
+        }
+        pre.push((
+            k,
+            face_area(&shell.x, &ap, 1.0, None),
+            face_area(&shell.x, &ba, 1.0, None),
+            height,
+            sum_angle / k as f64,
+        ));
+    }
+    shell_centre = scale(shell_centre, 1.0 / n as f64);
+    let mut r_sum = 0.0;
+    let mut r2_sum = 0.0;
+    for (c, (k, aa, ab, h, ang)) in pre.into_iter().enumerate() {
+        let r = norm(sub(centres[c], shell_centre));
+        r_sum += r;
+        r2_sum += r * r;
+        cells.push(CellMeasure {
+            neighbours: k,
+            apical_area: aa,
+            basal_area: ab,
+            height: h,
+            half_angle: ang,
+            radius: r,
+        });
+    }
+    let r_mean = r_sum / n as f64;
+    let var = cells
+        .iter()
+        .map(|c| (c.radius - r_mean).powi(2))
+        .sum::<f64>()
+        / n as f64;
+    let asphericity = var / (r2_sum / n as f64);
+    let mut by: BTreeMap<usize, Vec<&CellMeasure>> = BTreeMap::new();
+    for c in &cells {
+        by.entry(c.neighbours).or_default().push(c);
+    }
+    let classes = by
+        .into_iter()
+        .map(|(k, cs)| {
+            let m = cs.len() as f64;
+            let mean = |f: &dyn Fn(&CellMeasure) -> f64| cs.iter().map(|c| f(c)).sum::<f64>() / m;
+            let ang_mean = mean(&|c| c.half_angle.to_degrees());
+            let ang_var = mean(&|c| (c.half_angle.to_degrees() - ang_mean).powi(2));
+            ClassStats {
+                neighbours: k,
+                count: cs.len(),
+                half_angle_deg_mean: ang_mean,
+                half_angle_deg_std: ang_var.sqrt(),
+                area_ratio_mean: mean(&|c| c.apical_area / c.basal_area),
+                apical_area_mean: mean(&|c| c.apical_area),
+                basal_area_mean: mean(&|c| c.basal_area),
+                height_mean: mean(&|c| c.height),
+            }
+        })
+        .collect();
+    ShellMeasure {
+        cells,
+        classes,
+        asphericity,
+        mean_radius: r_mean,
+    }
+}
+
+impl ShellMeasure {
+    /// Statistics of the class with `n` neighbours, if present.
+    pub fn class(&self, n: usize) -> Option<&ClassStats> {
+        self.classes.iter().find(|c| c.neighbours == n)
+    }
+}
