@@ -56,7 +56,11 @@ pub fn cap_area(t: f64, h: f64) -> f64 {
 
 /// Curvature 1/R of a cap of base radius t and height h, R = (t² + h²)/(2h); 0 for h = 0.
 pub fn cap_curvature(t: f64, h: f64) -> f64 {
-    if h == 0.0 { 0.0 } else { 2.0 * h / (t * t + h * h) }
+    if h == 0.0 {
+        0.0
+    } else {
+        2.0 * h / (t * t + h * h)
+    }
 }
 
 /// Smaller cap height for base radius t and curvature c: h = R − sqrt(R² − t²), written as
@@ -65,7 +69,11 @@ pub fn cap_height_smaller(t: f64, c: f64) -> Option<f64> {
     let ct = c * t;
     if ct > 1.0 {
         // A rounding excess of a few ulp at the hemisphere is the hemisphere itself.
-        if ct <= 1.0 + 4.0 * f64::EPSILON { Some(t) } else { None }
+        if ct <= 1.0 + 4.0 * f64::EPSILON {
+            Some(t)
+        } else {
+            None
+        }
     } else {
         Some(t * ct / (1.0 + (1.0 - ct * ct).sqrt()))
     }
@@ -95,9 +103,19 @@ impl roots::Convergency<f64> for RootTol {
 pub const CAP_TOL: f64 = 1e-14;
 
 impl DefectCell {
-    pub fn new(polygon: Polygon, tensions: Tensions, height: f64, free_cap: FreeCap) -> Result<Self> {
+    pub fn new(
+        polygon: Polygon,
+        tensions: Tensions,
+        height: f64,
+        free_cap: FreeCap,
+    ) -> Result<Self> {
         crate::params::positive("height", height)?;
-        Ok(Self { polygon, tensions, height, free_cap })
+        Ok(Self {
+            polygon,
+            tensions,
+            height,
+            free_cap,
+        })
     }
 
     /// Basal edge b = a + sin(δ/2) h̃/η.
@@ -149,7 +167,11 @@ impl DefectCell {
             // sin²x cos x never reaches the target: every angle below π/2 keeps a ≥ 0 feasible.
             return std::f64::consts::FRAC_PI_2;
         }
-        let mut tol = RootTol { x: 1e-16, f: 0.0, max_iter: 200 };
+        let mut tol = RootTol {
+            x: 1e-16,
+            f: 0.0,
+            max_iter: 200,
+        };
         roots::find_root_brent(0.0, x_peak, g, &mut tol).unwrap_or(x_peak)
     }
 
@@ -167,7 +189,9 @@ impl DefectCell {
         if a < 0.0 || half_angle < 0.0 {
             return Err(infeasible("negative edge or angle", half_angle, a));
         }
-        let a_max = self.a_max(half_angle).ok_or_else(|| infeasible("no vertex-line point (δ/2 too large)", half_angle, a))?;
+        let a_max = self
+            .a_max(half_angle)
+            .ok_or_else(|| infeasible("no vertex-line point (δ/2 too large)", half_angle, a))?;
         if a > a_max * (1.0 + 1e-14) + 1e-300 {
             return Err(infeasible("above the vertex line", half_angle, a));
         }
@@ -194,21 +218,33 @@ impl DefectCell {
         } else {
             // The free cap alone exceeds the deficit here, so [0, hi] brackets the root whenever the
             // dependent cap exists on it.
-            let hi = (6.0 * deficit / PI).cbrt().min(2.0 * deficit / (PI * t_f * t_f)) * (1.0 + 1e-12);
+            let hi = (6.0 * deficit / PI)
+                .cbrt()
+                .min(2.0 * deficit / (PI * t_f * t_f))
+                * (1.0 + 1e-12);
             let r_hi = residual(hi);
             if r_hi.is_nan() {
                 // The dependent cap passes its hemisphere before the volume is filled: search the
                 // largest feasible free height below hi (the dependent cap exists for h_f < h_1).
                 let h1 = self.dependent_limit(t_f, t_d, ratio, hi);
                 match h1 {
-                    Some(h1) if residual(h1) >= 0.0 => self.root(&residual, 0.0, h1, tol, half_angle, a)?,
-                    _ => return Err(infeasible("no cap root: the dependent cap would pass its hemisphere", half_angle, a)),
+                    Some(h1) if residual(h1) >= 0.0 => {
+                        self.root(&residual, 0.0, h1, tol, half_angle, a)?
+                    }
+                    _ => {
+                        return Err(infeasible(
+                            "no cap root: the dependent cap would pass its hemisphere",
+                            half_angle,
+                            a,
+                        ));
+                    }
                 }
             } else {
                 self.root(&residual, 0.0, hi, tol, half_angle, a)?
             }
         };
-        let h_d = dep_height(h_f).ok_or_else(|| infeasible("no dependent cap height", half_angle, a))?;
+        let h_d =
+            dep_height(h_f).ok_or_else(|| infeasible("no dependent cap height", half_angle, a))?;
         let (h_a, h_b) = match self.free_cap {
             FreeCap::Basal => (h_d, h_f),
             FreeCap::Apical => (h_f, h_d),
@@ -232,9 +268,22 @@ impl DefectCell {
         })
     }
 
-    fn root(&self, f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, tol: f64, half_angle: f64, a: f64) -> Result<f64> {
-        let mut conv = RootTol { x: tol, f: tol, max_iter: 200 };
-        roots::find_root_brent(lo, hi, f, &mut conv).map_err(|_| infeasible("cap-height root did not converge", half_angle, a))
+    fn root(
+        &self,
+        f: &dyn Fn(f64) -> f64,
+        lo: f64,
+        hi: f64,
+        tol: f64,
+        half_angle: f64,
+        a: f64,
+    ) -> Result<f64> {
+        let mut conv = RootTol {
+            x: tol,
+            f: tol,
+            max_iter: 200,
+        };
+        roots::find_root_brent(lo, hi, f, &mut conv)
+            .map_err(|_| infeasible("cap-height root did not converge", half_angle, a))
     }
 
     /// The largest free height h ≤ hi at which the dependent cap still exists (c_d t_d ≤ 1).
@@ -246,15 +295,21 @@ impl DefectCell {
         if g(top) >= 0.0 {
             return Some(top);
         }
-        let mut conv = RootTol { x: 1e-16, f: 0.0, max_iter: 200 };
-        roots::find_root_brent(0.0, top, g, &mut conv).ok().map(|h| {
-            // Step back onto the feasible side of the crossing.
-            let mut h = h;
-            while g(h) < 0.0 && h > 0.0 {
-                h = h * (1.0 - 1e-15) - 1e-300;
-            }
-            h.max(0.0)
-        })
+        let mut conv = RootTol {
+            x: 1e-16,
+            f: 0.0,
+            max_iter: 200,
+        };
+        roots::find_root_brent(0.0, top, g, &mut conv)
+            .ok()
+            .map(|h| {
+                // Step back onto the feasible side of the crossing.
+                let mut h = h;
+                while g(h) < 0.0 && h > 0.0 {
+                    h = h * (1.0 - 1e-15) - 1e-300;
+                }
+                h.max(0.0)
+            })
     }
 
     /// The extruded corner (δ/2, a) = (0, 0): a sphere of volume 1 wrapped by the free face,
@@ -282,7 +337,13 @@ mod tests {
 
     fn pentagon(gamma: f64) -> DefectCell {
         let t = Tensions::equal(gamma).unwrap();
-        DefectCell::new(Polygon::pentagon(), t, Tissue::new(t).height, FreeCap::Basal).unwrap()
+        DefectCell::new(
+            Polygon::pentagon(),
+            t,
+            Tissue::new(t).height,
+            FreeCap::Basal,
+        )
+        .unwrap()
     }
 
     #[test]
@@ -304,7 +365,12 @@ mod tests {
             let s = cell.solve(h, a).unwrap();
             assert!(s.h_a < 1e-9 && s.h_b < 1e-9, "{s:?}");
         }
+        // At Γ = 0.65 the a = 0 frustum never overfills (sin²x cos x stays below 3η²/(ζ h̃³)), so
+        // the vertex line only ends at π/2; at Γ = 1 it reaches a = 0 at max_half_angle.
+        assert_eq!(cell.max_half_angle(), std::f64::consts::FRAC_PI_2);
+        let cell = pentagon(1.0);
         let top = cell.max_half_angle();
+        assert!(top < std::f64::consts::FRAC_PI_2);
         assert!(cell.a_max(top).unwrap() < 1e-6);
         assert!(cell.a_max(top + 1e-3).is_none());
     }

@@ -28,7 +28,9 @@ impl CapArc {
     /// The arc through the two slope conditions. Needs 0 ≤ r0 < R_B and 0 ≤ δ/2 < θ_B < π/2.
     pub fn new(r0: f64, r_b: f64, half_angle: f64, theta_b: f64) -> Result<Self> {
         if !(r0 >= 0.0 && r_b > r0 && r_b.is_finite()) {
-            return Err(ContinuumError::Domain(format!("cap ring needs 0 <= r0 < R_B, got r0 = {r0}, R_B = {r_b}")));
+            return Err(ContinuumError::Domain(format!(
+                "cap ring needs 0 <= r0 < R_B, got r0 = {r0}, R_B = {r_b}"
+            )));
         }
         if !(half_angle >= 0.0 && half_angle < theta_b && theta_b < PI / 2.0) {
             return Err(ContinuumError::Domain(format!(
@@ -38,10 +40,18 @@ impl CapArc {
             )));
         }
         // sin θ_B − sin(δ/2) = 2 cos((θ_B+δ/2)/2) sin((θ_B−δ/2)/2), free of cancellation.
-        let dsin = 2.0 * (0.5 * (theta_b + half_angle)).cos() * (0.5 * (theta_b - half_angle)).sin();
+        let dsin =
+            2.0 * (0.5 * (theta_b + half_angle)).cos() * (0.5 * (theta_b - half_angle)).sin();
         let radius = (r_b - r0) / dsin;
         let rho = radius * half_angle.sin() - r0;
-        Ok(Self { r0, r_b, half_angle, theta_b, radius, rho })
+        Ok(Self {
+            r0,
+            r_b,
+            half_angle,
+            theta_b,
+            radius,
+            rho,
+        })
     }
 
     /// ∫ dθ / r(θ) over the arc, r(θ) = R0 sin θ − ρ: the ρ² part of the mean-curvature integral,
@@ -53,9 +63,13 @@ impl CapArc {
         let (r, rho) = (self.radius, self.rho);
         let t1 = (0.5 * self.half_angle).tan();
         let t2 = (0.5 * self.theta_b).tan();
-        let a = (r - rho) * (r + rho);
+        // A = R0² − ρ² = (R0 − ρ)(R0 + ρ) with R0 − ρ = R0 (1 − sin(δ/2)) + r0 and
+        // 1 − sin x = cos²x/(1 + sin x): no cancellation as ρ → +R0 (δ/2 → π/2).
+        let (sin1, cos1) = self.half_angle.sin_cos();
+        let a = (r * cos1 * cos1 / (1.0 + sin1) + self.r0) * (r + rho);
         // t2 − t1 = sin((θ_B − δ/2)/2) / (cos(δ/4) cos(θ_B/2)), accurate when the arc is short.
-        let dt = (0.5 * (self.theta_b - self.half_angle)).sin() / ((0.5 * self.half_angle).cos() * (0.5 * self.theta_b).cos());
+        let dt = (0.5 * (self.theta_b - self.half_angle)).sin()
+            / ((0.5 * self.half_angle).cos() * (0.5 * self.theta_b).cos());
         // R0 (t1 + t2) − ρ (1 + t1 t2) with ρ = R0 sin(δ/2) − r0 simplifies to
         // R0 (t2 − t1) cos(δ/2) + r0 (1 + t1 t2): no cancellation as R0 → ∞ (δ/2 → θ_B).
         let neg_dn = r * dt * self.half_angle.cos() + self.r0 * (1.0 + t1 * t2);
@@ -90,7 +104,12 @@ pub fn e_mean(kappa: f64, arc: &CapArc, formulas: Formulas) -> f64 {
 
 /// The spherical part of E_mean/(κπ): 4 (cos(δ/2) − cos θ_B). Independent of R_B.
 pub fn e_mean_sphere_part(arc: &CapArc) -> f64 {
-    4.0 * (arc.half_angle.cos() - arc.theta_b.cos())
+    4.0 * cos_difference(arc.half_angle, arc.theta_b)
+}
+
+/// cos x − cos y = 2 sin((y + x)/2) sin((y − x)/2): no cancellation when x → y (δ/2 → θ_B).
+fn cos_difference(x: f64, y: f64) -> f64 {
+    2.0 * (0.5 * (y + x)).sin() * (0.5 * (y - x)).sin()
 }
 
 /// The ρ² part of E_mean/(κπ): (ρ²/R0) ∫dθ/r (corrected) or ρ² ∫dθ/r (printed).
@@ -108,18 +127,20 @@ pub fn e_mean_rho_part(arc: &CapArc, formulas: Formulas) -> f64 {
 /// E_Gauss = 2π κ_G [cos(δ/2) − sin(γ/2)] (`eq:extrusion_gauss_bending_energy_cap`, Gauss–Bonnet
 /// over the ring), with sin(γ/2) = cos θ_B.
 pub fn e_gauss(kappa_g: f64, half_angle: f64, theta_b: f64) -> f64 {
-    2.0 * PI * kappa_g * (half_angle.cos() - theta_b.cos())
+    2.0 * PI * kappa_g * cos_difference(half_angle, theta_b)
 }
 
 /// Cone slope f1_cone = [1/(1 − s/2π)² − 1]^{1/2} = [1/(1 − q_s)² − 1]^{1/2}: a cone whose base
 /// circumference is that of a disc with a wedge s = 2π q_s removed. Needs 0 ≤ q_s < 1.
 pub fn cone_slope(q_s: f64) -> f64 {
-    (1.0 / (1.0 - q_s).powi(2) - 1.0).max(0.0).sqrt()
+    // 1/(1 − q)² − 1 = q (2 − q)/(1 − q)², without the cancellation of the printed form as q → 0.
+    (q_s * (2.0 - q_s)).max(0.0).sqrt() / (1.0 - q_s)
 }
 
 /// Outer slope angle θ_B = π/2 − γ/2 of the cone: sin(γ/2) = 1 − q_s, i.e. θ_B = arccos(1 − q_s).
 pub fn cone_outer_angle(q_s: f64) -> f64 {
-    (1.0 - q_s).acos()
+    // cos θ = 1 − 2 sin²(θ/2) = 1 − q_s: θ = 2 arcsin(sqrt(q_s/2)), accurate as q_s → 0.
+    2.0 * (0.5 * q_s).sqrt().asin()
 }
 
 /// E_cone = P πκ log(R/R_B) (`eq:extrusion_bending_energy_cone`) with the log R term dropped (a
@@ -192,7 +213,8 @@ pub fn e_stretch(young: f64, q_s: f64, half_angle: f64, r0: f64, r_b: f64) -> f6
 /// the printed 5): the defect's other half of its lateral energy, less the mean field's lateral
 /// energy along a circular cut-out of radius r0 and slant h̃.
 pub fn e_bndry(polygon: &Polygon, height: f64, a: f64, half_angle: f64, r0: f64) -> f64 {
-    polygon.n as f64 * height / 4.0 * (2.0 * a + height / polygon.eta * half_angle.sin()) - PI * r0 * height
+    polygon.n as f64 * height / 4.0 * (2.0 * a + height / polygon.eta * half_angle.sin())
+        - PI * r0 * height
 }
 
 /// E_line = n τ a (`eq:line_tension_energy`): apical (luminal) line tension on the defect's edges.
@@ -221,7 +243,10 @@ mod tests {
                 (rb2 - r02) / 8.0 - 0.5 * rb2 * r02 / (rb2 - r02) * x * x
             };
             let v = stretch_ring_factor(1.0, r_b);
-            assert!(((v - direct) / direct).abs() < 1e-11, "{x}: {v} vs {direct}");
+            assert!(
+                ((v - direct) / direct).abs() < 1e-11,
+                "{x}: {v} vs {direct}"
+            );
         }
     }
 }
