@@ -32,7 +32,9 @@ pub fn brent_min(f: impl Fn(f64) -> f64, lo: f64, hi: f64, xtol: f64) -> Result<
         .run()
         .map_err(|e| ContinuumError::Solver(format!("Brent minimisation on [{lo}, {hi}]: {e}")))?;
     let st = res.state();
-    let x = *st.get_best_param().ok_or_else(|| ContinuumError::Solver("Brent returned no point".into()))?;
+    let x = *st
+        .get_best_param()
+        .ok_or_else(|| ContinuumError::Solver("Brent returned no point".into()))?;
     Ok((x, st.get_best_cost()))
 }
 
@@ -41,7 +43,11 @@ pub fn brent_min(f: impl Fn(f64) -> f64, lo: f64, hi: f64, xtol: f64) -> Result<
 /// steps from the inner edge, where the energy diverges.
 pub fn minimise_rb(f: impl Fn(f64) -> Result<f64>, r0: f64) -> Result<f64> {
     let g = |u: f64| f(u.exp()).unwrap_or(f64::INFINITY);
-    let (u_lo, mut step) = if r0 > 0.0 { (r0.ln(), 0.25) } else { (f64::NEG_INFINITY, 1.0) };
+    let (u_lo, mut step) = if r0 > 0.0 {
+        (r0.ln(), 0.25)
+    } else {
+        (f64::NEG_INFINITY, 1.0)
+    };
     // Walk outward until the energy rises: then [previous-but-one, current] brackets the minimum.
     let mut u_prev2 = if r0 > 0.0 { u_lo } else { -10.0 };
     let mut u_prev = if r0 > 0.0 { u_lo + step } else { -9.0 };
@@ -93,7 +99,9 @@ pub fn vertex_line_energy(scene: &Scene, half_angle: f64) -> Result<Evaluation> 
 
 /// Minimise a function of δ/2 on [0, top]: a scan of `samples` points, then Brent around the best.
 fn minimise_angle(f: &dyn Fn(f64) -> f64, top: f64, samples: usize) -> Result<(f64, f64)> {
-    let xs: Vec<f64> = (0..=samples).map(|i| top * i as f64 / samples as f64).collect();
+    let xs: Vec<f64> = (0..=samples)
+        .map(|i| top * i as f64 / samples as f64)
+        .collect();
     let fs: Vec<f64> = xs.iter().map(|&x| f(x)).collect();
     let (i, &fbest) = fs
         .iter()
@@ -114,7 +122,11 @@ fn minimise_angle(f: &dyn Fn(f64) -> f64, top: f64, samples: usize) -> Result<(f
 /// The VM reference of a scene (`fig:extrusion_comparison_mean_field_VM` (b, c)).
 pub fn vm_reference(scene: &Scene) -> Result<VmReference> {
     let top = scene.half_angle_max();
-    let f = |x: f64| vertex_line_energy(scene, x).map(|e| e.terms.total).unwrap_or(f64::INFINITY);
+    let f = |x: f64| {
+        vertex_line_energy(scene, x)
+            .map(|e| e.terms.total)
+            .unwrap_or(f64::INFINITY)
+    };
     let (x, _) = minimise_angle(&f, top, 48)?;
     let e = vertex_line_energy(scene, x)?;
     Ok(VmReference {
@@ -123,7 +135,11 @@ pub fn vm_reference(scene: &Scene) -> Result<VmReference> {
         b: e.core.b,
         r_b: e.r_b,
         energy: e.terms.total,
-        area_ratio: if e.core.b > 0.0 { (e.core.a / e.core.b).powi(2) } else { f64::NAN },
+        area_ratio: if e.core.b > 0.0 {
+            (e.core.a / e.core.b).powi(2)
+        } else {
+            f64::NAN
+        },
         collapsed: top - x < 1e-6 * top.max(1.0),
     })
 }
@@ -141,17 +157,27 @@ pub struct Landscape {
 /// parallel (rayon); each row is computed serially, so the output does not depend on threads.
 pub fn landscape(scene: &Scene, n_half: usize, n_a: usize) -> Result<Landscape> {
     if n_half < 2 || n_a < 2 {
-        return Err(ContinuumError::Domain(format!("a landscape needs at least 2x2 points, got {n_half}x{n_a}")));
+        return Err(ContinuumError::Domain(format!(
+            "a landscape needs at least 2x2 points, got {n_half}x{n_a}"
+        )));
     }
     let top = scene.half_angle_max();
     let a_top = scene.cell.a_max(0.0).unwrap_or(0.0);
-    let half_angles: Vec<f64> = (0..n_half).map(|i| top * i as f64 / (n_half - 1) as f64).collect();
-    let edges: Vec<f64> = (0..n_a).map(|j| a_top * j as f64 / (n_a - 1) as f64).collect();
+    let half_angles: Vec<f64> = (0..n_half)
+        .map(|i| top * i as f64 / (n_half - 1) as f64)
+        .collect();
+    let edges: Vec<f64> = (0..n_a)
+        .map(|j| a_top * j as f64 / (n_a - 1) as f64)
+        .collect();
     let rows: Vec<Vec<Option<f64>>> = half_angles
         .par_iter()
         .map(|&h| edges.iter().map(|&a| scene.energy(h, a).ok()).collect())
         .collect();
-    Ok(Landscape { half_angles, edges, energies: rows.into_iter().flatten().collect() })
+    Ok(Landscape {
+        half_angles,
+        edges,
+        energies: rows.into_iter().flatten().collect(),
+    })
 }
 
 /// A local minimum found by descent, with its report.
@@ -207,7 +233,14 @@ struct BoxReport {
     converged: bool,
 }
 
-fn box_newton(f: &dyn Fn([f64; 2]) -> f64, x0: [f64; 2], lo: [f64; 2], hi: [f64; 2], gtol: f64, max_iter: usize) -> BoxReport {
+fn box_newton(
+    f: &dyn Fn([f64; 2]) -> f64,
+    x0: [f64; 2],
+    lo: [f64; 2],
+    hi: [f64; 2],
+    gtol: f64,
+    max_iter: usize,
+) -> BoxReport {
     let project = |x: [f64; 2]| [x[0].clamp(lo[0], hi[0]), x[1].clamp(lo[1], hi[1])];
     let mut x = project(x0);
     let mut fx = f(x);
@@ -245,14 +278,28 @@ fn box_newton(f: &dyn Fn([f64; 2]) -> f64, x0: [f64; 2], lo: [f64; 2], hi: [f64;
             }
         }
         // Active set: at a bound with the gradient pushing outward.
-        let active = [0, 1].map(|i| (x[i] <= lo[i] + 1e-14 && g[i] > 0.0) || (x[i] >= hi[i] - 1e-14 && g[i] < 0.0));
+        let active = [0, 1].map(|i| {
+            (x[i] <= lo[i] + 1e-14 && g[i] > 0.0) || (x[i] >= hi[i] - 1e-14 && g[i] < 0.0)
+        });
         let gf = [0, 1].map(|i| if active[i] { 0.0 } else { g[i] });
         pg = (gf[0] * gf[0] + gf[1] * gf[1]).sqrt();
         if !pg.is_finite() {
-            return BoxReport { x, f: fx, iterations: it, pg, converged: false };
+            return BoxReport {
+                x,
+                f: fx,
+                iterations: it,
+                pg,
+                converged: false,
+            };
         }
         if pg < gtol {
-            return BoxReport { x, f: fx, iterations: it, pg, converged: true };
+            return BoxReport {
+                x,
+                f: fx,
+                iterations: it,
+                pg,
+                converged: true,
+            };
         }
         // Newton direction on the free subspace when the Hessian there is positive definite.
         let mut d = [-gf[0], -gf[1]];
@@ -269,7 +316,10 @@ fn box_newton(f: &dyn Fn([f64; 2]) -> f64, x0: [f64; 2], lo: [f64; 2], hi: [f64;
             let h01 = (f(xc1) - f(xc2) - f(xc3) + fx) / (s0 * s1);
             let det = hd[0] * hd[1] - h01 * h01;
             if det > 0.0 && det.is_finite() {
-                d = [-(hd[1] * g[0] - h01 * g[1]) / det, -(-h01 * g[0] + hd[0] * g[1]) / det];
+                d = [
+                    -(hd[1] * g[0] - h01 * g[1]) / det,
+                    -(-h01 * g[0] + hd[0] * g[1]) / det,
+                ];
             }
         } else if free.len() == 1 && hd[free[0]] > 0.0 {
             let i = free[0];
@@ -309,7 +359,13 @@ fn box_newton(f: &dyn Fn([f64; 2]) -> f64, x0: [f64; 2], lo: [f64; 2], hi: [f64;
                 }
                 if moved < 1e-14 && df.abs() < 1e-15 * fx.abs().max(1.0) {
                     // Stalled at the resolution of the finite differences.
-                    return BoxReport { x, f: fx, iterations: it + 1, pg, converged: pg < 1e-5 };
+                    return BoxReport {
+                        x,
+                        f: fx,
+                        iterations: it + 1,
+                        pg,
+                        converged: pg < 1e-5,
+                    };
                 }
                 break;
             }
@@ -318,17 +374,49 @@ fn box_newton(f: &dyn Fn([f64; 2]) -> f64, x0: [f64; 2], lo: [f64; 2], hi: [f64;
         if !accepted {
             trust *= 0.25;
             if trust < 1e-12 {
-                return BoxReport { x, f: fx, iterations: it + 1, pg, converged: pg < 1e-5 };
+                return BoxReport {
+                    x,
+                    f: fx,
+                    iterations: it + 1,
+                    pg,
+                    converged: pg < 1e-5,
+                };
             }
         }
     }
-    BoxReport { x, f: fx, iterations: max_iter, pg, converged: false }
+    BoxReport {
+        x,
+        f: fx,
+        iterations: max_iter,
+        pg,
+        converged: false,
+    }
 }
 
-/// The fully bulged state: a = 0 (apical face collapsed), δ/2 minimised.
-pub fn fully_bulged(scene: &Scene) -> Result<(f64, f64)> {
+/// The fully bulged state: a = 0 (apical face collapsed) with δ/2 > 0 at a local minimum of
+/// E(δ/2, 0) in δ/2 (`fig:extrusion_schematic_defect_cell_in_mean_field_tissue` (b)). The lowest such
+/// minimum, or None when E(δ/2, 0) only falls toward the extruded corner δ/2 = 0.
+pub fn fully_bulged(scene: &Scene) -> Result<Option<(f64, f64)>> {
     let f = |x: f64| scene.energy(x, 0.0).unwrap_or(f64::INFINITY);
-    minimise_angle(&f, scene.half_angle_max(), 48)
+    let top = scene.half_angle_max();
+    let n = 96;
+    let xs: Vec<f64> = (0..=n).map(|i| top * i as f64 / n as f64).collect();
+    let fs: Vec<f64> = xs.iter().map(|&x| f(x)).collect();
+    let mut best: Option<(f64, f64)> = None;
+    for i in 1..=n {
+        let left_ok = fs[i] <= fs[i - 1];
+        let right_ok = i == n || fs[i] <= fs[i + 1];
+        if !(fs[i].is_finite() && left_ok && right_ok) {
+            continue;
+        }
+        let (x, fx) = brent_min(f, xs[i - 1], xs[(i + 1).min(n)], 1e-12)?;
+        let cand = if fx <= fs[i] { (x, fx) } else { (xs[i], fs[i]) };
+        // A minimum that slid to δ/2 = 0 is the extruded corner, not a bulged state.
+        if cand.0 > 1e-6 && best.is_none_or(|b| cand.1 < b.1) {
+            best = Some(cand);
+        }
+    }
+    Ok(best)
 }
 
 /// Everything the `tip` and `screened` commands report, energies relative to `reference_energy`.
@@ -342,22 +430,29 @@ pub struct SceneSummary {
     pub local_min_outer_area: f64,
     pub extruded_energy: f64,
     pub extruded_delta_e: f64,
-    pub fully_bulged_half_angle: f64,
-    pub fully_bulged_delta_e: f64,
+    /// The fully bulged local minimum (a = 0, δ/2 > 0), if E(δ/2, 0) has one.
+    pub fully_bulged_half_angle: Option<f64>,
+    pub fully_bulged_delta_e: Option<f64>,
 }
 
 /// Summarise a bubbly scene: VM reference (of `reference`, the scene with the defect at the tissue's
 /// tensions), local minimum descended from this scene's own VM reference, extruded and fully bulged.
 pub fn summarise(scene: &Scene, reference: &Scene) -> Result<SceneSummary> {
     if scene.terms.core != CoreTerm::Bubbly || !scene.terms.has_tissue() {
-        return Err(ContinuumError::Domain("summaries need a bubbly scene with tissue terms (tip, screened, line)".into()));
+        return Err(ContinuumError::Domain(
+            "summaries need a bubbly scene with tissue terms (tip, screened, line)".into(),
+        ));
     }
     let vm_ref = vm_reference(reference)?;
-    let own_ref = if scene == reference { vm_ref } else { vm_reference(scene)? };
+    let own_ref = if scene == reference {
+        vm_ref
+    } else {
+        vm_reference(scene)?
+    };
     let lm = local_minimum(scene, own_ref.half_angle, own_ref.a)?;
     let st = scene.evaluate(lm.half_angle, lm.a)?;
     let e_ex = scene.energy(0.0, 0.0)?;
-    let (fb_half, fb_e) = fully_bulged(scene)?;
+    let fb = fully_bulged(scene)?;
     Ok(SceneSummary {
         vm_reference: vm_ref,
         reference_energy: vm_ref.energy,
@@ -366,8 +461,8 @@ pub fn summarise(scene: &Scene, reference: &Scene) -> Result<SceneSummary> {
         local_min_outer_area: st.core.area_b,
         extruded_energy: e_ex,
         extruded_delta_e: e_ex - vm_ref.energy,
-        fully_bulged_half_angle: fb_half,
-        fully_bulged_delta_e: fb_e - vm_ref.energy,
+        fully_bulged_half_angle: fb.map(|b| b.0),
+        fully_bulged_delta_e: fb.map(|b| b.1 - vm_ref.energy),
     })
 }
 
@@ -393,8 +488,13 @@ pub struct CriticalTension {
 /// Solve for Γ_defect^crit: continuation downward from Γ_defect = Γ (warm-started descents), then
 /// bisection on the existence of the tracked bulged minimum, to `tol` in Γ_defect.
 pub fn critical_defect_tension(spec: &SceneSpec, tol: f64) -> Result<CriticalTension> {
-    if !matches!(spec.kind, SceneKind::Screened | SceneKind::Line | SceneKind::Tip) {
-        return Err(ContinuumError::Domain("critical tensions are defined for the tip, screened and line scenes".into()));
+    if !matches!(
+        spec.kind,
+        SceneKind::Screened | SceneKind::Line | SceneKind::Tip
+    ) {
+        return Err(ContinuumError::Domain(
+            "critical tensions are defined for the tip, screened and line scenes".into(),
+        ));
     }
     let g0 = spec.tissue.gamma_a.min(spec.tissue.gamma_b);
     let descend = |gd: f64, from: (f64, f64)| -> Result<LocalMinimum> {
@@ -408,7 +508,9 @@ pub fn critical_defect_tension(spec: &SceneSpec, tol: f64) -> Result<CriticalTen
     let mut hi = g0;
     let mut hi_min = descend(hi, (vm.half_angle, vm.a))?;
     if hi_min.extruded {
-        return Err(ContinuumError::Domain(format!("no bulged minimum even at Γ_defect = Γ = {g0}: nothing to destabilise")));
+        return Err(ContinuumError::Domain(format!(
+            "no bulged minimum even at Γ_defect = Γ = {g0}: nothing to destabilise"
+        )));
     }
     // Continuation: step down until the tracked minimum is lost.
     let mut step = 0.05 * g0;
@@ -416,7 +518,10 @@ pub fn critical_defect_tension(spec: &SceneSpec, tol: f64) -> Result<CriticalTen
     loop {
         let g = hi - step;
         if g <= 1e-6 {
-            return Err(ContinuumError::Solver(format!("the bulged minimum survives down to Γ_defect = {:.3e}", g.max(0.0))));
+            return Err(ContinuumError::Solver(format!(
+                "the bulged minimum survives down to Γ_defect = {:.3e}",
+                g.max(0.0)
+            )));
         }
         let m = descend(g, (hi_min.half_angle, hi_min.a))?;
         evals += 1;
@@ -441,7 +546,12 @@ pub fn critical_defect_tension(spec: &SceneSpec, tol: f64) -> Result<CriticalTen
         step = hi - lo;
     }
     let _ = step;
-    Ok(CriticalTension { gamma_defect_crit: 0.5 * (lo + hi), bracket: hi - lo, last_bulged: hi_min, evaluations: evals })
+    Ok(CriticalTension {
+        gamma_defect_crit: 0.5 * (lo + hi),
+        bracket: hi - lo,
+        last_bulged: hi_min,
+        evaluations: evals,
+    })
 }
 
 /// The tissue tension Γ at which the luminal (apical) face of the local minimum collapses (a → 0),
@@ -458,7 +568,9 @@ pub fn luminal_collapse_gamma(spec: &SceneSpec, lo: f64, hi: f64, tol: f64) -> R
     };
     let (mut lo, mut hi) = (lo, hi);
     if collapsed(lo)? || !collapsed(hi)? {
-        return Err(ContinuumError::Domain(format!("the luminal face does not collapse between Γ = {lo} and Γ = {hi}")));
+        return Err(ContinuumError::Domain(format!(
+            "the luminal face does not collapse between Γ = {lo} and Γ = {hi}"
+        )));
     }
     while hi - lo > tol {
         let mid = 0.5 * (lo + hi);
@@ -477,7 +589,9 @@ pub fn vm_collapse_gamma(spec: &SceneSpec, lo: f64, hi: f64, tol: f64) -> Result
     };
     let (mut lo, mut hi) = (lo, hi);
     if collapsed(lo)? || !collapsed(hi)? {
-        return Err(ContinuumError::Domain(format!("the VM minimum does not reach the vertex line's end between Γ = {lo} and Γ = {hi}")));
+        return Err(ContinuumError::Domain(format!(
+            "the VM minimum does not reach the vertex line's end between Γ = {lo} and Γ = {hi}"
+        )));
     }
     while hi - lo > tol {
         let mid = 0.5 * (lo + hi);

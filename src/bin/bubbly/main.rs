@@ -6,14 +6,18 @@ mod shell_cmd;
 
 use bubbly::continuum::scene::{Scene, SceneKind, SceneSpec};
 use bubbly::continuum::{ContinuumError, solve};
-use bubbly::params::{FreeCap, Formulas, KIco, Options, R0Choice, Tensions};
+use bubbly::params::{Formulas, FreeCap, KIco, Options, R0Choice, Tensions};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use serde_json::{Value, json};
 use std::io::Write;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "bubbly", version, about = "Cell bulging and extrusion at topological defects in curved epithelia")]
+#[command(
+    name = "bubbly",
+    version,
+    about = "Cell bulging and extrusion at topological defects in curved epithelia"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -122,7 +126,10 @@ struct TensionArgs {
 
 impl TensionArgs {
     fn tensions(&self) -> Result<Tensions, ContinuumError> {
-        Ok(Tensions::new(self.gamma_a.unwrap_or(self.gamma), self.gamma_b.unwrap_or(self.gamma))?)
+        Ok(Tensions::new(
+            self.gamma_a.unwrap_or(self.gamma),
+            self.gamma_b.unwrap_or(self.gamma),
+        )?)
     }
 }
 
@@ -252,7 +259,12 @@ fn run(cli: Cli) -> Result<(), String> {
     }
 }
 
-fn spec(kind: SceneKind, n: u32, t: &TensionArgs, o: &OptionArgs) -> Result<SceneSpec, ContinuumError> {
+fn spec(
+    kind: SceneKind,
+    n: u32,
+    t: &TensionArgs,
+    o: &OptionArgs,
+) -> Result<SceneSpec, ContinuumError> {
     let mut s = SceneSpec::new(kind, n, 1.0)?;
     s.tissue = t.tensions()?;
     s.options = o.options();
@@ -269,7 +281,11 @@ fn emit(json_mode: bool, inputs: Value, result: Value) {
     let mut out = std::io::stdout().lock();
     if json_mode {
         let v = json!({ "input": inputs, "result": result });
-        let _ = writeln!(out, "{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+        let _ = writeln!(
+            out,
+            "{}",
+            serde_json::to_string_pretty(&v).unwrap_or_default()
+        );
     } else if let Value::Object(m) = result {
         for (k, v) in m {
             let _ = writeln!(out, "{k:>24} = {v}");
@@ -290,10 +306,16 @@ fn cmd_core(a: &CoreArgs) -> Result<(), ContinuumError> {
     let scene = Scene::new(s)?;
     // Outside the domain (an error) is not the same as infeasible (reported as such).
     if !(a.a.is_finite() && a.a >= 0.0) {
-        return Err(ContinuumError::Domain(format!("--a must be finite and >= 0, got {}", a.a)));
+        return Err(ContinuumError::Domain(format!(
+            "--a must be finite and >= 0, got {}",
+            a.a
+        )));
     }
     if !(a.half_angle_deg.is_finite() && (0.0..90.0).contains(&a.half_angle_deg)) {
-        return Err(ContinuumError::Domain(format!("--half-angle-deg must be in [0, 90), got {}", a.half_angle_deg)));
+        return Err(ContinuumError::Domain(format!(
+            "--half-angle-deg must be in [0, 90), got {}",
+            a.half_angle_deg
+        )));
     }
     let h = a.half_angle_deg.to_radians();
     let mut inputs = echo(&s);
@@ -338,7 +360,10 @@ fn summary_json(s: &solve::SceneSummary) -> Value {
             "iterations": s.local_min.iterations, "projected_gradient": s.local_min.projected_gradient,
         },
         "extruded_delta_e": s.extruded_delta_e,
-        "fully_bulged": { "half_angle_deg": s.fully_bulged_half_angle.to_degrees(), "delta_e": s.fully_bulged_delta_e },
+        "fully_bulged": match (s.fully_bulged_half_angle, s.fully_bulged_delta_e) {
+            (Some(h), Some(e)) => json!({ "half_angle_deg": h.to_degrees(), "delta_e": e }),
+            _ => Value::Null,
+        },
     })
 }
 
@@ -351,7 +376,11 @@ fn cmd_tip(a: &TipArgs) -> Result<(), ContinuumError> {
 }
 
 fn cmd_screened(a: &ScreenedArgs) -> Result<(), ContinuumError> {
-    let kind = if a.tau > 0.0 { SceneKind::Line } else { SceneKind::Screened };
+    let kind = if a.tau > 0.0 {
+        SceneKind::Line
+    } else {
+        SceneKind::Screened
+    };
     let mut s = spec(kind, a.n, &a.tensions, &a.opts)?;
     s.rbg_over_h = Some(a.rbg_over_h);
     s.tau = a.tau;
@@ -369,17 +398,26 @@ fn cmd_screened(a: &ScreenedArgs) -> Result<(), ContinuumError> {
 fn parse_range(s: &str) -> Result<Vec<f64>, String> {
     let parts: Vec<&str> = s.split(':').collect();
     let num = |p: &str| -> Result<f64, String> {
-        p.trim().parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("malformed number '{p}' in range '{s}'"))
+        p.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("malformed number '{p}' in range '{s}'"))
     };
     match parts.as_slice() {
         [x] => Ok(vec![num(x)?]),
         [a, b, n] => {
             let (a, b) = (num(a)?, num(b)?);
-            let n: usize = n.trim().parse().map_err(|_| format!("malformed count '{n}' in range '{s}'"))?;
+            let n: usize = n
+                .trim()
+                .parse()
+                .map_err(|_| format!("malformed count '{n}' in range '{s}'"))?;
             if n < 2 {
                 return Err(format!("a range needs COUNT >= 2, got {n} in '{s}'"));
             }
-            Ok((0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect())
+            Ok((0..n)
+                .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+                .collect())
         }
         _ => Err(format!("malformed range '{s}': use X or START:END:COUNT")),
     }
@@ -387,9 +425,15 @@ fn parse_range(s: &str) -> Result<Vec<f64>, String> {
 
 /// Write a file atomically: a temporary file beside it, then rename.
 fn write_atomic(path: &std::path::Path, contents: &[u8]) -> Result<(), String> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let tmp = dir.join(format!(".{}.tmp", path.file_name().and_then(|f| f.to_str()).unwrap_or("out")));
+    let tmp = dir.join(format!(
+        ".{}.tmp",
+        path.file_name().and_then(|f| f.to_str()).unwrap_or("out")
+    ));
     std::fs::write(&tmp, contents).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
     std::fs::rename(&tmp, path).map_err(|e| format!("cannot rename to {}: {e}", path.display()))
 }
@@ -410,10 +454,26 @@ fn cmd_critical(a: &CriticalArgs) -> Result<(), String> {
     }
     if let Some(out) = &a.out {
         let mut w = csv::Writer::from_writer(Vec::new());
-        w.write_record(["rbg_over_h", "gamma_defect_crit", "bracket", "last_half_angle_deg", "last_a"]).map_err(|e| e.to_string())?;
+        w.write_record([
+            "rbg_over_h",
+            "gamma_defect_crit",
+            "bracket",
+            "last_half_angle_deg",
+            "last_a",
+        ])
+        .map_err(|e| e.to_string())?;
         for (r, c) in &rows {
-            w.write_record([r, &c.gamma_defect_crit, &c.bracket, &c.last_bulged.half_angle.to_degrees(), &c.last_bulged.a].map(|v| v.to_string()))
-                .map_err(|e| e.to_string())?;
+            w.write_record(
+                [
+                    r,
+                    &c.gamma_defect_crit,
+                    &c.bracket,
+                    &c.last_bulged.half_angle.to_degrees(),
+                    &c.last_bulged.a,
+                ]
+                .map(|v| v.to_string()),
+            )
+            .map_err(|e| e.to_string())?;
         }
         write_atomic(out, &w.into_inner().map_err(|e| e.to_string())?)?;
     }
@@ -436,9 +496,19 @@ fn cmd_landscape(a: &LandscapeArgs) -> Result<(), String> {
     let (nh, na) = a
         .grid
         .split_once('x')
-        .and_then(|(x, y)| Some((x.trim().parse::<usize>().ok()?, y.trim().parse::<usize>().ok()?)))
+        .and_then(|(x, y)| {
+            Some((
+                x.trim().parse::<usize>().ok()?,
+                y.trim().parse::<usize>().ok()?,
+            ))
+        })
         .filter(|&(x, y)| x >= 2 && y >= 2 && x * y <= 25_000_000)
-        .ok_or_else(|| format!("malformed grid '{}': use NHALFxNA with both >= 2, e.g. 201x201", a.grid))?;
+        .ok_or_else(|| {
+            format!(
+                "malformed grid '{}': use NHALFxNA with both >= 2, e.g. 201x201",
+                a.grid
+            )
+        })?;
     let e = |e: ContinuumError| e.to_string();
     let mut s = spec(a.scene, a.n, &a.tensions, &a.opts).map_err(e)?;
     if matches!(a.scene, SceneKind::Screened | SceneKind::Line) {
@@ -447,8 +517,14 @@ fn cmd_landscape(a: &LandscapeArgs) -> Result<(), String> {
     s.tau = a.tau;
     let reference_energy = match a.scene {
         SceneKind::Core => None,
-        SceneKind::TipVm => return Err("a landscape needs a two-variable scene (core, tip, screened, line)".into()),
-        _ => Some(solve::vm_reference(&Scene::new(s).map_err(e)?).map_err(e)?.energy),
+        SceneKind::TipVm => {
+            return Err("a landscape needs a two-variable scene (core, tip, screened, line)".into());
+        }
+        _ => Some(
+            solve::vm_reference(&Scene::new(s).map_err(e)?)
+                .map_err(e)?
+                .energy,
+        ),
     };
     if let Some(gd) = a.gamma_defect {
         s.defect = Some(Tensions::equal(gd).map_err(|x| x.to_string())?);
@@ -458,7 +534,8 @@ fn cmd_landscape(a: &LandscapeArgs) -> Result<(), String> {
     let l = solve::landscape(&scene, nh, na).map_err(e)?;
     let secs = t0.elapsed().as_secs_f64();
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(["half_angle_deg", "a", "feasible", "energy", "delta_e"]).map_err(|e| e.to_string())?;
+    w.write_record(["half_angle_deg", "a", "feasible", "energy", "delta_e"])
+        .map_err(|e| e.to_string())?;
     let mut feasible = 0usize;
     for (i, &h) in l.half_angles.iter().enumerate() {
         for (j, &ea) in l.edges.iter().enumerate() {
@@ -466,11 +543,18 @@ fn cmd_landscape(a: &LandscapeArgs) -> Result<(), String> {
             let (f, en, de) = match v {
                 Some(x) => {
                     feasible += 1;
-                    ("true", x.to_string(), reference_energy.map(|r| (x - r).to_string()).unwrap_or_default())
+                    (
+                        "true",
+                        x.to_string(),
+                        reference_energy
+                            .map(|r| (x - r).to_string())
+                            .unwrap_or_default(),
+                    )
                 }
                 None => ("false", String::new(), String::new()),
             };
-            w.write_record([h.to_degrees().to_string(), ea.to_string(), f.into(), en, de]).map_err(|e| e.to_string())?;
+            w.write_record([h.to_degrees().to_string(), ea.to_string(), f.into(), en, de])
+                .map_err(|e| e.to_string())?;
         }
     }
     write_atomic(&a.out, &w.into_inner().map_err(|e| e.to_string())?)?;
