@@ -8,6 +8,7 @@
 //! Dimensionless units throughout: lateral tension Γ_l = 1 and cell volume V = 1.
 
 pub mod continuum;
+pub mod estimates;
 pub mod params;
 pub mod shell;
 
