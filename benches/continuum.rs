@@ -32,20 +32,48 @@ fn scene(kind: SceneKind, n: u32, gamma: f64) -> SceneSpec {
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let reps = if quick { 1 } else { 5 };
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let mut rows: Vec<(String, f64, String)> = Vec::new();
 
-    for (name, kind) in [("core", SceneKind::Core), ("tip", SceneKind::Tip), ("screened", SceneKind::Screened)] {
+    for (name, kind) in [
+        ("core", SceneKind::Core),
+        ("tip", SceneKind::Tip),
+        ("screened", SceneKind::Screened),
+    ] {
         let sc = Scene::new(scene(kind, 5, 0.9)).unwrap();
         let t1 = one.install(|| time(reps, || solve::landscape(&sc, 201, 201).unwrap()));
         let tn = time(reps, || solve::landscape(&sc, 201, 201).unwrap());
-        rows.push((format!("{name} landscape 201x201, 1 thread"), t1, "s".into()));
-        rows.push((format!("{name} landscape 201x201, {} threads", rayon::current_num_threads()), tn, "s".into()));
-        rows.push((format!("{name} landscape point, 1 thread"), t1 / (201.0 * 201.0) * 1e6, "us".into()));
+        rows.push((
+            format!("{name} landscape 201x201, 1 thread"),
+            t1,
+            "s".into(),
+        ));
+        rows.push((
+            format!(
+                "{name} landscape 201x201, {} threads",
+                rayon::current_num_threads()
+            ),
+            tn,
+            "s".into(),
+        ));
+        rows.push((
+            format!("{name} landscape point, 1 thread"),
+            t1 / (201.0 * 201.0) * 1e6,
+            "us".into(),
+        ));
     }
     let crit = scene(SceneKind::Screened, 5, 0.9);
-    let tc = time(reps.max(3), || solve::critical_defect_tension(&crit, 1e-6).unwrap());
-    rows.push(("critical tension (n=5, Γ=0.9, R_bg/h=5, tol 1e-6)".into(), tc * 1e3, "ms".into()));
+    let tc = time(reps.max(3), || {
+        solve::critical_defect_tension(&crit, 1e-6).unwrap()
+    });
+    rows.push((
+        "critical tension (n=5, Γ=0.9, R_bg/h=5, tol 1e-6)".into(),
+        tc * 1e3,
+        "ms".into(),
+    ));
     let tip = Scene::new(scene(SceneKind::TipVm, 5, 0.9)).unwrap();
     let tv = time(reps.max(3), || solve::vm_reference(&tip).unwrap());
     rows.push(("tip-vm reference (Γ=0.9)".into(), tv * 1e3, "ms".into()));
@@ -68,27 +96,52 @@ fn main() {
         let mut s = core_spec;
         s.cap_tol = tol;
         let sc = Scene::new(s).unwrap();
-        pts.iter().map(|&(h, a)| sc.core_state(h, a).map(|c| c.energy).unwrap_or(f64::NAN)).collect()
+        pts.iter()
+            .map(|&(h, a)| sc.core_state(h, a).map(|c| c.energy).unwrap_or(f64::NAN))
+            .collect()
     };
     let exact = energies(1e-15);
     for tol in [1e-4, 1e-6, 1e-8, 1e-10, 1e-12, 1e-14] {
         let t = time(reps.max(3), || energies(tol));
         let e = energies(tol);
-        let err = e.iter().zip(&exact).map(|(a, b)| ((a - b) / b).abs()).fold(0.0, f64::max);
-        se.push(("cap root (E_core, 1600 points)".into(), tol, t / pts.len() as f64 * 1e6, err));
+        let err = e
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| ((a - b) / b).abs())
+            .fold(0.0, f64::max);
+        se.push((
+            "cap root (E_core, 1600 points)".into(),
+            tol,
+            t / pts.len() as f64 * 1e6,
+            err,
+        ));
     }
-    let exact_crit = solve::critical_defect_tension(&crit, 1e-11).unwrap().gamma_defect_crit;
+    let exact_crit = solve::critical_defect_tension(&crit, 1e-11)
+        .unwrap()
+        .gamma_defect_crit;
     for tol in [1e-2, 1e-3, 1e-4, 1e-6, 1e-8] {
-        let t = time(reps.max(3), || solve::critical_defect_tension(&crit, tol).unwrap());
-        let c = solve::critical_defect_tension(&crit, tol).unwrap().gamma_defect_crit;
-        se.push(("critical tension".into(), tol, t * 1e6, ((c - exact_crit) / exact_crit).abs()));
+        let t = time(reps.max(3), || {
+            solve::critical_defect_tension(&crit, tol).unwrap()
+        });
+        let c = solve::critical_defect_tension(&crit, tol)
+            .unwrap()
+            .gamma_defect_crit;
+        se.push((
+            "critical tension".into(),
+            tol,
+            t * 1e6,
+            ((c - exact_crit) / exact_crit).abs(),
+        ));
     }
 
     println!("{:<55} {:>12} unit", "benchmark", "value");
     for (k, v, u) in &rows {
         println!("{k:<55} {v:>12.4} {u}");
     }
-    println!("\n{:<32} {:>9} {:>12} {:>10}", "solver", "tolerance", "time_us", "rel_error");
+    println!(
+        "\n{:<32} {:>9} {:>12} {:>10}",
+        "solver", "tolerance", "time_us", "rel_error"
+    );
     for (s, tol, t, e) in &se {
         println!("{s:<32} {tol:>9.0e} {t:>12.3} {e:>10.2e}");
     }
@@ -96,15 +149,22 @@ fn main() {
     let mut w = csv::Writer::from_path("data/.bench_continuum.csv.tmp").unwrap();
     w.write_record(["benchmark", "value", "unit"]).unwrap();
     for (k, v, u) in &rows {
-        w.write_record([k.clone(), v.to_string(), u.clone()]).unwrap();
+        w.write_record([k.clone(), v.to_string(), u.clone()])
+            .unwrap();
     }
     w.flush().unwrap();
     std::fs::rename("data/.bench_continuum.csv.tmp", "data/bench_continuum.csv").unwrap();
     let mut w = csv::Writer::from_path("data/.bench_speed_error.csv.tmp").unwrap();
-    w.write_record(["solver", "tolerance", "time_us", "error"]).unwrap();
+    w.write_record(["solver", "tolerance", "time_us", "error"])
+        .unwrap();
     for (s, tol, t, e) in &se {
-        w.write_record([s.clone(), tol.to_string(), t.to_string(), e.to_string()]).unwrap();
+        w.write_record([s.clone(), tol.to_string(), t.to_string(), e.to_string()])
+            .unwrap();
     }
     w.flush().unwrap();
-    std::fs::rename("data/.bench_speed_error.csv.tmp", "data/bench_speed_error.csv").unwrap();
+    std::fs::rename(
+        "data/.bench_speed_error.csv.tmp",
+        "data/bench_speed_error.csv",
+    )
+    .unwrap();
 }

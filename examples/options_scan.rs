@@ -7,13 +7,24 @@ fn main() {
     for r0 in [R0Choice::Mid, R0Choice::Apical, R0Choice::Basal] {
         for k_ico in [KIco::Off, KIco::InYoung] {
             for formulas in [Formulas::Corrected, Formulas::Printed] {
-                let options = Options { r0, free_cap: FreeCap::Basal, k_ico, formulas };
+                let options = Options {
+                    r0,
+                    free_cap: FreeCap::Basal,
+                    k_ico,
+                    formulas,
+                };
                 let mut line = format!("{r0:?}/{k_ico:?}/{formulas:?}:");
                 for &g in &gammas {
                     let mut spec = SceneSpec::new(SceneKind::TipVm, 5, g).unwrap();
                     spec.options = options;
                     match Scene::new(spec).and_then(|s| solve::vm_reference(&s)) {
-                        Ok(r) => line += &format!(" {:.1}{}", r.half_angle.to_degrees(), if r.collapsed { "*" } else { "" }),
+                        Ok(r) => {
+                            line += &format!(
+                                " {:.1}{}",
+                                r.half_angle.to_degrees(),
+                                if r.collapsed { "*" } else { "" }
+                            )
+                        }
                         Err(e) => line += &format!(" err({e})"),
                     }
                 }

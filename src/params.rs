@@ -217,8 +217,16 @@ mod tests {
     #[test]
     fn polygon_constants_match_the_papers_values() {
         let p = Polygon::pentagon();
-        assert_relative_eq!(p.zeta, (5.0 * (5.0 + 2.0 * 5f64.sqrt())).sqrt() / 4.0, max_relative = 1e-14);
-        assert_relative_eq!(p.eta, 1.0 / (2.0 * (5.0 - 20f64.sqrt()).sqrt()), max_relative = 1e-14);
+        assert_relative_eq!(
+            p.zeta,
+            (5.0 * (5.0 + 2.0 * 5f64.sqrt())).sqrt() / 4.0,
+            max_relative = 1e-14
+        );
+        assert_relative_eq!(
+            p.eta,
+            1.0 / (2.0 * (5.0 - 20f64.sqrt()).sqrt()),
+            max_relative = 1e-14
+        );
         let h = Polygon::hexagon();
         assert_relative_eq!(h.zeta, 3f64.powf(1.5) / 2.0, max_relative = 1e-14);
         assert_relative_eq!(h.eta, 3f64.sqrt() / 2.0, max_relative = 1e-14);

@@ -3,18 +3,36 @@
 use std::process::Command;
 
 fn bubbly(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_bubbly")).args(args).output().expect("run bubbly")
+    Command::new(env!("CARGO_BIN_EXE_bubbly"))
+        .args(args)
+        .output()
+        .expect("run bubbly")
 }
 
 fn json(args: &[&str]) -> serde_json::Value {
     let out = bubbly(args);
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("one JSON object on stdout")
 }
 
 #[test]
 fn core_reports_energy_and_echoes_inputs() {
-    let v = json(&["core", "--n", "5", "--gamma", "0.65", "--half-angle-deg", "10", "--a", "0.4", "--json"]);
+    let v = json(&[
+        "core",
+        "--n",
+        "5",
+        "--gamma",
+        "0.65",
+        "--half-angle-deg",
+        "10",
+        "--a",
+        "0.4",
+        "--json",
+    ]);
     assert_eq!(v["input"]["n"], 5);
     assert_eq!(v["input"]["options"]["free_cap"], "basal");
     let r = &v["result"];
@@ -27,18 +45,56 @@ fn core_reports_energy_and_echoes_inputs() {
 fn core_above_the_vertex_line_is_reported_infeasible() {
     let v = json(&["core", "--half-angle-deg", "10", "--a", "5", "--json"]);
     assert_eq!(v["result"]["feasible"], false);
-    assert!(v["result"]["reason"].as_str().unwrap().contains("vertex line"));
+    assert!(
+        v["result"]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("vertex line")
+    );
 }
 
 #[test]
 fn tip_and_screened_and_critical_run() {
     let v = json(&["tip", "--gamma", "0.9", "--json"]);
     let lm = &v["result"]["local_min"];
-    assert!(lm["delta_e"].as_f64().unwrap() < 0.0, "bulging lowers the energy below the VM reference");
-    assert!(v["result"]["extruded_delta_e"].as_f64().unwrap().is_finite());
-    let v = json(&["screened", "--n", "6", "--gamma", "0.9", "--gamma-defect", "0.7", "--rbg-over-h", "5", "--json"]);
-    assert!(v["result"]["local_min"]["half_angle_deg"].as_f64().unwrap().is_finite());
-    let v = json(&["critical", "--n", "5", "--gamma", "0.9", "--rbg-over-h", "5", "--json"]);
+    assert!(
+        lm["delta_e"].as_f64().unwrap() < 0.0,
+        "bulging lowers the energy below the VM reference"
+    );
+    assert!(
+        v["result"]["extruded_delta_e"]
+            .as_f64()
+            .unwrap()
+            .is_finite()
+    );
+    let v = json(&[
+        "screened",
+        "--n",
+        "6",
+        "--gamma",
+        "0.9",
+        "--gamma-defect",
+        "0.7",
+        "--rbg-over-h",
+        "5",
+        "--json",
+    ]);
+    assert!(
+        v["result"]["local_min"]["half_angle_deg"]
+            .as_f64()
+            .unwrap()
+            .is_finite()
+    );
+    let v = json(&[
+        "critical",
+        "--n",
+        "5",
+        "--gamma",
+        "0.9",
+        "--rbg-over-h",
+        "5",
+        "--json",
+    ]);
     let g = v["result"]["gamma_defect_crit"].as_f64().unwrap();
     assert!(g > 0.0 && g < 0.9);
 }
@@ -47,13 +103,37 @@ fn tip_and_screened_and_critical_run() {
 fn critical_curve_and_landscape_write_csv() {
     let dir = tempfile::tempdir().unwrap();
     let crit = dir.path().join("crit.csv");
-    let out = bubbly(&["critical", "--rbg-over-h", "3:8:3", "--out", crit.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = bubbly(&[
+        "critical",
+        "--rbg-over-h",
+        "3:8:3",
+        "--out",
+        crit.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let mut r = csv::Reader::from_path(&crit).unwrap();
     assert_eq!(r.records().count(), 3);
     let land = dir.path().join("l.csv");
-    let out = bubbly(&["landscape", "--scene", "tip", "--gamma", "0.9", "--grid", "9x7", "--out", land.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = bubbly(&[
+        "landscape",
+        "--scene",
+        "tip",
+        "--gamma",
+        "0.9",
+        "--grid",
+        "9x7",
+        "--out",
+        land.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let mut r = csv::Reader::from_path(&land).unwrap();
     let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
     assert_eq!(rows.len(), 63);

@@ -36,7 +36,10 @@ fn buckling_radius_is_the_minimum_of_the_total_energy() {
             let rb = r0 * (1.0 + 0.005 * k as f64);
             best = best.min(at(rb));
         }
-        assert!(e0 <= best + 1e-12 * e0.abs(), "δ/2 = {deg}°: {e0} vs scan {best}");
+        assert!(
+            e0 <= best + 1e-12 * e0.abs(),
+            "δ/2 = {deg}°: {e0} vs scan {best}"
+        );
         assert!(at(r_b * 1.01) > e0 && at(r_b * 0.99) > e0);
     }
 }
@@ -50,7 +53,10 @@ fn tip_landscape_on_the_vertex_line_equals_the_tip_vm_curve() {
         let a = tip.cell.a_max(h).unwrap();
         let e_tip = tip.energy(h, a).unwrap();
         let e_vm = solve::vertex_line_energy(&vm, h).unwrap().terms.total;
-        assert!((e_tip - e_vm).abs() < 1e-10 * e_vm.abs(), "{deg}: {e_tip} vs {e_vm}");
+        assert!(
+            (e_tip - e_vm).abs() < 1e-10 * e_vm.abs(),
+            "{deg}: {e_tip} vs {e_vm}"
+        );
     }
     let r1 = solve::vm_reference(&tip).unwrap();
     let r2 = solve::vm_reference(&vm).unwrap();
@@ -66,7 +72,10 @@ fn vm_reference_is_a_minimum_along_the_vertex_line() {
         for k in 0..=400 {
             let h = top * k as f64 / 400.0;
             if let Ok(e) = solve::vertex_line_energy(&vm, h) {
-                assert!(e.terms.total >= r.energy - 1e-10, "Γ = {g}: δ/2 = {h} beats the reference");
+                assert!(
+                    e.terms.total >= r.energy - 1e-10,
+                    "Γ = {g}: δ/2 = {h} beats the reference"
+                );
             }
         }
     }
@@ -75,7 +84,10 @@ fn vm_reference_is_a_minimum_along_the_vertex_line() {
 #[test]
 fn landscape_is_deterministic_across_thread_counts() {
     let tip = scene(SceneKind::Tip, 5, 0.9);
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let l1 = one.install(|| solve::landscape(&tip, 31, 29).unwrap());
     let l2 = solve::landscape(&tip, 31, 29).unwrap();
     assert_eq!(l1, l2);
@@ -86,7 +98,9 @@ fn landscape_is_deterministic_across_thread_counts() {
             let v = l1.energies[i * l1.edges.len() + j];
             match m {
                 Some(m) if a <= m => assert!(v.is_some_and(f64::is_finite), "({h}, {a})"),
-                Some(m) if a > m * (1.0 + 1e-12) => assert!(v.is_none(), "({h}, {a}) above the vertex line"),
+                Some(m) if a > m * (1.0 + 1e-12) => {
+                    assert!(v.is_none(), "({h}, {a}) above the vertex line")
+                }
                 None => assert!(v.is_none()),
                 _ => {}
             }
@@ -96,16 +110,32 @@ fn landscape_is_deterministic_across_thread_counts() {
 
 #[test]
 fn descent_ends_at_a_stationary_point_below_its_start() {
-    for (kind, g) in [(SceneKind::Tip, 0.65), (SceneKind::Tip, 0.9), (SceneKind::Tip, 1.3), (SceneKind::Screened, 0.9)] {
+    for (kind, g) in [
+        (SceneKind::Tip, 0.65),
+        (SceneKind::Tip, 0.9),
+        (SceneKind::Tip, 1.3),
+        (SceneKind::Screened, 0.9),
+    ] {
         let sc = scene(kind, 5, g);
         let r = solve::vm_reference(&sc).unwrap();
         let m = solve::local_minimum(&sc, r.half_angle, r.a).unwrap();
         assert!(m.converged, "{kind:?} Γ = {g}: {m:?}");
         assert!(m.energy <= r.energy + 1e-12);
         // No feasible neighbour is lower (a local minimum on the box, in (δ/2, a)).
-        for (dh, da) in [(1e-4, 0.0), (-1e-4, 0.0), (0.0, 1e-4), (0.0, -1e-4), (1e-4, 1e-4), (-1e-4, -1e-4)] {
+        for (dh, da) in [
+            (1e-4, 0.0),
+            (-1e-4, 0.0),
+            (0.0, 1e-4),
+            (0.0, -1e-4),
+            (1e-4, 1e-4),
+            (-1e-4, -1e-4),
+        ] {
             if let Ok(e) = sc.energy(m.half_angle + dh, m.a + da) {
-                assert!(e >= m.energy - 1e-9, "{kind:?} Γ = {g}: neighbour lower by {}", m.energy - e);
+                assert!(
+                    e >= m.energy - 1e-9,
+                    "{kind:?} Γ = {g}: neighbour lower by {}",
+                    m.energy - e
+                );
             }
         }
     }
@@ -117,14 +147,21 @@ fn papers_tip_regimes_below_and_above_half() {
     // for Γ > 0.5 a bulged minimum and the extruded corner coexist.
     let low = scene(SceneKind::Tip, 5, 0.4);
     let r = solve::vm_reference(&low).unwrap();
-    assert!(solve::local_minimum(&low, r.half_angle, r.a).unwrap().extruded);
+    assert!(
+        solve::local_minimum(&low, r.half_angle, r.a)
+            .unwrap()
+            .extruded
+    );
     for g in [0.65, 0.9] {
         let sc = scene(SceneKind::Tip, 5, g);
         let r = solve::vm_reference(&sc).unwrap();
         let m = solve::local_minimum(&sc, r.half_angle, r.a).unwrap();
         assert!(!m.extruded, "Γ = {g}");
         let corner = solve::local_minimum(&sc, 1e-3, 1e-3).unwrap();
-        assert!(corner.extruded, "Γ = {g}: the extruded corner is a local minimum too");
+        assert!(
+            corner.extruded,
+            "Γ = {g}: the extruded corner is a local minimum too"
+        );
     }
 }
 
@@ -139,13 +176,19 @@ fn critical_tension_brackets_the_fold() {
     assert!(!m.extruded, "just above the fold the bulged minimum exists");
     let below = solve::with_defect_tension(&spec, c.gamma_defect_crit - 1e-5).unwrap();
     let m = solve::local_minimum(&below, c.last_bulged.half_angle, c.last_bulged.a).unwrap();
-    assert!(m.extruded, "just below the fold the descent reaches the extruded corner");
+    assert!(
+        m.extruded,
+        "just below the fold the descent reaches the extruded corner"
+    );
 }
 
 #[test]
 fn scenes_reject_bad_input() {
     assert!(SceneSpec::new(SceneKind::Tip, 5, -0.1).is_err());
-    assert!(Scene::new(SceneSpec::new(SceneKind::Tip, 6, 0.9).unwrap()).is_err(), "no cone for a hexagon");
+    assert!(
+        Scene::new(SceneSpec::new(SceneKind::Tip, 6, 0.9).unwrap()).is_err(),
+        "no cone for a hexagon"
+    );
     assert!(Scene::new(SceneSpec::new(SceneKind::Tip, 2, 0.9).unwrap()).is_err());
     let mut s = SceneSpec::new(SceneKind::Screened, 5, 0.9).unwrap();
     assert!(Scene::new(s).is_err(), "screened needs R_bg");

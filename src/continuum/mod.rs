@@ -20,7 +20,11 @@ pub enum ContinuumError {
     #[error(transparent)]
     Param(#[from] ParamError),
     #[error("infeasible: {reason} at δ/2 = {half_angle_deg:.6}°, a = {a:.6}")]
-    Infeasible { reason: &'static str, half_angle_deg: f64, a: f64 },
+    Infeasible {
+        reason: &'static str,
+        half_angle_deg: f64,
+        a: f64,
+    },
     #[error("outside the domain: {0}")]
     Domain(String),
     #[error("solver failed: {0}")]
@@ -30,5 +34,9 @@ pub enum ContinuumError {
 pub type Result<T> = std::result::Result<T, ContinuumError>;
 
 pub(crate) fn infeasible(reason: &'static str, half_angle: f64, a: f64) -> ContinuumError {
-    ContinuumError::Infeasible { reason, half_angle_deg: half_angle.to_degrees(), a }
+    ContinuumError::Infeasible {
+        reason,
+        half_angle_deg: half_angle.to_degrees(),
+        a,
+    }
 }

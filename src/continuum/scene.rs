@@ -141,12 +141,26 @@ impl Scene {
         let defect = spec.defect.unwrap_or(spec.tissue);
         let cell = DefectCell::new(polygon, defect, tissue.height, spec.options.free_cap)?;
         if !(spec.cap_tol > 0.0 && spec.cap_tol < 1e-2) {
-            return Err(ContinuumError::Domain(format!("cap tolerance must be in (0, 1e-2), got {}", spec.cap_tol)));
+            return Err(ContinuumError::Domain(format!(
+                "cap tolerance must be in (0, 1e-2), got {}",
+                spec.cap_tol
+            )));
         }
         if !(spec.tau.is_finite() && spec.tau >= 0.0) {
-            return Err(ContinuumError::Domain(format!("line tension τ must be finite and >= 0, got {}", spec.tau)));
+            return Err(ContinuumError::Domain(format!(
+                "line tension τ must be finite and >= 0, got {}",
+                spec.tau
+            )));
         }
-        let all = |core| Terms { core, mean: true, gauss: true, cone: true, stretch: true, bndry: true, line: false };
+        let all = |core| Terms {
+            core,
+            mean: true,
+            gauss: true,
+            cone: true,
+            stretch: true,
+            bndry: true,
+            line: false,
+        };
         let cone_angle = || -> Result<f64> {
             if !(polygon.q_s > 0.0) {
                 return Err(ContinuumError::Domain(format!(
@@ -157,9 +171,9 @@ impl Scene {
             Ok(tissue::cone_outer_angle(polygon.q_s))
         };
         let screened = || -> Result<(f64, f64)> {
-            let rbg_over_h = spec
-                .rbg_over_h
-                .ok_or_else(|| ContinuumError::Domain("the screened and line scenes need R_bg/h̃".into()))?;
+            let rbg_over_h = spec.rbg_over_h.ok_or_else(|| {
+                ContinuumError::Domain("the screened and line scenes need R_bg/h̃".into())
+            })?;
             params::positive("rbg_over_h", rbg_over_h)?;
             let r_b = 3.0 * tissue.r0_hex();
             let r_bg = rbg_over_h * tissue.height;
@@ -173,7 +187,15 @@ impl Scene {
         };
         let (terms, rb, theta_b) = match spec.kind {
             SceneKind::Core => (
-                Terms { core: CoreTerm::Bubbly, mean: false, gauss: false, cone: false, stretch: false, bndry: false, line: false },
+                Terms {
+                    core: CoreTerm::Bubbly,
+                    mean: false,
+                    gauss: false,
+                    cone: false,
+                    stretch: false,
+                    bndry: false,
+                    line: false,
+                },
                 RbMode::Minimised,
                 f64::NAN,
             ),
@@ -188,13 +210,26 @@ impl Scene {
             }
         };
         let young = tissue.young_effective(spec.options.k_ico);
-        Ok(Self { spec, polygon, tissue, cell, terms, rb, theta_b, young })
+        Ok(Self {
+            spec,
+            polygon,
+            tissue,
+            cell,
+            terms,
+            rb,
+            theta_b,
+            young,
+        })
     }
 
     /// The largest feasible half angle: the vertex line's end, and (with tissue) below θ_B.
     pub fn half_angle_max(&self) -> f64 {
         let v = self.cell.max_half_angle();
-        if self.terms.has_tissue() { v.min(self.theta_b * (1.0 - 1e-9)) } else { v }
+        if self.terms.has_tissue() {
+            v.min(self.theta_b * (1.0 - 1e-9))
+        } else {
+            v
+        }
     }
 
     /// The tissue ring's inner radius r0 under the r0 option.
@@ -213,10 +248,17 @@ impl Scene {
         let arc = CapArc::new(r0, r_b, half_angle, self.theta_b)?;
         let mut e = 0.0;
         if self.terms.mean {
-            e += self.tissue.kappa * std::f64::consts::PI * tissue::e_mean_rho_part(&arc, self.spec.options.formulas);
+            e += self.tissue.kappa
+                * std::f64::consts::PI
+                * tissue::e_mean_rho_part(&arc, self.spec.options.formulas);
         }
         if self.terms.cone {
-            e += tissue::e_cone(self.tissue.kappa, self.polygon.q_s, r_b, self.spec.options.formulas);
+            e += tissue::e_cone(
+                self.tissue.kappa,
+                self.polygon.q_s,
+                r_b,
+                self.spec.options.formulas,
+            );
         }
         if self.terms.stretch {
             e += tissue::e_stretch(self.young, self.polygon.q_s, half_angle, r0, r_b);
@@ -228,7 +270,9 @@ impl Scene {
     pub fn buckling_radius(&self, half_angle: f64, r0: f64) -> Result<f64> {
         match self.rb {
             RbMode::Fixed(r_b) => Ok(r_b),
-            RbMode::Minimised => super::solve::minimise_rb(|r_b| self.tissue_rb_part(half_angle, r0, r_b), r0),
+            RbMode::Minimised => {
+                super::solve::minimise_rb(|r_b| self.tissue_rb_part(half_angle, r0, r_b), r0)
+            }
         }
     }
 
@@ -250,12 +294,16 @@ impl Scene {
             return Err(infeasible("δ/2 must stay below π/2 − γ/2", half_angle, a));
         }
         let core = self.core_state(half_angle, a)?;
-        let mut t = TermValues { core: core.energy, ..Default::default() };
+        let mut t = TermValues {
+            core: core.energy,
+            ..Default::default()
+        };
         let (mut r0_out, mut r_b_out) = (None, None);
         if self.terms.has_tissue() {
             let r0 = self.r0(half_angle, a);
             let r_b = self.buckling_radius(half_angle, r0)?;
-            let arc = CapArc::new(r0, r_b, half_angle, self.theta_b).map_err(|_| infeasible("R_B must exceed r0", half_angle, a))?;
+            let arc = CapArc::new(r0, r_b, half_angle, self.theta_b)
+                .map_err(|_| infeasible("R_B must exceed r0", half_angle, a))?;
             let opts = self.spec.options;
             if self.terms.mean {
                 t.mean = tissue::e_mean(self.tissue.kappa, &arc, opts.formulas);
@@ -279,7 +327,12 @@ impl Scene {
             t.line = tissue::e_line(self.polygon.n, self.spec.tau, a);
         }
         t.total = t.core + t.mean + t.gauss + t.cone + t.stretch + t.bndry + t.line;
-        Ok(Evaluation { core, r0: r0_out, r_b: r_b_out, terms: t })
+        Ok(Evaluation {
+            core,
+            r0: r0_out,
+            r_b: r_b_out,
+            terms: t,
+        })
     }
 
     /// Total energy at (δ/2, a).
