@@ -276,20 +276,36 @@ fn finite_or_null(x: f64) -> Value {
     if x.is_finite() { json!(x) } else { Value::Null }
 }
 
-/// Print a result: JSON (with the echoed inputs) or aligned `key = value` lines.
+/// Print a result: JSON (with the echoed inputs) or `key = value` lines, nested keys dotted.
 fn emit(json_mode: bool, inputs: Value, result: Value) {
     let mut out = std::io::stdout().lock();
     if json_mode {
         let v = json!({ "input": inputs, "result": result });
-        let _ = writeln!(
-            out,
-            "{}",
-            serde_json::to_string_pretty(&v).unwrap_or_default()
-        );
-    } else if let Value::Object(m) = result {
-        for (k, v) in m {
-            let _ = writeln!(out, "{k:>24} = {v}");
+        let _ = writeln!(out, "{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+    } else {
+        let mut lines = Vec::new();
+        flatten("", &result, &mut lines);
+        let width = lines.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
+        for (k, v) in lines {
+            let _ = writeln!(out, "{k:<width$} = {v}");
         }
+    }
+}
+
+fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, String)>) {
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m {
+                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                flatten(&key, x, out);
+            }
+        }
+        Value::Array(xs) if xs.iter().any(|x| x.is_object()) => {
+            for (i, x) in xs.iter().enumerate() {
+                flatten(&format!("{prefix}[{i}]"), x, out);
+            }
+        }
+        other => out.push((prefix.to_string(), other.to_string())),
     }
 }
 
