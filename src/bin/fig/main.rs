@@ -1,1 +1,144 @@
-fn main() {}
+//! `fig`: every continuum figure of the paper from one command.
+//!
+//! `cargo run --release --bin fig` draws every figure into `figures/` (PNG + SVG) and writes every
+//! plotted number to `data/` (CSV) first; `--list` lists the figures, `NAME...` draws some, `--quick`
+//! uses coarse grids (for CI). The binary holds no physics: it calls `bubbly::continuum`.
+
+mod figs;
+mod out;
+mod plot;
+
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use out::R;
+use rayon::prelude::*;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Parser, Debug)]
+#[command(name = "fig", about = "Draw the continuum figures of the paper (PNG + SVG) and their data (CSV).")]
+struct Cli {
+    /// List the figures (name, files, status) and exit.
+    #[arg(long)]
+    list: bool,
+    /// Coarse grids, cheap enough for CI.
+    #[arg(long)]
+    quick: bool,
+    /// Where the PNG and SVG files go.
+    #[arg(long, default_value = "figures")]
+    out_dir: PathBuf,
+    /// Where the CSV files go (and where the optional input CSVs are read from).
+    #[arg(long, default_value = "data")]
+    data_dir: PathBuf,
+    /// Figures to draw, by the paper's label (e.g. fig:extrusion_core_energy, or without "fig:");
+    /// default: all.
+    names: Vec<String>,
+}
+
+/// What the figures get: output places and the grid resolution.
+pub struct Ctx {
+    pub out_dir: PathBuf,
+    pub data_dir: PathBuf,
+    pub quick: bool,
+}
+
+impl Ctx {
+    /// `full` points normally, `quick` points with --quick.
+    pub fn n(&self, full: usize, quick: usize) -> usize {
+        if self.quick { quick } else { full }
+    }
+}
+
+/// The result of one figure.
+pub enum Outcome {
+    Drawn(Vec<PathBuf>),
+    Skipped(String),
+}
+
+fn fail(msg: &str) -> ! {
+    eprintln!("fig: error: {msg}");
+    std::process::exit(2);
+}
+
+fn main() {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => match e.kind() {
+            clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => {
+                print!("{e}");
+                return;
+            }
+            _ => {
+                let text = e.to_string();
+                let first = text.lines().next().unwrap_or("bad arguments").trim_start_matches("error: ");
+                fail(&format!("{first} (see --help)"));
+            }
+        },
+    };
+    let ctx = Ctx { out_dir: cli.out_dir.clone(), data_dir: cli.data_dir.clone(), quick: cli.quick };
+    let all = figs::registry();
+    if cli.list {
+        for f in &all {
+            let status = match (f.available)(&ctx) {
+                Ok(()) => String::new(),
+                Err(note) => format!("  [skipped: {note}]"),
+            };
+            println!("{:<42} {}.{{png,svg}}, {}  {}{status}", f.name, f.stem, f.stem_csv(), f.about);
+        }
+        return;
+    }
+    let chosen: Vec<&figs::Figure> = if cli.names.is_empty() {
+        all.iter().collect()
+    } else {
+        cli.names
+            .iter()
+            .map(|n| figs::find(&all, n).unwrap_or_else(|| fail(&format!("unknown figure {n:?} (see --list)"))))
+            .collect()
+    };
+    if let Err(e) = run(&ctx, &chosen) {
+        eprintln!("fig: error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run(ctx: &Ctx, chosen: &[&figs::Figure]) -> R<()> {
+    for d in [&ctx.out_dir, &ctx.data_dir] {
+        std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
+    }
+    let t0 = Instant::now();
+    let bar = if std::io::stdout().is_terminal() {
+        let b = ProgressBar::with_draw_target(Some(chosen.len() as u64), ProgressDrawTarget::stdout());
+        b.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} figures  {elapsed}  {msg}").unwrap());
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let results: Vec<(String, R<Outcome>, f64)> = chosen
+        .par_iter()
+        .map(|f| {
+            let t = Instant::now();
+            let r = match (f.available)(ctx) {
+                Err(note) => Ok(Outcome::Skipped(note)),
+                Ok(()) => (f.run)(ctx),
+            };
+            bar.inc(1);
+            bar.set_message(f.name.to_string());
+            (f.name.to_string(), r, t.elapsed().as_secs_f64())
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut failed = Vec::new();
+    for (name, r, secs) in &results {
+        match r {
+            Ok(Outcome::Drawn(files)) => println!("{name:<42} {:>5.2} s  {} files", secs, files.len()),
+            Ok(Outcome::Skipped(note)) => println!("{name:<42} skipped: {note}"),
+            Err(e) => {
+                println!("{name:<42} FAILED: {e}");
+                failed.push(name.clone());
+            }
+        }
+    }
+    println!("total {:.2} s", t0.elapsed().as_secs_f64());
+    if failed.is_empty() { Ok(()) } else { Err(format!("{} figure(s) failed: {}", failed.len(), failed.join(", ")).into()) }
+}
