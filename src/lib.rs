@@ -7,6 +7,7 @@
 //!
 //! Dimensionless units throughout: lateral tension Γ_l = 1 and cell volume V = 1.
 
+pub mod bvm;
 pub mod continuum;
 pub mod estimates;
 pub mod params;

@@ -2,6 +2,7 @@
 //! with `--json` one JSON object echoing the parameters and options used. Errors go to stderr as
 //! one line, with exit code 2.
 
+mod bvm_cmd;
 mod shell_cmd;
 
 use bubbly::continuum::scene::{Scene, SceneKind, SceneSpec};
@@ -39,6 +40,8 @@ enum Command {
     Landscape(LandscapeArgs),
     /// Discrete vertex-model shells.
     Shell(shell_cmd::ShellArgs),
+    /// Bubbly vertex-model shells: curved interfaces, bending, lumen, line tension.
+    Bvm(bvm_cmd::BvmArgs),
 }
 
 /// The model options: the paper's ambiguous readings (see README, "Options").
@@ -256,6 +259,7 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Critical(a) => cmd_critical(&a),
         Command::Landscape(a) => cmd_landscape(&a),
         Command::Shell(a) => shell_cmd::run(&a),
+        Command::Bvm(a) => bvm_cmd::run(&a),
     }
 }
 
