@@ -192,15 +192,18 @@ where
             fill_chart(&mut c, p, xr, yr)?;
         }
         (true, true) => {
-            let mut c = b.build_cartesian_2d((xr.0..xr.1).log_scale(), (yr.0..yr.1).log_scale())?;
+            let mut c = b.build_cartesian_2d(
+                (xr.0..xr.1).log_scale().with_key_points(log_ticks(xr)),
+                (yr.0..yr.1).log_scale().with_key_points(log_ticks(yr)),
+            )?;
             fill_chart(&mut c, p, xr, yr)?;
         }
         (true, false) => {
-            let mut c = b.build_cartesian_2d((xr.0..xr.1).log_scale(), yr.0..yr.1)?;
+            let mut c = b.build_cartesian_2d((xr.0..xr.1).log_scale().with_key_points(log_ticks(xr)), yr.0..yr.1)?;
             fill_chart(&mut c, p, xr, yr)?;
         }
         (false, true) => {
-            let mut c = b.build_cartesian_2d(xr.0..xr.1, (yr.0..yr.1).log_scale())?;
+            let mut c = b.build_cartesian_2d(xr.0..xr.1, (yr.0..yr.1).log_scale().with_key_points(log_ticks(yr)))?;
             fill_chart(&mut c, p, xr, yr)?;
         }
     }
@@ -527,4 +530,24 @@ pub fn tick(v: f64) -> String {
         format!("{v:.decimals$}")
     };
     if s.contains('.') && !s.contains('e') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+}
+
+/// Tick values on a log axis: 1, 2, 5 per decade (only powers of ten when the range spans more
+/// than four decades), inside the range.
+pub fn log_ticks(r: (f64, f64)) -> Vec<f64> {
+    let (lo, hi) = (r.0.max(1e-300), r.1);
+    let decades = (hi / lo).log10();
+    let mults: &[f64] = if decades > 4.0 { &[1.0] } else if decades > 1.5 { &[1.0, 2.0, 5.0] } else { &[1.0, 1.5, 2.0, 3.0, 5.0, 7.0] };
+    let mut out = Vec::new();
+    let mut e = lo.log10().floor() as i32;
+    while 10f64.powi(e) <= hi * 1.0001 {
+        for m in mults {
+            let v = m * 10f64.powi(e);
+            if v >= lo && v <= hi {
+                out.push(v);
+            }
+        }
+        e += 1;
+    }
+    out
 }
