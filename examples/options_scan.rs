@@ -5,7 +5,7 @@ use bubbly::params::*;
 fn main() {
     let gammas = [0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 2.0];
     for r0 in [R0Choice::Mid, R0Choice::Apical, R0Choice::Basal] {
-        for k_ico in [KIco::Off, KIco::InYoung] {
+        for k_ico in [KIco::Off, KIco::InYoung, KIco::InKappa, KIco::InBending] {
             for formulas in [Formulas::Corrected, Formulas::Printed] {
                 let options = Options {
                     r0,

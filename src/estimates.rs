@@ -14,7 +14,14 @@ pub fn undeformed_radius(psi_exp: f64, psi_theo: f64, r: f64) -> f64 {
 /// Lumen pressure P = (Γ_a+Γ_b)/Γ_l Γ0 (2/R − 2 R0³/R⁴) of a shell stretched from R0 to R, from the
 /// VM's nonlinear stretching energy density (`app:lumen_pressure`). SI units in, pascal out when
 /// Γ0 is in N/m and radii in m.
-pub fn lumen_pressure(gamma_a: f64, gamma_b: f64, gamma_l: f64, gamma0: f64, r: f64, r0: f64) -> f64 {
+pub fn lumen_pressure(
+    gamma_a: f64,
+    gamma_b: f64,
+    gamma_l: f64,
+    gamma0: f64,
+    r: f64,
+    r0: f64,
+) -> f64 {
     (gamma_a + gamma_b) / gamma_l * gamma0 * (2.0 / r - 2.0 * r0.powi(3) / r.powi(4))
 }
 
@@ -32,7 +39,8 @@ mod tests {
         };
         let r = 22e-6;
         let dr = 1e-12;
-        let p_fd = (energy(r + dr) - energy(r - dr)) / (2.0 * dr) / (4.0 * std::f64::consts::PI * r * r);
+        let p_fd =
+            (energy(r + dr) - energy(r - dr)) / (2.0 * dr) / (4.0 * std::f64::consts::PI * r * r);
         let p = lumen_pressure(ga, gb, gl, g0, r, r0);
         assert!(((p - p_fd) / p).abs() < 1e-6, "{p} vs {p_fd}");
     }

@@ -144,8 +144,24 @@ impl Tissue {
     /// The Young's modulus the stretching term uses under the given option.
     pub fn young_effective(&self, k_ico: KIco) -> f64 {
         match k_ico {
-            KIco::Off => self.young,
             KIco::InYoung => self.k_ico * self.young,
+            KIco::Off | KIco::InKappa | KIco::InBending => self.young,
+        }
+    }
+
+    /// The bending rigidity κ the bending terms use under the given option.
+    pub fn kappa_effective(&self, k_ico: KIco) -> f64 {
+        match k_ico {
+            KIco::InKappa | KIco::InBending => self.kappa / self.k_ico,
+            KIco::Off | KIco::InYoung => self.kappa,
+        }
+    }
+
+    /// The saddle-splay modulus κ_G the Gauss term uses under the given option.
+    pub fn kappa_g_effective(&self, k_ico: KIco) -> f64 {
+        match k_ico {
+            KIco::InBending => self.kappa_g / self.k_ico,
+            KIco::Off | KIco::InYoung | KIco::InKappa => self.kappa_g,
         }
     }
 }
@@ -178,15 +194,22 @@ pub enum FreeCap {
     Apical,
 }
 
-/// Where the nonlinearity correction k_ico = 1/2 enters.
+/// Where the nonlinearity correction k_ico = 1/2 enters (`app:continuum_params`: "a nonlinearity
+/// correction for the icosahedral instability is necessary ... k_ico = 1/2"). The correction scales
+/// the Föppl–von Kármán number Y R²/κ by k_ico; in the defect model, where the core energy is not
+/// scaled, putting it on Y or on the bending rigidities are different models.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum KIco {
-    /// Not applied: Y = 3/2 (Γ_a+Γ_b) (default, the literal `eq:youngs_poisson_mean_field`).
+    /// Not applied: Y = 3/2 (Γ_a+Γ_b), κ and κ_G as in `eq:kappa_kappag_mean_field` (default, literal).
     #[default]
     Off,
-    /// Applied to the stretching modulus: Y → k_ico Y.
+    /// On the stretching modulus: Y → k_ico Y.
     InYoung,
+    /// On the mean bending rigidity only: κ → κ/k_ico.
+    InKappa,
+    /// On both bending moduli: κ → κ/k_ico and κ_G → κ_G/k_ico.
+    InBending,
 }
 
 /// The printed formulas of the paper, or our corrected ones (SPEC.md errata).

@@ -108,6 +108,9 @@ pub struct Scene {
     pub theta_b: f64,
     /// Young's modulus used by the stretching term (after the k_ico option).
     pub young: f64,
+    /// κ and κ_G used by the bending terms (after the k_ico option).
+    pub kappa: f64,
+    pub kappa_g: f64,
 }
 
 /// Every term's value at one point, and the total.
@@ -210,6 +213,8 @@ impl Scene {
             }
         };
         let young = tissue.young_effective(spec.options.k_ico);
+        let kappa = tissue.kappa_effective(spec.options.k_ico);
+        let kappa_g = tissue.kappa_g_effective(spec.options.k_ico);
         Ok(Self {
             spec,
             polygon,
@@ -219,6 +224,8 @@ impl Scene {
             rb,
             theta_b,
             young,
+            kappa,
+            kappa_g,
         })
     }
 
@@ -248,13 +255,13 @@ impl Scene {
         let arc = CapArc::new(r0, r_b, half_angle, self.theta_b)?;
         let mut e = 0.0;
         if self.terms.mean {
-            e += self.tissue.kappa
+            e += self.kappa
                 * std::f64::consts::PI
                 * tissue::e_mean_rho_part(&arc, self.spec.options.formulas);
         }
         if self.terms.cone {
             e += tissue::e_cone(
-                self.tissue.kappa,
+                self.kappa,
                 self.polygon.q_s,
                 r_b,
                 self.spec.options.formulas,
@@ -306,13 +313,13 @@ impl Scene {
                 .map_err(|_| infeasible("R_B must exceed r0", half_angle, a))?;
             let opts = self.spec.options;
             if self.terms.mean {
-                t.mean = tissue::e_mean(self.tissue.kappa, &arc, opts.formulas);
+                t.mean = tissue::e_mean(self.kappa, &arc, opts.formulas);
             }
             if self.terms.gauss {
-                t.gauss = tissue::e_gauss(self.tissue.kappa_g, half_angle, self.theta_b);
+                t.gauss = tissue::e_gauss(self.kappa_g, half_angle, self.theta_b);
             }
             if self.terms.cone {
-                t.cone = tissue::e_cone(self.tissue.kappa, self.polygon.q_s, r_b, opts.formulas);
+                t.cone = tissue::e_cone(self.kappa, self.polygon.q_s, r_b, opts.formulas);
             }
             if self.terms.stretch {
                 t.stretch = tissue::e_stretch(self.young, self.polygon.q_s, half_angle, r0, r_b);

@@ -556,7 +556,14 @@ pub fn critical_defect_tension(spec: &SceneSpec, tol: f64) -> Result<CriticalTen
 
 /// Bisection in the tissue tension Γ (Γ_a = Γ_b, defect at the tissue's tension) for the point at
 /// which `pred` switches from false (at `lo`) to true (at `hi`), to `tol`.
-fn bisect_gamma(spec: &SceneSpec, lo: f64, hi: f64, tol: f64, what: &str, pred: impl Fn(&Scene) -> Result<bool>) -> Result<f64> {
+fn bisect_gamma(
+    spec: &SceneSpec,
+    lo: f64,
+    hi: f64,
+    tol: f64,
+    what: &str,
+    pred: impl Fn(&Scene) -> Result<bool>,
+) -> Result<f64> {
     let at = |g: f64| -> Result<bool> {
         let mut s = *spec;
         s.tissue = Tensions::equal(g)?;
@@ -565,7 +572,9 @@ fn bisect_gamma(spec: &SceneSpec, lo: f64, hi: f64, tol: f64, what: &str, pred: 
     };
     let (mut lo, mut hi) = (lo, hi);
     if at(lo)? || !at(hi)? {
-        return Err(ContinuumError::Domain(format!("{what} does not switch between Γ = {lo} and Γ = {hi}")));
+        return Err(ContinuumError::Domain(format!(
+            "{what} does not switch between Γ = {lo} and Γ = {hi}"
+        )));
     }
     while hi - lo > tol {
         let mid = 0.5 * (lo + hi);
@@ -583,16 +592,22 @@ pub fn minimum_from_reference(scene: &Scene) -> Result<LocalMinimum> {
 /// The tissue tension Γ at which the luminal (apical) face of the local minimum collapses (a → 0),
 /// by bisection on Γ in [lo, hi] (the minimum must be open at lo and collapsed at hi).
 pub fn luminal_collapse_gamma(spec: &SceneSpec, lo: f64, hi: f64, tol: f64) -> Result<f64> {
-    bisect_gamma(spec, lo, hi, tol, "the luminal face's collapse", |sc| Ok(minimum_from_reference(sc)?.a < 1e-6))
+    bisect_gamma(spec, lo, hi, tol, "the luminal face's collapse", |sc| {
+        Ok(minimum_from_reference(sc)?.a < 1e-6)
+    })
 }
 
 /// Γ at which the VM reference reaches the vertex line's end (the small face collapses in the VM).
 pub fn vm_collapse_gamma(spec: &SceneSpec, lo: f64, hi: f64, tol: f64) -> Result<f64> {
-    bisect_gamma(spec, lo, hi, tol, "the VM minimum's collapse", |sc| Ok(vm_reference(sc)?.collapsed))
+    bisect_gamma(spec, lo, hi, tol, "the VM minimum's collapse", |sc| {
+        Ok(vm_reference(sc)?.collapsed)
+    })
 }
 
 /// Γ above which the descent from the VM reference stops at a bulged minimum instead of reaching the
 /// extruded corner (`sec:continuum`: "for Γ < 0.5 ... extruded ... without passing over a barrier").
 pub fn barrier_gamma(spec: &SceneSpec, lo: f64, hi: f64, tol: f64) -> Result<f64> {
-    bisect_gamma(spec, lo, hi, tol, "barrier-free extrusion", |sc| Ok(!minimum_from_reference(sc)?.extruded))
+    bisect_gamma(spec, lo, hi, tol, "barrier-free extrusion", |sc| {
+        Ok(!minimum_from_reference(sc)?.extruded)
+    })
 }

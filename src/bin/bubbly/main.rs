@@ -53,7 +53,7 @@ struct OptionArgs {
     /// Which face carries the free cap (basal = reading II, apical = reading I).
     #[arg(long, value_enum, default_value_t = FreeCapArg::Basal)]
     free_cap: FreeCapArg,
-    /// Apply the nonlinearity correction k_ico = 1/2 to Y.
+    /// Where the nonlinearity correction k_ico = 1/2 enters: nowhere, Y·k_ico, κ/k_ico, or κ/k_ico and κ_G/k_ico.
     #[arg(long, value_enum, default_value_t = KIcoArg::Off)]
     k_ico: KIcoArg,
     /// Printed or corrected formulas (errata).
@@ -82,6 +82,8 @@ enum FreeCapArg {
 enum KIcoArg {
     Off,
     InYoung,
+    InKappa,
+    InBending,
 }
 #[derive(ValueEnum, Clone, Copy)]
 enum FormulasArg {
@@ -104,6 +106,8 @@ impl OptionArgs {
             k_ico: match self.k_ico {
                 KIcoArg::Off => KIco::Off,
                 KIcoArg::InYoung => KIco::InYoung,
+                KIcoArg::InKappa => KIco::InKappa,
+                KIcoArg::InBending => KIco::InBending,
             },
             formulas: match self.formulas {
                 FormulasArg::Corrected => Formulas::Corrected,
@@ -285,7 +289,11 @@ fn emit(json_mode: bool, inputs: Value, result: Value) {
     let mut out = std::io::stdout().lock();
     if json_mode {
         let v = json!({ "input": inputs, "result": result });
-        let _ = writeln!(out, "{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+        let _ = writeln!(
+            out,
+            "{}",
+            serde_json::to_string_pretty(&v).unwrap_or_default()
+        );
     } else {
         let mut lines = Vec::new();
         flatten("", &result, &mut lines);
@@ -300,7 +308,11 @@ fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, String)>) {
     match v {
         Value::Object(m) => {
             for (k, x) in m {
-                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
                 flatten(&key, x, out);
             }
         }
@@ -538,7 +550,9 @@ fn cmd_landscape(a: &LandscapeArgs) -> Result<(), String> {
     let reference_energy = match a.scene {
         SceneKind::Core => None,
         SceneKind::TipVm => {
-            return Err("a landscape needs a two-variable scene (core, tip, screened, line)".into());
+            return Err(
+                "a landscape needs a two-variable scene (core, tip, screened, line)".into(),
+            );
         }
         _ => Some(
             solve::vm_reference(&Scene::new(s).map_err(e)?)
