@@ -333,8 +333,8 @@ pub fn mean_bending_forms(scene: &Scene, half_angle: f64, a: f64) -> Result<Mean
         r_b,
         rho: arc.rho,
         radius: arc.radius,
-        corrected: tissue::e_mean(scene.tissue.kappa, &arc, Formulas::Corrected),
-        printed: tissue::e_mean(scene.tissue.kappa, &arc, Formulas::Printed),
+        corrected: tissue::e_mean(scene.kappa, &arc, Formulas::Corrected),
+        printed: tissue::e_mean(scene.kappa, &arc, Formulas::Printed),
     })
 }
 
@@ -414,7 +414,7 @@ mod tests {
         let rho_part = tissue::e_mean_rho_part(&arc, Formulas::Corrected);
         assert_relative_eq!(
             m.printed - m.corrected,
-            sc.tissue.kappa * std::f64::consts::PI * rho_part * (m.radius - 1.0),
+            sc.kappa * std::f64::consts::PI * rho_part * (m.radius - 1.0),
             max_relative = 1e-9
         );
     }

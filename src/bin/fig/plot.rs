@@ -66,7 +66,7 @@ pub const PALETTE: [RGBColor; 8] = [
     RGBColor(44, 160, 44),
     RGBColor(255, 127, 14),
     RGBColor(148, 103, 189),
-    RGBColor(0, 0, 0),
+    RGBColor(227, 119, 194),
     RGBColor(140, 86, 75),
     RGBColor(23, 190, 207),
 ];

@@ -9,7 +9,7 @@ use crate::plot::{self, Draw, LinePanel, PALETTE, RefLine, Series, Style};
 use crate::{Ctx, Outcome};
 use bubbly::continuum::scene::{Scene, SceneKind, SceneSpec};
 use bubbly::continuum::{products, solve};
-use bubbly::params::Options;
+use bubbly::params::{KIco, Options};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -53,12 +53,25 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     // (c) over Γ.
     let gammas = linspace(0.3, 2.5, ctx.n(89, 8));
     let defect = products::tipvm_gamma_sweep(5, &gammas, Options::default())?;
+    // The reading that reproduces the paper's trend (k_ico on both bending moduli), for comparison.
+    let alt_opts = Options { k_ico: KIco::InBending, ..Options::default() };
+    let alt = products::tipvm_gamma_sweep(5, &gammas, alt_opts)?;
     let cap = products::spherical_cap_gamma_sweep(5, &gammas, Options::default())?;
     let mut tc = Table::new(
         format!("{STEM}-gamma"),
-        &["gamma", "defect_half_angle_deg", "defect_area_ratio", "defect_collapsed", "cap_half_angle_deg", "cap_area_ratio", "cap_r_b"],
+        &[
+            "gamma",
+            "defect_half_angle_deg",
+            "defect_area_ratio",
+            "defect_collapsed",
+            "cap_half_angle_deg",
+            "cap_area_ratio",
+            "cap_r_b",
+            "defect_kico_bending_half_angle_deg",
+            "defect_kico_bending_area_ratio",
+        ],
     );
-    for ((g, d), c) in gammas.iter().zip(&defect).zip(&cap) {
+    for (((g, d), c), b) in gammas.iter().zip(&defect).zip(&cap).zip(&alt) {
         tc.push(vec![
             (*g).into(),
             deg(d.half_angle).into(),
@@ -67,6 +80,8 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             deg(c.half_angle).into(),
             c.area_ratio.into(),
             c.r_b.into(),
+            deg(b.half_angle).into(),
+            b.area_ratio.into(),
         ]);
     }
     let collapse = solve::vm_collapse_gamma(&SceneSpec::new(SceneKind::TipVm, 5, 1.0)?, 0.3, 3.0, 1e-4).ok();
@@ -75,7 +90,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         tm.push(vec!["defect_model_face_collapse".into(), gc.into()]);
     }
     // VM-shell symbols (another program's output), copied into our own table when present.
-    let mut ts = Table::new(format!("{STEM}-vm_shells"), &["t1", "t2", "gamma", "half_angle_deg", "area_ratio"]);
+    let mut ts = Table::new(format!("{STEM}-vm_shells"), &["t1", "t2", "gamma", "half_angle_deg", "area_ratio", "converged"]);
     let shells = ctx.data_dir.join(VM_SHELLS);
     let mut note = None;
     if shells.exists() {
@@ -99,10 +114,13 @@ fn read_shells(path: &std::path::Path, ts: &mut Table) -> R<()> {
     let (header, rows) = read_csv(path)?;
     let col = |name: &str| header.iter().position(|h| h == name).ok_or_else(|| format!("no column {name}"));
     let (i1, i2, ig, ih, ir) = (col("t1")?, col("t2")?, col("gamma")?, col("pentagon_half_angle_deg")?, col("pentagon_area_ratio")?);
+    // Optional: whether the discrete minimiser converged (unconverged shells are not plotted).
+    let ic = header.iter().position(|h| h == "converged");
     for r in rows {
         let num = |i: usize| r.get(i).and_then(|s| s.parse::<f64>().ok()).filter(|x| x.is_finite());
+        let converged = ic.and_then(|i| r.get(i)).is_none_or(|s| matches!(s.to_ascii_lowercase().as_str(), "true" | "1" | "yes"));
         if let (Some(t1), Some(t2), Some(g)) = (num(i1), num(i2), num(ig)) {
-            ts.push(vec![t1.into(), t2.into(), g.into(), num(ih).into(), num(ir).into()]);
+            ts.push(vec![t1.into(), t2.into(), g.into(), num(ih).into(), num(ir).into(), converged.into()]);
         }
     }
     Ok(())
@@ -159,25 +177,36 @@ impl Draw for Fig {
             .filter("kind", "defect_model_face_collapse")
             .f("gamma")
             .into_iter()
-            .map(|g| RefLine { vertical: true, at: g, label: format!("apical face collapses, Γ = {g:.3}"), color: RGBColor(120, 120, 120) })
+            .map(|g| RefLine { vertical: true, at: g, label: format!("apical face collapses (default reading), Γ = {g:.3}"), color: RGBColor(120, 120, 120) })
             .collect();
+        let def = format!("defect model (δ/2 free; k_ico: {:?})", Options::default().k_ico);
+        let alt = "defect model, k_ico on κ and κ_G (InBending)";
+        let cap = "spherical-cap model (ρ = 0)";
         let mut ang = vec![
-            Series::new("defect model (δ/2 free)", self.tc.xy("gamma", "defect_half_angle_deg"), PALETTE[0], Style::Solid),
-            Series::new("spherical-cap model (ρ = 0)", self.tc.xy("gamma", "cap_half_angle_deg"), PALETTE[1], Style::Dashed),
+            Series::new(def.clone(), self.tc.xy("gamma", "defect_half_angle_deg"), PALETTE[0], Style::Solid),
+            Series::new(alt, self.tc.xy("gamma", "defect_kico_bending_half_angle_deg"), PALETTE[5], Style::Solid),
+            Series::new(cap, self.tc.xy("gamma", "cap_half_angle_deg"), PALETTE[1], Style::Dashed),
         ];
         let mut ratio = vec![
-            Series::new("defect model (δ/2 free)", self.tc.xy("gamma", "defect_area_ratio"), PALETTE[0], Style::Solid),
-            Series::new("spherical-cap model (ρ = 0)", self.tc.xy("gamma", "cap_area_ratio"), PALETTE[1], Style::Dashed),
+            Series::new(def, self.tc.xy("gamma", "defect_area_ratio"), PALETTE[0], Style::Solid),
+            Series::new(alt, self.tc.xy("gamma", "defect_kico_bending_area_ratio"), PALETTE[5], Style::Solid),
+            Series::new(cap, self.tc.xy("gamma", "cap_area_ratio"), PALETTE[1], Style::Dashed),
         ];
         // One symbol per Caspar–Klug shell size.
         let mut sizes: Vec<(f64, f64)> = self.ts.xy("t1", "t2");
         sizes.sort_by(|a, b| a.partial_cmp(b).unwrap());
         sizes.dedup();
         for (k, (t1, t2)) in sizes.iter().enumerate() {
-            let rows = self.ts.rows.iter().filter(|r| r[0] == Cell::Num(*t1) && r[1] == Cell::Num(*t2)).cloned().collect();
+            let rows = self
+                .ts
+                .rows
+                .iter()
+                .filter(|r| r[0] == Cell::Num(*t1) && r[1] == Cell::Num(*t2) && r[5] == Cell::Num(1.0))
+                .cloned()
+                .collect();
             let t = Table { rows, ..self.ts.clone() };
             let color = PALETTE[(k + 2) % PALETTE.len()];
-            let label = format!("VM shell ({t1}, {t2})");
+            let label = format!("VM shell ({t1}, {t2}), converged");
             ang.push(Series::new(label.clone(), t.xy("gamma", "half_angle_deg"), color, Style::Markers((k % 4) as u8)));
             ratio.push(Series::new(label, t.xy("gamma", "area_ratio"), color, Style::Markers((k % 4) as u8)));
         }
