@@ -30,6 +30,9 @@ pub struct MinimiseOptions {
     pub max_seconds: Option<f64>,
     /// Print progress to stderr every this many iterations (0: silent).
     pub verbose_every: usize,
+    /// Give up when the projected-gradient norm has not halved in this many iterations (a minimum
+    /// on a collapsed face, where the energy is not differentiable, otherwise runs to the limits).
+    pub stall_iter: usize,
 }
 
 impl Default for MinimiseOptions {
@@ -41,6 +44,7 @@ impl Default for MinimiseOptions {
             vol_tol: 1e-12,
             max_seconds: None,
             verbose_every: 0,
+            stall_iter: 5000,
         }
     }
 }
@@ -269,6 +273,17 @@ impl Workspace {
     }
 }
 
+/// Smallest apical or basal polygon area at x (a collapsed face signals a non-smooth minimum).
+pub fn smallest_face_area(shell: &Shell, x: &[f64]) -> f64 {
+    let mut amin = f64::INFINITY;
+    for c in 0..shell.n_cells() {
+        for f in [shell.apical_face(c), shell.basal_face(c)] {
+            amin = amin.min(super::energy::face_area(x, &f, 1.0, None));
+        }
+    }
+    amin
+}
+
 fn dotv(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -351,7 +366,25 @@ pub fn minimise(shell: &mut Shell, opts: &MinimiseOptions) -> Result<MinimiseRep
         let b = shell.pos(shell.apical(l.corners[1]));
         ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
     };
+    let (mut best, mut best_iter) = (gnorm, 0usize);
     loop {
+        if gnorm < 0.5 * best {
+            best = gnorm;
+            best_iter = iter;
+        }
+        if gnorm >= opts.tol && iter - best_iter > opts.stall_iter.max(1) {
+            let amin = smallest_face_area(shell, &x);
+            message = format!(
+                "not converged: stalled, gradient norm {gnorm:.3e} has not halved in {} iterations (smallest apical/basal face area {amin:.2e}{})",
+                opts.stall_iter,
+                if amin < 1e-3 {
+                    ": a face has collapsed, the minimum is not smooth"
+                } else {
+                    ""
+                }
+            );
+            break;
+        }
         if gnorm < opts.tol {
             converged = true;
             message = format!("projected-gradient norm {gnorm:.3e} < tol {:.1e}", opts.tol);
