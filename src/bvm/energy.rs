@@ -1,0 +1,361 @@
+//! BVM energy and body volumes with analytic gradients.
+//!
+//! E = Σ_facets Γ_f A_f + τ Σ_basal junction edges ℓ_e + κ_if/2 Σ_v H_v² A_v.
+//!
+//! - Surface term: a lateral facet carries Γ_l once (the ½ Γ_l of each of its two cells,
+//!   eq:continuum_bubbly_vertex_energy); apical and basal facets carry their cell's Γ_a, Γ_b.
+//! - Line tension: τ per basal junction edge, each edge once (Surface Evolver's edge tension). The
+//!   per-cell reading E_line = τ Σ_c P_b,c (eq:line_tension_energy summed over cells) counts every
+//!   edge twice, i.e. it is this term with 2τ.
+//! - Interfacial bending (eq:interfacial_bending_energy), at every vertex v inside an interface
+//!   polygon (not on a junction, where the interface has a kink and H is not defined). With the star
+//!   of v (its triangles, all in one polygon): F_v = ∇_v A_star, the area gradient, which is the
+//!   cotangent Laplacian ½ Σ_j (cot α_j + cot β_j)(x_v − x_j); N_v = ∇_v V_star (the volume gradient,
+//!   ⅓ Σ_t A_t n_t, the area-weighted normal); A_v = A_star / 3. Then
+//!   H_v = (F_v·N_v) / (N_v·N_v) is the total mean curvature c1 + c2 (a sphere of radius R gives
+//!   2/R), and E_v = κ_if/2 H_v² A_v. Surface Evolver's mean curvature is half of H, so its
+//!   `star_perp_sq_mean_curvature` energy h² A_v equals this with modulus 2κ_if. Only the normal
+//!   component of F enters ("perp"), so a flat but irregularly triangulated interface costs nothing.
+//!
+//! Volumes by the divergence theorem: V_b = Σ_f ±⅙ x0·(x1 × x2), + for facets oriented outward for
+//! b. Every body is closed (cells, and the lumen bounded by the apical faces), so this does not
+//! depend on the origin.
+
+use super::mesh::{BvmMesh, FaceKind};
+
+pub type V3 = [f64; 3];
+
+#[inline]
+fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline]
+fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+#[inline]
+fn scale(a: V3, s: f64) -> V3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+#[inline]
+fn cross(a: V3, b: V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+#[inline]
+fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline]
+fn at(x: &[f64], v: usize) -> V3 {
+    [x[3 * v], x[3 * v + 1], x[3 * v + 2]]
+}
+#[inline]
+fn acc(g: &mut [f64], v: usize, d: V3) {
+    g[3 * v] += d[0];
+    g[3 * v + 1] += d[1];
+    g[3 * v + 2] += d[2];
+}
+
+/// Area of triangle (p0, p1, p2) and its gradients with respect to the three points
+/// (∇_{p0} A = ½ n̂ × (p2 − p1) and cyclic). A degenerate triangle has zero gradient.
+#[inline]
+pub fn tri_area_grad(p: [V3; 3]) -> (f64, [V3; 3]) {
+    let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+    let nn = dot(n, n).sqrt();
+    if nn <= 1e-300 {
+        return (0.0, [[0.0; 3]; 3]);
+    }
+    let u = scale(n, 0.5 / nn);
+    (
+        0.5 * nn,
+        [
+            cross(u, sub(p[2], p[1])),
+            cross(u, sub(p[0], p[2])),
+            cross(u, sub(p[1], p[0])),
+        ],
+    )
+}
+
+/// Energy terms separately.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct EnergyParts {
+    pub surface: f64,
+    pub line: f64,
+    pub bending: f64,
+}
+
+impl EnergyParts {
+    pub fn total(&self) -> f64 {
+        self.surface + self.line + self.bending
+    }
+}
+
+/// Precomputed topology for fast evaluation: vertex stars for bending and the volume Jacobian's
+/// sparsity. Build once per mesh topology (again after refinement or adding a lumen).
+#[derive(Debug, Clone)]
+pub struct Evaluator {
+    /// Bending vertices and, CSR, the facets of each one's star.
+    bend_verts: Vec<usize>,
+    star_off: Vec<usize>,
+    star_facets: Vec<usize>,
+    /// Volume Jacobian: for body b, entries `jac_off[b]..jac_off[b+1]` name vertices `jac_vert`.
+    pub jac_off: Vec<usize>,
+    pub jac_vert: Vec<usize>,
+    /// For facet f and its side s (0: outward-for body, 1: inward-for), the Jacobian entries of its
+    /// three vertices (usize::MAX when the side has no body).
+    facet_slots: Vec<[[usize; 3]; 2]>,
+}
+
+impl Evaluator {
+    pub fn new(mesh: &BvmMesh) -> Self {
+        let (off, list) = mesh.vertex_facets();
+        let mut bend_verts = Vec::new();
+        let mut star_off = vec![0];
+        let mut star_facets = Vec::new();
+        for v in 0..mesh.n_vertices() {
+            if let Some(p) = mesh.interior_of[v] {
+                let star = &list[off[v]..off[v + 1]];
+                // A vertex inside a polygon has all its facets in that polygon by construction.
+                debug_assert!(star.iter().all(|&f| mesh.facets[f].poly == p));
+                if star.len() >= 3 {
+                    bend_verts.push(v);
+                    star_facets.extend_from_slice(star);
+                    star_off.push(star_facets.len());
+                }
+            }
+        }
+        let nb = mesh.bodies.len();
+        let mut body_verts: Vec<Vec<usize>> = vec![Vec::new(); nb];
+        for (fi, f) in mesh.facets.iter().enumerate() {
+            for b in mesh.facet_bodies(fi).into_iter().flatten() {
+                body_verts[b].extend_from_slice(&f.v);
+            }
+        }
+        let mut jac_off = vec![0];
+        let mut jac_vert = Vec::new();
+        for bv in body_verts.iter_mut() {
+            bv.sort_unstable();
+            bv.dedup();
+            jac_vert.extend_from_slice(bv);
+            jac_off.push(jac_vert.len());
+        }
+        let facet_slots = mesh
+            .facets
+            .iter()
+            .enumerate()
+            .map(|(fi, f)| {
+                let mut s = [[usize::MAX; 3]; 2];
+                for (side, b) in mesh.facet_bodies(fi).into_iter().enumerate() {
+                    if let Some(b) = b {
+                        let range = &jac_vert[jac_off[b]..jac_off[b + 1]];
+                        for k in 0..3 {
+                            s[side][k] = jac_off[b] + range.binary_search(&f.v[k]).unwrap();
+                        }
+                    }
+                }
+                s
+            })
+            .collect();
+        Self {
+            bend_verts,
+            star_off,
+            star_facets,
+            jac_off,
+            jac_vert,
+            facet_slots,
+        }
+    }
+
+    /// Number of bending vertices.
+    pub fn n_bending_vertices(&self) -> usize {
+        self.bend_verts.len()
+    }
+
+    /// Energy parts at x; if `grad` is given, it is overwritten with ∇E.
+    pub fn energy(&self, mesh: &BvmMesh, x: &[f64], mut grad: Option<&mut [f64]>) -> EnergyParts {
+        if let Some(g) = grad.as_deref_mut() {
+            g.iter_mut().for_each(|v| *v = 0.0);
+        }
+        let mut parts = EnergyParts::default();
+        for f in &mesh.facets {
+            let t = mesh.polygons[f.poly].tension;
+            if t == 0.0 {
+                continue;
+            }
+            let p = [at(x, f.v[0]), at(x, f.v[1]), at(x, f.v[2])];
+            let (a, g3) = tri_area_grad(p);
+            parts.surface += t * a;
+            if let Some(g) = grad.as_deref_mut() {
+                for k in 0..3 {
+                    acc(g, f.v[k], scale(g3[k], t));
+                }
+            }
+        }
+        if mesh.line_tension != 0.0 {
+            let tau = mesh.line_tension;
+            for &([a, b], basal) in &mesh.junctions {
+                if !basal {
+                    continue;
+                }
+                let d = sub(at(x, b), at(x, a));
+                let l = dot(d, d).sqrt();
+                parts.line += tau * l;
+                if l > 1e-300 {
+                    if let Some(g) = grad.as_deref_mut() {
+                        let u = scale(d, tau / l);
+                        acc(g, b, u);
+                        acc(g, a, scale(u, -1.0));
+                    }
+                }
+            }
+        }
+        if mesh.kappa != 0.0 {
+            parts.bending = self.bending(mesh, x, grad);
+        }
+        parts
+    }
+
+    /// κ/2 Σ_v H_v² A_v (see the module docs); adds its gradient to `grad`.
+    fn bending(&self, mesh: &BvmMesh, x: &[f64], mut grad: Option<&mut [f64]>) -> f64 {
+        let kappa = mesh.kappa;
+        let mut e = 0.0;
+        for (i, &v) in self.bend_verts.iter().enumerate() {
+            let star = &self.star_facets[self.star_off[i]..self.star_off[i + 1]];
+            // Each star triangle rotated so that v comes first: (v, j, k) keeps the orientation.
+            let tri = |f: usize| -> [V3; 3] {
+                let fv = mesh.facets[f].v;
+                let r = fv.iter().position(|&w| w == v).unwrap();
+                [at(x, fv[r]), at(x, fv[(r + 1) % 3]), at(x, fv[(r + 2) % 3])]
+            };
+            let mut fvec = [0.0; 3];
+            let mut nvec = [0.0; 3];
+            let mut astar = 0.0;
+            for &f in star {
+                let p = tri(f);
+                let (a, g3) = tri_area_grad(p);
+                astar += a;
+                fvec = add(fvec, g3[0]);
+                nvec = add(nvec, scale(cross(p[1], p[2]), 1.0 / 6.0));
+            }
+            let av = astar / 3.0;
+            let q = dot(nvec, nvec);
+            if !(q > 1e-300) || !(av > 1e-300) {
+                continue;
+            }
+            let s = dot(fvec, nvec);
+            let h = s / q;
+            e += 0.5 * kappa * h * h * av;
+            let Some(g) = grad.as_deref_mut() else {
+                continue;
+            };
+            // E = κ/2 s² A / q², s = F·N, q = N·N.
+            let c_f = scale(nvec, kappa * s * av / (q * q));
+            let c_n = sub(
+                scale(fvec, kappa * s * av / (q * q)),
+                scale(nvec, 2.0 * kappa * s * s * av / (q * q * q)),
+            );
+            let c_a = kappa * s * s / (2.0 * q * q) / 3.0;
+            for &f in star {
+                let fv = mesh.facets[f].v;
+                let r = fv.iter().position(|&w| w == v).unwrap();
+                let ids = [fv[r], fv[(r + 1) % 3], fv[(r + 2) % 3]];
+                let p = tri(f);
+                let (_, g3) = tri_area_grad(p);
+                // Area term.
+                for k in 0..3 {
+                    acc(g, ids[k], scale(g3[k], c_a));
+                }
+                // c_N · N_t, N_t = (p1 × p2)/6: ∂/∂p1 = (p2 × c_N)/6, ∂/∂p2 = (c_N × p1)/6.
+                acc(g, ids[1], scale(cross(p[2], c_n), 1.0 / 6.0));
+                acc(g, ids[2], scale(cross(c_n, p[1]), 1.0 / 6.0));
+                // c_F · ∇_{p0} A_t: its gradient is the Hessian of A_t applied to c_F at p0, i.e.
+                // the change of each ∇_{pm} A_t when p0 moves along u = c_F.
+                let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+                let nn = dot(n, n).sqrt();
+                if nn <= 1e-300 {
+                    continue;
+                }
+                let nh = scale(n, 1.0 / nn);
+                let u = c_f;
+                let dn = cross(u, sub(p[1], p[2]));
+                let dnh = scale(sub(dn, scale(nh, dot(nh, dn))), 1.0 / nn);
+                let d0 = scale(cross(dnh, sub(p[2], p[1])), 0.5);
+                let d1 = scale(add(cross(dnh, sub(p[0], p[2])), cross(nh, u)), 0.5);
+                let d2 = scale(sub(cross(dnh, sub(p[1], p[0])), cross(nh, u)), 0.5);
+                acc(g, ids[0], d0);
+                acc(g, ids[1], d1);
+                acc(g, ids[2], d2);
+            }
+        }
+        e
+    }
+
+    /// Body volumes at x into `vols`; if `jac` is given (length `jac_vert.len()`), the volume
+    /// gradients: entry e is ∂V_b/∂x_{jac_vert[e]} for the body b whose range contains e.
+    pub fn volumes(&self, mesh: &BvmMesh, x: &[f64], vols: &mut [f64], mut jac: Option<&mut [V3]>) {
+        vols.iter_mut().for_each(|v| *v = 0.0);
+        if let Some(j) = jac.as_deref_mut() {
+            j.iter_mut().for_each(|v| *v = [0.0; 3]);
+        }
+        for (fi, f) in mesh.facets.iter().enumerate() {
+            let bodies = mesh.facet_bodies(fi);
+            if bodies[0].is_none() && bodies[1].is_none() {
+                continue;
+            }
+            let p = [at(x, f.v[0]), at(x, f.v[1]), at(x, f.v[2])];
+            let v6 = dot(p[0], cross(p[1], p[2])) / 6.0;
+            let gr = [
+                scale(cross(p[1], p[2]), 1.0 / 6.0),
+                scale(cross(p[2], p[0]), 1.0 / 6.0),
+                scale(cross(p[0], p[1]), 1.0 / 6.0),
+            ];
+            for (side, b) in bodies.into_iter().enumerate() {
+                let Some(b) = b else { continue };
+                let sgn = if side == 0 { 1.0 } else { -1.0 };
+                vols[b] += sgn * v6;
+                if let Some(j) = jac.as_deref_mut() {
+                    for k in 0..3 {
+                        let e = self.facet_slots[fi][side][k];
+                        j[e] = add(j[e], scale(gr[k], sgn));
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Total energy at x (builds an [`Evaluator`]; use one directly in loops).
+pub fn energy(mesh: &BvmMesh, x: &[f64]) -> f64 {
+    Evaluator::new(mesh).energy(mesh, x, None).total()
+}
+
+/// Body volumes at x (cells first, then the lumen).
+pub fn volumes(mesh: &BvmMesh, x: &[f64]) -> Vec<f64> {
+    let ev = Evaluator::new(mesh);
+    let mut v = vec![0.0; mesh.bodies.len()];
+    ev.volumes(mesh, x, &mut v, None);
+    v
+}
+
+/// Total area of each kind of interface of each cell: (apical, basal, lateral/2), for measurements.
+pub fn cell_areas(mesh: &BvmMesh, x: &[f64]) -> Vec<[f64; 3]> {
+    let mut out = vec![[0.0; 3]; mesh.n_cells()];
+    for f in &mesh.facets {
+        let p = &mesh.polygons[f.poly];
+        let (a, _) = tri_area_grad([at(x, f.v[0]), at(x, f.v[1]), at(x, f.v[2])]);
+        match p.kind {
+            FaceKind::Apical => out[p.cells[0].unwrap()][0] += a,
+            FaceKind::Basal => out[p.cells[0].unwrap()][1] += a,
+            FaceKind::Lateral => {
+                for c in p.cells.into_iter().flatten() {
+                    out[c][2] += 0.5 * a;
+                }
+            }
+        }
+    }
+    out
+}

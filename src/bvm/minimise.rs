@@ -1,0 +1,639 @@
+//! Energy minimisation of a BVM mesh at fixed body volumes (every cell V = its target, and the
+//! lumen if there is one), and refinement ladders with Richardson extrapolation.
+//!
+//! Same scheme as the VM shells (`crate::shell::minimise`), rebuilt on the triangulated model:
+//! L-BFGS on the constraint manifold. The gradient is projected onto the tangent space
+//! (p = g − Jᵀλ with (J Jᵀ) λ = J g; λ are the pressures), so is the search direction, and each trial
+//! point is pulled back by Newton steps x ← x − Jᵀ (J Jᵀ)⁻¹ (V − V₀). The Gram matrix J Jᵀ is sparse
+//! (bodies couple only through shared vertices; the lumen couples to every cell) and is solved by
+//! Jacobi-preconditioned conjugate gradients. Near convergence energy differences sink below
+//! round-off, so the line search then accepts on the directional derivative instead of on Armijo.
+
+use super::energy::{EnergyParts, Evaluator, V3};
+use super::mesh::{BvmError, BvmMesh, Result};
+use serde::Serialize;
+use std::time::Instant;
+
+/// Settings of [`minimise`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct MinimiseOptions {
+    /// Stop when the Euclidean norm of the projected gradient (all coordinates) is below this.
+    pub tol: f64,
+    pub max_iter: usize,
+    /// L-BFGS memory.
+    pub memory: usize,
+    /// Restoration target: max |V − V₀| after every accepted step (capped at 1e-10).
+    pub vol_tol: f64,
+    /// Wall-clock budget in seconds (None: unlimited).
+    pub max_seconds: Option<f64>,
+    /// Progress on stderr every this many iterations (0: silent).
+    pub verbose_every: usize,
+}
+
+impl Default for MinimiseOptions {
+    fn default() -> Self {
+        Self {
+            tol: 1e-8,
+            max_iter: 100_000,
+            memory: 30,
+            vol_tol: 1e-12,
+            max_seconds: None,
+            verbose_every: 0,
+        }
+    }
+}
+
+/// What a minimisation did and where it ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MinimiseReport {
+    pub converged: bool,
+    pub message: String,
+    pub level: usize,
+    pub n_vertices: usize,
+    pub n_facets: usize,
+    pub iterations: usize,
+    pub energy: f64,
+    pub parts: EnergyParts,
+    pub initial_energy: f64,
+    /// Euclidean norm of the projected gradient at the end.
+    pub grad_norm: f64,
+    /// max_b |V_b − V₀,b| at the end (cells and lumen).
+    pub max_volume_error: f64,
+    /// Lagrange multipliers (pressures) of the volume constraints, cells first, then the lumen.
+    pub pressures: Vec<f64>,
+    pub energy_evaluations: usize,
+    pub cg_iterations: usize,
+    pub wall_seconds: f64,
+}
+
+/// Sparse Gram matrix J Jᵀ (CSR, fixed pattern).
+struct Gram {
+    rowptr: Vec<usize>,
+    col: Vec<usize>,
+    val: Vec<f64>,
+    diag: Vec<usize>,
+    terms: Vec<(usize, usize, usize)>,
+}
+
+impl Gram {
+    fn new(ev: &Evaluator, nb: usize, nv: usize) -> Self {
+        let mut vert_entries: Vec<Vec<(usize, usize)>> = vec![Vec::new(); nv];
+        for b in 0..nb {
+            for e in ev.jac_off[b]..ev.jac_off[b + 1] {
+                vert_entries[ev.jac_vert[e]].push((b, e));
+            }
+        }
+        let mut adj: Vec<Vec<usize>> = vec![Vec::new(); nb];
+        for ents in &vert_entries {
+            for &(c, _) in ents {
+                for &(d, _) in ents {
+                    adj[c].push(d);
+                }
+            }
+        }
+        let mut rowptr = vec![0];
+        let mut col = Vec::new();
+        for (b, a) in adj.iter_mut().enumerate() {
+            a.push(b);
+            a.sort_unstable();
+            a.dedup();
+            col.extend_from_slice(a);
+            rowptr.push(col.len());
+        }
+        let pos = |c: usize, d: usize| {
+            rowptr[c]
+                + col[rowptr[c]..rowptr[c + 1]]
+                    .binary_search(&d)
+                    .expect("in pattern")
+        };
+        let mut terms = Vec::new();
+        for ents in &vert_entries {
+            for &(c, ec) in ents {
+                for &(d, ed) in ents {
+                    terms.push((pos(c, d), ec, ed));
+                }
+            }
+        }
+        terms.sort_unstable();
+        let diag = (0..nb).map(|c| pos(c, c)).collect();
+        let nnz = col.len();
+        Self {
+            rowptr,
+            col,
+            val: vec![0.0; nnz],
+            diag,
+            terms,
+        }
+    }
+
+    fn assemble(&mut self, jac: &[V3]) {
+        self.val.iter_mut().for_each(|v| *v = 0.0);
+        for &(p, ec, ed) in &self.terms {
+            let (a, b) = (jac[ec], jac[ed]);
+            self.val[p] += a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        }
+    }
+
+    fn mul(&self, x: &[f64], y: &mut [f64]) {
+        for r in 0..self.rowptr.len() - 1 {
+            let mut s = 0.0;
+            for e in self.rowptr[r]..self.rowptr[r + 1] {
+                s += self.val[e] * x[self.col[e]];
+            }
+            y[r] = s;
+        }
+    }
+
+    /// Jacobi-preconditioned CG for G x = b, warm-started from x; returns the iteration count.
+    fn solve(&self, b: &[f64], x: &mut [f64], rtol: f64) -> usize {
+        let n = b.len();
+        let bn = dotv(b, b).sqrt();
+        if bn == 0.0 {
+            x.iter_mut().for_each(|v| *v = 0.0);
+            return 0;
+        }
+        let dinv: Vec<f64> = self
+            .diag
+            .iter()
+            .map(|&p| {
+                if self.val[p] > 0.0 {
+                    1.0 / self.val[p]
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let mut r = vec![0.0; n];
+        self.mul(x, &mut r);
+        for i in 0..n {
+            r[i] = b[i] - r[i];
+        }
+        let mut z: Vec<f64> = (0..n).map(|i| r[i] * dinv[i]).collect();
+        let mut p = z.clone();
+        let mut rz = dotv(&r, &z);
+        let mut q = vec![0.0; n];
+        let max_it = 10 * n + 100;
+        for it in 0..max_it {
+            if dotv(&r, &r).sqrt() <= rtol * bn {
+                return it;
+            }
+            self.mul(&p, &mut q);
+            let pq = dotv(&p, &q);
+            if !(pq > 0.0) {
+                return it;
+            }
+            let alpha = rz / pq;
+            for i in 0..n {
+                x[i] += alpha * p[i];
+                r[i] -= alpha * q[i];
+                z[i] = r[i] * dinv[i];
+            }
+            let rz_new = dotv(&r, &z);
+            let beta = rz_new / rz;
+            rz = rz_new;
+            for i in 0..n {
+                p[i] = z[i] + beta * p[i];
+            }
+        }
+        max_it
+    }
+}
+
+fn dotv(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Evaluator, Jacobian and Gram matrix of one mesh topology.
+pub struct Workspace {
+    pub ev: Evaluator,
+    jac: Vec<V3>,
+    gram: Gram,
+    vols: Vec<f64>,
+    mu: Vec<f64>,
+    rhs: Vec<f64>,
+    pub cg_iterations: usize,
+}
+
+impl Workspace {
+    pub fn new(mesh: &BvmMesh) -> Self {
+        let ev = Evaluator::new(mesh);
+        let nb = mesh.bodies.len();
+        let gram = Gram::new(&ev, nb, mesh.n_vertices());
+        let jac = vec![[0.0; 3]; ev.jac_vert.len()];
+        Self {
+            ev,
+            jac,
+            gram,
+            vols: vec![0.0; nb],
+            mu: vec![0.0; nb],
+            rhs: vec![0.0; nb],
+            cg_iterations: 0,
+        }
+    }
+
+    /// out = J d (one entry per body).
+    fn apply(&self, d: &[f64], out: &mut [f64]) {
+        for b in 0..out.len() {
+            let mut s = 0.0;
+            for e in self.ev.jac_off[b]..self.ev.jac_off[b + 1] {
+                let v = self.ev.jac_vert[e];
+                let j = self.jac[e];
+                s += j[0] * d[3 * v] + j[1] * d[3 * v + 1] + j[2] * d[3 * v + 2];
+            }
+            out[b] = s;
+        }
+    }
+
+    /// out += s Jᵀ mu.
+    fn apply_t_add(&self, mu: &[f64], s: f64, out: &mut [f64]) {
+        for (b, &m) in mu.iter().enumerate() {
+            let f = s * m;
+            for e in self.ev.jac_off[b]..self.ev.jac_off[b + 1] {
+                let v = self.ev.jac_vert[e];
+                let j = self.jac[e];
+                out[3 * v] += f * j[0];
+                out[3 * v + 1] += f * j[1];
+                out[3 * v + 2] += f * j[2];
+            }
+        }
+    }
+
+    /// Newton steps onto V = targets; leaves Jacobian and Gram matrix at the final x.
+    fn restore(
+        &mut self,
+        mesh: &BvmMesh,
+        x: &mut [f64],
+        targets: &[f64],
+        tol: f64,
+        max_steps: usize,
+    ) -> Result<f64> {
+        let mut last = f64::INFINITY;
+        for step in 0..=max_steps {
+            self.ev
+                .volumes(mesh, x, &mut self.vols, Some(&mut self.jac));
+            let mut err: f64 = 0.0;
+            for b in 0..self.vols.len() {
+                self.rhs[b] = self.vols[b] - targets[b];
+                err = err.max(self.rhs[b].abs());
+            }
+            if !err.is_finite() {
+                return Err(BvmError::Restore("non-finite volume".into()));
+            }
+            self.gram.assemble(&self.jac);
+            if err <= tol {
+                return Ok(err);
+            }
+            if step == max_steps || (step > 2 && err > 0.5 * last) {
+                return Err(BvmError::Restore(format!(
+                    "max |V - V0| = {err:.3e} after {step} Newton steps"
+                )));
+            }
+            last = err;
+            self.mu.iter_mut().for_each(|v| *v = 0.0);
+            self.cg_iterations += self.gram.solve(&self.rhs, &mut self.mu, 1e-14);
+            let mu = std::mem::take(&mut self.mu);
+            self.apply_t_add(&mu, -1.0, x);
+            self.mu = mu;
+        }
+        unreachable!()
+    }
+
+    /// Project v onto the tangent space: v − Jᵀ (J Jᵀ)⁻¹ J v; multipliers in `lambda` (warm start).
+    fn project(&mut self, v: &mut [f64], lambda: &mut [f64]) {
+        let mut rhs = std::mem::take(&mut self.rhs);
+        self.apply(v, &mut rhs);
+        self.cg_iterations += self.gram.solve(&rhs, lambda, 1e-14);
+        self.rhs = rhs;
+        self.apply_t_add(lambda, -1.0, v);
+    }
+
+    fn vol_error(&self, targets: &[f64]) -> f64 {
+        self.vols
+            .iter()
+            .zip(targets)
+            .fold(0.0f64, |m, (v, t)| m.max((v - t).abs()))
+    }
+}
+
+/// Bring the mesh onto its target volumes from an arbitrary start, by continuation in the targets.
+fn restore_from_start(
+    mesh: &BvmMesh,
+    ws: &mut Workspace,
+    x: &mut Vec<f64>,
+    targets: &[f64],
+    vol_tol: f64,
+) -> Result<()> {
+    let mut start = vec![0.0; targets.len()];
+    ws.ev.volumes(mesh, x, &mut start, None);
+    let mut t: f64 = 0.0;
+    let mut dt: f64 = 1.0;
+    while t < 1.0 {
+        let tn = (t + dt).min(1.0);
+        let tg: Vec<f64> = start
+            .iter()
+            .zip(targets)
+            .map(|(&v, &v0)| v + tn * (v0 - v))
+            .collect();
+        let mut xt = x.clone();
+        let tol = if tn >= 1.0 { vol_tol } else { 1e-6 };
+        match ws.restore(mesh, &mut xt, &tg, tol, 40) {
+            Ok(_) => {
+                *x = xt;
+                t = tn;
+                dt = (dt * 2.0).min(1.0);
+            }
+            Err(e) => {
+                dt *= 0.25;
+                if dt < 1e-4 {
+                    return Err(BvmError::Restore(format!(
+                        "cannot reach the target volumes from the start: {e}"
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Mean facet edge length: the scale that caps line-search steps.
+fn mean_edge(mesh: &BvmMesh, x: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for f in &mesh.facets {
+        for k in 0..3 {
+            let (a, b) = (f.v[k], f.v[(k + 1) % 3]);
+            s += ((x[3 * a] - x[3 * b]).powi(2)
+                + (x[3 * a + 1] - x[3 * b + 1]).powi(2)
+                + (x[3 * a + 2] - x[3 * b + 2]).powi(2))
+            .sqrt();
+        }
+    }
+    s / (3 * mesh.facets.len().max(1)) as f64
+}
+
+/// Minimise the energy of `mesh` at fixed body volumes; updates `mesh.x`. Reports `converged` only
+/// if the projected-gradient norm is below `opts.tol` and every volume is within `vol_tol`.
+pub fn minimise(mesh: &mut BvmMesh, opts: &MinimiseOptions) -> Result<MinimiseReport> {
+    if !(opts.tol.is_finite() && opts.tol > 0.0) {
+        return Err(BvmError::Input(format!(
+            "tolerance must be a finite number > 0, got {}",
+            opts.tol
+        )));
+    }
+    if mesh.x.iter().any(|v| !v.is_finite()) {
+        return Err(BvmError::Input("mesh has non-finite positions".into()));
+    }
+    let clock = Instant::now();
+    let nb = mesh.bodies.len();
+    let ndof = mesh.x.len();
+    let vol_tol = opts.vol_tol.min(1e-10);
+    let targets: Vec<f64> = mesh.bodies.iter().map(|b| b.target).collect();
+    let mut ws = Workspace::new(mesh);
+    let mut x = mesh.x.clone();
+    restore_from_start(mesh, &mut ws, &mut x, &targets, vol_tol)?;
+    let mut g = vec![0.0; ndof];
+    let mut parts = ws.ev.energy(mesh, &x, Some(&mut g));
+    let mut e = parts.total();
+    let initial_energy = e;
+    let mut evals = 1usize;
+    let mut lambda = vec![0.0; nb];
+    let mut p = g.clone();
+    ws.project(&mut p, &mut lambda);
+    let mut gnorm = dotv(&p, &p).sqrt();
+    let mut s_hist: std::collections::VecDeque<Vec<f64>> = Default::default();
+    let mut y_hist: std::collections::VecDeque<Vec<f64>> = Default::default();
+    let mut rho_hist: std::collections::VecDeque<f64> = Default::default();
+    let mem = opts.memory.max(1);
+    let mut d = vec![0.0; ndof];
+    let mut alpha_buf = vec![0.0; mem];
+    let mut xt = vec![0.0; ndof];
+    let mut gt = vec![0.0; ndof];
+    let mut pt = vec![0.0; ndof];
+    let mut lam_d = vec![0.0; nb];
+    let mut message;
+    let mut converged = false;
+    let mut iter = 0usize;
+    let mut fails = 0usize;
+    let step_cap = mean_edge(mesh, &x);
+    loop {
+        if gnorm < opts.tol {
+            converged = true;
+            message = format!("projected-gradient norm {gnorm:.3e} < tol {:.1e}", opts.tol);
+            break;
+        }
+        if iter >= opts.max_iter {
+            message = format!(
+                "not converged: iteration limit {} reached, gradient norm {gnorm:.3e}",
+                opts.max_iter
+            );
+            break;
+        }
+        if let Some(tmax) = opts.max_seconds {
+            if clock.elapsed().as_secs_f64() > tmax {
+                message = format!(
+                    "not converged: time limit {tmax} s reached, gradient norm {gnorm:.3e}"
+                );
+                break;
+            }
+        }
+        iter += 1;
+        // Two-loop recursion: d = −H p.
+        d.copy_from_slice(&p);
+        let m = s_hist.len();
+        for i in (0..m).rev() {
+            let a = rho_hist[i] * dotv(&s_hist[i], &d);
+            alpha_buf[i] = a;
+            d.iter_mut()
+                .zip(&y_hist[i])
+                .for_each(|(di, yi)| *di -= a * yi);
+        }
+        if m > 0 {
+            let (s, y) = (&s_hist[m - 1], &y_hist[m - 1]);
+            let gam = dotv(s, y) / dotv(y, y);
+            d.iter_mut().for_each(|v| *v *= gam);
+        }
+        for i in 0..m {
+            let b = rho_hist[i] * dotv(&y_hist[i], &d);
+            let a = alpha_buf[i];
+            d.iter_mut()
+                .zip(&s_hist[i])
+                .for_each(|(di, si)| *di += (a - b) * si);
+        }
+        d.iter_mut().for_each(|v| *v = -*v);
+        ws.project(&mut d, &mut lam_d);
+        let mut slope = dotv(&p, &d);
+        if !(slope < 0.0) {
+            s_hist.clear();
+            y_hist.clear();
+            rho_hist.clear();
+            d.iter_mut().zip(&p).for_each(|(di, pi)| *di = -pi);
+            slope = -gnorm * gnorm;
+        }
+        let dmax = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let cap = if s_hist.is_empty() {
+            0.05 * step_cap
+        } else {
+            0.3 * step_cap
+        };
+        let mut alpha = if dmax > cap { cap / dmax } else { 1.0 };
+        let mut accepted = false;
+        let mut lam_t = lambda.clone();
+        let mut parts_t = parts;
+        for _ls in 0..60 {
+            xt.iter_mut()
+                .zip(x.iter().zip(&d))
+                .for_each(|(t, (xi, di))| *t = xi + alpha * di);
+            if ws.restore(mesh, &mut xt, &targets, vol_tol, 8).is_err() {
+                alpha *= 0.25;
+                continue;
+            }
+            parts_t = ws.ev.energy(mesh, &xt, Some(&mut gt));
+            let et = parts_t.total();
+            evals += 1;
+            pt.copy_from_slice(&gt);
+            ws.project(&mut pt, &mut lam_t);
+            let slope_t = dotv(&pt, &d);
+            let noise = 1e-12 * e.abs().max(1.0);
+            let armijo = et <= e + 1e-4 * alpha * slope;
+            let in_noise = (alpha * slope).abs() < noise && (et - e).abs() < 10.0 * noise;
+            let curvature_ok = slope_t <= 0.9 * slope.abs();
+            if et.is_finite() && ((armijo && !in_noise) || (in_noise && curvature_ok)) {
+                accepted = true;
+                break;
+            }
+            alpha *= 0.5;
+        }
+        if !accepted {
+            fails += 1;
+            s_hist.clear();
+            y_hist.clear();
+            rho_hist.clear();
+            let mut xr = x.clone();
+            ws.restore(mesh, &mut xr, &targets, vol_tol, 8)?;
+            if fails > 3 {
+                message = format!("not converged: line search failed, gradient norm {gnorm:.3e}");
+                break;
+            }
+            continue;
+        }
+        fails = 0;
+        let s: Vec<f64> = xt.iter().zip(&x).map(|(a, b)| a - b).collect();
+        let y: Vec<f64> = pt.iter().zip(&p).map(|(a, b)| a - b).collect();
+        let sy = dotv(&s, &y);
+        if sy > 1e-14 * dotv(&s, &s).sqrt() * dotv(&y, &y).sqrt() {
+            if s_hist.len() == mem {
+                s_hist.pop_front();
+                y_hist.pop_front();
+                rho_hist.pop_front();
+            }
+            s_hist.push_back(s);
+            y_hist.push_back(y);
+            rho_hist.push_back(1.0 / sy);
+        }
+        std::mem::swap(&mut x, &mut xt);
+        std::mem::swap(&mut g, &mut gt);
+        std::mem::swap(&mut p, &mut pt);
+        lambda.copy_from_slice(&lam_t);
+        parts = parts_t;
+        e = parts.total();
+        gnorm = dotv(&p, &p).sqrt();
+        if opts.verbose_every > 0 && iter % opts.verbose_every == 0 {
+            eprintln!(
+                "bvm level {}  iter {iter:6}  E = {e:.12e}  |p| = {gnorm:.3e}  t = {:.2}s",
+                mesh.level,
+                clock.elapsed().as_secs_f64()
+            );
+        }
+    }
+    let mut xr = x.clone();
+    ws.restore(mesh, &mut xr, &targets, vol_tol, 8)?;
+    let max_volume_error = ws.vol_error(&targets);
+    mesh.x = x;
+    if converged && max_volume_error > vol_tol {
+        converged = false;
+        message = format!("not converged: volume error {max_volume_error:.3e} above {vol_tol:.1e}");
+    }
+    Ok(MinimiseReport {
+        converged,
+        message,
+        level: mesh.level,
+        n_vertices: mesh.n_vertices(),
+        n_facets: mesh.facets.len(),
+        iterations: iter,
+        energy: e,
+        parts,
+        initial_energy,
+        grad_norm: gnorm,
+        max_volume_error,
+        pressures: lambda,
+        energy_evaluations: evals,
+        cg_iterations: ws.cg_iterations,
+        wall_seconds: clock.elapsed().as_secs_f64(),
+    })
+}
+
+/// Richardson (h²) extrapolation of energies at successive refinement levels.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Extrapolation {
+    /// E_L per level.
+    pub energies: Vec<f64>,
+    /// E∞ ≈ E_L − (E_{L−1} − E_L)/3 from the last two levels (None with fewer than two).
+    pub extrapolated: Option<f64>,
+    /// Error estimate of `extrapolated`: the change of the extrapolation between the last two
+    /// pairs of levels when there are three or more, else the size of the correction itself.
+    pub error_estimate: Option<f64>,
+    /// (E_{L−2} − E_{L−1}) / (E_{L−1} − E_L): about 4 when the h² law holds.
+    pub convergence_ratio: Option<f64>,
+}
+
+/// Richardson extrapolation of `energies` (level 0 first), assuming errors ∝ h², h halving a level.
+pub fn richardson(energies: &[f64]) -> Extrapolation {
+    let n = energies.len();
+    let ext = |l: usize| energies[l] - (energies[l - 1] - energies[l]) / 3.0;
+    let extrapolated = (n >= 2).then(|| ext(n - 1));
+    let error_estimate = if n >= 3 {
+        Some((ext(n - 1) - ext(n - 2)).abs())
+    } else if n == 2 {
+        Some(((energies[0] - energies[1]) / 3.0).abs())
+    } else {
+        None
+    };
+    let convergence_ratio =
+        (n >= 3).then(|| (energies[n - 3] - energies[n - 2]) / (energies[n - 2] - energies[n - 1]));
+    Extrapolation {
+        energies: energies.to_vec(),
+        extrapolated,
+        error_estimate,
+        convergence_ratio,
+    }
+}
+
+/// Minimise at level `mesh.level`, then refine and minimise again until `max_level`; returns the
+/// report of every level (the mesh ends at `max_level`).
+pub fn ladder(
+    mesh: &mut BvmMesh,
+    max_level: usize,
+    opts: &MinimiseOptions,
+) -> Result<Vec<MinimiseReport>> {
+    if max_level < mesh.level {
+        return Err(BvmError::Input(format!(
+            "refinement level {max_level} is below the mesh's level {}",
+            mesh.level
+        )));
+    }
+    let mut out = Vec::new();
+    loop {
+        let rep = minimise(mesh, opts)?;
+        if opts.verbose_every > 0 {
+            eprintln!(
+                "bvm level {}: E = {:.12e}, {} iterations, converged = {}",
+                rep.level, rep.energy, rep.iterations, rep.converged
+            );
+        }
+        out.push(rep);
+        if mesh.level >= max_level {
+            break;
+        }
+        mesh.refine();
+    }
+    Ok(out)
+}
