@@ -1,0 +1,201 @@
+//! Exact limits of the BVM: one free cell (a unit cube, every face tension Γ) relaxes towards the
+//! sphere of volume 1, E → Γ (36π)^{1/3}, with errors shrinking ~4× per refinement (h²), and the
+//! Richardson extrapolation beating the finest level; two equal cells sharing a face tend to the
+//! symmetric double bubble. Volumes stay at their targets throughout.
+
+use bubbly::bvm::energy::cell_areas;
+use bubbly::bvm::mesh::{Body, BodyKind, BvmMesh, FaceKind, Polygon};
+use bubbly::bvm::minimise::{MinimiseOptions, ladder, richardson};
+
+/// Unit cube (volume 1), faces counter-clockwise from outside.
+fn cube_corners(offset: f64) -> (Vec<f64>, Vec<Vec<usize>>) {
+    let mut x = Vec::new();
+    for i in 0..8 {
+        x.push((i & 1) as f64 - 0.5 + offset);
+        x.push(((i >> 1) & 1) as f64 - 0.5);
+        x.push(((i >> 2) & 1) as f64 - 0.5);
+    }
+    let faces = vec![
+        vec![0, 2, 3, 1], // z = -1/2
+        vec![4, 5, 7, 6], // z = +1/2
+        vec![0, 1, 5, 4], // y = -1/2
+        vec![2, 6, 7, 3], // y = +1/2
+        vec![0, 4, 6, 2], // x = -1/2
+        vec![1, 3, 7, 5], // x = +1/2
+    ];
+    (x, faces)
+}
+
+fn cube(gamma: f64) -> BvmMesh {
+    let (x, faces) = cube_corners(0.0);
+    let polys = faces
+        .into_iter()
+        .map(|corners| Polygon {
+            kind: FaceKind::Basal,
+            cells: [Some(0), None],
+            bodies: [Some(0), None],
+            corners,
+            tension: gamma,
+        })
+        .collect();
+    BvmMesh::from_polygons(
+        x,
+        8,
+        polys,
+        vec![Body {
+            kind: BodyKind::Cell(0),
+            target: 1.0,
+        }],
+    )
+    .unwrap()
+}
+
+#[test]
+fn one_free_cell_tends_to_the_sphere_with_h2_convergence() {
+    let gamma = 0.9;
+    let mut m = cube(gamma);
+    let opts = MinimiseOptions {
+        tol: 1e-9,
+        ..Default::default()
+    };
+    let reps = ladder(&mut m, 4, &opts).unwrap();
+    let sphere = gamma * (36.0 * std::f64::consts::PI).powf(1.0 / 3.0);
+    let e: Vec<f64> = reps.iter().map(|r| r.energy).collect();
+    for r in &reps {
+        println!(
+            "level {}: E = {:.12}, E - sphere = {:.3e}, iterations {}, |p| {:.1e}, max|dV| {:.1e}, {:.2}s",
+            r.level,
+            r.energy,
+            r.energy - sphere,
+            r.iterations,
+            r.grad_norm,
+            r.max_volume_error,
+            r.wall_seconds
+        );
+        assert!(r.converged, "level {}: {}", r.level, r.message);
+        assert!(r.max_volume_error <= 1e-10);
+        // A closed surface of volume 1 can never beat the sphere (isoperimetric inequality).
+        assert!(r.energy > sphere);
+    }
+    // Monotone decrease towards the sphere.
+    for w in e.windows(2) {
+        assert!(w[1] < w[0]);
+    }
+    // h²: error ratios of successive levels near 4 on the finer levels.
+    let err: Vec<f64> = e.iter().map(|v| v - sphere).collect();
+    for l in 2..err.len() {
+        let ratio = err[l - 1] / err[l];
+        println!("error ratio level {}/{}: {ratio:.3}", l - 1, l);
+        assert!((3.3..4.7).contains(&ratio), "ratio {ratio} at level {l}");
+    }
+    let rich = richardson(&e);
+    let ext = rich.extrapolated.unwrap();
+    let est = rich.error_estimate.unwrap();
+    println!(
+        "Richardson: E_inf = {ext:.10}, error {:.3e} (estimate {est:.3e}), finest level error {:.3e}",
+        ext - sphere,
+        err[err.len() - 1]
+    );
+    assert!((ext - sphere).abs() < 0.1 * err[err.len() - 1]);
+    assert!(
+        (ext - sphere).abs() <= 3.0 * est,
+        "estimate {est} too optimistic"
+    );
+}
+
+#[test]
+fn two_equal_cells_tend_to_the_double_bubble() {
+    // Two unit cubes sharing the face x = 1/2; every face tension 1. The symmetric double bubble of
+    // two volumes 1: outer caps of radius r and a flat wall, exact energy from the standard
+    // construction (three 120° junctions): E = 2 · 2πr²(1 + cos 60°)... computed below.
+    let (x0, faces0) = cube_corners(0.0);
+    let mut x = x0.clone();
+    // Second cube: corners with x-index 0 coincide with the first cube's x-index 1.
+    let mut map = [0usize; 8];
+    for i in 0..8 {
+        if i & 1 == 0 {
+            map[i] = i + 1;
+        } else {
+            map[i] = 8 + i / 2;
+            x.push(x0[3 * i] + 1.0);
+            x.push(x0[3 * i + 1]);
+            x.push(x0[3 * i + 2]);
+        }
+    }
+    let mut polys = Vec::new();
+    for (fi, f) in faces0.iter().enumerate() {
+        if fi == 5 {
+            // Shared face (x = +1/2 of cube 0): outward for cell 0, inward for cell 1.
+            polys.push(Polygon {
+                kind: FaceKind::Lateral,
+                cells: [Some(0), Some(1)],
+                bodies: [Some(0), Some(1)],
+                corners: f.clone(),
+                tension: 1.0,
+            });
+        } else {
+            polys.push(Polygon {
+                kind: FaceKind::Basal,
+                cells: [Some(0), None],
+                bodies: [Some(0), None],
+                corners: f.clone(),
+                tension: 1.0,
+            });
+        }
+        if fi != 4 {
+            polys.push(Polygon {
+                kind: FaceKind::Basal,
+                cells: [Some(1), None],
+                bodies: [Some(1), None],
+                corners: f.iter().map(|&v| map[v]).collect(),
+                tension: 1.0,
+            });
+        }
+    }
+    // Cube 1's x = 1/2 face (fi = 5 mapped) is its outer face; its x = -1/2 face is the shared one.
+    let bodies = (0..2)
+        .map(|c| Body {
+            kind: BodyKind::Cell(c),
+            target: 1.0,
+        })
+        .collect();
+    let mut m = BvmMesh::from_polygons(x, 14, polys, bodies).unwrap();
+    let opts = MinimiseOptions {
+        tol: 1e-9,
+        ..Default::default()
+    };
+    let reps = ladder(&mut m, 3, &opts).unwrap();
+    // Symmetric double bubble, each volume 1: caps are spheres of radius r cut at distance
+    // d = r/2 from the centre (120° junction); the wall is a flat disc of radius r sin 60°.
+    // Volume of one cap region: π r³ (2/3 + 1/2·cos60·... ) computed exactly as the sphere minus
+    // the small segment of height r − d = r/2: V = 4/3 π r³ − π (r/2)² (3r − r/2)/3.
+    let v_unit = 4.0 / 3.0 * std::f64::consts::PI - std::f64::consts::PI * 0.25 * 2.5 / 3.0;
+    let r = (1.0 / v_unit).powf(1.0 / 3.0);
+    let cap = 4.0 * std::f64::consts::PI * r * r - 2.0 * std::f64::consts::PI * r * (r / 2.0);
+    let wall = std::f64::consts::PI * (r * 3f64.sqrt() / 2.0).powi(2);
+    let exact = 2.0 * cap + wall;
+    let e: Vec<f64> = reps.iter().map(|r| r.energy).collect();
+    for r in &reps {
+        println!(
+            "level {}: E = {:.10}, E - exact = {:.3e}, {} iterations",
+            r.level,
+            r.energy,
+            r.energy - exact,
+            r.iterations
+        );
+        assert!(r.converged, "{}", r.message);
+        assert!(r.energy > exact);
+    }
+    let rich = richardson(&e);
+    let ext = rich.extrapolated.unwrap();
+    println!(
+        "double bubble: exact {exact:.10}, Richardson {ext:.10} (error {:.2e}), finest {:.2e}",
+        ext - exact,
+        e[e.len() - 1] - exact
+    );
+    assert!((ext - exact).abs() < 0.2 * (e[e.len() - 1] - exact));
+    assert!((ext - exact).abs() < 2e-3 * exact);
+    // The wall is shared symmetrically: equal outer areas of both cells.
+    let a = cell_areas(&m, &m.x);
+    assert!((a[0][1] - a[1][1]).abs() < 1e-6 * a[0][1]);
+}
