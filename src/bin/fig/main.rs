@@ -31,6 +31,10 @@ struct Cli {
     /// Where the CSV files go (and where the optional input CSVs are read from).
     #[arg(long, default_value = "data")]
     data_dir: PathBuf,
+    /// Also write half-size PNG copies into this directory (the README's embedded images,
+    /// figures/readme/).
+    #[arg(long, value_name = "DIR")]
+    thumbs: Option<PathBuf>,
     /// Figures to draw, by the paper's label (e.g. fig:extrusion_core_energy, or without "fig:");
     /// default: all.
     names: Vec<String>,
@@ -41,6 +45,7 @@ pub struct Ctx {
     pub out_dir: PathBuf,
     pub data_dir: PathBuf,
     pub quick: bool,
+    pub thumbs: Option<PathBuf>,
 }
 
 impl Ctx {
@@ -76,7 +81,7 @@ fn main() {
             }
         },
     };
-    let ctx = Ctx { out_dir: cli.out_dir.clone(), data_dir: cli.data_dir.clone(), quick: cli.quick };
+    let ctx = Ctx { out_dir: cli.out_dir.clone(), data_dir: cli.data_dir.clone(), quick: cli.quick, thumbs: cli.thumbs.clone() };
     let all = figs::registry();
     if cli.list {
         for f in &all {
@@ -103,7 +108,7 @@ fn main() {
 }
 
 fn run(ctx: &Ctx, chosen: &[&figs::Figure]) -> R<()> {
-    for d in [&ctx.out_dir, &ctx.data_dir] {
+    for d in [Some(&ctx.out_dir), Some(&ctx.data_dir), ctx.thumbs.as_ref()].into_iter().flatten() {
         std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
     }
     let t0 = Instant::now();

@@ -31,9 +31,14 @@ pub trait Draw {
         DB::ErrorType: 'static;
 }
 
-/// Draw `fig` to `dir/<stem>.png` and `dir/<stem>.svg`, each atomically.
-pub fn render(fig: &impl Draw, dir: &Path, stem: &str) -> R<Vec<PathBuf>> {
+/// Draw `fig` to `dir/<stem>.png` and `dir/<stem>.svg`, each atomically; with `thumbs`, also a
+/// half-size PNG `thumbs/<stem>.png` (2×2 box filter) for embedding in the README.
+pub fn render(fig: &impl Draw, dir: &Path, stem: &str, thumbs: Option<&Path>) -> R<Vec<PathBuf>> {
     register_font();
+    let mut out = Vec::new();
+    if let Some(tdir) = thumbs {
+        out.push(thumbnail(fig, tdir, stem)?);
+    }
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
     let tmp = temp_path(&png);
@@ -52,7 +57,71 @@ pub fn render(fig: &impl Draw, dir: &Path, stem: &str) -> R<Vec<PathBuf>> {
         root.present()?;
     }
     write_atomic(&svg, text.as_bytes())?;
-    Ok(vec![png, svg])
+    out.extend([png, svg]);
+    Ok(out)
+}
+
+/// Map every pixel of an RGB buffer to the nearest of its `n` (≤ 256) most frequent colours: the
+/// palette (RGB triples) and one index per pixel, for an indexed PNG.
+fn quantise(rgb: &[u8], n: usize) -> (Vec<u8>, Vec<u8>) {
+    use std::collections::HashMap;
+    let key = |p: &[u8]| (p[0] as u32) << 16 | (p[1] as u32) << 8 | p[2] as u32;
+    let mut counts: HashMap<u32, usize> = HashMap::new();
+    for p in rgb.chunks(3) {
+        *counts.entry(key(p)).or_default() += 1;
+    }
+    let mut by_count: Vec<(u32, usize)> = counts.into_iter().collect();
+    by_count.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    let palette: Vec<[i32; 3]> =
+        by_count.iter().take(n.min(256)).map(|&(k, _)| [(k >> 16) as i32, ((k >> 8) & 255) as i32, (k & 255) as i32]).collect();
+    let mut cache: HashMap<u32, u8> = HashMap::new();
+    let index = rgb
+        .chunks(3)
+        .map(|p| {
+            *cache.entry(key(p)).or_insert_with(|| {
+                let c = [p[0] as i32, p[1] as i32, p[2] as i32];
+                (0..palette.len()).min_by_key(|&k| (0..3).map(|i| (palette[k][i] - c[i]).pow(2)).sum::<i32>()).unwrap_or(0) as u8
+            })
+        })
+        .collect();
+    let pal = palette.iter().flat_map(|c| c.iter().map(|&v| v as u8)).collect();
+    (pal, index)
+}
+
+fn thumbnail(fig: &impl Draw, dir: &Path, stem: &str) -> R<PathBuf> {
+    let (w, h) = fig.size();
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE)?;
+        fig.draw(&root)?;
+        root.present()?;
+    }
+    let (tw, th) = (w / 2, h / 2);
+    let mut small = vec![0u8; (tw * th * 3) as usize];
+    for y in 0..th as usize {
+        for x in 0..tw as usize {
+            for c in 0..3 {
+                let px = |dx: usize, dy: usize| buf[((2 * y + dy) * w as usize + 2 * x + dx) * 3 + c] as u32;
+                small[(y * tw as usize + x) * 3 + c] = ((px(0, 0) + px(1, 0) + px(0, 1) + px(1, 1) + 2) / 4) as u8;
+            }
+        }
+    }
+    let (palette, index) = quantise(&small, 256);
+    let mut bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut bytes, tw, th);
+        enc.set_color(png::ColorType::Indexed);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_palette(palette);
+        enc.set_compression(png::Compression::High);
+        let mut w = enc.write_header()?;
+        w.write_image_data(&index)?;
+        w.finish()?;
+    }
+    let path = dir.join(format!("{stem}.png"));
+    write_atomic(&path, &bytes)?;
+    Ok(path)
 }
 
 pub fn font(size: f64) -> TextStyle<'static> {

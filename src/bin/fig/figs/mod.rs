@@ -99,7 +99,7 @@ pub fn finish(ctx: &Ctx, stem: &str, tables: &[&Table], fig: &impl Draw) -> R<Ou
     for t in tables {
         files.push(t.write(&ctx.data_dir)?);
     }
-    files.extend(render(fig, &ctx.out_dir, stem)?);
+    files.extend(render(fig, &ctx.out_dir, stem, ctx.thumbs.as_deref())?);
     Ok(Outcome::Drawn(files))
 }
 
