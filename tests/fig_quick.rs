@@ -48,7 +48,11 @@ fn check_csv(path: &Path) {
         assert_eq!(rec.len(), header.len(), "{}: ragged row", path.display());
         for f in rec.iter() {
             let l = f.to_ascii_lowercase();
-            assert!(!l.contains("nan") && !l.contains("inf"), "{}: non-finite field {f:?}", path.display());
+            assert!(
+                !l.contains("nan") && !l.contains("inf"),
+                "{}: non-finite field {f:?}",
+                path.display()
+            );
             if let Ok(x) = f.parse::<f64>() {
                 assert!(x.is_finite());
             }
@@ -74,17 +78,33 @@ fn quick_run_writes_every_file() {
         "t1,t2,gamma,n_cells,pentagon_half_angle_deg,pentagon_area_ratio,energy\n8,0,0.8,642,9.5,0.5,1\n8,0,1.2,642,14.0,0.3,1\n12,0,1.0,1442,12.0,0.4,1\n",
     )
     .unwrap();
-    let res = fig().arg("--quick").arg("--out-dir").arg(&out).arg("--data-dir").arg(&data).output().unwrap();
-    assert!(res.status.success(), "fig --quick failed:\n{}\n{}", String::from_utf8_lossy(&res.stdout), String::from_utf8_lossy(&res.stderr));
+    let res = fig()
+        .arg("--quick")
+        .arg("--out-dir")
+        .arg(&out)
+        .arg("--data-dir")
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert!(
+        res.status.success(),
+        "fig --quick failed:\n{}\n{}",
+        String::from_utf8_lossy(&res.stdout),
+        String::from_utf8_lossy(&res.stderr)
+    );
     for stem in STEMS {
         for ext in ["png", "svg"] {
             let p = out.join(format!("{stem}.{ext}"));
             assert!(p.exists(), "missing {}", p.display());
         }
-        let img = image::open(out.join(format!("{stem}.png"))).unwrap_or_else(|e| panic!("{stem}.png: {e}"));
+        let img = image::open(out.join(format!("{stem}.png")))
+            .unwrap_or_else(|e| panic!("{stem}.png: {e}"));
         assert!(img.width() > 500 && img.height() > 300);
         let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
-        assert!(svg.contains("<svg") && svg.trim_end().ends_with("</svg>"), "{stem}.svg is not a whole SVG");
+        assert!(
+            svg.contains("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{stem}.svg is not a whole SVG"
+        );
     }
     for name in CSVS {
         let p = data.join(format!("{name}.csv"));
@@ -96,7 +116,11 @@ fn quick_run_writes_every_file() {
         for e in std::fs::read_dir(d).unwrap() {
             let p = e.unwrap().path();
             let name = p.file_name().unwrap().to_string_lossy().to_string();
-            assert!(!name.starts_with('.'), "temporary file left: {}", p.display());
+            assert!(
+                !name.starts_with('.'),
+                "temporary file left: {}",
+                p.display()
+            );
             if name.ends_with(".csv") && name != "vm_shells_tipvm.csv" {
                 check_csv(&p);
             }
@@ -107,11 +131,27 @@ fn quick_run_writes_every_file() {
 #[test]
 fn missing_benchmark_data_skips_that_figure() {
     let dir = tempfile::tempdir().unwrap();
-    let res = fig().args(["--list", "--data-dir"]).arg(dir.path()).output().unwrap();
+    let res = fig()
+        .args(["--list", "--data-dir"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
     assert!(res.status.success());
     let text = String::from_utf8_lossy(&res.stdout);
-    assert!(text.lines().any(|l| l.starts_with("speed_vs_error") && l.contains("skipped")), "{text}");
-    let res = fig().arg("--quick").arg("speed_vs_error").arg("--out-dir").arg(dir.path()).arg("--data-dir").arg(dir.path()).output().unwrap();
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with("speed_vs_error") && l.contains("skipped")),
+        "{text}"
+    );
+    let res = fig()
+        .arg("--quick")
+        .arg("speed_vs_error")
+        .arg("--out-dir")
+        .arg(dir.path())
+        .arg("--data-dir")
+        .arg(dir.path())
+        .output()
+        .unwrap();
     assert!(res.status.success());
     assert!(!dir.path().join("speed_vs_error.png").exists());
 }

@@ -103,7 +103,12 @@ pub struct FeasibleBand {
 /// [0, min(δ*(a), half_angle_max)] (sampled; the band's edges are accurate to the sampling). Points
 /// without a solution are skipped. `half_angle_max` caps the angles (e.g. at the tissue scenes'
 /// θ_B; the bare core scene is feasible up to 90° when sin²x cos x never reaches 3η²/(ζ h̃³)).
-pub fn feasible_band(scene: &Scene, half_angle_max: f64, n_a: usize, n_half: usize) -> Result<Vec<FeasibleBand>> {
+pub fn feasible_band(
+    scene: &Scene,
+    half_angle_max: f64,
+    n_a: usize,
+    n_half: usize,
+) -> Result<Vec<FeasibleBand>> {
     if n_a < 2 || n_half < 2 {
         return Err(ContinuumError::Domain(
             "feasible band needs at least 2x2 samples".into(),

@@ -17,7 +17,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(Parser, Debug)]
-#[command(name = "fig", about = "Draw the continuum figures of the paper (PNG + SVG) and their data (CSV).")]
+#[command(
+    name = "fig",
+    about = "Draw the continuum figures of the paper (PNG + SVG) and their data (CSV)."
+)]
 struct Cli {
     /// List the figures (name, files, status) and exit.
     #[arg(long)]
@@ -76,12 +79,21 @@ fn main() {
             }
             _ => {
                 let text = e.to_string();
-                let first = text.lines().next().unwrap_or("bad arguments").trim_start_matches("error: ");
+                let first = text
+                    .lines()
+                    .next()
+                    .unwrap_or("bad arguments")
+                    .trim_start_matches("error: ");
                 fail(&format!("{first} (see --help)"));
             }
         },
     };
-    let ctx = Ctx { out_dir: cli.out_dir.clone(), data_dir: cli.data_dir.clone(), quick: cli.quick, thumbs: cli.thumbs.clone() };
+    let ctx = Ctx {
+        out_dir: cli.out_dir.clone(),
+        data_dir: cli.data_dir.clone(),
+        quick: cli.quick,
+        thumbs: cli.thumbs.clone(),
+    };
     let all = figs::registry();
     if cli.list {
         for f in &all {
@@ -89,7 +101,13 @@ fn main() {
                 Ok(()) => String::new(),
                 Err(note) => format!("  [skipped: {note}]"),
             };
-            println!("{:<42} {}.{{png,svg}}, {}  {}{status}", f.name, f.stem, f.stem_csv(), f.about);
+            println!(
+                "{:<42} {}.{{png,svg}}, {}  {}{status}",
+                f.name,
+                f.stem,
+                f.stem_csv(),
+                f.about
+            );
         }
         return;
     }
@@ -98,7 +116,10 @@ fn main() {
     } else {
         cli.names
             .iter()
-            .map(|n| figs::find(&all, n).unwrap_or_else(|| fail(&format!("unknown figure {n:?} (see --list)"))))
+            .map(|n| {
+                figs::find(&all, n)
+                    .unwrap_or_else(|| fail(&format!("unknown figure {n:?} (see --list)")))
+            })
             .collect()
     };
     if let Err(e) = run(&ctx, &chosen) {
@@ -108,13 +129,19 @@ fn main() {
 }
 
 fn run(ctx: &Ctx, chosen: &[&figs::Figure]) -> R<()> {
-    for d in [Some(&ctx.out_dir), Some(&ctx.data_dir), ctx.thumbs.as_ref()].into_iter().flatten() {
+    for d in [Some(&ctx.out_dir), Some(&ctx.data_dir), ctx.thumbs.as_ref()]
+        .into_iter()
+        .flatten()
+    {
         std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
     }
     let t0 = Instant::now();
     let bar = if std::io::stdout().is_terminal() {
-        let b = ProgressBar::with_draw_target(Some(chosen.len() as u64), ProgressDrawTarget::stdout());
-        b.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} figures  {elapsed}  {msg}").unwrap());
+        let b =
+            ProgressBar::with_draw_target(Some(chosen.len() as u64), ProgressDrawTarget::stdout());
+        b.set_style(
+            ProgressStyle::with_template("{bar:30} {pos}/{len} figures  {elapsed}  {msg}").unwrap(),
+        );
         b
     } else {
         ProgressBar::hidden()
@@ -136,7 +163,9 @@ fn run(ctx: &Ctx, chosen: &[&figs::Figure]) -> R<()> {
     let mut failed = Vec::new();
     for (name, r, secs) in &results {
         match r {
-            Ok(Outcome::Drawn(files)) => println!("{name:<42} {:>5.2} s  {} files", secs, files.len()),
+            Ok(Outcome::Drawn(files)) => {
+                println!("{name:<42} {:>5.2} s  {} files", secs, files.len())
+            }
             Ok(Outcome::Skipped(note)) => println!("{name:<42} skipped: {note}"),
             Err(e) => {
                 println!("{name:<42} FAILED: {e}");
@@ -145,5 +174,9 @@ fn run(ctx: &Ctx, chosen: &[&figs::Figure]) -> R<()> {
         }
     }
     println!("total {:.2} s", t0.elapsed().as_secs_f64());
-    if failed.is_empty() { Ok(()) } else { Err(format!("{} figure(s) failed: {}", failed.len(), failed.join(", ")).into()) }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("{} figure(s) failed: {}", failed.len(), failed.join(", ")).into())
+    }
 }

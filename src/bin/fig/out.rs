@@ -55,7 +55,11 @@ pub struct Table {
 
 impl Table {
     pub fn new(file: impl Into<String>, columns: &[&'static str]) -> Self {
-        Self { file: file.into(), columns: columns.to_vec(), rows: Vec::new() }
+        Self {
+            file: file.into(),
+            columns: columns.to_vec(),
+            rows: Vec::new(),
+        }
     }
 
     pub fn push(&mut self, row: Vec<Cell>) {
@@ -64,14 +68,26 @@ impl Table {
     }
 
     fn index(&self, col: &str) -> usize {
-        self.columns.iter().position(|c| *c == col).unwrap_or_else(|| panic!("{}: no column {col}", self.file))
+        self.columns
+            .iter()
+            .position(|c| *c == col)
+            .unwrap_or_else(|| panic!("{}: no column {col}", self.file))
     }
 
     /// Rows whose string column `col` equals `value`.
     pub fn filter(&self, col: &str, value: &str) -> Table {
         let i = self.index(col);
-        let rows = self.rows.iter().filter(|r| matches!(&r[i], Cell::Str(s) if s == value)).cloned().collect();
-        Table { file: self.file.clone(), columns: self.columns.clone(), rows }
+        let rows = self
+            .rows
+            .iter()
+            .filter(|r| matches!(&r[i], Cell::Str(s) if s == value))
+            .cloned()
+            .collect();
+        Table {
+            file: self.file.clone(),
+            columns: self.columns.clone(),
+            rows,
+        }
     }
 
     /// Numeric column (None for empty fields).
@@ -93,7 +109,11 @@ impl Table {
 
     /// Pairs (x, y) of two numeric columns, rows with an empty field skipped.
     pub fn xy(&self, x: &str, y: &str) -> Vec<(f64, f64)> {
-        self.opt(x).into_iter().zip(self.opt(y)).filter_map(|(a, b)| Some((a?, b?))).collect()
+        self.opt(x)
+            .into_iter()
+            .zip(self.opt(y))
+            .filter_map(|(a, b)| Some((a?, b?)))
+            .collect()
     }
 
     /// Distinct values of a string column, in order of appearance.
@@ -101,10 +121,10 @@ impl Table {
         let i = self.index(col);
         let mut out: Vec<String> = Vec::new();
         for r in &self.rows {
-            if let Cell::Str(s) = &r[i] {
-                if !out.contains(s) {
-                    out.push(s.clone());
-                }
+            if let Cell::Str(s) = &r[i]
+                && !out.contains(s)
+            {
+                out.push(s.clone());
             }
         }
         out
@@ -119,7 +139,13 @@ impl Table {
             for (j, c) in row.iter().enumerate() {
                 rec.push(match c {
                     Cell::Num(x) if x.is_finite() => format!("{x}"),
-                    Cell::Num(x) => return Err(format!("{}: non-finite value {x} in column {}", self.file, self.columns[j]).into()),
+                    Cell::Num(x) => {
+                        return Err(format!(
+                            "{}: non-finite value {x} in column {}",
+                            self.file, self.columns[j]
+                        )
+                        .into());
+                    }
                     Cell::Str(s) => s.clone(),
                     Cell::Empty => String::new(),
                 });
@@ -140,8 +166,14 @@ impl Table {
 /// A temporary path in the same directory as `path`, keeping its extension (so encoders that pick
 /// the format from the extension still work).
 pub fn temp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let ext = path.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
     path.with_file_name(format!(".{name}.tmp{}{ext}", std::process::id()))
 }
 
@@ -159,7 +191,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> R<()> {
 
 /// Read a CSV someone else wrote (benchmark, VM shells): header → rows of strings.
 pub fn read_csv(path: &Path) -> R<(Vec<String>, Vec<Vec<String>>)> {
-    let mut r = csv::ReaderBuilder::new().flexible(true).trim(csv::Trim::All).from_path(path)?;
+    let mut r = csv::ReaderBuilder::new()
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_path(path)?;
     let header = r.headers()?.iter().map(str::to_string).collect();
     let mut rows = Vec::new();
     for rec in r.records() {

@@ -16,7 +16,10 @@ pub const FONT: &str = "sans-serif";
 pub fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
-        let bytes: &'static [u8] = include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/DejaVuSans.ttf"));
+        let bytes: &'static [u8] = include_bytes!(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/assets/DejaVuSans.ttf"
+        ));
         if plotters::style::register_font(FONT, FontStyle::Normal, bytes).is_err() {
             eprintln!("fig: warning: the bundled font did not load");
         }
@@ -72,19 +75,27 @@ fn quantise(rgb: &[u8], n: usize) -> (Vec<u8>, Vec<u8>) {
     }
     let mut by_count: Vec<(u32, usize)> = counts.into_iter().collect();
     by_count.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-    let palette: Vec<[i32; 3]> =
-        by_count.iter().take(n.min(256)).map(|&(k, _)| [(k >> 16) as i32, ((k >> 8) & 255) as i32, (k & 255) as i32]).collect();
+    let palette: Vec<[i32; 3]> = by_count
+        .iter()
+        .take(n.min(256))
+        .map(|&(k, _)| [(k >> 16) as i32, ((k >> 8) & 255) as i32, (k & 255) as i32])
+        .collect();
     let mut cache: HashMap<u32, u8> = HashMap::new();
     let index = rgb
         .chunks(3)
         .map(|p| {
             *cache.entry(key(p)).or_insert_with(|| {
                 let c = [p[0] as i32, p[1] as i32, p[2] as i32];
-                (0..palette.len()).min_by_key(|&k| (0..3).map(|i| (palette[k][i] - c[i]).pow(2)).sum::<i32>()).unwrap_or(0) as u8
+                (0..palette.len())
+                    .min_by_key(|&k| (0..3).map(|i| (palette[k][i] - c[i]).pow(2)).sum::<i32>())
+                    .unwrap_or(0) as u8
             })
         })
         .collect();
-    let pal = palette.iter().flat_map(|c| c.iter().map(|&v| v as u8)).collect();
+    let pal = palette
+        .iter()
+        .flat_map(|c| c.iter().map(|&v| v as u8))
+        .collect();
     (pal, index)
 }
 
@@ -102,8 +113,11 @@ fn thumbnail(fig: &impl Draw, dir: &Path, stem: &str) -> R<PathBuf> {
     for y in 0..th as usize {
         for x in 0..tw as usize {
             for c in 0..3 {
-                let px = |dx: usize, dy: usize| buf[((2 * y + dy) * w as usize + 2 * x + dx) * 3 + c] as u32;
-                small[(y * tw as usize + x) * 3 + c] = ((px(0, 0) + px(1, 0) + px(0, 1) + px(1, 1) + 2) / 4) as u8;
+                let px = |dx: usize, dy: usize| {
+                    buf[((2 * y + dy) * w as usize + 2 * x + dx) * 3 + c] as u32
+                };
+                small[(y * tw as usize + x) * 3 + c] =
+                    ((px(0, 0) + px(1, 0) + px(0, 1) + px(1, 1) + 2) / 4) as u8;
             }
         }
     }
@@ -158,8 +172,18 @@ pub struct Series {
 }
 
 impl Series {
-    pub fn new(label: impl Into<String>, points: Vec<(f64, f64)>, color: RGBColor, style: Style) -> Self {
-        Self { label: label.into(), points, color, style }
+    pub fn new(
+        label: impl Into<String>,
+        points: Vec<(f64, f64)>,
+        color: RGBColor,
+        style: Style,
+    ) -> Self {
+        Self {
+            label: label.into(),
+            points,
+            color,
+            style,
+        }
     }
 }
 
@@ -204,7 +228,11 @@ fn padded(lo: f64, hi: f64, log: bool) -> (f64, f64) {
         let d = if h > l { 0.05 * (h - l) } else { 0.5 };
         ((l - d).exp(), (h + d).exp())
     } else {
-        let d = if hi > lo { 0.05 * (hi - lo) } else { 0.5 * lo.abs().max(1e-3) };
+        let d = if hi > lo {
+            0.05 * (hi - lo)
+        } else {
+            0.5 * lo.abs().max(1e-3)
+        };
         (lo - d, hi + d)
     }
 }
@@ -236,14 +264,26 @@ impl LinePanel {
             .series
             .iter()
             .flat_map(|s| s.points.iter().map(|p| p.1))
-            .chain(self.bands.iter().flat_map(|b| b.points.iter().flat_map(|p| [p.1, p.2])))
+            .chain(
+                self.bands
+                    .iter()
+                    .flat_map(|b| b.points.iter().flat_map(|p| [p.1, p.2])),
+            )
             .chain(self.ref_lines.iter().filter(|r| !r.vertical).map(|r| r.at))
             .collect();
         let yr = self.y_range.unwrap_or_else(|| {
             let (lo, hi) = data_range(ys.iter(), self.log_y);
-            if self.log_y { (lo, hi * (hi / lo).powf(self.headroom)) } else { (lo, hi + (hi - lo) * self.headroom) }
+            if self.log_y {
+                (lo, hi * (hi / lo).powf(self.headroom))
+            } else {
+                (lo, hi + (hi - lo) * self.headroom)
+            }
         });
-        (self.x_range.unwrap_or_else(|| data_range(xs.iter(), self.log_x)), yr)
+        (
+            self.x_range
+                .unwrap_or_else(|| data_range(xs.iter(), self.log_x)),
+            yr,
+        )
     }
 }
 
@@ -254,7 +294,10 @@ where
 {
     let (xr, yr) = p.ranges();
     let mut b = ChartBuilder::on(area);
-    b.caption(&p.title, font(22.0)).margin(12).x_label_area_size(52).y_label_area_size(78);
+    b.caption(&p.title, font(22.0))
+        .margin(12)
+        .x_label_area_size(52)
+        .y_label_area_size(78);
     match (p.log_x, p.log_y) {
         (false, false) => {
             let mut c = b.build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
@@ -268,20 +311,31 @@ where
             fill_chart(&mut c, p, xr, yr)?;
         }
         (true, false) => {
-            let mut c = b.build_cartesian_2d((xr.0..xr.1).log_scale().with_key_points(log_ticks(xr)), yr.0..yr.1)?;
+            let mut c = b.build_cartesian_2d(
+                (xr.0..xr.1).log_scale().with_key_points(log_ticks(xr)),
+                yr.0..yr.1,
+            )?;
             fill_chart(&mut c, p, xr, yr)?;
         }
         (false, true) => {
-            let mut c = b.build_cartesian_2d(xr.0..xr.1, (yr.0..yr.1).log_scale().with_key_points(log_ticks(yr)))?;
+            let mut c = b.build_cartesian_2d(
+                xr.0..xr.1,
+                (yr.0..yr.1).log_scale().with_key_points(log_ticks(yr)),
+            )?;
             fill_chart(&mut c, p, xr, yr)?;
         }
     }
     Ok(())
 }
 
-fn fill_chart<'a, DB: 'a, X, Y>(c: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>, p: &LinePanel, xr: (f64, f64), yr: (f64, f64)) -> R<()>
+fn fill_chart<'a, DB, X, Y>(
+    c: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    p: &LinePanel,
+    xr: (f64, f64),
+    yr: (f64, f64),
+) -> R<()>
 where
-    DB: DrawingBackend,
+    DB: DrawingBackend + 'a,
     DB::ErrorType: 'static,
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
@@ -303,17 +357,28 @@ where
         let mut poly: Vec<(f64, f64)> = band.points.iter().map(|q| (q.0, q.2)).collect();
         poly.extend(band.points.iter().rev().map(|q| (q.0, q.1)));
         let color = band.color;
-        c.draw_series(std::iter::once(Polygon::new(poly, color.mix(0.35).filled())))?
-            .label(band.label.as_str())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 22, y + 6)], color.mix(0.35).filled()));
+        c.draw_series(std::iter::once(Polygon::new(
+            poly,
+            color.mix(0.35).filled(),
+        )))?
+        .label(band.label.as_str())
+        .legend(move |(x, y)| {
+            Rectangle::new([(x, y - 6), (x + 22, y + 6)], color.mix(0.35).filled())
+        });
         has_legend |= !band.label.is_empty();
     }
     for r in &p.ref_lines {
-        let pts = if r.vertical { vec![(r.at, yr.0), (r.at, yr.1)] } else { vec![(xr.0, r.at), (xr.1, r.at)] };
+        let pts = if r.vertical {
+            vec![(r.at, yr.0), (r.at, yr.1)]
+        } else {
+            vec![(xr.0, r.at), (xr.1, r.at)]
+        };
         let color = r.color;
         let s = c.draw_series(DashedLineSeries::new(pts, 6, 5, color.stroke_width(1)))?;
         if !r.label.is_empty() {
-            s.label(r.label.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(1)));
+            s.label(r.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(1))
+            });
             has_legend = true;
         }
     }
@@ -322,34 +387,53 @@ where
         let pts = s.points.clone();
         let anno = match s.style {
             Style::Solid => c.draw_series(LineSeries::new(pts, color.stroke_width(3)))?,
-            Style::Dashed => c.draw_series(DashedLineSeries::new(pts, 10, 6, color.stroke_width(3)))?,
-            Style::Dotted => c.draw_series(DashedLineSeries::new(pts, 3, 4, color.stroke_width(3)))?,
+            Style::Dashed => {
+                c.draw_series(DashedLineSeries::new(pts, 10, 6, color.stroke_width(3)))?
+            }
+            Style::Dotted => {
+                c.draw_series(DashedLineSeries::new(pts, 3, 4, color.stroke_width(3)))?
+            }
             Style::Markers(k) => {
                 let st = color.filled();
                 let lbl = s.label.clone();
                 match k % 4 {
                     0 => {
-                        let a = c.draw_series(pts.into_iter().map(move |q| EmptyElement::at(q) + Circle::new((0, 0), 6, st)))?;
+                        let a = c.draw_series(
+                            pts.into_iter()
+                                .map(move |q| EmptyElement::at(q) + Circle::new((0, 0), 6, st)),
+                        )?;
                         if !lbl.is_empty() {
-                            a.label(lbl).legend(move |(x, y)| Circle::new((x + 10, y), 6, st));
+                            a.label(lbl)
+                                .legend(move |(x, y)| Circle::new((x + 10, y), 6, st));
                         }
                     }
                     1 => {
-                        let a = c.draw_series(pts.into_iter().map(move |q| EmptyElement::at(q) + TriangleMarker::new((0, 0), 7, st)))?;
+                        let a = c.draw_series(pts.into_iter().map(move |q| {
+                            EmptyElement::at(q) + TriangleMarker::new((0, 0), 7, st)
+                        }))?;
                         if !lbl.is_empty() {
-                            a.label(lbl).legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, st));
+                            a.label(lbl)
+                                .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, st));
                         }
                     }
                     2 => {
-                        let a = c.draw_series(pts.into_iter().map(move |q| EmptyElement::at(q) + Rectangle::new([(-5, -5), (5, 5)], st)))?;
+                        let a = c.draw_series(pts.into_iter().map(move |q| {
+                            EmptyElement::at(q) + Rectangle::new([(-5, -5), (5, 5)], st)
+                        }))?;
                         if !lbl.is_empty() {
-                            a.label(lbl).legend(move |(x, y)| Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], st));
+                            a.label(lbl).legend(move |(x, y)| {
+                                Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], st)
+                            });
                         }
                     }
                     _ => {
-                        let a = c.draw_series(pts.into_iter().map(move |q| EmptyElement::at(q) + Cross::new((0, 0), 6, color.stroke_width(3))))?;
+                        let a = c.draw_series(pts.into_iter().map(move |q| {
+                            EmptyElement::at(q) + Cross::new((0, 0), 6, color.stroke_width(3))
+                        }))?;
                         if !lbl.is_empty() {
-                            a.label(lbl).legend(move |(x, y)| Cross::new((x + 10, y), 6, color.stroke_width(3)));
+                            a.label(lbl).legend(move |(x, y)| {
+                                Cross::new((x + 10, y), 6, color.stroke_width(3))
+                            });
                         }
                     }
                 }
@@ -362,13 +446,15 @@ where
         }
         has_legend = true;
         match s.style {
-            Style::Solid => anno.label(s.label.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(3))),
-            Style::Dashed => anno
-                .label(s.label.as_str())
-                .legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 26, y)], 8, 5, color.stroke_width(3))),
-            Style::Dotted => anno
-                .label(s.label.as_str())
-                .legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 26, y)], 3, 4, color.stroke_width(3))),
+            Style::Solid => anno.label(s.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(3))
+            }),
+            Style::Dashed => anno.label(s.label.as_str()).legend(move |(x, y)| {
+                DashedPathElement::new(vec![(x, y), (x + 26, y)], 8, 5, color.stroke_width(3))
+            }),
+            Style::Dotted => anno.label(s.label.as_str()).legend(move |(x, y)| {
+                DashedPathElement::new(vec![(x, y), (x + 26, y)], 3, 4, color.stroke_width(3))
+            }),
             Style::Markers(_) => unreachable!(),
         };
     }
@@ -383,7 +469,6 @@ where
     Ok(())
 }
 
-
 /// A diverging colour scale around 0 (blue below, red above, white at 0), quantised to `levels`
 /// bands per side so that the landscape reads like filled contours.
 #[derive(Debug, Clone, Copy)]
@@ -395,7 +480,11 @@ pub struct Norm {
 
 impl Norm {
     pub fn new(lo: f64, hi: f64) -> Self {
-        let (lo, hi) = if hi > lo { (lo, hi) } else { (lo - 0.5, lo + 0.5) };
+        let (lo, hi) = if hi > lo {
+            (lo, hi)
+        } else {
+            (lo - 0.5, lo + 0.5)
+        };
         Self { lo, hi, levels: 14 }
     }
 
@@ -415,12 +504,20 @@ impl Norm {
         let n = self.levels as f64;
         let t = (k.unsigned_abs() as f64 - 0.5) / n; // 0..1 from white to saturated
         let lerp = |a: (f64, f64, f64), b: (f64, f64, f64), t: f64| {
-            RGBColor((a.0 + (b.0 - a.0) * t) as u8, (a.1 + (b.1 - a.1) * t) as u8, (a.2 + (b.2 - a.2) * t) as u8)
+            RGBColor(
+                (a.0 + (b.0 - a.0) * t) as u8,
+                (a.1 + (b.1 - a.1) * t) as u8,
+                (a.2 + (b.2 - a.2) * t) as u8,
+            )
         };
         let white = (250.0, 250.0, 250.0);
         if k < 0 {
             // white → light blue → dark blue
-            if t < 0.5 { lerp(white, (107.0, 174.0, 214.0), t * 2.0) } else { lerp((107.0, 174.0, 214.0), (8.0, 48.0, 107.0), t * 2.0 - 1.0) }
+            if t < 0.5 {
+                lerp(white, (107.0, 174.0, 214.0), t * 2.0)
+            } else {
+                lerp((107.0, 174.0, 214.0), (8.0, 48.0, 107.0), t * 2.0 - 1.0)
+            }
         } else if t < 0.5 {
             lerp(white, (252.0, 146.0, 114.0), t * 2.0)
         } else {
@@ -469,8 +566,16 @@ where
     let (main, bar) = area.split_horizontally(w.saturating_sub(150));
     let (nx, ny) = (h.xs.len(), h.ys.len());
     let half = |v: &[f64], k: usize| -> (f64, f64) {
-        let lo = if k == 0 { v[0] } else { 0.5 * (v[k - 1] + v[k]) };
-        let hi = if k + 1 == v.len() { v[k] } else { 0.5 * (v[k] + v[k + 1]) };
+        let lo = if k == 0 {
+            v[0]
+        } else {
+            0.5 * (v[k - 1] + v[k])
+        };
+        let hi = if k + 1 == v.len() {
+            v[k]
+        } else {
+            0.5 * (v[k] + v[k + 1])
+        };
         (lo, hi)
     };
     let xr = (h.xs[0], h.xs[nx - 1]);
@@ -484,7 +589,10 @@ where
         .x_label_area_size(52)
         .y_label_area_size(78)
         .build_cartesian_2d(xr.0..xr.1, yr.0..y_top)?;
-    c.draw_series(std::iter::once(Rectangle::new([(xr.0, yr.1), (xr.1, y_top)], INFEASIBLE.filled())))?;
+    c.draw_series(std::iter::once(Rectangle::new(
+        [(xr.0, yr.1), (xr.1, y_top)],
+        INFEASIBLE.filled(),
+    )))?;
     c.configure_mesh()
         .disable_mesh()
         .y_label_formatter(&|v| tick(*v))
@@ -516,22 +624,50 @@ where
     for s in &h.lines {
         let color = s.color;
         let a = match s.style {
-            Style::Dashed => c.draw_series(DashedLineSeries::new(s.points.clone(), 10, 6, color.stroke_width(3)))?,
-            Style::Dotted => c.draw_series(DashedLineSeries::new(s.points.clone(), 3, 4, color.stroke_width(3)))?,
+            Style::Dashed => c.draw_series(DashedLineSeries::new(
+                s.points.clone(),
+                10,
+                6,
+                color.stroke_width(3),
+            ))?,
+            Style::Dotted => c.draw_series(DashedLineSeries::new(
+                s.points.clone(),
+                3,
+                4,
+                color.stroke_width(3),
+            ))?,
             _ => c.draw_series(LineSeries::new(s.points.clone(), color.stroke_width(3)))?,
         };
         if !s.label.is_empty() {
-            a.label(s.label.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(3)));
+            a.label(s.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(3))
+            });
         }
     }
     for m in &h.marks {
         let color = m.color;
         let a = match m.kind {
-            0 => c.draw_series(std::iter::once(EmptyElement::at(m.at) + Circle::new((0, 0), 9, color.stroke_width(3))))?,
-            1 => c.draw_series(std::iter::once(EmptyElement::at(m.at) + Circle::new((0, 0), 0, color.filled()) + TriangleMarker::new((0, 0), 9, color.filled())))?,
-            2 => c.draw_series(std::iter::once(EmptyElement::at(m.at) + Circle::new((0, 0), 0, color.filled()) + Rectangle::new([(-7, -7), (7, 7)], color.filled())))?,
-            3 => c.draw_series(std::iter::once(EmptyElement::at(m.at) + Circle::new((0, 0), 0, color.filled()) + Cross::new((0, 0), 8, color.stroke_width(3))))?,
-            _ => c.draw_series(std::iter::once(EmptyElement::at(m.at) + Circle::new((0, 0), 7, color.filled())))?,
+            0 => c.draw_series(std::iter::once(
+                EmptyElement::at(m.at) + Circle::new((0, 0), 9, color.stroke_width(3)),
+            ))?,
+            1 => c.draw_series(std::iter::once(
+                EmptyElement::at(m.at)
+                    + Circle::new((0, 0), 0, color.filled())
+                    + TriangleMarker::new((0, 0), 9, color.filled()),
+            ))?,
+            2 => c.draw_series(std::iter::once(
+                EmptyElement::at(m.at)
+                    + Circle::new((0, 0), 0, color.filled())
+                    + Rectangle::new([(-7, -7), (7, 7)], color.filled()),
+            ))?,
+            3 => c.draw_series(std::iter::once(
+                EmptyElement::at(m.at)
+                    + Circle::new((0, 0), 0, color.filled())
+                    + Cross::new((0, 0), 8, color.stroke_width(3)),
+            ))?,
+            _ => c.draw_series(std::iter::once(
+                EmptyElement::at(m.at) + Circle::new((0, 0), 7, color.filled()),
+            ))?,
         };
         let kind = m.kind;
         a.label(m.label.as_str()).legend(move |(x, y)| match kind {
@@ -549,7 +685,11 @@ where
 }
 
 /// A vertical colour bar for `norm`.
-pub fn colorbar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, norm: &Norm, label: &str) -> R<()>
+pub fn colorbar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    norm: &Norm,
+    label: &str,
+) -> R<()>
 where
     DB::ErrorType: 'static,
 {
@@ -578,7 +718,12 @@ where
 }
 
 /// A grid of panels on `root`, with an overall title; returns the panel areas row by row.
-pub fn grid<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, rows: usize, cols: usize) -> R<Vec<DrawingArea<DB, Shift>>>
+pub fn grid<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    rows: usize,
+    cols: usize,
+) -> R<Vec<DrawingArea<DB, Shift>>>
 where
     DB::ErrorType: 'static,
 {
@@ -592,13 +737,17 @@ pub fn tick(v: f64) -> String {
         return "0".into();
     }
     let a = v.abs();
-    let s = if a >= 1e4 || a < 1e-3 {
+    let s = if !(1e-3..1e4).contains(&a) {
         format!("{v:.1e}")
     } else {
         let decimals = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
         format!("{v:.decimals$}")
     };
-    if s.contains('.') && !s.contains('e') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+    if s.contains('.') && !s.contains('e') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
 }
 
 /// Tick values on a log axis: 1, 2, 5 per decade (only powers of ten when the range spans more
@@ -606,7 +755,13 @@ pub fn tick(v: f64) -> String {
 pub fn log_ticks(r: (f64, f64)) -> Vec<f64> {
     let (lo, hi) = (r.0.max(1e-300), r.1);
     let decades = (hi / lo).log10();
-    let mults: &[f64] = if decades > 4.0 { &[1.0] } else if decades > 1.5 { &[1.0, 2.0, 5.0] } else { &[1.0, 1.5, 2.0, 3.0, 5.0, 7.0] };
+    let mults: &[f64] = if decades > 4.0 {
+        &[1.0]
+    } else if decades > 1.5 {
+        &[1.0, 2.0, 5.0]
+    } else {
+        &[1.0, 1.5, 2.0, 3.0, 5.0, 7.0]
+    };
     let mut out = Vec::new();
     let mut e = lo.log10().floor() as i32;
     while 10f64.powi(e) <= hi * 1.0001 {

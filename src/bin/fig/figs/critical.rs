@@ -29,7 +29,15 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     let gds = linspace(0.2, 1.2, ctx.n(101, 11));
     let mut tb = Table::new(
         STEM,
-        &["n", "gamma_defect", "local_min_delta_e", "extruded_delta_e", "local_min_half_angle_deg", "local_min_a", "local_min_extruded"],
+        &[
+            "n",
+            "gamma_defect",
+            "local_min_delta_e",
+            "extruded_delta_e",
+            "local_min_half_angle_deg",
+            "local_min_a",
+            "local_min_extruded",
+        ],
     );
     let mut crit_at = Vec::new();
     for n in [5u32, 6] {
@@ -54,11 +62,19 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     let crit: Vec<(f64, Option<f64>, Option<f64>)> = rbgs
         .par_iter()
         .map(|&r| {
-            let c = |n| spec(n, r).ok().and_then(|s| solve::critical_defect_tension(&s, tol).ok()).map(|c| c.gamma_defect_crit);
+            let c = |n| {
+                spec(n, r)
+                    .ok()
+                    .and_then(|s| solve::critical_defect_tension(&s, tol).ok())
+                    .map(|c| c.gamma_defect_crit)
+            };
             (r, c(5), c(6))
         })
         .collect();
-    let mut tc = Table::new(format!("{STEM}-crit"), &["rbg_over_h", "crit_n5", "crit_n6", "difference"]);
+    let mut tc = Table::new(
+        format!("{STEM}-crit"),
+        &["rbg_over_h", "crit_n5", "crit_n6", "difference"],
+    );
     for &(r, c5, c6) in &crit {
         let d = match (c5, c6) {
             (Some(a), Some(b)) => Some(a - b),
@@ -96,12 +112,39 @@ impl Draw for Fig {
         let mut series = Vec::new();
         let mut refs = Vec::new();
         let crits = self.tm.f("crit");
-        for (k, (n, color, name)) in [(5.0, PENT, "pentagon"), (6.0, HEX, "hexagon")].into_iter().enumerate() {
-            let rows = self.tb.rows.iter().filter(|r| r[0] == Cell::Num(n)).cloned().collect();
-            let t = Table { rows, ..self.tb.clone() };
-            series.push(Series::new(format!("{name}: local min. from VM"), t.xy("gamma_defect", "local_min_delta_e"), color, Style::Solid));
-            series.push(Series::new(format!("{name}: extruded"), t.xy("gamma_defect", "extruded_delta_e"), color, Style::Dashed));
-            refs.push(RefLine { vertical: true, at: crits[k], label: format!("Γ_defect^crit (n = {n}) = {:.3}", crits[k]), color });
+        for (k, (n, color, name)) in [(5.0, PENT, "pentagon"), (6.0, HEX, "hexagon")]
+            .into_iter()
+            .enumerate()
+        {
+            let rows = self
+                .tb
+                .rows
+                .iter()
+                .filter(|r| r[0] == Cell::Num(n))
+                .cloned()
+                .collect();
+            let t = Table {
+                rows,
+                ..self.tb.clone()
+            };
+            series.push(Series::new(
+                format!("{name}: local min. from VM"),
+                t.xy("gamma_defect", "local_min_delta_e"),
+                color,
+                Style::Solid,
+            ));
+            series.push(Series::new(
+                format!("{name}: extruded"),
+                t.xy("gamma_defect", "extruded_delta_e"),
+                color,
+                Style::Dashed,
+            ));
+            refs.push(RefLine {
+                vertical: true,
+                at: crits[k],
+                label: format!("Γ_defect^crit (n = {n}) = {:.3}", crits[k]),
+                color,
+            });
         }
         let b = LinePanel {
             title: format!("(b) ΔE vs Γ_defect, R_bg/h~ = {RBG}"),
@@ -119,8 +162,18 @@ impl Draw for Fig {
             x_label: "background radius R_bg/h~".into(),
             y_label: "Γ_defect^crit (units of Γ_l)".into(),
             series: vec![
-                Series::new("pentagon (n = 5)", self.tc.xy("rbg_over_h", "crit_n5"), PENT, Style::Solid),
-                Series::new("hexagon (n = 6)", self.tc.xy("rbg_over_h", "crit_n6"), HEX, Style::Solid),
+                Series::new(
+                    "pentagon (n = 5)",
+                    self.tc.xy("rbg_over_h", "crit_n5"),
+                    PENT,
+                    Style::Solid,
+                ),
+                Series::new(
+                    "hexagon (n = 6)",
+                    self.tc.xy("rbg_over_h", "crit_n6"),
+                    HEX,
+                    Style::Solid,
+                ),
             ],
             log_x: true,
             legend: Some(SeriesLabelPosition::UpperRight),
@@ -132,8 +185,18 @@ impl Draw for Fig {
             title: "(g) Γ_defect^crit(5) − Γ_defect^crit(6)".into(),
             x_label: "background radius R_bg/h~".into(),
             y_label: "difference of critical tensions (units of Γ_l)".into(),
-            series: vec![Series::new("n = 5 minus n = 6", self.tc.xy("rbg_over_h", "difference"), PENT, Style::Solid)],
-            ref_lines: vec![RefLine { vertical: true, at: RBG, label: format!("R_bg/h~ = {RBG} (panel b)"), color: RGBColor(120, 120, 120) }],
+            series: vec![Series::new(
+                "n = 5 minus n = 6",
+                self.tc.xy("rbg_over_h", "difference"),
+                PENT,
+                Style::Solid,
+            )],
+            ref_lines: vec![RefLine {
+                vertical: true,
+                at: RBG,
+                label: format!("R_bg/h~ = {RBG} (panel b)"),
+                color: RGBColor(120, 120, 120),
+            }],
             log_x: true,
             legend: Some(SeriesLabelPosition::UpperRight),
             headroom: 0.3,

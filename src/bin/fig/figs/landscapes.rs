@@ -24,14 +24,34 @@ pub struct LandscapeTables {
 impl LandscapeTables {
     pub fn new(stem: &str) -> Self {
         Self {
-            grid: Table::new(format!("{stem}-landscapes"), &["panel", "param", "half_angle_deg", "a", "delta_e", "feasible"]),
-            marks: Table::new(format!("{stem}-marks"), &["panel", "param", "kind", "half_angle_deg", "a", "delta_e"]),
+            grid: Table::new(
+                format!("{stem}-landscapes"),
+                &[
+                    "panel",
+                    "param",
+                    "half_angle_deg",
+                    "a",
+                    "delta_e",
+                    "feasible",
+                ],
+            ),
+            marks: Table::new(
+                format!("{stem}-marks"),
+                &["panel", "param", "kind", "half_angle_deg", "a", "delta_e"],
+            ),
         }
     }
 
     /// Add one landscape of `scene`, ΔE relative to `reference_energy`; `vm` is the VM reference
     /// (red circle), from which the local minimum is descended.
-    pub fn add(&mut self, panel: &str, param: f64, scene: &Scene, n: usize, reference_energy: f64) -> R<()> {
+    pub fn add(
+        &mut self,
+        panel: &str,
+        param: f64,
+        scene: &Scene,
+        n: usize,
+        reference_energy: f64,
+    ) -> R<()> {
         let ls = solve::landscape(scene, n, n)?;
         let ny = ls.edges.len();
         for (i, &h) in ls.half_angles.iter().enumerate() {
@@ -48,7 +68,14 @@ impl LandscapeTables {
             }
         }
         let mut mark = |kind: &str, h: f64, a: f64, e: Option<f64>| {
-            self.marks.push(vec![panel.into(), param.into(), kind.into(), deg(h).into(), a.into(), e.map(|e| e - reference_energy).into()]);
+            self.marks.push(vec![
+                panel.into(),
+                param.into(),
+                kind.into(),
+                deg(h).into(),
+                a.into(),
+                e.map(|e| e - reference_energy).into(),
+            ]);
         };
         let top = scene.half_angle_max();
         for h in linspace(0.0, top, 4 * n) {
@@ -67,7 +94,12 @@ impl LandscapeTables {
 }
 
 /// Draw one landscape panel from the tables.
-pub fn draw_landscape<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &LandscapeTables, panel: &str, title: &str) -> R<()>
+pub fn draw_landscape<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    t: &LandscapeTables,
+    panel: &str,
+    title: &str,
+) -> R<()>
 where
     DB::ErrorType: 'static,
 {
@@ -81,10 +113,24 @@ where
     let ny = hs.len() / xs.len();
     let ys: Vec<f64> = as_[..ny].to_vec();
     let feasible: Vec<f64> = vals.iter().flatten().copied().collect();
-    let lo = feasible.iter().copied().fold(f64::INFINITY, f64::min).min(0.0);
-    let hi = feasible.iter().copied().fold(f64::NEG_INFINITY, f64::max).max(0.0);
+    let lo = feasible
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min)
+        .min(0.0);
+    let hi = feasible
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max)
+        .max(0.0);
     let pick = |kind: &str| m.filter("kind", kind);
-    let pt = |kind: &str| pick(kind).xy("half_angle_deg", "a").first().copied().unwrap_or((0.0, 0.0));
+    let pt = |kind: &str| {
+        pick(kind)
+            .xy("half_angle_deg", "a")
+            .first()
+            .copied()
+            .unwrap_or((0.0, 0.0))
+    };
     let de = |kind: &str| pick(kind).f("delta_e").first().copied();
     let fmt = |v: Option<f64>| v.map_or("infeasible".to_string(), |v| format!("ΔE = {v:+.3}"));
     let hm = Heatmap {
@@ -96,12 +142,37 @@ where
         ys,
         values: vals,
         norm: Norm::new(lo, hi),
-        lines: vec![Series::new("VM limit (vertex line)", pick("vertex_line").xy("half_angle_deg", "a"), BLACK, Style::Solid)],
+        lines: vec![Series::new(
+            "VM limit (vertex line)",
+            pick("vertex_line").xy("half_angle_deg", "a"),
+            BLACK,
+            Style::Solid,
+        )],
         marks: vec![
-            Mark { label: format!("VM minimum (ΔE = 0)"), at: pt("vm_minimum"), color: RED, kind: 0 },
-            Mark { label: format!("local min. from VM, {}", fmt(de("local_minimum"))), at: pt("local_minimum"), color: RGBColor(0, 150, 0), kind: 4 },
-            Mark { label: format!("extruded (0, 0), {}", fmt(de("extruded"))), at: pt("extruded"), color: RGBColor(120, 0, 160), kind: 2 },
-            Mark { label: format!("maximally bent (δ_max/2, 0), {}", fmt(de("maximally_bent"))), at: pt("maximally_bent"), color: RGBColor(230, 120, 0), kind: 1 },
+            Mark {
+                label: "VM minimum (ΔE = 0)".into(),
+                at: pt("vm_minimum"),
+                color: RED,
+                kind: 0,
+            },
+            Mark {
+                label: format!("local min. from VM, {}", fmt(de("local_minimum"))),
+                at: pt("local_minimum"),
+                color: RGBColor(0, 150, 0),
+                kind: 4,
+            },
+            Mark {
+                label: format!("extruded (0, 0), {}", fmt(de("extruded"))),
+                at: pt("extruded"),
+                color: RGBColor(120, 0, 160),
+                kind: 2,
+            },
+            Mark {
+                label: format!("maximally bent (δ_max/2, 0), {}", fmt(de("maximally_bent"))),
+                at: pt("maximally_bent"),
+                color: RGBColor(230, 120, 0),
+                kind: 1,
+            },
         ],
     };
     plot::heatmap(area, &hm)
@@ -187,10 +258,25 @@ impl Draw for Fig {
                 x_label: x.into(),
                 y_label: "ΔE (units of Γ_l V^{2/3})".into(),
                 series: vec![
-                    Series::new("minimum reached from the VM reference", solid("local_min_delta_e"), PALETTE[0], Style::Solid),
-                    Series::new("extruded (δ/2, a) = (0, 0)", solid("extruded_delta_e"), PALETTE[1], Style::Dashed),
+                    Series::new(
+                        "minimum reached from the VM reference",
+                        solid("local_min_delta_e"),
+                        PALETTE[0],
+                        Style::Solid,
+                    ),
+                    Series::new(
+                        "extruded (δ/2, a) = (0, 0)",
+                        solid("extruded_delta_e"),
+                        PALETTE[1],
+                        Style::Dashed,
+                    ),
                 ],
-                ref_lines: vec![plot::RefLine { vertical: false, at: 0.0, label: String::new(), color: RGBColor(120, 120, 120) }],
+                ref_lines: vec![plot::RefLine {
+                    vertical: false,
+                    at: 0.0,
+                    label: String::new(),
+                    color: RGBColor(120, 120, 120),
+                }],
                 legend: Some(SeriesLabelPosition::UpperLeft),
                 headroom: 0.25,
                 ..Default::default()
@@ -200,9 +286,24 @@ impl Draw for Fig {
                 x_label: x.into(),
                 y_label: "δ/2 (degrees)".into(),
                 series: vec![
-                    Series::new("minimum reached from the VM reference", solid("local_min_half_angle_deg"), PALETTE[0], Style::Solid),
-                    Series::new("extruded", solid("extruded_half_angle_deg"), PALETTE[1], Style::Dashed),
-                    Series::new("VM reference (tip-vm minimum)", solid("vm_half_angle_deg"), BLACK, Style::Dotted),
+                    Series::new(
+                        "minimum reached from the VM reference",
+                        solid("local_min_half_angle_deg"),
+                        PALETTE[0],
+                        Style::Solid,
+                    ),
+                    Series::new(
+                        "extruded",
+                        solid("extruded_half_angle_deg"),
+                        PALETTE[1],
+                        Style::Dashed,
+                    ),
+                    Series::new(
+                        "VM reference (tip-vm minimum)",
+                        solid("vm_half_angle_deg"),
+                        BLACK,
+                        Style::Dotted,
+                    ),
                 ],
                 legend: Some(SeriesLabelPosition::UpperRight),
                 headroom: 0.35,
@@ -213,8 +314,18 @@ impl Draw for Fig {
                 x_label: x.into(),
                 y_label: "A_outer = ζ b² + π h_b² (units of V^{2/3})".into(),
                 series: vec![
-                    Series::new("minimum reached from the VM reference", solid("local_min_outer_area"), PALETTE[0], Style::Solid),
-                    Series::new("extruded: sphere, (36π)^{1/3}", solid("extruded_outer_area"), PALETTE[1], Style::Dashed),
+                    Series::new(
+                        "minimum reached from the VM reference",
+                        solid("local_min_outer_area"),
+                        PALETTE[0],
+                        Style::Solid,
+                    ),
+                    Series::new(
+                        "extruded: sphere, (36π)^{1/3}",
+                        solid("extruded_outer_area"),
+                        PALETTE[1],
+                        Style::Dashed,
+                    ),
                 ],
                 legend: Some(SeriesLabelPosition::UpperRight),
                 headroom: 0.3,

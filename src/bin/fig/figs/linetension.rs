@@ -49,7 +49,12 @@ impl Draw for Fig {
         )?;
         for (k, &tau) in TAUS.iter().enumerate() {
             let p = ["a", "b", "c"][k];
-            draw_landscape(&areas[k], &self.lt, p, &format!("τ = {tau} (units of Γ_l V^{{1/3}})"))?;
+            draw_landscape(
+                &areas[k],
+                &self.lt,
+                p,
+                &format!("τ = {tau} (units of Γ_l V^{{1/3}})"),
+            )?;
         }
         Ok(())
     }

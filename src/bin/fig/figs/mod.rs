@@ -89,8 +89,13 @@ pub fn registry() -> Vec<Figure> {
 
 /// Find a figure by its label, with or without "fig:", or by its file stem.
 pub fn find<'a>(all: &'a [Figure], name: &str) -> Option<&'a Figure> {
-    let bare = |s: &str| s.trim_start_matches("fig:").trim_start_matches("fig_").to_ascii_lowercase();
-    all.iter().find(|f| f.name == name || f.stem == name || bare(f.name) == bare(name))
+    let bare = |s: &str| {
+        s.trim_start_matches("fig:")
+            .trim_start_matches("fig_")
+            .to_ascii_lowercase()
+    };
+    all.iter()
+        .find(|f| f.name == name || f.stem == name || bare(f.name) == bare(name))
 }
 
 /// Write every table (data first), then draw the figure from them.
@@ -112,10 +117,15 @@ pub fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     if n == 1 {
         return vec![lo];
     }
-    (0..n).map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64).collect()
+    (0..n)
+        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+        .collect()
 }
 
 /// n log-spaced points on [lo, hi].
 pub fn logspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    linspace(lo.ln(), hi.ln(), n).into_iter().map(f64::exp).collect()
+    linspace(lo.ln(), hi.ln(), n)
+        .into_iter()
+        .map(f64::exp)
+        .collect()
 }

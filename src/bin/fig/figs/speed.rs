@@ -13,19 +13,49 @@ pub const INPUT: &str = "bench_speed_error.csv";
 
 pub fn available(ctx: &Ctx) -> Result<(), String> {
     let p = ctx.data_dir.join(INPUT);
-    if p.exists() { Ok(()) } else { Err(format!("{} absent (written by the benchmark: cargo bench)", p.display())) }
+    if p.exists() {
+        Ok(())
+    } else {
+        Err(format!(
+            "{} absent (written by the benchmark: cargo bench)",
+            p.display()
+        ))
+    }
 }
 
 pub fn run(ctx: &Ctx) -> R<Outcome> {
     let (header, rows) = read_csv(&ctx.data_dir.join(INPUT))?;
-    let col = |name: &str| header.iter().position(|h| h == name).ok_or_else(|| format!("{INPUT}: no column {name}"));
-    let (is, it, iu, ie) = (col("solver")?, col("tolerance")?, col("time_us")?, col("error")?);
-    let mut t = Table::new(STEM, &["solver", "tolerance", "time_us", "error", "plotted"]);
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| format!("{INPUT}: no column {name}"))
+    };
+    let (is, it, iu, ie) = (
+        col("solver")?,
+        col("tolerance")?,
+        col("time_us")?,
+        col("error")?,
+    );
+    let mut t = Table::new(
+        STEM,
+        &["solver", "tolerance", "time_us", "error", "plotted"],
+    );
     for r in &rows {
-        let num = |i: usize| r.get(i).and_then(|s| s.parse::<f64>().ok()).filter(|x| x.is_finite());
+        let num = |i: usize| {
+            r.get(i)
+                .and_then(|s| s.parse::<f64>().ok())
+                .filter(|x| x.is_finite())
+        };
         let (tol, time, err) = (num(it), num(iu), num(ie));
         let plotted = matches!((time, err), (Some(a), Some(b)) if a > 0.0 && b > 0.0);
-        t.push(vec![r.get(is).cloned().unwrap_or_default().into(), tol.into(), time.into(), err.into(), plotted.into()]);
+        t.push(vec![
+            r.get(is).cloned().unwrap_or_default().into(),
+            tol.into(),
+            time.into(),
+            err.into(),
+            plotted.into(),
+        ]);
     }
     if t.rows.is_empty() {
         return Err(format!("{INPUT} has no rows").into());
@@ -46,17 +76,32 @@ impl Draw for Fig {
     where
         DB::ErrorType: 'static,
     {
-        let areas = plot::grid(root, "speed_vs_error — solver time against error (benchmark)", 1, 1)?;
+        let areas = plot::grid(
+            root,
+            "speed_vs_error — solver time against error (benchmark)",
+            1,
+            1,
+        )?;
         let mut series = Vec::new();
         for (k, s) in self.t.distinct("solver").iter().enumerate() {
             let ts = self.t.filter("solver", s);
-            let rows = ts.rows.iter().filter(|r| r[4] == Cell::Num(1.0)).cloned().collect();
+            let rows = ts
+                .rows
+                .iter()
+                .filter(|r| r[4] == Cell::Num(1.0))
+                .cloned()
+                .collect();
             let ts = Table { rows, ..ts };
             let mut pts = ts.xy("time_us", "error");
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             let color = PALETTE[k % PALETTE.len()];
             series.push(Series::new("", pts.clone(), color, Style::Solid));
-            series.push(Series::new(s.clone(), pts, color, Style::Markers((k % 4) as u8)));
+            series.push(Series::new(
+                s.clone(),
+                pts,
+                color,
+                Style::Markers((k % 4) as u8),
+            ));
         }
         let p = LinePanel {
             title: "each point: one tolerance".into(),
