@@ -177,6 +177,38 @@ pub fn tip_gamma_sweep(n: u32, gammas: &[f64], options: Options) -> Result<Vec<T
         .collect()
 }
 
+/// The tension Γ of the tip scene (n-gon, Γ_a = Γ_b = Γ) at which the descent from the VM reference
+/// stops ending at the extruded corner: below it extrusion is reached without a barrier
+/// (`fig:energy_landscapes_extrusion`: "for Γ < 0.5 ... the extruded case ... can directly be
+/// reached"), above it a bulged minimum holds the cell. Bisection on Γ in [lo, hi] to `tol`; the
+/// descent must end extruded at `lo` and bulged at `hi`.
+pub fn tip_extrusion_threshold_gamma(
+    n: u32,
+    lo: f64,
+    hi: f64,
+    tol: f64,
+    options: Options,
+) -> Result<f64> {
+    let extruded = |g: f64| -> Result<bool> {
+        let mut spec = SceneSpec::new(SceneKind::Tip, n, g)?;
+        spec.options = options;
+        let scene = Scene::new(spec)?;
+        let vm = solve::vm_reference(&scene)?;
+        Ok(solve::local_minimum(&scene, vm.half_angle, vm.a)?.extruded)
+    };
+    let (mut lo, mut hi) = (lo, hi);
+    if !extruded(lo)? || extruded(hi)? {
+        return Err(ContinuumError::Domain(format!(
+            "the descent from the VM reference does not switch from extruded to bulged between Γ = {lo} and Γ = {hi}"
+        )));
+    }
+    while hi - lo > tol {
+        let mid = 0.5 * (lo + hi);
+        if extruded(mid)? { lo = mid } else { hi = mid }
+    }
+    Ok(0.5 * (lo + hi))
+}
+
 /// The tip-vm minimum (the defect model of `fig:extrusion_comparison_mean_field_VM` c) at each Γ.
 pub fn tipvm_gamma_sweep(n: u32, gammas: &[f64], options: Options) -> Result<Vec<VmReference>> {
     gammas
@@ -422,6 +454,17 @@ mod tests {
             sc.kappa * std::f64::consts::PI * rho_part * (m.radius - 1.0),
             max_relative = 1e-9
         );
+    }
+
+    #[test]
+    fn extrusion_threshold_is_bracketed_by_the_sweep() {
+        let g = tip_extrusion_threshold_gamma(5, 0.3, 1.0, 1e-3, Options::default()).unwrap();
+        let t = tip_gamma_sweep(5, &[g - 2e-3, g + 2e-3], Options::default()).unwrap();
+        assert!(
+            t[0].local_min.extruded && !t[1].local_min.extruded,
+            "{g}: {t:?}"
+        );
+        assert!(tip_extrusion_threshold_gamma(5, 0.8, 1.0, 1e-3, Options::default()).is_err());
     }
 
     #[test]

@@ -563,7 +563,7 @@ where
     DB::ErrorType: 'static,
 {
     let (w, _) = area.dim_in_pixel();
-    let (main, bar) = area.split_horizontally(w.saturating_sub(150));
+    let (main, bar) = area.split_horizontally(w.saturating_sub(165));
     let (nx, ny) = (h.xs.len(), h.ys.len());
     let half = |v: &[f64], k: usize| -> (f64, f64) {
         let lo = if k == 0 {
@@ -697,7 +697,7 @@ where
         .margin_top(50)
         .margin_bottom(64)
         .margin_right(8)
-        .y_label_area_size(100)
+        .y_label_area_size(118)
         .build_cartesian_2d(0.0..1.0, norm.lo..norm.hi)?;
     c.configure_mesh()
         .disable_mesh()

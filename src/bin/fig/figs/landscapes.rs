@@ -222,13 +222,30 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             p.vm.a.into(),
         ]);
     }
-    let fig = Fig { lt, t };
-    finish(ctx, STEM, &[&fig.lt.grid, &fig.lt.marks, &fig.t], &fig)
+    // The two thresholds over Γ: where the descent stops extruding, where the luminal face collapses.
+    let mut tm = Table::new(format!("{STEM}-thresholds"), &["kind", "gamma"]);
+    let tol = if ctx.quick { 1e-2 } else { 1e-4 };
+    if let Ok(g) = products::tip_extrusion_threshold_gamma(5, 0.3, 1.0, tol, Options::default()) {
+        tm.push(vec!["descent_stops_extruding".into(), g.into()]);
+    }
+    if let Ok(g) =
+        solve::luminal_collapse_gamma(&SceneSpec::new(SceneKind::Tip, 5, 1.0)?, 0.6, 1.6, tol)
+    {
+        tm.push(vec!["luminal_face_collapses".into(), g.into()]);
+    }
+    let fig = Fig { lt, t, tm };
+    finish(
+        ctx,
+        STEM,
+        &[&fig.lt.grid, &fig.lt.marks, &fig.t, &fig.tm],
+        &fig,
+    )
 }
 
 struct Fig {
     lt: LandscapeTables,
     t: Table,
+    tm: Table,
 }
 
 impl Draw for Fig {
@@ -306,7 +323,7 @@ impl Draw for Fig {
                     ),
                 ],
                 legend: Some(SeriesLabelPosition::UpperRight),
-                headroom: 0.35,
+                headroom: 0.55,
                 ..Default::default()
             },
             LinePanel {
@@ -328,12 +345,40 @@ impl Draw for Fig {
                     ),
                 ],
                 legend: Some(SeriesLabelPosition::UpperRight),
-                headroom: 0.3,
+                headroom: 0.5,
                 ..Default::default()
             },
         ];
-        for (a, p) in lower.iter().zip(&panels) {
-            plot::line_panel(a, p)?;
+        let thresholds: Vec<plot::RefLine> = [
+            (
+                "descent_stops_extruding",
+                "descent stops extruding",
+                RGBColor(0, 140, 0),
+            ),
+            (
+                "luminal_face_collapses",
+                "luminal (apical) face collapses",
+                RGBColor(150, 0, 150),
+            ),
+        ]
+        .iter()
+        .flat_map(|(kind, what, color)| {
+            self.tm
+                .filter("kind", kind)
+                .f("gamma")
+                .into_iter()
+                .map(move |g| plot::RefLine {
+                    vertical: true,
+                    at: g,
+                    label: format!("{what}, Γ = {g:.3}"),
+                    color: *color,
+                })
+        })
+        .collect();
+        for (a, p) in lower.iter().zip(panels) {
+            let mut p = p;
+            p.ref_lines.extend(thresholds.iter().cloned());
+            plot::line_panel(a, &p)?;
         }
         Ok(())
     }

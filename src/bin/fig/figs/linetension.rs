@@ -13,7 +13,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 const STEM: &str = "fig_energy_landscapes_linetension";
-const TAUS: [f64; 3] = [0.0, 0.05, 0.1];
+const TAUS: [f64; 3] = [0.0, 0.1, 0.2];
 
 pub fn run(ctx: &Ctx) -> R<Outcome> {
     let mut lt = LandscapeTables::new(STEM);

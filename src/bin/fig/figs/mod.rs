@@ -117,8 +117,15 @@ pub fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     if n == 1 {
         return vec![lo];
     }
+    // Interior points rounded to 12 decimals (Γ = 0.6 is written 0.6, not 0.6000000000000001);
+    // the end points are exact (they may be a bound such as a_max).
     (0..n)
-        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+        .map(|i| match i {
+            0 => lo,
+            i if i == n - 1 => hi,
+            _ => (((lo + (hi - lo) * i as f64 / (n - 1) as f64) * 1e12).round() / 1e12)
+                .clamp(lo.min(hi), hi.max(lo)),
+        })
         .collect()
 }
 
