@@ -92,14 +92,15 @@ impl roots::Convergency<f64> for RootTol {
         y.abs() <= self.f
     }
     fn is_converged(&mut self, a: f64, b: f64) -> bool {
-        (a - b).abs() <= self.x
+        // Also stop at the resolution of f64, where the residual cannot improve any further.
+        (a - b).abs() <= self.x || (a - b).abs() <= 4.0 * f64::EPSILON * a.abs().max(b.abs())
     }
     fn is_iteration_limit_reached(&mut self, iter: usize) -> bool {
         iter >= self.max_iter
     }
 }
 
-/// Default tolerance of the cap-height root: volume residual and step in h, both absolute.
+/// Default tolerance of the cap-height root: the absolute volume residual.
 pub const CAP_TOL: f64 = 1e-14;
 
 impl DefectCell {
@@ -180,8 +181,9 @@ impl DefectCell {
         self.solve_with_tol(half_angle, a, CAP_TOL)
     }
 
-    /// Solve the cap heights at (δ/2, a): a bracketed Brent root in the free cap height with
-    /// absolute tolerance `tol` on both the height and the volume residual.
+    /// Solve the cap heights at (δ/2, a): a bracketed Brent root with absolute tolerance `tol` on
+    /// the volume residual, on the branch that joins the vertex line (the smallest free height;
+    /// see `first_root`). Err(Infeasible) where no cap pair fills the volume.
     pub fn solve_with_tol(&self, half_angle: f64, a: f64, tol: f64) -> Result<CoreState> {
         if !(half_angle.is_finite() && a.is_finite()) {
             return Err(infeasible("non-finite input", half_angle, a));
@@ -206,45 +208,72 @@ impl DefectCell {
         };
         let v_frustum = self.frustum_volume(half_angle, a);
         let deficit = 1.0 - v_frustum;
-        let dep_height = |h_f: f64| cap_height_smaller(t_d, ratio * cap_curvature(t_f, h_f));
+        // The dependent cap exists iff c_f(h_f) s ≤ 1, s = ratio t_d, c_f(h) = 2h/(t_f² + h²):
+        // for all h_f if s ≤ t_f, else outside (h1, h2), the roots of h² − 2 s h + t_f² = 0.
+        let s_dep = ratio * t_d;
+        let fold = if s_dep > t_f && t_d > 0.0 {
+            let h2 = s_dep + ((s_dep - t_f) * (s_dep + t_f)).sqrt();
+            Some((t_f * t_f / h2, h2))
+        } else {
+            None
+        };
+        // The dependent cap's smaller root t_d ct/(1 + sqrt(1 − ct²)), ct = c_d t_d. Near its
+        // hemisphere 1 − ct is taken from the factored quadratic, (h − h1)(h − h2)/(t_f² + h²) or
+        // ((h − s)² + (t_f − s)(t_f + s))/(t_f² + h²), so that V keeps full precision there.
+        // Rounding may push it below 0 by 1e-12 inside the feasible set; further is infeasible.
+        let dep_height_in = |h_f: f64| -> Option<f64> {
+            if h_f == 0.0 || t_d == 0.0 {
+                return Some(0.0);
+            }
+            let denom = t_f * t_f + h_f * h_f;
+            let ct = 2.0 * s_dep * h_f / denom;
+            let num = match fold {
+                Some((h1, h2)) => (h_f - h1) * (h_f - h2),
+                None => (h_f - s_dep).powi(2) + (t_f - s_dep) * (t_f + s_dep),
+            };
+            let one_minus = num / denom;
+            if one_minus < -1e-12 {
+                None
+            } else {
+                let one_minus = one_minus.max(0.0);
+                Some(t_d * ct.min(1.0) / (1.0 + (one_minus * (1.0 + ct)).sqrt()))
+            }
+        };
         let residual = |h_f: f64| -> f64 {
-            match dep_height(h_f) {
+            match dep_height_in(h_f) {
                 Some(h_d) => cap_volume(t_f, h_f) + cap_volume(t_d, h_d) - deficit,
                 None => f64::NAN,
             }
         };
-        let h_f = if deficit <= 0.0 {
-            0.0
+        // Where the dependent cap can reach its hemisphere (`fold`), V(h_f) has a square-root
+        // singularity at h1, so on [0, h1] the root is taken in the dependent height h_d ∈ [0, t_d]
+        // instead: the free cap then stays on its smaller root, below c_f t_f = t_f/s < 1, and
+        // V(h_d) is smooth and rising.
+        let free_of_dep = |h_d: f64| -> f64 {
+            let ct = cap_curvature(t_d, h_d) / ratio * t_f;
+            t_f * ct / (1.0 + ((1.0 - ct) * (1.0 + ct)).sqrt())
+        };
+        let (h_f, h_d) = if deficit <= 0.0 {
+            (0.0, 0.0)
+        } else if fold.is_some() && t_f > 0.0 && {
+            cap_volume(t_f, free_of_dep(t_d)) + cap_volume(t_d, t_d) >= deficit
+        } {
+            let res_d =
+                |h_d: f64| cap_volume(t_f, free_of_dep(h_d)) + cap_volume(t_d, h_d) - deficit;
+            let h_d = self.root(&res_d, 0.0, t_d, tol, half_angle, a)?;
+            (free_of_dep(h_d), h_d)
         } else {
-            // The free cap alone exceeds the deficit here, so [0, hi] brackets the root whenever the
-            // dependent cap exists on it.
+            // The free cap alone holds the deficit at hi, so V(hi) ≥ deficit wherever the
+            // dependent cap exists there.
             let hi = (6.0 * deficit / PI)
                 .cbrt()
                 .min(2.0 * deficit / (PI * t_f * t_f))
                 * (1.0 + 1e-12);
-            let r_hi = residual(hi);
-            if r_hi.is_nan() {
-                // The dependent cap passes its hemisphere before the volume is filled: search the
-                // largest feasible free height below hi (the dependent cap exists for h_f < h_1).
-                let h1 = self.dependent_limit(t_f, t_d, ratio, hi);
-                match h1 {
-                    Some(h1) if residual(h1) >= 0.0 => {
-                        self.root(&residual, 0.0, h1, tol, half_angle, a)?
-                    }
-                    _ => {
-                        return Err(infeasible(
-                            "no cap root: the dependent cap would pass its hemisphere",
-                            half_angle,
-                            a,
-                        ));
-                    }
-                }
-            } else {
-                self.root(&residual, 0.0, hi, tol, half_angle, a)?
-            }
+            let h_f = self.first_root(&residual, t_f, fold, hi, tol, half_angle, a)?;
+            let h_d = dep_height_in(h_f)
+                .ok_or_else(|| infeasible("no dependent cap height", half_angle, a))?;
+            (h_f, h_d)
         };
-        let h_d =
-            dep_height(h_f).ok_or_else(|| infeasible("no dependent cap height", half_angle, a))?;
         let (h_a, h_b) = match self.free_cap {
             FreeCap::Basal => (h_d, h_f),
             FreeCap::Apical => (h_f, h_d),
@@ -277,8 +306,10 @@ impl DefectCell {
         half_angle: f64,
         a: f64,
     ) -> Result<f64> {
+        // The volume residual decides: a small cap feeding a strongly curved partner makes V
+        // steep in h_f (dV/dh_f ~ 1/t_f²), so a tolerance on h_f alone does not bound |V − 1|.
         let mut conv = RootTol {
-            x: tol,
+            x: 0.0,
             f: tol,
             max_iter: 200,
         };
@@ -286,30 +317,71 @@ impl DefectCell {
             .map_err(|_| infeasible("cap-height root did not converge", half_angle, a))
     }
 
-    /// The largest free height h ≤ hi at which the dependent cap still exists (c_d t_d ≤ 1).
-    /// c_f(h) = 2h/(t_f² + h²) rises on [0, t_f], so the limit is the first crossing there.
-    fn dependent_limit(&self, t_f: f64, t_d: f64, ratio: f64, hi: f64) -> Option<f64> {
-        let c_lim = 1.0 / (ratio * t_d);
-        let g = |h: f64| c_lim - cap_curvature(t_f, h);
-        let top = t_f.min(hi);
-        if g(top) >= 0.0 {
-            return Some(top);
-        }
-        let mut conv = RootTol {
-            x: 1e-16,
-            f: 0.0,
-            max_iter: 200,
-        };
-        roots::find_root_brent(0.0, top, g, &mut conv)
-            .ok()
-            .map(|h| {
-                // Step back onto the feasible side of the crossing.
-                let mut h = h;
-                while g(h) < 0.0 && h > 0.0 {
-                    h = h * (1.0 - 1e-15) - 1e-300;
+    /// The smallest free height h_f in [0, hi] at which the caps fill the deficit (residual 0).
+    ///
+    /// The dependent cap exists everywhere (`fold` None) or on [0, h1] ∪ [h2, ∞) (`fold` =
+    /// Some((h1, h2)), h1 h2 = t_f²).
+    /// On [0, min(t_f, h1)] both caps grow with h_f, so the residual rises and a root there is
+    /// unique; beyond, the dependent cap shrinks again as the free one passes its hemisphere, and
+    /// the first sign change on a sampled grid is refined. The smallest root is the branch that
+    /// joins the vertex line (h_f = 0), so E stays continuous where the shape is unique.
+    fn first_root(
+        &self,
+        residual: &dyn Fn(f64) -> f64,
+        t_f: f64,
+        fold: Option<(f64, f64)>,
+        hi: f64,
+        tol: f64,
+        half_angle: f64,
+        a: f64,
+    ) -> Result<f64> {
+        // Feasible intervals of h_f (the dependent cap exists), in increasing order.
+        let mut intervals: Vec<(f64, f64)> = Vec::with_capacity(2);
+        match fold {
+            None => intervals.push((0.0, hi)),
+            Some((h1, h2)) => {
+                if h1 > 0.0 {
+                    intervals.push((0.0, h1.min(hi)));
                 }
-                h.max(0.0)
-            })
+                if h2 < hi {
+                    intervals.push((h2, hi));
+                }
+            }
+        }
+        for (k, &(lo, up)) in intervals.iter().enumerate() {
+            // The rising part: one root at most.
+            let mono = if k == 0 && t_f > 0.0 { up.min(t_f) } else { lo };
+            if mono > lo {
+                let r_mono = residual(mono);
+                if r_mono >= 0.0 {
+                    return self.root(residual, lo, mono, tol, half_angle, a);
+                }
+            }
+            if up <= mono {
+                continue;
+            }
+            // The rest: first sign change on a grid, then Brent.
+            const N: usize = 48;
+            let mut x0 = mono;
+            let mut r0 = residual(x0);
+            for i in 1..=N {
+                let x1 = mono + (up - mono) * i as f64 / N as f64;
+                let r1 = residual(x1);
+                if r0.is_finite() && r1.is_finite() && (r0 <= 0.0) != (r1 <= 0.0) {
+                    return self.root(residual, x0, x1, tol, half_angle, a);
+                }
+                if r0 == 0.0 {
+                    return Ok(x0);
+                }
+                x0 = x1;
+                r0 = r1;
+            }
+        }
+        Err(infeasible(
+            "no cap root: the dependent cap would pass its hemisphere",
+            half_angle,
+            a,
+        ))
     }
 
     /// The extruded corner (δ/2, a) = (0, 0): a sphere of volume 1 wrapped by the free face,
