@@ -5,8 +5,9 @@
 //! The continuum prediction for every option set goes to `data/vm_shells_tipvm_options.csv`, and
 //! the RMS distance of each option set to the largest shells is printed.
 //!
-//! Resumable: rows already in the CSV are kept and skipped. Usage:
-//! `cargo run --release --example vm_validation [-- --t 4,8,12,16,20 --gammas 0.4:1.6:0.1]`
+//! Resumable: converged (or collapsed) rows already in the CSV are kept and skipped. Usage:
+//! `cargo run --release --example vm_validation [-- --t 4,8,12,16,20 --gammas 0.4:1.6:0.1
+//! --max-seconds 600 --redo-collapsed]`
 
 use bubbly::continuum::{
     scene::{Scene, SceneKind, SceneSpec},
@@ -41,6 +42,8 @@ fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().collect();
     let mut ts: Vec<u32> = vec![4, 8, 12, 16, 20];
     let mut gammas: Vec<f64> = (0..=12).map(|i| 0.4 + 0.1 * i as f64).collect();
+    let mut max_seconds = 600.0;
+    let mut redo_collapsed = false;
     let mut i = 1;
     while i < args.len() {
         match args[i].as_str() {
@@ -67,36 +70,48 @@ fn main() -> Result<(), String> {
                 gammas = (0..=n).map(|k| p[0] + p[2] * k as f64).collect();
                 i += 2;
             }
+            "--max-seconds" => {
+                max_seconds = args
+                    .get(i + 1)
+                    .and_then(|s| s.parse().ok())
+                    .ok_or("--max-seconds needs a number")?;
+                i += 2;
+            }
+            "--redo-collapsed" => {
+                redo_collapsed = true;
+                i += 1;
+            }
             other => return Err(format!("unknown argument '{other}'")),
         }
     }
     std::fs::create_dir_all("data").map_err(|e| e.to_string())?;
-    // Resume: keep rows already written.
+    // Resume: keep rows already written that converged or whose pentagon collapsed (a non-smooth
+    // minimum that never converges); rows cut off by the time limit are redone.
     let mut done: HashSet<(u32, u32, String)> = HashSet::new();
     let existing = std::fs::read_to_string(CSV).unwrap_or_default();
-    let fresh = !existing.starts_with(HEADER);
-    if !fresh {
+    let mut kept = vec![HEADER.to_string()];
+    if existing.starts_with(HEADER) {
         for line in existing.lines().skip(1) {
             let f: Vec<&str> = line.split(',').collect();
-            if f.len() >= 3 {
+            if f.len() < 10 {
+                continue;
+            }
+            let collapsed = f[5].parse::<f64>().map(|r| r < 1e-3).unwrap_or(false);
+            if f[9] == "true" || (collapsed && !redo_collapsed) {
                 done.insert((
                     f[0].parse().unwrap_or(0),
                     f[1].parse().unwrap_or(0),
                     f[2].to_string(),
                 ));
+                kept.push(line.to_string());
             }
         }
     }
+    std::fs::write(CSV, kept.join("\n") + "\n").map_err(|e| e.to_string())?;
     let mut out = std::fs::OpenOptions::new()
-        .create(true)
-        .append(!fresh)
-        .write(true)
-        .truncate(fresh)
+        .append(true)
         .open(CSV)
         .map_err(|e| e.to_string())?;
-    if fresh {
-        writeln!(out, "{HEADER}").map_err(|e| e.to_string())?;
-    }
     let total = ts.len() * gammas.len();
     let mut k = 0;
     for &t in &ts {
@@ -111,7 +126,7 @@ fn main() -> Result<(), String> {
                 &mut shell,
                 &MinimiseOptions {
                     tol: 1e-8,
-                    max_seconds: Some(120.0),
+                    max_seconds: Some(max_seconds),
                     ..Default::default()
                 },
             )

@@ -318,7 +318,8 @@ fn place(
 }
 
 /// Shell from corner directions and cells at thickness h̃(Γ_a, Γ_b), apical radius solved so the total
-/// volume is N (secant on the exact polyhedral volume, a cubic in R).
+/// volume is N (secant on the exact polyhedral volume, a cubic in R). Shells too small for h̃ (no
+/// root R > 0) are scaled uniformly to volume N instead, at a thickness other than h̃.
 pub fn shell_from_dual(
     dirs: &[[f64; 3]],
     cells: Vec<Vec<usize>>,
@@ -360,7 +361,15 @@ pub fn shell_from_dual(
         r1 = r2;
         f1 = total_volume(&cells, dirs, r1, h, gamma_a, gamma_b)? - n;
     }
-    place(&cells, dirs, r1, h, gamma_a, gamma_b)
+    let mut shell = place(&cells, dirs, r1, h, gamma_a, gamma_b)?;
+    if (f1 / n).abs() > 1e-10 {
+        // No apical radius > 0 gives volume N at thickness h̃ (very small shells, e.g. (1,0)):
+        // scale the shell uniformly instead, so the mean cell volume is still 1.
+        let v: f64 = super::energy::volumes(&shell).iter().sum();
+        let sc = (n / v).cbrt();
+        shell.x.iter_mut().for_each(|x| *x *= sc);
+    }
+    Ok(shell)
 }
 
 /// Caspar–Klug (T1, T2) shell, N = 10T + 2 cells, T = T1² + T1T2 + T2², tensions Γ_a, Γ_b, Γ_l = 1.

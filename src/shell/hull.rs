@@ -105,7 +105,9 @@ pub fn sphere_hull(pts: &[[f64; 3]], order: &[usize]) -> Result<Vec<[usize; 3]>>
                 }
             }
         }
-        let new_edges: Vec<(usize, usize)> = horizon.keys().copied().collect();
+        let mut new_edges: Vec<(usize, usize)> = horizon.keys().copied().collect();
+        // HashMap order is random per process: sort so the triangulation is reproducible.
+        new_edges.sort_unstable();
         for (u, v) in new_edges {
             faces.push([u, v, p]);
             alive.push(true);

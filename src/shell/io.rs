@@ -22,6 +22,10 @@ pub struct Summary {
     pub energy: f64,
     pub initial_energy: f64,
     pub iterations: usize,
+    /// Energy+gradient evaluations (line-search trials included).
+    pub energy_evaluations: usize,
+    /// Conjugate-gradient iterations on the Gram system (projections and restorations).
+    pub cg_iterations: usize,
     pub grad_norm: f64,
     pub max_volume_error: f64,
     pub converged: bool,
@@ -59,6 +63,8 @@ impl Summary {
             energy: rep.energy,
             initial_energy: rep.initial_energy,
             iterations: rep.iterations,
+            energy_evaluations: rep.energy_evaluations,
+            cg_iterations: rep.cg_iterations,
             grad_norm: rep.grad_norm,
             max_volume_error: rep.max_volume_error,
             converged: rep.converged,
