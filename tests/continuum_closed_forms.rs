@@ -19,7 +19,7 @@ use bubbly::continuum::core::{
 };
 use bubbly::continuum::tissue::{self, CapArc};
 use bubbly::params::{Formulas, FreeCap, Polygon, Tensions, Tissue};
-use continuum_common::{Quad, Rng, Worst, rel, revolution_curvatures, rk4};
+use continuum_common::{Quad, Rng, Worst, frustum_polyhedron, rel, revolution_curvatures, rk4};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 const TOL: f64 = 1e-10;
@@ -698,65 +698,6 @@ fn smaller_cap_root_inverts_the_curvature() {
     assert_eq!(cap_height_smaller(1.0, 1.0), Some(1.0));
     assert!(cap_height_smaller(1.0, 1.0 + 1e-9).is_none());
     w.report();
-}
-
-/// A regular n-gon frustum from vertex coordinates: apical n-gon of edge a in the plane z = 0, each
-/// lateral face tilted outward by δ/2 from the vertical with slant height h̃ at its centre line.
-/// Returns (volume by the divergence theorem, lateral area, basal edge, apical area, basal area).
-fn frustum_polyhedron(n: usize, a: f64, half_angle: f64, slant: f64) -> (f64, f64, f64, f64, f64) {
-    let poly = |edge: f64, z: f64| -> Vec<[f64; 3]> {
-        let circ = edge / (2.0 * (PI / n as f64).sin());
-        (0..n)
-            .map(|k| {
-                let phi = 2.0 * PI * k as f64 / n as f64;
-                [circ * phi.cos(), circ * phi.sin(), z]
-            })
-            .collect()
-    };
-    // Apical edge midpoint radius (inradius) from the circumradius; moving it by h̃ along the face
-    // centre line (sin(δ/2) outward, cos(δ/2) up) gives the basal inradius and height.
-    let circ_a = a / (2.0 * (PI / n as f64).sin());
-    let in_a = circ_a * (PI / n as f64).cos();
-    let in_b = in_a + slant * half_angle.sin();
-    let height = slant * half_angle.cos();
-    let b = 2.0 * in_b * (PI / n as f64).tan();
-    let top = poly(a, 0.0);
-    let bot = poly(b, height);
-    let sub = |p: [f64; 3], q: [f64; 3]| [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-    let cross = |u: [f64; 3], v: [f64; 3]| {
-        [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ]
-    };
-    let dot = |u: [f64; 3], v: [f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
-    let norm = |u: [f64; 3]| dot(u, u).sqrt();
-    // Oriented triangles (outward normals); volume = Σ det(p0, p1, p2)/6.
-    let mut tris: Vec<([f64; 3], [f64; 3], [f64; 3], bool)> = Vec::new();
-    for k in 1..n - 1 {
-        tris.push((top[0], top[k + 1], top[k], false));
-        tris.push((bot[0], bot[k], bot[k + 1], false));
-    }
-    for k in 0..n {
-        let k1 = (k + 1) % n;
-        tris.push((top[k], top[k1], bot[k1], true));
-        tris.push((top[k], bot[k1], bot[k], true));
-    }
-    let (mut vol, mut lat) = (0.0, 0.0);
-    for (p0, p1, p2, lateral) in &tris {
-        vol += dot(*p0, cross(*p1, *p2)) / 6.0;
-        if *lateral {
-            lat += 0.5 * norm(cross(sub(*p1, *p0), sub(*p2, *p0)));
-        }
-    }
-    let shoelace = |pts: &[[f64; 3]]| {
-        (0..n)
-            .map(|k| pts[k][0] * pts[(k + 1) % n][1] - pts[(k + 1) % n][0] * pts[k][1])
-            .sum::<f64>()
-            / 2.0
-    };
-    (vol, lat, b, shoelace(&top), shoelace(&bot))
 }
 
 #[test]
