@@ -737,3 +737,43 @@ fn frustum_matches_an_explicit_polyhedron() {
     }
     w.report();
 }
+
+#[test]
+fn e_bndry_and_e_line_match_the_polyhedron() {
+    // E_bndry = ½ A_lateral(defect frustum) − ½ A_lateral(circular cut-out of mid radius r0 and
+    // slant h̃), the latter by quadrature over its surface of revolution; E_line = τ × apical
+    // perimeter.
+    let q = Quad::default();
+    let mut rng = Rng::new(71);
+    let mut w = Worst::new("E_bndry, E_line vs polyhedron and cut-out quadrature");
+    for i in 0..250 {
+        let n = 3 + (i % 10) as u32;
+        let polygon = Polygon::new(n).unwrap();
+        let slant = rng.uniform(0.3, 3.0);
+        let d = rng.uniform(0.0, 1.4);
+        let a = rng.log10_uniform(-3.0, 0.5);
+        let r0 = rng.uniform(0.2, 3.0);
+        let (_, lat, ..) = frustum_polyhedron(n as usize, a, d, slant);
+        // Cut-out: radius r(l) = r0 + (l − h̃/2) sin(δ/2) along the slant l ∈ [0, h̃]; dA = 2π r dl.
+        let cut = q.integrate(
+            &|l: f64| 2.0 * PI * (r0 + (l - 0.5 * slant) * d.sin()),
+            0.0,
+            slant,
+            1e-15,
+            0.0,
+        );
+        let want = 0.5 * lat - 0.5 * cut;
+        let got = tissue::e_bndry(&polygon, slant, a, d, r0);
+        // E_bndry is a difference; measure it against the size of its parts.
+        let e = (got - want).abs() / (0.5 * lat).max(0.5 * cut);
+        w.record(e);
+        assert!(e <= TOL, "n {n}: E_bndry {got} vs {want}");
+        let tau = rng.uniform(0.0, 2.0);
+        // Perimeter from the inradius η a: each edge is 2 η a tan(π/n).
+        let perimeter = n as f64 * 2.0 * (polygon.eta * a) * (PI / n as f64).tan();
+        let el = rel(tissue::e_line(n, tau, a), tau * perimeter);
+        w.record(el);
+        assert!(el <= TOL);
+    }
+    w.report();
+}

@@ -1,0 +1,185 @@
+//! proptest over the whole input domain of the continuum calculator, in and out of domain:
+//! no panic, no NaN; a solved state satisfies V = 1, Young–Laplace and the smaller root; an Err
+//! is `Infeasible`, and inside the domain it is confirmed by a brute-force root search; every
+//! energy that is returned is finite. Seeds are proptest's own (failures persist and shrink).
+
+mod continuum_common;
+
+use bubbly::continuum::ContinuumError;
+use bubbly::continuum::core::DefectCell;
+use bubbly::continuum::scene::{Scene, SceneKind, SceneSpec};
+use bubbly::continuum::tissue::{self, CapArc};
+use bubbly::params::{Formulas, FreeCap, Polygon, Tensions, Tissue};
+use continuum_common::{check_state, oracle_has_root};
+use proptest::prelude::*;
+use std::f64::consts::FRAC_PI_2;
+
+/// Half angles: mostly in [0, π/2), plus negatives, beyond π/2, and the special values.
+fn half_angle() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        6 => 0.0..FRAC_PI_2,
+        1 => -2.0..0.0,
+        1 => FRAC_PI_2..4.0,
+        1 => prop::sample::select(vec![0.0, -0.0, 1e-300, 1e-12, FRAC_PI_2, f64::NAN, f64::INFINITY, f64::NEG_INFINITY]),
+    ]
+}
+
+/// Edge fractions of the vertex line (1 = on it, > 1 above it) or raw out-of-domain edges.
+#[derive(Debug, Clone, Copy)]
+enum Edge {
+    Fraction(f64),
+    Raw(f64),
+}
+
+fn edge() -> impl Strategy<Value = Edge> {
+    prop_oneof![
+        6 => (0.0..=1.0f64).prop_map(Edge::Fraction),
+        1 => prop::sample::select(vec![0.0, 1e-12, 1.0 - 1e-12, 1.0, 1.0 + 1e-9, 2.0]).prop_map(Edge::Fraction),
+        1 => prop::sample::select(vec![-1.0, -1e-300, 1e10, f64::NAN, f64::INFINITY, 0.0]).prop_map(Edge::Raw),
+        1 => (0.0..5.0f64).prop_map(Edge::Raw),
+    ]
+}
+
+fn free_cap() -> impl Strategy<Value = FreeCap> {
+    prop_oneof![Just(FreeCap::Basal), Just(FreeCap::Apical)]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 3000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn cap_solve_never_nan_and_err_means_infeasible(
+        n in 3u32..=12,
+        g_a in 0.05..5.0f64,
+        g_b in 0.05..5.0f64,
+        equal in any::<bool>(),
+        fc in free_cap(),
+        d in half_angle(),
+        e in edge(),
+    ) {
+        let g_b = if equal { g_a } else { g_b };
+        let t = Tensions::new(g_a, g_b).unwrap();
+        let c = DefectCell::new(Polygon::new(n).unwrap(), t, Tissue::new(t).height, fc).unwrap();
+        let a_max = c.a_max(d);
+        let a = match e {
+            Edge::Fraction(s) => s * a_max.unwrap_or(1.0),
+            Edge::Raw(a) => a,
+        };
+        let in_domain = d.is_finite() && a.is_finite() && d >= 0.0 && a >= 0.0
+            && a_max.is_some_and(|m| a <= m);
+        match c.solve(d, a) {
+            Ok(s) => {
+                prop_assert!(d.is_finite() && a.is_finite() && d >= 0.0 && a >= 0.0);
+                prop_assert!(a_max.is_some_and(|m| a <= m * (1.0 + 1e-13)), "solved above the vertex line");
+                if let Err(msg) = check_state(&c, d, a, &s) {
+                    return Err(TestCaseError::fail(format!("{msg} at δ/2 {d}, a {a}")));
+                }
+            }
+            Err(err) => {
+                prop_assert!(matches!(err, ContinuumError::Infeasible { .. }), "{}", err);
+                if in_domain {
+                    prop_assert!(!oracle_has_root(&c, d, a), "Err ({}) but a cap root exists", err);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn tissue_terms_finite_or_domain_error(
+        r0 in prop_oneof![3 => 1e-3..3.0f64, 1 => Just(0.0), 1 => -1.0..0.0f64, 1 => Just(f64::NAN)],
+        ratio in prop_oneof![4 => 1.0..1e3f64, 1 => 0.0..1.0f64, 1 => Just(f64::INFINITY)],
+        th in prop_oneof![4 => 1e-3..FRAC_PI_2, 1 => FRAC_PI_2..3.0f64, 1 => -1.0..0.0f64],
+        frac in prop_oneof![4 => 0.0..1.0f64, 1 => 1.0..2.0f64, 1 => Just(f64::NAN)],
+        kappa in 0.01..10.0f64,
+        q_s in prop_oneof![Just(1.0 / 6.0), Just(0.0), Just(-1.0 / 6.0), -1.0..0.95f64],
+    ) {
+        let r_b = r0 * ratio;
+        let d = th * frac;
+        match CapArc::new(r0, r_b, d, th) {
+            Ok(arc) => {
+                prop_assert!(arc.radius.is_finite() && arc.radius > 0.0 && arc.rho.is_finite());
+                for f in [Formulas::Corrected, Formulas::Printed] {
+                    let e = tissue::e_mean(kappa, &arc, f);
+                    // r0 = 0 with ρ ≠ 0 makes ∫H² dS diverge (log) at the centre: +∞, never NaN.
+                    prop_assert!(!e.is_nan(), "E_mean NaN at {:?}", arc);
+                    prop_assert!(e.is_finite() || (arc.r0 == 0.0 && arc.rho != 0.0), "E_mean {} at {:?}", e, arc);
+                    prop_assert!(e >= 0.0);
+                }
+                prop_assert!(tissue::e_gauss(kappa, d, th).is_finite());
+                let s = tissue::e_stretch(1.5, q_s, d, r0, r_b);
+                prop_assert!(s.is_finite() && s >= 0.0, "E_stretch {} at r0 {}, R_B {}", s, r0, r_b);
+            }
+            Err(ContinuumError::Domain(_)) => {
+                let ok = r0 >= 0.0 && r_b > r0 && r_b.is_finite() && d >= 0.0 && d < th && th < FRAC_PI_2;
+                prop_assert!(!ok, "rejected a valid arc r0 {} R_B {} δ/2 {} θ_B {}", r0, r_b, d, th);
+            }
+            Err(e) => return Err(TestCaseError::fail(format!("unexpected {e}"))),
+        }
+        if (0.0..1.0).contains(&q_s) {
+            for f in [Formulas::Corrected, Formulas::Printed] {
+                prop_assert!(tissue::cone_prefactor(q_s, f).is_finite());
+                prop_assert!(tissue::e_cone(kappa, q_s, 1.0 + ratio.min(1e3), f).is_finite());
+            }
+        }
+    }
+}
+
+proptest! {
+    // Scene points cost an R_B minimisation each: fewer cases.
+    #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
+
+    #[test]
+    fn scene_energies_finite_or_err(
+        kind in prop_oneof![Just(SceneKind::Core), Just(SceneKind::TipVm), Just(SceneKind::Tip), Just(SceneKind::Screened), Just(SceneKind::Line)],
+        n in 3u32..=12,
+        g in 0.05..5.0f64,
+        g_def in prop_oneof![Just(None), (0.05..5.0f64).prop_map(Some)],
+        rbg in prop_oneof![1.0..30.0f64, 0.01..1.0f64],
+        tau in 0.0..1.0f64,
+        fc in free_cap(),
+        d in half_angle(),
+        e in edge(),
+    ) {
+        let mut spec = SceneSpec::new(kind, n, g).unwrap();
+        spec.rbg_over_h = Some(rbg);
+        spec.tau = tau;
+        spec.options.free_cap = fc;
+        spec.defect = g_def.map(|x| Tensions::equal(x).unwrap());
+        let Ok(sc) = Scene::new(spec) else { return Ok(()) };
+        let a = match e {
+            Edge::Fraction(s) => s * sc.cell.a_max(d).unwrap_or(1.0),
+            Edge::Raw(a) => a,
+        };
+        match sc.evaluate(d, a) {
+            Ok(ev) => {
+                let t = ev.terms;
+                for (name, v) in [("core", t.core), ("mean", t.mean), ("gauss", t.gauss), ("cone", t.cone), ("stretch", t.stretch), ("bndry", t.bndry), ("line", t.line), ("total", t.total)] {
+                    prop_assert!(v.is_finite(), "{} = {} at {:?} δ/2 {} a {}", name, v, kind, d, a);
+                }
+                prop_assert!((ev.core.volume - 1.0).abs() <= 1e-12);
+                if let Some(r_b) = ev.r_b {
+                    prop_assert!(r_b.is_finite() && r_b > ev.r0.unwrap());
+                }
+            }
+            Err(err) => {
+                // A NaN may only be echoed back from a NaN input.
+                let msg = err.to_string();
+                prop_assert!(!msg.contains("NaN") || d.is_nan() || a.is_nan(), "{}", msg);
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_parameters_are_errors_not_panics() {
+    for g in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(Tensions::new(g, 1.0).is_err());
+        assert!(Tensions::new(1.0, g).is_err());
+        assert!(SceneSpec::new(SceneKind::Tip, 5, g).is_err());
+    }
+    assert!(Polygon::new(2).is_err());
+    let t = Tensions::equal(0.9).unwrap();
+    for h in [0.0, -1.0, f64::NAN] {
+        assert!(DefectCell::new(Polygon::pentagon(), t, h, FreeCap::Basal).is_err());
+    }
+}
