@@ -1,1 +1,255 @@
+//! Output of a BVM mesh: a Surface Evolver datafile of exactly this triangulation (so both programs
+//! relax the same discrete surface), legacy VTK PolyData for ParaView, and the JSON report.
 
+use super::energy::EnergyParts;
+use super::measure::BvmMeasure;
+use super::mesh::{BvmError, BvmMesh, FaceKind, Result};
+use super::minimise::{Extrapolation, MinimiseReport};
+use std::collections::HashMap;
+use std::fmt::Write as _;
+
+/// Surface Evolver datafile of the mesh at its current positions: every vertex (all free), every
+/// facet edge once, every facet with its polygon's tension, one body per cell (and the lumen) with
+/// its target volume. Interfacial bending is the quantity `bend`
+/// (`star_perp_sq_mean_curvature`, modulus 2κ_if: Evolver's mean curvature is half of bubbly's H)
+/// on the vertices inside polygons; line tension is the quantity `linet` (`edge_length`, modulus τ)
+/// on the basal junction edges. `hessian_normal` is switched off in the file's `read` section, so
+/// that Hessian commands move vertices in every direction like bubbly does.
+pub fn fe_string(mesh: &BvmMesh) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "// bubbly BVM mesh: {} bodies, {} vertices, {} facets, refinement level {}",
+        mesh.bodies.len(),
+        mesh.n_vertices(),
+        mesh.facets.len(),
+        mesh.level
+    );
+    let _ = writeln!(
+        s,
+        "// lateral facets carry gamma_l once (1/2 from each cell); apical = inner side\n"
+    );
+    let bend = mesh.kappa > 0.0;
+    let line = mesh.line_tension > 0.0;
+    if bend {
+        let _ = writeln!(
+            s,
+            "quantity bend energy modulus {:.17e} method star_perp_sq_mean_curvature",
+            2.0 * mesh.kappa
+        );
+    }
+    if line {
+        let _ = writeln!(
+            s,
+            "quantity linet energy modulus {:.17e} method edge_length",
+            mesh.line_tension
+        );
+    }
+    let bend_vertex: Vec<bool> = if bend {
+        let (off, _) = mesh.vertex_facets();
+        (0..mesh.n_vertices())
+            .map(|v| mesh.interior_of[v].is_some() && off[v + 1] - off[v] >= 3)
+            .collect()
+    } else {
+        vec![false; mesh.n_vertices()]
+    };
+    let _ = writeln!(s, "\nvertices");
+    for v in 0..mesh.n_vertices() {
+        let p = mesh.pos(v);
+        let _ = write!(s, "{} {:.17e} {:.17e} {:.17e}", v + 1, p[0], p[1], p[2]);
+        if bend_vertex[v] {
+            s.push_str(" bend");
+        }
+        s.push('\n');
+    }
+    let line_edges: std::collections::HashSet<(usize, usize)> = mesh
+        .junctions
+        .iter()
+        .filter(|(_, basal)| *basal)
+        .map(|([a, b], _)| (*a.min(b), *a.max(b)))
+        .collect();
+    let mut edges: HashMap<(usize, usize), usize> = HashMap::new();
+    let mut edge_list: Vec<(usize, usize)> = Vec::new();
+    let mut facet_edges: Vec<[i64; 3]> = Vec::with_capacity(mesh.facets.len());
+    for f in &mesh.facets {
+        let mut fe = [0i64; 3];
+        for k in 0..3 {
+            let (a, b) = (f.v[k], f.v[(k + 1) % 3]);
+            fe[k] = if let Some(&e) = edges.get(&(a, b)) {
+                e as i64 + 1
+            } else if let Some(&e) = edges.get(&(b, a)) {
+                -(e as i64 + 1)
+            } else {
+                edges.insert((a, b), edge_list.len());
+                edge_list.push((a, b));
+                edge_list.len() as i64
+            };
+        }
+        facet_edges.push(fe);
+    }
+    let _ = writeln!(s, "\nedges");
+    for (i, &(a, b)) in edge_list.iter().enumerate() {
+        let _ = write!(s, "{} {} {}", i + 1, a + 1, b + 1);
+        if line && line_edges.contains(&(a.min(b), a.max(b))) {
+            s.push_str(" linet");
+        }
+        s.push('\n');
+    }
+    let _ = writeln!(s, "\nfaces");
+    for (i, (f, e)) in mesh.facets.iter().zip(&facet_edges).enumerate() {
+        let _ = writeln!(
+            s,
+            "{} {} {} {} tension {:.17e}",
+            i + 1,
+            e[0],
+            e[1],
+            e[2],
+            mesh.polygons[f.poly].tension
+        );
+    }
+    let mut body_facets: Vec<Vec<i64>> = vec![Vec::new(); mesh.bodies.len()];
+    for fi in 0..mesh.facets.len() {
+        let [b0, b1] = mesh.facet_bodies(fi);
+        if let Some(b) = b0 {
+            body_facets[b].push(fi as i64 + 1);
+        }
+        if let Some(b) = b1 {
+            body_facets[b].push(-(fi as i64 + 1));
+        }
+    }
+    let _ = writeln!(s, "\nbodies");
+    for (b, fl) in body_facets.iter().enumerate() {
+        let _ = write!(s, "{}", b + 1);
+        for (i, f) in fl.iter().enumerate() {
+            // Long bodies: continuation lines keep the file readable for Evolver's parser.
+            if i > 0 && i % 16 == 0 {
+                s.push_str(" \\\n ");
+            }
+            let _ = write!(s, " {f}");
+        }
+        let _ = writeln!(s, " volume {:.17e}", mesh.bodies[b].target);
+    }
+    let _ = writeln!(s, "\nread\nhessian_normal off");
+    s
+}
+
+pub fn write_fe(path: &str, mesh: &BvmMesh) -> Result<()> {
+    std::fs::write(path, fe_string(mesh)).map_err(|e| BvmError::Io(format!("{path}: {e}")))
+}
+
+/// Legacy VTK PolyData of the triangulation, with per-triangle cell id, neighbour number and face
+/// kind (0 apical, 1 basal, 2 lateral).
+pub fn vtk_string(mesh: &BvmMesh) -> String {
+    let nb = mesh.neighbours();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# vtk DataFile Version 3.0\nbubbly BVM level {}\nASCII\nDATASET POLYDATA",
+        mesh.level
+    );
+    let _ = writeln!(s, "POINTS {} double", mesh.n_vertices());
+    for v in 0..mesh.n_vertices() {
+        let p = mesh.pos(v);
+        let _ = writeln!(s, "{:.10e} {:.10e} {:.10e}", p[0], p[1], p[2]);
+    }
+    let nf = mesh.facets.len();
+    let _ = writeln!(s, "POLYGONS {nf} {}", 4 * nf);
+    for f in &mesh.facets {
+        let _ = writeln!(s, "3 {} {} {}", f.v[0], f.v[1], f.v[2]);
+    }
+    let _ = writeln!(s, "CELL_DATA {nf}");
+    let _ = writeln!(s, "SCALARS cell int 1\nLOOKUP_TABLE default");
+    for f in &mesh.facets {
+        let c = mesh.polygons[f.poly].cells[0]
+            .map(|c| c as i64)
+            .unwrap_or(-1);
+        let _ = writeln!(s, "{c}");
+    }
+    let _ = writeln!(s, "SCALARS neighbours int 1\nLOOKUP_TABLE default");
+    for f in &mesh.facets {
+        let n = mesh.polygons[f.poly].cells[0].map(|c| nb[c]).unwrap_or(0);
+        let _ = writeln!(s, "{n}");
+    }
+    let _ = writeln!(s, "SCALARS kind int 1\nLOOKUP_TABLE default");
+    for f in &mesh.facets {
+        let k = match mesh.polygons[f.poly].kind {
+            FaceKind::Apical => 0,
+            FaceKind::Basal => 1,
+            FaceKind::Lateral => 2,
+        };
+        let _ = writeln!(s, "{k}");
+    }
+    s
+}
+
+pub fn write_vtk(path: &str, mesh: &BvmMesh) -> Result<()> {
+    std::fs::write(path, vtk_string(mesh)).map_err(|e| BvmError::Io(format!("{path}: {e}")))
+}
+
+/// The JSON report of `bubbly bvm`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Report {
+    pub shell: String,
+    pub n_cells: usize,
+    pub gamma_a: f64,
+    pub gamma_b: f64,
+    pub kappa_if: f64,
+    pub line_tension: f64,
+    pub lumen_ratio: Option<f64>,
+    pub defect_gamma: Option<f64>,
+    /// The VM start (level-0 BVM with centres at corner means, minimised as a VM).
+    pub vm_energy: f64,
+    pub vm_converged: bool,
+    pub level: usize,
+    pub energy: f64,
+    pub parts: EnergyParts,
+    pub iterations: usize,
+    pub grad_norm: f64,
+    pub max_volume_error: f64,
+    pub converged: bool,
+    pub message: String,
+    /// Energies of every level and their Richardson extrapolation.
+    pub extrapolation: Extrapolation,
+    pub levels: Vec<LevelSummary>,
+    pub measure: BvmMeasure,
+    /// VM half opening angles by class, for comparison (n, mean δ/2 in degrees).
+    pub vm_half_angle_deg: Vec<(usize, f64)>,
+    pub lumen_volume: Option<f64>,
+    pub wall_seconds: f64,
+}
+
+/// One refinement level of a run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LevelSummary {
+    pub level: usize,
+    pub n_vertices: usize,
+    pub n_facets: usize,
+    pub energy: f64,
+    pub iterations: usize,
+    pub grad_norm: f64,
+    pub max_volume_error: f64,
+    pub converged: bool,
+    pub wall_seconds: f64,
+}
+
+impl From<&MinimiseReport> for LevelSummary {
+    fn from(r: &MinimiseReport) -> Self {
+        Self {
+            level: r.level,
+            n_vertices: r.n_vertices,
+            n_facets: r.n_facets,
+            energy: r.energy,
+            iterations: r.iterations,
+            grad_norm: r.grad_norm,
+            max_volume_error: r.max_volume_error,
+            converged: r.converged,
+            wall_seconds: r.wall_seconds,
+        }
+    }
+}
+
+/// Volume of the lumen body, if there is one.
+pub fn lumen_volume(mesh: &BvmMesh) -> Option<f64> {
+    let l = mesh.lumen()?;
+    Some(super::energy::volumes(mesh, &mesh.x)[l])
+}

@@ -1,1 +1,182 @@
+//! Measurements of a BVM shell, as for the VM shells (SPEC.md "Discrete shells"), on the curved
+//! triangulated interfaces: face centroids are area-weighted over a face's triangles, the
+//! apico-basal axis runs from the apical to the basal centroid, and each lateral face's normal is
+//! the PCA normal of all its points (corners, junction and interior points), oriented into the cell;
+//! δ/2 = asin(n_in · axis), averaged over the cell's lateral faces (> 0: the cell widens outward).
 
+use super::energy::{cell_areas, tri_area_grad};
+use super::mesh::{BvmMesh, FaceKind};
+use crate::shell::measure::pca_normal;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Per-cell measurements.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BvmCellMeasure {
+    pub neighbours: usize,
+    pub apical_area: f64,
+    pub basal_area: f64,
+    pub height: f64,
+    /// δ/2 in radians.
+    pub half_angle: f64,
+    pub radius: f64,
+}
+
+/// Statistics of one neighbour class.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BvmClassStats {
+    pub neighbours: usize,
+    pub count: usize,
+    pub half_angle_deg_mean: f64,
+    pub half_angle_deg_std: f64,
+    pub half_angle_deg_min: f64,
+    pub half_angle_deg_max: f64,
+    /// Mean of A_apical / A_basal over the class.
+    pub area_ratio_mean: f64,
+}
+
+/// Whole-shell measurements.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BvmMeasure {
+    pub cells: Vec<BvmCellMeasure>,
+    pub classes: Vec<BvmClassStats>,
+    /// α = ⟨(R − ⟨R⟩)²⟩ / ⟨R²⟩.
+    pub asphericity: f64,
+    pub mean_radius: f64,
+}
+
+impl BvmMeasure {
+    pub fn class(&self, n: usize) -> Option<&BvmClassStats> {
+        self.classes.iter().find(|c| c.neighbours == n)
+    }
+}
+
+type V3 = [f64; 3];
+
+fn p(x: &[f64], v: usize) -> V3 {
+    [x[3 * v], x[3 * v + 1], x[3 * v + 2]]
+}
+
+/// Measure every cell of `mesh` and summarise by neighbour class.
+pub fn measure(mesh: &BvmMesh) -> BvmMeasure {
+    let x = &mesh.x;
+    let nc = mesh.n_cells();
+    let np = mesh.polygons.len();
+    // Area-weighted centroid and area of each polygon; points of each polygon.
+    let mut cen = vec![[0.0; 3]; np];
+    let mut area = vec![0.0; np];
+    let mut pts: Vec<Vec<usize>> = vec![Vec::new(); np];
+    for f in &mesh.facets {
+        let q = [p(x, f.v[0]), p(x, f.v[1]), p(x, f.v[2])];
+        let (a, _) = tri_area_grad(q);
+        for k in 0..3 {
+            for c in 0..3 {
+                cen[f.poly][c] += a * q[k][c] / 3.0;
+            }
+            pts[f.poly].push(f.v[k]);
+        }
+        area[f.poly] += a;
+    }
+    for i in 0..np {
+        if area[i] > 0.0 {
+            for c in 0..3 {
+                cen[i][c] /= area[i];
+            }
+        }
+        pts[i].sort_unstable();
+        pts[i].dedup();
+    }
+    let mut ap = vec![[0.0; 3]; nc];
+    let mut ba = vec![[0.0; 3]; nc];
+    for (i, poly) in mesh.polygons.iter().enumerate() {
+        match poly.kind {
+            FaceKind::Apical => ap[poly.cells[0].unwrap()] = cen[i],
+            FaceKind::Basal => ba[poly.cells[0].unwrap()] = cen[i],
+            FaceKind::Lateral => {}
+        }
+    }
+    let mut sum_angle = vec![0.0; nc];
+    let mut n_lat = vec![0usize; nc];
+    let centre: Vec<V3> = (0..nc)
+        .map(|c| std::array::from_fn(|k| 0.5 * (ap[c][k] + ba[c][k])))
+        .collect();
+    for (i, poly) in mesh.polygons.iter().enumerate() {
+        if poly.kind != FaceKind::Lateral {
+            continue;
+        }
+        let q: Vec<V3> = pts[i].iter().map(|&v| p(x, v)).collect();
+        let nrm = pca_normal(&q);
+        for c in poly.cells.into_iter().flatten() {
+            let to_c: V3 = std::array::from_fn(|k| centre[c][k] - cen[i][k]);
+            let s = if nrm[0] * to_c[0] + nrm[1] * to_c[1] + nrm[2] * to_c[2] < 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
+            let axis: V3 = std::array::from_fn(|k| ba[c][k] - ap[c][k]);
+            let l = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
+                .sqrt()
+                .max(1e-300);
+            let d = s * (nrm[0] * axis[0] + nrm[1] * axis[1] + nrm[2] * axis[2]) / l;
+            sum_angle[c] += d.clamp(-1.0, 1.0).asin();
+            n_lat[c] += 1;
+        }
+    }
+    let areas = cell_areas(mesh, x);
+    let nb = mesh.neighbours();
+    let mut shell_c = [0.0; 3];
+    for c in &centre {
+        for k in 0..3 {
+            shell_c[k] += c[k] / nc as f64;
+        }
+    }
+    let cells: Vec<BvmCellMeasure> = (0..nc)
+        .map(|c| {
+            let h: V3 = std::array::from_fn(|k| ba[c][k] - ap[c][k]);
+            let r: V3 = std::array::from_fn(|k| centre[c][k] - shell_c[k]);
+            BvmCellMeasure {
+                neighbours: nb[c],
+                apical_area: areas[c][0],
+                basal_area: areas[c][1],
+                height: (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt(),
+                half_angle: sum_angle[c] / n_lat[c].max(1) as f64,
+                radius: (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt(),
+            }
+        })
+        .collect();
+    let rm = cells.iter().map(|c| c.radius).sum::<f64>() / nc as f64;
+    let r2 = cells.iter().map(|c| c.radius * c.radius).sum::<f64>() / nc as f64;
+    let var = cells.iter().map(|c| (c.radius - rm).powi(2)).sum::<f64>() / nc as f64;
+    let mut by: BTreeMap<usize, Vec<&BvmCellMeasure>> = BTreeMap::new();
+    for c in &cells {
+        by.entry(c.neighbours).or_default().push(c);
+    }
+    let classes = by
+        .into_iter()
+        .map(|(n, cs)| {
+            let k = cs.len() as f64;
+            let deg: Vec<f64> = cs.iter().map(|c| c.half_angle.to_degrees()).collect();
+            let mean = deg.iter().sum::<f64>() / k;
+            let std = (deg.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / k).sqrt();
+            BvmClassStats {
+                neighbours: n,
+                count: cs.len(),
+                half_angle_deg_mean: mean,
+                half_angle_deg_std: std,
+                half_angle_deg_min: deg.iter().cloned().fold(f64::INFINITY, f64::min),
+                half_angle_deg_max: deg.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+                area_ratio_mean: cs
+                    .iter()
+                    .map(|c| c.apical_area / c.basal_area.max(1e-300))
+                    .sum::<f64>()
+                    / k,
+            }
+        })
+        .collect();
+    BvmMeasure {
+        cells,
+        classes,
+        asphericity: var / r2,
+        mean_radius: rm,
+    }
+}

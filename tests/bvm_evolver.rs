@@ -1,0 +1,205 @@
+//! Agreement with Surface Evolver (evolver-nox-d) on identical triangulations: bubbly writes the
+//! BVM shell (2,0) as .fe at each refinement level (level L + 1 is bubbly's level-L minimum,
+//! refined), both programs evaluate it (energy, every term, volumes: 1e-12), both relax it from
+//! that same start, and the relaxed energies agree within 1e-6 relative per level; so do their
+//! Richardson extrapolations (1e-4). Also Γ = 0.9, the lumen (V/V_VM) and bending variants at
+//! level 0. Skipped with a message if evolver-nox-d is not on PATH.
+//!
+//! Γ = 0.6 for the refined levels: at Γ = 0.9 the pentagons' luminal faces of this small shell
+//! collapse in the BVM (the paper's fig:fig_ico_shells_bubbly d) once they can curve, the minimum
+//! is then not smooth and neither program converges its gradient (energies still agree to the
+//! size of their residual).
+
+use bubbly::bvm::BvmMesh;
+use bubbly::bvm::energy::{Evaluator, volumes};
+use bubbly::bvm::io::write_fe;
+use bubbly::bvm::minimise::{MinimiseOptions, minimise, richardson};
+use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
+use std::process::Command;
+
+fn evolver() -> bool {
+    let ok = Command::new("evolver-nox-d")
+        .arg("-h")
+        .stdin(std::process::Stdio::null())
+        .output()
+        .is_ok();
+    if !ok {
+        println!("SKIPPED: evolver-nox-d is not on PATH");
+    }
+    ok
+}
+
+struct EvolverRun {
+    /// Energy before any step, then after each block of conjugate-gradient steps.
+    energies: Vec<f64>,
+    volumes: Vec<f64>,
+    bend: Option<f64>,
+    seconds: f64,
+}
+
+/// Evaluate `mesh` in Evolver and relax it with `blocks` blocks of 200 conjugate-gradient steps.
+fn run_evolver(dir: &std::path::Path, name: &str, mesh: &BvmMesh, blocks: usize) -> EvolverRun {
+    let fe = dir.join(format!("{name}.fe"));
+    write_fe(fe.to_str().unwrap(), mesh).unwrap();
+    let bend = if mesh.kappa > 0.0 {
+        "printf \"BUBBLY_B %.17g\\n\", bend.value\n"
+    } else {
+        ""
+    };
+    let script = format!(
+        "printf \"BUBBLY_E %.17g\\n\", total_energy\n{bend}\
+         foreach body bb do printf \"BUBBLY_V %d %.17g\\n\", bb.id, bb.volume\n\
+         U\nfor (inx := 1; inx <= {blocks}; inx += 1) {{ g 200; printf \"BUBBLY_E %.17g\\n\", total_energy }}\n\
+         foreach body bb do printf \"BUBBLY_W %d %.17g\\n\", bb.id, bb.volume\nq\nq\n"
+    );
+    let cmd = dir.join(format!("{name}.cmd"));
+    std::fs::write(&cmd, script).unwrap();
+    let t = std::time::Instant::now();
+    let out = Command::new("evolver-nox-d")
+        .arg("-x")
+        .arg("-f")
+        .arg(&cmd)
+        .arg(&fe)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("evolver runs");
+    let seconds = t.elapsed().as_secs_f64();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let (mut energies, mut vols, mut bendv, mut after) = (Vec::new(), Vec::new(), None, Vec::new());
+    for line in text.lines() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        match f.first() {
+            Some(&"BUBBLY_E") => energies.push(f[1].parse::<f64>().unwrap()),
+            Some(&"BUBBLY_B") => bendv = Some(f[1].parse::<f64>().unwrap()),
+            Some(&"BUBBLY_V") => vols.push(f[2].parse::<f64>().unwrap()),
+            Some(&"BUBBLY_W") => after.push(f[2].parse::<f64>().unwrap()),
+            _ => {}
+        }
+    }
+    assert_eq!(
+        energies.len(),
+        blocks + 1,
+        "evolver output not understood:\n{text}"
+    );
+    let dv = after
+        .iter()
+        .zip(&mesh.bodies)
+        .fold(0.0f64, |m, (v, b)| m.max((v - b.target).abs()));
+    assert!(dv < 1e-8, "Evolver volumes drift by {dv}");
+    EvolverRun {
+        energies,
+        volumes: vols,
+        bend: bendv,
+        seconds,
+    }
+}
+
+fn vm_start(t1: u32, t2: u32, gamma: f64) -> BvmMesh {
+    let mut s = caspar_klug(t1, t2, gamma, gamma).unwrap();
+    let r = vm_minimise(&mut s, &VmOptions::default()).unwrap();
+    assert!(r.converged, "VM start: {}", r.message);
+    BvmMesh::from_shell(&s).unwrap()
+}
+
+/// Both evaluate the start alike; both relax it; returns (bubbly E, Evolver E).
+fn compare(dir: &std::path::Path, name: &str, mesh: &mut BvmMesh, blocks: usize) -> (f64, f64) {
+    let ev = Evaluator::new(mesh);
+    let parts = ev.energy(mesh, &mesh.x, None);
+    let e0 = parts.total();
+    let v0 = volumes(mesh, &mesh.x);
+    let evo = run_evolver(dir, name, mesh, blocks);
+    assert!(
+        ((evo.energies[0] - e0) / e0).abs() <= 1e-12,
+        "{name}: start energy Evolver {} vs bubbly {e0}",
+        evo.energies[0]
+    );
+    if let Some(b) = evo.bend {
+        assert!(parts.bending > 0.0);
+        assert!(
+            ((b - parts.bending) / parts.bending).abs() <= 1e-10,
+            "{name}: bending Evolver {b} vs bubbly {}",
+            parts.bending
+        );
+    }
+    assert_eq!(evo.volumes.len(), v0.len());
+    for (a, b) in evo.volumes.iter().zip(&v0) {
+        assert!(
+            (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+            "{name}: volume {a} vs {b}"
+        );
+    }
+    let t = std::time::Instant::now();
+    let rep = minimise(
+        mesh,
+        &MinimiseOptions {
+            tol: 1e-7,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let tb = t.elapsed().as_secs_f64();
+    assert!(rep.converged, "{name}: {}", rep.message);
+    let n = evo.energies.len();
+    let (e_ev, e_prev) = (evo.energies[n - 1], evo.energies[n - 2]);
+    let rel = ((e_ev - rep.energy) / rep.energy).abs();
+    println!(
+        "{name}: start {e0:.12}, bubbly {:.12} ({} it, {tb:.2}s), Evolver {e_ev:.12} ({} CG steps, {:.2}s; last block moved {:.1e}), rel diff {rel:.2e}",
+        rep.energy,
+        rep.iterations,
+        200 * (n - 1),
+        evo.seconds,
+        ((e_prev - e_ev) / e_ev).abs()
+    );
+    assert!(rep.energy < e0 - 1e-6 * e0, "{name}: nothing relaxed");
+    assert!(rel <= 1e-6, "{name}: relaxed energies differ by {rel:.3e}");
+    (rep.energy, e_ev)
+}
+
+#[test]
+fn evolver_agrees_per_level_and_extrapolated() {
+    if !evolver() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut m = vm_start(2, 0, 0.6);
+    let mut eb = Vec::new();
+    let mut ee = Vec::new();
+    for (level, blocks) in [(0usize, 4usize), (1, 8)] {
+        if level > 0 {
+            m.refine();
+        }
+        let (b, e) = compare(dir.path(), &format!("gamma06_l{level}"), &mut m, blocks);
+        eb.push(b);
+        ee.push(e);
+    }
+    let (rb, re) = (richardson(&eb), richardson(&ee));
+    let (xb, xe) = (rb.extrapolated.unwrap(), re.extrapolated.unwrap());
+    let rel = ((xb - xe) / xb).abs();
+    println!(
+        "extrapolated: bubbly {xb:.10} (estimate ±{:.2e}), Evolver {xe:.10}, rel diff {rel:.2e}",
+        rb.error_estimate.unwrap()
+    );
+    assert!(rel <= 1e-4);
+}
+
+#[test]
+fn evolver_agrees_at_gamma_09_with_lumen_and_bending_at_level_0() {
+    if !evolver() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut m = vm_start(2, 0, 0.9);
+    compare(dir.path(), "gamma09", &mut m, 4);
+    let mut m = vm_start(2, 0, 0.9);
+    m.add_lumen(1.5).unwrap();
+    compare(dir.path(), "gamma09_lumen15", &mut m, 4);
+    // Bending: start from the relaxed BVM (curved fans) so the bending term is not zero.
+    let mut m = vm_start(2, 0, 0.9);
+    minimise(&mut m, &MinimiseOptions::default()).unwrap();
+    m.set_kappa(0.5).unwrap();
+    compare(dir.path(), "gamma09_kappa05", &mut m, 4);
+    // Line tension on the basal junctions.
+    let mut m = vm_start(2, 0, 0.9);
+    m.set_line_tension(0.1).unwrap();
+    compare(dir.path(), "gamma09_tau01", &mut m, 4);
+}
