@@ -14,13 +14,31 @@ use continuum_common::{check_state, oracle_has_root};
 use proptest::prelude::*;
 use std::f64::consts::FRAC_PI_2;
 
-/// Half angles: mostly in [0, π/2), plus negatives, beyond π/2, and the special values.
-fn half_angle() -> impl Strategy<Value = f64> {
+/// Half angles: mostly a fraction of the largest feasible one (so that most points are solvable),
+/// plus raw values: anywhere in [0, π/2), negatives, beyond π/2, and the special values.
+#[derive(Debug, Clone, Copy)]
+enum Angle {
+    Fraction(f64),
+    Raw(f64),
+}
+
+impl Angle {
+    fn value(self, top: f64) -> f64 {
+        match self {
+            Angle::Fraction(f) => f * top,
+            Angle::Raw(x) => x,
+        }
+    }
+}
+
+fn half_angle() -> impl Strategy<Value = Angle> {
     prop_oneof![
-        6 => 0.0..FRAC_PI_2,
-        1 => -2.0..0.0,
-        1 => FRAC_PI_2..4.0,
-        1 => prop::sample::select(vec![0.0, -0.0, 1e-300, 1e-12, FRAC_PI_2, f64::NAN, f64::INFINITY, f64::NEG_INFINITY]),
+        6 => (0.0..=1.0f64).prop_map(Angle::Fraction),
+        2 => (0.0..FRAC_PI_2).prop_map(Angle::Raw),
+        1 => (-2.0..0.0f64).prop_map(Angle::Raw),
+        1 => (FRAC_PI_2..4.0f64).prop_map(Angle::Raw),
+        1 => prop::sample::select(vec![0.0, -0.0, 1e-300, 1e-12, FRAC_PI_2, f64::NAN, f64::INFINITY, f64::NEG_INFINITY])
+            .prop_map(Angle::Raw),
     ]
 }
 
@@ -60,6 +78,7 @@ proptest! {
         let g_b = if equal { g_a } else { g_b };
         let t = Tensions::new(g_a, g_b).unwrap();
         let c = DefectCell::new(Polygon::new(n).unwrap(), t, Tissue::new(t).height, fc).unwrap();
+        let d = d.value(c.max_half_angle().min(FRAC_PI_2 - 1e-9));
         let a_max = c.a_max(d);
         let a = match e {
             Edge::Fraction(s) => s * a_max.unwrap_or(1.0),
@@ -146,6 +165,7 @@ proptest! {
         spec.options.free_cap = fc;
         spec.defect = g_def.map(|x| Tensions::equal(x).unwrap());
         let Ok(sc) = Scene::new(spec) else { return Ok(()) };
+        let d = d.value(sc.half_angle_max());
         let a = match e {
             Edge::Fraction(s) => s * sc.cell.a_max(d).unwrap_or(1.0),
             Edge::Raw(a) => a,
