@@ -777,3 +777,19 @@ fn e_bndry_and_e_line_match_the_polyhedron() {
     }
     w.report();
 }
+
+#[test]
+fn stretch_terms_on_huge_rings_are_infinite_not_nan() {
+    // The R_B search of the tip scene walks out in ln R_B and may probe R_B/r0 beyond e^354.
+    for x in [300.0, 354.0, 400.0, 1e4] {
+        let r_b = if x < 700.0 { f64::exp(x) } else { f64::MAX };
+        let g = tissue::stretch_ring_factor(1.0, r_b);
+        assert!(!g.is_nan() && g > 0.0, "x = {x}: {g}");
+        assert!(!tissue::e_stretch(3.0, 1.0 / 6.0, 0.1, 1.0, r_b).is_nan());
+    }
+    let zero = (5.0f64 / 6.0).acos();
+    if tissue::delta_s(1.0 / 6.0, zero) == 0.0 {
+        assert_eq!(tissue::e_stretch(3.0, 1.0 / 6.0, zero, 1.0, f64::MAX), 0.0);
+    }
+    assert_eq!(tissue::e_stretch(3.0, 0.0, 0.0, 1.0, f64::MAX), 0.0);
+}

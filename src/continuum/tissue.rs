@@ -195,8 +195,10 @@ pub fn stretch_ring_factor(r0: f64, r_b: f64) -> f64 {
         let poly = C.iter().rev().fold(0.0, |acc, c| acc * x + c);
         x * x * x * poly
     } else {
+        // (1 + e)/(2e) written as ½ (1 + 1/e): stays finite when e overflows (R_B/r0 > e^354),
+        // so that the R_B search sees +∞ there, not NaN.
         let e = (2.0 * x).exp_m1();
-        e / 8.0 - x * x * (1.0 + e) / (2.0 * e)
+        e / 8.0 - 0.5 * x * x * (1.0 + 1.0 / e)
     };
     r0 * r0 * g
 }
@@ -206,6 +208,10 @@ pub fn stretch_ring_factor(r0: f64, r_b: f64) -> f64 {
 /// strength 2πΔs and stress-free inner and outer edges, on a cone of slope f1.
 pub fn e_stretch(young: f64, q_s: f64, half_angle: f64, r0: f64, r_b: f64) -> f64 {
     let ds = delta_s(q_s, half_angle);
+    if ds == 0.0 {
+        // No mismatch, no stress, at any ring size (avoids 0 · ∞ for huge rings).
+        return 0.0;
+    }
     PI * young / half_angle.cos() * ds * ds * stretch_ring_factor(r0, r_b)
 }
 
