@@ -28,6 +28,11 @@ pub struct MinimiseOptions {
     pub max_seconds: Option<f64>,
     /// Progress on stderr every this many iterations (0: silent).
     pub verbose_every: usize,
+    /// Stop (not converged) when the energy fell by less than `stall_rtol`·|E| over this many
+    /// iterations (0: never): a non-smooth minimum, e.g. a face collapsing to a point, where the
+    /// gradient never vanishes.
+    pub stall_window: usize,
+    pub stall_rtol: f64,
 }
 
 impl Default for MinimiseOptions {
@@ -39,6 +44,8 @@ impl Default for MinimiseOptions {
             vol_tol: 1e-12,
             max_seconds: None,
             verbose_every: 0,
+            stall_window: 3000,
+            stall_rtol: 1e-12,
         }
     }
 }
@@ -414,7 +421,22 @@ pub fn minimise(mesh: &mut BvmMesh, opts: &MinimiseOptions) -> Result<MinimiseRe
     let mut iter = 0usize;
     let mut fails = 0usize;
     let step_cap = mean_edge(mesh, &x);
+    let mut e_window = e;
+    let mut last_check = 0usize;
     loop {
+        if opts.stall_window > 0 && iter >= last_check + opts.stall_window {
+            last_check = iter;
+            if e_window - e < opts.stall_rtol * e.abs() {
+                message = format!(
+                    "not converged: stalled, energy fell by {:.2e} over the last {} iterations \
+                     with gradient norm {gnorm:.3e} (non-smooth minimum, e.g. a collapsing face)",
+                    e_window - e,
+                    opts.stall_window
+                );
+                break;
+            }
+            e_window = e;
+        }
         if gnorm < opts.tol {
             converged = true;
             message = format!("projected-gradient norm {gnorm:.3e} < tol {:.1e}", opts.tol);
