@@ -439,7 +439,7 @@ fn e_cone_matches_quadrature() {
 /// Strains (large-slope version): ε_rr = w' − 1/sqrt(1 + f1²), ε_θθ = w/r − 1 + q_s. We write
 /// w = r/sqrt(1 + f1²) + u, an exact shift of the unknown: the equation keeps its form in u with the
 /// effective Δs, ε_rr = u', ε_θθ = u/r + Δs, and the strains carry no cancellation against 1.
-/// Independent variable s = ln r (rings up to R_B/r0 = e^7); Richardson on two step sizes.
+/// Independent variable s = ln(r/r0) (rings up to R_B/r0 = e^7); Richardson on two step sizes.
 fn stretch_ode(mu: f64, lambda: f64, q_s: f64, f1: f64, r0: f64, r_b: f64) -> f64 {
     let g = (1.0 + f1 * f1).sqrt();
     // 1 − 1/sqrt(1 + f1²) = f1²/(g (1 + g)), free of cancellation for small slopes.
@@ -449,17 +449,18 @@ fn stretch_ode(mu: f64, lambda: f64, q_s: f64, f1: f64, r0: f64, r_b: f64) -> f6
         let (err, ett) = (p, u / r + ds);
         0.5 * (2.0 * mu * (err * err + ett * ett) + lambda * (err + ett).powi(2))
     };
-    // y = [u, u', E]; d/ds with r = e^s: u_s = r u', (u')_s = r u'' = u/r − u' + k Δs (the EL
+    // y = [u, u', E]; d/ds with r = r0 e^s: u_s = r u', (u')_s = r u'' = u/r − u' + k Δs (the EL
     // equation u/r − u' − r u'' + k Δs = 0).
     let rhs = |s: f64, y: &[f64; 3]| -> [f64; 3] {
-        let r = s.exp();
+        let r = r0 * s.exp();
         [
             r * y[1],
             y[0] / r - y[1] + k * ds,
             r * 2.0 * PI * r * g * energy_density(r, y[0], y[1]),
         ]
     };
-    let (s0, s1) = (r0.ln(), r_b.ln());
+    // s = ln(r/r0) from 0 to ln(R_B/r0): for thin rings ln R_B − ln r0 would lose digits.
+    let (s0, s1) = (0.0, (r_b / r0).ln());
     let start = |u0: f64| [u0, -lambda * (u0 / r0 + ds) / (2.0 * mu + lambda), 0.0];
     let sigma_end = |y: &[f64; 3]| (2.0 * mu + lambda) * y[1] + lambda * (y[0] / r_b + ds);
     let solve = |n: usize| {
@@ -524,6 +525,8 @@ fn stretch_ring_bracket_and_slope_factor_separately() {
         let lambda = mu * rng.log10_uniform(-1.0, 1.0);
         let young = 4.0 * mu * (mu + lambda) / (2.0 * mu + lambda);
         let ode = stretch_ode(mu, lambda, 1.0, 0.0, r0, r_b);
+        // The thinnest rings (x ~ 1e-4) are the worst conditioned: the bracket ~ x³ inherits 3×
+        // the rounding of R_B/r0 relative to x (~1e-11); still inside TOL.
         let e = rel(tissue::stretch_ring_factor(r0, r_b), ode / (PI * young));
         wb.record(e);
         assert!(e <= TOL, "bracket at r0 {r0}, R_B {r_b}: rel {e:e}");
