@@ -343,8 +343,8 @@ where
     c.configure_mesh()
         .x_labels(9)
         .y_labels(9)
-        .x_label_formatter(&|v| tick(*v))
-        .y_label_formatter(&|v| tick(*v))
+        .x_label_formatter(&|v| if p.log_x { tick_log(*v) } else { tick(*v) })
+        .y_label_formatter(&|v| if p.log_y { tick_log(*v) } else { tick(*v) })
         .x_desc(p.x_label.as_str())
         .y_desc(p.y_label.as_str())
         .label_style(font(17.0))
@@ -774,4 +774,18 @@ pub fn log_ticks(r: (f64, f64)) -> Vec<f64> {
         e += 1;
     }
     out
+}
+
+/// A tick label on a log axis: powers of ten as 1e-4 … 1e-1, 1, 10, 100, 1000, 1e4 …; others as [`tick`].
+pub fn tick_log(v: f64) -> String {
+    let k = v.log10().round();
+    if v > 0.0 && (v / 10f64.powf(k) - 1.0).abs() < 1e-9 {
+        if (0.0..=3.0).contains(&k) {
+            format!("{}", 10f64.powf(k))
+        } else {
+            format!("1e{}", k as i32)
+        }
+    } else {
+        tick(v)
+    }
 }

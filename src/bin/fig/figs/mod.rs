@@ -131,8 +131,16 @@ pub fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 
 /// n log-spaced points on [lo, hi].
 pub fn logspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    linspace(lo.ln(), hi.ln(), n)
+    let mut v: Vec<f64> = linspace(lo.ln(), hi.ln(), n)
         .into_iter()
-        .map(f64::exp)
-        .collect()
+        .map(|x| (x.exp() * 1e12).round() / 1e12)
+        .collect();
+    // Interior points rounded to 12 decimals; the end points exact.
+    if let Some(f) = v.first_mut() {
+        *f = lo;
+    }
+    if let Some(l) = v.last_mut() {
+        *l = hi;
+    }
+    v
 }

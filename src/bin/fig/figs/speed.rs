@@ -106,12 +106,12 @@ impl Draw for Fig {
         let p = LinePanel {
             title: "each point: one tolerance".into(),
             x_label: "time per solve (µs)".into(),
-            y_label: "error (absolute, dimensionless energy units)".into(),
+            y_label: "relative error vs the tightest solve, |x − x_ref| / |x_ref|".into(),
             series,
             log_x: true,
             log_y: true,
             legend: Some(SeriesLabelPosition::UpperRight),
-            headroom: 0.5,
+            headroom: 0.2,
             ..Default::default()
         };
         plot::line_panel(&areas[0], &p)
