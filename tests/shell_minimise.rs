@@ -74,3 +74,52 @@ fn random_shell_reports_honestly() {
     let err = v.iter().fold(0.0f64, |m, v| m.max((v - 1.0).abs()));
     assert!(err <= 1e-10, "volume error {err}");
 }
+
+/// Hexagon heights approach the mean-field h̃ as the shell grows (curvature effects fade).
+#[test]
+fn hexagon_heights_approach_h_tilde() {
+    let h = bubbly::params::Tissue::new(bubbly::params::Tensions::equal(0.9).unwrap()).height;
+    let mut last = f64::INFINITY;
+    for t in [2, 4, 8] {
+        let mut s = caspar_klug(t, 0, 0.9, 0.9).unwrap();
+        let rep = minimise(&mut s, &MinimiseOptions::default()).unwrap();
+        assert!(rep.converged, "{}", rep.message);
+        let hh = measure(&s).class(6).unwrap().height_mean;
+        let d = (hh - h).abs() / h;
+        println!("({t},0): hexagon height {hh:.5}, h~ {h:.5}, rel diff {d:.2e}");
+        assert!(d < last, "({t},0) hexagon height moved away from h~");
+        last = d;
+    }
+    assert!(last < 0.01);
+}
+
+/// A rigidly moved start (rotation + translation) reaches the same minimum: rigid motions are zero
+/// modes of E and V and must not stall or change the minimisation.
+#[test]
+fn rigid_motions_do_not_matter() {
+    let mut a = caspar_klug(3, 1, 1.0, 0.8).unwrap();
+    let mut b = a.clone();
+    let (c, s) = (0.6f64.cos(), 0.6f64.sin());
+    for v in b.x.chunks_mut(3) {
+        let (x, y, z) = (v[0], v[1], v[2]);
+        v[0] = c * x - s * z + 3.0;
+        v[1] = y - 2.0;
+        v[2] = s * x + c * z + 0.5;
+    }
+    let o = MinimiseOptions {
+        tol: 1e-9,
+        ..Default::default()
+    };
+    let (ra, rb) = (minimise(&mut a, &o).unwrap(), minimise(&mut b, &o).unwrap());
+    assert!(
+        ra.converged && rb.converged,
+        "{} / {}",
+        ra.message,
+        rb.message
+    );
+    println!(
+        "E {:.14} vs {:.14}; iterations {} vs {}",
+        ra.energy, rb.energy, ra.iterations, rb.iterations
+    );
+    assert!(((ra.energy - rb.energy) / ra.energy).abs() < 1e-11);
+}
