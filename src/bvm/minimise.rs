@@ -33,6 +33,8 @@ pub struct MinimiseOptions {
     /// gradient never vanishes.
     pub stall_window: usize,
     pub stall_rtol: f64,
+    /// Record (seconds, energy) after every accepted step in the report's `trace`.
+    pub trace: bool,
 }
 
 impl Default for MinimiseOptions {
@@ -46,6 +48,7 @@ impl Default for MinimiseOptions {
             verbose_every: 0,
             stall_window: 3000,
             stall_rtol: 1e-12,
+            trace: false,
         }
     }
 }
@@ -71,6 +74,19 @@ pub struct MinimiseReport {
     pub energy_evaluations: usize,
     pub cg_iterations: usize,
     pub wall_seconds: f64,
+    /// (seconds, energy) after each accepted step, if asked for.
+    #[serde(skip)]
+    pub trace: Vec<(f64, f64)>,
+}
+
+impl MinimiseReport {
+    /// Seconds until the energy first came within `rtol`·|target| of `target` (None: never).
+    pub fn time_to(&self, target: f64, rtol: f64) -> Option<f64> {
+        self.trace
+            .iter()
+            .find(|(_, e)| (e - target).abs() <= rtol * target.abs())
+            .map(|(t, _)| *t)
+    }
 }
 
 /// Sparse Gram matrix J Jᵀ (CSR, fixed pattern).
@@ -422,6 +438,10 @@ pub fn minimise(mesh: &mut BvmMesh, opts: &MinimiseOptions) -> Result<MinimiseRe
     let mut fails = 0usize;
     let step_cap = mean_edge(mesh, &x);
     let mut e_window = e;
+    let mut trace = Vec::new();
+    if opts.trace {
+        trace.push((clock.elapsed().as_secs_f64(), e));
+    }
     let mut last_check = 0usize;
     loop {
         if opts.stall_window > 0 && iter >= last_check + opts.stall_window {
@@ -558,6 +578,9 @@ pub fn minimise(mesh: &mut BvmMesh, opts: &MinimiseOptions) -> Result<MinimiseRe
         parts = parts_t;
         e = parts.total();
         gnorm = dotv(&p, &p).sqrt();
+        if opts.trace {
+            trace.push((clock.elapsed().as_secs_f64(), e));
+        }
         if opts.verbose_every > 0 && iter % opts.verbose_every == 0 {
             eprintln!(
                 "bvm level {}  iter {iter:6}  E = {e:.12e}  |p| = {gnorm:.3e}  t = {:.2}s",
@@ -590,6 +613,7 @@ pub fn minimise(mesh: &mut BvmMesh, opts: &MinimiseOptions) -> Result<MinimiseRe
         energy_evaluations: evals,
         cg_iterations: ws.cg_iterations,
         wall_seconds: clock.elapsed().as_secs_f64(),
+        trace,
     })
 }
 
