@@ -201,14 +201,16 @@ pub enum FreeCap {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum KIco {
-    /// Not applied: Y = 3/2 (Γ_a+Γ_b), κ and κ_G as in `eq:kappa_kappag_mean_field` (default, literal).
-    #[default]
+    /// Not applied: Y = 3/2 (Γ_a+Γ_b), κ and κ_G as in `eq:kappa_kappag_mean_field` (the literal
+    /// formulas; δ/2 at the tip stays ≈ 6° for every Γ).
     Off,
     /// On the stretching modulus: Y → k_ico Y.
     InYoung,
     /// On the mean bending rigidity only: κ → κ/k_ico.
     InKappa,
-    /// On both bending moduli: κ → κ/k_ico and κ_G → κ_G/k_ico.
+    /// On both bending moduli: κ → κ/k_ico and κ_G → κ_G/k_ico (default: the reading the discrete
+    /// VM shells support, see `examples/arbiter.rs` and the README's claims table).
+    #[default]
     InBending,
 }
 

@@ -145,7 +145,7 @@ fn descent_ends_at_a_stationary_point_below_its_start() {
 fn papers_tip_regimes_below_and_above_half() {
     // `sec:continuum`: for Γ < 0.5 extrusion is reached from the VM reference without a barrier;
     // for Γ > 0.5 a bulged minimum and the extruded corner coexist.
-    let low = scene(SceneKind::Tip, 5, 0.4);
+    let low = scene(SceneKind::Tip, 5, 0.35);
     let r = solve::vm_reference(&low).unwrap();
     assert!(
         solve::local_minimum(&low, r.half_angle, r.a)

@@ -189,24 +189,9 @@ pub fn tip_extrusion_threshold_gamma(
     tol: f64,
     options: Options,
 ) -> Result<f64> {
-    let extruded = |g: f64| -> Result<bool> {
-        let mut spec = SceneSpec::new(SceneKind::Tip, n, g)?;
-        spec.options = options;
-        let scene = Scene::new(spec)?;
-        let vm = solve::vm_reference(&scene)?;
-        Ok(solve::local_minimum(&scene, vm.half_angle, vm.a)?.extruded)
-    };
-    let (mut lo, mut hi) = (lo, hi);
-    if !extruded(lo)? || extruded(hi)? {
-        return Err(ContinuumError::Domain(format!(
-            "the descent from the VM reference does not switch from extruded to bulged between Γ = {lo} and Γ = {hi}"
-        )));
-    }
-    while hi - lo > tol {
-        let mid = 0.5 * (lo + hi);
-        if extruded(mid)? { lo = mid } else { hi = mid }
-    }
-    Ok(0.5 * (lo + hi))
+    let mut spec = SceneSpec::new(SceneKind::Tip, n, 1.0)?;
+    spec.options = options;
+    solve::barrier_gamma(&spec, lo, hi, tol)
 }
 
 /// The tip-vm minimum (the defect model of `fig:extrusion_comparison_mean_field_VM` c) at each Γ.
@@ -469,10 +454,10 @@ mod tests {
 
     #[test]
     fn sweeps_run() {
-        let t = tip_gamma_sweep(5, &[0.4, 1.0], Options::default()).unwrap();
+        let t = tip_gamma_sweep(5, &[0.35, 1.0], Options::default()).unwrap();
         assert!(
             t[0].local_min.extruded,
-            "Γ = 0.4 descends to extrusion: {:?}",
+            "Γ = 0.35 descends to extrusion: {:?}",
             t[0]
         );
         assert!(

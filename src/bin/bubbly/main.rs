@@ -54,7 +54,7 @@ struct OptionArgs {
     #[arg(long, value_enum, default_value_t = FreeCapArg::Basal)]
     free_cap: FreeCapArg,
     /// Where the nonlinearity correction k_ico = 1/2 enters: nowhere, Y·k_ico, κ/k_ico, or κ/k_ico and κ_G/k_ico.
-    #[arg(long, value_enum, default_value_t = KIcoArg::Off)]
+    #[arg(long, value_enum, default_value_t = KIcoArg::InBending)]
     k_ico: KIcoArg,
     /// Printed or corrected formulas (errata).
     #[arg(long, value_enum, default_value_t = FormulasArg::Corrected)]

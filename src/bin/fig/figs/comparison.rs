@@ -80,9 +80,9 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     // (c) over Γ.
     let gammas = linspace(0.3, 2.5, ctx.n(89, 8));
     let defect = products::tipvm_gamma_sweep(5, &gammas, Options::default())?;
-    // The reading that reproduces the paper's trend (k_ico on both bending moduli), for comparison.
+    // The literal reading (no k_ico correction), for comparison with the default.
     let alt_opts = Options {
-        k_ico: KIco::InBending,
+        k_ico: KIco::Off,
         ..Options::default()
     };
     let alt = products::tipvm_gamma_sweep(5, &gammas, alt_opts)?;
@@ -97,8 +97,8 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             "cap_half_angle_deg",
             "cap_area_ratio",
             "cap_r_b",
-            "defect_kico_bending_half_angle_deg",
-            "defect_kico_bending_area_ratio",
+            "defect_literal_half_angle_deg",
+            "defect_literal_area_ratio",
         ],
     );
     for (((g, d), c), b) in gammas.iter().zip(&defect).zip(&cap).zip(&alt) {
@@ -281,7 +281,7 @@ impl Draw for Fig {
             "defect model (δ/2 free; k_ico: {:?})",
             Options::default().k_ico
         );
-        let alt = "defect model, k_ico on κ and κ_G (InBending)";
+        let alt = "defect model, literal (k_ico off)";
         let cap = "spherical-cap model (ρ = 0)";
         let mut ang = vec![
             Series::new(
@@ -292,7 +292,7 @@ impl Draw for Fig {
             ),
             Series::new(
                 alt,
-                self.tc.xy("gamma", "defect_kico_bending_half_angle_deg"),
+                self.tc.xy("gamma", "defect_literal_half_angle_deg"),
                 PALETTE[5],
                 Style::Solid,
             ),
@@ -312,7 +312,7 @@ impl Draw for Fig {
             ),
             Series::new(
                 alt,
-                self.tc.xy("gamma", "defect_kico_bending_area_ratio"),
+                self.tc.xy("gamma", "defect_literal_area_ratio"),
                 PALETTE[5],
                 Style::Solid,
             ),
