@@ -334,15 +334,25 @@ fn e_core_is_continuous_across_the_hard_lines() {
             }
             // δ/2 → 0 along a = 0 into the extruded corner, and along a fixed a.
             assert_continuous("δ/2 → 0 at a = 0", &|x| e(x, 0.0), 0.0, 0.01, false, E_TOL);
+            // Reading I can lose this line: at δ/2 = 0 the faces are equal and its free cap may
+            // pass the hemisphere; for δ/2 > 0 the dependent one cannot follow (infeasible).
             let a_mid = 0.5 * c.a_max(0.0).unwrap();
-            assert_continuous(
-                "δ/2 → 0 at a > 0",
-                &|x| e(x, a_mid),
-                0.0,
-                0.01,
-                false,
-                E_TOL,
-            );
+            if (0..=1000).all(|k| c.solve(0.01 * k as f64 / 1000.0, a_mid).is_ok()) {
+                assert_continuous(
+                    "δ/2 → 0 at a > 0",
+                    &|x| e(x, a_mid),
+                    0.0,
+                    0.01,
+                    false,
+                    E_TOL,
+                );
+            } else {
+                assert_eq!(
+                    free_cap,
+                    FreeCap::Apical,
+                    "reading II must keep the line δ/2 → 0"
+                );
+            }
         }
     }
 }

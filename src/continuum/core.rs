@@ -255,9 +255,17 @@ impl DefectCell {
         };
         let (h_f, h_d) = if deficit <= 0.0 {
             (0.0, 0.0)
-        } else if fold.is_some() && t_f > 0.0 && {
-            cap_volume(t_f, free_of_dep(t_d)) + cap_volume(t_d, t_d) >= deficit
-        } {
+        } else if fold.is_some() && t_f > 0.0 {
+            // Only the sheet h_f ∈ [0, h1] joins the vertex line; past h1 the dependent cap would
+            // need its larger root. (For h_f ≥ h2 it exists again, but that sheet is disconnected
+            // from the vertex line and would put a jump into E: infeasible here, as SPEC.md has it.)
+            if cap_volume(t_f, free_of_dep(t_d)) + cap_volume(t_d, t_d) < deficit {
+                return Err(infeasible(
+                    "no cap root: the dependent cap would pass its hemisphere",
+                    half_angle,
+                    a,
+                ));
+            }
             let res_d =
                 |h_d: f64| cap_volume(t_f, free_of_dep(h_d)) + cap_volume(t_d, h_d) - deficit;
             let h_d = self.root(&res_d, 0.0, t_d, tol, half_angle, a)?;
@@ -317,14 +325,15 @@ impl DefectCell {
             .map_err(|_| infeasible("cap-height root did not converge", half_angle, a))
     }
 
-    /// The smallest free height h_f in [0, hi] at which the caps fill the deficit (residual 0).
+    /// The smallest free height h_f in [0, hi] at which the caps fill the deficit (residual 0),
+    /// where the dependent cap exists on all of [0, hi] (`fold` None) or, for a free face of zero
+    /// base (t_f = 0: the free cap is a whole sphere, c_f = 2/h_f), on [h2, hi] (`fold` =
+    /// Some((0, h2))).
     ///
-    /// The dependent cap exists everywhere (`fold` None) or on [0, h1] ∪ [h2, ∞) (`fold` =
-    /// Some((h1, h2)), h1 h2 = t_f²).
-    /// On [0, min(t_f, h1)] both caps grow with h_f, so the residual rises and a root there is
-    /// unique; beyond, the dependent cap shrinks again as the free one passes its hemisphere, and
-    /// the first sign change on a sampled grid is refined. The smallest root is the branch that
-    /// joins the vertex line (h_f = 0), so E stays continuous where the shape is unique.
+    /// On [0, t_f] both caps grow with h_f, so the residual rises and a root there is unique;
+    /// beyond, the dependent cap shrinks again as the free one passes its hemisphere, and the first
+    /// sign change on a sampled grid is refined. The smallest root is the one that joins the vertex
+    /// line (h_f = 0) continuously.
     fn first_root(
         &self,
         residual: &dyn Fn(f64) -> f64,
@@ -339,10 +348,7 @@ impl DefectCell {
         let mut intervals: Vec<(f64, f64)> = Vec::with_capacity(2);
         match fold {
             None => intervals.push((0.0, hi)),
-            Some((h1, h2)) => {
-                if h1 > 0.0 {
-                    intervals.push((0.0, h1.min(hi)));
-                }
+            Some((_, h2)) => {
                 if h2 < hi {
                     intervals.push((h2, hi));
                 }

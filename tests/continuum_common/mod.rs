@@ -312,8 +312,7 @@ pub fn curvature(t: f64, h: f64) -> f64 {
 
 /// Brute force: does V_caps(h_f) = 1 − V_frustum have a root in h_f ≥ 0, the dependent cap on its
 /// smaller root h_d = R_d − sqrt(R_d² − t_d²) with R_d = R_f Γ_d/Γ_f? Scans h_f on a fine grid up to
-/// the height at which the free cap alone holds the deficit (beyond it the residual stays > 0 as
-/// long as the dependent cap exists... but it is scanned a little further anyway).
+/// the height at which the free cap alone holds the deficit (and a little beyond).
 pub fn oracle_has_root(cell: &DefectCell, d: f64, a: f64) -> bool {
     let (_, t_a, t_b, v) = geometry(cell, d, a);
     let deficit = 1.0 - v;
@@ -334,15 +333,38 @@ pub fn oracle_has_root(cell: &DefectCell, d: f64, a: f64) -> bool {
         let h_d = r_d - (r_d * r_d - t_d * t_d).sqrt();
         Some(cap_volume(t_f, h_f) + cap_volume(t_d, h_d) - deficit)
     };
-    let h_max = 1.5 * (6.0 * deficit / PI).cbrt();
-    let n = 4000;
+    // A cap of base t has radius ≥ t (= t at its hemisphere), so when t_f Γ_d/Γ_f < t_d the
+    // dependent cap fails somewhere below h_f = t_f and the first sheet ends there: scan only it.
+    let first_sheet_ends = t_f > 0.0 && t_f * g_d / g_f < t_d;
+    let h_max = if first_sheet_ends {
+        t_f
+    } else {
+        1.5 * (6.0 * deficit / PI).cbrt()
+    };
+    // A geometric grid from 1e-16 h_max (the first sheet can be very short when t_f is tiny)
+    // merged with a uniform one.
+    let mut hs: Vec<f64> = (0..=2000)
+        .map(|i| h_max * 10f64.powf(-16.0 + 16.0 * i as f64 / 2000.0))
+        .collect();
+    hs.extend((1..=4000).map(|i| h_max * i as f64 / 4000.0));
+    hs.sort_by(f64::total_cmp);
     let mut prev: Option<f64> = None;
-    for i in 1..=n {
-        let r = res(h_max * i as f64 / n as f64);
+    for (k, &h) in hs.iter().enumerate() {
+        let r = res(h);
+        if k == 0 && r.is_none() && t_f > 0.0 {
+            // The first sheet ended below the finest sample: it holds no volume.
+            return false;
+        }
         if let (Some(p), Some(q)) = (prev, r) {
             if (p <= 0.0) != (q <= 0.0) {
                 return true;
             }
+        }
+        // Only the first sheet of solutions counts: the one that starts at h_f = 0 (or, for a
+        // free face of zero base, where the dependent cap first exists). Once the dependent cap
+        // has passed its hemisphere, later roots lie on the sheet the solver does not use.
+        if prev.is_some() && r.is_none() {
+            return false;
         }
         prev = r;
     }
