@@ -155,8 +155,7 @@ fn compare(dir: &std::path::Path, name: &str, mesh: &mut BvmMesh, blocks: usize)
     (rep.energy, e_ev)
 }
 
-#[test]
-fn evolver_agrees_per_level_and_extrapolated() {
+fn ladder_agreement(levels: &[(usize, usize)]) {
     if !evolver() {
         return;
     }
@@ -164,7 +163,7 @@ fn evolver_agrees_per_level_and_extrapolated() {
     let mut m = vm_start(2, 0, 0.6);
     let mut eb = Vec::new();
     let mut ee = Vec::new();
-    for (level, blocks) in [(0usize, 4usize), (1, 8)] {
+    for &(level, blocks) in levels {
         if level > 0 {
             m.refine();
         }
@@ -180,6 +179,19 @@ fn evolver_agrees_per_level_and_extrapolated() {
         rb.error_estimate.unwrap()
     );
     assert!(rel <= 1e-4);
+}
+
+#[test]
+fn evolver_agrees_per_level_and_extrapolated() {
+    ladder_agreement(&[(0, 4), (1, 8)]);
+}
+
+/// Levels 0–2 (minutes in each program on a 2-core machine): `cargo test --release --test
+/// bvm_evolver -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn evolver_agrees_per_level_and_extrapolated_to_level_2() {
+    ladder_agreement(&[(0, 4), (1, 8), (2, 30)]);
 }
 
 #[test]
