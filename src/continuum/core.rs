@@ -138,6 +138,7 @@ impl DefectCell {
 
     /// The vertex line: the largest a at which the frustum alone has volume 1 (h_a = h_b = 0).
     /// None where even a = 0 overfills the cell (δ/2 beyond [`Self::max_half_angle`]) or cos(δ/2) ≤ 0.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x >= 0)` also rejects NaN, on purpose
     pub fn a_max(&self, half_angle: f64) -> Option<f64> {
         let cos = half_angle.cos();
         if !(half_angle >= 0.0) || cos <= 0.0 {
@@ -334,6 +335,7 @@ impl DefectCell {
     /// beyond, the dependent cap shrinks again as the free one passes its hemisphere, and the first
     /// sign change on a sampled grid is refined. The smallest root is the one that joins the vertex
     /// line (h_f = 0) continuously.
+    #[allow(clippy::too_many_arguments)]
     fn first_root(
         &self,
         residual: &dyn Fn(f64) -> f64,

@@ -257,7 +257,8 @@ pub fn frustum_polyhedron(
     let dot = |u: [f64; 3], v: [f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
     let norm = |u: [f64; 3]| dot(u, u).sqrt();
     // Oriented triangles (outward normals); volume = Σ det(p0, p1, p2)/6.
-    let mut tris: Vec<([f64; 3], [f64; 3], [f64; 3], bool)> = Vec::new();
+    type Tri = ([f64; 3], [f64; 3], [f64; 3], bool);
+    let mut tris: Vec<Tri> = Vec::new();
     for k in 1..n - 1 {
         tris.push((top[0], top[k + 1], top[k], false));
         tris.push((bot[0], bot[k], bot[k + 1], false));
@@ -355,10 +356,10 @@ pub fn oracle_has_root(cell: &DefectCell, d: f64, a: f64) -> bool {
             // The first sheet ended below the finest sample: it holds no volume.
             return false;
         }
-        if let (Some(p), Some(q)) = (prev, r) {
-            if (p <= 0.0) != (q <= 0.0) {
-                return true;
-            }
+        if let (Some(p), Some(q)) = (prev, r)
+            && (p <= 0.0) != (q <= 0.0)
+        {
+            return true;
         }
         // Only the first sheet of solutions counts: the one that starts at h_f = 0 (or, for a
         // free face of zero base, where the dependent cap first exists). Once the dependent cap
