@@ -44,7 +44,7 @@ impl Default for MinimiseOptions {
             vol_tol: 1e-12,
             max_seconds: None,
             verbose_every: 0,
-            stall_iter: 5000,
+            stall_iter: 2000,
         }
     }
 }

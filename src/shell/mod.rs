@@ -8,6 +8,10 @@
 //! - [`minimise`]: L-BFGS on the manifold {V_c = 1 for every cell}, with Newton restoration;
 //! - [`measure`]: neighbour numbers, opening angles, areas, heights, asphericity;
 //! - [`io`]: JSON summary, legacy VTK, Surface Evolver `.fe`.
+//!
+//! Limits: the topology is fixed (no T1 transitions), so random shells, whose short edges want to
+//! shrink through zero, usually end on a non-smooth point and are reported as not converged; the
+//! same holds when a face collapses (e.g. the pentagons' apical faces at Γ ≳ 1.5).
 
 pub mod build;
 pub mod energy;

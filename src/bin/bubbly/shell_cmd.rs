@@ -48,6 +48,9 @@ pub struct ShellArgs {
     /// Write a Surface Evolver datafile here (centres pinned to corner means by fixed quantities).
     #[arg(long)]
     pub fe: Option<String>,
+    /// Write the .fe without the centre pins: free interpolation points, a BVM start for Evolver.
+    #[arg(long)]
+    pub fe_unpinned: bool,
     /// Progress on stderr every this many iterations (0: none).
     #[arg(long, default_value_t = 0)]
     pub verbose: usize,
@@ -122,7 +125,7 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
         write_vtk(f, &shell, &m).map_err(|e| e.to_string())?;
     }
     if let Some(f) = &args.fe {
-        write_fe(f, &shell, true).map_err(|e| e.to_string())?;
+        write_fe(f, &shell, !args.fe_unpinned).map_err(|e| e.to_string())?;
     }
     if args.json {
         println!(
