@@ -228,3 +228,21 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn descent_leaves_the_collapsed_vertex_line_end() {
+    // At Γ = 1.4 the VM reference sits at the vertex line's end (a = 0), a spurious stationary point
+    // of the box coordinates; the bubbly minimum below it is the fully bulged state.
+    let sc = scene(SceneKind::Tip, 5, 1.4);
+    let r = solve::vm_reference(&sc).unwrap();
+    assert!(r.collapsed, "{r:?}");
+    let m = solve::local_minimum(&sc, r.half_angle, r.a).unwrap();
+    let fb = solve::fully_bulged(&sc)
+        .unwrap()
+        .expect("a fully bulged minimum exists");
+    assert!(m.energy < r.energy - 0.1, "{m:?} vs {r:?}");
+    assert!(
+        (m.energy - fb.1).abs() < 1e-8 && m.a < 1e-9,
+        "{m:?} vs {fb:?}"
+    );
+}

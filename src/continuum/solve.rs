@@ -206,13 +206,39 @@ pub fn local_minimum(scene: &Scene, half_angle: f64, a: f64) -> Result<LocalMini
             None => f64::INFINITY,
         }
     };
-    let s0 = match scene.cell.a_max(half_angle) {
-        Some(m) if m > 0.0 => (a / m).clamp(0.0, 1.0),
+    // At the vertex line's end a_max = 0, so every s is the same point and the box coordinates see a
+    // spurious stationary corner; step back along the vertex line by 1e-4 of the angle so the descent
+    // sees the bulged directions.
+    let collapsed_end = scene.cell.a_max(half_angle).is_none_or(|m| m < 1e-9);
+    let h0 = if collapsed_end {
+        half_angle.min(top) * (1.0 - 1e-4)
+    } else {
+        half_angle
+    };
+    let s0 = match scene.cell.a_max(h0) {
+        Some(m) if m > 0.0 => {
+            if collapsed_end {
+                1.0
+            } else {
+                (a / m).clamp(0.0, 1.0)
+            }
+        }
         _ => 0.0,
     };
     let lo = [0.0, 0.0];
     let hi = [top, 1.0];
-    let rep = box_newton(&cost, [half_angle.clamp(0.0, top), s0], lo, hi, 1e-9, 400);
+    let mut rep = box_newton(&cost, [h0.clamp(0.0, top), s0], lo, hi, 1e-7, 400);
+    // Ending on the vertex line's end is stationary in (δ/2, s) whatever the energy does along a = 0:
+    // try the a = 0 edge just inside the corner, and keep it if the descent from there goes lower.
+    if scene.cell.a_max(rep.x[0]).is_none_or(|m| m < 1e-9) {
+        let retry = box_newton(&cost, [rep.x[0] * (1.0 - 1e-3), 0.0], lo, hi, 1e-7, 400);
+        if retry.f < rep.f {
+            rep = BoxReport {
+                iterations: rep.iterations + retry.iterations,
+                ..retry
+            };
+        }
+    }
     let a_end = to_a(rep.x).unwrap_or(0.0);
     Ok(LocalMinimum {
         half_angle: rep.x[0],
@@ -233,6 +259,55 @@ struct BoxReport {
     converged: bool,
 }
 
+/// Slope of f along axis i at x by finite differences that stay inside the box (central where
+/// possible, second-order one-sided at a bound).
+fn fd_slope(
+    f: &dyn Fn([f64; 2]) -> f64,
+    x: [f64; 2],
+    fx: f64,
+    i: usize,
+    h: f64,
+    lo: [f64; 2],
+    hi: [f64; 2],
+) -> f64 {
+    let at = |d: f64| {
+        let mut y = x;
+        y[i] += d;
+        f(y)
+    };
+    if hi[i] - x[i] >= h && x[i] - lo[i] >= h {
+        (at(h) - at(-h)) / (2.0 * h)
+    } else if hi[i] - x[i] >= 2.0 * h {
+        (-3.0 * fx + 4.0 * at(h) - at(2.0 * h)) / (2.0 * h)
+    } else {
+        (3.0 * fx - 4.0 * at(-h) + at(-2.0 * h)) / (2.0 * h)
+    }
+}
+
+/// Second derivative of f along axis i at x (three points inside the box).
+fn fd_curvature(
+    f: &dyn Fn([f64; 2]) -> f64,
+    x: [f64; 2],
+    fx: f64,
+    i: usize,
+    h: f64,
+    lo: [f64; 2],
+    hi: [f64; 2],
+) -> f64 {
+    let at = |d: f64| {
+        let mut y = x;
+        y[i] += d;
+        f(y)
+    };
+    if hi[i] - x[i] >= h && x[i] - lo[i] >= h {
+        (at(h) - 2.0 * fx + at(-h)) / (h * h)
+    } else if hi[i] - x[i] >= 2.0 * h {
+        (fx - 2.0 * at(h) + at(2.0 * h)) / (h * h)
+    } else {
+        (fx - 2.0 * at(-h) + at(-2.0 * h)) / (h * h)
+    }
+}
+
 fn box_newton(
     f: &dyn Fn([f64; 2]) -> f64,
     x0: [f64; 2],
@@ -245,38 +320,14 @@ fn box_newton(
     let mut x = project(x0);
     let mut fx = f(x);
     let mut trust = 0.05;
-    let h = 1e-6;
+    // Energies carry ~1e-14 relative noise (cap root, R_B minimum): a gradient step of 1e-5 keeps
+    // its noise near 1e-9, a Hessian step of 1e-4 keeps the curvature's noise near 1e-6.
+    let h = 1e-5;
+    let hh = 1e-4;
     let mut pg = f64::INFINITY;
     for it in 0..max_iter {
-        // Finite differences that stay inside the box.
-        let mut g = [0.0; 2];
-        let mut hd = [0.0; 2];
-        for i in 0..2 {
-            let mut xp = x;
-            let mut xm = x;
-            let (up, down) = (hi[i] - x[i] >= h, x[i] - lo[i] >= h);
-            if up && down {
-                xp[i] += h;
-                xm[i] -= h;
-                let (fp, fm) = (f(xp), f(xm));
-                g[i] = (fp - fm) / (2.0 * h);
-                hd[i] = (fp - 2.0 * fx + fm) / (h * h);
-            } else if up {
-                xp[i] += h;
-                let mut xpp = x;
-                xpp[i] += 2.0 * h;
-                let (fp, fpp) = (f(xp), f(xpp));
-                g[i] = (-3.0 * fx + 4.0 * fp - fpp) / (2.0 * h);
-                hd[i] = (fx - 2.0 * fp + fpp) / (h * h);
-            } else {
-                xm[i] -= h;
-                let mut xmm = x;
-                xmm[i] -= 2.0 * h;
-                let (fm, fmm) = (f(xm), f(xmm));
-                g[i] = (3.0 * fx - 4.0 * fm + fmm) / (2.0 * h);
-                hd[i] = (fx - 2.0 * fm + fmm) / (h * h);
-            }
-        }
+        let g = [0, 1].map(|i| fd_slope(f, x, fx, i, h, lo, hi));
+        let hd = [0, 1].map(|i| fd_curvature(f, x, fx, i, hh, lo, hi));
         // Active set: at a bound with the gradient pushing outward.
         let active = [0, 1].map(|i| {
             (x[i] <= lo[i] + 1e-14 && g[i] > 0.0) || (x[i] >= hi[i] - 1e-14 && g[i] < 0.0)
@@ -306,8 +357,8 @@ fn box_newton(
         let free: Vec<usize> = (0..2).filter(|&i| !active[i]).collect();
         if free.len() == 2 && hd[0] > 0.0 && hd[1] > 0.0 {
             let (mut xc1, mut xc2) = (x, x);
-            let s0 = if hi[0] - x[0] >= h { h } else { -h };
-            let s1 = if hi[1] - x[1] >= h { h } else { -h };
+            let s0 = if hi[0] - x[0] >= hh { hh } else { -hh };
+            let s1 = if hi[1] - x[1] >= hh { hh } else { -hh };
             xc1[0] += s0;
             xc1[1] += s1;
             xc2[0] += s0;
