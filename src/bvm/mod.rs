@@ -9,6 +9,17 @@
 //!   extrapolation;
 //! - [`measure`]: opening angles and areas per neighbour class;
 //! - [`io`]: Surface Evolver `.fe` of the triangulated model, VTK, JSON report.
+//!
+//! Verified (tests/bvm_*.rs): analytic gradients against finite differences; one free cell → the
+//! sphere with h² convergence, two cells → the double bubble; Surface Evolver evaluates the same
+//! .fe to the same energy, bending, line and volume values (1e-12) and relaxes it to the same
+//! energy (levels 0–1 and the lumen, bending, line-tension variants).
+//!
+//! Known limits: vertices slide freely, so the nearly flat faces' tangential modes are soft and
+//! L-BFGS needs thousands of iterations to converge the gradient at level ≥ 1 (the energy is within
+//! 1e-6 after a few hundred). Where a face collapses (pentagons' luminal faces at Γ ≳ 0.9 on small
+//! CK shells, short edges of unannealed random shells) the minimum is not smooth: the run stops on
+//! a stall or time limit and says it did not converge. No T1 transitions, no remeshing.
 
 pub mod energy;
 pub mod io;
