@@ -21,7 +21,10 @@ pub struct Summary {
     pub h_tilde: f64,
     pub energy: f64,
     pub initial_energy: f64,
+    /// Iterations of the last minimisation (after the T1 rounds, if any).
     pub iterations: usize,
+    /// T1 transitions performed (random shells).
+    pub t1_flips: usize,
     /// Energy+gradient evaluations (line-search trials included).
     pub energy_evaluations: usize,
     /// Conjugate-gradient iterations on the Gram system (projections and restorations).
@@ -63,6 +66,7 @@ impl Summary {
             energy: rep.energy,
             initial_energy: rep.initial_energy,
             iterations: rep.iterations,
+            t1_flips: 0,
             energy_evaluations: rep.energy_evaluations,
             cg_iterations: rep.cg_iterations,
             grad_norm: rep.grad_norm,

@@ -9,9 +9,11 @@
 //! - [`measure`]: neighbour numbers, opening angles, areas, heights, asphericity;
 //! - [`io`]: JSON summary, legacy VTK, Surface Evolver `.fe`.
 //!
-//! Limits: the topology is fixed (no T1 transitions), so random shells, whose short edges want to
-//! shrink through zero, usually end on a non-smooth point and are reported as not converged; the
-//! same holds when a face collapses (e.g. the pentagons' apical faces at Γ ≳ 1.5).
+//! - [`t1`]: T1 transitions between minimisation rounds, for random shells.
+//!
+//! Limits: a minimisation keeps its topology, so a random shell minimised without [`t1`] usually
+//! ends on a non-smooth point (an edge at zero length) and is reported as not converged; the same
+//! holds when a face collapses (e.g. the pentagons' apical faces of CK shells at Γ ≳ 1.5).
 
 pub mod build;
 pub mod energy;
@@ -20,6 +22,7 @@ pub mod io;
 pub mod measure;
 pub mod mesh;
 pub mod minimise;
+pub mod t1;
 
 pub use build::{caspar_klug, random_shell};
 pub use mesh::Shell;

@@ -4,6 +4,7 @@
 use bubbly::params::{Tensions, Tissue};
 use bubbly::shell::io::{Summary, write_fe, write_vtk};
 use bubbly::shell::measure::measure;
+use bubbly::shell::t1::minimise_with_t1;
 use bubbly::shell::{MinimiseOptions, caspar_klug, minimise, random_shell};
 
 /// Arguments of `bubbly shell`.
@@ -36,6 +37,12 @@ pub struct ShellArgs {
     /// Wall-clock limit in seconds.
     #[arg(long)]
     pub max_seconds: Option<f64>,
+    /// Random shells: flip edges shorter than this by T1 transitions between minimisation rounds.
+    #[arg(long, default_value_t = 0.05)]
+    pub t1_length: f64,
+    /// Random shells: keep the Voronoi topology (no T1 transitions).
+    #[arg(long)]
+    pub no_t1: bool,
     /// Skip the minimisation (measure and export the initial, volume-restored shell).
     #[arg(long)]
     pub no_minimise: bool,
@@ -117,10 +124,24 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
         verbose_every: args.verbose,
         ..Default::default()
     };
-    let rep = minimise(&mut shell, &opts).map_err(|e| e.to_string())?;
+    let clock = std::time::Instant::now();
+    if !(args.t1_length.is_finite() && args.t1_length > 0.0) {
+        return Err(format!(
+            "--t1-length must be a finite length > 0, got {}",
+            args.t1_length
+        ));
+    }
+    let (rep, flips) = if args.random.is_some() && !args.no_t1 && !args.no_minimise {
+        minimise_with_t1(&mut shell, &opts, args.t1_length, 100).map_err(|e| e.to_string())?
+    } else {
+        (minimise(&mut shell, &opts).map_err(|e| e.to_string())?, 0)
+    };
     let m = measure(&shell);
     let h = Tissue::new(Tensions::new(ga, gb).map_err(|e| e.to_string())?).height;
-    let summary = Summary::new(&label, &shell, &rep, &m, h);
+    let mut summary = Summary::new(&label, &shell, &rep, &m, h);
+    summary.t1_flips = flips;
+    // Build + all minimisation rounds + measurement.
+    summary.wall_seconds = clock.elapsed().as_secs_f64();
     if let Some(f) = &args.vtk {
         write_vtk(f, &shell, &m).map_err(|e| e.to_string())?;
     }
@@ -138,6 +159,7 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
         println!("gamma_a, gamma_b {}, {}  (h~ = {:.6})", ga, gb, h);
         println!("energy           {:.12}", summary.energy);
         println!("iterations       {}", summary.iterations);
+        println!("t1_flips         {}", summary.t1_flips);
         println!("grad_norm        {:.3e}", summary.grad_norm);
         println!("max_volume_error {:.3e}", summary.max_volume_error);
         println!(
