@@ -274,11 +274,12 @@ impl Scene {
     }
 
     /// The R_B the scene uses at (δ/2, r0): fixed, or the unique minimiser of the tissue energy.
-    pub fn buckling_radius(&self, half_angle: f64, r0: f64) -> Result<f64> {
+    /// `hint`: a nearby R_B to start the search from (see [`super::solve::minimise_rb`]).
+    pub fn buckling_radius(&self, half_angle: f64, r0: f64, hint: Option<f64>) -> Result<f64> {
         match self.rb {
             RbMode::Fixed(r_b) => Ok(r_b),
             RbMode::Minimised => {
-                super::solve::minimise_rb(|r_b| self.tissue_rb_part(half_angle, r0, r_b), r0)
+                super::solve::minimise_rb(|r_b| self.tissue_rb_part(half_angle, r0, r_b), r0, hint)
             }
         }
     }
@@ -290,6 +291,16 @@ impl Scene {
 
     /// Evaluate every enabled term at (δ/2, a). For tip-vm, `a` is ignored: the point is on the vertex line.
     pub fn evaluate(&self, half_angle: f64, a: f64) -> Result<Evaluation> {
+        self.evaluate_hinted(half_angle, a, None)
+    }
+
+    /// [`Self::evaluate`] with a nearby R_B to start the R_B search from (landscape rows).
+    pub fn evaluate_hinted(
+        &self,
+        half_angle: f64,
+        a: f64,
+        rb_hint: Option<f64>,
+    ) -> Result<Evaluation> {
         let a = match self.terms.core {
             CoreTerm::VertexLine => self
                 .cell
@@ -308,7 +319,7 @@ impl Scene {
         let (mut r0_out, mut r_b_out) = (None, None);
         if self.terms.has_tissue() {
             let r0 = self.r0(half_angle, a);
-            let r_b = self.buckling_radius(half_angle, r0)?;
+            let r_b = self.buckling_radius(half_angle, r0, rb_hint)?;
             let arc = CapArc::new(r0, r_b, half_angle, self.theta_b)
                 .map_err(|_| infeasible("R_B must exceed r0", half_angle, a))?;
             let opts = self.spec.options;

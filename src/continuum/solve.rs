@@ -41,8 +41,19 @@ pub fn brent_min(f: impl Fn(f64) -> f64, lo: f64, hi: f64, xtol: f64) -> Result<
 /// The buckling radius minimising the R_B-dependent tissue energy `f(R_B)` on R_B > r0 (unique
 /// minimum, `app:verification_mean_field_ico_shells`). Works in u = ln R_B; brackets by doubling
 /// steps from the inner edge, where the energy diverges.
-pub fn minimise_rb(f: impl Fn(f64) -> Result<f64>, r0: f64) -> Result<f64> {
+///
+/// `hint` (e.g. the R_B of a neighbouring grid point) is tried first: if ln R_B ± 0.05 around it
+/// brackets the minimum, Brent starts there, which saves most of the bracketing and iterations.
+pub fn minimise_rb(f: impl Fn(f64) -> Result<f64>, r0: f64, hint: Option<f64>) -> Result<f64> {
     let g = |u: f64| f(u.exp()).unwrap_or(f64::INFINITY);
+    if let Some(r) = hint.filter(|&r| r.is_finite() && r > r0 * 1.2) {
+        let (u, w) = (r.ln(), 0.05);
+        let (fl, fm, fr) = (g(u - w), g(u), g(u + w));
+        if fm.is_finite() && fm < fl && fm < fr {
+            let (x, _) = brent_min(g, u - w, u + w, 1e-12)?;
+            return Ok(x.exp());
+        }
+    }
     let (u_lo, mut step) = if r0 > 0.0 {
         (r0.ln(), 0.25)
     } else {
@@ -169,9 +180,20 @@ pub fn landscape(scene: &Scene, n_half: usize, n_a: usize) -> Result<Landscape> 
     let edges: Vec<f64> = (0..n_a)
         .map(|j| a_top * j as f64 / (n_a - 1) as f64)
         .collect();
+    // Along a row R_B varies smoothly, so each point starts its R_B search from its neighbour's.
     let rows: Vec<Vec<Option<f64>>> = half_angles
         .par_iter()
-        .map(|&h| edges.iter().map(|&a| scene.energy(h, a).ok()).collect())
+        .map(|&h| {
+            let mut hint = None;
+            edges
+                .iter()
+                .map(|&a| {
+                    let ev = scene.evaluate_hinted(h, a, hint).ok()?;
+                    hint = ev.r_b.or(hint);
+                    Some(ev.terms.total)
+                })
+                .collect()
+        })
         .collect();
     Ok(Landscape {
         half_angles,
