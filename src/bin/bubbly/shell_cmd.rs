@@ -140,7 +140,7 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
     let h = Tissue::new(Tensions::new(ga, gb).map_err(|e| e.to_string())?).height;
     let mut summary = Summary::new(&label, &shell, &rep, &m, h);
     summary.t1_flips = flips;
-    // Build + all minimisation rounds + measurement.
+    // All minimisation rounds (T1 included) and the measurement.
     summary.wall_seconds = clock.elapsed().as_secs_f64();
     if let Some(f) = &args.vtk {
         write_vtk(f, &shell, &m).map_err(|e| e.to_string())?;
