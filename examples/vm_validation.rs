@@ -5,7 +5,8 @@
 //! The continuum prediction for every option set goes to `data/vm_shells_tipvm_options.csv`, and
 //! the RMS distance of each option set to the largest shells is printed.
 //!
-//! Resumable: converged (or collapsed) rows already in the CSV are kept and skipped. Usage:
+//! Resumable: converged (or collapsed) rows already in the CSV are kept and skipped (their
+//! continuum columns are recomputed with the current default options). Usage:
 //! `cargo run --release --example vm_validation [-- --t 4,8,12,16,20 --gammas 0.4:1.6:0.1
 //! --max-seconds 600 --redo-collapsed]`
 
@@ -103,7 +104,15 @@ fn main() -> Result<(), String> {
                     f[1].parse().unwrap_or(0),
                     f[2].to_string(),
                 ));
-                kept.push(line.to_string());
+                // The continuum columns follow the library's current default options.
+                let g: f64 = f[2]
+                    .parse()
+                    .map_err(|_| format!("bad gamma in {CSV}: {line}"))?;
+                let cont = continuum(g, Options::default());
+                let mut f: Vec<String> = f.iter().map(|s| s.to_string()).collect();
+                f[7] = fmt(cont.map(|c| c.0));
+                f[8] = fmt(cont.map(|c| c.1));
+                kept.push(f.join(","));
             }
         }
     }
@@ -187,7 +196,7 @@ fn main() -> Result<(), String> {
     );
     for r0 in [R0Choice::Mid, R0Choice::Apical, R0Choice::Basal] {
         for free_cap in [FreeCap::Basal, FreeCap::Apical] {
-            for k_ico in [KIco::Off, KIco::InYoung] {
+            for k_ico in [KIco::Off, KIco::InYoung, KIco::InKappa, KIco::InBending] {
                 for formulas in [Formulas::Corrected, Formulas::Printed] {
                     let o = Options {
                         r0,
