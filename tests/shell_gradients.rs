@@ -95,7 +95,8 @@ fn gradients_match_finite_differences_random() {
         let (ee, ev) = check_h(&s, 11, h);
         println!("  h = {h:.0e}: {ee:.2e} {ev:.2e}");
     }
-    let (ee, ev) = check(&s, 11);
+    // Short Voronoi edges make the area function stiff: a smaller step keeps truncation down.
+    let (ee, ev) = check_h(&s, 11, 1e-5);
     println!("random 60: energy gradient rel err {ee:.2e}, volume gradient rel err {ev:.2e}");
     assert!(ee < 1e-7 && ev < 1e-7, "errors {ee} {ev}");
 }
