@@ -1,8 +1,7 @@
 //! Agreement with Surface Evolver (evolver-nox-d, installed by CI): the (2,0) shell at Γ = 0.9
-//! written as .fe loads with bubbly's energy and cell volumes (1e-12), and bubbly's minimum is
-//! Evolver's: relaxing it as a VM (centres pinned to corner means by fixed quantities) leaves the
-//! energy within 1e-8 of bubbly's, while the same relaxation from the unrelaxed start does lower
-//! it (so the check can fail). Skipped with a message if evolver-nox-d is not on PATH.
+//! written as .fe loads with bubbly's energy and cell volumes (1e-12); Evolver relaxes it as a VM
+//! (centres pinned to corner means by fixed quantities) to bubbly's minimum energy within 1e-8; and
+//! bubbly's minimum, exported, does not move under further Evolver steps. Skipped with a message if evolver-nox-d is not on PATH.
 
 use bubbly::shell::energy::{energy, volumes};
 use bubbly::shell::io::write_fe;
@@ -71,26 +70,43 @@ fn evolver_agrees_on_the_2_0_shell() {
     let e_start = energy(&s, &s.x);
     let v_start = volumes(&s);
     write_fe(dir.path().join("start.fe").to_str().unwrap(), &s, true).unwrap();
-    let (e, v) = run(exe, dir.path(), "start.fe", "g 3");
+    // Relax the unrelaxed start in Evolver (conjugate gradients) while bubbly relaxes its copy.
+    let (e, v) = run(exe, dir.path(), "start.fe", "U\ng 15");
+    let mut relaxed = s.clone();
+    let rep = minimise(
+        &mut relaxed,
+        &MinimiseOptions {
+            tol: 1e-11,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(rep.converged, "{}", rep.message);
+    let rel = ((e[1] - rep.energy) / rep.energy).abs();
     println!(
-        "start: bubbly E = {e_start:.15e}, Evolver E = {:.15e}, after g 3: {:.15e}",
-        e[0], e[1]
+        "start: bubbly E = {e_start:.15e}, Evolver E = {:.15e}; Evolver after U, g 15: {:.15e}, bubbly minimum {:.15e} (rel {rel:.2e})",
+        e[0], e[1], rep.energy
     );
     assert!(
         ((e[0] - e_start) / e_start).abs() <= 1e-12,
         "initial energy {} vs {e_start}",
         e[0]
     );
-    assert_eq!(v.len(), s.n_cells());
-    // Volumes after relaxation steps stay at 1 (Evolver projects back onto them).
-    let dv = v.iter().fold(0.0f64, |m, x| m.max((x - 1.0).abs()));
-    assert!(dv < 1e-6, "Evolver volumes drift by {dv}");
     assert!(
         e[1] < e[0] - 1e-3,
-        "Evolver did not relax the unrelaxed start: {} -> {}",
+        "Evolver did not relax the start: {} -> {}",
         e[0],
         e[1]
     );
+    assert!(
+        rel <= 1e-8,
+        "Evolver's VM minimum {} vs bubbly's {}: rel {rel:.3e}",
+        e[1],
+        rep.energy
+    );
+    assert_eq!(v.len(), s.n_cells());
+    let dv = v.iter().fold(0.0f64, |m, x| m.max((x - 1.0).abs()));
+    assert!(dv < 1e-6, "Evolver volumes drift by {dv}");
     // Initial volumes, before any step.
     let (_, v0) = run(exe, dir.path(), "start.fe", "");
     let dv0 = v0
@@ -111,10 +127,10 @@ fn evolver_agrees_on_the_2_0_shell() {
     .unwrap();
     assert!(rep.converged, "{}", rep.message);
     write_fe(dir.path().join("min.fe").to_str().unwrap(), &s, true).unwrap();
-    let (e, v) = run(exe, dir.path(), "min.fe", "g 4");
+    let (e, v) = run(exe, dir.path(), "min.fe", "g 2");
     let rel = ((e[1] - rep.energy) / rep.energy).abs();
     println!(
-        "minimum: bubbly E = {:.15e}, Evolver E = {:.15e} -> {:.15e} after g 4 (rel {rel:.2e})",
+        "minimum: bubbly E = {:.15e}, Evolver E = {:.15e} -> {:.15e} after g 2 (rel {rel:.2e})",
         rep.energy, e[0], e[1]
     );
     assert!(((e[0] - rep.energy) / rep.energy).abs() <= 1e-12);
