@@ -78,61 +78,12 @@ fn main() {
     let tv = time(reps.max(3), || solve::vm_reference(&tip).unwrap());
     rows.push(("tip-vm reference (Γ=0.9)".into(), tv * 1e3, "ms".into()));
 
-    // Speed against error: the cap root over a grid of core points.
-    let mut se: Vec<(String, f64, f64, f64)> = Vec::new();
-    let core_spec = scene(SceneKind::Core, 5, 0.9);
-    let pts: Vec<(f64, f64)> = {
-        let sc = Scene::new(core_spec).unwrap();
-        let top = sc.half_angle_max();
-        (0..40)
-            .flat_map(|i| (0..40).map(move |j| (i, j)))
-            .filter_map(|(i, j)| {
-                let h = top * i as f64 / 40.0;
-                sc.cell.a_max(h).map(|m| (h, m * j as f64 / 40.0))
-            })
-            .collect()
-    };
-    let energies = |tol: f64| -> Vec<f64> {
-        let mut s = core_spec;
-        s.cap_tol = tol;
-        let sc = Scene::new(s).unwrap();
-        pts.iter()
-            .map(|&(h, a)| sc.core_state(h, a).map(|c| c.energy).unwrap_or(f64::NAN))
-            .collect()
-    };
-    let exact = energies(1e-15);
-    for tol in [1e-4, 1e-6, 1e-8, 1e-10, 1e-12, 1e-14] {
-        let t = time(reps.max(3), || energies(tol));
-        let e = energies(tol);
-        let err = e
-            .iter()
-            .zip(&exact)
-            .map(|(a, b)| ((a - b) / b).abs())
-            .fold(0.0, f64::max);
-        se.push((
-            "cap root (E_core, 1600 points)".into(),
-            tol,
-            t / pts.len() as f64 * 1e6,
-            err,
-        ));
-    }
-    let exact_crit = solve::critical_defect_tension(&crit, 1e-11)
+    // Speed against error, measured by the library (shared with the speed_vs_error figure).
+    let se: Vec<(String, f64, f64, f64)> = bubbly::continuum::accuracy::speed_vs_error(reps.max(3))
         .unwrap()
-        .gamma_defect_crit;
-    for tol in [1e-2, 1e-3, 1e-4, 1e-6, 1e-8] {
-        let t = time(reps.max(3), || {
-            solve::critical_defect_tension(&crit, tol).unwrap()
-        });
-        let c = solve::critical_defect_tension(&crit, tol)
-            .unwrap()
-            .gamma_defect_crit;
-        se.push((
-            "critical tension".into(),
-            tol,
-            t * 1e6,
-            ((c - exact_crit) / exact_crit).abs(),
-        ));
-    }
+        .into_iter()
+        .map(|r| (r.solver, r.tolerance, r.time_us, r.error))
+        .collect();
 
     println!("{:<55} {:>12} unit", "benchmark", "value");
     for (k, v, u) in &rows {

@@ -129,20 +129,9 @@ fn quick_run_writes_every_file() {
 }
 
 #[test]
-fn missing_benchmark_data_skips_that_figure() {
+fn missing_benchmark_data_is_measured_in_place() {
+    // Without the benchmark's table the figure measures speed against error itself.
     let dir = tempfile::tempdir().unwrap();
-    let res = fig()
-        .args(["--list", "--data-dir"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(res.status.success());
-    let text = String::from_utf8_lossy(&res.stdout);
-    assert!(
-        text.lines()
-            .any(|l| l.starts_with("speed_vs_error") && l.contains("skipped")),
-        "{text}"
-    );
     let res = fig()
         .arg("--quick")
         .arg("speed_vs_error")
@@ -152,8 +141,16 @@ fn missing_benchmark_data_skips_that_figure() {
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(res.status.success());
-    assert!(!dir.path().join("speed_vs_error.png").exists());
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    assert!(dir.path().join("speed_vs_error.png").exists());
+    let csv = dir.path().join("speed_vs_error.csv");
+    check_csv(&csv);
+    let mut r = csv::Reader::from_path(&csv).unwrap();
+    assert!(r.records().count() >= 10, "both ladders measured");
 }
 
 #[test]

@@ -6,6 +6,7 @@
 //! - [`scene`]: plain data naming which terms a figure uses, and its energy.
 //! - [`solve`]: R_B minimisation, VM reference, landscapes, local minima, folds.
 
+pub mod accuracy;
 pub mod core;
 pub mod products;
 pub mod scene;

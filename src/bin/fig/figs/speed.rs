@@ -1,5 +1,5 @@
 //! `speed_vs_error`: solver time against error, from the benchmark's `data/bench_speed_error.csv`
-//! (columns solver, tolerance, time_us, error). Skipped (not an error) when that file is absent.
+//! (columns solver, tolerance, time_us, error), or measured here when that file is absent.
 
 use super::finish;
 use crate::out::{Cell, R, Table, read_csv};
@@ -11,32 +11,55 @@ use plotters::prelude::*;
 const STEM: &str = "speed_vs_error";
 pub const INPUT: &str = "bench_speed_error.csv";
 
-pub fn available(ctx: &Ctx) -> Result<(), String> {
-    let p = ctx.data_dir.join(INPUT);
-    if p.exists() {
-        Ok(())
-    } else {
-        Err(format!(
-            "{} absent (written by the benchmark: cargo bench)",
-            p.display()
-        ))
-    }
+/// Always drawable: from the benchmark's table when present, else measured here (one timing a rung).
+pub fn available(_ctx: &Ctx) -> Result<(), String> {
+    Ok(())
 }
 
-pub fn run(ctx: &Ctx) -> R<Outcome> {
-    let (header, rows) = read_csv(&ctx.data_dir.join(INPUT))?;
+/// The benchmark's rows (solver, tolerance, time_us, error) as strings, or a fresh measurement.
+fn rows(ctx: &Ctx) -> R<Vec<Vec<String>>> {
+    let p = ctx.data_dir.join(INPUT);
+    if !p.exists() {
+        let reps = if ctx.quick { 1 } else { 3 };
+        let m = bubbly::continuum::accuracy::speed_vs_error(reps).map_err(|e| e.to_string())?;
+        return Ok(m
+            .into_iter()
+            .map(|r| {
+                vec![
+                    r.solver,
+                    r.tolerance.to_string(),
+                    r.time_us.to_string(),
+                    r.error.to_string(),
+                ]
+            })
+            .collect());
+    }
+    let (header, rows) = read_csv(&p)?;
     let col = |name: &str| {
         header
             .iter()
             .position(|h| h == name)
             .ok_or_else(|| format!("{INPUT}: no column {name}"))
     };
-    let (is, it, iu, ie) = (
+    let idx = [
         col("solver")?,
         col("tolerance")?,
         col("time_us")?,
         col("error")?,
-    );
+    ];
+    Ok(rows
+        .iter()
+        .map(|r| {
+            idx.iter()
+                .map(|&i| r.get(i).cloned().unwrap_or_default())
+                .collect()
+        })
+        .collect())
+}
+
+pub fn run(ctx: &Ctx) -> R<Outcome> {
+    let rows = rows(ctx)?;
+    let (is, it, iu, ie) = (0, 1, 2, 3);
     let mut t = Table::new(
         STEM,
         &["solver", "tolerance", "time_us", "error", "plotted"],
