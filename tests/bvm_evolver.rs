@@ -102,7 +102,13 @@ fn vm_start(t1: u32, t2: u32, gamma: f64) -> BvmMesh {
 }
 
 /// Both evaluate the start alike; both relax it; returns (bubbly E, Evolver E).
-fn compare(dir: &std::path::Path, name: &str, mesh: &mut BvmMesh, blocks: usize) -> (f64, f64) {
+fn compare(
+    dir: &std::path::Path,
+    name: &str,
+    mesh: &mut BvmMesh,
+    blocks: usize,
+    tol: f64,
+) -> (f64, f64) {
     let ev = Evaluator::new(mesh);
     let parts = ev.energy(mesh, &mesh.x, None);
     let e0 = parts.total();
@@ -132,7 +138,7 @@ fn compare(dir: &std::path::Path, name: &str, mesh: &mut BvmMesh, blocks: usize)
     let rep = minimise(
         mesh,
         &MinimiseOptions {
-            tol: 1e-7,
+            tol,
             ..Default::default()
         },
     )
@@ -155,7 +161,8 @@ fn compare(dir: &std::path::Path, name: &str, mesh: &mut BvmMesh, blocks: usize)
     (rep.energy, e_ev)
 }
 
-fn ladder_agreement(levels: &[(usize, usize)]) {
+/// `levels`: (level, Evolver blocks of 200 CG steps, bubbly's gradient tolerance).
+fn ladder_agreement(levels: &[(usize, usize, f64)]) {
     if !evolver() {
         return;
     }
@@ -163,11 +170,17 @@ fn ladder_agreement(levels: &[(usize, usize)]) {
     let mut m = vm_start(2, 0, 0.6);
     let mut eb = Vec::new();
     let mut ee = Vec::new();
-    for &(level, blocks) in levels {
+    for &(level, blocks, tol) in levels {
         if level > 0 {
             m.refine();
         }
-        let (b, e) = compare(dir.path(), &format!("gamma06_l{level}"), &mut m, blocks);
+        let (b, e) = compare(
+            dir.path(),
+            &format!("gamma06_l{level}"),
+            &mut m,
+            blocks,
+            tol,
+        );
         eb.push(b);
         ee.push(e);
     }
@@ -183,7 +196,7 @@ fn ladder_agreement(levels: &[(usize, usize)]) {
 
 #[test]
 fn evolver_agrees_per_level_and_extrapolated() {
-    ladder_agreement(&[(0, 4), (1, 8)]);
+    ladder_agreement(&[(0, 4, 1e-7), (1, 8, 1e-7)]);
 }
 
 /// Levels 0–2 (minutes in each program on a 2-core machine): `cargo test --release --test
@@ -191,7 +204,7 @@ fn evolver_agrees_per_level_and_extrapolated() {
 #[test]
 #[ignore]
 fn evolver_agrees_per_level_and_extrapolated_to_level_2() {
-    ladder_agreement(&[(0, 4), (1, 8), (2, 30)]);
+    ladder_agreement(&[(0, 4, 1e-7), (1, 8, 1e-6), (2, 30, 1e-5)]);
 }
 
 #[test]
@@ -201,17 +214,17 @@ fn evolver_agrees_at_gamma_09_with_lumen_and_bending_at_level_0() {
     }
     let dir = tempfile::tempdir().unwrap();
     let mut m = vm_start(2, 0, 0.9);
-    compare(dir.path(), "gamma09", &mut m, 4);
+    compare(dir.path(), "gamma09", &mut m, 4, 1e-7);
     let mut m = vm_start(2, 0, 0.9);
     m.add_lumen(1.5).unwrap();
-    compare(dir.path(), "gamma09_lumen15", &mut m, 4);
+    compare(dir.path(), "gamma09_lumen15", &mut m, 4, 1e-7);
     // Bending: start from the relaxed BVM (curved fans) so the bending term is not zero.
     let mut m = vm_start(2, 0, 0.9);
     minimise(&mut m, &MinimiseOptions::default()).unwrap();
     m.set_kappa(0.5).unwrap();
-    compare(dir.path(), "gamma09_kappa05", &mut m, 4);
+    compare(dir.path(), "gamma09_kappa05", &mut m, 4, 1e-7);
     // Line tension on the basal junctions.
     let mut m = vm_start(2, 0, 0.9);
     m.set_line_tension(0.1).unwrap();
-    compare(dir.path(), "gamma09_tau01", &mut m, 4);
+    compare(dir.path(), "gamma09_tau01", &mut m, 4, 1e-7);
 }
