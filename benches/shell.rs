@@ -3,7 +3,7 @@
 //! Evolver's time on the same small shell when `evolver-nox-d` is installed. Writes
 //! `data/bench_shell.csv` and prints a table.
 //!
-//! `cargo bench --bench shell` (env BUBBLY_BENCH_SIZES="4,8,12,16,20", BUBBLY_BENCH_EVOLVER_STEPS="10,40").
+//! `cargo bench --bench shell` (env BUBBLY_BENCH_SIZES="4,8,12,16,20", BUBBLY_BENCH_EVOLVER_STEPS="5,15,30"; Evolver runs conjugate gradients, `U`).
 
 use bubbly::shell::io::write_fe;
 use bubbly::shell::{MinimiseOptions, caspar_klug, minimise};
@@ -31,16 +31,16 @@ fn main() {
         "kind", "shell", "cells", "tol", "iters", "|p|", "rel dE", "seconds"
     );
     let push = |rows: &mut Vec<String>,
-                    kind: &str,
-                    shell: &str,
-                    n: usize,
-                    tol: f64,
-                    it: usize,
-                    g: f64,
-                    e: f64,
-                    de: f64,
-                    t: f64,
-                    c: bool| {
+                kind: &str,
+                shell: &str,
+                n: usize,
+                tol: f64,
+                it: usize,
+                g: f64,
+                e: f64,
+                de: f64,
+                t: f64,
+                c: bool| {
         println!(
             "{kind:<10} {shell:>8} {n:>7} {tol:>9.0e} {it:>6} {g:>10.2e} {de:>10.2e} {t:>8.3}"
         );
@@ -109,7 +109,8 @@ fn main() {
             rep.converged,
         );
     }
-    // Surface Evolver on the (2,0) shell from the same start: energy error after k gradient steps.
+    // Surface Evolver on the (2,0) shell from the same start: energy error after k conjugate-gradient
+    // steps (`U`, then `g k`), against bubbly's minimum.
     if Command::new("evolver-nox-d").arg("-h").output().is_ok() {
         let dir = std::env::temp_dir().join(format!("bubbly_bench_{}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("tmp dir");
@@ -146,9 +147,9 @@ fn main() {
         );
         let fe = dir.join("start.fe");
         write_fe(fe.to_str().unwrap(), &start, true).expect("write .fe");
-        for steps in env_list("BUBBLY_BENCH_EVOLVER_STEPS", "10,40") {
+        for steps in env_list("BUBBLY_BENCH_EVOLVER_STEPS", "5,15,30") {
             let cmd = dir.join("run.cmd");
-            std::fs::write(&cmd, format!("hessian_normal off\ng {steps}\nprintf \"BUBBLY_E %.17g\\n\", total_energy\nq\nq\n")).expect("cmd");
+            std::fs::write(&cmd, format!("hessian_normal off\nU\ng {steps}\nprintf \"BUBBLY_E %.17g\\n\", total_energy\nq\nq\n")).expect("cmd");
             let t0 = Instant::now();
             let out = Command::new("evolver-nox-d")
                 .arg("-x")
