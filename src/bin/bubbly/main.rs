@@ -29,7 +29,7 @@ enum Command {
     /// E_core of a defect cell at one (δ/2, a): cap heights from the volume constraint.
     Core(CoreArgs),
     /// The VM reference at an icosahedral tip: δ/2 minimising the defect model on the vertex line.
-    TipVm(TipVmArgs),
+    TipVm(TipArgs),
     /// A bubbly defect at an icosahedral tip: VM reference, local minimum, extruded, fully bulged.
     Tip(TipArgs),
     /// A defect in a curvature-screened sphere (fixed R_B = 3 r0_hex, background radius R_bg).
@@ -157,18 +157,10 @@ struct CoreArgs {
     opts: OptionArgs,
 }
 
-#[derive(Args)]
-struct TipVmArgs {
-    #[arg(long, default_value_t = 5)]
-    n: u32,
-    #[command(flatten)]
-    tensions: TensionArgs,
-    #[command(flatten)]
-    opts: OptionArgs,
-}
-
+/// Arguments of the icosahedral-tip scenes (tip-vm and tip).
 #[derive(Args)]
 struct TipArgs {
+    /// Number of sides of the defect cell (a disclination needs n < 6).
     #[arg(long, default_value_t = 5)]
     n: u32,
     #[command(flatten)]
@@ -375,7 +367,7 @@ fn vm_json(r: &solve::VmReference) -> Value {
     })
 }
 
-fn cmd_tip_vm(a: &TipVmArgs) -> Result<(), ContinuumError> {
+fn cmd_tip_vm(a: &TipArgs) -> Result<(), ContinuumError> {
     let s = spec(SceneKind::TipVm, a.n, &a.tensions, &a.opts)?;
     let r = solve::vm_reference(&Scene::new(s)?)?;
     emit(a.opts.json, echo(&s), vm_json(&r));
