@@ -281,9 +281,9 @@ struct BoxReport {
     converged: bool,
 }
 
-/// Slope of f along axis i at x by finite differences that stay inside the box (central where
-/// possible, second-order one-sided at a bound).
-fn fd_slope(
+/// Slope and second derivative of f along axis i at x from three points spaced h that stay inside
+/// the box (central where possible, one-sided at a bound; the slope is second order either way).
+fn fd_axis(
     f: &dyn Fn([f64; 2]) -> f64,
     x: [f64; 2],
     fx: f64,
@@ -291,42 +291,23 @@ fn fd_slope(
     h: f64,
     lo: [f64; 2],
     hi: [f64; 2],
-) -> f64 {
+) -> (f64, f64) {
     let at = |d: f64| {
         let mut y = x;
         y[i] += d;
         f(y)
     };
     if hi[i] - x[i] >= h && x[i] - lo[i] >= h {
-        (at(h) - at(-h)) / (2.0 * h)
-    } else if hi[i] - x[i] >= 2.0 * h {
-        (-3.0 * fx + 4.0 * at(h) - at(2.0 * h)) / (2.0 * h)
+        let (fp, fm) = (at(h), at(-h));
+        ((fp - fm) / (2.0 * h), (fp - 2.0 * fx + fm) / (h * h))
     } else {
-        (3.0 * fx - 4.0 * at(-h) + at(-2.0 * h)) / (2.0 * h)
-    }
-}
-
-/// Second derivative of f along axis i at x (three points inside the box).
-fn fd_curvature(
-    f: &dyn Fn([f64; 2]) -> f64,
-    x: [f64; 2],
-    fx: f64,
-    i: usize,
-    h: f64,
-    lo: [f64; 2],
-    hi: [f64; 2],
-) -> f64 {
-    let at = |d: f64| {
-        let mut y = x;
-        y[i] += d;
-        f(y)
-    };
-    if hi[i] - x[i] >= h && x[i] - lo[i] >= h {
-        (at(h) - 2.0 * fx + at(-h)) / (h * h)
-    } else if hi[i] - x[i] >= 2.0 * h {
-        (fx - 2.0 * at(h) + at(2.0 * h)) / (h * h)
-    } else {
-        (fx - 2.0 * at(-h) + at(-2.0 * h)) / (h * h)
+        // Step away from the nearer bound.
+        let s = if hi[i] - x[i] >= 2.0 * h { h } else { -h };
+        let (f1, f2) = (at(s), at(2.0 * s));
+        (
+            (-3.0 * fx + 4.0 * f1 - f2) / (2.0 * s),
+            (fx - 2.0 * f1 + f2) / (s * s),
+        )
     }
 }
 
@@ -348,8 +329,8 @@ fn box_newton(
     let hh = 1e-4;
     let mut pg = f64::INFINITY;
     for it in 0..max_iter {
-        let g = [0, 1].map(|i| fd_slope(f, x, fx, i, h, lo, hi));
-        let hd = [0, 1].map(|i| fd_curvature(f, x, fx, i, hh, lo, hi));
+        let g = [0, 1].map(|i| fd_axis(f, x, fx, i, h, lo, hi).0);
+        let hd = [0, 1].map(|i| fd_axis(f, x, fx, i, hh, lo, hi).1);
         // Active set: at a bound with the gradient pushing outward.
         let active = [0, 1].map(|i| {
             (x[i] <= lo[i] + 1e-14 && g[i] > 0.0) || (x[i] >= hi[i] - 1e-14 && g[i] < 0.0)
