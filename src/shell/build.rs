@@ -232,14 +232,6 @@ pub fn spherical_voronoi(pts: &[[f64; 3]], seed: u64) -> Result<(Vec<[f64; 3]>, 
     let mut rng = SplitMix64::new(seed.wrapping_add(0xABCDEF));
     let order = rng.permutation(pts.len());
     let tris = sphere_hull(pts, &order)?;
-    let mut edge_tri: HashMap<(usize, usize), usize> = HashMap::with_capacity(3 * tris.len());
-    let mut first_tri = vec![usize::MAX; pts.len()];
-    for (t, f) in tris.iter().enumerate() {
-        for e in 0..3 {
-            edge_tri.insert((f[e], f[(e + 1) % 3]), t);
-            first_tri[f[e]] = t;
-        }
-    }
     // Voronoi vertex of a triangle: the outward unit normal of its plane (its circumcentre direction).
     let corners: Vec<[f64; 3]> = tris
         .iter()
@@ -254,8 +246,26 @@ pub fn spherical_voronoi(pts: &[[f64; 3]], seed: u64) -> Result<(Vec<[f64; 3]>, 
             ])
         })
         .collect();
-    let mut cells = Vec::with_capacity(pts.len());
-    for p in 0..pts.len() {
+    let cells = cells_from_triangles(&tris, pts.len())?;
+    Ok((corners, cells))
+}
+
+/// Cells as ccw corner fans around each point of a closed, consistently oriented triangulation:
+/// cell p lists, in order, the triangles around point p (the dual polygon of the triangulation).
+pub(crate) fn cells_from_triangles(
+    tris: &[[usize; 3]],
+    n_points: usize,
+) -> Result<Vec<Vec<usize>>> {
+    let mut edge_tri: HashMap<(usize, usize), usize> = HashMap::with_capacity(3 * tris.len());
+    let mut first_tri = vec![usize::MAX; n_points];
+    for (t, f) in tris.iter().enumerate() {
+        for e in 0..3 {
+            edge_tri.insert((f[e], f[(e + 1) % 3]), t);
+            first_tri[f[e]] = t;
+        }
+    }
+    let mut cells = Vec::with_capacity(n_points);
+    for p in 0..n_points {
         let t0 = first_tri[p];
         if t0 == usize::MAX {
             return Err(ShellError::Build(format!("point {p} is in no triangle")));
@@ -282,7 +292,7 @@ pub fn spherical_voronoi(pts: &[[f64; 3]], seed: u64) -> Result<(Vec<[f64; 3]>, 
         }
         cells.push(poly);
     }
-    Ok((corners, cells))
+    Ok(cells)
 }
 
 /// Total volume of the shell with apical radius r and basal radius r + h on unit corner directions.

@@ -3,10 +3,10 @@
 //! Random shells need this: without it their short edges would have to pass through zero length,
 //! where the energy is not smooth (the paper anneals its random shells with T1s for the same reason).
 
+use super::Result;
 use super::energy::{V3, add, dot, norm, scale, sub};
 use super::mesh::Shell;
 use super::minimise::{MinimiseOptions, MinimiseReport, minimise};
-use super::{Result, ShellError};
 
 /// The ccw triangle (cells) of each corner, recovered from the cell polygons.
 fn corner_triangles(shell: &Shell) -> Vec<[usize; 3]> {
@@ -39,48 +39,6 @@ fn corner_triangles(shell: &Shell) -> Vec<[usize; 3]> {
             }
         })
         .collect()
-}
-
-/// Cells as ccw corner fans from the triangles (same construction as the Voronoi dual).
-fn cells_from_triangles(tris: &[[usize; 3]], n_cells: usize) -> Result<Vec<Vec<usize>>> {
-    let mut edge_tri = std::collections::HashMap::new();
-    let mut first = vec![usize::MAX; n_cells];
-    for (t, f) in tris.iter().enumerate() {
-        for e in 0..3 {
-            edge_tri.insert((f[e], f[(e + 1) % 3]), t);
-            first[f[e]] = t;
-        }
-    }
-    let mut cells = Vec::with_capacity(n_cells);
-    for p in 0..n_cells {
-        let t0 = first[p];
-        if t0 == usize::MAX {
-            return Err(ShellError::Build(format!(
-                "cell {p} lost all its corners in a T1"
-            )));
-        }
-        let mut poly = vec![t0];
-        let mut t = t0;
-        loop {
-            let f = tris[t];
-            let r = f.iter().position(|&q| q == p).expect("p in its triangle");
-            let b = f[(r + 2) % 3];
-            t = *edge_tri
-                .get(&(p, b))
-                .ok_or_else(|| ShellError::Build(format!("open fan at cell {p} after T1")))?;
-            if t == t0 {
-                break;
-            }
-            poly.push(t);
-            if poly.len() > 30 {
-                return Err(ShellError::Build(format!(
-                    "fan at cell {p} does not close after T1"
-                )));
-            }
-        }
-        cells.push(poly);
-    }
-    Ok(cells)
 }
 
 /// Flip every lateral face whose apical or basal edge is shorter than `min_len`, skipping
@@ -178,7 +136,7 @@ pub fn flip_short_edges(shell: &mut Shell, min_len: f64) -> Result<usize> {
         flips += 1;
     }
     if flips > 0 {
-        let cells = cells_from_triangles(&tris, shell.n_cells())?;
+        let cells = super::build::cells_from_triangles(&tris, shell.n_cells())?;
         let mut new = Shell::from_cells(cells, x, 1.0, 1.0)?;
         new.gamma_a = shell.gamma_a.clone();
         new.gamma_b = shell.gamma_b.clone();
