@@ -212,26 +212,15 @@ struct CriticalArgs {
 struct LandscapeArgs {
     #[arg(long, value_enum, default_value_t = SceneKind::Tip)]
     scene: SceneKind,
-    #[arg(long, default_value_t = 5)]
-    n: u32,
+    /// Defect, tissue, background radius (screened and line scenes) and τ (line scene).
     #[command(flatten)]
-    tensions: TensionArgs,
-    #[arg(long)]
-    gamma_defect: Option<f64>,
-    /// R_bg/h̃ (screened and line scenes).
-    #[arg(long, default_value_t = 5.0)]
-    rbg_over_h: f64,
-    /// Line tension τ (line scene).
-    #[arg(long, default_value_t = 0.0)]
-    tau: f64,
+    params: ScreenedArgs,
     /// Grid NHALFxNA, e.g. 201x201.
     #[arg(long, default_value = "201x201")]
     grid: String,
     /// Output CSV file.
     #[arg(long)]
     out: std::path::PathBuf,
-    #[command(flatten)]
-    opts: OptionArgs,
 }
 
 fn main() -> ExitCode {
@@ -534,11 +523,11 @@ fn cmd_landscape(a: &LandscapeArgs) -> Result<(), String> {
             )
         })?;
     let e = |e: ContinuumError| e.to_string();
-    let mut s = spec(a.scene, a.n, &a.tensions, &a.opts).map_err(e)?;
+    let mut s = spec(a.scene, a.params.n, &a.params.tensions, &a.params.opts).map_err(e)?;
     if matches!(a.scene, SceneKind::Screened | SceneKind::Line) {
-        s.rbg_over_h = Some(a.rbg_over_h);
+        s.rbg_over_h = Some(a.params.rbg_over_h);
     }
-    s.tau = a.tau;
+    s.tau = a.params.tau;
     let reference_energy = match a.scene {
         SceneKind::Core => None,
         SceneKind::TipVm => {
@@ -552,7 +541,7 @@ fn cmd_landscape(a: &LandscapeArgs) -> Result<(), String> {
                 .energy,
         ),
     };
-    if let Some(gd) = a.gamma_defect {
+    if let Some(gd) = a.params.gamma_defect {
         s.defect = Some(Tensions::equal(gd).map_err(|x| x.to_string())?);
     }
     let scene = Scene::new(s).map_err(e)?;
@@ -586,7 +575,7 @@ fn cmd_landscape(a: &LandscapeArgs) -> Result<(), String> {
     write_atomic(&a.out, &w.into_inner().map_err(|e| e.to_string())?)?;
     let inputs = echo(&s);
     emit(
-        a.opts.json,
+        a.params.opts.json,
         inputs,
         json!({ "out": a.out, "points": nh * na, "feasible_points": feasible, "reference_energy": reference_energy, "seconds": secs }),
     );
