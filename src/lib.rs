@@ -11,6 +11,7 @@ pub mod bvm;
 pub mod continuum;
 pub mod estimates;
 pub mod params;
+pub mod render;
 pub mod shell;
 
 pub use params::{Options, Polygon, Tensions, Tissue};

@@ -26,5 +26,6 @@ pub mod io;
 pub mod measure;
 pub mod mesh;
 pub mod minimise;
+pub mod products;
 
 pub use mesh::{BvmError, BvmMesh, Result};
