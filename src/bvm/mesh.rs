@@ -27,7 +27,7 @@ pub enum BvmError {
 pub type Result<T> = std::result::Result<T, BvmError>;
 
 /// Which interface a polygon is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum FaceKind {
     /// Inner (luminal) face of a cell.
     Apical,
@@ -38,7 +38,7 @@ pub enum FaceKind {
 }
 
 /// One interface polygon of the VM: a set of facets with one tension.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Polygon {
     pub kind: FaceKind,
     /// The VM cells it belongs to: `cells[0]` sees the facets' normals pointing outward, `cells[1]`
@@ -53,28 +53,28 @@ pub struct Polygon {
 }
 
 /// A triangle: vertex indices (orientation gives the normal) and its polygon.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Facet {
     pub v: [usize; 3],
     pub poly: usize,
 }
 
 /// What a body is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum BodyKind {
     Cell(usize),
     Lumen,
 }
 
 /// A closed region with a fixed volume.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Body {
     pub kind: BodyKind,
     pub target: f64,
 }
 
 /// The BVM shell.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BvmMesh {
     /// Positions, `x[3v..3v+3]`. The first `2M` vertices are the VM shell's corner vertices in the
     /// shell's indexing (apical j, basal M + j).
