@@ -1,2 +1,514 @@
-//! Pictures of shells: an orthographic, flat-shaded painter's-algorithm renderer to PNG
-//! (filled in by the shell-figures work).
+//! Pictures of shells: an orthographic, flat-shaded painter's-algorithm renderer of triangle soups
+//! to RGB images and PNG.
+//!
+//! A [`Soup`] is a list of triangles, each with a colour and a mask of which of its sides are
+//! polygon edges (drawn as thin dark lines). [`Soup::from_shell`] triangulates every polygon of a
+//! VM [`Shell`] around its corners' mean; [`Soup::from_bvm`] takes a [`BvmMesh`]'s facets, whose
+//! polygon edges are the mesh's junctions. Cells are coloured by neighbour number
+//! ([`class_color`]: pentagons red, hexagons light grey, heptagons blue, other classes distinct),
+//! lateral faces a neutral tan.
+//!
+//! [`render`] projects orthographically along [`View::dir`], drops the triangles in front of an
+//! optional cut plane (for cross sections), sorts the rest by depth and paints them far to near with
+//! two-sided Lambert shading; each triangle's polygon edges are drawn right after it, so nearer
+//! triangles hide them like the faces. Images are supersampled and box-filtered down.
+
+use crate::bvm::BvmMesh;
+use crate::bvm::mesh::FaceKind;
+use crate::shell::Shell;
+use std::collections::HashSet;
+
+type V3 = [f64; 3];
+
+fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: V3, b: V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn normalize(a: V3) -> Option<V3> {
+    let n = dot(a, a).sqrt();
+    (n.is_finite() && n > 0.0).then(|| [a[0] / n, a[1] / n, a[2] / n])
+}
+
+/// Colour of a cell with `n` neighbours: 5 red, 6 light grey, 7 blue, 4 green, 8 purple, 3 orange,
+/// ≥ 9 brown.
+pub fn class_color(n: usize) -> [u8; 3] {
+    match n {
+        5 => [214, 39, 40],
+        6 => [215, 215, 215],
+        7 => [31, 119, 180],
+        4 => [44, 160, 44],
+        8 => [148, 103, 189],
+        0..=3 => [255, 127, 14],
+        _ => [140, 86, 75],
+    }
+}
+
+/// Colour of lateral faces (between two cells).
+pub const LATERAL_COLOR: [u8; 3] = [222, 200, 160];
+
+/// One triangle of a soup.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tri {
+    pub p: [V3; 3],
+    pub color: [u8; 3],
+    /// `edges[i]`: side p[i] → p[(i + 1) % 3] is a polygon edge (drawn as a line).
+    pub edges: [bool; 3],
+    /// The cell it belongs to (the first cell for lateral faces), if any.
+    pub cell: Option<usize>,
+}
+
+/// Which interfaces of a shell go into a soup.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Faces {
+    pub apical: bool,
+    pub basal: bool,
+    pub lateral: bool,
+}
+
+impl Default for Faces {
+    fn default() -> Self {
+        Self {
+            apical: true,
+            basal: true,
+            lateral: true,
+        }
+    }
+}
+
+/// A triangle soup.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Soup {
+    pub tris: Vec<Tri>,
+}
+
+impl Soup {
+    /// Every chosen polygon of a VM shell, fanned around its corners' mean; cells coloured by
+    /// neighbour number unless `cell_colors` (one per cell) is given.
+    pub fn from_shell(shell: &Shell, faces: Faces, cell_colors: Option<&[[u8; 3]]>) -> Soup {
+        let nb = shell.neighbours();
+        let col = |c: usize| {
+            cell_colors
+                .and_then(|v| v.get(c).copied())
+                .unwrap_or(class_color(nb[c]))
+        };
+        let mut soup = Soup::default();
+        for c in 0..shell.n_cells() {
+            if faces.apical {
+                soup.fan(shell, &shell.apical_face(c), col(c), Some(c));
+            }
+            if faces.basal {
+                soup.fan(shell, &shell.basal_face(c), col(c), Some(c));
+            }
+        }
+        if faces.lateral {
+            for l in &shell.laterals {
+                let q = shell.lateral_quad(l.corners[0], l.corners[1]);
+                soup.fan(shell, &q, LATERAL_COLOR, Some(l.cells[0]));
+            }
+        }
+        soup
+    }
+
+    fn fan(&mut self, shell: &Shell, verts: &[usize], color: [u8; 3], cell: Option<usize>) {
+        let k = verts.len();
+        let mut m = [0.0; 3];
+        for &v in verts {
+            let p = shell.pos(v);
+            for a in 0..3 {
+                m[a] += p[a] / k as f64;
+            }
+        }
+        for i in 0..k {
+            self.tris.push(Tri {
+                p: [m, shell.pos(verts[i]), shell.pos(verts[(i + 1) % k])],
+                color,
+                edges: [false, true, false],
+                cell,
+            });
+        }
+    }
+
+    /// The facets of a BVM mesh (chosen interfaces), polygon edges from its junctions; cells
+    /// coloured by neighbour number unless `cell_colors` is given.
+    pub fn from_bvm(mesh: &BvmMesh, faces: Faces, cell_colors: Option<&[[u8; 3]]>) -> Soup {
+        let nb = mesh.neighbours();
+        let junctions: HashSet<(usize, usize)> = mesh
+            .junctions
+            .iter()
+            .map(|&([a, b], _)| (a.min(b), a.max(b)))
+            .collect();
+        let mut soup = Soup::default();
+        for f in &mesh.facets {
+            let poly = &mesh.polygons[f.poly];
+            let keep = match poly.kind {
+                FaceKind::Apical => faces.apical,
+                FaceKind::Basal => faces.basal,
+                FaceKind::Lateral => faces.lateral,
+            };
+            if !keep {
+                continue;
+            }
+            let cell = poly.cells[0];
+            let color = match (poly.kind, cell) {
+                (FaceKind::Lateral, _) => LATERAL_COLOR,
+                (_, Some(c)) => cell_colors
+                    .and_then(|v| v.get(c).copied())
+                    .unwrap_or(class_color(nb.get(c).copied().unwrap_or(0))),
+                (_, None) => LATERAL_COLOR,
+            };
+            let mut edges = [false; 3];
+            for (i, e) in edges.iter_mut().enumerate() {
+                let (a, b) = (f.v[i], f.v[(i + 1) % 3]);
+                *e = junctions.contains(&(a.min(b), a.max(b)));
+            }
+            soup.tris.push(Tri {
+                p: [mesh.pos(f.v[0]), mesh.pos(f.v[1]), mesh.pos(f.v[2])],
+                color,
+                edges,
+                cell,
+            });
+        }
+        soup
+    }
+
+    /// Mean of all triangle corners (the shell's centre for a closed shell), or the origin.
+    pub fn centroid(&self) -> V3 {
+        let mut m = [0.0; 3];
+        let n = 3 * self.tris.len();
+        for t in &self.tris {
+            for p in &t.p {
+                for a in 0..3 {
+                    m[a] += p[a] / n as f64;
+                }
+            }
+        }
+        m
+    }
+}
+
+/// A cut plane: triangles whose centroid lies on the side `normal` points to are dropped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cut {
+    pub point: V3,
+    pub normal: V3,
+}
+
+/// How to look at a soup.
+#[derive(Debug, Clone, PartialEq)]
+pub struct View {
+    /// Viewing direction (from the eye into the scene).
+    pub dir: V3,
+    /// Roughly up on the screen (made orthogonal to `dir`).
+    pub up: V3,
+    pub width: u32,
+    pub height: u32,
+    /// Direction the light comes from (towards the light); None: from the eye, up and left.
+    pub light: Option<V3>,
+    pub cut: Option<Cut>,
+    pub background: [u8; 3],
+    pub edge_color: [u8; 3],
+    /// Edge line width in output pixels.
+    pub edge_width: f64,
+    /// Fraction of the image left free around the projected soup when fitting.
+    pub margin: f64,
+    /// Centre and half-width (world units) of the visible square region; None: fit the soup.
+    pub frame: Option<(V3, f64)>,
+    /// Supersampling factor (1 = none).
+    pub supersample: u32,
+}
+
+impl Default for View {
+    fn default() -> Self {
+        Self {
+            dir: [0.0, 0.0, -1.0],
+            up: [0.0, 1.0, 0.0],
+            width: 400,
+            height: 400,
+            light: None,
+            cut: None,
+            background: [255, 255, 255],
+            edge_color: [40, 40, 40],
+            edge_width: 1.0,
+            margin: 0.04,
+            frame: None,
+            supersample: 2,
+        }
+    }
+}
+
+/// An RGB image, row-major from the top left.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    pub rgb: Vec<u8>,
+}
+
+impl Image {
+    pub fn new(width: u32, height: u32, background: [u8; 3]) -> Self {
+        let mut rgb = Vec::with_capacity((width * height * 3) as usize);
+        for _ in 0..width * height {
+            rgb.extend_from_slice(&background);
+        }
+        Self { width, height, rgb }
+    }
+
+    pub fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
+        let i = ((y * self.width + x) * 3) as usize;
+        [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
+    }
+
+    fn put(&mut self, x: i64, y: i64, c: [u8; 3]) {
+        if x >= 0 && y >= 0 && (x as u32) < self.width && (y as u32) < self.height {
+            let i = ((y as u32 * self.width + x as u32) * 3) as usize;
+            self.rgb[i..i + 3].copy_from_slice(&c);
+        }
+    }
+
+    /// Box-filter down by an integer factor.
+    fn downsample(&self, k: u32) -> Image {
+        if k <= 1 {
+            return self.clone();
+        }
+        let (w, h) = (self.width / k, self.height / k);
+        let mut out = Image::new(w, h, [0, 0, 0]);
+        for y in 0..h {
+            for x in 0..w {
+                let mut s = [0u32; 3];
+                for dy in 0..k {
+                    for dx in 0..k {
+                        let p = self.pixel(x * k + dx, y * k + dy);
+                        for c in 0..3 {
+                            s[c] += p[c] as u32;
+                        }
+                    }
+                }
+                let n = k * k;
+                let i = ((y * w + x) * 3) as usize;
+                for c in 0..3 {
+                    out.rgb[i + c] = ((s[c] + n / 2) / n) as u8;
+                }
+            }
+        }
+        out
+    }
+
+    /// PNG bytes (8-bit RGB).
+    pub fn encode_png(&self) -> Result<Vec<u8>, String> {
+        let mut bytes = Vec::new();
+        {
+            let mut enc = png::Encoder::new(&mut bytes, self.width, self.height);
+            enc.set_color(png::ColorType::Rgb);
+            enc.set_depth(png::BitDepth::Eight);
+            let mut w = enc.write_header().map_err(|e| e.to_string())?;
+            w.write_image_data(&self.rgb).map_err(|e| e.to_string())?;
+            w.finish().map_err(|e| e.to_string())?;
+        }
+        Ok(bytes)
+    }
+
+    /// Write the PNG atomically (temporary file in the same directory, then rename).
+    pub fn save_png(&self, path: &std::path::Path) -> Result<(), String> {
+        let bytes = self.encode_png()?;
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
+        std::fs::write(&tmp, &bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
+        std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+    }
+}
+
+/// Render a soup. Errors on a degenerate view (zero or non-finite direction, `up` parallel to
+/// `dir`, zero size).
+pub fn render(soup: &Soup, view: &View) -> Result<Image, String> {
+    let f = normalize(view.dir).ok_or("render: view direction must be a non-zero vector")?;
+    let r = normalize(cross(f, view.up)).ok_or("render: `up` must not be parallel to `dir`")?;
+    let u = cross(r, f);
+    if view.width == 0 || view.height == 0 {
+        return Err("render: image size must be > 0".into());
+    }
+    let ss = view.supersample.clamp(1, 8);
+    let (w, h) = (view.width * ss, view.height * ss);
+    let light = match view.light {
+        Some(l) => normalize(l).ok_or("render: light direction must be non-zero")?,
+        None => normalize([
+            -f[0] + 0.45 * u[0] - 0.35 * r[0],
+            -f[1] + 0.45 * u[1] - 0.35 * r[1],
+            -f[2] + 0.45 * u[2] - 0.35 * r[2],
+        ])
+        .unwrap_or([-f[0], -f[1], -f[2]]),
+    };
+    // Keep the triangles behind the cut plane.
+    let kept: Vec<&Tri> = soup
+        .tris
+        .iter()
+        .filter(|t| t.p.iter().flatten().all(|v| v.is_finite()))
+        .filter(|t| match &view.cut {
+            None => true,
+            Some(cut) => {
+                let c = [
+                    (t.p[0][0] + t.p[1][0] + t.p[2][0]) / 3.0,
+                    (t.p[0][1] + t.p[1][1] + t.p[2][1]) / 3.0,
+                    (t.p[0][2] + t.p[1][2] + t.p[2][2]) / 3.0,
+                ];
+                dot(sub(c, cut.point), cut.normal) <= 0.0
+            }
+        })
+        .collect();
+    let mut img = Image::new(w, h, view.background);
+    if kept.is_empty() {
+        return Ok(img.downsample(ss));
+    }
+    // Screen coordinates (before scaling): (p·r, p·u); depth p·f.
+    let (centre_x, centre_y, half) = match view.frame {
+        Some((c, hw)) => {
+            if !(hw.is_finite() && hw > 0.0) {
+                return Err("render: frame half-width must be > 0".into());
+            }
+            (dot(c, r), dot(c, u), hw)
+        }
+        None => {
+            let (mut x0, mut x1, mut y0, mut y1) = (
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            );
+            for t in &kept {
+                for p in &t.p {
+                    let (x, y) = (dot(*p, r), dot(*p, u));
+                    x0 = x0.min(x);
+                    x1 = x1.max(x);
+                    y0 = y0.min(y);
+                    y1 = y1.max(y);
+                }
+            }
+            let aspect = w as f64 / h as f64;
+            let hw = (0.5 * (x1 - x0)).max(0.5 * (y1 - y0) * aspect).max(1e-12);
+            (
+                0.5 * (x0 + x1),
+                0.5 * (y0 + y1),
+                hw / (1.0 - 2.0 * view.margin).max(0.1),
+            )
+        }
+    };
+    let scale = 0.5 * w as f64 / half;
+    let to_screen = |p: V3| -> (f64, f64) {
+        (
+            0.5 * w as f64 + scale * (dot(p, r) - centre_x),
+            0.5 * h as f64 - scale * (dot(p, u) - centre_y),
+        )
+    };
+    let mut order: Vec<(f64, usize)> = kept
+        .iter()
+        .enumerate()
+        .map(|(i, t)| ((dot(t.p[0], f) + dot(t.p[1], f) + dot(t.p[2], f)) / 3.0, i))
+        .collect();
+    // Far first.
+    order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    let lw = (view.edge_width * ss as f64).max(1.0);
+    for &(_, i) in &order {
+        let t = kept[i];
+        let n = cross(sub(t.p[1], t.p[0]), sub(t.p[2], t.p[0]));
+        let shade = match normalize(n) {
+            Some(n) => 0.35 + 0.65 * dot(n, light).abs(),
+            None => continue,
+        };
+        let c = [
+            (t.color[0] as f64 * shade).round().min(255.0) as u8,
+            (t.color[1] as f64 * shade).round().min(255.0) as u8,
+            (t.color[2] as f64 * shade).round().min(255.0) as u8,
+        ];
+        let s = [to_screen(t.p[0]), to_screen(t.p[1]), to_screen(t.p[2])];
+        fill_triangle(&mut img, s, c);
+        for k in 0..3 {
+            if t.edges[k] {
+                draw_line(&mut img, s[k], s[(k + 1) % 3], lw, view.edge_color);
+            }
+        }
+    }
+    Ok(img.downsample(ss))
+}
+
+/// Fill a screen triangle (pixel centres inside, top-left inclusive enough for a soup).
+fn fill_triangle(img: &mut Image, s: [(f64, f64); 3], c: [u8; 3]) {
+    let x0 = s
+        .iter()
+        .map(|p| p.0)
+        .fold(f64::INFINITY, f64::min)
+        .floor()
+        .max(0.0) as i64;
+    let x1 = s
+        .iter()
+        .map(|p| p.0)
+        .fold(f64::NEG_INFINITY, f64::max)
+        .ceil()
+        .min(img.width as f64 - 1.0) as i64;
+    let y0 = s
+        .iter()
+        .map(|p| p.1)
+        .fold(f64::INFINITY, f64::min)
+        .floor()
+        .max(0.0) as i64;
+    let y1 = s
+        .iter()
+        .map(|p| p.1)
+        .fold(f64::NEG_INFINITY, f64::max)
+        .ceil()
+        .min(img.height as f64 - 1.0) as i64;
+    let area = (s[1].0 - s[0].0) * (s[2].1 - s[0].1) - (s[2].0 - s[0].0) * (s[1].1 - s[0].1);
+    if area.abs() < 1e-12 {
+        return;
+    }
+    let edge = |a: (f64, f64), b: (f64, f64), p: (f64, f64)| {
+        (b.0 - a.0) * (p.1 - a.1) - (p.0 - a.0) * (b.1 - a.1)
+    };
+    // A small tolerance closes the hairline gaps between neighbouring triangles.
+    let eps = -1e-9 * area.abs() - 0.5 * area.abs().sqrt() * 1e-3;
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            let p = (x as f64 + 0.5, y as f64 + 0.5);
+            let (w0, w1, w2) = (
+                edge(s[1], s[2], p) * area.signum(),
+                edge(s[2], s[0], p) * area.signum(),
+                edge(s[0], s[1], p) * area.signum(),
+            );
+            if w0 >= eps && w1 >= eps && w2 >= eps {
+                img.put(x, y, c);
+            }
+        }
+    }
+}
+
+/// A line of width `lw` pixels: discs stamped along the segment.
+fn draw_line(img: &mut Image, a: (f64, f64), b: (f64, f64), lw: f64, c: [u8; 3]) {
+    let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+    let steps = (len * 2.0).ceil().max(1.0) as usize;
+    let rad = 0.5 * lw;
+    let ir = rad.ceil() as i64;
+    for k in 0..=steps {
+        let t = k as f64 / steps as f64;
+        let (px, py) = (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
+        let (cx, cy) = (px.floor() as i64, py.floor() as i64);
+        for dy in -ir..=ir {
+            for dx in -ir..=ir {
+                let (x, y) = (cx + dx, cy + dy);
+                let (qx, qy) = (x as f64 + 0.5 - px, y as f64 + 0.5 - py);
+                if qx * qx + qy * qy <= rad * rad + 0.25 {
+                    img.put(x, y, c);
+                }
+            }
+        }
+    }
+}

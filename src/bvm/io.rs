@@ -253,3 +253,37 @@ pub fn lumen_volume(mesh: &BvmMesh) -> Option<f64> {
     let l = mesh.lumen()?;
     Some(super::energy::volumes(mesh, &mesh.x)[l])
 }
+
+/// VTK XML PolyData (`.vtp`, ASCII) of the triangulation: every facet one triangle, with cell data
+/// `cell_id` (the facet's polygon's first cell, −1 if none), `neighbours` of that cell and
+/// `face_type` (0 apical, 1 basal, 2 lateral). Opens in ParaView.
+pub fn vtp_string(mesh: &BvmMesh) -> String {
+    let nb = mesh.neighbours();
+    let points: Vec<[f64; 3]> = (0..mesh.n_vertices()).map(|v| mesh.pos(v)).collect();
+    let polys: Vec<(Vec<usize>, i64, usize, u8)> = mesh
+        .facets
+        .iter()
+        .map(|f| {
+            let p = &mesh.polygons[f.poly];
+            let c = p.cells[0];
+            let t = match p.kind {
+                FaceKind::Apical => 0,
+                FaceKind::Basal => 1,
+                FaceKind::Lateral => 2,
+            };
+            (
+                f.v.to_vec(),
+                c.map(|c| c as i64).unwrap_or(-1),
+                c.map(|c| nb[c]).unwrap_or(0),
+                t,
+            )
+        })
+        .collect();
+    crate::shell::io::vtp_polydata(&points, &polys)
+}
+
+/// Write [`vtp_string`] atomically (temporary file, then rename).
+pub fn write_vtp(path: &str, mesh: &BvmMesh) -> Result<()> {
+    crate::shell::io::write_atomic_str(path, &vtp_string(mesh))
+        .map_err(|e| BvmError::Io(e.to_string()))
+}

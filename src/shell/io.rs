@@ -324,3 +324,114 @@ pub fn fe_string(shell: &Shell, pin_centres: bool) -> String {
 pub fn write_fe(path: &str, shell: &Shell, pin_centres: bool) -> Result<()> {
     std::fs::write(path, fe_string(shell, pin_centres)).map_err(io_err)
 }
+
+/// VTK XML PolyData (`.vtp`, ASCII): every apical, basal and lateral polygon as one VTK polygon,
+/// with cell data `cell_id` (owning cell; a lateral face's first cell), `neighbours` (of that cell)
+/// and `face_type` (0 apical, 1 basal, 2 lateral). Opens in ParaView.
+pub fn vtp_string(shell: &Shell) -> String {
+    let nb = shell.neighbours();
+    let mut polys: Vec<(Vec<usize>, usize, u8)> = Vec::new();
+    for c in 0..shell.n_cells() {
+        polys.push((shell.apical_face(c), c, 0));
+        polys.push((shell.basal_face(c), c, 1));
+    }
+    for l in &shell.laterals {
+        polys.push((
+            shell.lateral_quad(l.corners[0], l.corners[1]).to_vec(),
+            l.cells[0],
+            2,
+        ));
+    }
+    let points: Vec<[f64; 3]> = (0..shell.n_vertices()).map(|v| shell.pos(v)).collect();
+    let cells: Vec<(Vec<usize>, i64, usize, u8)> = polys
+        .into_iter()
+        .map(|(p, c, t)| (p, c as i64, nb[c], t))
+        .collect();
+    vtp_polydata(&points, &cells)
+}
+
+/// Write [`vtp_string`] atomically (temporary file, then rename).
+pub fn write_vtp(path: &str, shell: &Shell) -> Result<()> {
+    write_atomic_str(path, &vtp_string(shell))
+}
+
+/// Write text to a temporary file next to `path`, then rename it over `path`.
+pub fn write_atomic_str(path: &str, text: &str) -> Result<()> {
+    let p = std::path::Path::new(path);
+    let name = p
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = p.with_file_name(format!(".{name}.tmp{}", std::process::id()));
+    std::fs::write(&tmp, text).map_err(io_err)?;
+    std::fs::rename(&tmp, p).map_err(io_err)
+}
+
+/// A VTK XML PolyData document from points and polygons (vertex list, cell id (−1: none),
+/// neighbour number, face type), ASCII.
+pub fn vtp_polydata(points: &[[f64; 3]], polys: &[(Vec<usize>, i64, usize, u8)]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "<?xml version=\"1.0\"?>");
+    let _ = writeln!(
+        s,
+        "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">"
+    );
+    let _ = writeln!(s, "  <PolyData>");
+    let _ = writeln!(
+        s,
+        "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"{}\">",
+        points.len(),
+        polys.len()
+    );
+    let _ = writeln!(s, "      <Points>");
+    let _ = writeln!(
+        s,
+        "        <DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">"
+    );
+    for p in points {
+        let _ = writeln!(s, "          {:.12e} {:.12e} {:.12e}", p[0], p[1], p[2]);
+    }
+    let _ = writeln!(s, "        </DataArray>\n      </Points>");
+    let _ = writeln!(s, "      <Polys>");
+    let _ = writeln!(
+        s,
+        "        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">"
+    );
+    for (p, _, _, _) in polys {
+        let _ = write!(s, "         ");
+        for v in p {
+            let _ = write!(s, " {v}");
+        }
+        s.push('\n');
+    }
+    let _ = writeln!(s, "        </DataArray>");
+    let _ = writeln!(
+        s,
+        "        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">"
+    );
+    let mut off = 0;
+    for (p, _, _, _) in polys {
+        off += p.len();
+        let _ = writeln!(s, "          {off}");
+    }
+    let _ = writeln!(s, "        </DataArray>\n      </Polys>");
+    let _ = writeln!(s, "      <CellData Scalars=\"neighbours\">");
+    let arrays: [(&str, Box<dyn Fn(&(Vec<usize>, i64, usize, u8)) -> i64>); 3] = [
+        ("cell_id", Box::new(|p| p.1)),
+        ("neighbours", Box::new(|p| p.2 as i64)),
+        ("face_type", Box::new(|p| p.3 as i64)),
+    ];
+    for (name, get) in &arrays {
+        let _ = writeln!(
+            s,
+            "        <DataArray type=\"Int64\" Name=\"{name}\" format=\"ascii\">"
+        );
+        for p in polys {
+            let _ = writeln!(s, "          {}", get(p));
+        }
+        let _ = writeln!(s, "        </DataArray>");
+    }
+    let _ = writeln!(s, "      </CellData>");
+    let _ = writeln!(s, "    </Piece>\n  </PolyData>\n</VTKFile>");
+    s
+}

@@ -1,0 +1,123 @@
+//! The figures' BVM runs (`bubbly::bvm::products`): a tiny run's measurements are finite and
+//! consistent, its cache file round-trips, a cached run is not run again, and a rebuilt mesh has
+//! the stored geometry.
+
+use bubbly::bvm::products::{
+    RunSpec, ShellSpec, cache_path, load_cached, quantile, rebuild, run, run_cached, store,
+};
+
+fn tiny() -> RunSpec {
+    let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: 1, t2: 1 }, 0.9, 0);
+    s.max_iter = 300;
+    s.max_seconds = 20.0;
+    s
+}
+
+#[test]
+fn tiny_run_measures_finite_numbers() {
+    let r = run(&tiny()).unwrap();
+    assert_eq!(r.n_cells, 32);
+    for side in [&r.vm, &r.bvm] {
+        assert_eq!(side.cells.len(), 32);
+        assert!(side.energy.is_finite() && side.energy > 0.0);
+        assert!(side.asphericity.is_finite() && side.asphericity >= 0.0);
+        for c in &side.cells {
+            assert!(c.half_angle_deg.is_finite());
+            assert!(c.apical_area > 0.0 && c.basal_area > 0.0);
+            assert!(c.height > 0.0 && c.radius > 0.0);
+        }
+        let classes = side.classes();
+        assert_eq!(classes.iter().map(|c| c.count).sum::<usize>(), 32);
+        let p = side.class(5).unwrap();
+        assert_eq!(p.count, 12);
+        assert!(p.half_angle_deg_q05 <= p.half_angle_deg_mean + 1e-12);
+        assert!(p.half_angle_deg_mean <= p.half_angle_deg_q95 + 1e-12);
+    }
+    // The BVM relaxes from the VM minimum: its energy cannot be above the VM's.
+    assert!(
+        r.bvm.energy <= r.vm.energy + 1e-9,
+        "{} > {}",
+        r.bvm.energy,
+        r.vm.energy
+    );
+    assert_eq!(r.levels.len(), 1);
+    assert!(!r.message.is_empty());
+}
+
+#[test]
+fn pentagon_tension_and_refinement_are_applied() {
+    let mut s = tiny();
+    s.level = 1;
+    s.pentagon_gamma_a = Some(0.5);
+    s.pentagon_gamma_b = Some(0.5);
+    s.max_iter = 200;
+    let r = run(&s).unwrap();
+    assert_eq!(r.levels.len(), 2);
+    assert!(r.levels[1].n_facets == 4 * r.levels[0].n_facets);
+    let (_, mesh) = rebuild(&r).unwrap();
+    assert_eq!(mesh.level, 1);
+    assert_eq!(mesh.x, r.bvm.x);
+    let nb = mesh.neighbours();
+    let pent_tension: Vec<f64> = mesh
+        .polygons
+        .iter()
+        .filter(|p| p.kind != bubbly::bvm::mesh::FaceKind::Lateral)
+        .filter(|p| nb[p.cells[0].unwrap()] == 5)
+        .map(|p| p.tension)
+        .collect();
+    assert!(!pent_tension.is_empty() && pent_tension.iter().all(|&t| t == 0.5));
+}
+
+#[test]
+fn cache_round_trip_and_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = tiny();
+    assert!(load_cached(&spec, dir.path()).is_none());
+    let (r1, cached1) = run_cached(&spec, dir.path()).unwrap();
+    assert!(!cached1);
+    assert!(cache_path(&spec, dir.path()).exists());
+    let back = load_cached(&spec, dir.path()).unwrap();
+    assert_eq!(back, r1);
+    // A finished run is not run again: plant a marked result and get it back unchanged.
+    let mut marked = r1.clone();
+    marked.message = "marker: from the cache".into();
+    store(&marked, dir.path()).unwrap();
+    let (r2, cached2) = run_cached(&spec, dir.path()).unwrap();
+    assert!(cached2);
+    assert_eq!(r2.message, "marker: from the cache");
+    // A different spec has a different file.
+    let mut other = spec.clone();
+    other.gamma_a = 0.8;
+    assert_ne!(
+        cache_path(&other, dir.path()),
+        cache_path(&spec, dir.path())
+    );
+    assert!(load_cached(&other, dir.path()).is_none());
+    // No temporary files are left behind.
+    for e in std::fs::read_dir(dir.path()).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(name.ends_with(".json"), "stray file {name}");
+    }
+}
+
+#[test]
+fn bad_specs_are_refused() {
+    let mut s = tiny();
+    s.gamma_a = -1.0;
+    assert!(run(&s).unwrap_err().to_string().contains("gamma_a"));
+    let mut s = tiny();
+    s.lumen_ratio = Some(f64::NAN);
+    assert!(run(&s).unwrap_err().to_string().contains("lumen_ratio"));
+    let mut s = tiny();
+    s.level = 9;
+    assert!(run(&s).is_err());
+}
+
+#[test]
+fn quantiles_interpolate() {
+    let v = [0.0, 1.0, 2.0, 3.0, 4.0];
+    assert_eq!(quantile(&v, 0.0), 0.0);
+    assert_eq!(quantile(&v, 1.0), 4.0);
+    assert!((quantile(&v, 0.05) - 0.2).abs() < 1e-12);
+    assert!((quantile(&v, 0.5) - 2.0).abs() < 1e-12);
+}
