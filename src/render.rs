@@ -329,17 +329,25 @@ impl Image {
     }
 }
 
-/// Render a soup. Errors on a degenerate view (zero or non-finite direction, `up` parallel to
-/// `dir`, zero size).
-pub fn render(soup: &Soup, view: &View) -> Result<Image, String> {
+/// A triangle on the screen, in output pixels (x right, y down), shaded, in painting order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScreenTri {
+    pub p: [(f64, f64); 3],
+    pub color: [u8; 3],
+    pub edges: [bool; 3],
+}
+
+/// Project, cut, shade and depth-sort a soup: the triangles in painting order (far first), in
+/// output pixel coordinates. [`render`] rasterises this list; a vector backend can draw it as is.
+/// Errors on a degenerate view (zero or non-finite direction, `up` parallel to `dir`, zero size).
+pub fn paint_list(soup: &Soup, view: &View) -> Result<Vec<ScreenTri>, String> {
     let f = normalize(view.dir).ok_or("render: view direction must be a non-zero vector")?;
     let r = normalize(cross(f, view.up)).ok_or("render: `up` must not be parallel to `dir`")?;
     let u = cross(r, f);
     if view.width == 0 || view.height == 0 {
         return Err("render: image size must be > 0".into());
     }
-    let ss = view.supersample.clamp(1, 8);
-    let (w, h) = (view.width * ss, view.height * ss);
+    let (w, h) = (view.width as f64, view.height as f64);
     let light = match view.light {
         Some(l) => normalize(l).ok_or("render: light direction must be non-zero")?,
         None => normalize([
@@ -366,9 +374,8 @@ pub fn render(soup: &Soup, view: &View) -> Result<Image, String> {
             }
         })
         .collect();
-    let mut img = Image::new(w, h, view.background);
     if kept.is_empty() {
-        return Ok(img.downsample(ss));
+        return Ok(Vec::new());
     }
     // Screen coordinates (before scaling): (p·r, p·u); depth p·f.
     let (centre_x, centre_y, half) = match view.frame {
@@ -394,7 +401,7 @@ pub fn render(soup: &Soup, view: &View) -> Result<Image, String> {
                     y1 = y1.max(y);
                 }
             }
-            let aspect = w as f64 / h as f64;
+            let aspect = w / h;
             let hw = (0.5 * (x1 - x0)).max(0.5 * (y1 - y0) * aspect).max(1e-12);
             (
                 0.5 * (x0 + x1),
@@ -403,11 +410,11 @@ pub fn render(soup: &Soup, view: &View) -> Result<Image, String> {
             )
         }
     };
-    let scale = 0.5 * w as f64 / half;
+    let scale = 0.5 * w / half;
     let to_screen = |p: V3| -> (f64, f64) {
         (
-            0.5 * w as f64 + scale * (dot(p, r) - centre_x),
-            0.5 * h as f64 - scale * (dot(p, u) - centre_y),
+            0.5 * w + scale * (dot(p, r) - centre_x),
+            0.5 * h - scale * (dot(p, u) - centre_y),
         )
     };
     let mut order: Vec<(f64, usize)> = kept
@@ -417,7 +424,7 @@ pub fn render(soup: &Soup, view: &View) -> Result<Image, String> {
         .collect();
     // Far first.
     order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    let lw = (view.edge_width * ss as f64).max(1.0);
+    let mut out = Vec::with_capacity(order.len());
     for &(_, i) in &order {
         let t = kept[i];
         let n = cross(sub(t.p[1], t.p[0]), sub(t.p[2], t.p[0]));
@@ -430,11 +437,28 @@ pub fn render(soup: &Soup, view: &View) -> Result<Image, String> {
             (t.color[1] as f64 * shade).round().min(255.0) as u8,
             (t.color[2] as f64 * shade).round().min(255.0) as u8,
         ];
-        let s = [to_screen(t.p[0]), to_screen(t.p[1]), to_screen(t.p[2])];
-        fill_triangle(&mut img, s, c);
-        for k in 0..3 {
-            if t.edges[k] {
-                draw_line(&mut img, s[k], s[(k + 1) % 3], lw, view.edge_color);
+        out.push(ScreenTri {
+            p: [to_screen(t.p[0]), to_screen(t.p[1]), to_screen(t.p[2])],
+            color: c,
+            edges: t.edges,
+        });
+    }
+    Ok(out)
+}
+
+/// Render a soup to an image (see [`paint_list`] for the errors).
+pub fn render(soup: &Soup, view: &View) -> Result<Image, String> {
+    let list = paint_list(soup, view)?;
+    let ss = view.supersample.clamp(1, 8);
+    let mut img = Image::new(view.width * ss, view.height * ss, view.background);
+    let k = ss as f64;
+    let lw = (view.edge_width * k).max(1.0);
+    for t in &list {
+        let s = t.p.map(|(x, y)| (x * k, y * k));
+        fill_triangle(&mut img, s, t.color);
+        for e in 0..3 {
+            if t.edges[e] {
+                draw_line(&mut img, s[e], s[(e + 1) % 3], lw, view.edge_color);
             }
         }
     }

@@ -161,6 +161,10 @@ pub enum Style {
     Dotted,
     /// Markers only: circle, triangle, square or cross (0..4).
     Markers(u8),
+    /// Open circles (e.g. runs that did not converge).
+    Open,
+    /// A thin solid line (individual cells behind the means).
+    Thin,
 }
 
 #[derive(Debug, Clone)]
@@ -393,6 +397,20 @@ where
             Style::Dotted => {
                 c.draw_series(DashedLineSeries::new(pts, 3, 4, color.stroke_width(3)))?
             }
+            Style::Thin => c.draw_series(LineSeries::new(pts, color.stroke_width(1)))?,
+            Style::Open => {
+                let st = color.stroke_width(2);
+                let a = c.draw_series(
+                    pts.into_iter()
+                        .map(move |q| EmptyElement::at(q) + Circle::new((0, 0), 6, st)),
+                )?;
+                if !s.label.is_empty() {
+                    a.label(s.label.as_str())
+                        .legend(move |(x, y)| Circle::new((x + 10, y), 6, st));
+                    has_legend = true;
+                }
+                continue;
+            }
             Style::Markers(k) => {
                 let st = color.filled();
                 let lbl = s.label.clone();
@@ -449,13 +467,16 @@ where
             Style::Solid => anno.label(s.label.as_str()).legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(3))
             }),
+            Style::Thin => anno.label(s.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(1))
+            }),
             Style::Dashed => anno.label(s.label.as_str()).legend(move |(x, y)| {
                 DashedPathElement::new(vec![(x, y), (x + 26, y)], 8, 5, color.stroke_width(3))
             }),
             Style::Dotted => anno.label(s.label.as_str()).legend(move |(x, y)| {
                 DashedPathElement::new(vec![(x, y), (x + 26, y)], 3, 4, color.stroke_width(3))
             }),
-            Style::Markers(_) => unreachable!(),
+            Style::Markers(_) | Style::Open => unreachable!(),
         };
     }
     if has_legend {

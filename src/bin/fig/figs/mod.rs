@@ -7,9 +7,16 @@ use crate::{Ctx, Outcome};
 mod comparison;
 mod core_energy;
 mod critical;
+mod critical_bvm;
 mod errata;
+mod extrusion_bvm;
+mod ico;
 mod landscapes;
 mod linetension;
+mod modulation;
+mod pentagonal;
+mod shells;
+mod si_linetension;
 mod speed;
 
 pub struct Figure {
@@ -68,6 +75,48 @@ pub fn registry() -> Vec<Figure> {
             stem: "fig_extrusion_comparison_mean_field_VM",
             about: "tip-vm energy vs δ/2 (b); δ/2 and area ratio vs Γ, defect vs spherical-cap model (c)",
             run: comparison::run,
+            available: always,
+        },
+        Figure {
+            name: "fig:fig_shells_pentagonal_collapse",
+            stem: "fig_shells_pentagonal_collapse",
+            about: "random 400-cell shell, VM vs BVM: renders (b), angles by class (c), class means vs Γ (d)",
+            run: pentagonal::run,
+            available: always,
+        },
+        Figure {
+            name: "fig:fig_ico_shells_bubbly",
+            stem: "fig_ico_shells_bubbly",
+            about: "CK shells VM vs BVM: (8,0) renders (a, b), asphericity vs γ_FvK (c), (2,0) luminal/outer area vs Γ (d)",
+            run: ico::run,
+            available: always,
+        },
+        Figure {
+            name: "fig:modulation_pressure_rigidity",
+            stem: "fig_modulation_pressure_rigidity",
+            about: "BVM opening angles vs N, ΔΓ, V/V_VM, κ_if, Γ^(5), Γ_b^(5) (b–g)",
+            run: modulation::run,
+            available: always,
+        },
+        Figure {
+            name: "fig:si_stabilization_linetension",
+            stem: "fig_si_stabilization_linetension",
+            about: "BVM opening angles vs basal line tension τ (a), the shell at τ = 0.05 (b)",
+            run: si_linetension::run,
+            available: always,
+        },
+        Figure {
+            name: "fig:energy_landscapes_extrusion_bvm",
+            stem: "fig_energy_landscapes_extrusion_bvm",
+            about: "BVM panels g–i of fig:energy_landscapes_extrusion: (12,0), κ_if = 5, sections, δ/2 and outer area vs Γ",
+            run: extrusion_bvm::run,
+            available: always,
+        },
+        Figure {
+            name: "fig:critical_tension_defect_bvm",
+            stem: "fig_critical_tension_defect_bvm",
+            about: "BVM panels c–e of fig:critical_tension_defect: shells and a section at several Γ^(5)_defect, outer area",
+            run: critical_bvm::run,
             available: always,
         },
         Figure {

@@ -1,0 +1,233 @@
+//! `fig:modulation_pressure_rigidity` (b–g): the BVM opening angles of pentagons, hexagons and
+//! heptagons of random shells (the reference: `fig:fig_shells_pentagonal_collapse`'s shell,
+//! Γ_a = Γ_b = 0.9) against (b) the number of cells, (c) ΔΓ = Γ_a − Γ_b at fixed Γ_a + Γ_b, (d) a
+//! luminal volume constraint V/V_VM, (e) the interfacial bending rigidity κ_if, (f) the pentagons'
+//! Γ^(5) = Γ_a^(5) = Γ_b^(5), (g) the pentagons' basal Γ_b^(5) alone. Markers: class means (open:
+//! not converged); bands: 5–95 % quantiles; thin red lines: individual pentagons; dotted: the
+//! reference.
+
+use super::finish;
+use super::shells::{self, CELL_COLUMNS, SUMMARY_COLUMNS, sweep, sweep_panel, unless_ref};
+use crate::out::{R, Table};
+use crate::plot::{self, Draw};
+use crate::{Ctx, Outcome};
+use bubbly::bvm::products::ShellSpec;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+const STEM: &str = "fig_modulation_pressure_rigidity";
+const G: f64 = 0.9;
+
+pub fn run(ctx: &Ctx) -> R<Outcome> {
+    let mut summary = Table::new(STEM, &SUMMARY_COLUMNS);
+    let mut cells = Table::new(format!("{STEM}-cells"), &CELL_COLUMNS);
+    let base = shells::random_ref(ctx);
+    let q = ctx.quick;
+    let ns: Vec<f64> = if q {
+        vec![42.0, 62.0]
+    } else {
+        vec![100.0, 200.0, 400.0, 800.0]
+    };
+    sweep(
+        ctx,
+        STEM,
+        "b",
+        &ns,
+        |n| {
+            let mut s = base.clone();
+            s.shell = ShellSpec::Random {
+                n: n as usize,
+                seed: 1,
+            };
+            s
+        },
+        &mut summary,
+        None,
+    )?;
+    let dgs: Vec<f64> = if q {
+        vec![-0.2, 0.0, 0.2]
+    } else {
+        vec![-0.2, -0.1, 0.0, 0.1, 0.2]
+    };
+    sweep(
+        ctx,
+        STEM,
+        "c",
+        &dgs,
+        |d| {
+            let mut s = base.clone();
+            s.gamma_a = G + d / 2.0;
+            s.gamma_b = G - d / 2.0;
+            s
+        },
+        &mut summary,
+        Some(&mut cells),
+    )?;
+    let lumens: Vec<f64> = if q {
+        vec![1.0, 2.0]
+    } else {
+        vec![1.0, 1.5, 2.0, 3.0]
+    };
+    sweep(
+        ctx,
+        STEM,
+        "d",
+        &lumens,
+        |v| {
+            let mut s = base.clone();
+            s.lumen_ratio = Some(v);
+            s
+        },
+        &mut summary,
+        Some(&mut cells),
+    )?;
+    let kappas: Vec<f64> = if q {
+        vec![0.0, 0.7]
+    } else {
+        vec![0.0, 0.35, 0.7, 1.4]
+    };
+    sweep(
+        ctx,
+        STEM,
+        "e",
+        &kappas,
+        |k| {
+            let mut s = base.clone();
+            s.kappa = k;
+            s
+        },
+        &mut summary,
+        Some(&mut cells),
+    )?;
+    let g5s: Vec<f64> = if q {
+        vec![0.6, 0.9]
+    } else {
+        vec![0.6, 0.75, 0.9, 1.05, 1.2]
+    };
+    sweep(
+        ctx,
+        STEM,
+        "f",
+        &g5s,
+        |g| {
+            let mut s = base.clone();
+            s.pentagon_gamma_a = unless_ref(g, G);
+            s.pentagon_gamma_b = unless_ref(g, G);
+            s
+        },
+        &mut summary,
+        Some(&mut cells),
+    )?;
+    let gb5s: Vec<f64> = if q {
+        vec![0.9, 1.0]
+    } else {
+        vec![0.8, 0.9, 0.957, 1.0, 1.1]
+    };
+    sweep(
+        ctx,
+        STEM,
+        "g",
+        &gb5s,
+        |g| {
+            let mut s = base.clone();
+            s.pentagon_gamma_b = unless_ref(g, G);
+            s
+        },
+        &mut summary,
+        Some(&mut cells),
+    )?;
+    let fig = Fig {
+        summary,
+        cells,
+        n_cells: match base.shell {
+            ShellSpec::Random { n, .. } => n,
+            ShellSpec::CasparKlug { .. } => 0,
+        },
+        level: base.level,
+    };
+    finish(ctx, STEM, &[&fig.summary, &fig.cells], &fig)
+}
+
+struct Fig {
+    summary: Table,
+    cells: Table,
+    n_cells: usize,
+    level: usize,
+}
+
+impl Draw for Fig {
+    fn size(&self) -> (u32, u32) {
+        (2100, 1400)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> R<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let title = format!(
+            "fig:modulation_pressure_rigidity — BVM level {}, random shells ({} cells unless varied), reference Γa = Γb = 0.9",
+            self.level, self.n_cells
+        );
+        let areas = plot::grid(root, &title, 2, 3)?;
+        let c = Some(&self.cells);
+        let panels = [
+            sweep_panel(
+                &self.summary,
+                None,
+                "b",
+                "(b) number of cells",
+                "N (cells)",
+                Some(self.n_cells as f64),
+                true,
+            ),
+            sweep_panel(
+                &self.summary,
+                c,
+                "c",
+                "(c) apico-basal difference",
+                "ΔΓ = Γa − Γb (Γa + Γb = 1.8)",
+                Some(0.0),
+                false,
+            ),
+            sweep_panel(
+                &self.summary,
+                c,
+                "d",
+                "(d) luminal volume constraint",
+                "V/V_VM",
+                None,
+                false,
+            ),
+            sweep_panel(
+                &self.summary,
+                c,
+                "e",
+                "(e) interfacial bending rigidity",
+                "κ_if (units of Γ_l V^{2/3})",
+                Some(0.0),
+                false,
+            ),
+            sweep_panel(
+                &self.summary,
+                c,
+                "f",
+                "(f) pentagons' Γ^(5) = Γa^(5) = Γb^(5)",
+                "Γ^(5) (units of Γ_l)",
+                Some(G),
+                false,
+            ),
+            sweep_panel(
+                &self.summary,
+                c,
+                "g",
+                "(g) pentagons' basal Γb^(5)",
+                "Γb^(5) (units of Γ_l)",
+                Some(G),
+                false,
+            ),
+        ];
+        for (a, p) in areas.iter().zip(&panels) {
+            plot::line_panel(a, p)?;
+        }
+        Ok(())
+    }
+}

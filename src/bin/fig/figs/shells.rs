@@ -1,0 +1,514 @@
+//! Shared pieces of the shell figures: the cached BVM runs (`bubbly::bvm::products`, cached under
+//! `<data-dir>/bvm_runs/`), the tables every shell figure writes (per-class summaries and per-cell
+//! rows), shell pictures (`bubbly::render`) placed into plotters panels, and sweep panels.
+
+use crate::Ctx;
+use crate::out::{R, Table};
+use crate::plot::{self, Band, LinePanel, RefLine, Series, Style};
+use bubbly::bvm::products::{RunResult, RunSpec, ShellSpec, Side, rebuild, run_cached};
+use bubbly::render::{Cut, Faces, Image, ScreenTri, Soup, View, class_color, paint_list, render};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::PathBuf;
+use std::time::Instant;
+
+pub const PENT: RGBColor = RGBColor(214, 39, 40);
+pub const HEX: RGBColor = RGBColor(0, 0, 0);
+pub const HEPT: RGBColor = RGBColor(31, 119, 180);
+
+pub fn class_rgb(n: usize) -> RGBColor {
+    match n {
+        5 => PENT,
+        6 => HEX,
+        7 => HEPT,
+        _ => {
+            let c = class_color(n);
+            RGBColor(c[0], c[1], c[2])
+        }
+    }
+}
+
+pub fn cache_dir(ctx: &Ctx) -> PathBuf {
+    ctx.data_dir.join("bvm_runs")
+}
+
+/// The run of `spec`, from the cache or computed (and cached); one progress line on stderr.
+pub fn get(ctx: &Ctx, what: &str, spec: &RunSpec) -> R<RunResult> {
+    let t = Instant::now();
+    let (r, cached) = run_cached(spec, &cache_dir(ctx)).map_err(|e| format!("{what}: {e}"))?;
+    if !cached {
+        eprintln!(
+            "fig: {what}: {} cells, level {}, {:.1} s, converged = {} ({})",
+            r.n_cells,
+            spec.level,
+            t.elapsed().as_secs_f64(),
+            r.converged,
+            r.message
+        );
+    }
+    Ok(r)
+}
+
+/// The reference shell of the random-shell figures: `fig:fig_shells_pentagonal_collapse`'s
+/// 400-cell random shell at Γ_a = Γ_b = 0.9 (62 cells with --quick), level 0.
+pub fn random_ref(ctx: &Ctx) -> RunSpec {
+    let mut s = RunSpec::new(
+        ShellSpec::Random {
+            n: if ctx.quick { 62 } else { 400 },
+            seed: 1,
+        },
+        0.9,
+        0,
+    );
+    limits(ctx, &mut s);
+    s
+}
+
+/// Iteration and time limits of the figure runs.
+pub fn limits(ctx: &Ctx, s: &mut RunSpec) {
+    s.tol = 1e-4;
+    s.max_iter = if ctx.quick { 300 } else { 1500 };
+    s.max_seconds = if ctx.quick { 5.0 } else { 20.0 };
+}
+
+pub const SUMMARY_COLUMNS: [&str; 19] = [
+    "panel",
+    "x",
+    "model",
+    "neighbours",
+    "count",
+    "half_angle_deg_mean",
+    "half_angle_deg_q05",
+    "half_angle_deg_q95",
+    "apical_area_mean",
+    "basal_area_mean",
+    "area_ratio_mean",
+    "asphericity",
+    "mean_radius",
+    "converged",
+    "n_cells",
+    "level",
+    "seed",
+    "run",
+    "message",
+];
+
+pub const CELL_COLUMNS: [&str; 11] = [
+    "panel",
+    "x",
+    "model",
+    "run",
+    "cell",
+    "neighbours",
+    "half_angle_deg",
+    "apical_area",
+    "basal_area",
+    "converged",
+    "level",
+];
+
+fn seed_of(spec: &RunSpec) -> f64 {
+    match spec.shell {
+        ShellSpec::Random { seed, .. } => seed as f64,
+        ShellSpec::CasparKlug { .. } => 0.0,
+    }
+}
+
+/// A run's two sides as rows of a summary table (one row per class and model) and, if given, of a
+/// per-cell table.
+pub fn add_run(summary: &mut Table, cells: Option<&mut Table>, panel: &str, x: f64, r: &RunResult) {
+    let run = format!("{}-{}", r.spec.label(), r.spec.key());
+    let sides: [(&str, &Side, bool, f64); 2] = [
+        ("VM", &r.vm, r.vm.converged, 0.0),
+        ("BVM", &r.bvm, r.converged, r.spec.level as f64),
+    ];
+    for (model, side, conv, level) in sides {
+        for c in side.classes() {
+            summary.push(vec![
+                panel.into(),
+                x.into(),
+                model.into(),
+                (c.neighbours as f64).into(),
+                (c.count as f64).into(),
+                c.half_angle_deg_mean.into(),
+                c.half_angle_deg_q05.into(),
+                c.half_angle_deg_q95.into(),
+                c.apical_area_mean.into(),
+                c.basal_area_mean.into(),
+                c.area_ratio_mean.into(),
+                side.asphericity.into(),
+                side.mean_radius.into(),
+                conv.into(),
+                (r.n_cells as f64).into(),
+                level.into(),
+                seed_of(&r.spec).into(),
+                run.clone().into(),
+                side.message.clone().into(),
+            ]);
+        }
+    }
+    if let Some(t) = cells {
+        for (model, side, conv, level) in sides {
+            for (i, c) in side.cells.iter().enumerate() {
+                t.push(vec![
+                    panel.into(),
+                    x.into(),
+                    model.into(),
+                    run.clone().into(),
+                    (i as f64).into(),
+                    (c.neighbours as f64).into(),
+                    c.half_angle_deg.into(),
+                    c.apical_area.into(),
+                    c.basal_area.into(),
+                    conv.into(),
+                    level.into(),
+                ]);
+            }
+        }
+    }
+}
+
+/// Rows of `t` whose numeric column `col` equals `v`.
+pub fn filter_num(t: &Table, col: &str, v: f64) -> Table {
+    let vals = t.opt(col);
+    Table {
+        file: t.file.clone(),
+        columns: t.columns.clone(),
+        rows: t
+            .rows
+            .iter()
+            .zip(vals)
+            .filter(|(_, x)| *x == Some(v))
+            .map(|(r, _)| r.clone())
+            .collect(),
+    }
+}
+
+/// Both filters: string `panel`, `model`, and the class `neighbours`.
+pub fn select(t: &Table, panel: &str, model: &str, n: usize) -> Table {
+    filter_num(
+        &t.filter("panel", panel).filter("model", model),
+        "neighbours",
+        n as f64,
+    )
+}
+
+/// A sweep panel: per class (5, 6, 7) the BVM mean (filled: converged, open: not) with its 5–95 %
+/// band, thin red lines for the individual pentagons (from `cells`, when they keep their identity
+/// across the sweep), a dotted reference line.
+#[allow(clippy::too_many_arguments)]
+pub fn sweep_panel(
+    summary: &Table,
+    cells: Option<&Table>,
+    panel: &str,
+    title: &str,
+    x_label: &str,
+    reference: Option<f64>,
+    log_x: bool,
+) -> LinePanel {
+    let mut p = LinePanel {
+        title: title.into(),
+        x_label: x_label.into(),
+        y_label: "opening angle δ/2 (°)".into(),
+        log_x,
+        headroom: 0.25,
+        ..Default::default()
+    };
+    if let Some(cells) = cells {
+        let c = filter_num(
+            &cells.filter("panel", panel).filter("model", "BVM"),
+            "neighbours",
+            5.0,
+        );
+        let ids = c.f("cell");
+        let mut distinct: Vec<f64> = ids.clone();
+        distinct.sort_by(f64::total_cmp);
+        distinct.dedup();
+        for id in distinct {
+            let mut pts = filter_num(&c, "cell", id).xy("x", "half_angle_deg");
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            if pts.len() > 1 {
+                p.series
+                    .push(Series::new("", pts, RGBColor(240, 150, 150), Style::Thin));
+            }
+        }
+    }
+    for (n, name) in [(5usize, "pentagons"), (6, "hexagons"), (7, "heptagons")] {
+        let t = select(summary, panel, "BVM", n);
+        if t.rows.is_empty() {
+            continue;
+        }
+        let xs = t.opt("x");
+        let lo = t.opt("half_angle_deg_q05");
+        let hi = t.opt("half_angle_deg_q95");
+        let mut band: Vec<(f64, f64, f64)> = xs
+            .iter()
+            .zip(lo.iter().zip(&hi))
+            .filter_map(|(x, (l, h))| Some(((*x)?, (*l)?, (*h)?)))
+            .collect();
+        band.sort_by(|a, b| a.0.total_cmp(&b.0));
+        p.bands.push(Band {
+            label: String::new(),
+            points: band,
+            color: class_rgb(n),
+        });
+        let conv = t.opt("converged");
+        let mean = t.opt("half_angle_deg_mean");
+        let (mut filled, mut open) = (Vec::new(), Vec::new());
+        for ((x, m), c) in xs.iter().zip(&mean).zip(&conv) {
+            if let (Some(x), Some(m)) = (x, m) {
+                if *c == Some(1.0) {
+                    filled.push((*x, *m));
+                } else {
+                    open.push((*x, *m));
+                }
+            }
+        }
+        let mut all: Vec<(f64, f64)> = filled.iter().chain(&open).copied().collect();
+        all.sort_by(|a, b| a.0.total_cmp(&b.0));
+        p.series
+            .push(Series::new("", all, class_rgb(n), Style::Solid));
+        p.series.push(Series::new(
+            format!("{name} (mean, 5–95 %)"),
+            filled,
+            class_rgb(n),
+            Style::Markers(0),
+        ));
+        if !open.is_empty() {
+            p.series.push(Series::new(
+                format!("{name}, not converged"),
+                open,
+                class_rgb(n),
+                Style::Open,
+            ));
+        }
+    }
+    if let Some(r) = reference {
+        p.ref_lines.push(RefLine {
+            vertical: true,
+            at: r,
+            label: "reference".into(),
+            color: RGBColor(90, 90, 90),
+        });
+    }
+    p
+}
+
+/// Which model of a run to draw.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Model {
+    Vm,
+    Bvm,
+}
+
+/// A rendered shell: the raster image (for PNG) and the painted triangles (for SVG).
+pub struct Pic {
+    pub title: String,
+    pub img: Image,
+    pub list: Vec<ScreenTri>,
+    pub note: String,
+}
+
+/// An oblique view of a whole shell.
+pub fn oblique(size: u32) -> View {
+    View {
+        dir: [-0.55, -0.75, -0.4],
+        up: [0.0, 0.0, 1.0],
+        width: size,
+        height: size,
+        ..Default::default()
+    }
+}
+
+/// Centre of a cell (mean of its basal corners) and the unit radial direction of a cell in a VM
+/// shell rebuilt from `r`.
+pub fn cell_axis(r: &RunResult, model: Model, cell: usize) -> R<([f64; 3], [f64; 3])> {
+    let (shell, mesh) = rebuild(r)?;
+    let pts: Vec<[f64; 3]> = match model {
+        Model::Vm => shell.cells[cell]
+            .iter()
+            .map(|&j| shell.pos(shell.basal(j)))
+            .collect(),
+        Model::Bvm => shell.cells[cell]
+            .iter()
+            .map(|&j| mesh.pos(shell.basal(j)))
+            .collect(),
+    };
+    let mut c = [0.0; 3];
+    for p in &pts {
+        for a in 0..3 {
+            c[a] += p[a] / pts.len() as f64;
+        }
+    }
+    let n = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt().max(1e-300);
+    Ok((c, [c[0] / n, c[1] / n, c[2] / n]))
+}
+
+/// Render one side of a run.
+pub fn pic(
+    r: &RunResult,
+    model: Model,
+    view: &View,
+    faces: Faces,
+    title: impl Into<String>,
+) -> R<Pic> {
+    let (shell, mesh) = rebuild(r)?;
+    let soup = match model {
+        Model::Vm => Soup::from_shell(&shell, faces, None),
+        Model::Bvm => Soup::from_bvm(&mesh, faces, None),
+    };
+    let img = render(&soup, view)?;
+    let mut v = view.clone();
+    v.supersample = 1;
+    let list = paint_list(&soup, &v)?;
+    let conv = match model {
+        Model::Vm => r.vm.converged,
+        Model::Bvm => r.converged,
+    };
+    let note = match model {
+        Model::Vm => format!(
+            "VM, {} cells{}",
+            r.n_cells,
+            if conv { "" } else { ", not converged" }
+        ),
+        Model::Bvm => format!(
+            "BVM level {}, {} cells{}",
+            r.spec.level,
+            r.n_cells,
+            if conv { "" } else { ", not converged" }
+        ),
+    };
+    Ok(Pic {
+        title: title.into(),
+        img,
+        list,
+        note,
+    })
+}
+
+/// A cross section through a cell: cut by the plane through the shell centre that contains the
+/// cell's radial axis, seen perpendicular to it, framed around the cell.
+pub fn section_view(axis: [f64; 3], centre: [f64; 3], half_width: f64, size: u32) -> View {
+    // A direction perpendicular to the axis.
+    let t = if axis[0].abs() < 0.8 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let d = axis[0] * t[0] + axis[1] * t[1] + axis[2] * t[2];
+    let mut perp = [t[0] - d * axis[0], t[1] - d * axis[1], t[2] - d * axis[2]];
+    let n = (perp[0].powi(2) + perp[1].powi(2) + perp[2].powi(2)).sqrt();
+    perp = [perp[0] / n, perp[1] / n, perp[2] / n];
+    View {
+        dir: perp,
+        up: axis,
+        width: size,
+        height: size,
+        cut: Some(Cut {
+            point: [0.0; 3],
+            normal: [-perp[0], -perp[1], -perp[2]],
+        }),
+        frame: Some((centre, half_width)),
+        edge_width: 1.2,
+        ..Default::default()
+    }
+}
+
+/// A view from outside along a cell's axis, framed around it.
+#[allow(dead_code)]
+pub fn top_view(axis: [f64; 3], centre: [f64; 3], half_width: f64, size: u32) -> View {
+    let up = if axis[2].abs() < 0.9 {
+        [0.0, 0.0, 1.0]
+    } else {
+        [1.0, 0.0, 0.0]
+    };
+    View {
+        dir: [-axis[0], -axis[1], -axis[2]],
+        up,
+        width: size,
+        height: size,
+        frame: Some((centre, half_width)),
+        ..Default::default()
+    }
+}
+
+/// Draw a picture into a panel: title on top, the image centred, a colour key and note below.
+pub fn draw_pic<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Pic) -> R<()>
+where
+    DB::ErrorType: 'static,
+{
+    let body = area.titled(&p.title, plot::font(22.0))?;
+    let (w, h) = body.dim_in_pixel();
+    let (iw, ih) = (p.img.width as i32, p.img.height as i32);
+    let x0 = ((w as i32 - iw) / 2).max(0);
+    let y0 = ((h as i32 - 40 - ih) / 2).max(0);
+    if std::any::type_name::<DB>().contains("SVG") {
+        for t in &p.list {
+            let pts: Vec<(i32, i32)> =
+                t.p.iter()
+                    .map(|&(x, y)| (x0 + x.round() as i32, y0 + y.round() as i32))
+                    .collect();
+            let c = RGBColor(t.color[0], t.color[1], t.color[2]);
+            body.draw(&Polygon::new(pts.clone(), c.filled()))?;
+            for e in 0..3 {
+                if t.edges[e] {
+                    body.draw(&PathElement::new(
+                        vec![pts[e], pts[(e + 1) % 3]],
+                        RGBColor(40, 40, 40).stroke_width(1),
+                    ))?;
+                }
+            }
+        }
+    } else if let Some(el) =
+        BitMapElement::with_owned_buffer((x0, y0), (p.img.width, p.img.height), p.img.rgb.clone())
+    {
+        body.draw(&el)?;
+    }
+    // Colour key and note.
+    let ky = (y0 + ih + 8).min(h as i32 - 30);
+    let mut x = 10;
+    for (n, lbl) in [(4usize, "4"), (5, "5"), (6, "6"), (7, "7"), (8, "8")] {
+        let c = class_color(n);
+        body.draw(&Rectangle::new(
+            [(x, ky), (x + 16, ky + 16)],
+            RGBColor(c[0], c[1], c[2]).filled(),
+        ))?;
+        body.draw(&Rectangle::new(
+            [(x, ky), (x + 16, ky + 16)],
+            RGBColor(60, 60, 60).stroke_width(1),
+        ))?;
+        body.draw(&Text::new(lbl, (x + 20, ky), plot::font(16.0)))?;
+        x += 42;
+    }
+    body.draw(&Text::new(
+        "neighbours;  ".to_string() + &p.note,
+        (x + 4, ky),
+        plot::font(16.0),
+    ))?;
+    Ok(())
+}
+
+/// Run `make(x)` for every x (cached), adding each run to the summary (and per-cell) tables under
+/// `panel`.
+pub fn sweep(
+    ctx: &Ctx,
+    what: &str,
+    panel: &str,
+    xs: &[f64],
+    make: impl Fn(f64) -> RunSpec,
+    summary: &mut Table,
+    mut cells: Option<&mut Table>,
+) -> R<Vec<RunResult>> {
+    let mut out = Vec::new();
+    for &x in xs {
+        let r = get(ctx, &format!("{what} ({panel}, x = {x})"), &make(x))?;
+        add_run(summary, cells.as_deref_mut(), panel, x, &r);
+        out.push(r);
+    }
+    Ok(out)
+}
+
+/// Drop a value equal to the reference to None (so the reference run is shared through the cache).
+pub fn unless_ref(v: f64, reference: f64) -> Option<f64> {
+    ((v - reference).abs() > 1e-12).then_some(v)
+}
