@@ -195,11 +195,14 @@ impl Soup {
     }
 }
 
-/// A cut plane: triangles whose centroid lies on the side `normal` points to are dropped.
+/// A cut plane: triangles whose centroid lies on the side `normal` (a unit vector) points to are
+/// dropped, and so are those more than `thickness` behind the plane (`f64::INFINITY`: keep the
+/// whole half-space; a finite value leaves a slab, a clean cross section).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cut {
     pub point: V3,
     pub normal: V3,
+    pub thickness: f64,
 }
 
 /// How to look at a soup.
@@ -370,7 +373,8 @@ pub fn paint_list(soup: &Soup, view: &View) -> Result<Vec<ScreenTri>, String> {
                     (t.p[0][1] + t.p[1][1] + t.p[2][1]) / 3.0,
                     (t.p[0][2] + t.p[1][2] + t.p[2][2]) / 3.0,
                 ];
-                dot(sub(c, cut.point), cut.normal) <= 0.0
+                let d = dot(sub(c, cut.point), cut.normal);
+                d <= 0.0 && d >= -cut.thickness
             }
         })
         .collect();

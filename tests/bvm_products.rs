@@ -121,3 +121,71 @@ fn quantiles_interpolate() {
     assert!((quantile(&v, 0.05) - 0.2).abs() < 1e-12);
     assert!((quantile(&v, 0.5) - 2.0).abs() < 1e-12);
 }
+
+/// Count occurrences of `pat` in `s`.
+fn count(s: &str, pat: &str) -> usize {
+    s.matches(pat).count()
+}
+
+/// The numbers inside the `<DataArray ... Name="name" ...>` element.
+fn data_array(s: &str, name: &str) -> Vec<i64> {
+    let tag = format!("Name=\"{name}\"");
+    let start = s.find(&tag).unwrap_or_else(|| panic!("no array {name}"));
+    let body_start = start + s[start..].find('>').unwrap() + 1;
+    let body_end = body_start + s[body_start..].find("</DataArray>").unwrap();
+    s[body_start..body_end]
+        .split_whitespace()
+        .map(|t| t.parse().unwrap())
+        .collect()
+}
+
+fn check_vtp(s: &str, n_points: usize, n_polys: usize, n_cells: usize) {
+    assert!(s.starts_with("<?xml"));
+    assert!(s.trim_end().ends_with("</VTKFile>"));
+    // Balanced elements.
+    for el in [
+        "VTKFile", "PolyData", "Piece", "Points", "Polys", "CellData",
+    ] {
+        assert_eq!(count(s, &format!("<{el}")), 1, "{el}");
+        assert_eq!(count(s, &format!("</{el}>")), 1, "{el}");
+    }
+    assert_eq!(count(s, "<DataArray"), count(s, "</DataArray>"));
+    assert!(s.contains(&format!("NumberOfPoints=\"{n_points}\"")));
+    assert!(s.contains(&format!("NumberOfPolys=\"{n_polys}\"")));
+    let offsets = data_array(s, "offsets");
+    let conn = data_array(s, "connectivity");
+    assert_eq!(offsets.len(), n_polys);
+    assert_eq!(*offsets.last().unwrap() as usize, conn.len());
+    assert!(conn.iter().all(|&v| v >= 0 && (v as usize) < n_points));
+    for name in ["cell_id", "neighbours", "face_type"] {
+        assert_eq!(data_array(s, name).len(), n_polys, "{name}");
+    }
+    let ids = data_array(s, "cell_id");
+    assert!(ids.iter().all(|&c| c >= 0 && (c as usize) < n_cells));
+    let nb = data_array(s, "neighbours");
+    assert!(nb.iter().all(|&n| (3..=12).contains(&n)));
+}
+
+#[test]
+fn vtp_files_have_the_right_counts() {
+    let r = run(&tiny()).unwrap();
+    let (shell, mesh) = rebuild(&r).unwrap();
+    let s = bubbly::shell::io::vtp_string(&shell);
+    let n_polys = 2 * shell.n_cells() + shell.laterals.len();
+    check_vtp(&s, shell.n_vertices(), n_polys, shell.n_cells());
+    // Pentagons: 12 cells, each with an apical and a basal polygon and its laterals' share.
+    let nb = data_array(&s, "neighbours");
+    let ft = data_array(&s, "face_type");
+    let basal_pent = nb
+        .iter()
+        .zip(&ft)
+        .filter(|(n, t)| **n == 5 && **t == 1)
+        .count();
+    assert_eq!(basal_pent, 12);
+    let b = bubbly::bvm::io::vtp_string(&mesh);
+    check_vtp(&b, mesh.n_vertices(), mesh.facets.len(), mesh.n_cells());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("shell.vtp");
+    bubbly::bvm::io::write_vtp(path.to_str().unwrap(), &mesh).unwrap();
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), b);
+}

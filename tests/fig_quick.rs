@@ -4,7 +4,13 @@
 use std::path::Path;
 use std::process::Command;
 
-const STEMS: [&str; 7] = [
+const STEMS: [&str; 13] = [
+    "fig_shells_pentagonal_collapse",
+    "fig_ico_shells_bubbly",
+    "fig_modulation_pressure_rigidity",
+    "fig_si_stabilization_linetension",
+    "fig_energy_landscapes_extrusion_bvm",
+    "fig_critical_tension_defect_bvm",
     "fig_extrusion_core_energy",
     "fig_energy_landscapes_extrusion",
     "fig_critical_tension_defect",
@@ -14,7 +20,18 @@ const STEMS: [&str; 7] = [
     "errata",
 ];
 
-const CSVS: [&str; 16] = [
+const CSVS: [&str; 27] = [
+    "fig_shells_pentagonal_collapse",
+    "fig_shells_pentagonal_collapse-cells",
+    "fig_ico_shells_bubbly-asphericity",
+    "fig_ico_shells_bubbly-area_ratio",
+    "fig_modulation_pressure_rigidity",
+    "fig_modulation_pressure_rigidity-cells",
+    "fig_si_stabilization_linetension",
+    "fig_si_stabilization_linetension-cells",
+    "fig_energy_landscapes_extrusion_bvm",
+    "fig_critical_tension_defect_bvm",
+    "fig_critical_tension_defect_bvm-cells",
     "fig_extrusion_core_energy",
     "fig_energy_landscapes_extrusion",
     "fig_energy_landscapes_extrusion-landscapes",
@@ -111,8 +128,44 @@ fn quick_run_writes_every_file() {
         assert!(p.exists(), "missing {}", p.display());
         check_csv(&p);
     }
+    // The shell figures' runs are cached, one JSON per run; a second run reads them all back and
+    // runs nothing (a run prints a progress line only when it computes).
+    let runs = data.join("bvm_runs");
+    let n_runs = std::fs::read_dir(&runs).unwrap().count();
+    assert!(n_runs >= 10, "only {n_runs} cached runs");
+    let again = fig()
+        .args([
+            "--quick",
+            "fig_si_stabilization_linetension",
+            "fig_critical_tension_defect_bvm",
+        ])
+        .arg("--out-dir")
+        .arg(&out)
+        .arg("--data-dir")
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert!(again.status.success());
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(
+        !err.contains("cells, level"),
+        "cached runs were run again:\n{err}"
+    );
+    assert_eq!(std::fs::read_dir(&runs).unwrap().count(), n_runs);
+    // Every shell summary row says whether its run converged.
+    let mut r = csv::Reader::from_path(data.join("fig_modulation_pressure_rigidity.csv")).unwrap();
+    let conv = r
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|h| h == "converged")
+        .unwrap();
+    for rec in r.records() {
+        let v = rec.unwrap()[conv].to_string();
+        assert!(v == "0" || v == "1", "converged = {v:?}");
+    }
     // Every CSV present (including any not listed) is clean, and no temporary files are left.
-    for d in [&out, &data] {
+    for d in [&out, &data, &runs] {
         for e in std::fs::read_dir(d).unwrap() {
             let p = e.unwrap().path();
             let name = p.file_name().unwrap().to_string_lossy().to_string();

@@ -78,6 +78,7 @@ fn nearer_triangles_cover_farther_ones_whatever_the_order() {
     v.cut = Some(Cut {
         point: [0.0; 3],
         normal: [0.0, 0.0, 1.0],
+        thickness: f64::INFINITY,
     });
     let img = render(
         &Soup {
@@ -87,6 +88,24 @@ fn nearer_triangles_cover_farther_ones_whatever_the_order() {
     )
     .unwrap();
     assert!(is_bluish(img.pixel(50, 50)), "{:?}", img.pixel(50, 50));
+    // A slab of thickness 0.5 behind the plane drops the blue square (at z = −1) too.
+    v.cut = Some(Cut {
+        point: [0.0; 3],
+        normal: [0.0, 0.0, 1.0],
+        thickness: 0.5,
+    });
+    let img = render(
+        &Soup {
+            tris: [
+                square(1.0, 0.3, [220, 30, 30]),
+                square(-1.0, 0.6, [30, 30, 220]),
+            ]
+            .concat(),
+        },
+        &v,
+    )
+    .unwrap();
+    assert_eq!(img.pixel(50, 50), [255, 255, 255]);
 }
 
 #[test]

@@ -361,15 +361,16 @@ where
         let mut poly: Vec<(f64, f64)> = band.points.iter().map(|q| (q.0, q.2)).collect();
         poly.extend(band.points.iter().rev().map(|q| (q.0, q.1)));
         let color = band.color;
-        c.draw_series(std::iter::once(Polygon::new(
+        let a = c.draw_series(std::iter::once(Polygon::new(
             poly,
             color.mix(0.35).filled(),
-        )))?
-        .label(band.label.as_str())
-        .legend(move |(x, y)| {
-            Rectangle::new([(x, y - 6), (x + 22, y + 6)], color.mix(0.35).filled())
-        });
-        has_legend |= !band.label.is_empty();
+        )))?;
+        if !band.label.is_empty() {
+            a.label(band.label.as_str()).legend(move |(x, y)| {
+                Rectangle::new([(x, y - 6), (x + 22, y + 6)], color.mix(0.35).filled())
+            });
+            has_legend = true;
+        }
     }
     for r in &p.ref_lines {
         let pts = if r.vertical {

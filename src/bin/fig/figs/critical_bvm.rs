@@ -66,7 +66,13 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         sections.push(pic(
             r,
             Model::Bvm,
-            &section_view(axis, centre, 2.6 * h, size),
+            &section_view(
+                axis,
+                centre,
+                2.6 * h,
+                0.5 * r.bvm.cells[cell].basal_area.sqrt(),
+                size,
+            ),
             Faces::default(),
             format!("(d) section, pentagon {cell}, Γ^(5)_defect = {}", g5s[k]),
         )?);

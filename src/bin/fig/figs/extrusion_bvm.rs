@@ -81,7 +81,13 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
                 .ok_or("no pentagon")?;
             let (centre, axis) = cell_axis(&r, Model::Bvm, cell)?;
             let h = r.bvm.cells[cell].height.max(0.5);
-            let v = section_view(axis, centre, 2.6 * h, if ctx.quick { 360 } else { 520 });
+            let v = section_view(
+                axis,
+                centre,
+                2.6 * h,
+                0.5 * r.bvm.cells[cell].basal_area.sqrt(),
+                if ctx.quick { 360 } else { 520 },
+            );
             pics.push(pic(
                 &r,
                 Model::Bvm,

@@ -178,6 +178,7 @@ impl Draw for Fig {
                 "N (cells)",
                 Some(self.n_cells as f64),
                 true,
+                false,
             ),
             sweep_panel(
                 &self.summary,
@@ -187,6 +188,7 @@ impl Draw for Fig {
                 "ΔΓ = Γa − Γb (Γa + Γb = 1.8)",
                 Some(0.0),
                 false,
+                true,
             ),
             sweep_panel(
                 &self.summary,
@@ -195,6 +197,7 @@ impl Draw for Fig {
                 "(d) luminal volume constraint",
                 "V/V_VM",
                 None,
+                false,
                 false,
             ),
             sweep_panel(
@@ -205,6 +208,7 @@ impl Draw for Fig {
                 "κ_if (units of Γ_l V^{2/3})",
                 Some(0.0),
                 false,
+                false,
             ),
             sweep_panel(
                 &self.summary,
@@ -214,6 +218,7 @@ impl Draw for Fig {
                 "Γ^(5) (units of Γ_l)",
                 Some(G),
                 false,
+                false,
             ),
             sweep_panel(
                 &self.summary,
@@ -222,6 +227,7 @@ impl Draw for Fig {
                 "(g) pentagons' basal Γb^(5)",
                 "Γb^(5) (units of Γ_l)",
                 Some(G),
+                false,
                 false,
             ),
         ];

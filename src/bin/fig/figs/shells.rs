@@ -205,6 +205,7 @@ pub fn sweep_panel(
     x_label: &str,
     reference: Option<f64>,
     log_x: bool,
+    legend: bool,
 ) -> LinePanel {
     let mut p = LinePanel {
         title: title.into(),
@@ -269,17 +270,31 @@ pub fn sweep_panel(
         p.series
             .push(Series::new("", all, class_rgb(n), Style::Solid));
         p.series.push(Series::new(
-            format!("{name} (mean, 5–95 %)"),
+            if legend {
+                format!("{name}: mean, 5–95 % band")
+            } else {
+                String::new()
+            },
             filled,
             class_rgb(n),
             Style::Markers(0),
         ));
-        if !open.is_empty() {
+        p.series
+            .push(Series::new("", open, class_rgb(n), Style::Open));
+    }
+    if legend {
+        p.series.push(Series::new(
+            "open: not converged",
+            vec![],
+            RGBColor(90, 90, 90),
+            Style::Open,
+        ));
+        if cells.is_some() {
             p.series.push(Series::new(
-                format!("{name}, not converged"),
-                open,
-                class_rgb(n),
-                Style::Open,
+                "single pentagons",
+                vec![],
+                RGBColor(240, 150, 150),
+                Style::Thin,
             ));
         }
     }
@@ -287,7 +302,11 @@ pub fn sweep_panel(
         p.ref_lines.push(RefLine {
             vertical: true,
             at: r,
-            label: "reference".into(),
+            label: if legend {
+                "reference".into()
+            } else {
+                String::new()
+            },
             color: RGBColor(90, 90, 90),
         });
     }
@@ -386,9 +405,15 @@ pub fn pic(
     })
 }
 
-/// A cross section through a cell: cut by the plane through the shell centre that contains the
-/// cell's radial axis, seen perpendicular to it, framed around the cell.
-pub fn section_view(axis: [f64; 3], centre: [f64; 3], half_width: f64, size: u32) -> View {
+/// A cross section through a cell: a slab `thickness` thick behind the plane through the shell
+/// centre that contains the cell's radial axis, seen perpendicular to it, framed around the cell.
+pub fn section_view(
+    axis: [f64; 3],
+    centre: [f64; 3],
+    half_width: f64,
+    thickness: f64,
+    size: u32,
+) -> View {
     // A direction perpendicular to the axis.
     let t = if axis[0].abs() < 0.8 {
         [1.0, 0.0, 0.0]
@@ -405,8 +430,9 @@ pub fn section_view(axis: [f64; 3], centre: [f64; 3], half_width: f64, size: u32
         width: size,
         height: size,
         cut: Some(Cut {
-            point: [0.0; 3],
+            point: centre,
             normal: [-perp[0], -perp[1], -perp[2]],
+            thickness,
         }),
         frame: Some((centre, half_width)),
         edge_width: 1.2,

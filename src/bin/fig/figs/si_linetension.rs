@@ -85,6 +85,7 @@ impl Draw for Fig {
             "τ (units of Γ_l V^{1/3})",
             None,
             false,
+            true,
         );
         plot::line_panel(&areas[0], &p)?;
         draw_pic(&areas[1], &self.pic)
