@@ -175,6 +175,24 @@ impl Evaluator {
         self.bend_verts.len()
     }
 
+    /// Bending vertex i and the facets of its star.
+    pub fn bending_star(&self, i: usize) -> (usize, &[usize]) {
+        (
+            self.bend_verts[i],
+            &self.star_facets[self.star_off[i]..self.star_off[i + 1]],
+        )
+    }
+
+    /// The bending term alone at x; `grad` is overwritten with its gradient (for the Hessian's
+    /// finite differences).
+    pub fn bending_gradient(&self, mesh: &BvmMesh, x: &[f64], grad: &mut [f64]) -> f64 {
+        grad.iter_mut().for_each(|v| *v = 0.0);
+        if mesh.kappa == 0.0 {
+            return 0.0;
+        }
+        self.bending(mesh, x, Some(grad))
+    }
+
     /// Energy parts at x; if `grad` is given, it is overwritten with ∇E.
     pub fn energy(&self, mesh: &BvmMesh, x: &[f64], mut grad: Option<&mut [f64]>) -> EnergyParts {
         if let Some(g) = grad.as_deref_mut() {

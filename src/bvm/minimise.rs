@@ -10,7 +10,9 @@
 //! round-off, so the line search then accepts on the directional derivative instead of on Armijo.
 
 use super::energy::{EnergyParts, Evaluator, V3};
+use super::hessian::Hessian;
 use super::mesh::{BvmError, BvmMesh, Result};
+use super::newton::Kkt;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -35,6 +37,8 @@ pub struct MinimiseOptions {
     pub stall_rtol: f64,
     /// Record (seconds, energy) after every accepted step in the report's `trace`.
     pub trace: bool,
+    /// Which minimiser runs (default: [`Method::Newton`]).
+    pub method: Method,
 }
 
 impl Default for MinimiseOptions {
@@ -49,6 +53,7 @@ impl Default for MinimiseOptions {
             stall_window: 3000,
             stall_rtol: 1e-12,
             trace: false,
+            method: Method::default(),
         }
     }
 }
@@ -73,6 +78,9 @@ pub struct MinimiseReport {
     pub pressures: Vec<f64>,
     pub energy_evaluations: usize,
     pub cg_iterations: usize,
+    /// Sparse LDLᵀ factorisations (Newton only).
+    pub factorisations: usize,
+    pub method: Method,
     pub wall_seconds: f64,
     /// (seconds, energy) after each accepted step, if asked for.
     #[serde(skip)]
@@ -229,9 +237,9 @@ fn dotv(a: &[f64], b: &[f64]) -> f64 {
 /// Evaluator, Jacobian and Gram matrix of one mesh topology.
 pub struct Workspace {
     pub ev: Evaluator,
-    jac: Vec<V3>,
+    pub(crate) jac: Vec<V3>,
     gram: Gram,
-    vols: Vec<f64>,
+    pub(crate) vols: Vec<f64>,
     mu: Vec<f64>,
     rhs: Vec<f64>,
     pub cg_iterations: usize,
@@ -379,7 +387,7 @@ fn restore_from_start(
 }
 
 /// Mean facet edge length: the scale that caps line-search steps.
-fn mean_edge(mesh: &BvmMesh, x: &[f64]) -> f64 {
+pub(crate) fn mean_edge(mesh: &BvmMesh, x: &[f64]) -> f64 {
     let mut s = 0.0;
     for f in &mesh.facets {
         for k in 0..3 {
@@ -393,13 +401,65 @@ fn mean_edge(mesh: &BvmMesh, x: &[f64]) -> f64 {
     s / (3 * mesh.facets.len().max(1)) as f64
 }
 
+/// Which minimiser [`minimise`] runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub enum Method {
+    /// Limited-memory BFGS on the constraint manifold: cheap steps, but thousands of them at
+    /// refinement level ≥ 1, where tangential sliding of vertices in nearly flat interfaces is soft.
+    Lbfgs,
+    /// Projected Newton: the analytic sparse Hessian of the Lagrangian, a KKT step with a
+    /// Levenberg–Marquardt shift raised until the step descends (see [`super::newton`]); converges
+    /// quadratically, soft modes included, at the price of a sparse factorisation per step.
+    #[default]
+    Newton,
+}
+
+/// What the observer of [`minimise_observed`] sees after every accepted step.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress<'a> {
+    pub iteration: usize,
+    pub energy: f64,
+    /// Euclidean norm of the projected gradient.
+    pub grad_norm: f64,
+    /// Wall-clock seconds since the start of this minimisation.
+    pub seconds: f64,
+    /// Current positions (on the constraint manifold), e.g. for a checkpoint: a later `minimise`
+    /// started from them resumes the run.
+    pub x: &'a [f64],
+    pub method: Method,
+}
+
+/// The observer's answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Control {
+    Continue,
+    /// End now; the report says not converged, "stopped by observer".
+    Stop,
+}
+
 /// Minimise the energy of `mesh` at fixed body volumes; updates `mesh.x`. Reports `converged` only
 /// if the projected-gradient norm is below `opts.tol` and every volume is within `vol_tol`.
 pub fn minimise(mesh: &mut BvmMesh, opts: &MinimiseOptions) -> Result<MinimiseReport> {
+    minimise_observed(mesh, opts, &mut |_| Control::Continue)
+}
+
+/// [`minimise`], calling `observer` after every accepted step (for progress bars and checkpoints);
+/// it may stop the run. `mesh.x` is left at the last accepted point in every case.
+pub fn minimise_observed(
+    mesh: &mut BvmMesh,
+    opts: &MinimiseOptions,
+    observer: &mut dyn FnMut(&Progress<'_>) -> Control,
+) -> Result<MinimiseReport> {
     if !(opts.tol.is_finite() && opts.tol > 0.0) {
         return Err(BvmError::Input(format!(
             "tolerance must be a finite number > 0, got {}",
             opts.tol
+        )));
+    }
+    if !(opts.vol_tol.is_finite() && opts.vol_tol > 0.0) {
+        return Err(BvmError::Input(format!(
+            "volume tolerance must be a finite number > 0, got {}",
+            opts.vol_tol
         )));
     }
     if mesh.x.iter().any(|v| !v.is_finite()) {
@@ -416,18 +476,27 @@ pub fn minimise(mesh: &mut BvmMesh, opts: &MinimiseOptions) -> Result<MinimiseRe
     let mut g = vec![0.0; ndof];
     let mut parts = ws.ev.energy(mesh, &x, Some(&mut g));
     let mut e = parts.total();
+    if !e.is_finite() {
+        return Err(BvmError::Input("energy is not finite at the start".into()));
+    }
     let initial_energy = e;
     let mut evals = 1usize;
     let mut lambda = vec![0.0; nb];
     let mut p = g.clone();
     ws.project(&mut p, &mut lambda);
     let mut gnorm = dotv(&p, &p).sqrt();
+    let method = opts.method;
+    // L-BFGS state.
     let mut s_hist: std::collections::VecDeque<Vec<f64>> = Default::default();
     let mut y_hist: std::collections::VecDeque<Vec<f64>> = Default::default();
     let mut rho_hist: std::collections::VecDeque<f64> = Default::default();
     let mem = opts.memory.max(1);
-    let mut d = vec![0.0; ndof];
     let mut alpha_buf = vec![0.0; mem];
+    // Newton state.
+    let mut newton: Option<(Hessian, Kkt)> = None;
+    let mut mu = 1e-3;
+    let mut factorisations = 0usize;
+    let mut d = vec![0.0; ndof];
     let mut xt = vec![0.0; ndof];
     let mut gt = vec![0.0; ndof];
     let mut pt = vec![0.0; ndof];
@@ -478,49 +547,91 @@ pub fn minimise(mesh: &mut BvmMesh, opts: &MinimiseOptions) -> Result<MinimiseRe
             }
         }
         iter += 1;
-        // Two-loop recursion: d = −H p.
-        d.copy_from_slice(&p);
-        let m = s_hist.len();
-        for i in (0..m).rev() {
-            let a = rho_hist[i] * dotv(&s_hist[i], &d);
-            alpha_buf[i] = a;
-            d.iter_mut()
-                .zip(&y_hist[i])
-                .for_each(|(di, yi)| *di -= a * yi);
-        }
-        if m > 0 {
-            let (s, y) = (&s_hist[m - 1], &y_hist[m - 1]);
-            let gam = dotv(s, y) / dotv(y, y);
-            d.iter_mut().for_each(|v| *v *= gam);
-        }
-        for i in 0..m {
-            let b = rho_hist[i] * dotv(&y_hist[i], &d);
-            let a = alpha_buf[i];
-            d.iter_mut()
-                .zip(&s_hist[i])
-                .for_each(|(di, si)| *di += (a - b) * si);
-        }
-        d.iter_mut().for_each(|v| *v = -*v);
-        ws.project(&mut d, &mut lam_d);
-        let mut slope = dotv(&p, &d);
-        if !(slope < 0.0) {
-            s_hist.clear();
-            y_hist.clear();
-            rho_hist.clear();
-            d.iter_mut().zip(&p).for_each(|(di, pi)| *di = -pi);
-            slope = -gnorm * gnorm;
+        let mut slope;
+        let mut first_try_full = false;
+        match method {
+            Method::Lbfgs => {
+                // Two-loop recursion: d = −H p.
+                d.copy_from_slice(&p);
+                let m = s_hist.len();
+                for i in (0..m).rev() {
+                    let a = rho_hist[i] * dotv(&s_hist[i], &d);
+                    alpha_buf[i] = a;
+                    d.iter_mut()
+                        .zip(&y_hist[i])
+                        .for_each(|(di, yi)| *di -= a * yi);
+                }
+                if m > 0 {
+                    let (s, y) = (&s_hist[m - 1], &y_hist[m - 1]);
+                    let gam = dotv(s, y) / dotv(y, y);
+                    d.iter_mut().for_each(|v| *v *= gam);
+                }
+                for i in 0..m {
+                    let b = rho_hist[i] * dotv(&y_hist[i], &d);
+                    let a = alpha_buf[i];
+                    d.iter_mut()
+                        .zip(&s_hist[i])
+                        .for_each(|(di, si)| *di += (a - b) * si);
+                }
+                d.iter_mut().for_each(|v| *v = -*v);
+                ws.project(&mut d, &mut lam_d);
+                slope = dotv(&p, &d);
+                if !(slope < 0.0) {
+                    s_hist.clear();
+                    y_hist.clear();
+                    rho_hist.clear();
+                    d.iter_mut().zip(&p).for_each(|(di, pi)| *di = -pi);
+                    slope = -gnorm * gnorm;
+                }
+            }
+            Method::Newton => {
+                if newton.is_none() {
+                    let h = Hessian::new(mesh, &ws.ev);
+                    let k = Kkt::new(&h, &ws.ev, nb)?;
+                    newton = Some((h, k));
+                }
+                let (hess, kkt) = newton.as_mut().unwrap();
+                ws.ev.volumes(mesh, &x, &mut ws.vols, Some(&mut ws.jac));
+                hess.assemble(mesh, &ws.ev, &x, 1.0, &lambda);
+                slope = f64::NAN;
+                for _try in 0..30 {
+                    match kkt.solve(hess, &ws.jac, mu, &p, &mut d) {
+                        Ok(res) if res < 1e-8 => {
+                            ws.project(&mut d, &mut lam_d);
+                            let s = dotv(&p, &d);
+                            let dn = dotv(&d, &d).sqrt();
+                            if s < -1e-12 * gnorm * dn {
+                                slope = s;
+                                break;
+                            }
+                        }
+                        _ => {}
+                    }
+                    mu = (mu * 10.0).max(1e-8);
+                }
+                factorisations = kkt.factorisations;
+                if slope.is_nan() {
+                    d.iter_mut().zip(&p).for_each(|(di, pi)| *di = -pi);
+                    slope = -gnorm * gnorm;
+                } else {
+                    first_try_full = true;
+                }
+            }
         }
         let dmax = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let cap = if s_hist.is_empty() {
+        let cap = if method == Method::Lbfgs && s_hist.is_empty() {
             0.05 * step_cap
         } else {
             0.3 * step_cap
         };
         let mut alpha = if dmax > cap { cap / dmax } else { 1.0 };
+        let full = alpha == 1.0 && first_try_full;
         let mut accepted = false;
         let mut lam_t = lambda.clone();
         let mut parts_t = parts;
+        let mut n_ls = 0;
         for _ls in 0..60 {
+            n_ls += 1;
             xt.iter_mut()
                 .zip(x.iter().zip(&d))
                 .for_each(|(t, (xi, di))| *t = xi + alpha * di);
@@ -538,11 +649,21 @@ pub fn minimise(mesh: &mut BvmMesh, opts: &MinimiseOptions) -> Result<MinimiseRe
             let armijo = et <= e + 1e-4 * alpha * slope;
             let in_noise = (alpha * slope).abs() < noise && (et - e).abs() < 10.0 * noise;
             let curvature_ok = slope_t <= 0.9 * slope.abs();
-            if et.is_finite() && ((armijo && !in_noise) || (in_noise && curvature_ok)) {
+            let gn_t = dotv(&pt, &pt).sqrt();
+            let newton_ok = method == Method::Newton && in_noise && gn_t < gnorm;
+            if et.is_finite() && ((armijo && !in_noise) || (in_noise && curvature_ok) || newton_ok)
+            {
                 accepted = true;
                 break;
             }
             alpha *= 0.5;
+        }
+        if method == Method::Newton {
+            if accepted && full && n_ls == 1 {
+                mu = (mu * 0.1).max(1e-10);
+            } else if !(accepted && n_ls <= 2) {
+                mu = (mu * 10.0).max(1e-8);
+            }
         }
         if !accepted {
             fails += 1;
@@ -551,25 +672,27 @@ pub fn minimise(mesh: &mut BvmMesh, opts: &MinimiseOptions) -> Result<MinimiseRe
             rho_hist.clear();
             let mut xr = x.clone();
             ws.restore(mesh, &mut xr, &targets, vol_tol, 8)?;
-            if fails > 3 {
+            if fails > 3 + 10 * (method == Method::Newton) as usize {
                 message = format!("not converged: line search failed, gradient norm {gnorm:.3e}");
                 break;
             }
             continue;
         }
         fails = 0;
-        let s: Vec<f64> = xt.iter().zip(&x).map(|(a, b)| a - b).collect();
-        let y: Vec<f64> = pt.iter().zip(&p).map(|(a, b)| a - b).collect();
-        let sy = dotv(&s, &y);
-        if sy > 1e-14 * dotv(&s, &s).sqrt() * dotv(&y, &y).sqrt() {
-            if s_hist.len() == mem {
-                s_hist.pop_front();
-                y_hist.pop_front();
-                rho_hist.pop_front();
+        if method == Method::Lbfgs {
+            let s: Vec<f64> = xt.iter().zip(&x).map(|(a, b)| a - b).collect();
+            let y: Vec<f64> = pt.iter().zip(&p).map(|(a, b)| a - b).collect();
+            let sy = dotv(&s, &y);
+            if sy > 1e-14 * dotv(&s, &s).sqrt() * dotv(&y, &y).sqrt() {
+                if s_hist.len() == mem {
+                    s_hist.pop_front();
+                    y_hist.pop_front();
+                    rho_hist.pop_front();
+                }
+                s_hist.push_back(s);
+                y_hist.push_back(y);
+                rho_hist.push_back(1.0 / sy);
             }
-            s_hist.push_back(s);
-            y_hist.push_back(y);
-            rho_hist.push_back(1.0 / sy);
         }
         std::mem::swap(&mut x, &mut xt);
         std::mem::swap(&mut g, &mut gt);
@@ -578,15 +701,27 @@ pub fn minimise(mesh: &mut BvmMesh, opts: &MinimiseOptions) -> Result<MinimiseRe
         parts = parts_t;
         e = parts.total();
         gnorm = dotv(&p, &p).sqrt();
+        let seconds = clock.elapsed().as_secs_f64();
         if opts.trace {
-            trace.push((clock.elapsed().as_secs_f64(), e));
+            trace.push((seconds, e));
         }
         if opts.verbose_every > 0 && iter % opts.verbose_every == 0 {
             eprintln!(
-                "bvm level {}  iter {iter:6}  E = {e:.12e}  |p| = {gnorm:.3e}  t = {:.2}s",
+                "bvm level {}  iter {iter:6}  E = {e:.12e}  |p| = {gnorm:.3e}  mu = {mu:.1e}  t = {seconds:.2}s",
                 mesh.level,
-                clock.elapsed().as_secs_f64()
             );
+        }
+        let ctl = observer(&Progress {
+            iteration: iter,
+            energy: e,
+            grad_norm: gnorm,
+            seconds,
+            x: &x,
+            method,
+        });
+        if ctl == Control::Stop {
+            message = "stopped by observer".into();
+            break;
         }
     }
     let mut xr = x.clone();
@@ -612,6 +747,8 @@ pub fn minimise(mesh: &mut BvmMesh, opts: &MinimiseOptions) -> Result<MinimiseRe
         pressures: lambda,
         energy_evaluations: evals,
         cg_iterations: ws.cg_iterations,
+        factorisations,
+        method,
         wall_seconds: clock.elapsed().as_secs_f64(),
         trace,
     })

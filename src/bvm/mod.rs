@@ -22,10 +22,12 @@
 //! a stall or time limit and says it did not converge. No T1 transitions, no remeshing.
 
 pub mod energy;
+pub mod hessian;
 pub mod io;
 pub mod measure;
 pub mod mesh;
 pub mod minimise;
+pub mod newton;
 pub mod products;
 
 pub use mesh::{BvmError, BvmMesh, Result};

@@ -1,0 +1,373 @@
+//! Sparse Hessian of the BVM Lagrangian L = w E − Σ_b λ_b V_b, for the Newton minimiser.
+//!
+//! Stored as 3×3 blocks over vertex pairs that share a facet (or, with bending, a bending star),
+//! both (u, w) and (w, u), so products and entries are plain look-ups. Terms:
+//!
+//! - triangle area: A = ½ √Q, Q = |a|²|b|² − (a·b)² with a = p1 − p0, b = p2 − p0, so
+//!   ∇²A = ∇²Q / (4√Q) − ∇Q ∇Qᵀ / (8 Q^{3/2}), mapped from (a, b) to (p0, p1, p2): a 9×9 block;
+//! - signed volume ⅙ p0·(p1 × p2) of each facet's tetrahedron with the origin: its second
+//!   derivative ∂²/∂p_a∂p_b is ⅙ ε p_c (Levi-Civita contracted with the third point), zero on the
+//!   diagonal; weighted by the pressures λ (with the facet's sign for each of its bodies);
+//! - basal line tension: τ (I − û ûᵀ) / ℓ on the edge's two vertices;
+//! - interfacial bending: by central finite differences of its analytic gradient, perturbing many
+//!   vertices at once. A distance-2 colouring of the bending stencil (u ~ w when some bending star
+//!   holds both) gives each colour's perturbation at most one perturbed neighbour per row, so
+//!   3 × 2 × (number of colours) gradient evaluations recover every entry (Curtis–Powell–Reid).
+//!   An analytic Hessian of H² A would be a long formula for a term that is rarely on; the
+//!   differences are accurate to about 1e-10 relative, which Newton does not notice.
+
+use super::energy::Evaluator;
+use super::mesh::BvmMesh;
+
+type M3 = [[f64; 3]; 3];
+
+#[inline]
+fn at(x: &[f64], v: usize) -> [f64; 3] {
+    [x[3 * v], x[3 * v + 1], x[3 * v + 2]]
+}
+#[inline]
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline]
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline]
+fn outer(a: [f64; 3], b: [f64; 3]) -> M3 {
+    let mut m = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            m[i][j] = a[i] * b[j];
+        }
+    }
+    m
+}
+#[inline]
+fn madd(a: M3, b: M3) -> M3 {
+    let mut m = a;
+    for i in 0..3 {
+        for j in 0..3 {
+            m[i][j] += b[i][j];
+        }
+    }
+    m
+}
+#[inline]
+fn mscale(a: M3, s: f64) -> M3 {
+    let mut m = a;
+    m.iter_mut().flatten().for_each(|v| *v *= s);
+    m
+}
+#[inline]
+fn transpose(a: M3) -> M3 {
+    let mut m = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            m[i][j] = a[j][i];
+        }
+    }
+    m
+}
+const I3: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+/// Hessian of one triangle's area, as 3×3 blocks `h[i][j]` = ∂²A/∂p_i∂p_j (zero if degenerate).
+pub fn tri_area_hessian(p: [[f64; 3]; 3]) -> [[M3; 3]; 3] {
+    let a = sub(p[1], p[0]);
+    let b = sub(p[2], p[0]);
+    let (aa, bb, ab) = (dot(a, a), dot(b, b), dot(a, b));
+    let q = aa * bb - ab * ab;
+    let mut out = [[[[0.0; 3]; 3]; 3]; 3];
+    if !(q > 1e-300) {
+        return out;
+    }
+    let s = q.sqrt();
+    let ga = [0, 1, 2].map(|i| 2.0 * bb * a[i] - 2.0 * ab * b[i]);
+    let gb = [0, 1, 2].map(|i| 2.0 * aa * b[i] - 2.0 * ab * a[i]);
+    let mut qaa = mscale(I3, 2.0 * bb);
+    let mut qbb = mscale(I3, 2.0 * aa);
+    let mut qab = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            qaa[i][j] -= 2.0 * b[i] * b[j];
+            qbb[i][j] -= 2.0 * a[i] * a[j];
+            qab[i][j] = 4.0 * a[i] * b[j] - 2.0 * b[i] * a[j] - if i == j { 2.0 * ab } else { 0.0 };
+        }
+    }
+    let c1 = 0.25 / s;
+    let c2 = -0.125 / (q * s);
+    let haa = madd(mscale(qaa, c1), mscale(outer(ga, ga), c2));
+    let hbb = madd(mscale(qbb, c1), mscale(outer(gb, gb), c2));
+    let hab = madd(mscale(qab, c1), mscale(outer(ga, gb), c2));
+    let hba = transpose(hab);
+    out[1][1] = haa;
+    out[2][2] = hbb;
+    out[1][2] = hab;
+    out[2][1] = hba;
+    let h01 = mscale(madd(haa, hba), -1.0);
+    let h02 = mscale(madd(hab, hbb), -1.0);
+    out[0][1] = h01;
+    out[1][0] = transpose(h01);
+    out[0][2] = h02;
+    out[2][0] = transpose(h02);
+    out[0][0] = madd(madd(haa, hab), madd(hba, hbb));
+    out
+}
+
+/// M(v)[i][j] = ε_ijk v_k.
+#[inline]
+fn eps(v: [f64; 3]) -> M3 {
+    [[0.0, v[2], -v[1]], [-v[2], 0.0, v[0]], [v[1], -v[0], 0.0]]
+}
+
+/// Sparse symmetric Hessian in 3×3 vertex-pair blocks.
+#[derive(Debug, Clone)]
+pub struct Hessian {
+    nv: usize,
+    /// CSR over vertices: sorted neighbours (including the vertex itself).
+    pub(crate) nbr_off: Vec<usize>,
+    pub(crate) nbr: Vec<usize>,
+    /// Block (u, nbr[k]) row-major: `blocks[k][3a + b]` = ∂²/∂x_{u,a}∂x_{w,b}.
+    pub(crate) blocks: Vec<[f64; 9]>,
+    /// Distance-2 colouring of the bending stencil: vertices per colour; and for each vertex its
+    /// stencil neighbours (CSR), the rows its perturbation changes.
+    colours: Vec<Vec<usize>>,
+    sten_off: Vec<usize>,
+    sten: Vec<usize>,
+}
+
+impl Hessian {
+    /// Pattern for `mesh` (facet pairs; bending-star pairs if κ > 0).
+    pub fn new(mesh: &BvmMesh, ev: &Evaluator) -> Self {
+        let nv = mesh.n_vertices();
+        let mut adj: Vec<Vec<usize>> = (0..nv).map(|v| vec![v]).collect();
+        for f in &mesh.facets {
+            for &a in &f.v {
+                for &b in &f.v {
+                    adj[a].push(b);
+                }
+            }
+        }
+        for &([a, b], _) in &mesh.junctions {
+            adj[a].push(b);
+            adj[b].push(a);
+        }
+        let mut sten: Vec<Vec<usize>> = vec![Vec::new(); nv];
+        if mesh.kappa != 0.0 {
+            for i in 0..ev.n_bending_vertices() {
+                let s = star_vertices(mesh, ev, i);
+                for &a in &s {
+                    for &b in &s {
+                        adj[a].push(b);
+                        sten[a].push(b);
+                    }
+                }
+            }
+        }
+        let mut nbr_off = vec![0];
+        let mut nbr = Vec::new();
+        for a in adj.iter_mut() {
+            a.sort_unstable();
+            a.dedup();
+            nbr.extend_from_slice(a);
+            nbr_off.push(nbr.len());
+        }
+        let mut sten_off = vec![0];
+        let mut sten_flat = Vec::new();
+        for s in sten.iter_mut() {
+            s.sort_unstable();
+            s.dedup();
+            sten_flat.extend_from_slice(s);
+            sten_off.push(sten_flat.len());
+        }
+        // Greedy distance-2 colouring of the stencil graph.
+        let mut colour = vec![usize::MAX; nv];
+        let mut colours: Vec<Vec<usize>> = Vec::new();
+        let mut mark: Vec<usize> = Vec::new();
+        for u in 0..nv {
+            if sten_off[u] == sten_off[u + 1] {
+                continue;
+            }
+            mark.clear();
+            for &w in &sten_flat[sten_off[u]..sten_off[u + 1]] {
+                for &z in &sten_flat[sten_off[w]..sten_off[w + 1]] {
+                    if colour[z] != usize::MAX {
+                        mark.push(colour[z]);
+                    }
+                }
+            }
+            mark.sort_unstable();
+            mark.dedup();
+            let mut c = 0;
+            for &m in &mark {
+                if m == c {
+                    c += 1;
+                } else if m > c {
+                    break;
+                }
+            }
+            colour[u] = c;
+            if c == colours.len() {
+                colours.push(Vec::new());
+            }
+            colours[c].push(u);
+        }
+        let nnz = nbr.len();
+        Self {
+            nv,
+            nbr_off,
+            nbr,
+            blocks: vec![[0.0; 9]; nnz],
+            colours,
+            sten_off,
+            sten: sten_flat,
+        }
+    }
+
+    /// Number of colours of the bending stencil (0 without bending).
+    pub fn n_colours(&self) -> usize {
+        self.colours.len()
+    }
+
+    #[inline]
+    pub(crate) fn slot(&self, u: usize, w: usize) -> usize {
+        let r = &self.nbr[self.nbr_off[u]..self.nbr_off[u + 1]];
+        self.nbr_off[u] + r.binary_search(&w).expect("pair in the Hessian pattern")
+    }
+
+    #[inline]
+    fn add(&mut self, u: usize, w: usize, m: M3) {
+        let k = self.slot(u, w);
+        let b = &mut self.blocks[k];
+        for i in 0..3 {
+            for j in 0..3 {
+                b[3 * i + j] += m[i][j];
+            }
+        }
+    }
+
+    /// H = w ∇²E − Σ_b λ_b ∇²V_b at x (`lambda` one per body; a shorter slice means zeros).
+    pub fn assemble(&mut self, mesh: &BvmMesh, ev: &Evaluator, x: &[f64], w: f64, lambda: &[f64]) {
+        self.blocks.iter_mut().for_each(|b| *b = [0.0; 9]);
+        for (fi, f) in mesh.facets.iter().enumerate() {
+            let p = [at(x, f.v[0]), at(x, f.v[1]), at(x, f.v[2])];
+            let t = w * mesh.polygons[f.poly].tension;
+            if t != 0.0 {
+                let h = tri_area_hessian(p);
+                for i in 0..3 {
+                    for j in 0..3 {
+                        self.add(f.v[i], f.v[j], mscale(h[i][j], t));
+                    }
+                }
+            }
+            let mut c = 0.0;
+            for (side, b) in mesh.facet_bodies(fi).into_iter().enumerate() {
+                if let Some(b) = b {
+                    let l = lambda.get(b).copied().unwrap_or(0.0);
+                    c += if side == 0 { -l } else { l };
+                }
+            }
+            if c != 0.0 {
+                for (a, bq, cq) in [(0, 1, 2), (1, 2, 0), (2, 0, 1)] {
+                    let m = mscale(eps(p[cq]), c / 6.0);
+                    self.add(f.v[a], f.v[bq], m);
+                    self.add(f.v[bq], f.v[a], transpose(m));
+                }
+            }
+        }
+        let tau = w * mesh.line_tension;
+        if tau != 0.0 {
+            for &([a, b], basal) in &mesh.junctions {
+                if !basal {
+                    continue;
+                }
+                let d = sub(at(x, b), at(x, a));
+                let l = dot(d, d).sqrt();
+                if l <= 1e-300 {
+                    continue;
+                }
+                let u = [d[0] / l, d[1] / l, d[2] / l];
+                let m = mscale(madd(I3, mscale(outer(u, u), -1.0)), tau / l);
+                self.add(a, a, m);
+                self.add(b, b, m);
+                self.add(a, b, mscale(m, -1.0));
+                self.add(b, a, mscale(m, -1.0));
+            }
+        }
+        if mesh.kappa != 0.0 && w != 0.0 && !self.colours.is_empty() {
+            self.add_bending_fd(mesh, ev, x, w);
+        }
+    }
+
+    fn add_bending_fd(&mut self, mesh: &BvmMesh, ev: &Evaluator, x: &[f64], w: f64) {
+        let n = x.len();
+        let mut xp = x.to_vec();
+        let mut gp = vec![0.0; n];
+        let mut gm = vec![0.0; n];
+        let scale = super::minimise::mean_edge(mesh, x).max(1e-300);
+        let h = 1e-5 * scale;
+        let colours = std::mem::take(&mut self.colours);
+        for verts in &colours {
+            for a in 0..3 {
+                for &u in verts {
+                    xp[3 * u + a] = x[3 * u + a] + h;
+                }
+                ev.bending_gradient(mesh, &xp, &mut gp);
+                for &u in verts {
+                    xp[3 * u + a] = x[3 * u + a] - h;
+                }
+                ev.bending_gradient(mesh, &xp, &mut gm);
+                for &u in verts {
+                    xp[3 * u + a] = x[3 * u + a];
+                }
+                let c = w / (2.0 * h);
+                for &u in verts {
+                    for si in self.sten_off[u]..self.sten_off[u + 1] {
+                        let r = self.sten[si];
+                        let k = self.slot(r, u);
+                        for b in 0..3 {
+                            self.blocks[k][3 * b + a] += c * (gp[3 * r + b] - gm[3 * r + b]);
+                        }
+                    }
+                }
+            }
+        }
+        self.colours = colours;
+    }
+
+    /// out = H v.
+    pub fn mul(&self, v: &[f64], out: &mut [f64]) {
+        for u in 0..self.nv {
+            let mut s = [0.0; 3];
+            for k in self.nbr_off[u]..self.nbr_off[u + 1] {
+                let w = self.nbr[k];
+                let b = &self.blocks[k];
+                for i in 0..3 {
+                    s[i] += b[3 * i] * v[3 * w]
+                        + b[3 * i + 1] * v[3 * w + 1]
+                        + b[3 * i + 2] * v[3 * w + 2];
+                }
+            }
+            out[3 * u..3 * u + 3].copy_from_slice(&s);
+        }
+    }
+
+    /// Entry (i, j) of the scalar matrix (0 outside the pattern).
+    pub fn entry(&self, i: usize, j: usize) -> f64 {
+        let (u, w) = (i / 3, j / 3);
+        let r = &self.nbr[self.nbr_off[u]..self.nbr_off[u + 1]];
+        match r.binary_search(&w) {
+            Ok(k) => self.blocks[self.nbr_off[u] + k][3 * (i % 3) + j % 3],
+            Err(_) => 0.0,
+        }
+    }
+}
+
+/// The vertices of bending star i (the centre and its ring), sorted.
+fn star_vertices(mesh: &BvmMesh, ev: &Evaluator, i: usize) -> Vec<usize> {
+    let (_, star) = ev.bending_star(i);
+    let mut s: Vec<usize> = star.iter().flat_map(|&f| mesh.facets[f].v).collect();
+    s.sort_unstable();
+    s.dedup();
+    s
+}

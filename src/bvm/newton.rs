@@ -1,0 +1,231 @@
+//! The KKT system of one Newton step on the manifold of fixed body volumes:
+//!
+//! ```text
+//! [ H + μ I   Jᵀ ] [ d ]   [ −p ]
+//! [ J         0  ] [ ν ] = [  0 ]
+//! ```
+//!
+//! H the Hessian of the Lagrangian E − λ·V ([`super::hessian`]), J the volume Jacobian, p the
+//! projected gradient, μ ≥ 0 a Levenberg–Marquardt shift. The solution d is tangent (J d = 0) and
+//! minimises the quadratic model on the tangent space whenever H + μI is positive there, so H itself
+//! may be indefinite in the few directions normal to the constraints (the pressure term makes it so).
+//!
+//! Solved by faer's sparse LDLᵀ (supernodal, approximate-minimum-degree ordering): one symbolic
+//! analysis per topology, a numeric factorisation per step (and per μ tried), one step of iterative
+//! refinement. LDLᵀ without pivoting is used on this symmetric indefinite matrix: the ordering
+//! eliminates the dense constraint rows last, where their pivots are the (negative) Schur
+//! complement −J (H + μI)⁻¹ Jᵀ; a zero pivot or a poor residual is reported and the caller raises μ.
+
+use super::energy::Evaluator;
+use super::hessian::Hessian;
+use super::mesh::{BvmError, Result};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::sparse::linalg::cholesky::{
+    SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+
+/// Where a KKT entry comes from.
+#[derive(Debug, Clone, Copy)]
+enum Src {
+    /// Average of Hessian block entries (k1, e1) and (k2, e2) (the (i, j) and (j, i) entries); a
+    /// diagonal entry also gets μ.
+    Hess(u32, u8, u32, u8, bool),
+    /// Jacobian entry e, component a.
+    Jac(u32, u8),
+    /// Constraint diagonal.
+    Zero,
+}
+
+pub(crate) struct Kkt {
+    n: usize,
+    nx: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    src: Vec<Src>,
+    vals: Vec<f64>,
+    symbolic: SymbolicCholesky<usize>,
+    lval: Vec<f64>,
+    mem: MemBuffer,
+    pub factorisations: usize,
+}
+
+impl Kkt {
+    pub(crate) fn new(hess: &Hessian, ev: &Evaluator, nb: usize) -> Result<Self> {
+        let nv = hess.nbr_off.len() - 1;
+        let nx = 3 * nv;
+        let n = nx + nb;
+        // Bodies (and Jacobian entries) of each vertex, by body.
+        let mut vb: Vec<Vec<(usize, usize)>> = vec![Vec::new(); nv];
+        for b in 0..nb {
+            for e in ev.jac_off[b]..ev.jac_off[b + 1] {
+                vb[ev.jac_vert[e]].push((b, e));
+            }
+        }
+        let mut col_ptr = vec![0usize];
+        let mut row_idx = Vec::new();
+        let mut src = Vec::new();
+        for v in 0..nv {
+            for a in 0..3 {
+                let j = 3 * v + a;
+                for k in hess.nbr_off[v]..hess.nbr_off[v + 1] {
+                    let w = hess.nbr[k];
+                    if w < v {
+                        continue;
+                    }
+                    let k2 = hess.slot(w, v);
+                    for b in 0..3 {
+                        let i = 3 * w + b;
+                        if i < j {
+                            continue;
+                        }
+                        row_idx.push(i);
+                        // (i, j) = block(w, v)[b][a]; (j, i) = block(v, w)[a][b].
+                        src.push(Src::Hess(
+                            k2 as u32,
+                            (3 * b + a) as u8,
+                            k as u32,
+                            (3 * a + b) as u8,
+                            i == j,
+                        ));
+                    }
+                }
+                for &(b, e) in &vb[v] {
+                    row_idx.push(nx + b);
+                    src.push(Src::Jac(e as u32, a as u8));
+                }
+                col_ptr.push(row_idx.len());
+            }
+        }
+        for b in 0..nb {
+            row_idx.push(nx + b);
+            src.push(Src::Zero);
+            col_ptr.push(row_idx.len());
+        }
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
+        let symbolic = factorize_symbolic_cholesky(
+            sym,
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            Default::default(),
+        )
+        .map_err(|e| BvmError::Input(format!("sparse symbolic factorisation failed: {e:?}")))?;
+        let lval = vec![0.0; symbolic.len_val()];
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]);
+        let mem = MemBuffer::try_new(req)
+            .map_err(|_| BvmError::Input("out of memory for the sparse factorisation".into()))?;
+        let nnz = row_idx.len();
+        Ok(Self {
+            n,
+            nx,
+            col_ptr,
+            row_idx,
+            src,
+            vals: vec![0.0; nnz],
+            symbolic,
+            lval,
+            mem,
+            factorisations: 0,
+        })
+    }
+
+    fn fill(&mut self, hess: &Hessian, jac: &[[f64; 3]], mu: f64) {
+        for (v, s) in self.vals.iter_mut().zip(&self.src) {
+            *v = match *s {
+                Src::Hess(k1, e1, k2, e2, diag) => {
+                    0.5 * (hess.blocks[k1 as usize][e1 as usize]
+                        + hess.blocks[k2 as usize][e2 as usize])
+                        + if diag { mu } else { 0.0 }
+                }
+                Src::Jac(e, a) => jac[e as usize][a as usize],
+                Src::Zero => 0.0,
+            };
+        }
+    }
+
+    /// Solve for the tangent step d (length 3 nv) from −p with shift μ. Returns the relative
+    /// residual of the KKT system after one step of iterative refinement, or Err on a zero pivot.
+    pub(crate) fn solve(
+        &mut self,
+        hess: &Hessian,
+        jac: &[[f64; 3]],
+        mu: f64,
+        p: &[f64],
+        d: &mut [f64],
+    ) -> std::result::Result<f64, String> {
+        self.fill(hess, jac, mu);
+        self.factorisations += 1;
+        let n = self.n;
+        let nx = self.nx;
+        let (col_ptr, row_idx, vals) = (&self.col_ptr, &self.row_idx, &self.vals);
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, row_idx);
+        let a = SparseColMatRef::new(sym, vals);
+        let ldlt = self
+            .symbolic
+            .factorize_numeric_ldlt(
+                &mut self.lval,
+                a,
+                Side::Lower,
+                LdltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut self.mem),
+                Default::default(),
+            )
+            .map_err(|e| format!("{e:?}"))?;
+        let mut rhs = vec![0.0; n];
+        rhs[..nx].iter_mut().zip(p).for_each(|(r, q)| *r = -q);
+        let mut sol = rhs.clone();
+        ldlt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(&mut sol, n, 1),
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+        );
+        let mut r = vec![0.0; n];
+        let resid = |sol: &[f64], r: &mut [f64]| -> f64 {
+            kkt_mul(col_ptr, row_idx, vals, sol, r);
+            let mut num = 0.0;
+            for i in 0..n {
+                r[i] = rhs[i] - r[i];
+                num += r[i] * r[i];
+            }
+            num.sqrt()
+        };
+        let bn = rhs.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
+        let r0 = resid(&sol, &mut r);
+        if !r0.is_finite() {
+            return Err("non-finite solution".into());
+        }
+        ldlt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(&mut r, n, 1),
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+        );
+        sol.iter_mut().zip(&r).for_each(|(s, c)| *s += c);
+        let mut r2 = vec![0.0; n];
+        let r1 = resid(&sol, &mut r2);
+        d.copy_from_slice(&sol[..nx]);
+        Ok(r1 / bn)
+    }
+}
+
+/// y = K x for a symmetric matrix stored as its lower triangle (CSC).
+fn kkt_mul(col_ptr: &[usize], row_idx: &[usize], vals: &[f64], x: &[f64], y: &mut [f64]) {
+    y.iter_mut().for_each(|v| *v = 0.0);
+    for j in 0..col_ptr.len() - 1 {
+        for e in col_ptr[j]..col_ptr[j + 1] {
+            let i = row_idx[e];
+            let v = vals[e];
+            y[i] += v * x[j];
+            if i != j {
+                y[j] += v * x[i];
+            }
+        }
+    }
+}
