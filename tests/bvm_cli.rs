@@ -52,6 +52,9 @@ fn bad_input_is_a_clear_error() {
         vec!["bvm", "--refine", "9"],
         vec!["bvm", "--random", "5"],
         vec!["bvm", "--ck", "2,0", "--random", "100"],
+        vec!["bvm", "--resume"],
+        vec!["bvm", "--checkpoint", "/nonexistent/dir/x.json", "--resume"],
+        vec!["shell", "--model", "bvm", "--no-minimise"],
     ] {
         let out = bubbly().args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
@@ -62,4 +65,120 @@ fn bad_input_is_a_clear_error() {
             "{args:?}: {err}"
         );
     }
+}
+
+fn run_json(args: &[&str]) -> serde_json::Value {
+    let out = bubbly().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn shell_model_bvm_is_bvm() {
+    let common = ["--ck", "1,1", "--gamma", "0.6", "--refine", "0", "--json"];
+    let a = run_json(&[&["bvm"], &common[..]].concat());
+    let b = run_json(&[&["shell", "--model", "bvm"], &common[..]].concat());
+    assert_eq!(a["energy"], b["energy"]);
+    assert_eq!(a["measure"], b["measure"]);
+    // BVM options are refused by the VM model.
+    for extra in [
+        vec!["--refine", "1"],
+        vec!["--bending", "1"],
+        vec!["--checkpoint", "x.json"],
+    ] {
+        let out = bubbly()
+            .args([&["shell", "--ck", "1,1"], &extra[..]].concat())
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&out.stderr).contains("--model bvm"));
+    }
+}
+
+/// A run halted right after each of its checkpoints (exit 3, as if killed there) and resumed
+/// gives the uninterrupted run's result.
+#[test]
+fn halted_run_resumes_to_the_same_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let ck = dir.path().join("run.ckpt.json");
+    let ck = ck.to_str().unwrap();
+    let common = ["--ck", "1,1", "--gamma", "0.6", "--refine", "1", "--json"];
+    let whole = run_json(&[&["shell", "--model", "bvm"], &common[..]].concat());
+    // Checkpoints: 1 after the VM start, 2 after level 0, 3 after level 1.
+    for halt in ["1", "2"] {
+        let out = bubbly()
+            .args(
+                [
+                    &["bvm", "--checkpoint", ck, "--halt-after-checkpoints", halt],
+                    &common[..],
+                ]
+                .concat(),
+            )
+            .output()
+            .unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(3),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(out.stdout.is_empty(), "a halted run prints no report");
+        assert!(!std::path::Path::new(&format!("{ck}.tmp")).exists());
+        let resumed = run_json(&[&["bvm", "--checkpoint", ck, "--resume"], &common[..]].concat());
+        let (e0, e1) = (
+            whole["energy"].as_f64().unwrap(),
+            resumed["energy"].as_f64().unwrap(),
+        );
+        assert!(
+            (e0 - e1).abs() <= 1e-10 * e0.abs(),
+            "halt {halt}: {e0} vs {e1}"
+        );
+        assert_eq!(resumed["levels"].as_array().unwrap().len(), 2);
+        assert_eq!(whole["vm_energy"], resumed["vm_energy"]);
+        assert_eq!(whole["measure"]["classes"].as_array().unwrap().len(), 2);
+        for (a, b) in whole["measure"]["classes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(resumed["measure"]["classes"].as_array().unwrap())
+        {
+            let (a, b) = (
+                a["half_angle_deg_mean"].as_f64().unwrap(),
+                b["half_angle_deg_mean"].as_f64().unwrap(),
+            );
+            assert!((a - b).abs() < 1e-4, "halt {halt}: {a} vs {b}");
+        }
+    }
+    // Other inputs: refused, the checkpoint is left alone.
+    let before = std::fs::read(ck).unwrap();
+    let out = bubbly()
+        .args([
+            "bvm",
+            "--ck",
+            "1,1",
+            "--gamma",
+            "0.7",
+            "--refine",
+            "1",
+            "--checkpoint",
+            ck,
+            "--resume",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("other inputs"));
+    assert_eq!(before, std::fs::read(ck).unwrap());
+    // A missing or corrupt checkpoint is a clear error too.
+    std::fs::write(ck, "{ not json").unwrap();
+    let out = bubbly()
+        .args([&["bvm", "--checkpoint", ck, "--resume"], &common[..]].concat())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a bubbly checkpoint"));
 }

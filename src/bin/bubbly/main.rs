@@ -38,10 +38,10 @@ enum Command {
     Critical(CriticalArgs),
     /// An energy landscape ΔE(δ/2, a) written as CSV.
     Landscape(LandscapeArgs),
-    /// Discrete vertex-model shells.
+    /// Discrete shells: vertex model (--model vm) or bubbly vertex model (--model bvm).
     Shell(shell_cmd::ShellArgs),
-    /// Bubbly vertex-model shells: curved interfaces, bending, lumen, line tension.
-    Bvm(bvm_cmd::BvmArgs),
+    /// Bubbly vertex-model shells: the same as `shell --model bvm`.
+    Bvm(shell_cmd::ShellArgs),
 }
 
 /// The model options: the paper's ambiguous readings (see README, "Options").
@@ -244,7 +244,10 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Critical(a) => cmd_critical(&a),
         Command::Landscape(a) => cmd_landscape(&a),
         Command::Shell(a) => shell_cmd::run(&a),
-        Command::Bvm(a) => bvm_cmd::run(&a),
+        Command::Bvm(mut a) => {
+            a.model = shell_cmd::Model::Bvm;
+            shell_cmd::run(&a)
+        }
     }
 }
 

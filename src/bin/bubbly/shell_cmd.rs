@@ -1,16 +1,33 @@
-//! `bubbly shell`: build a discrete VM shell (Caspar–Klug or random), minimise it at V_c = 1, measure
+//! `bubbly shell`: build a discrete shell (Caspar–Klug or random), minimise it at V_c = 1, measure
 //! it, and print a summary (text or JSON); optionally write VTK and Surface Evolver files.
+//!
+//! `--model vm` (default) is the vertex model; `--model bvm` continues from the VM minimum into the
+//! bubbly vertex model (`bvm_cmd`), which is also what `bubbly bvm` runs.
 
+use crate::bvm_cmd::{self, BvmExtras};
 use bubbly::params::{Tensions, Tissue};
 use bubbly::shell::io::{Summary, write_fe, write_vtk};
 use bubbly::shell::measure::measure;
 use bubbly::shell::t1::minimise_with_t1;
-use bubbly::shell::{MinimiseOptions, caspar_klug, minimise, random_shell};
+use bubbly::shell::{MinimiseOptions, MinimiseReport, Shell, caspar_klug, minimise, random_shell};
 
-/// Arguments of `bubbly shell`.
+/// Which discrete model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Model {
+    /// Vertex model: every polygon flat-triangulated around its corners' mean.
+    Vm,
+    /// Bubbly vertex model: free triangulation points, refinement, curved interfaces.
+    Bvm,
+}
+
+/// Arguments of `bubbly shell` (and `bubbly bvm`).
 #[derive(Debug, clap::Args)]
 pub struct ShellArgs {
-    /// Caspar–Klug indices "T1,T2" (N = 10T + 2 cells). Default 8,0 unless --random is given.
+    /// Discrete model.
+    #[arg(long, value_enum, default_value_t = Model::Vm)]
+    pub model: Model,
+    /// Caspar–Klug indices "T1,T2" (N = 10T + 2 cells). Default 8,0 (VM) or 2,0 (BVM) unless
+    /// --random is given.
     #[arg(long)]
     pub ck: Option<String>,
     /// Random shell of this many cells (RSA + spherical Voronoi) instead of a CK shell.
@@ -22,28 +39,30 @@ pub struct ShellArgs {
     /// Γ_a = Γ_b = Γ (units of Γ_l).
     #[arg(long, default_value_t = 0.9)]
     pub gamma: f64,
-    /// Apical tension (overrides --gamma for the apical side).
+    /// Apical tension (overrides --gamma for the apical side; ΔΓ = Γ_a − Γ_b).
     #[arg(long)]
     pub gamma_a: Option<f64>,
     /// Basal tension (overrides --gamma for the basal side).
     #[arg(long)]
     pub gamma_b: Option<f64>,
-    /// Projected-gradient norm at which the minimisation stops.
-    #[arg(long, default_value_t = 1e-8)]
-    pub tol: f64,
-    /// Iteration limit.
+    /// Projected-gradient norm at which the minimisation stops (each BVM level). Default 1e-8
+    /// (VM) or 1e-6 (BVM).
+    #[arg(long)]
+    pub tol: Option<f64>,
+    /// Iteration limit (per level).
     #[arg(long, default_value_t = 100_000)]
     pub max_iter: usize,
-    /// Wall-clock limit in seconds.
+    /// Wall-clock limit in seconds (per level).
     #[arg(long)]
     pub max_seconds: Option<f64>,
-    /// Random shells: flip edges shorter than this by T1 transitions between minimisation rounds.
+    /// Random shells: flip edges shorter than this by T1 transitions between VM minimisation
+    /// rounds.
     #[arg(long, default_value_t = 0.05)]
     pub t1_length: f64,
     /// Random shells: keep the Voronoi topology (no T1 transitions).
     #[arg(long)]
     pub no_t1: bool,
-    /// Skip the minimisation (measure and export the initial, volume-restored shell).
+    /// Skip the minimisation (measure and export the initial, volume-restored shell; VM only).
     #[arg(long)]
     pub no_minimise: bool,
     /// Print the summary as JSON.
@@ -52,18 +71,22 @@ pub struct ShellArgs {
     /// Write legacy VTK PolyData here.
     #[arg(long)]
     pub vtk: Option<String>,
-    /// Write a Surface Evolver datafile here (centres pinned to corner means by fixed quantities).
+    /// Write a Surface Evolver datafile here (VM: centres pinned to corner means by fixed
+    /// quantities; BVM: the final triangulated mesh).
     #[arg(long)]
     pub fe: Option<String>,
-    /// Write the .fe without the centre pins: free interpolation points, a BVM start for Evolver.
+    /// VM: write the .fe without the centre pins (free interpolation points, a BVM start for
+    /// Evolver).
     #[arg(long)]
     pub fe_unpinned: bool,
-    /// Progress on stderr every this many iterations (0: none).
+    /// Progress on stderr every this many iterations (0: none; the BVM reports each level anyway).
     #[arg(long, default_value_t = 0)]
     pub verbose: usize,
+    #[command(flatten)]
+    pub bvm: BvmExtras,
 }
 
-fn parse_ck(s: &str) -> Result<(u32, u32), String> {
+fn parse_ck(s: &str, max_cells: u32) -> Result<(u32, u32), String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 2 {
         return Err(format!("--ck expects T1,T2 (e.g. 8,0), got '{s}'"));
@@ -76,66 +99,120 @@ fn parse_ck(s: &str) -> Result<(u32, u32), String> {
     if a == 0 && b == 0 {
         return Err("--ck 0,0 gives no shell: T1 + T2 must be >= 1".into());
     }
-    if 10 * (a * a + a * b + b * b) + 2 > 200_000 {
+    if a > 1000 || b > 1000 || 10 * (a * a + a * b + b * b) + 2 > max_cells {
         return Err(format!(
-            "--ck {a},{b} is too large (more than 200000 cells)"
+            "--ck {a},{b} is too large for this model (more than {max_cells} cells)"
         ));
     }
     Ok((a, b))
 }
 
+pub fn positive(name: &str, v: f64) -> Result<(), String> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(format!("--{name} must be a finite number > 0, got {v}"))
+    }
+}
+
+pub fn nonneg(name: &str, v: f64) -> Result<(), String> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(format!("--{name} must be a finite number >= 0, got {v}"))
+    }
+}
+
+impl ShellArgs {
+    /// (Γ_a, Γ_b) after the overrides.
+    pub fn tensions(&self) -> (f64, f64) {
+        (
+            self.gamma_a.unwrap_or(self.gamma),
+            self.gamma_b.unwrap_or(self.gamma),
+        )
+    }
+
+    pub fn tol(&self) -> f64 {
+        self.tol.unwrap_or(match self.model {
+            Model::Vm => 1e-8,
+            Model::Bvm => 1e-6,
+        })
+    }
+
+    /// Check the arguments both models share.
+    pub fn validate(&self) -> Result<(), String> {
+        let (ga, gb) = self.tensions();
+        positive("gamma", self.gamma)?;
+        positive("gamma-a", ga)?;
+        positive("gamma-b", gb)?;
+        positive("tol", self.tol())?;
+        positive("t1-length", self.t1_length)?;
+        if let Some(t) = self.max_seconds {
+            positive("max-seconds", t)?;
+        }
+        if self.ck.is_some() && self.random.is_some() {
+            return Err("give either --ck or --random, not both".into());
+        }
+        Ok(())
+    }
+
+    /// The shell named by --ck / --random, before minimisation, and its label.
+    pub fn build(&self) -> Result<(Shell, String), String> {
+        let (ga, gb) = self.tensions();
+        let max_cells = match self.model {
+            Model::Vm => 200_000,
+            Model::Bvm => 20_000,
+        };
+        if let Some(n) = self.random {
+            if !(12..=max_cells as usize).contains(&n) {
+                return Err(format!("--random needs 12..={max_cells} cells, got {n}"));
+            }
+            Ok((
+                random_shell(n, self.seed, ga, gb).map_err(|e| e.to_string())?,
+                format!("random {n} seed {}", self.seed),
+            ))
+        } else {
+            let default = match self.model {
+                Model::Vm => "8,0",
+                Model::Bvm => "2,0",
+            };
+            let (a, b) = parse_ck(self.ck.as_deref().unwrap_or(default), max_cells)?;
+            Ok((
+                caspar_klug(a, b, ga, gb).map_err(|e| e.to_string())?,
+                format!("ck {a},{b}"),
+            ))
+        }
+    }
+
+    /// Minimise the VM shell (random shells with T1 transitions unless --no-t1): the VM result and
+    /// the BVM's start. Returns the report and the number of T1 flips.
+    pub fn relax_vm(&self, shell: &mut Shell, tol: f64) -> Result<(MinimiseReport, usize), String> {
+        let opts = MinimiseOptions {
+            tol,
+            max_iter: if self.no_minimise { 0 } else { self.max_iter },
+            max_seconds: self.max_seconds,
+            verbose_every: self.verbose,
+            ..Default::default()
+        };
+        if self.random.is_some() && !self.no_t1 && !self.no_minimise {
+            minimise_with_t1(shell, &opts, self.t1_length, 100).map_err(|e| e.to_string())
+        } else {
+            Ok((minimise(shell, &opts).map_err(|e| e.to_string())?, 0))
+        }
+    }
+}
+
 /// Run `bubbly shell`; errors become a one-line message and exit code 2 in main.
 pub fn run(args: &ShellArgs) -> Result<(), String> {
-    let ga = args.gamma_a.unwrap_or(args.gamma);
-    let gb = args.gamma_b.unwrap_or(args.gamma);
-    for (name, v) in [("gamma", args.gamma), ("gamma-a", ga), ("gamma-b", gb)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(format!("--{name} must be a finite tension > 0, got {v}"));
-        }
+    args.validate()?;
+    match args.model {
+        Model::Bvm => return bvm_cmd::run(args),
+        Model::Vm => args.bvm.reject_for_vm()?,
     }
-    if !(args.tol.is_finite() && args.tol > 0.0) {
-        return Err(format!(
-            "--tol must be a finite number > 0, got {}",
-            args.tol
-        ));
-    }
-    if args.ck.is_some() && args.random.is_some() {
-        return Err("give either --ck or --random, not both".into());
-    }
-    let (mut shell, label) = if let Some(n) = args.random {
-        if n < 12 {
-            return Err(format!("--random needs at least 12 cells, got {n}"));
-        }
-        (
-            random_shell(n, args.seed, ga, gb).map_err(|e| e.to_string())?,
-            format!("random {n} seed {}", args.seed),
-        )
-    } else {
-        let (a, b) = parse_ck(args.ck.as_deref().unwrap_or("8,0"))?;
-        (
-            caspar_klug(a, b, ga, gb).map_err(|e| e.to_string())?,
-            format!("ck {a},{b}"),
-        )
-    };
-    let opts = MinimiseOptions {
-        tol: args.tol,
-        max_iter: if args.no_minimise { 0 } else { args.max_iter },
-        max_seconds: args.max_seconds,
-        verbose_every: args.verbose,
-        ..Default::default()
-    };
+    let (ga, gb) = args.tensions();
+    let (mut shell, label) = args.build()?;
     let clock = std::time::Instant::now();
-    if !(args.t1_length.is_finite() && args.t1_length > 0.0) {
-        return Err(format!(
-            "--t1-length must be a finite length > 0, got {}",
-            args.t1_length
-        ));
-    }
-    let (rep, flips) = if args.random.is_some() && !args.no_t1 && !args.no_minimise {
-        minimise_with_t1(&mut shell, &opts, args.t1_length, 100).map_err(|e| e.to_string())?
-    } else {
-        (minimise(&mut shell, &opts).map_err(|e| e.to_string())?, 0)
-    };
+    let (rep, flips) = args.relax_vm(&mut shell, args.tol())?;
     let m = measure(&shell);
     let h = Tissue::new(Tensions::new(ga, gb).map_err(|e| e.to_string())?).height;
     let mut summary = Summary::new(&label, &shell, &rep, &m, h);
