@@ -6,7 +6,7 @@
 //! VM [`Shell`] around its corners' mean; [`Soup::from_bvm`] takes a [`BvmMesh`]'s facets, whose
 //! polygon edges are the mesh's junctions. Cells are coloured by neighbour number
 //! ([`class_color`]: pentagons red, hexagons light grey, heptagons blue, other classes distinct),
-//! lateral faces a neutral tan.
+//! lateral faces a neutral tan, tinted next to pentagons and heptagons ([`lateral_color`]).
 //!
 //! [`render`] projects orthographically along [`View::dir`], drops the triangles in front of an
 //! optional cut plane (for cross sections), sorts the rest by depth and paints them far to near with
@@ -54,6 +54,26 @@ pub fn class_color(n: usize) -> [u8; 3] {
 
 /// Colour of lateral faces (between two cells).
 pub const LATERAL_COLOR: [u8; 3] = [222, 200, 160];
+
+/// Colour of a lateral face between cells with `n0` and `n1` neighbours: a light tint of the
+/// defect's class colour if either is a pentagon (first) or a heptagon, else [`LATERAL_COLOR`]
+/// (so a cross section shows where the defects are).
+pub fn lateral_color(n0: usize, n1: usize) -> [u8; 3] {
+    let tint = |c: [u8; 3]| {
+        [
+            ((c[0] as u16 + 2 * 255) / 3) as u8,
+            ((c[1] as u16 + 2 * 255) / 3) as u8,
+            ((c[2] as u16 + 2 * 255) / 3) as u8,
+        ]
+    };
+    if n0 == 5 || n1 == 5 {
+        tint(class_color(5))
+    } else if n0 == 7 || n1 == 7 {
+        tint(class_color(7))
+    } else {
+        LATERAL_COLOR
+    }
+}
 
 /// One triangle of a soup.
 #[derive(Debug, Clone, PartialEq)]
@@ -112,7 +132,8 @@ impl Soup {
         if faces.lateral {
             for l in &shell.laterals {
                 let q = shell.lateral_quad(l.corners[0], l.corners[1]);
-                soup.fan(shell, &q, LATERAL_COLOR, Some(l.cells[0]));
+                let color = lateral_color(nb[l.cells[0]], nb[l.cells[1]]);
+                soup.fan(shell, &q, color, Some(l.cells[0]));
             }
         }
         soup
@@ -158,8 +179,9 @@ impl Soup {
                 continue;
             }
             let cell = poly.cells[0];
+            let class = |c: Option<usize>| c.and_then(|c| nb.get(c).copied()).unwrap_or(6);
             let color = match (poly.kind, cell) {
-                (FaceKind::Lateral, _) => LATERAL_COLOR,
+                (FaceKind::Lateral, _) => lateral_color(class(poly.cells[0]), class(poly.cells[1])),
                 (_, Some(c)) => cell_colors
                     .and_then(|v| v.get(c).copied())
                     .unwrap_or(class_color(nb.get(c).copied().unwrap_or(0))),
@@ -227,6 +249,9 @@ pub struct View {
     pub frame: Option<(V3, f64)>,
     /// Supersampling factor (1 = none).
     pub supersample: u32,
+    /// Drop triangles whose normal (right-handed in corner order) points away from the eye: for
+    /// closed, outward-oriented surfaces seen from outside (smaller pictures, same look).
+    pub cull_back: bool,
 }
 
 impl Default for View {
@@ -244,6 +269,7 @@ impl Default for View {
             margin: 0.04,
             frame: None,
             supersample: 2,
+            cull_back: false,
         }
     }
 }
@@ -433,6 +459,7 @@ pub fn paint_list(soup: &Soup, view: &View) -> Result<Vec<ScreenTri>, String> {
         let t = kept[i];
         let n = cross(sub(t.p[1], t.p[0]), sub(t.p[2], t.p[0]));
         let shade = match normalize(n) {
+            Some(n) if view.cull_back && dot(n, f) > 0.0 => continue,
             Some(n) => 0.35 + 0.65 * dot(n, light).abs(),
             None => continue,
         };

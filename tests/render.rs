@@ -184,6 +184,36 @@ fn ck_shell_seen_along_a_pentagon_shows_it_red_and_round_trips_through_png() {
 }
 
 #[test]
+fn back_faces_are_culled_only_when_asked() {
+    // Counter-clockwise seen from +z: the normal points to +z, toward the eye (view along −z).
+    let facing = square(0.0, 0.5, [200, 20, 20]);
+    let away: Vec<Tri> = facing
+        .iter()
+        .map(|t| Tri {
+            p: [t.p[0], t.p[2], t.p[1]],
+            ..t.clone()
+        })
+        .collect();
+    let mut v = view();
+    v.cull_back = true;
+    assert_eq!(
+        render(&Soup { tris: facing }, &v).unwrap().pixel(50, 50),
+        [200, 20, 20]
+    );
+    assert_eq!(
+        render(&Soup { tris: away.clone() }, &v)
+            .unwrap()
+            .pixel(50, 50),
+        [255, 255, 255]
+    );
+    v.cull_back = false;
+    assert_eq!(
+        render(&Soup { tris: away }, &v).unwrap().pixel(50, 50),
+        [200, 20, 20]
+    );
+}
+
+#[test]
 fn degenerate_views_are_errors() {
     let soup = Soup {
         tris: square(0.0, 0.5, [1, 2, 3]),

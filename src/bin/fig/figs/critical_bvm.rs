@@ -6,8 +6,8 @@
 
 use super::finish;
 use super::shells::{
-    self, CELL_COLUMNS, HEX, Model, PENT, SUMMARY_COLUMNS, add_run, cell_axis, draw_pic, oblique,
-    pic, section_view, select, unless_ref,
+    self, CELL_COLUMNS, HEX, Model, OUTSIDE, PENT, SUMMARY_COLUMNS, add_run, cell_axis, draw_pic,
+    oblique, pic, section_view, select, unless_ref,
 };
 use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, RefLine, Series, Style};
@@ -44,7 +44,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             &runs[k],
             Model::Bvm,
             &oblique(size),
-            Faces::default(),
+            OUTSIDE,
             format!("(c) Γ^(5)_defect = {}", g5s[k]),
         )?);
     }

@@ -5,12 +5,11 @@
 //! (d) (2,0): the mean luminal/outer area ratio against Γ, BVM solid and VM dashed.
 
 use super::finish;
-use super::shells::{self, HEX, Model, PENT, draw_pic, oblique, pic};
+use super::shells::{self, HEX, Model, OUTSIDE, PENT, draw_pic, oblique, pic};
 use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, RefLine, Series, Style};
 use crate::{Ctx, Outcome};
 use bubbly::bvm::products::{RunResult, RunSpec, ShellSpec, Side};
-use bubbly::render::Faces;
 use bubbly::{Tensions, Tissue};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -44,14 +43,14 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             &r8,
             Model::Vm,
             &oblique(size),
-            Faces::default(),
+            OUTSIDE,
             format!("(a) VM ({big},0), Γ = {G_AB}"),
         )?,
         pic(
             &r8,
             Model::Bvm,
             &oblique(size),
-            Faces::default(),
+            OUTSIDE,
             format!("(b) BVM ({big},0), Γ = {G_AB}"),
         )?,
     ];
@@ -142,9 +141,9 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         Some(r) => Some(pic(
             &r,
             Model::Bvm,
-            &oblique(300),
-            Faces::default(),
-            "(d, inset) BVM (2,0), Γ = 1.0",
+            &oblique(210),
+            OUTSIDE,
+            "(d) inset: BVM, Γ = 1.0",
         )?),
         None => None,
     };
@@ -219,7 +218,7 @@ impl Draw for Fig {
             color: RGBColor(90, 90, 90),
         });
         plot::line_panel(&a[2], &c)?;
-        let (dl, dr) = a[3].split_horizontally(a[3].dim_in_pixel().0 * 68 / 100);
+        let (dl, dr) = a[3].split_horizontally(a[3].dim_in_pixel().0 * 64 / 100);
         let mut d = LinePanel {
             title: "(d) (2,0): luminal / outer area".into(),
             x_label: "Γ = Γa = Γb (units of Γ_l)".into(),

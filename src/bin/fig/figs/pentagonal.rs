@@ -5,14 +5,13 @@
 
 use super::finish;
 use super::shells::{
-    self, CELL_COLUMNS, HEPT, HEX, Model, PENT, SUMMARY_COLUMNS, add_run, class_rgb, draw_pic,
-    filter_num, oblique, pic, select,
+    self, CELL_COLUMNS, HEPT, HEX, Model, OUTSIDE, PENT, SUMMARY_COLUMNS, add_run, class_rgb,
+    draw_pic, filter_num, oblique, pic, select,
 };
 use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, Series, Style};
 use crate::{Ctx, Outcome};
 use bubbly::bvm::products::{RunSpec, ShellSpec};
-use bubbly::render::Faces;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -47,20 +46,8 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     }
     let size = if ctx.quick { 420 } else { 640 };
     let pics = [
-        pic(
-            &r,
-            Model::Vm,
-            &oblique(size),
-            Faces::default(),
-            "(b) VM, Γ = 0.9",
-        )?,
-        pic(
-            &r,
-            Model::Bvm,
-            &oblique(size),
-            Faces::default(),
-            "(b) BVM, Γ = 0.9",
-        )?,
+        pic(&r, Model::Vm, &oblique(size), OUTSIDE, "(b) VM, Γ = 0.9")?,
+        pic(&r, Model::Bvm, &oblique(size), OUTSIDE, "(b) BVM, Γ = 0.9")?,
     ];
     let fig = Fig {
         summary,

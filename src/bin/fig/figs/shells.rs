@@ -328,16 +328,24 @@ pub struct Pic {
     pub note: String,
 }
 
-/// An oblique view of a whole shell.
+/// An oblique view of a whole shell from outside (back faces culled: use with [`OUTSIDE`]).
 pub fn oblique(size: u32) -> View {
     View {
         dir: [-0.55, -0.75, -0.4],
         up: [0.0, 0.0, 1.0],
         width: size,
         height: size,
+        cull_back: true,
         ..Default::default()
     }
 }
+
+/// The faces seen from outside a closed shell: the basal (outer) ones.
+pub const OUTSIDE: Faces = Faces {
+    apical: false,
+    basal: true,
+    lateral: false,
+};
 
 /// Centre of a cell (mean of its basal corners) and the unit radial direction of a cell in a VM
 /// shell rebuilt from `r`.
@@ -490,8 +498,12 @@ where
     {
         body.draw(&el)?;
     }
-    // Colour key and note.
+    // Colour key and note (only the note in a narrow panel).
     let ky = (y0 + ih + 8).min(h as i32 - 30);
+    if w < 480 {
+        body.draw(&Text::new(p.note.clone(), (6, ky), plot::font(14.0)))?;
+        return Ok(());
+    }
     let mut x = 10;
     for (n, lbl) in [(4usize, "4"), (5, "5"), (6, "6"), (7, "7"), (8, "8")] {
         let c = class_color(n);

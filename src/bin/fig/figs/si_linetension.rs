@@ -5,12 +5,11 @@
 
 use super::finish;
 use super::shells::{
-    self, CELL_COLUMNS, Model, SUMMARY_COLUMNS, draw_pic, oblique, pic, sweep, sweep_panel,
+    self, CELL_COLUMNS, Model, OUTSIDE, SUMMARY_COLUMNS, draw_pic, oblique, pic, sweep, sweep_panel,
 };
 use crate::out::{R, Table};
 use crate::plot::{self, Draw};
 use crate::{Ctx, Outcome};
-use bubbly::render::Faces;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -43,7 +42,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         &runs[at],
         Model::Bvm,
         &oblique(if ctx.quick { 420 } else { 640 }),
-        Faces::default(),
+        OUTSIDE,
         format!("(b) BVM, τ = {}", taus[at]),
     )?;
     let fig = Fig {
