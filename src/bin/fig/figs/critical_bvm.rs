@@ -2,7 +2,8 @@
 //! (`fig:fig_shells_pentagonal_collapse`, Γ = 0.9) with the pentagons' apical and basal tension
 //! lowered to Γ^(5)_defect: (c) the shells at three Γ^(5)_defect, (d) a cross section through the
 //! pentagon that extrudes most, at the lowest and the reference tension, (e) the mean outer
-//! (basal) interface area of the pentagons against Γ^(5)_defect (0: fully extruded).
+//! (basal) interface area of the pentagons against Γ^(5)_defect; the dashed line is our reading of
+//! "fully extruded": a free sphere of volume 1, A = (36π)^{1/3} ≈ 4.84.
 
 use super::finish;
 use super::shells::{
@@ -48,14 +49,14 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             format!("(c) Γ^(5)_defect = {}", g5s[k]),
         )?);
     }
-    // The pentagon with the smallest outer area at the lowest tension.
+    // The pentagon that extrudes most: the smallest luminal area at the lowest tension.
     let low = &runs[0];
     let cell = (0..low.bvm.cells.len())
         .filter(|&c| low.bvm.cells[c].neighbours == 5)
         .min_by(|&a, &b| {
             low.bvm.cells[a]
-                .basal_area
-                .total_cmp(&low.bvm.cells[b].basal_area)
+                .apical_area
+                .total_cmp(&low.bvm.cells[b].apical_area)
         })
         .ok_or("no pentagon")?;
     let mut sections = Vec::new();
@@ -121,7 +122,7 @@ impl Draw for Fig {
             x_label: "Γ^(5)_defect (units of Γ_l)".into(),
             y_label: "⟨A_outer⟩ (V^{2/3})".into(),
             headroom: 0.3,
-            legend: Some(SeriesLabelPosition::LowerRight),
+            legend: Some(SeriesLabelPosition::UpperRight),
             ..Default::default()
         };
         for (n, name, color) in [(5usize, "pentagons", PENT), (6, "hexagons", HEX)] {
@@ -151,10 +152,11 @@ impl Draw for Fig {
                 Style::Open,
             ));
         }
+        // A fully extruded cell, read as a free sphere of volume 1: A = (36π)^{1/3}.
         e.ref_lines.push(RefLine {
             vertical: false,
-            at: 0.0,
-            label: "fully extruded".into(),
+            at: (36.0 * std::f64::consts::PI).powf(1.0 / 3.0),
+            label: "sphere of V = 1 (fully extruded)".into(),
             color: RGBColor(90, 90, 90),
         });
         plot::line_panel(&a[5], &e)
