@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Bump when the runner or the measurements change, so old cache files are not reused.
-pub const PRODUCTS_VERSION: u32 = 1;
+pub const PRODUCTS_VERSION: u32 = 2;
 
 /// Which shell.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -343,7 +343,7 @@ pub fn run(spec: &RunSpec) -> Result<RunResult> {
     };
     let (vm_rep, flips) = match spec.shell {
         ShellSpec::Random { .. } => {
-            minimise_with_t1(&mut shell, &vm_opts, spec.t1_length, 50).map_err(shell_err)?
+            minimise_with_t1(&mut shell, &vm_opts, spec.t1_length, 20).map_err(shell_err)?
         }
         ShellSpec::CasparKlug { .. } => (vm_minimise(&mut shell, &vm_opts).map_err(shell_err)?, 0),
     };
