@@ -67,7 +67,7 @@ pub fn random_ref(ctx: &Ctx) -> RunSpec {
 /// Iteration and time limits of the figure runs.
 pub fn limits(ctx: &Ctx, s: &mut RunSpec) {
     s.tol = 1e-4;
-    s.max_iter = if ctx.quick { 300 } else { 1500 };
+    s.max_iter = if ctx.quick { 300 } else { 20_000 };
     s.max_seconds = if ctx.quick { 5.0 } else { 20.0 };
 }
 
