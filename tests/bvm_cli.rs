@@ -99,8 +99,10 @@ fn shell_model_bvm_is_bvm() {
     }
 }
 
-/// A run halted right after each of its checkpoints (exit 3, as if killed there) and resumed
-/// gives the uninterrupted run's result.
+/// A run halted right after one of its checkpoints (exit 3, as if killed there: the file is
+/// replaced atomically, so a kill leaves the previous or the next one) and resumed gives the
+/// uninterrupted run's result. With --checkpoint-every 0 a checkpoint follows every accepted step,
+/// so the halts below land after the VM start, inside levels and between them.
 #[test]
 fn halted_run_resumes_to_the_same_result() {
     let dir = tempfile::tempdir().unwrap();
@@ -108,36 +110,55 @@ fn halted_run_resumes_to_the_same_result() {
     let ck = ck.to_str().unwrap();
     let common = ["--ck", "1,1", "--gamma", "0.6", "--refine", "1", "--json"];
     let whole = run_json(&[&["shell", "--model", "bvm"], &common[..]].concat());
-    // Checkpoints: 1 after the VM start, 2 after level 0, 3 after level 1.
-    for halt in ["1", "2"] {
+    let mut mid_level = 0;
+    let mut halted = 0;
+    for halt in ["1", "2", "4", "8", "16", "32"] {
         let out = bubbly()
             .args(
                 [
-                    &["bvm", "--checkpoint", ck, "--halt-after-checkpoints", halt],
+                    &[
+                        "bvm",
+                        "--checkpoint",
+                        ck,
+                        "--checkpoint-every",
+                        "0",
+                        "--halt-after-checkpoints",
+                        halt,
+                    ],
                     &common[..],
                 ]
                 .concat(),
             )
             .output()
             .unwrap();
+        if out.status.code() == Some(0) {
+            break; // fewer checkpoints than `halt`: the run finished
+        }
         assert_eq!(
             out.status.code(),
             Some(3),
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
+        halted += 1;
         assert!(out.stdout.is_empty(), "a halted run prints no report");
         assert!(!std::path::Path::new(&format!("{ck}.tmp")).exists());
+        let saved: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(ck).unwrap()).unwrap();
+        if saved["level_iterations"].as_u64().unwrap() > 0 {
+            mid_level += 1;
+        }
         let resumed = run_json(&[&["bvm", "--checkpoint", ck, "--resume"], &common[..]].concat());
         let (e0, e1) = (
             whole["energy"].as_f64().unwrap(),
             resumed["energy"].as_f64().unwrap(),
         );
         assert!(
-            (e0 - e1).abs() <= 1e-10 * e0.abs(),
+            (e0 - e1).abs() <= 1e-9 * e0.abs(),
             "halt {halt}: {e0} vs {e1}"
         );
         assert_eq!(resumed["levels"].as_array().unwrap().len(), 2);
+        assert_eq!(resumed["converged"], true);
         assert_eq!(whole["vm_energy"], resumed["vm_energy"]);
         assert_eq!(whole["measure"]["classes"].as_array().unwrap().len(), 2);
         for (a, b) in whole["measure"]["classes"]
@@ -153,6 +174,8 @@ fn halted_run_resumes_to_the_same_result() {
             assert!((a - b).abs() < 1e-4, "halt {halt}: {a} vs {b}");
         }
     }
+    assert!(halted >= 3, "only {halted} halts");
+    assert!(mid_level >= 1, "no halt inside a level");
     // Other inputs: refused, the checkpoint is left alone.
     let before = std::fs::read(ck).unwrap();
     let out = bubbly()

@@ -13,9 +13,11 @@
 use crate::shell_cmd::{ShellArgs, nonneg, positive};
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::energy::EnergyParts;
-use bubbly::bvm::io::{LevelSummary, Report, lumen_volume, write_fe, write_vtk};
+use bubbly::bvm::io::{LevelSummary, Report, lumen_volume, write_fe, write_vtk, write_vtp};
 use bubbly::bvm::measure::measure;
-use bubbly::bvm::minimise::{MinimiseOptions, MinimiseReport, minimise, richardson};
+use bubbly::bvm::minimise::{
+    Control, MinimiseOptions, MinimiseReport, Progress, minimise_observed, richardson,
+};
 use bubbly::shell::measure::measure as vm_measure;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -48,6 +50,9 @@ pub struct BvmExtras {
     /// BVM: continue from the --checkpoint file (it must exist and match the inputs).
     #[arg(long)]
     pub resume: bool,
+    /// BVM: also save during a level, at most every this many seconds (0: after every step).
+    #[arg(long, default_value_t = 30.0)]
+    pub checkpoint_every: f64,
     /// Test hook: exit with code 3 right after the K-th checkpoint is written, as if killed.
     #[arg(long, hide = true)]
     pub halt_after_checkpoints: Option<usize>,
@@ -94,6 +99,7 @@ impl BvmExtras {
                 self.refine()
             ));
         }
+        nonneg("checkpoint-every", self.checkpoint_every)?;
         if self.resume && self.checkpoint.is_none() {
             return Err("--resume needs --checkpoint FILE".into());
         }
@@ -183,6 +189,8 @@ struct Checkpoint {
     /// The mesh at level `levels.len()` (not yet minimised there), or the last level's minimum
     /// when every level is done.
     mesh: BvmMesh,
+    /// Iterations already spent on the current (unfinished) level's mesh.
+    level_iterations: usize,
     /// Wall time spent before this checkpoint.
     seconds: f64,
 }
@@ -309,8 +317,20 @@ fn start(args: &ShellArgs, inputs: Value) -> Result<Checkpoint, String> {
             .collect(),
         levels: Vec::new(),
         mesh,
+        level_iterations: 0,
         seconds: 0.0,
     })
+}
+
+/// A spinner with the current level and iteration on stderr, if stderr is a terminal.
+fn progress_bar() -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new_spinner();
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    Some(bar)
 }
 
 /// Run the BVM; errors become a one-line message and exit code 2 in main.
@@ -354,20 +374,60 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
         ..Default::default()
     };
     // One level at a time so each level's result shows on stderr and is saved as soon as it is
-    // there.
+    // there; within a level the observer saves the current positions every --checkpoint-every s.
+    let bar = progress_bar();
     while ck.levels.len() <= refine {
         let l = ck.levels.len();
         if ck.mesh.level < l {
             ck.mesh.refine();
+            ck.level_iterations = 0;
         }
-        let r = minimise(&mut ck.mesh, &opts).map_err(|e| e.to_string())?;
+        let mut mesh = ck.mesh.clone();
+        let done_before = ck.level_iterations;
+        let mut last_save = std::time::Instant::now();
+        let mut failed: Option<String> = None;
+        let mut observer = |p: &Progress<'_>| {
+            if let Some(bar) = &bar {
+                bar.set_message(format!(
+                    "level {l}/{refine}: iteration {}, E = {:.10}, |p| = {:.2e}",
+                    done_before + p.iteration,
+                    p.energy,
+                    p.grad_norm
+                ));
+            }
+            if saver.path.is_some() && last_save.elapsed().as_secs_f64() >= b.checkpoint_every {
+                ck.mesh.x.copy_from_slice(p.x);
+                ck.level_iterations = done_before + p.iteration;
+                ck.seconds = before + clock.elapsed().as_secs_f64();
+                if let Err(e) = saver.save(&ck) {
+                    failed = Some(e);
+                    return Control::Stop;
+                }
+                last_save = std::time::Instant::now();
+            }
+            Control::Continue
+        };
+        let mut r =
+            minimise_observed(&mut mesh, &opts, &mut observer).map_err(|e| e.to_string())?;
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        r.iterations += done_before;
+        if let Some(bar) = &bar {
+            bar.set_message(String::new());
+        }
         eprintln!(
             "bvm: level {l}: E = {:.10}, {} iterations, |p| = {:.2e}, max|dV| = {:.1e}, converged = {}, {:.1}s",
             r.energy, r.iterations, r.grad_norm, r.max_volume_error, r.converged, r.wall_seconds
         );
+        ck.mesh = mesh;
         ck.levels.push(LevelRecord::from(&r));
+        ck.level_iterations = 0;
         ck.seconds = before + clock.elapsed().as_secs_f64();
         saver.save(&ck)?;
+    }
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
     }
     report(args, &ck)
 }
@@ -414,6 +474,9 @@ fn report(args: &ShellArgs, ck: &Checkpoint) -> Result<(), String> {
     }
     if let Some(f) = &args.fe {
         write_fe(f, mesh).map_err(|e| e.to_string())?;
+    }
+    if let Some(f) = &args.vtp {
+        write_vtp(f, mesh).map_err(|e| e.to_string())?;
     }
     if args.json {
         println!(

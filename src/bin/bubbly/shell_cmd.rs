@@ -6,7 +6,7 @@
 
 use crate::bvm_cmd::{self, BvmExtras};
 use bubbly::params::{Tensions, Tissue};
-use bubbly::shell::io::{Summary, write_fe, write_vtk};
+use bubbly::shell::io::{Summary, write_fe, write_vtk, write_vtp};
 use bubbly::shell::measure::measure;
 use bubbly::shell::t1::minimise_with_t1;
 use bubbly::shell::{MinimiseOptions, MinimiseReport, Shell, caspar_klug, minimise, random_shell};
@@ -75,6 +75,9 @@ pub struct ShellArgs {
     /// quantities; BVM: the final triangulated mesh).
     #[arg(long)]
     pub fe: Option<String>,
+    /// Write VTK XML PolyData (.vtp, for ParaView) here, with cell id and neighbour number.
+    #[arg(long)]
+    pub vtp: Option<String>,
     /// VM: write the .fe without the centre pins (free interpolation points, a BVM start for
     /// Evolver).
     #[arg(long)]
@@ -224,6 +227,9 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
     }
     if let Some(f) = &args.fe {
         write_fe(f, &shell, !args.fe_unpinned).map_err(|e| e.to_string())?;
+    }
+    if let Some(f) = &args.vtp {
+        write_vtp(f, &shell).map_err(|e| e.to_string())?;
     }
     if args.json {
         println!(
