@@ -224,6 +224,13 @@ struct LandscapeArgs {
 }
 
 fn main() -> ExitCode {
+    // A closed pipe (`bubbly ... | head`) ends the process quietly, as for other Unix tools,
+    // instead of a panic in println!.
+    #[cfg(unix)]
+    // SAFETY: restoring the default action of one signal before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
