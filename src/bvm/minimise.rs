@@ -39,6 +39,9 @@ pub struct MinimiseOptions {
     pub trace: bool,
     /// Which minimiser runs (default: [`Method::Newton`]).
     pub method: Method,
+    /// [`Method::Auto`]: switch from L-BFGS to Newton once the projected-gradient norm is below
+    /// this.
+    pub newton_switch: f64,
 }
 
 impl Default for MinimiseOptions {
@@ -54,6 +57,7 @@ impl Default for MinimiseOptions {
             stall_rtol: 1e-12,
             trace: false,
             method: Method::default(),
+            newton_switch: 1e-3,
         }
     }
 }
@@ -78,8 +82,9 @@ pub struct MinimiseReport {
     pub pressures: Vec<f64>,
     pub energy_evaluations: usize,
     pub cg_iterations: usize,
-    /// Sparse LDLᵀ factorisations (Newton only).
+    /// Sparse LDLᵀ factorisations and Newton steps (of `iterations`).
     pub factorisations: usize,
+    pub newton_iterations: usize,
     pub method: Method,
     pub wall_seconds: f64,
     /// (seconds, energy) after each accepted step, if asked for.
@@ -410,8 +415,17 @@ pub enum Method {
     /// Projected Newton: the analytic sparse Hessian of the Lagrangian, a KKT step with a
     /// Levenberg–Marquardt shift raised until the step descends (see [`super::newton`]); converges
     /// quadratically, soft modes included, at the price of a sparse factorisation per step.
+    /// The default: at refinement levels 0–1 it converges the gradient to 1e-12 in tens of
+    /// steps. At level ≥ 2 the free-vertex problem has no smooth minimum (lateral triangles slide
+    /// into zero area, the energy has kinks) and its long steps along the soft tangential modes
+    /// stall there, well above the energy L-BFGS reaches: use [`Method::Lbfgs`] or
+    /// [`Method::Auto`] with an iteration or time limit at those levels.
     #[default]
     Newton,
+    /// L-BFGS until the projected gradient is below `MinimiseOptions::newton_switch`, then
+    /// Newton. L-BFGS's short steps keep the triangulation regular on the way into the basin; but
+    /// where the landscape has kinks Newton may then stall (see [`Method::Newton`]).
+    Auto,
 }
 
 /// What the observer of [`minimise_observed`] sees after every accepted step.
@@ -426,6 +440,7 @@ pub struct Progress<'a> {
     /// Current positions (on the constraint manifold), e.g. for a checkpoint: a later `minimise`
     /// started from them resumes the run.
     pub x: &'a [f64],
+    /// The method that made this step (L-BFGS or Newton).
     pub method: Method,
 }
 
@@ -486,6 +501,12 @@ pub fn minimise_observed(
     ws.project(&mut p, &mut lambda);
     let mut gnorm = dotv(&p, &p).sqrt();
     let method = opts.method;
+    let mut cur = match method {
+        Method::Auto if gnorm >= opts.newton_switch => Method::Lbfgs,
+        Method::Auto => Method::Newton,
+        m => m,
+    };
+    let mut newton_iterations = 0usize;
     // L-BFGS state.
     let mut s_hist: std::collections::VecDeque<Vec<f64>> = Default::default();
     let mut y_hist: std::collections::VecDeque<Vec<f64>> = Default::default();
@@ -549,8 +570,11 @@ pub fn minimise_observed(
         iter += 1;
         let mut slope;
         let mut first_try_full = false;
-        match method {
-            Method::Lbfgs => {
+        if cur == Method::Lbfgs && method == Method::Auto && gnorm < opts.newton_switch {
+            cur = Method::Newton;
+        }
+        match cur {
+            Method::Lbfgs | Method::Auto => {
                 // Two-loop recursion: d = −H p.
                 d.copy_from_slice(&p);
                 let m = s_hist.len();
@@ -585,6 +609,7 @@ pub fn minimise_observed(
                 }
             }
             Method::Newton => {
+                newton_iterations += 1;
                 if newton.is_none() {
                     let h = Hessian::new(mesh, &ws.ev);
                     let k = Kkt::new(&h, &ws.ev, nb)?;
@@ -619,7 +644,7 @@ pub fn minimise_observed(
             }
         }
         let dmax = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let cap = if method == Method::Lbfgs && s_hist.is_empty() {
+        let cap = if cur == Method::Lbfgs && s_hist.is_empty() {
             0.05 * step_cap
         } else {
             0.3 * step_cap
@@ -650,7 +675,7 @@ pub fn minimise_observed(
             let in_noise = (alpha * slope).abs() < noise && (et - e).abs() < 10.0 * noise;
             let curvature_ok = slope_t <= 0.9 * slope.abs();
             let gn_t = dotv(&pt, &pt).sqrt();
-            let newton_ok = method == Method::Newton && in_noise && gn_t < gnorm;
+            let newton_ok = cur == Method::Newton && in_noise && gn_t < gnorm;
             if et.is_finite() && ((armijo && !in_noise) || (in_noise && curvature_ok) || newton_ok)
             {
                 accepted = true;
@@ -658,7 +683,7 @@ pub fn minimise_observed(
             }
             alpha *= 0.5;
         }
-        if method == Method::Newton {
+        if cur == Method::Newton {
             if accepted && full && n_ls == 1 {
                 mu = (mu * 0.1).max(1e-10);
             } else if !(accepted && n_ls <= 2) {
@@ -672,14 +697,14 @@ pub fn minimise_observed(
             rho_hist.clear();
             let mut xr = x.clone();
             ws.restore(mesh, &mut xr, &targets, vol_tol, 8)?;
-            if fails > 3 + 10 * (method == Method::Newton) as usize {
+            if fails > 3 + 10 * (cur == Method::Newton) as usize {
                 message = format!("not converged: line search failed, gradient norm {gnorm:.3e}");
                 break;
             }
             continue;
         }
         fails = 0;
-        if method == Method::Lbfgs {
+        if cur == Method::Lbfgs {
             let s: Vec<f64> = xt.iter().zip(&x).map(|(a, b)| a - b).collect();
             let y: Vec<f64> = pt.iter().zip(&p).map(|(a, b)| a - b).collect();
             let sy = dotv(&s, &y);
@@ -717,7 +742,7 @@ pub fn minimise_observed(
             grad_norm: gnorm,
             seconds,
             x: &x,
-            method,
+            method: cur,
         });
         if ctl == Control::Stop {
             message = "stopped by observer".into();
@@ -748,6 +773,7 @@ pub fn minimise_observed(
         energy_evaluations: evals,
         cg_iterations: ws.cg_iterations,
         factorisations,
+        newton_iterations,
         method,
         wall_seconds: clock.elapsed().as_secs_f64(),
         trace,
