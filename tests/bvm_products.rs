@@ -111,6 +111,15 @@ fn bad_specs_are_refused() {
     let mut s = tiny();
     s.level = 9;
     assert!(run(&s).is_err());
+    let mut s = tiny();
+    s.bvm_method = Some("simplex".into());
+    assert!(run(&s).unwrap_err().to_string().contains("bvm_method"));
+    // No method given: the key does not mention it (older cache files stay valid).
+    assert!(
+        !serde_json::to_string(&tiny())
+            .unwrap()
+            .contains("bvm_method")
+    );
 }
 
 #[test]

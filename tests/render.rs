@@ -191,6 +191,8 @@ fn back_faces_are_culled_only_when_asked() {
         .iter()
         .map(|t| Tri {
             p: [t.p[0], t.p[2], t.p[1]],
+            // (reordered corners move the edge flags; none are needed here)
+            edges: [false; 3],
             ..t.clone()
         })
         .collect();

@@ -14,7 +14,7 @@
 
 use super::measure::measure as bvm_measure;
 use super::mesh::{BvmError, BvmMesh, Result};
-use super::minimise::{MinimiseOptions, MinimiseReport, minimise};
+use super::minimise::{Method, MinimiseOptions, MinimiseReport, minimise};
 use crate::shell::measure::measure as vm_measure;
 use crate::shell::t1::minimise_with_t1;
 use crate::shell::{
@@ -62,6 +62,10 @@ pub struct RunSpec {
     pub max_seconds: f64,
     /// T1 threshold length of random shells.
     pub t1_length: f64,
+    /// The BVM minimiser: "lbfgs", "newton" or "auto" (None: the minimiser's default). Left out
+    /// of the cache key when None.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bvm_method: Option<String>,
 }
 
 impl RunSpec {
@@ -81,6 +85,7 @@ impl RunSpec {
             max_iter: 4000,
             max_seconds: 60.0,
             t1_length: 0.05,
+            bvm_method: None,
         }
     }
 
@@ -140,6 +145,9 @@ impl RunSpec {
         }
         if let Some(r) = self.lumen_ratio {
             pos("lumen_ratio", r)?;
+        }
+        if let Some(m) = &self.bvm_method {
+            method_of(m)?;
         }
         if self.level > 4 {
             return Err(BvmError::Input(format!(
@@ -293,6 +301,17 @@ pub fn quantile(sorted: &[f64], q: f64) -> f64 {
     }
 }
 
+fn method_of(name: &str) -> Result<Method> {
+    match name {
+        "lbfgs" => Ok(Method::Lbfgs),
+        "newton" => Ok(Method::Newton),
+        "auto" => Ok(Method::Auto),
+        _ => Err(BvmError::Input(format!(
+            "bvm_method must be lbfgs, newton or auto, got {name:?}"
+        ))),
+    }
+}
+
 fn shell_err(e: crate::shell::ShellError) -> BvmError {
     BvmError::Shell(e.to_string())
 }
@@ -369,12 +388,15 @@ pub fn run(spec: &RunSpec) -> Result<RunResult> {
         x: shell.x.clone(),
     };
     let mut mesh = bvm_from(spec, &shell)?;
-    let opts = MinimiseOptions {
+    let mut opts = MinimiseOptions {
         tol: spec.tol,
         max_iter: spec.max_iter,
         max_seconds: Some(spec.max_seconds),
         ..Default::default()
     };
+    if let Some(m) = &spec.bvm_method {
+        opts.method = method_of(m)?;
+    }
     let mut levels = Vec::new();
     let last = loop {
         let r = minimise(&mut mesh, &opts)?;

@@ -50,6 +50,8 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         let mut s = RunSpec::new(ShellSpec::CasparKlug { t1, t2: 0 }, g, 0);
         shells::limits(ctx, &mut s);
         s.kappa = KAPPA;
+        // L-BFGS (the default's first phase) diverges with bending here.
+        s.bvm_method = Some("newton".into());
         level = s.level;
         let r = shells::get(ctx, STEM, &s)?;
         let (p5v, p5b) = (r.vm.class(5), r.bvm.class(5));

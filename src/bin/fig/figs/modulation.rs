@@ -94,6 +94,10 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         |k| {
             let mut s = base.clone();
             s.kappa = k;
+            if k > 0.0 {
+                // L-BFGS (the default's first phase) diverges with bending here.
+                s.bvm_method = Some("newton".into());
+            }
             s
         },
         &mut summary,
