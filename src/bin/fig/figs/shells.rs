@@ -442,7 +442,15 @@ pub fn section_view(
             normal: [-perp[0], -perp[1], -perp[2]],
             thickness,
         }),
-        frame: Some((centre, half_width)),
+        // The shell curves away below the cell: frame a little inward of it.
+        frame: Some((
+            [
+                centre[0] - 0.35 * half_width * axis[0],
+                centre[1] - 0.35 * half_width * axis[1],
+                centre[2] - 0.35 * half_width * axis[2],
+            ],
+            half_width,
+        )),
         edge_width: 1.2,
         ..Default::default()
     }
