@@ -64,8 +64,10 @@ pub fn random_ref(ctx: &Ctx) -> RunSpec {
     s
 }
 
-/// Iteration and time limits of the figure runs.
+/// Iteration and time limits of the figure runs, and the BVM minimiser: L-BFGS then Newton
+/// ("auto"), named so the runs do not follow changes of the library's default.
 pub fn limits(ctx: &Ctx, s: &mut RunSpec) {
+    s.bvm_method = Some("auto".into());
     s.tol = 1e-4;
     s.max_iter = if ctx.quick { 300 } else { 20_000 };
     s.max_seconds = if ctx.quick { 5.0 } else { 20.0 };
