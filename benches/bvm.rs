@@ -1,15 +1,21 @@
-//! BVM benchmark (`cargo bench --bench bvm [-- --max-level L] [--gamma G] [--ck T1,T2]`): bubbly's
-//! and Surface Evolver's wall time on the same shell and refinement level, from the same start
-//! (bubbly's previous-level minimum, refined, written as .fe). bubbly minimises to a projected
-//! gradient of 1e-7 and its time is when its energy first came within 1e-6 (relative) of that
-//! minimum (the full time is in the CSV too); Evolver runs blocks of 50 conjugate-gradient steps (`U`, `g 50`) and its time
-//! is the elapsed time (its own `clock`) when its energy first comes within 1e-6 (relative) of
-//! bubbly's minimum. Writes `data/bench_bvm.csv` and prints the table. Default: (2,0), Γ = 0.6,
-//! levels 0–1 (level 2 takes minutes in each program on this machine).
+//! BVM benchmark (`cargo bench --bench bvm [-- --max-level L] [--gamma G] [--ck T1,T2]
+//! [--tol T] [--method newton|lbfgs]`): bubbly's and Surface Evolver's wall time on the same shell
+//! and refinement level, from the same start (bubbly's previous-level minimum, refined, written as
+//! .fe), in one run. Default: (2,0), Γ = 0.6, levels 0–2. bubbly runs Newton (its default) to a
+//! projected gradient of 1e-8 at levels 0–1; at level ≥ 2, where the free-vertex problem has no
+//! smooth minimum (triangles slide into zero area, the energy keeps falling in tiny steps), it runs
+//! 1500 L-BFGS iterations (`--method` forces one method at every level).
+//!
+//! Times: bubbly's is when its energy first came within 1e-6 (relative) of its final minimum (the
+//! time to the gradient tolerance is in the CSV too). Evolver gets two scripts and the better one
+//! counts: (a) conjugate gradients (`U`, blocks of `g 50`); (b) `U`, `g 50` blocks until within 1e-4
+//! of the minimum, then `hessian` steps (Newton; `hessian_normal` is off in the file). Its time is
+//! its own `clock` (minus the time to read the file) when its energy first comes within 1e-6 of
+//! bubbly's minimum. Writes `data/bench_bvm.csv` and prints the table.
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::io::write_fe;
-use bubbly::bvm::minimise::{MinimiseOptions, minimise};
+use bubbly::bvm::minimise::{Method, MinimiseOptions, minimise};
 use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
 use std::process::Command;
 use std::time::Instant;
@@ -21,18 +27,27 @@ fn arg(name: &str) -> Option<String> {
         .and_then(|i| a.get(i + 1).cloned())
 }
 
-/// Evolver from the file: (seconds to reach within `rtol` of `target`, energy then, CG steps then,
-/// final energy, total seconds).
-fn evolver(
-    fe: &std::path::Path,
-    target: f64,
-    rtol: f64,
-    blocks: usize,
-) -> Option<(Option<(f64, f64, usize)>, f64, f64)> {
-    let cmd = fe.with_extension("cmd");
-    let script = format!(
-        "printf \"BUBBLY_T0 %.6f\\n\", clock\nU\nfor (inx := 1; inx <= {blocks}; inx += 1) {{ g 50; printf \"BUBBLY_T %.6f %.17g\\n\", clock, total_energy; if abs(total_energy - {target:.17e}) <= {rtol:e} * {target:.17e} then break }}\nq\nq\n"
-    );
+/// One Evolver run: every (seconds, energy) it printed, and its total wall time.
+struct EvoRun {
+    points: Vec<(f64, f64)>,
+    total: f64,
+}
+
+impl EvoRun {
+    fn first_within(&self, target: f64, rtol: f64) -> Option<(f64, f64)> {
+        self.points
+            .iter()
+            .find(|(_, e)| ((e - target) / target).abs() <= rtol)
+            .copied()
+    }
+    fn last(&self) -> f64 {
+        self.points.last().map_or(f64::NAN, |p| p.1)
+    }
+}
+
+fn run_evolver(fe: &std::path::Path, tag: &str, body: &str) -> Option<EvoRun> {
+    let cmd = fe.with_extension(format!("{tag}.cmd"));
+    let script = format!("printf \"BUBBLY_T0 %.6f\\n\", clock\n{body}\nq\nq\n");
     std::fs::write(&cmd, script).ok()?;
     let t = Instant::now();
     let out = Command::new("evolver-nox-d")
@@ -45,32 +60,58 @@ fn evolver(
         .ok()?;
     let total = t.elapsed().as_secs_f64();
     let text = String::from_utf8_lossy(&out.stdout);
-    let mut hit = None;
-    let mut last = f64::NAN;
-    let mut block = 0;
-    let mut t0 = None;
+    let mut t0 = 0.0;
+    let mut points = Vec::new();
     for line in text.lines() {
         let f: Vec<&str> = line.split_whitespace().collect();
         // Evolver's clock counts from its start, which includes reading the file: subtract it.
         if f.first() == Some(&"BUBBLY_T0") && f.len() == 2 {
-            t0 = f[1].parse().ok();
+            t0 = f[1].parse().unwrap_or(0.0);
         }
         if f.first() == Some(&"BUBBLY_T") && f.len() == 3 {
-            block += 1;
-            let (c, e): (f64, f64) = (f[1].parse().ok()?, f[2].parse().ok()?);
-            let c0 = t0.unwrap_or(0.0);
-            last = e;
-            if hit.is_none() && ((e - target) / target).abs() <= rtol {
-                hit = Some((c - c0, e, 50 * block));
+            if let (Ok(c), Ok(e)) = (f[1].parse::<f64>(), f[2].parse::<f64>()) {
+                points.push((c - t0, e));
             }
         }
     }
-    Some((hit, last, total))
+    Some(EvoRun { points, total })
+}
+
+const PRINT: &str = "printf \"BUBBLY_T %.6f %.17g\\n\", clock, total_energy";
+
+/// Conjugate gradients until within `rtol` of `target` (or `blocks` blocks of 50 steps).
+fn evolver_cg(fe: &std::path::Path, target: f64, rtol: f64, blocks: usize) -> Option<EvoRun> {
+    run_evolver(
+        fe,
+        "cg",
+        &format!(
+            "U\nfor (inx := 1; inx <= {blocks}; inx += 1) {{ g 50; {PRINT}; if abs(total_energy - {target:.17e}) <= {rtol:e} * {target:.17e} then break }}"
+        ),
+    )
+}
+
+/// Conjugate gradients to within 1e-4 of `target`, then Newton (`hessian`) steps.
+fn evolver_hessian(fe: &std::path::Path, target: f64, rtol: f64, blocks: usize) -> Option<EvoRun> {
+    run_evolver(
+        fe,
+        "hess",
+        &format!(
+            "U\nfor (inx := 1; inx <= {blocks}; inx += 1) {{ g 50; {PRINT}; if abs(total_energy - {target:.17e}) <= 1e-4 * {target:.17e} then break }}\n\
+             for (inx := 1; inx <= 12; inx += 1) {{ hessian; {PRINT}; if abs(total_energy - {target:.17e}) <= {rtol:e} * {target:.17e} then break }}"
+        ),
+    )
 }
 
 fn main() {
-    let max_level: usize = arg("--max-level").and_then(|s| s.parse().ok()).unwrap_or(1);
+    let max_level: usize = arg("--max-level").and_then(|s| s.parse().ok()).unwrap_or(2);
     let gamma: f64 = arg("--gamma").and_then(|s| s.parse().ok()).unwrap_or(0.6);
+    let tol: f64 = arg("--tol").and_then(|s| s.parse().ok()).unwrap_or(1e-8);
+    let forced = match arg("--method").as_deref() {
+        Some("lbfgs") => Some(Method::Lbfgs),
+        Some("newton") => Some(Method::Newton),
+        Some("auto") => Some(Method::Auto),
+        _ => None,
+    };
     let ck = arg("--ck").unwrap_or("2,0".into());
     let (t1, t2) = {
         let p: Vec<u32> = ck
@@ -93,16 +134,18 @@ fn main() {
     let mut m = BvmMesh::from_shell(&s).unwrap();
     let mut rows = Vec::new();
     println!(
-        "{:>6} {:>5} {:>8} {:>10} {:>18} {:>8} {:>12} {:>18} {:>8} {:>9}",
+        "{:>6} {:>5} {:>8} {:>9} {:>9} {:>19} {:>9} {:>6} {:>10} {:>10} {:>19} {:>9}",
         "shell",
         "level",
         "vertices",
         "bubbly_s",
+        "b_tol_s",
         "bubbly_E",
+        "|p|",
         "iters",
-        "evolver_s",
+        "evo_cg_s",
+        "evo_hess_s",
         "evolver_E",
-        "steps",
         "speedup"
     );
     for level in 0..=max_level {
@@ -111,58 +154,99 @@ fn main() {
         }
         let fe = dir.path().join(format!("l{level}.fe"));
         write_fe(fe.to_str().unwrap(), &m).unwrap();
+        let method = forced.unwrap_or(if level >= 2 {
+            Method::Lbfgs
+        } else {
+            Method::Newton
+        });
+        let max_iter = if forced.is_none() && level >= 2 {
+            1500
+        } else {
+            100_000
+        };
         let t = Instant::now();
         let rep = minimise(
             &mut m,
             &MinimiseOptions {
-                tol: 1e-7,
+                tol,
                 trace: true,
+                method,
+                max_iter,
+                max_seconds: Some(1800.0),
                 ..Default::default()
             },
         )
         .unwrap();
         let tb_full = t.elapsed().as_secs_f64();
-        // Time to the same accuracy as Evolver's: within 1e-6 of the final energy.
+        // Time to the accuracy asked of Evolver: within 1e-6 of the final energy.
         let tb = rep.time_to(rep.energy, 1e-6).unwrap_or(tb_full);
-        let (te, ee, steps) = if have_evolver {
-            match evolver(&fe, rep.energy, 1e-6, 80 + 80 * level) {
-                Some((Some((te, ee, st)), _, _)) => (te, ee, st),
-                Some((None, last, total)) => {
-                    println!(
-                        "level {level}: Evolver did not reach 1e-6 of bubbly (last E {last:.12}, {total:.1}s)"
-                    );
-                    (f64::NAN, last, 0)
+        let target = rep.energy;
+        let blocks = 80 * 4usize.pow(level as u32);
+        let (mut te_cg, mut te_h, mut ee) = (f64::NAN, f64::NAN, f64::NAN);
+        if have_evolver {
+            if let Some(r) = evolver_cg(&fe, target, 1e-6, blocks) {
+                match r.first_within(target, 1e-6) {
+                    Some((t, e)) => {
+                        te_cg = t;
+                        ee = e;
+                    }
+                    None => println!(
+                        "level {level}: Evolver CG did not reach 1e-6 of bubbly (last E {:.12}, {:.1}s)",
+                        r.last(),
+                        r.total
+                    ),
                 }
-                None => (f64::NAN, f64::NAN, 0),
             }
-        } else {
-            (f64::NAN, f64::NAN, 0)
-        };
+            if let Some(r) = evolver_hessian(&fe, target, 1e-6, blocks) {
+                match r.first_within(target, 1e-6) {
+                    Some((t, e)) => {
+                        te_h = t;
+                        if !(te_cg <= t) {
+                            ee = e;
+                        }
+                    }
+                    None => println!(
+                        "level {level}: Evolver CG + hessian did not reach 1e-6 of bubbly (last E {:.12}, {:.1}s)",
+                        r.last(),
+                        r.total
+                    ),
+                }
+            }
+        }
+        let te = te_cg.min(te_h);
+        let te = if te.is_nan() { te_cg.max(te_h) } else { te };
         println!(
-            "{:>6} {:>5} {:>8} {:>10.3} {:>18.12} {:>8} {:>12.3} {:>18.12} {:>8} {:>9.1}",
+            "{:>6} {:>5} {:>8} {:>9.3} {:>9.3} {:>19.13} {:>9.1e} {:>6} {:>10.3} {:>10.3} {:>19.13} {:>9.1}",
             ck,
             level,
             rep.n_vertices,
             tb,
+            tb_full,
             rep.energy,
+            rep.grad_norm,
             rep.iterations,
-            te,
+            te_cg,
+            te_h,
             ee,
-            steps,
             te / tb
         );
+        if !rep.converged {
+            println!("level {level}: bubbly {}", rep.message);
+        }
         rows.push(format!(
-            "{t1},{t2},{gamma},{level},{},{tb:.6},{tb_full:.6},{:.15e},{},{},{te:.6},{ee:.15e},{steps},{:.3}",
+            "{t1},{t2},{gamma},{level},{},{method:?},{tb:.6},{tb_full:.6},{:.15e},{:.3e},{},{},{te_cg:.6},{te_h:.6},{te:.6},{ee:.15e},{:.3},{:.3}",
             rep.n_vertices,
             rep.energy,
+            rep.grad_norm,
             rep.iterations,
             rep.converged,
-            te / tb
+            te / tb,
+            te / tb_full
         ));
     }
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/bench_bvm.csv");
     let mut out = String::from(
-        "t1,t2,gamma,level,n_vertices,bubbly_seconds_to_1e-6,bubbly_seconds_to_tol,bubbly_energy,bubbly_iterations,bubbly_converged,evolver_seconds_to_1e-6,evolver_energy,evolver_cg_steps,speedup\n",
+        "t1,t2,gamma,level,n_vertices,bubbly_method,bubbly_seconds_to_1e-6,bubbly_seconds_to_tol,bubbly_energy,bubbly_grad_norm,bubbly_iterations,bubbly_converged,evolver_cg_seconds_to_1e-6,evolver_hessian_seconds_to_1e-6,evolver_best_seconds_to_1e-6,evolver_energy,speedup_to_1e-6,speedup_vs_bubbly_to_tol\n",
     );
     for r in rows {
         out.push_str(&r);

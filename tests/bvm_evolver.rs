@@ -10,13 +10,16 @@
 //! is then not smooth and neither program converges its gradient (energies still agree to the
 //! size of their residual).
 //!
-//! Levels 0 and 1 only: at level 2 bubbly's L-BFGS did not reach a projected gradient of 1e-5 in
-//! 100 000 iterations (soft tangential modes), so level-2 agreement is not yet established.
+//! Levels 0 and 1: bubbly converges its projected gradient (Newton, 1e-7). Level 2 has no smooth
+//! minimum with free vertices: lateral triangles slide into zero area and the energy keeps falling
+//! in steps of ~1e-9 relative, in both programs. There bubbly runs 1500 L-BFGS iterations and
+//! Evolver 2000 conjugate-gradient steps; both are then on that plateau, and the test asserts
+//! their energies agree within 1e-6 (they do to ~1e-7), not that either gradient converged.
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::energy::{Evaluator, volumes};
 use bubbly::bvm::io::write_fe;
-use bubbly::bvm::minimise::{MinimiseOptions, minimise, richardson};
+use bubbly::bvm::minimise::{Method, MinimiseOptions, minimise, richardson};
 use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
 use std::process::Command;
 
@@ -112,6 +115,28 @@ fn compare(
     blocks: usize,
     tol: f64,
 ) -> (f64, f64) {
+    compare_with(
+        dir,
+        name,
+        mesh,
+        blocks,
+        &MinimiseOptions {
+            tol,
+            ..Default::default()
+        },
+        true,
+    )
+}
+
+/// [`compare`] with bubbly's options given; `converge`: bubbly must converge its gradient.
+fn compare_with(
+    dir: &std::path::Path,
+    name: &str,
+    mesh: &mut BvmMesh,
+    blocks: usize,
+    opts: &MinimiseOptions,
+    converge: bool,
+) -> (f64, f64) {
     let ev = Evaluator::new(mesh);
     let parts = ev.energy(mesh, &mesh.x, None);
     let e0 = parts.total();
@@ -138,23 +163,19 @@ fn compare(
         );
     }
     let t = std::time::Instant::now();
-    let rep = minimise(
-        mesh,
-        &MinimiseOptions {
-            tol,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let rep = minimise(mesh, opts).unwrap();
     let tb = t.elapsed().as_secs_f64();
-    assert!(rep.converged, "{name}: {}", rep.message);
+    if converge {
+        assert!(rep.converged, "{name}: {}", rep.message);
+    }
     let n = evo.energies.len();
     let (e_ev, e_prev) = (evo.energies[n - 1], evo.energies[n - 2]);
     let rel = ((e_ev - rep.energy) / rep.energy).abs();
     println!(
-        "{name}: start {e0:.12}, bubbly {:.12} ({} it, {tb:.2}s), Evolver {e_ev:.12} ({} CG steps, {:.2}s; last block moved {:.1e}), rel diff {rel:.2e}",
+        "{name}: start {e0:.12}, bubbly {:.12} ({} it, |p| {:.1e}, {tb:.2}s), Evolver {e_ev:.12} ({} CG steps, {:.2}s; last block moved {:.1e}), rel diff {rel:.2e}",
         rep.energy,
         rep.iterations,
+        rep.grad_norm,
         200 * (n - 1),
         evo.seconds,
         ((e_prev - e_ev) / e_ev).abs()
@@ -164,8 +185,9 @@ fn compare(
     (rep.energy, e_ev)
 }
 
-/// `levels`: (level, Evolver blocks of 200 CG steps, bubbly's gradient tolerance).
-fn ladder_agreement(levels: &[(usize, usize, f64)]) {
+/// `levels`: (level, Evolver blocks of 200 CG steps, `Ok(bubbly's gradient tolerance)`, or
+/// `Err(n)` for a level without a smooth minimum: bubbly runs n L-BFGS iterations, unconverged).
+fn ladder_agreement(levels: &[(usize, usize, Result<f64, usize>)]) {
     if !evolver() {
         return;
     }
@@ -177,13 +199,22 @@ fn ladder_agreement(levels: &[(usize, usize, f64)]) {
         if level > 0 {
             m.refine();
         }
-        let (b, e) = compare(
-            dir.path(),
-            &format!("gamma06_l{level}"),
-            &mut m,
-            blocks,
-            tol,
-        );
+        let name = format!("gamma06_l{level}");
+        let (b, e) = match tol {
+            Ok(tol) => compare(dir.path(), &name, &mut m, blocks, tol),
+            Err(iters) => compare_with(
+                dir.path(),
+                &name,
+                &mut m,
+                blocks,
+                &MinimiseOptions {
+                    method: Method::Lbfgs,
+                    max_iter: iters,
+                    ..Default::default()
+                },
+                false,
+            ),
+        };
         eb.push(b);
         ee.push(e);
     }
@@ -199,7 +230,7 @@ fn ladder_agreement(levels: &[(usize, usize, f64)]) {
 
 #[test]
 fn evolver_agrees_per_level_and_extrapolated() {
-    ladder_agreement(&[(0, 4, 1e-7), (1, 8, 1e-7)]);
+    ladder_agreement(&[(0, 4, Ok(1e-7)), (1, 8, Ok(1e-7)), (2, 5, Err(1500))]);
 }
 
 #[test]

@@ -216,14 +216,14 @@ fn newton_converges_levels_0_and_1_and_agrees_with_lbfgs() {
         verbose_every: std::env::var("BVM_VERBOSE").map_or(0, |_| 1),
         ..Default::default()
     };
-    assert_eq!(opts.method, Method::Newton);
+    assert_eq!(opts.method, Method::Auto);
     for level in 0..=1 {
         if level > 0 {
             m.refine();
         }
         let m0 = m.clone();
         let mut energies = Vec::new();
-        for method in [Method::Newton, Method::Lbfgs] {
+        for method in [Method::Newton, Method::Lbfgs, Method::Auto] {
             let mut mm = m0.clone();
             let r = minimise(
                 &mut mm,
@@ -247,7 +247,7 @@ fn newton_converges_levels_0_and_1_and_agrees_with_lbfgs() {
             assert!(r.converged, "level {level} {method:?}: {}", r.message);
             assert!(r.grad_norm <= 1e-8);
             assert!(dv <= 1e-12, "level {level}: volume error {dv:.2e}");
-            if method == Method::Newton {
+            if method != Method::Lbfgs {
                 assert_eq!(r.newton_iterations, r.iterations);
                 assert!(r.iterations <= 40, "Newton took {} steps", r.iterations);
             }
@@ -309,6 +309,7 @@ fn level_2_lowers_the_energy_and_reports_not_converged() {
 #[test]
 fn observer_sees_every_step_stops_and_the_run_resumes() {
     let mut m = start(0.6);
+    minimise(&mut m, &MinimiseOptions::default()).unwrap();
     m.refine();
     let opts = MinimiseOptions::default();
     let mut full = m.clone();

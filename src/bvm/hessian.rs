@@ -335,12 +335,6 @@ impl Hessian {
         self.colours = colours;
     }
 
-    /// Add `m` (row-major 3×3) to the diagonal block of vertex v.
-    pub(crate) fn add_to_diagonal(&mut self, v: usize, m: [f64; 9]) {
-        let k = self.slot(v, v);
-        self.blocks[k].iter_mut().zip(m).for_each(|(b, a)| *b += a);
-    }
-
     /// out = H v.
     pub fn mul(&self, v: &[f64], out: &mut [f64]) {
         for u in 0..self.nv {

@@ -37,11 +37,10 @@ pub struct MinimiseOptions {
     pub stall_rtol: f64,
     /// Record (seconds, energy) after every accepted step in the report's `trace`.
     pub trace: bool,
-    /// Which minimiser runs (default: [`Method::Newton`]).
+    /// Which minimiser runs (default: [`Method::Auto`]).
     pub method: Method,
-    /// [`Method::Auto`]: switch from L-BFGS to Newton once the projected-gradient norm is below
-    /// this.
-    pub newton_switch: f64,
+    /// [`Method::Auto`]: Newton steps allowed before falling back to L-BFGS.
+    pub newton_max_steps: usize,
 }
 
 impl Default for MinimiseOptions {
@@ -57,7 +56,7 @@ impl Default for MinimiseOptions {
             stall_rtol: 1e-12,
             trace: false,
             method: Method::default(),
-            newton_switch: 1e-3,
+            newton_max_steps: 100,
         }
     }
 }
@@ -415,16 +414,16 @@ pub enum Method {
     /// Projected Newton: the analytic sparse Hessian of the Lagrangian, a KKT step with a
     /// Levenberg–Marquardt shift raised until the step descends (see [`super::newton`]); converges
     /// quadratically, soft modes included, at the price of a sparse factorisation per step.
-    /// The default: at refinement levels 0–1 it converges the gradient to 1e-12 in tens of
-    /// steps. At level ≥ 2 the free-vertex problem has no smooth minimum (lateral triangles slide
-    /// into zero area, the energy has kinks) and its long steps along the soft tangential modes
-    /// stall there, well above the energy L-BFGS reaches: use [`Method::Lbfgs`] or
-    /// [`Method::Auto`] with an iteration or time limit at those levels.
-    #[default]
+    /// At refinement levels 0–1 of the CK shells it converges the gradient to 1e-12 in tens of
+    /// steps. Where the landscape is not smooth it can stall: at level ≥ 2 the free-vertex problem
+    /// has no smooth minimum (lateral triangles slide into zero area) and its long steps along the
+    /// soft tangential modes end well above the energy L-BFGS reaches; with interfacial bending
+    /// its steps can run into the region where the star normals degenerate.
     Newton,
-    /// L-BFGS until the projected gradient is below `MinimiseOptions::newton_switch`, then
-    /// Newton. L-BFGS's short steps keep the triangulation regular on the way into the basin; but
-    /// where the landscape has kinks Newton may then stall (see [`Method::Newton`]).
+    /// The default: Newton; if it has not converged within `MinimiseOptions::newton_max_steps`
+    /// steps, or its gradient norm grew above 10× the starting one, L-BFGS from the start point
+    /// instead (the Newton steps are discarded, so the result is L-BFGS's).
+    #[default]
     Auto,
 }
 
@@ -502,10 +501,18 @@ pub fn minimise_observed(
     let mut gnorm = dotv(&p, &p).sqrt();
     let method = opts.method;
     let mut cur = match method {
-        Method::Auto if gnorm >= opts.newton_switch => Method::Lbfgs,
         Method::Auto => Method::Newton,
         m => m,
     };
+    // Auto's fallback: the start, to restart L-BFGS from.
+    let start = (
+        x.clone(),
+        g.clone(),
+        p.clone(),
+        lambda.clone(),
+        parts,
+        gnorm,
+    );
     let mut newton_iterations = 0usize;
     // L-BFGS state.
     let mut s_hist: std::collections::VecDeque<Vec<f64>> = Default::default();
@@ -570,8 +577,17 @@ pub fn minimise_observed(
         iter += 1;
         let mut slope;
         let mut first_try_full = false;
-        if cur == Method::Lbfgs && method == Method::Auto && gnorm < opts.newton_switch {
-            cur = Method::Newton;
+        if cur == Method::Newton
+            && method == Method::Auto
+            && (newton_iterations >= opts.newton_max_steps || gnorm > 10.0 * start.5)
+        {
+            cur = Method::Lbfgs;
+            (x, g, p, lambda, parts, gnorm) = start.clone();
+            e = parts.total();
+            e_window = e;
+            if opts.verbose_every > 0 {
+                eprintln!("bvm: Newton did not converge, L-BFGS from the start");
+            }
         }
         match cur {
             Method::Lbfgs | Method::Auto => {
