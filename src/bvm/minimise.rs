@@ -1,13 +1,21 @@
 //! Energy minimisation of a BVM mesh at fixed body volumes (every cell V = its target, and the
 //! lumen if there is one), and refinement ladders with Richardson extrapolation.
 //!
-//! Same scheme as the VM shells (`crate::shell::minimise`), rebuilt on the triangulated model:
-//! L-BFGS on the constraint manifold. The gradient is projected onto the tangent space
-//! (p = g − Jᵀλ with (J Jᵀ) λ = J g; λ are the pressures), so is the search direction, and each trial
-//! point is pulled back by Newton steps x ← x − Jᵀ (J Jᵀ)⁻¹ (V − V₀). The Gram matrix J Jᵀ is sparse
-//! (bodies couple only through shared vertices; the lumen couples to every cell) and is solved by
-//! Jacobi-preconditioned conjugate gradients. Near convergence energy differences sink below
-//! round-off, so the line search then accepts on the directional derivative instead of on Armijo.
+//! Two methods on the constraint manifold, sharing the projection, restoration and line search:
+//!
+//! - L-BFGS (as for the VM shells, `crate::shell::minimise`). The gradient is projected onto the
+//!   tangent space (p = g − Jᵀλ with (J Jᵀ) λ = J g; λ are the pressures), so is the search
+//!   direction. Cheap steps, but the soft tangential modes of vertices in nearly flat interfaces
+//!   make it take thousands of them at level ≥ 1.
+//! - Projected Newton ([`super::newton`], [`super::hessian`]): the KKT step with the sparse
+//!   Hessian of the Lagrangian and a Levenberg–Marquardt shift μ, raised ×10 until the step
+//!   descends and lowered ×10 after every full step; converges those soft modes quadratically.
+//!
+//! Each trial point is pulled back by Newton steps x ← x − Jᵀ (J Jᵀ)⁻¹ (V − V₀). The Gram matrix
+//! J Jᵀ is sparse (bodies couple only through shared vertices; the lumen couples to every cell) and
+//! is solved by Jacobi-preconditioned conjugate gradients. Near convergence energy differences sink
+//! below round-off, so the line search then accepts on the directional derivative (or, for Newton,
+//! a falling gradient norm) instead of on Armijo.
 
 use super::energy::{EnergyParts, Evaluator, V3};
 use super::hessian::Hessian;

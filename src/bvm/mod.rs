@@ -5,19 +5,26 @@
 //!   junction edges); conversion from a VM [`crate::shell::Shell`] (level 0) and refinement;
 //! - [`energy`]: surface tension, basal line tension and interfacial bending, body volumes, all with
 //!   analytic gradients;
-//! - [`minimise`]: L-BFGS on the manifold of fixed body volumes, refinement ladders and Richardson
-//!   extrapolation;
+//! - [`minimise`]: projected Newton (and L-BFGS) on the manifold of fixed body volumes, with an
+//!   observer entry point, refinement ladders and Richardson extrapolation;
+//! - [`hessian`]: the sparse Hessian of the Lagrangian (area, volume, line tension analytic;
+//!   bending by coloured finite differences of its analytic gradient);
+//! - [`newton`]: the KKT step, factorised by faer's sparse LDLᵀ;
 //! - [`measure`]: opening angles and areas per neighbour class;
 //! - [`io`]: Surface Evolver `.fe` of the triangulated model, VTK, JSON report.
 //!
 //! Verified (tests/bvm_*.rs): analytic gradients against finite differences; one free cell → the
 //! sphere with h² convergence, two cells → the double bubble; Surface Evolver evaluates the same
 //! .fe to the same energy, bending, line and volume values (1e-12) and relaxes it to the same
-//! energy (levels 0–1 and the lumen, bending, line-tension variants).
+//! energy (levels 0–2 and the lumen, bending, line-tension variants); every Hessian term matches
+//! finite differences of the gradient (tests/bvm_newton.rs).
 //!
-//! Known limits: vertices slide freely, so the nearly flat faces' tangential modes are soft and
-//! L-BFGS needs thousands of iterations to converge the gradient at level ≥ 1 (the energy is within
-//! 1e-6 after a few hundred). Where a face collapses (pentagons' luminal faces at Γ ≳ 0.9 on small
+//! Known limits: vertices slide freely, so the nearly flat faces' tangential modes are soft: L-BFGS
+//! needs thousands of iterations to converge the gradient at level 1, Newton tens. At level 2 the
+//! free-vertex problem has no smooth minimum: lateral triangles slide into zero area and the
+//! energy keeps falling in steps of ~1e-9 relative (Surface Evolver's conjugate gradients do the
+//! same), so no method converges the gradient there; runs stop on their iteration or time limit
+//! with the energy on that plateau. Where a face collapses (pentagons' luminal faces at Γ ≳ 0.9 on small
 //! CK shells, short edges of unannealed random shells) the minimum is not smooth: the run stops on
 //! a stall or time limit and says it did not converge. No T1 transitions, no remeshing.
 
