@@ -9,7 +9,8 @@
 //! Times: bubbly's is when its energy first came within 1e-6 (relative) of its final minimum (the
 //! time to the gradient tolerance is in the CSV too). Evolver gets two scripts and the better one
 //! counts: (a) conjugate gradients (`U`, blocks of `g 50`); (b) `U`, `g 50` blocks until within 1e-4
-//! of the minimum, then `hessian` steps (Newton; `hessian_normal` is off in the file). Its time is
+//! of the minimum, then `hessian_seek` steps (Newton direction with a line search; plain `hessian`
+//! diverged here at levels 1–2; `hessian_normal` is off in the file). Its time is
 //! its own `clock` (minus the time to read the file) when its energy first comes within 1e-6 of
 //! bubbly's minimum. Writes `data/bench_bvm.csv` and prints the table.
 
@@ -90,14 +91,15 @@ fn evolver_cg(fe: &std::path::Path, target: f64, rtol: f64, blocks: usize) -> Op
     )
 }
 
-/// Conjugate gradients to within 1e-4 of `target`, then Newton (`hessian`) steps.
+/// Conjugate gradients to within 1e-4 of `target`, then Newton steps with a line search
+/// (`hessian_seek`).
 fn evolver_hessian(fe: &std::path::Path, target: f64, rtol: f64, blocks: usize) -> Option<EvoRun> {
     run_evolver(
         fe,
         "hess",
         &format!(
             "U\nfor (inx := 1; inx <= {blocks}; inx += 1) {{ g 50; {PRINT}; if abs(total_energy - {target:.17e}) <= 1e-4 * {target:.17e} then break }}\n\
-             for (inx := 1; inx <= 12; inx += 1) {{ hessian; {PRINT}; if abs(total_energy - {target:.17e}) <= {rtol:e} * {target:.17e} then break }}"
+             for (inx := 1; inx <= 12; inx += 1) {{ hessian_seek; {PRINT}; if abs(total_energy - {target:.17e}) <= {rtol:e} * {target:.17e} then break }}"
         ),
     )
 }

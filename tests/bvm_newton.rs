@@ -393,7 +393,7 @@ fn measure_random_400_to_level_2() {
     let mut m = BvmMesh::from_shell(&s).unwrap();
     let t1 = std::time::Instant::now();
     let opts = MinimiseOptions {
-        max_seconds: Some(120.0),
+        max_seconds: Some(60.0),
         ..Default::default()
     };
     for level in 0..=2 {
