@@ -112,6 +112,7 @@ fn main() {
         Some("lbfgs") => Some(Method::Lbfgs),
         Some("newton") => Some(Method::Newton),
         Some("auto") => Some(Method::Auto),
+        Some("newton-or-lbfgs") => Some(Method::NewtonOrLbfgs),
         _ => None,
     };
     let ck = arg("--ck").unwrap_or("2,0".into());

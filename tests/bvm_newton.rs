@@ -216,14 +216,14 @@ fn newton_converges_levels_0_and_1_and_agrees_with_lbfgs() {
         verbose_every: std::env::var("BVM_VERBOSE").map_or(0, |_| 1),
         ..Default::default()
     };
-    assert_eq!(opts.method, Method::Auto);
+    assert_eq!(opts.method, Method::NewtonOrLbfgs);
     for level in 0..=1 {
         if level > 0 {
             m.refine();
         }
         let m0 = m.clone();
         let mut energies = Vec::new();
-        for method in [Method::Newton, Method::Lbfgs, Method::Auto] {
+        for method in [Method::Newton, Method::Lbfgs, Method::NewtonOrLbfgs] {
             let mut mm = m0.clone();
             let r = minimise(
                 &mut mm,

@@ -45,9 +45,12 @@ pub struct MinimiseOptions {
     pub stall_rtol: f64,
     /// Record (seconds, energy) after every accepted step in the report's `trace`.
     pub trace: bool,
-    /// Which minimiser runs (default: [`Method::Auto`]).
+    /// Which minimiser runs (default: [`Method::NewtonOrLbfgs`]).
     pub method: Method,
-    /// [`Method::Auto`]: Newton steps allowed before falling back to L-BFGS.
+    /// [`Method::Auto`]: switch from L-BFGS to Newton once the projected-gradient norm is below
+    /// this.
+    pub newton_switch: f64,
+    /// [`Method::NewtonOrLbfgs`]: Newton steps allowed before falling back to L-BFGS.
     pub newton_max_steps: usize,
 }
 
@@ -64,6 +67,7 @@ impl Default for MinimiseOptions {
             stall_rtol: 1e-12,
             trace: false,
             method: Method::default(),
+            newton_switch: 1e-3,
             newton_max_steps: 100,
         }
     }
@@ -428,11 +432,16 @@ pub enum Method {
     /// soft tangential modes end well above the energy L-BFGS reaches; with interfacial bending
     /// its steps can run into the region where the star normals degenerate.
     Newton,
+    /// L-BFGS until the projected gradient is below `MinimiseOptions::newton_switch`, then
+    /// Newton. L-BFGS's short steps keep the triangulation regular on the way into the basin; but
+    /// where the landscape has kinks Newton may then stall (level 1 of the (2,0) shell at Γ = 0.6
+    /// does, at |p| ≈ 6e-4).
+    Auto,
     /// The default: Newton; if it has not converged within `MinimiseOptions::newton_max_steps`
     /// steps, or its gradient norm grew above 10× the starting one, L-BFGS from the start point
     /// instead (the Newton steps are discarded, so the result is L-BFGS's).
     #[default]
-    Auto,
+    NewtonOrLbfgs,
 }
 
 /// What the observer of [`minimise_observed`] sees after every accepted step.
@@ -509,7 +518,8 @@ pub fn minimise_observed(
     let mut gnorm = dotv(&p, &p).sqrt();
     let method = opts.method;
     let mut cur = match method {
-        Method::Auto => Method::Newton,
+        Method::Auto if gnorm >= opts.newton_switch => Method::Lbfgs,
+        Method::Auto | Method::NewtonOrLbfgs => Method::Newton,
         m => m,
     };
     // Auto's fallback: the start, to restart L-BFGS from.
@@ -585,8 +595,11 @@ pub fn minimise_observed(
         iter += 1;
         let mut slope;
         let mut first_try_full = false;
+        if cur == Method::Lbfgs && method == Method::Auto && gnorm < opts.newton_switch {
+            cur = Method::Newton;
+        }
         if cur == Method::Newton
-            && method == Method::Auto
+            && method == Method::NewtonOrLbfgs
             && (newton_iterations >= opts.newton_max_steps || gnorm > 10.0 * start.5)
         {
             cur = Method::Lbfgs;
@@ -598,7 +611,7 @@ pub fn minimise_observed(
             }
         }
         match cur {
-            Method::Lbfgs | Method::Auto => {
+            Method::Lbfgs | Method::Auto | Method::NewtonOrLbfgs => {
                 // Two-loop recursion: d = −H p.
                 d.copy_from_slice(&p);
                 let m = s_hist.len();
