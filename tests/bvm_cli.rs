@@ -84,11 +84,19 @@ fn shell_model_bvm_is_bvm() {
     let b = run_json(&[&["shell", "--model", "bvm"], &common[..]].concat());
     assert_eq!(a["energy"], b["energy"]);
     assert_eq!(a["measure"], b["measure"]);
+    // Each minimiser reaches the same level-0 minimum.
+    for method in ["lbfgs", "newton", "auto", "newton-or-lbfgs"] {
+        let c = run_json(&[&["bvm", "--method", method], &common[..]].concat());
+        let (ea, ec) = (a["energy"].as_f64().unwrap(), c["energy"].as_f64().unwrap());
+        assert!((ea - ec).abs() <= 1e-9 * ea, "{method}: {ea} vs {ec}");
+        assert_eq!(c["converged"], true, "{method}");
+    }
     // BVM options are refused by the VM model.
     for extra in [
         vec!["--refine", "1"],
         vec!["--bending", "1"],
         vec!["--checkpoint", "x.json"],
+        vec!["--method", "newton"],
     ] {
         let out = bubbly()
             .args([&["shell", "--ck", "1,1"], &extra[..]].concat())

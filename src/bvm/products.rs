@@ -62,7 +62,7 @@ pub struct RunSpec {
     pub max_seconds: f64,
     /// T1 threshold length of random shells.
     pub t1_length: f64,
-    /// The BVM minimiser: "lbfgs", "newton" or "auto" (None: the minimiser's default). Left out
+    /// The BVM minimiser: "lbfgs", "newton", "auto" or "newton_or_lbfgs" (None: the minimiser's default). Left out
     /// of the cache key when None.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bvm_method: Option<String>,
@@ -306,8 +306,9 @@ fn method_of(name: &str) -> Result<Method> {
         "lbfgs" => Ok(Method::Lbfgs),
         "newton" => Ok(Method::Newton),
         "auto" => Ok(Method::Auto),
+        "newton_or_lbfgs" => Ok(Method::NewtonOrLbfgs),
         _ => Err(BvmError::Input(format!(
-            "bvm_method must be lbfgs, newton or auto, got {name:?}"
+            "bvm_method must be lbfgs, newton, auto or newton_or_lbfgs, got {name:?}"
         ))),
     }
 }

@@ -16,12 +16,36 @@ use bubbly::bvm::energy::EnergyParts;
 use bubbly::bvm::io::{LevelSummary, Report, lumen_volume, write_fe, write_vtk, write_vtp};
 use bubbly::bvm::measure::measure;
 use bubbly::bvm::minimise::{
-    Control, MinimiseOptions, MinimiseReport, Progress, minimise_observed, richardson,
+    Control, Method, MinimiseOptions, MinimiseReport, Progress, minimise_observed, richardson,
 };
 use bubbly::shell::measure::measure as vm_measure;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
+
+/// The BVM minimisers (`bubbly::bvm::minimise::Method`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// Projected L-BFGS.
+    Lbfgs,
+    /// Projected Newton (sparse KKT, Levenberg–Marquardt shift).
+    Newton,
+    /// L-BFGS, then Newton once the projected gradient is small.
+    Auto,
+    /// Newton, falling back to L-BFGS.
+    NewtonOrLbfgs,
+}
+
+impl MethodArg {
+    fn method(self) -> Method {
+        match self {
+            MethodArg::Lbfgs => Method::Lbfgs,
+            MethodArg::Newton => Method::Newton,
+            MethodArg::Auto => Method::Auto,
+            MethodArg::NewtonOrLbfgs => Method::NewtonOrLbfgs,
+        }
+    }
+}
 
 /// The BVM-only arguments of `bubbly shell --model bvm`.
 #[derive(Debug, Clone, clap::Args)]
@@ -44,6 +68,10 @@ pub struct BvmExtras {
     /// BVM: basal tension Γ_b^(5) of the pentagons (overrides --defect-gamma on the basal side).
     #[arg(long)]
     pub defect_gamma_b: Option<f64>,
+    /// BVM: minimiser [default: newton-or-lbfgs: Newton, falling back to L-BFGS from the start when
+    /// it does not converge in 100 steps].
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
     /// BVM: save the run's state to this file after the VM start and every level.
     #[arg(long)]
     pub checkpoint: Option<PathBuf>,
@@ -68,6 +96,7 @@ impl BvmExtras {
             ("line-tension", self.line_tension.is_some()),
             ("defect-gamma", self.defect_gamma.is_some()),
             ("defect-gamma-b", self.defect_gamma_b.is_some()),
+            ("method", self.method.is_some()),
             ("checkpoint", self.checkpoint.is_some()),
             ("resume", self.resume),
         ];
@@ -118,6 +147,7 @@ fn inputs(args: &ShellArgs) -> Value {
         "refine": b.refine(), "bending": b.bending.unwrap_or(0.0),
         "lumen_ratio": b.lumen_ratio, "line_tension": b.line_tension.unwrap_or(0.0),
         "defect_gamma": b.defect_gamma, "defect_gamma_b": b.defect_gamma_b,
+        "method": b.method.map(|m| format!("{m:?}")),
     })
 }
 
@@ -372,6 +402,13 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
         max_seconds: args.max_seconds,
         verbose_every: args.verbose,
         ..Default::default()
+    };
+    let opts = match b.method {
+        Some(m) => MinimiseOptions {
+            method: m.method(),
+            ..opts
+        },
+        None => opts,
     };
     // One level at a time so each level's result shows on stderr and is saved as soon as it is
     // there; within a level the observer saves the current positions every --checkpoint-every s.
