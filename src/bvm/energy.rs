@@ -81,7 +81,7 @@ pub fn tri_area_grad(p: [V3; 3]) -> (f64, [V3; 3]) {
 }
 
 /// Energy terms separately.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct EnergyParts {
     pub surface: f64,
     pub line: f64,

@@ -219,7 +219,7 @@ pub struct Report {
 }
 
 /// One refinement level of a run.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LevelSummary {
     pub level: usize,
     pub n_vertices: usize,
@@ -229,6 +229,8 @@ pub struct LevelSummary {
     pub grad_norm: f64,
     pub max_volume_error: f64,
     pub converged: bool,
+    /// The minimiser's closing message.
+    pub message: String,
     pub wall_seconds: f64,
 }
 
@@ -243,6 +245,7 @@ impl From<&MinimiseReport> for LevelSummary {
             grad_norm: r.grad_norm,
             max_volume_error: r.max_volume_error,
             converged: r.converged,
+            message: r.message.clone(),
             wall_seconds: r.wall_seconds,
         }
     }

@@ -14,7 +14,7 @@
 
 use super::measure::measure as bvm_measure;
 use super::mesh::{BvmError, BvmMesh, Result};
-use super::minimise::{Method, MinimiseOptions, MinimiseReport, minimise};
+use super::minimise::{Method, MinimiseOptions, minimise};
 use crate::shell::measure::measure as vm_measure;
 use crate::shell::t1::minimise_with_t1;
 use crate::shell::{
@@ -159,37 +159,8 @@ impl RunSpec {
     }
 }
 
-/// One refinement level of a run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LevelSummary {
-    pub level: usize,
-    pub n_vertices: usize,
-    pub n_facets: usize,
-    pub energy: f64,
-    pub iterations: usize,
-    pub grad_norm: f64,
-    pub max_volume_error: f64,
-    pub converged: bool,
-    pub message: String,
-    pub wall_seconds: f64,
-}
-
-impl From<&MinimiseReport> for LevelSummary {
-    fn from(r: &MinimiseReport) -> Self {
-        Self {
-            level: r.level,
-            n_vertices: r.n_vertices,
-            n_facets: r.n_facets,
-            energy: r.energy,
-            iterations: r.iterations,
-            grad_norm: r.grad_norm,
-            max_volume_error: r.max_volume_error,
-            converged: r.converged,
-            message: r.message.clone(),
-            wall_seconds: r.wall_seconds,
-        }
-    }
-}
+/// One refinement level of a run (the CLI's report type, so cache files and reports agree).
+pub use super::io::LevelSummary;
 
 /// One cell's measurements (degrees for the angle).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -16,7 +16,7 @@ use bubbly::bvm::energy::EnergyParts;
 use bubbly::bvm::io::{LevelSummary, Report, lumen_volume, write_fe, write_vtk, write_vtp};
 use bubbly::bvm::measure::measure;
 use bubbly::bvm::minimise::{
-    Control, Method, MinimiseOptions, MinimiseReport, Progress, minimise_observed, richardson,
+    Control, Method, MinimiseOptions, Progress, minimise_observed, richardson,
 };
 use bubbly::shell::measure::measure as vm_measure;
 use serde::{Deserialize, Serialize};
@@ -151,58 +151,7 @@ fn inputs(args: &ShellArgs) -> Value {
     })
 }
 
-const FORMAT: &str = "bubbly-bvm-checkpoint-1";
-
-/// One finished level, as the report needs it.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-struct LevelRecord {
-    level: usize,
-    n_vertices: usize,
-    n_facets: usize,
-    energy: f64,
-    iterations: usize,
-    grad_norm: f64,
-    max_volume_error: f64,
-    converged: bool,
-    message: String,
-    /// Energy terms: surface, line, bending.
-    parts: [f64; 3],
-    wall_seconds: f64,
-}
-
-impl From<&MinimiseReport> for LevelRecord {
-    fn from(r: &MinimiseReport) -> Self {
-        Self {
-            level: r.level,
-            n_vertices: r.n_vertices,
-            n_facets: r.n_facets,
-            energy: r.energy,
-            iterations: r.iterations,
-            grad_norm: r.grad_norm,
-            max_volume_error: r.max_volume_error,
-            converged: r.converged,
-            message: r.message.clone(),
-            parts: [r.parts.surface, r.parts.line, r.parts.bending],
-            wall_seconds: r.wall_seconds,
-        }
-    }
-}
-
-impl LevelRecord {
-    fn summary(&self) -> LevelSummary {
-        LevelSummary {
-            level: self.level,
-            n_vertices: self.n_vertices,
-            n_facets: self.n_facets,
-            energy: self.energy,
-            iterations: self.iterations,
-            grad_norm: self.grad_norm,
-            max_volume_error: self.max_volume_error,
-            converged: self.converged,
-            wall_seconds: self.wall_seconds,
-        }
-    }
-}
+const FORMAT: &str = "bubbly-bvm-checkpoint-2";
 
 /// The state of a run between stages.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -215,7 +164,9 @@ struct Checkpoint {
     vm_t1_flips: usize,
     vm_half_angle_deg: Vec<(usize, f64)>,
     /// Finished levels 0..levels.len().
-    levels: Vec<LevelRecord>,
+    levels: Vec<LevelSummary>,
+    /// Energy terms of the last finished level.
+    parts: EnergyParts,
     /// The mesh at level `levels.len()` (not yet minimised there), or the last level's minimum
     /// when every level is done.
     mesh: BvmMesh,
@@ -346,6 +297,7 @@ fn start(args: &ShellArgs, inputs: Value) -> Result<Checkpoint, String> {
             .map(|c| (c.neighbours, c.half_angle_deg_mean))
             .collect(),
         levels: Vec::new(),
+        parts: EnergyParts::default(),
         mesh,
         level_iterations: 0,
         seconds: 0.0,
@@ -458,7 +410,8 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
             r.energy, r.iterations, r.grad_norm, r.max_volume_error, r.converged, r.wall_seconds
         );
         ck.mesh = mesh;
-        ck.levels.push(LevelRecord::from(&r));
+        ck.levels.push(LevelSummary::from(&r));
+        ck.parts = r.parts;
         ck.level_iterations = 0;
         ck.seconds = before + clock.elapsed().as_secs_f64();
         saver.save(&ck)?;
@@ -489,18 +442,14 @@ fn report(args: &ShellArgs, ck: &Checkpoint) -> Result<(), String> {
         vm_converged: ck.vm_converged,
         level: mesh.level,
         energy: last.energy,
-        parts: EnergyParts {
-            surface: last.parts[0],
-            line: last.parts[1],
-            bending: last.parts[2],
-        },
+        parts: ck.parts,
         iterations: last.iterations,
         grad_norm: last.grad_norm,
         max_volume_error: last.max_volume_error,
         converged: ck.levels.iter().all(|r| r.converged),
         message: last.message.clone(),
         extrapolation: richardson(&energies),
-        levels: ck.levels.iter().map(LevelRecord::summary).collect(),
+        levels: ck.levels.clone(),
         vm_half_angle_deg: ck.vm_half_angle_deg.clone(),
         lumen_volume: lumen_volume(mesh),
         measure: m,
