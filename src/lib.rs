@@ -10,6 +10,7 @@
 pub mod bvm;
 pub mod continuum;
 pub mod estimates;
+mod lbfgs;
 pub mod params;
 pub mod render;
 pub mod shell;

@@ -21,6 +21,7 @@ use super::energy::{EnergyParts, Evaluator, V3};
 use super::hessian::Hessian;
 use super::mesh::{BvmError, BvmMesh, Result};
 use super::newton::Kkt;
+use crate::lbfgs::{Memory, dotv};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -244,10 +245,6 @@ impl Gram {
         }
         max_it
     }
-}
-
-fn dotv(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Evaluator, Jacobian and Gram matrix of one mesh topology.
@@ -533,11 +530,7 @@ pub fn minimise_observed(
     );
     let mut newton_iterations = 0usize;
     // L-BFGS state.
-    let mut s_hist: std::collections::VecDeque<Vec<f64>> = Default::default();
-    let mut y_hist: std::collections::VecDeque<Vec<f64>> = Default::default();
-    let mut rho_hist: std::collections::VecDeque<f64> = Default::default();
-    let mem = opts.memory.max(1);
-    let mut alpha_buf = vec![0.0; mem];
+    let mut memory = Memory::new(opts.memory);
     // Newton state.
     let mut newton: Option<(Hessian, Kkt)> = None;
     let mut mu = 1e-3;
@@ -612,35 +605,11 @@ pub fn minimise_observed(
         }
         match cur {
             Method::Lbfgs | Method::Auto | Method::NewtonOrLbfgs => {
-                // Two-loop recursion: d = −H p.
-                d.copy_from_slice(&p);
-                let m = s_hist.len();
-                for i in (0..m).rev() {
-                    let a = rho_hist[i] * dotv(&s_hist[i], &d);
-                    alpha_buf[i] = a;
-                    d.iter_mut()
-                        .zip(&y_hist[i])
-                        .for_each(|(di, yi)| *di -= a * yi);
-                }
-                if m > 0 {
-                    let (s, y) = (&s_hist[m - 1], &y_hist[m - 1]);
-                    let gam = dotv(s, y) / dotv(y, y);
-                    d.iter_mut().for_each(|v| *v *= gam);
-                }
-                for i in 0..m {
-                    let b = rho_hist[i] * dotv(&y_hist[i], &d);
-                    let a = alpha_buf[i];
-                    d.iter_mut()
-                        .zip(&s_hist[i])
-                        .for_each(|(di, si)| *di += (a - b) * si);
-                }
-                d.iter_mut().for_each(|v| *v = -*v);
+                memory.direction(&p, &mut d);
                 ws.project(&mut d, &mut lam_d);
                 slope = dotv(&p, &d);
                 if !(slope < 0.0) {
-                    s_hist.clear();
-                    y_hist.clear();
-                    rho_hist.clear();
+                    memory.clear();
                     d.iter_mut().zip(&p).for_each(|(di, pi)| *di = -pi);
                     slope = -gnorm * gnorm;
                 }
@@ -681,7 +650,7 @@ pub fn minimise_observed(
             }
         }
         let dmax = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let cap = if cur == Method::Lbfgs && s_hist.is_empty() {
+        let cap = if cur == Method::Lbfgs && memory.is_empty() {
             0.05 * step_cap
         } else {
             0.3 * step_cap
@@ -729,9 +698,7 @@ pub fn minimise_observed(
         }
         if !accepted {
             fails += 1;
-            s_hist.clear();
-            y_hist.clear();
-            rho_hist.clear();
+            memory.clear();
             let mut xr = x.clone();
             ws.restore(mesh, &mut xr, &targets, vol_tol, 8)?;
             if fails > 3 + 10 * (cur == Method::Newton) as usize {
@@ -742,19 +709,7 @@ pub fn minimise_observed(
         }
         fails = 0;
         if cur == Method::Lbfgs {
-            let s: Vec<f64> = xt.iter().zip(&x).map(|(a, b)| a - b).collect();
-            let y: Vec<f64> = pt.iter().zip(&p).map(|(a, b)| a - b).collect();
-            let sy = dotv(&s, &y);
-            if sy > 1e-14 * dotv(&s, &s).sqrt() * dotv(&y, &y).sqrt() {
-                if s_hist.len() == mem {
-                    s_hist.pop_front();
-                    y_hist.pop_front();
-                    rho_hist.pop_front();
-                }
-                s_hist.push_back(s);
-                y_hist.push_back(y);
-                rho_hist.push_back(1.0 / sy);
-            }
+            memory.push(&xt, &x, &pt, &p);
         }
         std::mem::swap(&mut x, &mut xt);
         std::mem::swap(&mut g, &mut gt);

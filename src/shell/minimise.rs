@@ -13,6 +13,7 @@
 use super::energy::{VolumeJacobian, energy_grad, volumes_jacobian};
 use super::mesh::Shell;
 use super::{Result, ShellError};
+use crate::lbfgs::{Memory, dotv};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -284,10 +285,6 @@ pub fn smallest_face_area(shell: &Shell, x: &[f64]) -> f64 {
     amin
 }
 
-fn dotv(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
 /// Bring the shell onto the constraint manifold from an arbitrary start (continuation in the
 /// target volumes, so large initial deviations, e.g. of random shells, do not break Newton).
 pub fn restore_volumes(shell: &mut Shell, ws: &mut Workspace, vol_tol: f64) -> Result<f64> {
@@ -349,11 +346,8 @@ pub fn minimise(shell: &mut Shell, opts: &MinimiseOptions) -> Result<MinimiseRep
     let mut p = g.clone();
     ws.project(&mut p, &mut lambda);
     let mut gnorm = dotv(&p, &p).sqrt();
-    let mut s_hist: std::collections::VecDeque<Vec<f64>> = Default::default();
-    let mut y_hist: std::collections::VecDeque<Vec<f64>> = Default::default();
-    let mut rho_hist: std::collections::VecDeque<f64> = Default::default();
+    let mut memory = Memory::new(opts.memory);
     let mut d = vec![0.0; ndof];
-    let mut alpha_buf = vec![0.0; opts.memory.max(1)];
     let mut message;
     let mut converged = false;
     let mut iter = 0usize;
@@ -406,40 +400,16 @@ pub fn minimise(shell: &mut Shell, opts: &MinimiseOptions) -> Result<MinimiseRep
             }
         }
         iter += 1;
-        // Two-loop recursion: d = −H p.
-        d.copy_from_slice(&p);
-        let m = s_hist.len();
-        for i in (0..m).rev() {
-            let a = rho_hist[i] * dotv(&s_hist[i], &d);
-            alpha_buf[i] = a;
-            d.iter_mut()
-                .zip(&y_hist[i])
-                .for_each(|(di, yi)| *di -= a * yi);
-        }
-        if m > 0 {
-            let (s, y) = (&s_hist[m - 1], &y_hist[m - 1]);
-            let gam = dotv(s, y) / dotv(y, y);
-            d.iter_mut().for_each(|v| *v *= gam);
-        }
-        for i in 0..m {
-            let b = rho_hist[i] * dotv(&y_hist[i], &d);
-            let a = alpha_buf[i];
-            d.iter_mut()
-                .zip(&s_hist[i])
-                .for_each(|(di, si)| *di += (a - b) * si);
-        }
-        d.iter_mut().for_each(|v| *v = -*v);
+        memory.direction(&p, &mut d);
         ws.project(&mut d, &mut lam_d);
         let mut slope = dotv(&p, &d);
         if !(slope < 0.0) {
-            s_hist.clear();
-            y_hist.clear();
-            rho_hist.clear();
+            memory.clear();
             d.iter_mut().zip(&p).for_each(|(di, pi)| *di = -pi);
             slope = -gnorm * gnorm;
         }
         let dmax = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let cap = if s_hist.is_empty() {
+        let cap = if memory.is_empty() {
             0.05 * step_cap
         } else {
             0.3 * step_cap
@@ -477,9 +447,7 @@ pub fn minimise(shell: &mut Shell, opts: &MinimiseOptions) -> Result<MinimiseRep
         if !accepted {
             fails += 1;
             // Retry once from steepest descent with a fresh memory before giving up.
-            s_hist.clear();
-            y_hist.clear();
-            rho_hist.clear();
+            memory.clear();
             // Restore the workspace to x.
             let mut xr = x.clone();
             ws.restore(shell, &mut xr, &targets, vol_tol, 8)?;
@@ -491,19 +459,7 @@ pub fn minimise(shell: &mut Shell, opts: &MinimiseOptions) -> Result<MinimiseRep
         }
         fails = 0;
         // L-BFGS pair from the accepted step.
-        let s: Vec<f64> = xt.iter().zip(&x).map(|(a, b)| a - b).collect();
-        let y: Vec<f64> = pt.iter().zip(&p).map(|(a, b)| a - b).collect();
-        let sy = dotv(&s, &y);
-        if sy > 1e-14 * dotv(&s, &s).sqrt() * dotv(&y, &y).sqrt() {
-            if s_hist.len() == opts.memory.max(1) {
-                s_hist.pop_front();
-                y_hist.pop_front();
-                rho_hist.pop_front();
-            }
-            s_hist.push_back(s);
-            y_hist.push_back(y);
-            rho_hist.push_back(1.0 / sy);
-        }
+        memory.push(&xt, &x, &pt, &p);
         std::mem::swap(&mut x, &mut xt);
         std::mem::swap(&mut g, &mut gt);
         std::mem::swap(&mut p, &mut pt);
