@@ -10,17 +10,8 @@ use crate::shell::measure::pca_normal;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// Per-cell measurements.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct BvmCellMeasure {
-    pub neighbours: usize,
-    pub apical_area: f64,
-    pub basal_area: f64,
-    pub height: f64,
-    /// δ/2 in radians.
-    pub half_angle: f64,
-    pub radius: f64,
-}
+/// Per-cell measurements: the VM shells' type (the same quantities, measured on the BVM's facets).
+pub use crate::shell::measure::CellMeasure as BvmCellMeasure;
 
 /// Statistics of one neighbour class.
 #[derive(Debug, Clone, PartialEq, Serialize)]

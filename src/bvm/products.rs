@@ -174,6 +174,19 @@ pub struct CellRow {
     pub radius: f64,
 }
 
+impl From<&crate::shell::measure::CellMeasure> for CellRow {
+    fn from(c: &crate::shell::measure::CellMeasure) -> Self {
+        Self {
+            neighbours: c.neighbours,
+            half_angle_deg: c.half_angle.to_degrees(),
+            apical_area: c.apical_area,
+            basal_area: c.basal_area,
+            height: c.height,
+            radius: c.radius,
+        }
+    }
+}
+
 /// One model's side of a run (VM or BVM).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Side {
@@ -345,18 +358,7 @@ pub fn run(spec: &RunSpec) -> Result<RunResult> {
         energy: vm_rep.energy,
         asphericity: vm_m.asphericity,
         mean_radius: vm_m.mean_radius,
-        cells: vm_m
-            .cells
-            .iter()
-            .map(|c| CellRow {
-                neighbours: c.neighbours,
-                half_angle_deg: c.half_angle.to_degrees(),
-                apical_area: c.apical_area,
-                basal_area: c.basal_area,
-                height: c.height,
-                radius: c.radius,
-            })
-            .collect(),
+        cells: vm_m.cells.iter().map(CellRow::from).collect(),
         x: shell.x.clone(),
     };
     let mut mesh = bvm_from(spec, &shell)?;
@@ -385,18 +387,7 @@ pub fn run(spec: &RunSpec) -> Result<RunResult> {
         energy: last.energy,
         asphericity: m.asphericity,
         mean_radius: m.mean_radius,
-        cells: m
-            .cells
-            .iter()
-            .map(|c| CellRow {
-                neighbours: c.neighbours,
-                half_angle_deg: c.half_angle.to_degrees(),
-                apical_area: c.apical_area,
-                basal_area: c.basal_area,
-                height: c.height,
-                radius: c.radius,
-            })
-            .collect(),
+        cells: m.cells.iter().map(CellRow::from).collect(),
         x: mesh.x.clone(),
     };
     Ok(RunResult {

@@ -103,18 +103,7 @@ pub fn vtk_string(shell: &Shell, m: &ShellMeasure) -> String {
         let p = shell.pos(v);
         let _ = writeln!(s, "{:.12e} {:.12e} {:.12e}", p[0], p[1], p[2]);
     }
-    let mut polys: Vec<(Vec<usize>, usize, u8)> = Vec::new();
-    for c in 0..shell.n_cells() {
-        polys.push((shell.apical_face(c), c, 0));
-        polys.push((shell.basal_face(c), c, 1));
-    }
-    for l in &shell.laterals {
-        polys.push((
-            shell.lateral_quad(l.corners[0], l.corners[1]).to_vec(),
-            l.cells[0],
-            2,
-        ));
-    }
+    let polys = typed_faces(shell);
     let size: usize = polys.iter().map(|p| p.0.len() + 1).sum();
     let _ = writeln!(s, "POLYGONS {} {size}", polys.len());
     for (p, _, _) in &polys {
@@ -325,12 +314,10 @@ pub fn write_fe(path: &str, shell: &Shell, pin_centres: bool) -> Result<()> {
     std::fs::write(path, fe_string(shell, pin_centres)).map_err(io_err)
 }
 
-/// VTK XML PolyData (`.vtp`, ASCII): every apical, basal and lateral polygon as one VTK polygon,
-/// with cell data `cell_id` (owning cell; a lateral face's first cell), `neighbours` (of that cell)
-/// and `face_type` (0 apical, 1 basal, 2 lateral). Opens in ParaView.
-pub fn vtp_string(shell: &Shell) -> String {
-    let nb = shell.neighbours();
-    let mut polys: Vec<(Vec<usize>, usize, u8)> = Vec::new();
+/// Every apical, basal and lateral polygon with its owning cell (a lateral face's first cell) and
+/// face type (0 apical, 1 basal, 2 lateral), as VTK and VTP draw them.
+fn typed_faces(shell: &Shell) -> Vec<(Vec<usize>, usize, u8)> {
+    let mut polys = Vec::new();
     for c in 0..shell.n_cells() {
         polys.push((shell.apical_face(c), c, 0));
         polys.push((shell.basal_face(c), c, 1));
@@ -342,6 +329,15 @@ pub fn vtp_string(shell: &Shell) -> String {
             2,
         ));
     }
+    polys
+}
+
+/// VTK XML PolyData (`.vtp`, ASCII): every apical, basal and lateral polygon as one VTK polygon,
+/// with cell data `cell_id` (owning cell; a lateral face's first cell), `neighbours` (of that cell)
+/// and `face_type` (0 apical, 1 basal, 2 lateral). Opens in ParaView.
+pub fn vtp_string(shell: &Shell) -> String {
+    let nb = shell.neighbours();
+    let polys = typed_faces(shell);
     let points: Vec<[f64; 3]> = (0..shell.n_vertices()).map(|v| shell.pos(v)).collect();
     let cells: Vec<(Vec<usize>, i64, usize, u8)> = polys
         .into_iter()
