@@ -203,3 +203,22 @@ fn bad_parameters_are_errors_not_panics() {
         assert!(DefectCell::new(Polygon::pentagon(), t, h, FreeCap::Basal).is_err());
     }
 }
+
+#[test]
+fn screened_scene_at_a_collapsed_core_is_finite() {
+    // The case CI's proptest found: δ/2 = 1e-300, a = 0 made R_B/r0 overflow and E_stretch NaN.
+    let mut spec = SceneSpec::new(SceneKind::Screened, 3, 3.6223066937411192).unwrap();
+    spec.rbg_over_h = Some(1.0);
+    spec.options.free_cap = FreeCap::Basal;
+    let sc = Scene::new(spec).unwrap();
+    for d in [1e-300, 5e-324, 1e-200] {
+        match sc.evaluate(d, 0.0) {
+            Ok(ev) => assert!(
+                ev.terms.total.is_finite() && ev.terms.stretch.is_finite(),
+                "{d}: {:?}",
+                ev.terms
+            ),
+            Err(e) => assert!(!e.to_string().contains("NaN"), "{d}: {e}"),
+        }
+    }
+}

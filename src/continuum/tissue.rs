@@ -175,8 +175,9 @@ pub fn stretch_ring_factor(r0: f64, r_b: f64) -> f64 {
     if r0 == 0.0 {
         return r_b * r_b / 8.0;
     }
-    let x = (r_b / r0).ln();
-    let g = if x < 0.1 {
+    // ln R_B − ln r0, not ln(R_B/r0): the ratio overflows for a subnormal r0 (a collapsed core).
+    let x = r_b.ln() - r0.ln();
+    if x < 0.1 {
         // g(x) = x³/12 + x⁴/12 + 7x⁵/180 + x⁶/90 + x⁷/378 + x⁸/1260 + 13x⁹/56700 + x¹⁰/28350
         //        + x¹¹/935550 + x¹²/935550 + 901x¹³/1277025750 + …
         const C: [f64; 11] = [
@@ -193,14 +194,12 @@ pub fn stretch_ring_factor(r0: f64, r_b: f64) -> f64 {
             901.0 / 1277025750.0,
         ];
         let poly = C.iter().rev().fold(0.0, |acc, c| acc * x + c);
-        x * x * x * poly
-    } else {
-        // (1 + e)/(2e) written as ½ (1 + 1/e): stays finite when e overflows (R_B/r0 > e^354),
-        // so that the R_B search sees +∞ there, not NaN.
-        let e = (2.0 * x).exp_m1();
-        e / 8.0 - 0.5 * x * x * (1.0 + 1.0 / e)
-    };
-    r0 * r0 * g
+        return r0 * r0 * x * x * x * poly;
+    }
+    // R_B² r0²/(R_B² − r0²) = r0² (1 + e)/e with e = (R_B/r0)² − 1, written as r0² (1 + 1/e) so that
+    // it stays finite when e overflows; (R_B² − r0²)/8 is then the dominant, finite (or +∞) part.
+    let e = (2.0 * x).exp_m1();
+    (r_b * r_b - r0 * r0) / 8.0 - 0.5 * (r0 * x).powi(2) * (1.0 + 1.0 / e)
 }
 
 /// E_stretch = πY sqrt(1 + f1²) Δs² [(R_B² − r0²)/8 − ½ R_B² r0²/(R_B² − r0²) ln²(R_B/r0)]
@@ -238,6 +237,15 @@ mod tests {
         assert!(delta_s(1.0 / 6.0, x).abs() < 1e-15);
         assert!((x.to_degrees() - 33.557).abs() < 1e-3);
         assert!(delta_s(1.0 / 6.0, PI / 6.0).abs() > 1e-3);
+    }
+
+    #[test]
+    fn ring_factor_of_a_collapsed_core_is_the_disc() {
+        // r0 → 0 tends to the disc's R_B²/8, also when R_B/r0 overflows (subnormal r0).
+        for r0 in [1e-12, 1e-200, 1e-300, 5e-324] {
+            let v = stretch_ring_factor(r0, 1.5);
+            assert!((v - 1.5f64.powi(2) / 8.0).abs() < 1e-12, "{r0}: {v}");
+        }
     }
 
     #[test]
