@@ -75,7 +75,18 @@ impl CapArc {
         let neg_dn = r * dt * self.half_angle.cos() + self.r0 * (1.0 + t1 * t2);
         if a >= 0.0 {
             let v = dt / neg_dn;
-            2.0 * v * artanh_over(a * v * v)
+            let w = a * v * v;
+            if w < 0.5 {
+                return 2.0 * v * artanh_over(w);
+            }
+            // Near w = 1 (r0 → 0, a log singularity of ∫dθ/r at r0) 1 − w cancels; in closed form
+            // neg_dn² − A dt² = r0 [2 R0 dt (1 − t1 t2) + r0 ((1 + t1 t2)² + dt²)], and
+            // artanh √w = ln(1 + √w) − ½ ln(1 − w).
+            let one_minus_w = self.r0
+                * (2.0 * r * dt * (1.0 - t1 * t2) + self.r0 * ((1.0 + t1 * t2).powi(2) + dt * dt))
+                / (neg_dn * neg_dn);
+            let sw = w.sqrt();
+            2.0 * v / sw * (sw.ln_1p() - 0.5 * one_minus_w.ln())
         } else {
             let sigma = (-a).sqrt();
             2.0 / sigma * (sigma * dt).atan2(neg_dn)
@@ -114,7 +125,8 @@ fn cos_difference(x: f64, y: f64) -> f64 {
 
 /// The ρ² part of E_mean/(κπ): (ρ²/R0) ∫dθ/r (corrected) or ρ² ∫dθ/r (printed).
 pub fn e_mean_rho_part(arc: &CapArc, formulas: Formulas) -> f64 {
-    if arc.rho == 0.0 {
+    if arc.rho * arc.rho == 0.0 {
+        // Also when ρ² underflows: the integral grows only like ln(1/r0) as the ring closes.
         return 0.0;
     }
     let i = arc.inverse_radius_integral();
@@ -237,6 +249,39 @@ mod tests {
         assert!(delta_s(1.0 / 6.0, x).abs() < 1e-15);
         assert!((x.to_degrees() - 33.557).abs() < 1e-3);
         assert!(delta_s(1.0 / 6.0, PI / 6.0).abs() > 1e-3);
+    }
+
+    #[test]
+    fn inverse_radius_integral_has_the_log_singularity_of_a_closing_ring() {
+        // r(θ) ≈ r0 + R0 cos(δ/2) (θ − δ/2) near the inner edge: ∫dθ/r grows by
+        // ln 10/(R0 cos(δ/2)) per decade of r0 as r0 → 0, and stays finite down to subnormal r0.
+        let (r_b, d, th) = (2.0, 0.3, 0.9);
+        let at = |r0: f64| CapArc::new(r0, r_b, d, th).unwrap();
+        for r0 in [1e-100, 1e-200, 1e-300] {
+            let (a, b) = (at(r0), at(r0 / 10.0));
+            let step = b.inverse_radius_integral() - a.inverse_radius_integral();
+            let want = 10f64.ln() / (a.radius * d.cos());
+            assert!((step - want).abs() < 1e-9 * want, "{r0}: {step} vs {want}");
+        }
+        assert!(at(5e-324).inverse_radius_integral().is_finite());
+        // The w ≥ 0.5 form joins the artanh form (w = A (t2 − t1)²/dn²).
+        let mut near_one = 0;
+        for r0 in [1e-6, 1e-3, 0.05, 0.1, 0.2, 0.4] {
+            let a = at(r0);
+            let i = a.inverse_radius_integral();
+            let (t1, t2) = ((0.5 * d).tan(), (0.5 * th).tan());
+            let rho = a.rho;
+            let big_a = a.radius * a.radius - rho * rho;
+            let dn = a.radius * (t1 + t2) - rho * (1.0 + t1 * t2);
+            let w = big_a * (t2 - t1).powi(2) / (dn * dn);
+            near_one += (w >= 0.5) as usize;
+            let direct = 2.0 / big_a.sqrt() * (big_a.sqrt() * (t2 - t1) / dn).atanh();
+            assert!(
+                (i - direct).abs() < 1e-9 * direct.abs(),
+                "{r0} (w {w}): {i} vs {direct}"
+            );
+        }
+        assert!(near_one >= 3, "only {near_one} points with w ≥ 0.5");
     }
 
     #[test]
