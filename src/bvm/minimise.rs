@@ -52,6 +52,24 @@ pub struct MinimiseOptions {
     pub newton_switch: f64,
     /// [`Method::NewtonOrLbfgs`]: Newton steps allowed before falling back to L-BFGS.
     pub newton_max_steps: usize,
+    /// Which displacements are allowed (default: [`Motion::Free`]).
+    pub motion: Motion,
+}
+
+/// The displacement space of [`minimise`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub enum Motion {
+    /// Every vertex moves in 3D.
+    #[default]
+    Free,
+    /// Vertices inside an interface (`BvmMesh::interior_of` is `Some`) move only along a unit
+    /// normal n_v fixed at the start of the `minimise` call (the area-weighted normal of the
+    /// vertex star, i.e. the direction of the volume gradient); junction vertices move freely.
+    /// Like Surface Evolver's `hessian_normal`: it removes the tangential sliding that leaves the
+    /// free-vertex problem without a smooth minimum at level ≥ 2. The minimum is over
+    /// x₀ + range(P), P the per-vertex projector (n nᵀ or I), so calling `minimise` again
+    /// re-solves the normals at the new positions.
+    Normal,
 }
 
 impl Default for MinimiseOptions {
@@ -69,6 +87,7 @@ impl Default for MinimiseOptions {
             method: Method::default(),
             newton_switch: 1e-3,
             newton_max_steps: 100,
+            motion: Motion::Free,
         }
     }
 }
@@ -259,6 +278,9 @@ pub struct Workspace {
     mu: Vec<f64>,
     rhs: Vec<f64>,
     pub cg_iterations: usize,
+    /// [`Motion::Normal`]: per vertex the unit normal its motion is restricted to (None: free).
+    /// When set, `jac` holds J P (each entry projected) and `project` first applies P.
+    normals: Option<Vec<Option<V3>>>,
 }
 
 impl Workspace {
@@ -275,6 +297,115 @@ impl Workspace {
             mu: vec![0.0; nb],
             rhs: vec![0.0; nb],
             cg_iterations: 0,
+            normals: None,
+        }
+    }
+
+    /// Volumes and Jacobian at x; the Jacobian projected (J P) under [`Motion::Normal`].
+    fn volumes_jac(&mut self, mesh: &BvmMesh, x: &[f64]) {
+        self.ev
+            .volumes(mesh, x, &mut self.vols, Some(&mut self.jac));
+        if let Some(nrm) = &self.normals {
+            for (e, j) in self.jac.iter_mut().enumerate() {
+                if let Some(n) = nrm[self.ev.jac_vert[e]] {
+                    let s = n[0] * j[0] + n[1] * j[1] + n[2] * j[2];
+                    *j = [s * n[0], s * n[1], s * n[2]];
+                }
+            }
+        }
+    }
+
+    /// Fix the normals of [`Motion::Normal`] at x: for each interface-interior vertex the volume
+    /// gradient of the first body it bounds (the area-weighted star normal), normalised.
+    fn set_normals(&mut self, mesh: &BvmMesh, x: &[f64]) {
+        self.normals = None;
+        self.ev
+            .volumes(mesh, x, &mut self.vols, Some(&mut self.jac));
+        let mut nrm: Vec<Option<V3>> = vec![None; mesh.n_vertices()];
+        for (e, j) in self.jac.iter().enumerate() {
+            let v = self.ev.jac_vert[e];
+            if mesh.interior_of[v].is_some() && nrm[v].is_none() {
+                let l = (j[0] * j[0] + j[1] * j[1] + j[2] * j[2]).sqrt();
+                if l > 0.0 {
+                    nrm[v] = Some([j[0] / l, j[1] / l, j[2] / l]);
+                }
+            }
+        }
+        self.normals = Some(nrm);
+        self.volumes_jac(mesh, x);
+        self.gram.assemble(&self.jac);
+    }
+
+    /// v ← P v (identity unless [`Motion::Normal`]).
+    fn restrict(&self, v: &mut [f64]) {
+        if let Some(nrm) = &self.normals {
+            for (i, n) in nrm.iter().enumerate() {
+                if let Some(n) = n {
+                    let w = &mut v[3 * i..3 * i + 3];
+                    let s = n[0] * w[0] + n[1] * w[1] + n[2] * w[2];
+                    w[0] = s * n[0];
+                    w[1] = s * n[1];
+                    w[2] = s * n[2];
+                }
+            }
+        }
+    }
+
+    /// H ← P H P + (I − P) (blockwise) under [`Motion::Normal`]: the removed directions pinned
+    /// with unit curvature, decoupled from the allowed ones.
+    fn restrict_hessian(&self, hess: &mut Hessian) {
+        let Some(nrm) = &self.normals else { return };
+        let pm = |n: &Option<V3>| -> [[f64; 3]; 3] {
+            match n {
+                Some(n) => {
+                    let mut m = [[0.0; 3]; 3];
+                    for a in 0..3 {
+                        for b in 0..3 {
+                            m[a][b] = n[a] * n[b];
+                        }
+                    }
+                    m
+                }
+                None => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            }
+        };
+        for u in 0..hess.nbr_off.len() - 1 {
+            if nrm[u].is_none()
+                && (hess.nbr_off[u]..hess.nbr_off[u + 1]).all(|k| nrm[hess.nbr[k]].is_none())
+            {
+                continue;
+            }
+            let pu = pm(&nrm[u]);
+            for k in hess.nbr_off[u]..hess.nbr_off[u + 1] {
+                let w = hess.nbr[k];
+                let pw = pm(&nrm[w]);
+                let b = hess.blocks[k];
+                let mut t = [[0.0; 3]; 3];
+                for a in 0..3 {
+                    for c in 0..3 {
+                        let mut s = 0.0;
+                        for q in 0..3 {
+                            s += b[3 * a + q] * pw[q][c];
+                        }
+                        t[a][c] = s;
+                    }
+                }
+                let mut out = [0.0; 9];
+                for a in 0..3 {
+                    for c in 0..3 {
+                        let mut s = 0.0;
+                        for q in 0..3 {
+                            s += pu[a][q] * t[q][c];
+                        }
+                        out[3 * a + c] = s + if w == u {
+                            (a == c) as u8 as f64 - pu[a][c]
+                        } else {
+                            0.0
+                        };
+                    }
+                }
+                hess.blocks[k] = out;
+            }
         }
     }
 
@@ -316,8 +447,7 @@ impl Workspace {
     ) -> Result<f64> {
         let mut last = f64::INFINITY;
         for step in 0..=max_steps {
-            self.ev
-                .volumes(mesh, x, &mut self.vols, Some(&mut self.jac));
+            self.volumes_jac(mesh, x);
             let mut err: f64 = 0.0;
             for b in 0..self.vols.len() {
                 self.rhs[b] = self.vols[b] - targets[b];
@@ -347,6 +477,7 @@ impl Workspace {
 
     /// Project v onto the tangent space: v − Jᵀ (J Jᵀ)⁻¹ J v; multipliers in `lambda` (warm start).
     fn project(&mut self, v: &mut [f64], lambda: &mut [f64]) {
+        self.restrict(v);
         let mut rhs = std::mem::take(&mut self.rhs);
         self.apply(v, &mut rhs);
         self.cg_iterations += self.gram.solve(&rhs, lambda, 1e-14);
@@ -504,6 +635,9 @@ pub fn minimise_observed(
     let mut ws = Workspace::new(mesh);
     let mut x = mesh.x.clone();
     restore_from_start(mesh, &mut ws, &mut x, &targets, vol_tol)?;
+    if opts.motion == Motion::Normal {
+        ws.set_normals(mesh, &x);
+    }
     let mut g = vec![0.0; ndof];
     let mut parts = ws.ev.energy(mesh, &x, Some(&mut g));
     let mut e = parts.total();
@@ -653,8 +787,9 @@ pub fn minimise_observed(
                     newton = Some((h, k));
                 }
                 let (hess, kkt) = newton.as_mut().unwrap();
-                ws.ev.volumes(mesh, &x, &mut ws.vols, Some(&mut ws.jac));
+                ws.volumes_jac(mesh, &x);
                 hess.assemble(mesh, &ws.ev, &x, 1.0, &lambda);
+                ws.restrict_hessian(hess);
                 slope = f64::NAN;
                 for _try in 0..30 {
                     match kkt.solve(hess, &ws.jac, mu, &p, &mut d) {

@@ -1,0 +1,271 @@
+//! `Motion::Normal`: interface-interior vertices move only along their star normal, fixed at the
+//! start of each `minimise` call (Surface Evolver's `hessian_normal`). Checks: the displacement of
+//! every interior vertex is parallel to its start normal; at a converged Normal minimum the
+//! restricted gradient is balanced by the pressures, and finite differences of the energy along
+//! allowed directions match the analytic gradient; one free cell still tends to the sphere with
+//! h² convergence; the (2,0) shell at Γ = 0.6 (levels 0–2) measured against the free-vertex run.
+
+use bubbly::bvm::BvmMesh;
+use bubbly::bvm::energy::{Evaluator, energy, volumes};
+use bubbly::bvm::mesh::{Body, BodyKind, FaceKind, Polygon};
+use bubbly::bvm::minimise::{Method, MinimiseOptions, Motion, ladder, minimise, richardson};
+use bubbly::shell::build::SplitMix64;
+use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
+
+fn cube(gamma: f64) -> BvmMesh {
+    let mut x = Vec::new();
+    for i in 0..8 {
+        x.push((i & 1) as f64 - 0.5);
+        x.push(((i >> 1) & 1) as f64 - 0.5);
+        x.push(((i >> 2) & 1) as f64 - 0.5);
+    }
+    let faces = vec![
+        vec![0, 2, 3, 1],
+        vec![4, 5, 7, 6],
+        vec![0, 1, 5, 4],
+        vec![2, 6, 7, 3],
+        vec![0, 4, 6, 2],
+        vec![1, 3, 7, 5],
+    ];
+    let polys = faces
+        .into_iter()
+        .map(|corners| Polygon {
+            kind: FaceKind::Basal,
+            cells: [Some(0), None],
+            bodies: [Some(0), None],
+            corners,
+            tension: gamma,
+        })
+        .collect();
+    BvmMesh::from_polygons(
+        x,
+        8,
+        polys,
+        vec![Body {
+            kind: BodyKind::Cell(0),
+            target: 1.0,
+        }],
+    )
+    .unwrap()
+}
+
+/// The normals `Motion::Normal` uses at positions x (volume gradient of the first body).
+fn normals(m: &BvmMesh, x: &[f64]) -> Vec<Option<[f64; 3]>> {
+    let ev = Evaluator::new(m);
+    let mut vols = vec![0.0; m.bodies.len()];
+    let mut jac = vec![[0.0; 3]; ev.jac_vert.len()];
+    ev.volumes(m, x, &mut vols, Some(&mut jac));
+    let mut out: Vec<Option<[f64; 3]>> = vec![None; m.n_vertices()];
+    for (e, j) in jac.iter().enumerate() {
+        let v = ev.jac_vert[e];
+        if m.interior_of[v].is_some() && out[v].is_none() {
+            let l = (j[0] * j[0] + j[1] * j[1] + j[2] * j[2]).sqrt();
+            out[v] = Some([j[0] / l, j[1] / l, j[2] / l]);
+        }
+    }
+    out
+}
+
+fn restrict(nrm: &[Option<[f64; 3]>], v: &mut [f64]) {
+    for (i, n) in nrm.iter().enumerate() {
+        if let Some(n) = n {
+            let s = n[0] * v[3 * i] + n[1] * v[3 * i + 1] + n[2] * v[3 * i + 2];
+            for a in 0..3 {
+                v[3 * i + a] = s * n[a];
+            }
+        }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Checks at a converged Normal minimum `m` reached from start positions `x0`.
+fn check_minimum(m: &BvmMesh, x0: &[f64], pressures: &[f64], nrm: &[Option<[f64; 3]>]) {
+    let n = m.x.len();
+    // Interior vertices moved along their start normal only.
+    let mut off: f64 = 0.0;
+    let mut moved: f64 = 0.0;
+    for (v, nv) in nrm.iter().enumerate() {
+        if let Some(nv) = nv {
+            let d: Vec<f64> = (0..3).map(|a| m.x[3 * v + a] - x0[3 * v + a]).collect();
+            let s = dot(&d, nv);
+            moved = moved.max(s.abs());
+            off = off.max((0..3).map(|a| (d[a] - s * nv[a]).abs()).fold(0.0, f64::max));
+        }
+    }
+    println!("interior displacement: max normal {moved:.3e}, max tangential {off:.1e}");
+    assert!(off <= 1e-12, "tangential displacement {off}");
+    // Restricted stationarity: P (g − Jᵀ λ) ≈ 0 with the reported pressures.
+    let ev = Evaluator::new(m);
+    let mut g = vec![0.0; n];
+    ev.energy(m, &m.x, Some(&mut g));
+    let mut vols = vec![0.0; m.bodies.len()];
+    let mut jac = vec![[0.0; 3]; ev.jac_vert.len()];
+    ev.volumes(m, &m.x, &mut vols, Some(&mut jac));
+    let mut r = g.clone();
+    for b in 0..m.bodies.len() {
+        for e in ev.jac_off[b]..ev.jac_off[b + 1] {
+            let v = ev.jac_vert[e];
+            for a in 0..3 {
+                r[3 * v + a] -= pressures[b] * jac[e][a];
+            }
+        }
+    }
+    restrict(nrm, &mut r);
+    let (rn, gn) = (dot(&r, &r).sqrt(), dot(&g, &g).sqrt());
+    println!("|P(g - J^T lambda)| = {rn:.2e} (|g| = {gn:.2e})");
+    assert!(rn <= 1e-7 * gn.max(1.0));
+    // Finite differences of E along random allowed directions match g·d; restricted to the
+    // tangent space (J P d = 0 to first order) g·d vanishes at the minimum.
+    let mut rng = SplitMix64::new(5);
+    for _ in 0..3 {
+        let mut d: Vec<f64> = (0..n).map(|_| rng.uniform() - 0.5).collect();
+        restrict(nrm, &mut d);
+        let t = 1e-5;
+        let xp: Vec<f64> = m.x.iter().zip(&d).map(|(x, d)| x + t * d).collect();
+        let xm: Vec<f64> = m.x.iter().zip(&d).map(|(x, d)| x - t * d).collect();
+        let fd = (energy(m, &xp) - energy(m, &xm)) / (2.0 * t);
+        let an = dot(&g, &d);
+        println!("allowed direction: FD {fd:.10e}, analytic {an:.10e}");
+        assert!((fd - an).abs() <= 1e-6 * an.abs().max(1.0));
+    }
+}
+
+#[test]
+fn normal_motion_is_exact_on_its_subspace_and_stationary_at_its_minimum() {
+    // Cube refined twice, relaxed with free vertices at level 1, then with normal motion at 2.
+    let mut m = cube(0.9);
+    m.refine();
+    minimise(&mut m, &MinimiseOptions::default()).unwrap();
+    m.refine();
+    let x0 = m.x.clone();
+    let nrm = normals(&m, &x0);
+    assert!(nrm.iter().filter(|n| n.is_some()).count() > 0);
+    for method in [Method::Newton, Method::Lbfgs] {
+        let mut mm = m.clone();
+        let r = minimise(
+            &mut mm,
+            &MinimiseOptions {
+                motion: Motion::Normal,
+                method,
+                tol: 1e-9,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        println!(
+            "{method:?}: E = {:.14}, |p| = {:.2e}, {} iterations, {:.2}s: {}",
+            r.energy, r.grad_norm, r.iterations, r.wall_seconds, r.message
+        );
+        assert!(r.converged, "{}", r.message);
+        assert!(r.max_volume_error <= 1e-10);
+        check_minimum(&mm, &x0, &r.pressures, &nrm);
+    }
+}
+
+#[test]
+fn one_free_cell_with_normal_motion_tends_to_the_sphere_with_h2_convergence() {
+    let gamma = 0.9;
+    let mut m = cube(gamma);
+    let opts = MinimiseOptions {
+        tol: 1e-9,
+        motion: Motion::Normal,
+        ..Default::default()
+    };
+    let reps = ladder(&mut m, 4, &opts).unwrap();
+    let sphere = gamma * (36.0 * std::f64::consts::PI).powf(1.0 / 3.0);
+    let e: Vec<f64> = reps.iter().map(|r| r.energy).collect();
+    for r in &reps {
+        println!(
+            "level {}: E = {:.12}, E - sphere = {:.3e}, iterations {}, |p| {:.1e}, {:.2}s",
+            r.level,
+            r.energy,
+            r.energy - sphere,
+            r.iterations,
+            r.grad_norm,
+            r.wall_seconds
+        );
+        assert!(r.converged, "level {}: {}", r.level, r.message);
+        assert!(r.energy > sphere);
+    }
+    let err: Vec<f64> = e.iter().map(|v| v - sphere).collect();
+    for l in 2..err.len() {
+        let ratio = err[l - 1] / err[l];
+        println!("error ratio level {}/{}: {ratio:.3}", l - 1, l);
+        assert!((3.3..4.7).contains(&ratio), "ratio {ratio} at level {l}");
+    }
+    let rich = richardson(&e);
+    println!(
+        "Richardson: E_inf - sphere = {:.3e}",
+        rich.extrapolated.unwrap() - sphere
+    );
+}
+
+fn max_vol_err(m: &BvmMesh) -> f64 {
+    let v = volumes(m, &m.x);
+    v.iter()
+        .zip(&m.bodies)
+        .fold(0.0f64, |a, (v, b)| a.max((v - b.target).abs()))
+}
+
+/// Measurement on the (2,0) shell at Γ = 0.6: free and normal motion level by level (each level
+/// refined from the free run's minimum, so both start from the same positions).
+#[test]
+#[ignore = "measurement, minutes: cargo test --release --test bvm_normal -- --ignored --nocapture"]
+fn shell_2_0_normal_vs_free() {
+    let max_level: usize = std::env::var("BVM_LEVEL").map_or(2, |s| s.parse().unwrap());
+    let secs: f64 = std::env::var("BVM_SECONDS").map_or(120.0, |s| s.parse().unwrap());
+    let mut s = caspar_klug(2, 0, 0.6, 0.6).unwrap();
+    let r = vm_minimise(&mut s, &VmOptions::default()).unwrap();
+    assert!(r.converged);
+    let mut m = BvmMesh::from_shell(&s).unwrap();
+    let verbose = std::env::var("BVM_VERBOSE").map_or(0, |v| v.parse().unwrap_or(100));
+    for level in 0..=max_level {
+        if level > 0 {
+            m.refine();
+        }
+        let m0 = m.clone();
+        let mut free_mesh = None;
+        for (motion, method) in [
+            (Motion::Free, Method::Lbfgs),
+            (Motion::Normal, Method::Newton),
+            (Motion::Normal, Method::Lbfgs),
+        ] {
+            let mut mm = m0.clone();
+            let r = minimise(
+                &mut mm,
+                &MinimiseOptions {
+                    motion,
+                    method,
+                    tol: 1e-8,
+                    max_iter: if motion == Motion::Free && level >= 2 {
+                        1500
+                    } else {
+                        100_000
+                    },
+                    max_seconds: Some(secs),
+                    verbose_every: verbose,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            println!(
+                "level {level} {motion:?} {method:?}: {} vertices, E = {:.12}, |p| = {:.2e}, {} iterations ({} Newton), {:.2}s, max|dV| = {:.1e}: {}",
+                r.n_vertices,
+                r.energy,
+                r.grad_norm,
+                r.iterations,
+                r.newton_iterations,
+                r.wall_seconds,
+                max_vol_err(&mm),
+                r.message
+            );
+            if motion == Motion::Free {
+                free_mesh = Some(mm);
+            }
+        }
+        m = free_mesh.unwrap();
+    }
+}
