@@ -203,6 +203,27 @@ fn one_free_cell_with_normal_motion_tends_to_the_sphere_with_h2_convergence() {
     );
 }
 
+/// Smallest facet area relative to the mean.
+fn min_area_ratio(m: &BvmMesh) -> f64 {
+    let a: Vec<f64> = m
+        .facets
+        .iter()
+        .map(|f| {
+            let p: Vec<[f64; 3]> = f.v.iter().map(|&v| m.pos(v)).collect();
+            let u = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
+            let w = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
+            let c = [
+                u[1] * w[2] - u[2] * w[1],
+                u[2] * w[0] - u[0] * w[2],
+                u[0] * w[1] - u[1] * w[0],
+            ];
+            0.5 * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()
+        })
+        .collect();
+    let mean = a.iter().sum::<f64>() / a.len() as f64;
+    a.iter().cloned().fold(f64::INFINITY, f64::min) / mean
+}
+
 fn max_vol_err(m: &BvmMesh) -> f64 {
     let v = volumes(m, &m.x);
     v.iter()
@@ -252,7 +273,7 @@ fn shell_2_0_normal_vs_free() {
             )
             .unwrap();
             println!(
-                "level {level} {motion:?} {method:?}: {} vertices, E = {:.12}, |p| = {:.2e}, {} iterations ({} Newton), {:.2}s, max|dV| = {:.1e}: {}",
+                "level {level} {motion:?} {method:?}: {} vertices, E = {:.12}, |p| = {:.2e}, {} iterations ({} Newton), {:.2}s, max|dV| = {:.1e}, min area/mean {:.1e}: {}",
                 r.n_vertices,
                 r.energy,
                 r.grad_norm,
@@ -260,6 +281,7 @@ fn shell_2_0_normal_vs_free() {
                 r.newton_iterations,
                 r.wall_seconds,
                 max_vol_err(&mm),
+                min_area_ratio(&mm),
                 r.message
             );
             if motion == Motion::Free {
@@ -267,5 +289,88 @@ fn shell_2_0_normal_vs_free() {
             }
         }
         m = free_mesh.unwrap();
+    }
+}
+
+/// Measurement: Evolver-like alternation on the (2,0) shell at Γ = 0.6. From the refined free
+/// minimum of the level below, repeated Normal calls (normals re-solved at every call), and
+/// repeated (free L-BFGS for `BVM_FREE_ITERS` iterations, then Normal) rounds.
+#[test]
+#[ignore = "measurement, minutes: cargo test --release --test bvm_normal -- --ignored --nocapture"]
+fn shell_2_0_normal_alternation() {
+    let level: usize = std::env::var("BVM_LEVEL").map_or(1, |s| s.parse().unwrap());
+    let rounds: usize = std::env::var("BVM_ROUNDS").map_or(6, |s| s.parse().unwrap());
+    let free_iters: usize = std::env::var("BVM_FREE_ITERS").map_or(200, |s| s.parse().unwrap());
+    let secs: f64 = std::env::var("BVM_SECONDS").map_or(30.0, |s| s.parse().unwrap());
+    let method = match std::env::var("BVM_METHOD").as_deref() {
+        Ok("newton") => Method::Newton,
+        _ => Method::Lbfgs,
+    };
+    let mut s = caspar_klug(2, 0, 0.6, 0.6).unwrap();
+    vm_minimise(&mut s, &VmOptions::default()).unwrap();
+    let mut m = BvmMesh::from_shell(&s).unwrap();
+    for l in 0..level {
+        minimise(
+            &mut m,
+            &MinimiseOptions {
+                method: Method::Lbfgs,
+                tol: 1e-8,
+                max_seconds: Some(secs),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        println!("free level {l} done");
+        m.refine();
+    }
+    let start = m.clone();
+    for with_free in [false, true] {
+        let mut mm = start.clone();
+        let mut total = 0.0;
+        for k in 0..rounds {
+            if with_free {
+                let r = minimise(
+                    &mut mm,
+                    &MinimiseOptions {
+                        method: Method::Lbfgs,
+                        max_iter: free_iters,
+                        tol: 1e-8,
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
+                total += r.wall_seconds;
+                println!(
+                    "  round {k} free L-BFGS {free_iters}: E = {:.12}, |p| = {:.2e}",
+                    r.energy, r.grad_norm
+                );
+            }
+            let r = minimise(
+                &mut mm,
+                &MinimiseOptions {
+                    motion: Motion::Normal,
+                    method,
+                    tol: 1e-8,
+                    max_seconds: Some(secs),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            total += r.wall_seconds;
+            println!(
+                "level {level} {} round {k} Normal {method:?}: E = {:.12}, |p| = {:.2e}, {} iterations, {:.2}s (total {total:.1}s), min area/mean {:.1e}: {}",
+                if with_free {
+                    "free+normal"
+                } else {
+                    "normal only"
+                },
+                r.energy,
+                r.grad_norm,
+                r.iterations,
+                r.wall_seconds,
+                min_area_ratio(&mm),
+                r.message
+            );
+        }
     }
 }
