@@ -253,6 +253,8 @@ fn shell_2_0_normal_vs_free() {
             (Motion::Free, Method::Lbfgs),
             (Motion::Normal, Method::Newton),
             (Motion::Normal, Method::Lbfgs),
+            (Motion::NormalJunctions, Method::Newton),
+            (Motion::NormalJunctions, Method::Lbfgs),
         ] {
             let mut mm = m0.clone();
             let r = minimise(
@@ -324,6 +326,10 @@ fn shell_2_0_normal_alternation() {
         m.refine();
     }
     let start = m.clone();
+    let motion = match std::env::var("BVM_MOTION").as_deref() {
+        Ok("junctions") => Motion::NormalJunctions,
+        _ => Motion::Normal,
+    };
     for with_free in [false, true] {
         let mut mm = start.clone();
         let mut total = 0.0;
@@ -348,7 +354,7 @@ fn shell_2_0_normal_alternation() {
             let r = minimise(
                 &mut mm,
                 &MinimiseOptions {
-                    motion: Motion::Normal,
+                    motion,
                     method,
                     tol: 1e-8,
                     max_seconds: Some(secs),
@@ -358,7 +364,7 @@ fn shell_2_0_normal_alternation() {
             .unwrap();
             total += r.wall_seconds;
             println!(
-                "level {level} {} round {k} Normal {method:?}: E = {:.12}, |p| = {:.2e}, {} iterations, {:.2}s (total {total:.1}s), min area/mean {:.1e}: {}",
+                "level {level} {} round {k} {motion:?} {method:?}: E = {:.12}, |p| = {:.2e}, {} iterations, {:.2}s (total {total:.1}s), min area/mean {:.1e}: {}",
                 if with_free {
                     "free+normal"
                 } else {

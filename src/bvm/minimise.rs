@@ -70,6 +70,11 @@ pub enum Motion {
     /// x₀ + range(P), P the per-vertex projector (n nᵀ or I), so calling `minimise` again
     /// re-solves the normals at the new positions.
     Normal,
+    /// [`Motion::Normal`], and junction vertices other than the VM corners move only in the plane
+    /// perpendicular to their junction line (tangent: the chord between their two junction
+    /// neighbours at the start of the call), as in Surface Evolver's `hessian_normal` on triple
+    /// lines; corners move freely.
+    NormalJunctions,
 }
 
 impl Default for MinimiseOptions {
@@ -265,6 +270,14 @@ impl Gram {
     }
 }
 
+fn mat_vec(p: &[V3; 3], v: &V3) -> V3 {
+    [
+        p[0][0] * v[0] + p[0][1] * v[1] + p[0][2] * v[2],
+        p[1][0] * v[0] + p[1][1] * v[1] + p[1][2] * v[2],
+        p[2][0] * v[0] + p[2][1] * v[1] + p[2][2] * v[2],
+    ]
+}
+
 fn dotv(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -280,7 +293,7 @@ pub struct Workspace {
     pub cg_iterations: usize,
     /// [`Motion::Normal`]: per vertex the unit normal its motion is restricted to (None: free).
     /// When set, `jac` holds J P (each entry projected) and `project` first applies P.
-    normals: Option<Vec<Option<V3>>>,
+    normals: Option<Vec<Option<[V3; 3]>>>,
 }
 
 impl Workspace {
@@ -307,9 +320,8 @@ impl Workspace {
             .volumes(mesh, x, &mut self.vols, Some(&mut self.jac));
         if let Some(nrm) = &self.normals {
             for (e, j) in self.jac.iter_mut().enumerate() {
-                if let Some(n) = nrm[self.ev.jac_vert[e]] {
-                    let s = n[0] * j[0] + n[1] * j[1] + n[2] * j[2];
-                    *j = [s * n[0], s * n[1], s * n[2]];
+                if let Some(p) = &nrm[self.ev.jac_vert[e]] {
+                    *j = mat_vec(p, j);
                 }
             }
         }
@@ -317,17 +329,51 @@ impl Workspace {
 
     /// Fix the normals of [`Motion::Normal`] at x: for each interface-interior vertex the volume
     /// gradient of the first body it bounds (the area-weighted star normal), normalised.
-    fn set_normals(&mut self, mesh: &BvmMesh, x: &[f64]) {
+    fn set_normals(&mut self, mesh: &BvmMesh, x: &[f64], junctions: bool) {
         self.normals = None;
         self.ev
             .volumes(mesh, x, &mut self.vols, Some(&mut self.jac));
-        let mut nrm: Vec<Option<V3>> = vec![None; mesh.n_vertices()];
+        let mut nrm: Vec<Option<[V3; 3]>> = vec![None; mesh.n_vertices()];
+        let outer = |n: V3| -> [V3; 3] {
+            let mut m = [[0.0; 3]; 3];
+            for a in 0..3 {
+                for b in 0..3 {
+                    m[a][b] = n[a] * n[b];
+                }
+            }
+            m
+        };
         for (e, j) in self.jac.iter().enumerate() {
             let v = self.ev.jac_vert[e];
             if mesh.interior_of[v].is_some() && nrm[v].is_none() {
                 let l = (j[0] * j[0] + j[1] * j[1] + j[2] * j[2]).sqrt();
                 if l > 0.0 {
-                    nrm[v] = Some([j[0] / l, j[1] / l, j[2] / l]);
+                    nrm[v] = Some(outer([j[0] / l, j[1] / l, j[2] / l]));
+                }
+            }
+        }
+        if junctions {
+            let mut jn: Vec<Vec<usize>> = vec![Vec::new(); mesh.n_vertices()];
+            for &([a, b], _) in &mesh.junctions {
+                jn[a].push(b);
+                jn[b].push(a);
+            }
+            for (v, nb) in jn.iter().enumerate() {
+                if v < mesh.n_corners || nb.len() != 2 || mesh.interior_of[v].is_some() {
+                    continue;
+                }
+                let t: Vec<f64> = (0..3)
+                    .map(|a| x[3 * nb[1] + a] - x[3 * nb[0] + a])
+                    .collect();
+                let l = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+                if l > 0.0 {
+                    let mut m = outer([t[0] / l, t[1] / l, t[2] / l]);
+                    for (a, row) in m.iter_mut().enumerate() {
+                        for (b, c) in row.iter_mut().enumerate() {
+                            *c = (a == b) as u8 as f64 - *c;
+                        }
+                    }
+                    nrm[v] = Some(m);
                 }
             }
         }
@@ -339,13 +385,10 @@ impl Workspace {
     /// v ← P v (identity unless [`Motion::Normal`]).
     fn restrict(&self, v: &mut [f64]) {
         if let Some(nrm) = &self.normals {
-            for (i, n) in nrm.iter().enumerate() {
-                if let Some(n) = n {
-                    let w = &mut v[3 * i..3 * i + 3];
-                    let s = n[0] * w[0] + n[1] * w[1] + n[2] * w[2];
-                    w[0] = s * n[0];
-                    w[1] = s * n[1];
-                    w[2] = s * n[2];
+            for (i, p) in nrm.iter().enumerate() {
+                if let Some(p) = p {
+                    let w = mat_vec(p, &[v[3 * i], v[3 * i + 1], v[3 * i + 2]]);
+                    v[3 * i..3 * i + 3].copy_from_slice(&w);
                 }
             }
         }
@@ -355,17 +398,9 @@ impl Workspace {
     /// with unit curvature, decoupled from the allowed ones.
     fn restrict_hessian(&self, hess: &mut Hessian) {
         let Some(nrm) = &self.normals else { return };
-        let pm = |n: &Option<V3>| -> [[f64; 3]; 3] {
+        let pm = |n: &Option<[V3; 3]>| -> [[f64; 3]; 3] {
             match n {
-                Some(n) => {
-                    let mut m = [[0.0; 3]; 3];
-                    for a in 0..3 {
-                        for b in 0..3 {
-                            m[a][b] = n[a] * n[b];
-                        }
-                    }
-                    m
-                }
+                Some(p) => *p,
                 None => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
             }
         };
@@ -635,8 +670,8 @@ pub fn minimise_observed(
     let mut ws = Workspace::new(mesh);
     let mut x = mesh.x.clone();
     restore_from_start(mesh, &mut ws, &mut x, &targets, vol_tol)?;
-    if opts.motion == Motion::Normal {
-        ws.set_normals(mesh, &x);
+    if opts.motion != Motion::Free {
+        ws.set_normals(mesh, &x, opts.motion == Motion::NormalJunctions);
     }
     let mut g = vec![0.0; ndof];
     let mut parts = ws.ev.energy(mesh, &x, Some(&mut g));
