@@ -291,8 +291,10 @@ pub struct Workspace {
     mu: Vec<f64>,
     rhs: Vec<f64>,
     pub cg_iterations: usize,
-    /// [`Motion::Normal`]: per vertex the unit normal its motion is restricted to (None: free).
-    /// When set, `jac` holds J P (each entry projected) and `project` first applies P.
+    /// [`Motion::Normal`] / [`Motion::NormalJunctions`]: per vertex the orthogonal projector P_v
+    /// onto its allowed displacements (None: free). When set, `jac` holds J P (each entry
+    /// projected), restoration moves along P Jᵀ, `project` first applies P, and Newton uses
+    /// P H P + (I − P).
     normals: Option<Vec<Option<[V3; 3]>>>,
 }
 
