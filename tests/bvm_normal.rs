@@ -4,6 +4,19 @@
 //! restricted gradient is balanced by the pressures, and finite differences of the energy along
 //! allowed directions match the analytic gradient; one free cell still tends to the sphere with
 //! h² convergence; the (2,0) shell at Γ = 0.6 (levels 0–2) measured against the free-vertex run.
+//!
+//! Measured (ignored tests, 2-core machine, 2026-12-13), (2,0) shell at Γ = 0.6, each level
+//! refined from the free L-BFGS minimum of the level below:
+//! - one Normal call from the refined mesh is NOT a good discretisation: level 1 converges
+//!   (Newton 21 steps, |p| 3e-13) but to E = 118.697555 vs the free minimum 118.610812 (7e-4
+//!   relative higher; NormalJunctions 118.709748); repeated Normal calls (normals re-solved each
+//!   call) stop at 118.697513. At level 2 a Normal call does not converge at all (|p| ~ 0.1–0.5
+//!   after 150 s, E ≈ 117.5696–117.5799 vs the free plateau 117.54189) and triangles still
+//!   collapse (min area/mean 1e-8): the junction vertices move, the interior ones cannot follow.
+//! - alternating free L-BFGS (300 iterations) with a Normal solve does converge at level 2: round
+//!   4 of Normal L-BFGS reached |p| = 9.1e-9 at E = 117.541893489 (130 s in all, min area/mean
+//!   3e-3), NormalJunctions round 3 |p| = 8.8e-9 at E = 117.541912690 (73 s); the free L-BFGS run
+//!   stops at 117.541890176 with |p| = 2.2e-3 after 1500 iterations (min area/mean 2.4e-7).
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::energy::{Evaluator, energy, volumes};
