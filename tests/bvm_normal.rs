@@ -17,6 +17,11 @@
 //!   4 of Normal L-BFGS reached |p| = 9.1e-9 at E = 117.541893489 (130 s in all, min area/mean
 //!   3e-3), NormalJunctions round 3 |p| = 8.8e-9 at E = 117.541912690 (73 s); the free L-BFGS run
 //!   stops at 117.541890176 with |p| = 2.2e-3 after 1500 iterations (min area/mean 2.4e-7).
+//!   With Newton for the Normal solves (BVM_METHOD=newton): rounds 1–2 time out (25 s each, min
+//!   area/mean 1e-9), rounds 3 and 4 converge in 11 and 7 Newton steps (0.7 s, 0.5 s) to
+//!   |p| = 1.6e-11 / 4.6e-12 at E = 117.541903984 / 117.541893152 (55 s in all). The Normal
+//!   minimum is not path independent: it falls with every free round, tracking the free plateau
+//!   from ~3e-8 relative above it.
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::energy::{Evaluator, energy, volumes};
