@@ -53,6 +53,29 @@ pub struct MinimiseOptions {
     pub newton_switch: f64,
     /// [`Method::NewtonOrLbfgs`]: Newton steps allowed before falling back to L-BFGS.
     pub newton_max_steps: usize,
+    /// Which displacements are allowed (default: [`Motion::Free`]).
+    pub motion: Motion,
+}
+
+/// The displacement space of [`minimise`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub enum Motion {
+    /// Every vertex moves in 3D.
+    #[default]
+    Free,
+    /// Vertices inside an interface (`BvmMesh::interior_of` is `Some`) move only along a unit
+    /// normal n_v fixed at the start of the `minimise` call (the area-weighted normal of the
+    /// vertex star, i.e. the direction of the volume gradient); junction vertices move freely.
+    /// Like Surface Evolver's `hessian_normal`: it removes the tangential sliding that leaves the
+    /// free-vertex problem without a smooth minimum at level ≥ 2. The minimum is over
+    /// x₀ + range(P), P the per-vertex projector (n nᵀ or I), so calling `minimise` again
+    /// re-solves the normals at the new positions.
+    Normal,
+    /// [`Motion::Normal`], and junction vertices other than the VM corners move only in the plane
+    /// perpendicular to their junction line (tangent: the chord between their two junction
+    /// neighbours at the start of the call), as in Surface Evolver's `hessian_normal` on triple
+    /// lines; corners move freely.
+    NormalJunctions,
 }
 
 impl Default for MinimiseOptions {
@@ -70,6 +93,7 @@ impl Default for MinimiseOptions {
             method: Method::default(),
             newton_switch: 1e-3,
             newton_max_steps: 100,
+            motion: Motion::Free,
         }
     }
 }
@@ -247,6 +271,14 @@ impl Gram {
     }
 }
 
+fn mat_vec(p: &[V3; 3], v: &V3) -> V3 {
+    [
+        p[0][0] * v[0] + p[0][1] * v[1] + p[0][2] * v[2],
+        p[1][0] * v[0] + p[1][1] * v[1] + p[1][2] * v[2],
+        p[2][0] * v[0] + p[2][1] * v[1] + p[2][2] * v[2],
+    ]
+}
+
 /// Evaluator, Jacobian and Gram matrix of one mesh topology.
 pub struct Workspace {
     pub ev: Evaluator,
@@ -256,6 +288,11 @@ pub struct Workspace {
     mu: Vec<f64>,
     rhs: Vec<f64>,
     pub cg_iterations: usize,
+    /// [`Motion::Normal`] / [`Motion::NormalJunctions`]: per vertex the orthogonal projector P_v
+    /// onto its allowed displacements (None: free). When set, `jac` holds J P (each entry
+    /// projected), restoration moves along P Jᵀ, `project` first applies P, and Newton uses
+    /// P H P + (I − P).
+    normals: Option<Vec<Option<[V3; 3]>>>,
 }
 
 impl Workspace {
@@ -272,6 +309,137 @@ impl Workspace {
             mu: vec![0.0; nb],
             rhs: vec![0.0; nb],
             cg_iterations: 0,
+            normals: None,
+        }
+    }
+
+    /// Volumes and Jacobian at x; the Jacobian projected (J P) under [`Motion::Normal`].
+    fn volumes_jac(&mut self, mesh: &BvmMesh, x: &[f64]) {
+        self.ev
+            .volumes(mesh, x, &mut self.vols, Some(&mut self.jac));
+        if let Some(nrm) = &self.normals {
+            for (e, j) in self.jac.iter_mut().enumerate() {
+                if let Some(p) = &nrm[self.ev.jac_vert[e]] {
+                    *j = mat_vec(p, j);
+                }
+            }
+        }
+    }
+
+    /// Fix the normals of [`Motion::Normal`] at x: for each interface-interior vertex the volume
+    /// gradient of the first body it bounds (the area-weighted star normal), normalised.
+    fn set_normals(&mut self, mesh: &BvmMesh, x: &[f64], junctions: bool) {
+        self.normals = None;
+        self.ev
+            .volumes(mesh, x, &mut self.vols, Some(&mut self.jac));
+        let mut nrm: Vec<Option<[V3; 3]>> = vec![None; mesh.n_vertices()];
+        let outer = |n: V3| -> [V3; 3] {
+            let mut m = [[0.0; 3]; 3];
+            for a in 0..3 {
+                for b in 0..3 {
+                    m[a][b] = n[a] * n[b];
+                }
+            }
+            m
+        };
+        for (e, j) in self.jac.iter().enumerate() {
+            let v = self.ev.jac_vert[e];
+            if mesh.interior_of[v].is_some() && nrm[v].is_none() {
+                let l = (j[0] * j[0] + j[1] * j[1] + j[2] * j[2]).sqrt();
+                if l > 0.0 {
+                    nrm[v] = Some(outer([j[0] / l, j[1] / l, j[2] / l]));
+                }
+            }
+        }
+        if junctions {
+            let mut jn: Vec<Vec<usize>> = vec![Vec::new(); mesh.n_vertices()];
+            for &([a, b], _) in &mesh.junctions {
+                jn[a].push(b);
+                jn[b].push(a);
+            }
+            for (v, nb) in jn.iter().enumerate() {
+                if v < mesh.n_corners || nb.len() != 2 || mesh.interior_of[v].is_some() {
+                    continue;
+                }
+                let t: Vec<f64> = (0..3)
+                    .map(|a| x[3 * nb[1] + a] - x[3 * nb[0] + a])
+                    .collect();
+                let l = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+                if l > 0.0 {
+                    let mut m = outer([t[0] / l, t[1] / l, t[2] / l]);
+                    for (a, row) in m.iter_mut().enumerate() {
+                        for (b, c) in row.iter_mut().enumerate() {
+                            *c = (a == b) as u8 as f64 - *c;
+                        }
+                    }
+                    nrm[v] = Some(m);
+                }
+            }
+        }
+        self.normals = Some(nrm);
+        self.volumes_jac(mesh, x);
+        self.gram.assemble(&self.jac);
+    }
+
+    /// v ← P v (identity unless [`Motion::Normal`]).
+    fn restrict(&self, v: &mut [f64]) {
+        if let Some(nrm) = &self.normals {
+            for (i, p) in nrm.iter().enumerate() {
+                if let Some(p) = p {
+                    let w = mat_vec(p, &[v[3 * i], v[3 * i + 1], v[3 * i + 2]]);
+                    v[3 * i..3 * i + 3].copy_from_slice(&w);
+                }
+            }
+        }
+    }
+
+    /// H ← P H P + (I − P) (blockwise) under [`Motion::Normal`]: the removed directions pinned
+    /// with unit curvature, decoupled from the allowed ones.
+    fn restrict_hessian(&self, hess: &mut Hessian) {
+        let Some(nrm) = &self.normals else { return };
+        let pm = |n: &Option<[V3; 3]>| -> [[f64; 3]; 3] {
+            match n {
+                Some(p) => *p,
+                None => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            }
+        };
+        for u in 0..hess.nbr_off.len() - 1 {
+            if nrm[u].is_none()
+                && (hess.nbr_off[u]..hess.nbr_off[u + 1]).all(|k| nrm[hess.nbr[k]].is_none())
+            {
+                continue;
+            }
+            let pu = pm(&nrm[u]);
+            for k in hess.nbr_off[u]..hess.nbr_off[u + 1] {
+                let w = hess.nbr[k];
+                let pw = pm(&nrm[w]);
+                let b = hess.blocks[k];
+                let mut t = [[0.0; 3]; 3];
+                for a in 0..3 {
+                    for c in 0..3 {
+                        let mut s = 0.0;
+                        for q in 0..3 {
+                            s += b[3 * a + q] * pw[q][c];
+                        }
+                        t[a][c] = s;
+                    }
+                }
+                let mut out = [0.0; 9];
+                for a in 0..3 {
+                    for c in 0..3 {
+                        let mut s = 0.0;
+                        for q in 0..3 {
+                            s += pu[a][q] * t[q][c];
+                        }
+                        out[3 * a + c] = s + if w == u {
+                            (a == c) as u8 as f64 - pu[a][c]
+                        } else {
+                            0.0
+                        };
+                    }
+                }
+                hess.blocks[k] = out;
+            }
         }
     }
 
@@ -313,8 +481,7 @@ impl Workspace {
     ) -> Result<f64> {
         let mut last = f64::INFINITY;
         for step in 0..=max_steps {
-            self.ev
-                .volumes(mesh, x, &mut self.vols, Some(&mut self.jac));
+            self.volumes_jac(mesh, x);
             let mut err: f64 = 0.0;
             for b in 0..self.vols.len() {
                 self.rhs[b] = self.vols[b] - targets[b];
@@ -344,6 +511,7 @@ impl Workspace {
 
     /// Project v onto the tangent space: v − Jᵀ (J Jᵀ)⁻¹ J v; multipliers in `lambda` (warm start).
     fn project(&mut self, v: &mut [f64], lambda: &mut [f64]) {
+        self.restrict(v);
         let mut rhs = std::mem::take(&mut self.rhs);
         self.apply(v, &mut rhs);
         self.cg_iterations += self.gram.solve(&rhs, lambda, 1e-14);
@@ -501,6 +669,9 @@ pub fn minimise_observed(
     let mut ws = Workspace::new(mesh);
     let mut x = mesh.x.clone();
     restore_from_start(mesh, &mut ws, &mut x, &targets, vol_tol)?;
+    if opts.motion != Motion::Free {
+        ws.set_normals(mesh, &x, opts.motion == Motion::NormalJunctions);
+    }
     let mut g = vec![0.0; ndof];
     let mut parts = ws.ev.energy(mesh, &x, Some(&mut g));
     let mut e = parts.total();
@@ -622,8 +793,9 @@ pub fn minimise_observed(
                     newton = Some((h, k));
                 }
                 let (hess, kkt) = newton.as_mut().unwrap();
-                ws.ev.volumes(mesh, &x, &mut ws.vols, Some(&mut ws.jac));
+                ws.volumes_jac(mesh, &x);
                 hess.assemble(mesh, &ws.ev, &x, 1.0, &lambda);
+                ws.restrict_hessian(hess);
                 slope = f64::NAN;
                 for _try in 0..30 {
                     match kkt.solve(hess, &ws.jac, mu, &p, &mut d) {
