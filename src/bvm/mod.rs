@@ -36,5 +36,6 @@ pub mod mesh;
 pub mod minimise;
 pub mod newton;
 pub mod products;
+pub mod regularise;
 
 pub use mesh::{BvmError, BvmMesh, Result};

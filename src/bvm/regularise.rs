@@ -1,0 +1,250 @@
+//! A well-posed discretisation for refinement levels ≥ 2.
+//!
+//! With every vertex free, the refined BVM has no smooth minimum: tangential sliding of the
+//! vertices inside an interface (and along a junction line) changes the energy only through the
+//! discretisation error, and lowers it slowly by squeezing triangles toward zero area. Surface
+//! Evolver users fix the tangential positions by a rule and minimise only the normal ones: vertex
+//! averaging (`V`) alternated with `hessian_normal`. The same here:
+//!
+//! 1. [`average_tangentially`]: each vertex inside an interface moves, within its tangent plane,
+//!    to the area-weighted centroid of its star; each junction point (not a VM corner) moves along
+//!    its junction line to the midpoint of its two junction neighbours;
+//! 2. a [`Motion::NormalJunctions`] minimisation: interior points along their normal, junction
+//!    points perpendicular to their line, VM corners free.
+//!
+//! Rounds repeat until a round's Newton solve converges and neither the averaging step nor the
+//! energy change of the round exceed their tolerances: the result is the normal equilibrium of a
+//! uniformly spread triangulation, a fixed point of both steps.
+
+use super::energy::V3;
+use super::mesh::{BvmError, BvmMesh, Result};
+use super::minimise::{MinimiseOptions, MinimiseReport, Motion, mean_edge, minimise};
+use serde::Serialize;
+
+/// Settings of [`minimise_regularised`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RegulariseOptions {
+    /// The inner (normal-motion) solves: their `tol`, method, time budget per solve; `max_iter`
+    /// caps each round's steps. Its `motion` is overridden by [`Motion::NormalJunctions`].
+    pub inner: MinimiseOptions,
+    pub max_rounds: usize,
+    /// Jacobi averaging sweeps per round (20: fewest seconds on the (2,0) shell at level 2).
+    pub sweeps: usize,
+    /// Converged when the round's largest averaging move is below this times the mean edge ...
+    pub move_tol: f64,
+    /// ... and the energy changed by less than this times |E| over the round.
+    pub energy_rtol: f64,
+    /// Wall-clock budget of the whole run (None: unlimited).
+    pub max_seconds: Option<f64>,
+}
+
+impl Default for RegulariseOptions {
+    fn default() -> Self {
+        Self {
+            inner: MinimiseOptions {
+                max_iter: 8,
+                ..Default::default()
+            },
+            max_rounds: 200,
+            sweeps: 20,
+            move_tol: 1e-6,
+            energy_rtol: 1e-11,
+            max_seconds: None,
+        }
+    }
+}
+
+/// One round of [`minimise_regularised`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Round {
+    /// Largest averaging move over the mean edge length.
+    pub max_move: f64,
+    pub energy: f64,
+    pub grad_norm: f64,
+    pub iterations: usize,
+    pub inner_converged: bool,
+}
+
+/// What [`minimise_regularised`] did; `last` is the final inner solve.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RegularisedReport {
+    pub converged: bool,
+    pub message: String,
+    pub rounds: Vec<Round>,
+    pub last: MinimiseReport,
+    pub wall_seconds: f64,
+}
+
+fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn cross(a: V3, b: V3) -> V3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// `sweeps` Jacobi sweeps of tangential averaging (module docs); returns the largest move of the
+/// last sweep over the mean edge length. VM corners never move; volumes are not restored here
+/// (the moves are tangential, so they change volumes only at second order).
+pub fn average_tangentially(mesh: &mut BvmMesh, sweeps: usize) -> f64 {
+    let nv = mesh.n_vertices();
+    let h = mean_edge(mesh, &mesh.x).max(f64::MIN_POSITIVE);
+    let mut line_nbrs: Vec<Vec<usize>> = vec![Vec::new(); nv];
+    for &([a, b], _) in &mesh.junctions {
+        line_nbrs[a].push(b);
+        line_nbrs[b].push(a);
+    }
+    let mut last = 0.0;
+    for _ in 0..sweeps {
+        let x = &mesh.x;
+        let p = |v: usize| -> V3 { [x[3 * v], x[3 * v + 1], x[3 * v + 2]] };
+        // Star sums per interior vertex: Σ n_f (twice the area vector), Σ A_f c_f, Σ A_f.
+        let mut nsum = vec![[0.0; 3]; nv];
+        let mut csum = vec![[0.0; 3]; nv];
+        let mut asum = vec![0.0; nv];
+        for f in &mesh.facets {
+            let [a, b, c] = f.v;
+            let n = cross(sub(p(b), p(a)), sub(p(c), p(a)));
+            let area = 0.5 * dot(n, n).sqrt();
+            let cen: V3 = std::array::from_fn(|k| (p(a)[k] + p(b)[k] + p(c)[k]) / 3.0);
+            for v in f.v {
+                if mesh.interior_of[v].is_some() {
+                    for k in 0..3 {
+                        nsum[v][k] += n[k];
+                        csum[v][k] += area * cen[k];
+                    }
+                    asum[v] += area;
+                }
+            }
+        }
+        let mut dx = vec![[0.0; 3]; nv];
+        let mut max_move: f64 = 0.0;
+        for v in 0..nv {
+            let d = if mesh.interior_of[v].is_some() {
+                let nl = dot(nsum[v], nsum[v]).sqrt();
+                if !(asum[v] > 0.0 && nl > 0.0) {
+                    continue;
+                }
+                let n: V3 = std::array::from_fn(|k| nsum[v][k] / nl);
+                let t: V3 = std::array::from_fn(|k| csum[v][k] / asum[v] - p(v)[k]);
+                let tn = dot(t, n);
+                std::array::from_fn(|k| t[k] - tn * n[k])
+            } else if v >= mesh.n_corners && line_nbrs[v].len() == 2 {
+                let (a, b) = (p(line_nbrs[v][0]), p(line_nbrs[v][1]));
+                let chord = sub(b, a);
+                let l2 = dot(chord, chord);
+                if !(l2 > 0.0) {
+                    continue;
+                }
+                let mid: V3 = std::array::from_fn(|k| 0.5 * (a[k] + b[k]) - p(v)[k]);
+                let s = dot(mid, chord) / l2;
+                std::array::from_fn(|k| s * chord[k])
+            } else {
+                continue;
+            };
+            max_move = max_move.max(dot(d, d).sqrt());
+            dx[v] = d;
+        }
+        for (v, d) in dx.iter().enumerate() {
+            for k in 0..3 {
+                mesh.x[3 * v + k] += d[k];
+            }
+        }
+        last = max_move / h;
+    }
+    last
+}
+
+/// Rounds of [`average_tangentially`] and a normal-motion solve (module docs) until both are at
+/// their fixed point. Meant for levels ≥ 2; at levels 0–1 the free-vertex minimum is smooth.
+pub fn minimise_regularised(
+    mesh: &mut BvmMesh,
+    opts: &RegulariseOptions,
+) -> Result<RegularisedReport> {
+    if opts.max_rounds == 0 || opts.sweeps == 0 {
+        return Err(BvmError::Input(
+            "regularised minimisation needs max_rounds >= 1 and sweeps >= 1".into(),
+        ));
+    }
+    for (name, v) in [
+        ("move_tol", opts.move_tol),
+        ("energy_rtol", opts.energy_rtol),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(BvmError::Input(format!(
+                "{name} must be a finite number > 0, got {v}"
+            )));
+        }
+    }
+    let clock = std::time::Instant::now();
+    let inner = MinimiseOptions {
+        motion: Motion::NormalJunctions,
+        stall_window: 0,
+        ..opts.inner.clone()
+    };
+    let mut rounds = Vec::new();
+    let mut e_prev = f64::NAN;
+    loop {
+        let max_move = if rounds.is_empty() {
+            0.0
+        } else {
+            average_tangentially(mesh, opts.sweeps)
+        };
+        let r = minimise(mesh, &inner)?;
+        let round = Round {
+            max_move,
+            energy: r.energy,
+            grad_norm: r.grad_norm,
+            iterations: r.iterations,
+            inner_converged: r.converged,
+        };
+        let de = (r.energy - e_prev).abs();
+        rounds.push(round);
+        let done = r.converged
+            && rounds.len() > 1
+            && max_move < opts.move_tol
+            && de <= opts.energy_rtol * r.energy.abs();
+        let secs = clock.elapsed().as_secs_f64();
+        let out_of_time = opts.max_seconds.is_some_and(|t| secs > t);
+        if done || rounds.len() >= opts.max_rounds || out_of_time {
+            let message = if done {
+                format!(
+                    "converged after {} rounds: |p| {:.2e}, last averaging move {max_move:.1e} of \
+                     the mean edge, round energy change {:.1e} relative",
+                    rounds.len(),
+                    r.grad_norm,
+                    de / r.energy.abs()
+                )
+            } else {
+                format!(
+                    "not converged: {} after {} rounds, |p| {:.2e}, last averaging move \
+                     {max_move:.1e} of the mean edge, round energy change {:.1e} relative",
+                    if out_of_time {
+                        "time limit"
+                    } else {
+                        "round limit"
+                    },
+                    rounds.len(),
+                    r.grad_norm,
+                    de / r.energy.abs()
+                )
+            };
+            return Ok(RegularisedReport {
+                converged: done,
+                message,
+                rounds,
+                last: r,
+                wall_seconds: secs,
+            });
+        }
+        e_prev = r.energy;
+    }
+}

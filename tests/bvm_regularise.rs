@@ -1,0 +1,224 @@
+//! Regularised minimisation (tangential averaging + normal-motion Newton) at levels ≥ 2: the
+//! averaging step moves only tangentially and never moves a VM corner; the regularised minimum is
+//! a fixed point (the same energy whatever the number of sweeps per round), a stationary point of
+//! the normal-motion problem with healthy triangles, and lies above the free-vertex plateau.
+//!
+//! Measured (`cargo test --release --test bvm_regularise -- --ignored --nocapture`, 2-core
+//! machine, 2026-12-13), (2,0) at Γ = 0.6, levels 0–1 free Newton (122.128713568, 118.610817824):
+//! level 2 regularised E = 117.553042377 (7084 vertices; 85 rounds and 11.4 s with 1 sweep per
+//! round, 18 rounds 4.3 s with 5, 10 rounds 2.9 s with 20; the three agree to 4e-12 relative;
+//! smallest triangle 0.23 of the mean), 9.5e-5 relative above the free plateau 117.54189;
+//! level 3 (BVM_LEVEL=3, 20 sweeps) E = 117.260554615 (29484 vertices, 14 rounds, 18.5 s,
+//! smallest triangle 0.16 of the mean). Differences 3.518, 1.058, 0.292: ratios 3.33, 3.62.
+
+use bubbly::bvm::BvmMesh;
+use bubbly::bvm::minimise::{Method, MinimiseOptions, minimise};
+use bubbly::bvm::regularise::{RegulariseOptions, average_tangentially, minimise_regularised};
+use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
+
+fn min_area_ratio(m: &BvmMesh) -> f64 {
+    let p = |v: usize| m.pos(v);
+    let areas: Vec<f64> = m
+        .facets
+        .iter()
+        .map(|f| {
+            let (a, b, c) = (p(f.v[0]), p(f.v[1]), p(f.v[2]));
+            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+            let n = [
+                u[1] * w[2] - u[2] * w[1],
+                u[2] * w[0] - u[0] * w[2],
+                u[0] * w[1] - u[1] * w[0],
+            ];
+            0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
+        })
+        .collect();
+    let mean = areas.iter().sum::<f64>() / areas.len() as f64;
+    areas.iter().cloned().fold(f64::INFINITY, f64::min) / mean
+}
+
+fn shell_level_2(gamma: f64) -> BvmMesh {
+    let mut s = caspar_klug(2, 0, gamma, gamma).unwrap();
+    vm_minimise(&mut s, &VmOptions::default()).unwrap();
+    let mut m = BvmMesh::from_shell(&s).unwrap();
+    for _ in 0..2 {
+        let r = minimise(&mut m, &MinimiseOptions::default()).unwrap();
+        assert!(r.converged, "{}", r.message);
+        m.refine();
+    }
+    m
+}
+
+fn normal(m: &BvmMesh, v: usize) -> [f64; 3] {
+    let mut n = [0.0; 3];
+    for f in m.facets.iter().filter(|f| f.v.contains(&v)) {
+        let (a, b, c) = (m.pos(f.v[0]), m.pos(f.v[1]), m.pos(f.v[2]));
+        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        n[0] += u[1] * w[2] - u[2] * w[1];
+        n[1] += u[2] * w[0] - u[0] * w[2];
+        n[2] += u[0] * w[1] - u[1] * w[0];
+    }
+    let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    [n[0] / l, n[1] / l, n[2] / l]
+}
+
+#[test]
+fn averaging_moves_interior_points_tangentially_and_junction_points_along_their_line() {
+    let m0 = shell_level_2(0.9);
+    let mut m = m0.clone();
+    let moved = average_tangentially(&mut m, 1);
+    assert!(moved > 1e-3, "refined midpoints should move, moved {moved}");
+    let mut line: Vec<Vec<usize>> = vec![Vec::new(); m.n_vertices()];
+    for &([a, b], _) in &m.junctions {
+        line[a].push(b);
+        line[b].push(a);
+    }
+    let (mut n_int, mut n_line) = (0, 0);
+    for v in 0..m.n_vertices() {
+        let (p, q) = (m0.pos(v), m.pos(v));
+        let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+        let dl = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        if v < m.n_corners {
+            assert_eq!(dl, 0.0, "corner {v} moved");
+        } else if m.interior_of[v].is_some() {
+            let n = normal(&m0, v);
+            let dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
+            assert!(
+                dn.abs() <= 1e-12 * dl.max(1e-300) + 1e-15,
+                "vertex {v}: normal part {dn} of {dl}"
+            );
+            n_int += (dl > 0.0) as usize;
+        } else {
+            let (a, b) = (m0.pos(line[v][0]), m0.pos(line[v][1]));
+            let t = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let tl = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+            let c = [
+                d[1] * t[2] - d[2] * t[1],
+                d[2] * t[0] - d[0] * t[2],
+                d[0] * t[1] - d[1] * t[0],
+            ];
+            let cl = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+            assert!(
+                cl <= 1e-12 * tl * dl.max(1e-300) + 1e-15,
+                "junction point {v} left its chord"
+            );
+            n_line += (dl > 0.0) as usize;
+        }
+    }
+    assert!(
+        n_int > 100 && n_line > 10,
+        "{n_int} interior and {n_line} junction points moved"
+    );
+}
+
+#[test]
+fn the_regularised_minimum_is_a_fixed_point_whatever_the_sweeps() {
+    // Γ = 0.6: at 0.9 the pentagons' luminal faces shrink toward a point (a physical collapse).
+    let start = shell_level_2(0.6);
+    let mut energies = Vec::new();
+    for sweeps in [5, 20] {
+        let mut m = start.clone();
+        let opts = RegulariseOptions {
+            sweeps,
+            ..Default::default()
+        };
+        let r = minimise_regularised(&mut m, &opts).unwrap();
+        println!(
+            "sweeps {sweeps}: E = {:.12}, {} rounds, {:.2}s, min area/mean {:.2e}: {}",
+            r.last.energy,
+            r.rounds.len(),
+            r.wall_seconds,
+            min_area_ratio(&m),
+            r.message
+        );
+        assert!(r.converged, "{}", r.message);
+        assert!(r.last.max_volume_error <= 1e-10);
+        assert!(min_area_ratio(&m) > 0.05, "triangles degenerate");
+        // A fixed point: one more round changes neither positions nor energy.
+        let mut again = m.clone();
+        let moved = average_tangentially(&mut again, 1);
+        assert!(moved < 1e-5, "averaging still moves {moved}");
+        energies.push(r.last.energy);
+    }
+    let rel = (energies[0] - energies[1]).abs() / energies[1];
+    assert!(rel < 1e-9, "fixed points differ by {rel:e}");
+    // Above the free-vertex plateau (a constrained minimum of the same energy), and close to it.
+    let mut free = start.clone();
+    let fr = minimise(
+        &mut free,
+        &MinimiseOptions {
+            method: Method::Lbfgs,
+            max_iter: 1500,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let gap = (energies[1] - fr.energy) / fr.energy;
+    println!(
+        "free L-BFGS plateau {:.12}: regularised {gap:.2e} above",
+        fr.energy
+    );
+    assert!(gap > 0.0 && gap < 1e-3, "gap {gap:e}");
+}
+
+/// Measurement: (2,0) at Γ = BVM_GAMMA (0.6): free Newton at levels 0–1, then regularised
+/// rounds at levels 2.. BVM_LEVEL (2).
+#[test]
+#[ignore = "measurement: cargo test --release --test bvm_regularise -- --ignored --nocapture"]
+fn shell_2_0_regularised_ladder() {
+    let gamma: f64 = std::env::var("BVM_GAMMA").map_or(0.6, |s| s.parse().unwrap());
+    let top: usize = std::env::var("BVM_LEVEL").map_or(2, |s| s.parse().unwrap());
+    let sweeps: usize = std::env::var("BVM_SWEEPS").map_or(1, |s| s.parse().unwrap());
+    let steps: usize = std::env::var("BVM_STEPS").map_or(8, |s| s.parse().unwrap());
+    let mut s = caspar_klug(2, 0, gamma, gamma).unwrap();
+    vm_minimise(&mut s, &VmOptions::default()).unwrap();
+    let mut m = BvmMesh::from_shell(&s).unwrap();
+    for level in 0..=top {
+        if level > 0 {
+            m.refine();
+        }
+        if level < 2 {
+            let r = minimise(
+                &mut m,
+                &MinimiseOptions {
+                    method: Method::Newton,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            println!(
+                "level {level} free: E = {:.12}, |p| = {:.2e}, {} its, {:.2}s",
+                r.energy, r.grad_norm, r.iterations, r.wall_seconds
+            );
+            continue;
+        }
+        let opts = RegulariseOptions {
+            inner: MinimiseOptions {
+                method: Method::Newton,
+                max_iter: steps,
+                ..Default::default()
+            },
+            sweeps,
+            max_seconds: Some(300.0),
+            ..Default::default()
+        };
+        let r = minimise_regularised(&mut m, &opts).unwrap();
+        for (k, rd) in r.rounds.iter().enumerate() {
+            if k < 10 || k % 10 == 0 || k + 1 == r.rounds.len() {
+                println!(
+                    "  round {k}: move {:.2e}, E = {:.12}, |p| = {:.2e}, {} its, inner converged {}",
+                    rd.max_move, rd.energy, rd.grad_norm, rd.iterations, rd.inner_converged
+                );
+            }
+        }
+        println!(
+            "level {level} regularised: {} vertices, E = {:.12}, {:.2}s, min area/mean {:.1e}: {}",
+            m.n_vertices(),
+            r.last.energy,
+            r.wall_seconds,
+            min_area_ratio(&m),
+            r.message
+        );
+    }
+}
