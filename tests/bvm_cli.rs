@@ -55,6 +55,7 @@ fn bad_input_is_a_clear_error() {
         vec!["bvm", "--resume"],
         vec!["bvm", "--checkpoint", "/nonexistent/dir/x.json", "--resume"],
         vec!["shell", "--model", "bvm", "--no-minimise"],
+        vec!["bvm", "--tangential", "sideways"],
     ] {
         let out = bubbly().args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
@@ -97,6 +98,7 @@ fn shell_model_bvm_is_bvm() {
         vec!["--bending", "1"],
         vec!["--checkpoint", "x.json"],
         vec!["--method", "newton"],
+        vec!["--tangential", "free"],
     ] {
         let out = bubbly()
             .args([&["shell", "--ck", "1,1"], &extra[..]].concat())
@@ -105,6 +107,35 @@ fn shell_model_bvm_is_bvm() {
         assert_eq!(out.status.code(), Some(2));
         assert!(String::from_utf8_lossy(&out.stderr).contains("--model bvm"));
     }
+}
+
+/// Level 2 converges by default (tangential averaging + normal Newton); with every vertex free
+/// it stops on its time limit, unconverged, nearby (measured: 89.64332 averaged in 2 s; free
+/// still 89.6858 after 5 s of Newton, then L-BFGS).
+#[test]
+fn level_2_converges_with_tangential_averaging() {
+    let common = ["--ck", "1,1", "--gamma", "0.6", "--refine", "2", "--json"];
+    let a = run_json(&[&["bvm"], &common[..]].concat());
+    assert_eq!(a["converged"], true, "{}", a["message"]);
+    let free = run_json(
+        &[
+            &["bvm", "--tangential", "free", "--max-seconds", "5"],
+            &common[..],
+        ]
+        .concat(),
+    );
+    let (ea, ef) = (
+        a["energy"].as_f64().unwrap(),
+        free["energy"].as_f64().unwrap(),
+    );
+    println!(
+        "average {ea:.12} ({}), free {ef:.12} ({})",
+        a["message"], free["message"]
+    );
+    assert!(
+        ef < ea && (ea - ef) < 1e-3 * ea,
+        "average {ea} vs free {ef}"
+    );
 }
 
 /// A run halted right after one of its checkpoints (exit 3, as if killed there: the file is

@@ -5,6 +5,10 @@
 //! extrapolation, the convergence state and the opening angles by class next to the VM's. Options:
 //! interfacial bending, a lumen at V/V_VM, basal line tension, defect tensions.
 //!
+//! Levels ≥ 2 use `--tangential average` by default (tangential vertex averaging alternated with
+//! normal-motion Newton solves, `bubbly::bvm::regularise`): the free-vertex problem has no smooth
+//! minimum there.
+//!
 //! With `--checkpoint FILE` the run saves its state (atomically: temporary file, then rename) after
 //! the VM start and after every level; `--resume` continues from that file: finished levels are not
 //! redone, the current level restarts from its saved positions. The file records the inputs and a
@@ -16,8 +20,9 @@ use bubbly::bvm::energy::EnergyParts;
 use bubbly::bvm::io::{LevelSummary, Report, lumen_volume, write_fe, write_vtk, write_vtp};
 use bubbly::bvm::measure::measure;
 use bubbly::bvm::minimise::{
-    Control, Method, MinimiseOptions, Progress, minimise_observed, richardson,
+    Control, Method, MinimiseOptions, MinimiseReport, Progress, minimise_observed, richardson,
 };
+use bubbly::bvm::regularise::{RegulariseOptions, minimise_regularised};
 use bubbly::shell::measure::measure as vm_measure;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -47,6 +52,17 @@ impl MethodArg {
     }
 }
 
+/// How the vertices inside interfaces and along junction lines are placed at levels ≥ 2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TangentialArg {
+    /// Tangential vertex averaging alternated with normal-motion Newton solves
+    /// (`bubbly::bvm::regularise`): a converged, well-posed minimum.
+    Average,
+    /// Every vertex free, as at levels 0–1: no smooth minimum at level ≥ 2 (triangles slide toward
+    /// zero area), so runs stop on their limits on the energy plateau Surface Evolver's CG reaches.
+    Free,
+}
+
 /// The BVM-only arguments of `bubbly shell --model bvm`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct BvmExtras {
@@ -72,6 +88,9 @@ pub struct BvmExtras {
     /// it does not converge in 100 steps].
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
+    /// BVM: vertex placement at levels >= 2 [default: average].
+    #[arg(long, value_enum)]
+    pub tangential: Option<TangentialArg>,
     /// BVM: save the run's state to this file after the VM start and every level.
     #[arg(long)]
     pub checkpoint: Option<PathBuf>,
@@ -97,6 +116,7 @@ impl BvmExtras {
             ("defect-gamma", self.defect_gamma.is_some()),
             ("defect-gamma-b", self.defect_gamma_b.is_some()),
             ("method", self.method.is_some()),
+            ("tangential", self.tangential.is_some()),
             ("checkpoint", self.checkpoint.is_some()),
             ("resume", self.resume),
         ];
@@ -108,6 +128,10 @@ impl BvmExtras {
 
     fn refine(&self) -> usize {
         self.refine.unwrap_or(1)
+    }
+
+    fn tangential(&self) -> TangentialArg {
+        self.tangential.unwrap_or(TangentialArg::Average)
     }
 
     fn validate(&self) -> Result<(), String> {
@@ -148,6 +172,7 @@ fn inputs(args: &ShellArgs) -> Value {
         "lumen_ratio": b.lumen_ratio, "line_tension": b.line_tension.unwrap_or(0.0),
         "defect_gamma": b.defect_gamma, "defect_gamma_b": b.defect_gamma_b,
         "method": b.method.map(|m| format!("{m:?}")),
+        "tangential": format!("{:?}", b.tangential()),
     })
 }
 
@@ -396,8 +421,17 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
             }
             Control::Continue
         };
-        let mut r =
-            minimise_observed(&mut mesh, &opts, &mut observer).map_err(|e| e.to_string())?;
+        let mut r = if l >= 2 && b.tangential() == TangentialArg::Average {
+            drop(observer);
+            if let Some(bar) = &bar {
+                bar.set_message(format!(
+                    "level {l}/{refine}: averaging + normal Newton rounds"
+                ));
+            }
+            regularised_level(&mut mesh, &opts)?
+        } else {
+            minimise_observed(&mut mesh, &opts, &mut observer).map_err(|e| e.to_string())?
+        };
         if let Some(e) = failed {
             return Err(e);
         }
@@ -420,6 +454,26 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
         bar.finish_and_clear();
     }
     report(args, &ck)
+}
+
+/// One level ≥ 2 by [`minimise_regularised`], reported like a plain minimisation: its converged
+/// flag and message are the rounds', iterations are summed over them. No checkpoints inside.
+fn regularised_level(mesh: &mut BvmMesh, opts: &MinimiseOptions) -> Result<MinimiseReport, String> {
+    let ropts = RegulariseOptions {
+        inner: MinimiseOptions {
+            max_iter: 8,
+            ..opts.clone()
+        },
+        max_seconds: opts.max_seconds,
+        ..Default::default()
+    };
+    let rr = minimise_regularised(mesh, &ropts).map_err(|e| e.to_string())?;
+    let mut r = rr.last;
+    r.converged = rr.converged;
+    r.message = rr.message;
+    r.iterations = rr.rounds.iter().map(|x| x.iterations).sum();
+    r.wall_seconds = rr.wall_seconds;
+    Ok(r)
 }
 
 fn report(args: &ShellArgs, ck: &Checkpoint) -> Result<(), String> {
