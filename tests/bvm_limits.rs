@@ -6,6 +6,7 @@
 use bubbly::bvm::energy::cell_areas;
 use bubbly::bvm::mesh::{Body, BodyKind, BvmMesh, FaceKind, Polygon};
 use bubbly::bvm::minimise::{MinimiseOptions, ladder, richardson};
+use bubbly::bvm::regularise::{RegulariseOptions, ladder_regularised};
 
 /// Unit cube (volume 1), faces counter-clockwise from outside.
 fn cube_corners(offset: f64) -> (Vec<f64>, Vec<Vec<usize>>) {
@@ -103,11 +104,8 @@ fn one_free_cell_tends_to_the_sphere_with_h2_convergence() {
     );
 }
 
-#[test]
-fn two_equal_cells_tend_to_the_double_bubble() {
-    // Two unit cubes sharing the face x = 1/2; every face tension 1. The symmetric double bubble of
-    // two volumes 1: outer caps of radius r and a flat wall, exact energy from the standard
-    // construction (three 120° junctions): E = 2 · 2πr²(1 + cos 60°)... computed below.
+/// Two unit cubes sharing the face x = 1/2; every face tension 1.
+fn double_cube() -> BvmMesh {
     let (x0, faces0) = cube_corners(0.0);
     let mut x = x0.clone();
     // Second cube: corners with x-index 0 coincide with the first cube's x-index 1.
@@ -159,21 +157,33 @@ fn two_equal_cells_tend_to_the_double_bubble() {
             target: 1.0,
         })
         .collect();
-    let mut m = BvmMesh::from_polygons(x, 14, polys, bodies).unwrap();
+    BvmMesh::from_polygons(x, 14, polys, bodies).unwrap()
+}
+
+/// The symmetric double bubble of two unit volumes with unit tension: caps are spheres of radius r
+/// cut at distance d = r/2 from the centre (120° junction); the wall is a flat disc of radius
+/// r sin 60°; one cap region's volume is the sphere less the segment of height r/2:
+/// V = 4/3 π r³ − π (r/2)² (3r − r/2)/3.
+fn double_bubble_energy() -> f64 {
+    let v_unit = 4.0 / 3.0 * std::f64::consts::PI - std::f64::consts::PI * 0.25 * 2.5 / 3.0;
+    let r = (1.0 / v_unit).powf(1.0 / 3.0);
+    let cap = 4.0 * std::f64::consts::PI * r * r - 2.0 * std::f64::consts::PI * r * (r / 2.0);
+    let wall = std::f64::consts::PI * (r * 3f64.sqrt() / 2.0).powi(2);
+    2.0 * cap + wall
+}
+
+#[test]
+fn two_equal_cells_tend_to_the_double_bubble() {
+    // Two unit cubes sharing the face x = 1/2; every face tension 1. The symmetric double bubble of
+    // two volumes 1: outer caps of radius r and a flat wall, exact energy from the standard
+    // construction (three 120° junctions): E = 2 · 2πr²(1 + cos 60°)... computed below.
+    let mut m = double_cube();
     let opts = MinimiseOptions {
         tol: 1e-9,
         ..Default::default()
     };
     let reps = ladder(&mut m, 3, &opts).unwrap();
-    // Symmetric double bubble, each volume 1: caps are spheres of radius r cut at distance
-    // d = r/2 from the centre (120° junction); the wall is a flat disc of radius r sin 60°.
-    // Volume of one cap region: π r³ (2/3 + 1/2·cos60·... ) computed exactly as the sphere minus
-    // the small segment of height r − d = r/2: V = 4/3 π r³ − π (r/2)² (3r − r/2)/3.
-    let v_unit = 4.0 / 3.0 * std::f64::consts::PI - std::f64::consts::PI * 0.25 * 2.5 / 3.0;
-    let r = (1.0 / v_unit).powf(1.0 / 3.0);
-    let cap = 4.0 * std::f64::consts::PI * r * r - 2.0 * std::f64::consts::PI * r * (r / 2.0);
-    let wall = std::f64::consts::PI * (r * 3f64.sqrt() / 2.0).powi(2);
-    let exact = 2.0 * cap + wall;
+    let exact = double_bubble_energy();
     let e: Vec<f64> = reps.iter().map(|r| r.energy).collect();
     for r in &reps {
         println!(
@@ -198,4 +208,42 @@ fn two_equal_cells_tend_to_the_double_bubble() {
     // The wall is shared symmetrically: equal outer areas of both cells.
     let a = cell_areas(&m, &m.x);
     assert!((a[0][1] - a[1][1]).abs() < 1e-6 * a[0][1]);
+}
+
+/// The regularised discretisation of levels ≥ 2 (tangential averaging + normal Newton,
+/// `bubbly::bvm::regularise`) has the same exact limits: one cell → the sphere, two → the double
+/// bubble, with h² errors and a Richardson extrapolation better than the finest level.
+#[test]
+fn regularised_levels_tend_to_the_sphere_and_the_double_bubble() {
+    let opts = RegulariseOptions {
+        inner: MinimiseOptions {
+            tol: 1e-9,
+            max_iter: 8,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let sphere = 0.9 * (36.0 * std::f64::consts::PI).powf(1.0 / 3.0);
+    for (name, mut m, top, exact) in [
+        ("sphere", cube(0.9), 4, sphere),
+        ("double bubble", double_cube(), 3, double_bubble_energy()),
+    ] {
+        let out = ladder_regularised(&mut m, top, &opts).unwrap();
+        let e: Vec<f64> = out.iter().map(|r| r.0).collect();
+        for (l, (el, conv, msg)) in out.iter().enumerate() {
+            println!("{name} level {l}: E - exact = {:.3e}: {msg}", el - exact);
+            assert!(*conv, "{name} level {l}: {msg}");
+            assert!(*el > exact);
+        }
+        let err: Vec<f64> = e.iter().map(|v| v - exact).collect();
+        let ratio = err[top - 1] / err[top];
+        let ext = richardson(&e).extrapolated.unwrap();
+        println!(
+            "{name}: last error ratio {ratio:.3}, Richardson error {:.2e}, finest {:.2e}",
+            ext - exact,
+            err[top]
+        );
+        assert!((3.3..4.7).contains(&ratio), "{name}: ratio {ratio}");
+        assert!((ext - exact).abs() < 0.2 * err[top], "{name}");
+    }
 }

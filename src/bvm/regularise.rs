@@ -248,3 +248,37 @@ pub fn minimise_regularised(
         e_prev = r.energy;
     }
 }
+
+/// A refinement ladder up to `max_level`: levels 0–1 by a free-vertex [`minimise`] (`opts.inner`
+/// without its per-round step cap), levels ≥ 2 by [`minimise_regularised`]. Returns each level's
+/// energy, converged flag and message, for [`super::minimise::richardson`].
+pub fn ladder_regularised(
+    mesh: &mut BvmMesh,
+    max_level: usize,
+    opts: &RegulariseOptions,
+) -> Result<Vec<(f64, bool, String)>> {
+    if max_level < mesh.level {
+        return Err(BvmError::Input(format!(
+            "refinement level {max_level} is below the mesh's level {}",
+            mesh.level
+        )));
+    }
+    let free = MinimiseOptions {
+        max_iter: MinimiseOptions::default().max_iter,
+        ..opts.inner.clone()
+    };
+    let mut out = Vec::new();
+    loop {
+        out.push(if mesh.level >= 2 {
+            let r = minimise_regularised(mesh, opts)?;
+            (r.last.energy, r.converged, r.message)
+        } else {
+            let r = minimise(mesh, &free)?;
+            (r.energy, r.converged, r.message)
+        });
+        if mesh.level >= max_level {
+            return Ok(out);
+        }
+        mesh.refine();
+    }
+}
