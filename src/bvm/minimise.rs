@@ -20,7 +20,7 @@
 use super::energy::{EnergyParts, Evaluator, V3};
 use super::hessian::Hessian;
 use super::mesh::{BvmError, BvmMesh, Result};
-use super::newton::Kkt;
+use super::newton::{Basis, Kkt};
 use crate::lbfgs::{Memory, dotv};
 use serde::Serialize;
 use std::time::Instant;
@@ -293,6 +293,8 @@ pub struct Workspace {
     /// projected), restoration moves along P Jᵀ, `project` first applies P, and Newton uses
     /// P H P + (I − P).
     normals: Option<Vec<Option<[V3; 3]>>>,
+    /// The same allowed spaces as orthonormal bases (for Newton's reduced KKT system).
+    bases: Option<Vec<Basis>>,
 }
 
 impl Workspace {
@@ -310,6 +312,7 @@ impl Workspace {
             rhs: vec![0.0; nb],
             cg_iterations: 0,
             normals: None,
+            bases: None,
         }
     }
 
@@ -333,6 +336,7 @@ impl Workspace {
         self.ev
             .volumes(mesh, x, &mut self.vols, Some(&mut self.jac));
         let mut nrm: Vec<Option<[V3; 3]>> = vec![None; mesh.n_vertices()];
+        let mut bases = vec![Basis::FREE; mesh.n_vertices()];
         let outer = |n: V3| -> [V3; 3] {
             let mut m = [[0.0; 3]; 3];
             for a in 0..3 {
@@ -347,7 +351,9 @@ impl Workspace {
             if mesh.interior_of[v].is_some() && nrm[v].is_none() {
                 let l = (j[0] * j[0] + j[1] * j[1] + j[2] * j[2]).sqrt();
                 if l > 0.0 {
-                    nrm[v] = Some(outer([j[0] / l, j[1] / l, j[2] / l]));
+                    let n = [j[0] / l, j[1] / l, j[2] / l];
+                    nrm[v] = Some(outer(n));
+                    bases[v] = Basis::line(n);
                 }
             }
         }
@@ -366,7 +372,9 @@ impl Workspace {
                     .collect();
                 let l = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
                 if l > 0.0 {
-                    let mut m = outer([t[0] / l, t[1] / l, t[2] / l]);
+                    let tu = [t[0] / l, t[1] / l, t[2] / l];
+                    bases[v] = Basis::plane_normal_to(tu);
+                    let mut m = outer(tu);
                     for (a, row) in m.iter_mut().enumerate() {
                         for (b, c) in row.iter_mut().enumerate() {
                             *c = (a == b) as u8 as f64 - *c;
@@ -377,6 +385,7 @@ impl Workspace {
             }
         }
         self.normals = Some(nrm);
+        self.bases = Some(bases);
         self.volumes_jac(mesh, x);
         self.gram.assemble(&self.jac);
     }
@@ -390,69 +399,6 @@ impl Workspace {
                     v[3 * i..3 * i + 3].copy_from_slice(&w);
                 }
             }
-        }
-    }
-
-    /// H ← P H P + (I − P) (blockwise) under [`Motion::Normal`]: the removed directions pinned
-    /// with unit curvature, decoupled from the allowed ones.
-    fn restrict_hessian(&self, hess: &mut Hessian) {
-        let Some(nrm) = &self.normals else { return };
-        let pm = |n: &Option<[V3; 3]>| -> [[f64; 3]; 3] {
-            match n {
-                Some(p) => *p,
-                None => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-            }
-        };
-        for u in 0..hess.nbr_off.len() - 1 {
-            if nrm[u].is_none()
-                && (hess.nbr_off[u]..hess.nbr_off[u + 1]).all(|k| nrm[hess.nbr[k]].is_none())
-            {
-                continue;
-            }
-            let pu = pm(&nrm[u]);
-            for k in hess.nbr_off[u]..hess.nbr_off[u + 1] {
-                let w = hess.nbr[k];
-                let pw = pm(&nrm[w]);
-                let b = hess.blocks[k];
-                let mut t = [[0.0; 3]; 3];
-                for a in 0..3 {
-                    for c in 0..3 {
-                        let mut s = 0.0;
-                        for q in 0..3 {
-                            s += b[3 * a + q] * pw[q][c];
-                        }
-                        t[a][c] = s;
-                    }
-                }
-                let mut out = [0.0; 9];
-                for a in 0..3 {
-                    for c in 0..3 {
-                        let mut s = 0.0;
-                        for q in 0..3 {
-                            s += pu[a][q] * t[q][c];
-                        }
-                        out[3 * a + c] = s + if w == u {
-                            (a == c) as u8 as f64 - pu[a][c]
-                        } else {
-                            0.0
-                        };
-                    }
-                }
-                hess.blocks[k] = out;
-            }
-        }
-    }
-
-    /// out = J d (one entry per body).
-    fn apply(&self, d: &[f64], out: &mut [f64]) {
-        for b in 0..out.len() {
-            let mut s = 0.0;
-            for e in self.ev.jac_off[b]..self.ev.jac_off[b + 1] {
-                let v = self.ev.jac_vert[e];
-                let j = self.jac[e];
-                s += j[0] * d[3 * v] + j[1] * d[3 * v + 1] + j[2] * d[3 * v + 2];
-            }
-            out[b] = s;
         }
     }
 
@@ -507,6 +453,19 @@ impl Workspace {
             self.mu = mu;
         }
         unreachable!()
+    }
+
+    /// out = J d (one entry per body).
+    fn apply(&self, d: &[f64], out: &mut [f64]) {
+        for b in 0..out.len() {
+            let mut s = 0.0;
+            for e in self.ev.jac_off[b]..self.ev.jac_off[b + 1] {
+                let v = self.ev.jac_vert[e];
+                let j = self.jac[e];
+                s += j[0] * d[3 * v] + j[1] * d[3 * v + 1] + j[2] * d[3 * v + 2];
+            }
+            out[b] = s;
+        }
     }
 
     /// Project v onto the tangent space: v − Jᵀ (J Jᵀ)⁻¹ J v; multipliers in `lambda` (warm start).
@@ -789,13 +748,12 @@ pub fn minimise_observed(
                 newton_iterations += 1;
                 if newton.is_none() {
                     let h = Hessian::new(mesh, &ws.ev);
-                    let k = Kkt::new(&h, &ws.ev, nb)?;
+                    let k = Kkt::new(&h, &ws.ev, nb, ws.bases.as_deref())?;
                     newton = Some((h, k));
                 }
                 let (hess, kkt) = newton.as_mut().unwrap();
                 ws.volumes_jac(mesh, &x);
                 hess.assemble(mesh, &ws.ev, &x, 1.0, &lambda);
-                ws.restrict_hessian(hess);
                 slope = f64::NAN;
                 for _try in 0..30 {
                     match kkt.solve(hess, &ws.jac, mu, &p, &mut d) {

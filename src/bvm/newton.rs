@@ -27,6 +27,55 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
+/// The allowed displacements of one vertex: its first `dim` columns, orthonormal. Under
+/// `Motion::Normal*` Newton solves in these coordinates (one unknown per interface point, two per
+/// junction point), a KKT system about a third the size of the full one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Basis {
+    pub dim: u8,
+    pub cols: [[f64; 3]; 3],
+}
+
+impl Basis {
+    pub const FREE: Basis = Basis {
+        dim: 3,
+        cols: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+    };
+
+    /// Motion along the unit vector n only.
+    pub fn line(n: [f64; 3]) -> Basis {
+        Basis {
+            dim: 1,
+            cols: [n, [0.0; 3], [0.0; 3]],
+        }
+    }
+
+    /// Motion in the plane perpendicular to the unit vector t.
+    pub fn plane_normal_to(t: [f64; 3]) -> Basis {
+        // The axis least aligned with t, made perpendicular to it.
+        let k = (0..3)
+            .min_by(|&a, &b| t[a].abs().total_cmp(&t[b].abs()))
+            .unwrap();
+        let mut u = [0.0; 3];
+        u[k] = 1.0;
+        let c = t[k];
+        for a in 0..3 {
+            u[a] -= c * t[a];
+        }
+        let l = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+        u.iter_mut().for_each(|x| *x /= l);
+        let w = [
+            t[1] * u[2] - t[2] * u[1],
+            t[2] * u[0] - t[0] * u[2],
+            t[0] * u[1] - t[1] * u[0],
+        ];
+        Basis {
+            dim: 2,
+            cols: [u, w, [0.0; 3]],
+        }
+    }
+}
+
 /// Where a KKT entry comes from.
 #[derive(Debug, Clone, Copy)]
 enum Src {
@@ -42,6 +91,14 @@ enum Src {
 pub(crate) struct Kkt {
     n: usize,
     nx: usize,
+    /// Per vertex: the offset of its unknowns, and its basis (None: all free, 3 each).
+    off: Vec<usize>,
+    bases: Option<Vec<Basis>>,
+    /// Reduced Hessian blocks B_vᵀ H_vw B_w and Jacobian entries J_e B_v (bases only).
+    rblocks: Vec<[f64; 9]>,
+    rjac: Vec<[f64; 3]>,
+    block_rows: Vec<u32>,
+    jac_vert: Vec<usize>,
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
     src: Vec<Src>,
@@ -53,9 +110,20 @@ pub(crate) struct Kkt {
 }
 
 impl Kkt {
-    pub(crate) fn new(hess: &Hessian, ev: &Evaluator, nb: usize) -> Result<Self> {
+    pub(crate) fn new(
+        hess: &Hessian,
+        ev: &Evaluator,
+        nb: usize,
+        bases: Option<&[Basis]>,
+    ) -> Result<Self> {
         let nv = hess.nbr_off.len() - 1;
-        let nx = 3 * nv;
+        let dim = |v: usize| bases.map_or(3, |b| b[v].dim as usize);
+        let mut off = Vec::with_capacity(nv + 1);
+        off.push(0);
+        for v in 0..nv {
+            off.push(off[v] + dim(v));
+        }
+        let nx = off[nv];
         let n = nx + nb;
         // Bodies (and Jacobian entries) of each vertex, by body.
         let mut vb: Vec<Vec<(usize, usize)>> = vec![Vec::new(); nv];
@@ -68,16 +136,16 @@ impl Kkt {
         let mut row_idx = Vec::new();
         let mut src = Vec::new();
         for v in 0..nv {
-            for a in 0..3 {
-                let j = 3 * v + a;
+            for a in 0..dim(v) {
+                let j = off[v] + a;
                 for k in hess.nbr_off[v]..hess.nbr_off[v + 1] {
                     let w = hess.nbr[k];
                     if w < v {
                         continue;
                     }
                     let k2 = hess.slot(w, v);
-                    for b in 0..3 {
-                        let i = 3 * w + b;
+                    for b in 0..dim(w) {
+                        let i = off[w] + b;
                         if i < j {
                             continue;
                         }
@@ -120,9 +188,30 @@ impl Kkt {
         let mem = MemBuffer::try_new(req)
             .map_err(|_| BvmError::Input("out of memory for the sparse factorisation".into()))?;
         let nnz = row_idx.len();
+        let mut block_rows = vec![0u32; hess.nbr.len()];
+        for v in 0..nv {
+            for k in hess.nbr_off[v]..hess.nbr_off[v + 1] {
+                block_rows[k] = v as u32;
+            }
+        }
+        let reduced = bases.is_some();
         Ok(Self {
             n,
             nx,
+            off,
+            bases: bases.map(|b| b.to_vec()),
+            rblocks: if reduced {
+                vec![[0.0; 9]; hess.nbr.len()]
+            } else {
+                Vec::new()
+            },
+            rjac: if reduced {
+                vec![[0.0; 3]; ev.jac_vert.len()]
+            } else {
+                Vec::new()
+            },
+            block_rows,
+            jac_vert: ev.jac_vert.clone(),
             col_ptr,
             row_idx,
             src,
@@ -135,11 +224,36 @@ impl Kkt {
     }
 
     fn fill(&mut self, hess: &Hessian, jac: &[[f64; 3]], mu: f64) {
+        let (blocks, jac): (&[[f64; 9]], &[[f64; 3]]) = match &self.bases {
+            None => (&hess.blocks, jac),
+            Some(bases) => {
+                // B_vᵀ H_vw B_w: entry (a, b) = Σ_cd B_v[a]_c H[3c + d] B_w[b]_d.
+                for (k, rb) in self.rblocks.iter_mut().enumerate() {
+                    let (bv, bw) = (&bases[self.block_rows[k] as usize], &bases[hess.nbr[k]]);
+                    let h = &hess.blocks[k];
+                    for a in 0..bv.dim as usize {
+                        let mut hb = [0.0; 3];
+                        for d in 0..3 {
+                            hb[d] = (0..3).map(|c| bv.cols[a][c] * h[3 * c + d]).sum();
+                        }
+                        for b in 0..bw.dim as usize {
+                            rb[3 * a + b] = (0..3).map(|d| hb[d] * bw.cols[b][d]).sum();
+                        }
+                    }
+                }
+                for (e, rj) in self.rjac.iter_mut().enumerate() {
+                    let bv = &bases[self.jac_vert[e]];
+                    for a in 0..bv.dim as usize {
+                        rj[a] = (0..3).map(|c| jac[e][c] * bv.cols[a][c]).sum();
+                    }
+                }
+                (&self.rblocks, &self.rjac)
+            }
+        };
         for (v, s) in self.vals.iter_mut().zip(&self.src) {
             *v = match *s {
                 Src::Hess(k1, e1, k2, e2, diag) => {
-                    0.5 * (hess.blocks[k1 as usize][e1 as usize]
-                        + hess.blocks[k2 as usize][e2 as usize])
+                    0.5 * (blocks[k1 as usize][e1 as usize] + blocks[k2 as usize][e2 as usize])
                         + if diag { mu } else { 0.0 }
                 }
                 Src::Jac(e, a) => jac[e as usize][a as usize],
@@ -148,7 +262,8 @@ impl Kkt {
         }
     }
 
-    /// Solve for the tangent step d (length 3 nv) from −p with shift μ. Returns the relative
+    /// Solve for the tangent step d (length 3 nv) from −p with shift μ (in the bases' coordinates
+    /// if there are bases: d = B d_r, right-hand side −Bᵀ p). Returns the relative
     /// residual of the KKT system after one step of iterative refinement, or Err on a zero pivot.
     pub(crate) fn solve(
         &mut self,
@@ -178,7 +293,17 @@ impl Kkt {
             )
             .map_err(|e| format!("{e:?}"))?;
         let mut rhs = vec![0.0; n];
-        rhs[..nx].iter_mut().zip(p).for_each(|(r, q)| *r = -q);
+        match &self.bases {
+            None => rhs[..nx].iter_mut().zip(p).for_each(|(r, q)| *r = -q),
+            Some(bases) => {
+                for (v, b) in bases.iter().enumerate() {
+                    for a in 0..b.dim as usize {
+                        rhs[self.off[v] + a] =
+                            -(0..3).map(|c| b.cols[a][c] * p[3 * v + c]).sum::<f64>();
+                    }
+                }
+            }
+        }
         let mut sol = rhs.clone();
         ldlt.solve_in_place_with_conj(
             Conj::No,
@@ -210,7 +335,18 @@ impl Kkt {
         sol.iter_mut().zip(&r).for_each(|(s, c)| *s += c);
         let mut r2 = vec![0.0; n];
         let r1 = resid(&sol, &mut r2);
-        d.copy_from_slice(&sol[..nx]);
+        match &self.bases {
+            None => d.copy_from_slice(&sol[..nx]),
+            Some(bases) => {
+                for (v, b) in bases.iter().enumerate() {
+                    for c in 0..3 {
+                        d[3 * v + c] = (0..b.dim as usize)
+                            .map(|a| sol[self.off[v] + a] * b.cols[a][c])
+                            .sum();
+                    }
+                }
+            }
+        }
         Ok(r1 / bn)
     }
 }
