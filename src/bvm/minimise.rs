@@ -69,7 +69,9 @@ pub enum Motion {
     /// Like Surface Evolver's `hessian_normal`: it removes the tangential sliding that leaves the
     /// free-vertex problem without a smooth minimum at level ≥ 2. The minimum is over
     /// x₀ + range(P), P the per-vertex projector (n nᵀ or I), so calling `minimise` again
-    /// re-solves the normals at the new positions.
+    /// re-solves the normals at the new positions. On its own a poor discretisation of a refined
+    /// mesh (the tangential positions stay where refinement put them); `super::regularise`
+    /// alternates it with tangential averaging.
     Normal,
     /// [`Motion::Normal`], and junction vertices other than the VM corners move only in the plane
     /// perpendicular to their junction line (tangent: the chord between their two junction
@@ -290,8 +292,8 @@ pub struct Workspace {
     pub cg_iterations: usize,
     /// [`Motion::Normal`] / [`Motion::NormalJunctions`]: per vertex the orthogonal projector P_v
     /// onto its allowed displacements (None: free). When set, `jac` holds J P (each entry
-    /// projected), restoration moves along P Jᵀ, `project` first applies P, and Newton uses
-    /// P H P + (I − P).
+    /// projected), restoration moves along P Jᵀ, `project` first applies P, and Newton solves
+    /// its KKT system in the coordinates of `bases` (P = B Bᵀ).
     normals: Option<Vec<Option<[V3; 3]>>>,
     /// The same allowed spaces as orthonormal bases (for Newton's reduced KKT system).
     bases: Option<Vec<Basis>>,

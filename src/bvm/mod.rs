@@ -10,6 +10,9 @@
 //! - [`hessian`]: the sparse Hessian of the Lagrangian (area, volume, line tension analytic;
 //!   bending by coloured finite differences of its analytic gradient);
 //! - [`newton`]: the KKT step, factorised by faer's sparse LDLᵀ;
+//! - [`regularise`]: levels ≥ 2 made well-posed, as Surface Evolver users do with `V` and
+//!   `hessian_normal`: tangential vertex averaging alternated with normal-motion Newton solves
+//!   (each in the vertices' allowed bases) until both are at their fixed point;
 //! - [`measure`]: opening angles and areas per neighbour class;
 //! - [`io`]: Surface Evolver `.fe` of the triangulated model, VTK, JSON report.
 //!
@@ -19,14 +22,15 @@
 //! energy (levels 0–2 and the lumen, bending, line-tension variants); every Hessian term matches
 //! finite differences of the gradient (tests/bvm_newton.rs).
 //!
-//! Known limits: vertices slide freely, so the nearly flat faces' tangential modes are soft: L-BFGS
-//! needs thousands of iterations to converge the gradient at level 1, Newton tens. At level 2 the
-//! free-vertex problem has no smooth minimum: lateral triangles slide into zero area and the
-//! energy keeps falling in steps of ~1e-9 relative (Surface Evolver's conjugate gradients do the
-//! same), so no method converges the gradient there; runs stop on their iteration or time limit
-//! with the energy on that plateau. Where a face collapses (pentagons' luminal faces at Γ ≳ 0.9 on small
-//! CK shells, short edges of unannealed random shells) the minimum is not smooth: the run stops on
-//! a stall or time limit and says it did not converge. No T1 transitions, no remeshing.
+//! Known limits: with every vertex free, the nearly flat faces' tangential modes are soft (L-BFGS
+//! needs thousands of iterations at level 1, Newton tens), and at level ≥ 2 of a shell the
+//! free-vertex problem has no smooth minimum: triangles slide into zero area while the energy
+//! creeps down by ~1e-9 relative per hundred steps (Surface Evolver's conjugate gradients do the
+//! same). `regularise` gives those levels a converged minimum instead, 9.5e-5 relative above that
+//! plateau on the (2,0) shell at level 2, with the exact limits (sphere, double bubble) and h²
+//! convergence kept. Where a face collapses (pentagons' luminal faces at Γ ≳ 0.9 on small CK
+//! shells, short edges of random shells) the minimum is not smooth: the run stops on a stall or
+//! time limit and says it did not converge. No T1 transitions, no remeshing.
 
 pub mod energy;
 pub mod hessian;
