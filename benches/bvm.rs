@@ -12,11 +12,15 @@
 //! of the minimum, then `hessian_seek` steps (Newton direction with a line search; plain `hessian`
 //! diverged here at levels 1–2; `hessian_normal` is off in the file). Its time is
 //! its own `clock` (minus the time to read the file) when its energy first comes within 1e-6 of
-//! bubbly's minimum. Writes `data/bench_bvm.csv` and prints the table.
+//! bubbly's minimum. At levels ≥ 2 bubbly also runs its regularised discretisation
+//! (`bubbly::bvm::regularise`: tangential averaging + normal Newton, converged) from the same
+//! start; its wall time and energy are extra columns (a different, well-posed minimum, so no
+//! Evolver time to the same energy). Writes `data/bench_bvm.csv` and prints the table.
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::io::write_fe;
 use bubbly::bvm::minimise::{Method, MinimiseOptions, minimise};
+use bubbly::bvm::regularise::{RegulariseOptions, minimise_regularised};
 use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
 use std::process::Command;
 use std::time::Instant;
@@ -167,6 +171,27 @@ fn main() {
         } else {
             100_000
         };
+        let (mut tr, mut er, mut cr) = (f64::NAN, f64::NAN, false);
+        if level >= 2 {
+            let mut mr = m.clone();
+            let t = Instant::now();
+            let r = minimise_regularised(
+                &mut mr,
+                &RegulariseOptions {
+                    max_seconds: Some(1800.0),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            tr = t.elapsed().as_secs_f64();
+            er = r.last.energy;
+            cr = r.converged;
+            println!(
+                "level {level}: bubbly regularised E = {er:.13} in {tr:.3} s ({} rounds): {}",
+                r.rounds.len(),
+                r.message
+            );
+        }
         let t = Instant::now();
         let rep = minimise(
             &mut m,
@@ -237,7 +262,7 @@ fn main() {
             println!("level {level}: bubbly {}", rep.message);
         }
         rows.push(format!(
-            "{t1},{t2},{gamma},{level},{},{method:?},{tb:.6},{tb_full:.6},{:.15e},{:.3e},{},{},{te_cg:.6},{te_h:.6},{te:.6},{ee:.15e},{:.3},{:.3}",
+            "{t1},{t2},{gamma},{level},{},{method:?},{tb:.6},{tb_full:.6},{:.15e},{:.3e},{},{},{te_cg:.6},{te_h:.6},{te:.6},{ee:.15e},{:.3},{:.3},{tr:.6},{er:.15e},{cr}",
             rep.n_vertices,
             rep.energy,
             rep.grad_norm,
@@ -249,7 +274,7 @@ fn main() {
     }
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/bench_bvm.csv");
     let mut out = String::from(
-        "t1,t2,gamma,level,n_vertices,bubbly_method,bubbly_seconds_to_1e-6,bubbly_seconds_to_tol,bubbly_energy,bubbly_grad_norm,bubbly_iterations,bubbly_converged,evolver_cg_seconds_to_1e-6,evolver_hessian_seconds_to_1e-6,evolver_best_seconds_to_1e-6,evolver_energy,speedup_to_1e-6,speedup_vs_bubbly_to_tol\n",
+        "t1,t2,gamma,level,n_vertices,bubbly_method,bubbly_seconds_to_1e-6,bubbly_seconds_to_tol,bubbly_energy,bubbly_grad_norm,bubbly_iterations,bubbly_converged,evolver_cg_seconds_to_1e-6,evolver_hessian_seconds_to_1e-6,evolver_best_seconds_to_1e-6,evolver_energy,speedup_to_1e-6,speedup_vs_bubbly_to_tol,regularised_seconds,regularised_energy,regularised_converged\n",
     );
     for r in rows {
         out.push_str(&r);
