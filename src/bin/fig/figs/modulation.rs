@@ -1,4 +1,6 @@
-//! `fig:modulation_pressure_rigidity` (b–g): the BVM opening angles of pentagons, hexagons and
+//! `fig:modulation_pressure_rigidity`: (a) pictures of the reference shell and of three modified
+//! ones (lumen pressure, interfacial rigidity, the pentagons' basal tension); (b–g) the BVM opening
+//! angles of pentagons, hexagons and
 //! heptagons of random shells (the reference: `fig:fig_shells_pentagonal_collapse`'s shell,
 //! Γ_a = Γ_b = 0.9) against (b) the number of cells, (c) ΔΓ = Γ_a − Γ_b at fixed Γ_a + Γ_b, (d) a
 //! luminal volume constraint V/V_VM, (e) the interfacial bending rigidity κ_if, (f) the pentagons'
@@ -7,7 +9,10 @@
 //! reference.
 
 use super::finish;
-use super::shells::{self, CELL_COLUMNS, SUMMARY_COLUMNS, sweep, sweep_panel, unless_ref};
+use super::shells::{
+    self, CELL_COLUMNS, Model, OUTSIDE, SUMMARY_COLUMNS, draw_pic, oblique, pic, sweep,
+    sweep_panel, unless_ref,
+};
 use crate::out::{R, Table};
 use crate::plot::{self, Draw};
 use crate::{Ctx, Outcome};
@@ -68,7 +73,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     } else {
         vec![1.0, 1.5, 2.0, 3.0]
     };
-    sweep(
+    let runs_d = sweep(
         ctx,
         STEM,
         "d",
@@ -86,7 +91,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     } else {
         vec![0.0, 0.35, 0.7, 1.4]
     };
-    sweep(
+    let runs_e = sweep(
         ctx,
         STEM,
         "e",
@@ -127,7 +132,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     } else {
         vec![0.8, 0.9, 0.957, 1.0, 1.1]
     };
-    sweep(
+    let runs_g = sweep(
         ctx,
         STEM,
         "g",
@@ -140,7 +145,47 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         &mut summary,
         Some(&mut cells),
     )?;
+    // (a): the reference (κ_if = 0 is the unmodified shell) and the strongest modification of
+    // (d) and (e), and Γb^(5) nearest the paper's 0.957 in (g).
+    let size = if q { 300 } else { 460 };
+    let g_pick = gb5s
+        .iter()
+        .enumerate()
+        .min_by(|a, b| (a.1 - 0.957).abs().total_cmp(&(b.1 - 0.957).abs()))
+        .map_or(0, |(i, _)| i);
+    let (last_d, last_e) = (lumens.len() - 1, kappas.len() - 1);
+    let pics = vec![
+        pic(
+            &runs_e[0],
+            Model::Bvm,
+            &oblique(size),
+            OUTSIDE,
+            format!("(a) reference, Γa = Γb = {G}"),
+        )?,
+        pic(
+            &runs_d[last_d],
+            Model::Bvm,
+            &oblique(size),
+            OUTSIDE,
+            format!("(a) V/V_VM = {}", lumens[last_d]),
+        )?,
+        pic(
+            &runs_e[last_e],
+            Model::Bvm,
+            &oblique(size),
+            OUTSIDE,
+            format!("(a) κ_if = {}", kappas[last_e]),
+        )?,
+        pic(
+            &runs_g[g_pick],
+            Model::Bvm,
+            &oblique(size),
+            OUTSIDE,
+            format!("(a) Γb^(5) = {}", gb5s[g_pick]),
+        )?,
+    ];
     let fig = Fig {
+        pics,
         summary,
         cells,
         n_cells: match base.shell {
@@ -153,6 +198,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
 }
 
 struct Fig {
+    pics: Vec<shells::Pic>,
     summary: Table,
     cells: Table,
     n_cells: usize,
@@ -161,7 +207,7 @@ struct Fig {
 
 impl Draw for Fig {
     fn size(&self) -> (u32, u32) {
-        (2100, 1400)
+        (2100, 2000)
     }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> R<()>
     where
@@ -171,7 +217,12 @@ impl Draw for Fig {
             "fig:modulation_pressure_rigidity — BVM level {}, random shells ({} cells unless varied), reference Γa = Γb = 0.9",
             self.level, self.n_cells
         );
-        let areas = plot::grid(root, &title, 2, 3)?;
+        let body = root.titled(&title, plot::font(28.0))?;
+        let (top, bottom) = body.split_vertically(body.dim_in_pixel().1 * 3 / 10);
+        for (a, p) in top.split_evenly((1, 4)).iter().zip(&self.pics) {
+            draw_pic(a, p)?;
+        }
+        let areas = bottom.split_evenly((2, 3));
         let c = Some(&self.cells);
         let panels = [
             sweep_panel(

@@ -510,7 +510,7 @@ where
     }
     // Colour key and note (only the note in a narrow panel).
     let ky = (y0 + ih + 8).min(h as i32 - 30);
-    if w < 480 {
+    if w < 600 {
         body.draw(&Text::new(p.note.clone(), (6, ky), plot::font(14.0)))?;
         return Ok(());
     }
