@@ -607,6 +607,27 @@ pub fn minimise_observed(
     opts: &MinimiseOptions,
     observer: &mut dyn FnMut(&Progress<'_>) -> Control,
 ) -> Result<MinimiseReport> {
+    minimise_reusing(mesh, opts, observer, &mut Reuse::default())
+}
+
+/// The setup one [`minimise_reusing`] call leaves for the next on the same mesh topology (same
+/// vertices, facets and bodies): the evaluator, the Gram and Hessian patterns and the KKT
+/// system's symbolic factorisation. `super::regularise` calls `minimise` once a round.
+#[derive(Default)]
+pub struct Reuse {
+    ws: Option<Workspace>,
+    newton: Option<(Hessian, Kkt)>,
+    key: (usize, usize, usize),
+}
+
+/// [`minimise_observed`] with its setup taken from, and left in, `reuse` (rebuilt if the mesh's
+/// topology changed since).
+pub fn minimise_reusing(
+    mesh: &mut BvmMesh,
+    opts: &MinimiseOptions,
+    observer: &mut dyn FnMut(&Progress<'_>) -> Control,
+    reuse: &mut Reuse,
+) -> Result<MinimiseReport> {
     if !(opts.tol.is_finite() && opts.tol > 0.0) {
         return Err(BvmError::Input(format!(
             "tolerance must be a finite number > 0, got {}",
@@ -627,11 +648,25 @@ pub fn minimise_observed(
     let ndof = mesh.x.len();
     let vol_tol = opts.vol_tol.min(1e-10);
     let targets: Vec<f64> = mesh.bodies.iter().map(|b| b.target).collect();
-    let mut ws = Workspace::new(mesh);
+    let key = (mesh.n_vertices(), mesh.facets.len(), nb);
+    if reuse.key != key {
+        *reuse = Reuse::default();
+    }
+    let mut ws = reuse.ws.take().unwrap_or_else(|| Workspace::new(mesh));
+    ws.normals = None;
+    ws.bases = None;
+    ws.cg_iterations = 0;
     let mut x = mesh.x.clone();
     restore_from_start(mesh, &mut ws, &mut x, &targets, vol_tol)?;
     if opts.motion != Motion::Free {
         ws.set_normals(mesh, &x, opts.motion == Motion::NormalJunctions);
+    }
+    // A kept KKT system serves while every vertex keeps its number of unknowns.
+    let mut newton = reuse.newton.take();
+    if let Some((_, kkt)) = &mut newton {
+        if !kkt.set_bases(ws.bases.as_deref()) {
+            newton = None;
+        }
     }
     let mut g = vec![0.0; ndof];
     let mut parts = ws.ev.energy(mesh, &x, Some(&mut g));
@@ -664,7 +699,6 @@ pub fn minimise_observed(
     // L-BFGS state.
     let mut memory = Memory::new(opts.memory);
     // Newton state.
-    let mut newton: Option<(Hessian, Kkt)> = None;
     let mut mu = 1e-3;
     let mut factorisations = 0usize;
     let mut d = vec![0.0; ndof];
@@ -877,6 +911,12 @@ pub fn minimise_observed(
     ws.restore(mesh, &mut xr, &targets, vol_tol, 8)?;
     let max_volume_error = ws.vol_error(&targets);
     mesh.x = x;
+    let cg_iterations = ws.cg_iterations;
+    *reuse = Reuse {
+        ws: Some(ws),
+        newton,
+        key,
+    };
     if converged && max_volume_error > vol_tol {
         converged = false;
         message = format!("not converged: volume error {max_volume_error:.3e} above {vol_tol:.1e}");
@@ -895,7 +935,7 @@ pub fn minimise_observed(
         max_volume_error,
         pressures: lambda,
         energy_evaluations: evals,
-        cg_iterations: ws.cg_iterations,
+        cg_iterations,
         factorisations,
         newton_iterations,
         method,

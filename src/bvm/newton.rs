@@ -223,6 +223,21 @@ impl Kkt {
         })
     }
 
+    /// New bases with the same number of unknowns per vertex (false, unchanged, otherwise: the
+    /// symbolic factorisation would not fit).
+    pub(crate) fn set_bases(&mut self, bases: Option<&[Basis]>) -> bool {
+        match (&mut self.bases, bases) {
+            (None, None) => true,
+            (Some(old), Some(new))
+                if old.len() == new.len() && old.iter().zip(new).all(|(a, b)| a.dim == b.dim) =>
+            {
+                old.copy_from_slice(new);
+                true
+            }
+            _ => false,
+        }
+    }
+
     fn fill(&mut self, hess: &Hessian, jac: &[[f64; 3]], mu: f64) {
         let (blocks, jac): (&[[f64; 9]], &[[f64; 3]]) = match &self.bases {
             None => (&hess.blocks, jac),

@@ -18,7 +18,9 @@
 
 use super::energy::V3;
 use super::mesh::{BvmError, BvmMesh, Result};
-use super::minimise::{MinimiseOptions, MinimiseReport, Motion, mean_edge, minimise};
+use super::minimise::{
+    Control, MinimiseOptions, MinimiseReport, Motion, Reuse, mean_edge, minimise, minimise_reusing,
+};
 use serde::Serialize;
 
 /// Settings of [`minimise_regularised`].
@@ -192,13 +194,14 @@ pub fn minimise_regularised(
     };
     let mut rounds = Vec::new();
     let mut e_prev = f64::NAN;
+    let mut reuse = Reuse::default();
     loop {
         let max_move = if rounds.is_empty() {
             0.0
         } else {
             average_tangentially(mesh, opts.sweeps)
         };
-        let r = minimise(mesh, &inner)?;
+        let r = minimise_reusing(mesh, &inner, &mut |_| Control::Continue, &mut reuse)?;
         let round = Round {
             max_move,
             energy: r.energy,
