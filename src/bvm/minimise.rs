@@ -453,6 +453,8 @@ pub struct Progress<'a> {
     /// Current positions (on the constraint manifold), e.g. for a checkpoint: a later `minimise`
     /// started from them resumes the run.
     pub x: &'a [f64],
+    /// The projected gradient at `x` (e.g. to see which collapsing elements are pulled shut).
+    pub projected_gradient: &'a [f64],
     /// The method that made this step (L-BFGS or Newton).
     pub method: Method,
 }
@@ -734,6 +736,7 @@ pub fn minimise_observed(
             grad_norm: gnorm,
             seconds,
             x: &x,
+            projected_gradient: &p,
             method: cur,
         });
         if ctl == Control::Stop {

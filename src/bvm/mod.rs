@@ -28,6 +28,7 @@
 //! CK shells, short edges of unannealed random shells) the minimum is not smooth: the run stops on
 //! a stall or time limit and says it did not converge. No T1 transitions, no remeshing.
 
+pub mod collapse;
 pub mod energy;
 pub mod hessian;
 pub mod io;

@@ -1,0 +1,662 @@
+//! Topological handling of collapsing interfaces: contraction of vanishing junction edges and
+//! polygons, and a minimisation driver that contracts whatever collapses and minimises again.
+//!
+//! Why: where a face or a junction edge of the BVM shrinks to zero size (pentagons' luminal faces,
+//! short edges of random shells), the minimum of the fixed-topology energy lies on the boundary of
+//! its domain and the projected gradient never vanishes there (the energy of a vanishing face is a
+//! cone, |x|, at its tip). Merging the vanishing element's vertices into one removes that boundary:
+//! the contracted mesh has a smooth minimum that Newton converges. A contraction of an element that
+//! already has zero size changes neither the energy nor the volumes, so the contracted minimum is
+//! the same configuration with the gradient now well defined (merged junction vertices carry the
+//! sum of the forces of the vertices they replace).
+//!
+//! Layout after a contraction: vertex indices are compacted in their old order (each merged class
+//! takes the place of its lowest index), so the first `n_corners` vertices are still the surviving
+//! VM corners; polygons that lost all but two corners are removed (their interior points merge into
+//! their corners' class) and the remaining polygons, facets and `interior_of` are renumbered.
+//! Bodies and their targets are unchanged. Not done: T1 splitting of a merged (fourfold) vertex in
+//! the other direction, and faces that collapse to a line rather than a point.
+
+use super::energy::tri_area_grad;
+use super::mesh::{BvmError, BvmMesh, Facet, Polygon, Result};
+use super::minimise::{Control, MinimiseOptions, MinimiseReport, minimise_observed};
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// Settings of [`minimise_with_collapses`]. Sizes are relative to the mean junction-edge length
+/// ℓ̄; an element is a junction edge (its two ends) or a polygon (all its vertices), its size the
+/// largest distance of its corners from their mean.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CollapseOptions {
+    /// Elements smaller than this × ℓ̄ are contracted in any case.
+    pub rtol: f64,
+    /// Elements smaller than this × ℓ̄ are contracted if they are being pulled shut: shrinking
+    /// them uniformly lowers the energy at a rate (projected gradient, per unit of size) above
+    /// `pull_tol` × ℓ̄ (tensions are O(1)). A collapsing element keeps a finite pull as its size goes
+    /// to zero (its energy is a cone there); at a smooth minimum the pull vanishes with the
+    /// gradient, so short but stable elements are kept.
+    pub pull_rtol: f64,
+    pub pull_tol: f64,
+    /// How often (in accepted steps) a running minimisation checks for collapsed elements.
+    pub check_every: usize,
+    /// Maximum number of contraction rounds.
+    pub max_rounds: usize,
+}
+
+impl Default for CollapseOptions {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-4,
+            pull_rtol: 1e-3,
+            pull_tol: 1e-2,
+            check_every: 5,
+            max_rounds: 200,
+        }
+    }
+}
+
+/// What [`minimise_with_collapses`] did.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CollapseReport {
+    /// The last minimisation.
+    pub report: MinimiseReport,
+    /// Contraction rounds (minimisations stopped for a contraction).
+    pub rounds: usize,
+    /// Contracted junction edges and polygons, over all rounds.
+    pub edges_contracted: usize,
+    pub faces_contracted: usize,
+    /// Vertices removed by merging, and polygons removed because they vanished.
+    pub vertices_removed: usize,
+    pub polygons_removed: usize,
+    /// Folded facets resolved by [`split_junction`].
+    pub folds_split: usize,
+    /// Minimisation iterations over all rounds, and total wall-clock seconds.
+    pub iterations: usize,
+    pub wall_seconds: f64,
+}
+
+/// What [`contract`] removed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Contraction {
+    pub vertices_removed: usize,
+    pub polygons_removed: usize,
+    pub facets_removed: usize,
+}
+
+/// Mean length of the junction edges at x.
+fn mean_junction_length(mesh: &BvmMesh, x: &[f64]) -> f64 {
+    let n = mesh.junctions.len().max(1) as f64;
+    mesh.junctions
+        .iter()
+        .map(|&([a, b], _)| dist(x, a, b))
+        .sum::<f64>()
+        / n
+}
+
+fn dist(x: &[f64], a: usize, b: usize) -> f64 {
+    (0..3)
+        .map(|k| (x[3 * a + k] - x[3 * b + k]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// Mean of the vertices `group` at x, and their largest distance from it.
+fn centre_and_size(x: &[f64], group: &[usize]) -> ([f64; 3], f64) {
+    let k = group.len() as f64;
+    let mut c = [0.0; 3];
+    for &v in group {
+        for a in 0..3 {
+            c[a] += x[3 * v + a] / k;
+        }
+    }
+    let r = group
+        .iter()
+        .map(|&v| {
+            (0..3)
+                .map(|a| (x[3 * v + a] - c[a]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(0.0, f64::max);
+    (c, r)
+}
+
+/// Rate of change of the energy (projected gradient p) when the vertices of `group` move toward
+/// their mean at unit speed for the farthest one: negative if shrinking the element lowers it.
+fn shrink_slope(x: &[f64], p: &[f64], group: &[usize]) -> f64 {
+    let (c, r) = centre_and_size(x, group);
+    if r == 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    group
+        .iter()
+        .map(|&v| {
+            (0..3)
+                .map(|a| p[3 * v + a] * (c[a] - x[3 * v + a]) / r)
+                .sum::<f64>()
+        })
+        .sum()
+}
+
+/// Whether an element (vertex group) counts as collapsed at x (see [`CollapseOptions`]).
+fn collapsed(
+    x: &[f64],
+    p: Option<&[f64]>,
+    group: &[usize],
+    lbar: f64,
+    c: &CollapseOptions,
+) -> bool {
+    let corner_size = centre_and_size(x, group).1;
+    corner_size < c.rtol * lbar
+        || (corner_size < c.pull_rtol * lbar
+            && p.is_some_and(|p| shrink_slope(x, p, group) < -c.pull_tol * lbar))
+}
+
+/// Junction edges shorter than `rtol` × the mean junction length at x.
+pub fn short_junctions(mesh: &BvmMesh, x: &[f64], rtol: f64) -> Vec<[usize; 2]> {
+    let lim = rtol * mean_junction_length(mesh, x);
+    mesh.junctions
+        .iter()
+        .filter(|&&([a, b], _)| dist(x, a, b) < lim)
+        .map(|&(e, _)| e)
+        .collect()
+}
+
+/// Polygons whose corners all lie within `rtol` × the mean junction length of their mean at x.
+pub fn small_polygons(mesh: &BvmMesh, x: &[f64], rtol: f64) -> Vec<usize> {
+    let lim = rtol * mean_junction_length(mesh, x);
+    (0..mesh.polygons.len())
+        .filter(|&p| centre_and_size(x, &mesh.polygons[p].corners).1 < lim)
+        .collect()
+}
+
+/// Union-find over vertex indices (path halving; the root is the lowest index of its class).
+struct Classes(Vec<usize>);
+
+impl Classes {
+    fn find(&mut self, mut v: usize) -> usize {
+        while self.0[v] != v {
+            self.0[v] = self.0[self.0[v]];
+            v = self.0[v];
+        }
+        v
+    }
+    /// Merge the classes of a and b; true if they were different.
+    fn union(&mut self, a: usize, b: usize) -> bool {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra == rb {
+            return false;
+        }
+        let (lo, hi) = (ra.min(rb), ra.max(rb));
+        self.0[hi] = lo;
+        true
+    }
+}
+
+/// A polygon's corners mapped to their classes with cyclically repeated neighbours removed; Err if
+/// a class appears twice non-consecutively (the contraction would pinch the polygon).
+fn mapped_corners(corners: &[usize], uf: &mut Classes) -> std::result::Result<Vec<usize>, ()> {
+    let mut out: Vec<usize> = Vec::with_capacity(corners.len());
+    for &v in corners {
+        let r = uf.find(v);
+        if out.last() != Some(&r) {
+            out.push(r);
+        }
+    }
+    while out.len() > 1 && out.first() == out.last() {
+        out.pop();
+    }
+    let mut s = out.clone();
+    s.sort_unstable();
+    s.dedup();
+    if s.len() != out.len() {
+        return Err(());
+    }
+    Ok(out)
+}
+
+/// Merge the vertices of each group (e.g. the two ends of a short junction edge, or all vertices of
+/// a vanishing polygon) into one vertex at their mean, and rebuild facets, polygons, junctions and
+/// `interior_of` (see the module docs). Polygons left with fewer than three corners vanish with
+/// all their vertices merged into one. Fails, leaving the mesh unchanged, if a contraction would
+/// pinch a polygon (a corner class met twice along its boundary) or empty a body.
+pub fn contract(mesh: &mut BvmMesh, groups: &[Vec<usize>]) -> Result<Contraction> {
+    let nv = mesh.n_vertices();
+    let mut uf = Classes((0..nv).collect());
+    for g in groups {
+        if let Some(&v) = g.iter().find(|&&v| v >= nv) {
+            return Err(BvmError::Input(format!(
+                "contraction names vertex {v} >= {nv}"
+            )));
+        }
+        for w in g.windows(2) {
+            uf.union(w[0], w[1]);
+        }
+    }
+    // Vanishing polygons merge all their vertices, which may make further polygons vanish.
+    let np = mesh.polygons.len();
+    let mut poly_verts: Vec<Vec<usize>> = vec![Vec::new(); np];
+    for f in &mesh.facets {
+        poly_verts[f.poly].extend_from_slice(&f.v);
+    }
+    let mut gone = vec![false; np];
+    loop {
+        let mut changed = false;
+        for (pi, p) in mesh.polygons.iter().enumerate() {
+            if gone[pi] {
+                continue;
+            }
+            let c = mapped_corners(&p.corners, &mut uf)
+                .map_err(|_| BvmError::Input(format!("contraction would pinch polygon {pi}")))?;
+            if c.len() < 3 {
+                gone[pi] = true;
+                changed = true;
+                let v0 = p.corners[0];
+                for &v in &poly_verts[pi] {
+                    uf.union(v0, v);
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    // Surviving polygons, renumbered.
+    let mut poly_new = vec![usize::MAX; np];
+    let mut polygons = Vec::new();
+    for (pi, p) in mesh.polygons.iter().enumerate() {
+        if !gone[pi] {
+            poly_new[pi] = polygons.len();
+            let corners = mapped_corners(&p.corners, &mut uf).expect("checked above");
+            polygons.push(Polygon {
+                corners,
+                ..p.clone()
+            });
+        }
+    }
+    // Surviving facets (in old vertex classes).
+    let mut facets = Vec::new();
+    for f in &mesh.facets {
+        if gone[f.poly] {
+            continue;
+        }
+        let v = f.v.map(|v| uf.find(v));
+        if v[0] == v[1] || v[1] == v[2] || v[2] == v[0] {
+            continue;
+        }
+        facets.push(Facet {
+            v,
+            poly: poly_new[f.poly],
+        });
+    }
+    let mut has_facet = vec![false; mesh.bodies.len()];
+    for f in &facets {
+        for b in polygons[f.poly].bodies.into_iter().flatten() {
+            has_facet[b] = true;
+        }
+    }
+    if let Some(b) = has_facet.iter().position(|&h| !h) {
+        return Err(BvmError::Input(format!(
+            "contraction would remove every facet of body {b}"
+        )));
+    }
+    // Compact the vertices: the classes that still carry a facet, in the order of their roots.
+    let mut used = vec![false; nv];
+    for f in &facets {
+        for &v in &f.v {
+            used[v] = true;
+        }
+    }
+    let mut new_index = vec![usize::MAX; nv];
+    let mut n_new = 0;
+    let mut n_corners = 0;
+    for v in 0..nv {
+        if uf.find(v) == v && used[v] {
+            new_index[v] = n_new;
+            n_new += 1;
+            if v < mesh.n_corners {
+                n_corners += 1;
+            }
+        }
+    }
+    // Positions: the mean of each class; interior_of: a class inside one polygon stays inside it,
+    // any class touching a junction is a junction point.
+    let mut x = vec![0.0; 3 * n_new];
+    let mut count = vec![0usize; n_new];
+    let mut interior: Vec<Option<Option<usize>>> = vec![None; n_new];
+    for v in 0..nv {
+        let r = uf.find(v);
+        let i = new_index[r];
+        if i == usize::MAX {
+            continue;
+        }
+        for a in 0..3 {
+            x[3 * i + a] += mesh.x[3 * v + a];
+        }
+        count[i] += 1;
+        let here = mesh.interior_of[v].map(|p| poly_new[p]);
+        interior[i] = Some(match interior[i] {
+            None => here,
+            Some(prev) if prev == here => prev,
+            Some(_) => None,
+        });
+    }
+    for i in 0..n_new {
+        for a in 0..3 {
+            x[3 * i + a] /= count[i] as f64;
+        }
+    }
+    let interior_of: Vec<Option<usize>> = interior
+        .into_iter()
+        .map(|s| s.flatten().filter(|&p| p != usize::MAX))
+        .collect();
+    for f in facets.iter_mut() {
+        f.v = f.v.map(|v| new_index[v]);
+    }
+    for p in polygons.iter_mut() {
+        for v in p.corners.iter_mut() {
+            *v = new_index[*v];
+        }
+    }
+    let mut jset: HashMap<[usize; 2], bool> = HashMap::new();
+    for &([a, b], basal) in &mesh.junctions {
+        let (ra, rb) = (new_index[uf.find(a)], new_index[uf.find(b)]);
+        if ra == rb || ra == usize::MAX || rb == usize::MAX {
+            continue;
+        }
+        *jset.entry([ra.min(rb), ra.max(rb)]).or_insert(false) |= basal;
+    }
+    let mut junctions: Vec<([usize; 2], bool)> = jset.into_iter().collect();
+    junctions.sort_unstable();
+    let stats = Contraction {
+        vertices_removed: nv - n_new,
+        polygons_removed: np - polygons.len(),
+        facets_removed: mesh.facets.len() - facets.len(),
+    };
+    mesh.x = x;
+    mesh.n_corners = n_corners;
+    mesh.polygons = polygons;
+    mesh.facets = facets;
+    mesh.junctions = junctions;
+    mesh.interior_of = interior_of;
+    Ok(stats)
+}
+
+/// The merge groups of the collapsed elements at x (projected gradient p, if known): junction
+/// edges (both ends) and polygons (all their vertices, the size measured on the corners); returns
+/// (groups, number of edges, number of polygons).
+pub fn find_collapses(
+    mesh: &BvmMesh,
+    x: &[f64],
+    p: Option<&[f64]>,
+    copts: &CollapseOptions,
+) -> (Vec<Vec<usize>>, usize, usize) {
+    let lbar = mean_junction_length(mesh, x);
+    let mut groups: Vec<Vec<usize>> = mesh
+        .junctions
+        .iter()
+        .filter(|(e, _)| collapsed(x, p, e, lbar, copts))
+        .map(|(e, _)| e.to_vec())
+        .collect();
+    let ne = groups.len();
+    for (pi, poly) in mesh.polygons.iter().enumerate() {
+        let size = centre_and_size(x, &poly.corners).1;
+        if size >= copts.pull_rtol * lbar {
+            continue;
+        }
+        let all = mesh.polygon_vertices(pi);
+        if size < copts.rtol * lbar
+            || p.is_some_and(|p| shrink_slope(x, p, &all) < -copts.pull_tol * lbar)
+        {
+            groups.push(all);
+        }
+    }
+    let nf = groups.len() - ne;
+    (groups, ne, nf)
+}
+
+/// Facets whose interior vertex has reached the junction edge opposite it (its polygon's fan
+/// folds over that edge; the facet's area is a cone there, as for a vanishing element): returned as
+/// (interior vertex, junction edge). Same size and pull criteria as [`find_collapses`], with the
+/// vertex's distance from the edge as the size.
+pub fn find_folds(
+    mesh: &BvmMesh,
+    x: &[f64],
+    p: Option<&[f64]>,
+    copts: &CollapseOptions,
+) -> Vec<(usize, [usize; 2])> {
+    let lbar = mean_junction_length(mesh, x);
+    let junctions: std::collections::HashSet<[usize; 2]> = mesh
+        .junctions
+        .iter()
+        .map(|&([a, b], _)| [a.min(b), a.max(b)])
+        .collect();
+    let (mut used_v, mut used_e) = (
+        std::collections::HashSet::new(),
+        std::collections::HashSet::new(),
+    );
+    let mut out = Vec::new();
+    for f in &mesh.facets {
+        for r in 0..3 {
+            let (c, a, b) = (f.v[r], f.v[(r + 1) % 3], f.v[(r + 2) % 3]);
+            let key = [a.min(b), a.max(b)];
+            if mesh.interior_of[c].is_none() || !junctions.contains(&key) {
+                continue;
+            }
+            let (pa, pb, pc) = (mesh_pos(x, a), mesh_pos(x, b), mesh_pos(x, c));
+            let ab: [f64; 3] = std::array::from_fn(|k| pb[k] - pa[k]);
+            let l2 = ab.iter().map(|v| v * v).sum::<f64>();
+            let t = (0..3).map(|k| (pc[k] - pa[k]) * ab[k]).sum::<f64>() / l2;
+            if !(t > 0.0 && t < 1.0) {
+                continue;
+            }
+            let foot: [f64; 3] = std::array::from_fn(|k| pa[k] + t * ab[k]);
+            let d = dist_pts(pc, foot);
+            let pulled = || {
+                p.is_some_and(|p| {
+                    d > 0.0
+                        && (0..3)
+                            .map(|k| p[3 * c + k] * (foot[k] - pc[k]) / d)
+                            .sum::<f64>()
+                            < -copts.pull_tol * lbar
+                })
+            };
+            if (d < copts.rtol * lbar || (d < copts.pull_rtol * lbar && pulled()))
+                && !used_v.contains(&c)
+                && used_e.insert(key)
+            {
+                used_v.insert(c);
+                out.push((c, key));
+            }
+        }
+    }
+    out
+}
+
+fn mesh_pos(x: &[f64], v: usize) -> [f64; 3] {
+    [x[3 * v], x[3 * v + 1], x[3 * v + 2]]
+}
+
+fn dist_pts(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// Make interior vertex `c` a point of junction edge `e`: its facet on `e` is removed, every other
+/// facet on `e` is split at `c` (orientation kept), the junction becomes two, and `c` a junction
+/// point. Exact in surface and line energy and in volumes when `c` lies on the edge; `c`'s bending
+/// term is dropped (junction points carry none: the interface has a kink there).
+pub fn split_junction(mesh: &mut BvmMesh, c: usize, e: [usize; 2]) -> Result<()> {
+    let Some(ji) = mesh
+        .junctions
+        .iter()
+        .position(|&([a, b], _)| [a.min(b), a.max(b)] == [e[0].min(e[1]), e[0].max(e[1])])
+    else {
+        return Err(BvmError::Input(format!("{e:?} is not a junction edge")));
+    };
+    if mesh.interior_of[c].is_none() {
+        return Err(BvmError::Input(format!("vertex {c} is not interior")));
+    }
+    let mut facets = Vec::with_capacity(mesh.facets.len() + 2);
+    let mut removed = 0;
+    for f in &mesh.facets {
+        let r = (0..3).find(|&r| {
+            let (a, b) = (f.v[r], f.v[(r + 1) % 3]);
+            (a == e[0] && b == e[1]) || (a == e[1] && b == e[0])
+        });
+        let Some(r) = r else {
+            facets.push(*f);
+            continue;
+        };
+        let (a, b, o) = (f.v[r], f.v[(r + 1) % 3], f.v[(r + 2) % 3]);
+        if o == c {
+            removed += 1;
+            continue;
+        }
+        facets.push(Facet {
+            v: [o, a, c],
+            poly: f.poly,
+        });
+        facets.push(Facet {
+            v: [o, c, b],
+            poly: f.poly,
+        });
+    }
+    if removed != 1 {
+        return Err(BvmError::Input(format!(
+            "vertex {c} is in {removed} facets on edge {e:?}, not one"
+        )));
+    }
+    let ([a, b], basal) = mesh.junctions.swap_remove(ji);
+    mesh.junctions.push(([a.min(c), a.max(c)], basal));
+    mesh.junctions.push(([c.min(b), c.max(b)], basal));
+    mesh.junctions.sort_unstable();
+    mesh.facets = facets;
+    mesh.interior_of[c] = None;
+    Ok(())
+}
+
+/// Smallest facet area relative to the mean facet area (a diagnostic of collapse).
+pub fn min_relative_facet_area(mesh: &BvmMesh) -> f64 {
+    let areas: Vec<f64> = mesh
+        .facets
+        .iter()
+        .map(|f| tri_area_grad([mesh.pos(f.v[0]), mesh.pos(f.v[1]), mesh.pos(f.v[2])]).0)
+        .collect();
+    let mean = areas.iter().sum::<f64>() / areas.len().max(1) as f64;
+    areas.iter().fold(f64::INFINITY, |m, &a| m.min(a / mean))
+}
+
+/// Contract `groups`; if that would pinch a polygon, contract only the groups that can each be
+/// contracted alone (tried on a copy). Returns None if none can.
+fn contract_what_can(mesh: &mut BvmMesh, groups: &[Vec<usize>]) -> Option<Contraction> {
+    let mut trial = mesh.clone();
+    if let Ok(c) = contract(&mut trial, groups) {
+        *mesh = trial;
+        return Some(c);
+    }
+    let ok: Vec<Vec<usize>> = groups
+        .iter()
+        .filter(|g| contract(&mut mesh.clone(), std::slice::from_ref(*g)).is_ok())
+        .cloned()
+        .collect();
+    if ok.is_empty() {
+        return None;
+    }
+    contract(mesh, &ok).ok()
+}
+
+/// Minimise at fixed volumes; whenever a junction edge or polygon has shrunk below its threshold
+/// (checked every `copts.check_every` steps), stop, contract it, and minimise again. Ends when a
+/// minimisation converges, or stops with nothing (contractible) to contract, or after
+/// `copts.max_rounds` contraction rounds (then one last minimisation without checks).
+/// `opts.max_seconds` bounds the whole run.
+pub fn minimise_with_collapses(
+    mesh: &mut BvmMesh,
+    opts: &MinimiseOptions,
+    copts: &CollapseOptions,
+) -> Result<CollapseReport> {
+    let clock = Instant::now();
+    let (mut rounds, mut edges, mut faces, mut verts, mut polys, mut iterations) =
+        (0, 0, 0, 0, 0, 0);
+    let mut folds_split = 0;
+    let report = loop {
+        let round_opts = MinimiseOptions {
+            max_seconds: opts
+                .max_seconds
+                .map(|t| (t - clock.elapsed().as_secs_f64()).max(0.0)),
+            ..opts.clone()
+        };
+        let check = rounds < copts.max_rounds;
+        let topo = mesh.clone();
+        let mut last_p: Option<Vec<f64>> = None;
+        let rep = minimise_observed(mesh, &round_opts, &mut |pr| {
+            last_p = Some(pr.projected_gradient.to_vec());
+            if check
+                && pr.iteration % copts.check_every.max(1) == 0
+                && (!find_collapses(&topo, pr.x, Some(pr.projected_gradient), copts)
+                    .0
+                    .is_empty()
+                    || !find_folds(&topo, pr.x, Some(pr.projected_gradient), copts).is_empty())
+            {
+                Control::Stop
+            } else {
+                Control::Continue
+            }
+        })?;
+        iterations += rep.iterations;
+        if rep.converged || !check {
+            break rep;
+        }
+        // Stopped for a collapse, or for another reason with perhaps something to contract.
+        let (groups, ne, nf) = find_collapses(mesh, &mesh.x, last_p.as_deref(), copts);
+        if groups.is_empty() {
+            let folds = find_folds(mesh, &mesh.x, last_p.as_deref(), copts);
+            let e_before = super::energy::energy(mesh, &mesh.x);
+            let n = folds
+                .iter()
+                .filter(|&&(c, e)| split_junction(mesh, c, e).is_ok())
+                .count();
+            if n == 0 {
+                break rep;
+            }
+            rounds += 1;
+            folds_split += n;
+            if opts.verbose_every > 0 {
+                eprintln!(
+                    "bvm collapse round {rounds}: {n} folded facets, their centres moved onto the \
+                     junction; E = {e_before:.12e} -> {:.12e}",
+                    super::energy::energy(mesh, &mesh.x)
+                );
+            }
+            continue;
+        }
+        let Some(c) = contract_what_can(mesh, &groups) else {
+            break rep;
+        };
+        rounds += 1;
+        edges += ne;
+        faces += nf;
+        verts += c.vertices_removed;
+        polys += c.polygons_removed;
+        if opts.verbose_every > 0 {
+            eprintln!(
+                "bvm collapse round {rounds}: {ne} edges, {nf} polygons found; {} vertices, {} \
+                 polygons removed; E = {:.12e}",
+                c.vertices_removed,
+                c.polygons_removed,
+                super::energy::energy(mesh, &mesh.x)
+            );
+        }
+    };
+    Ok(CollapseReport {
+        report,
+        rounds,
+        edges_contracted: edges,
+        faces_contracted: faces,
+        vertices_removed: verts,
+        polygons_removed: polys,
+        folds_split,
+        iterations,
+        wall_seconds: clock.elapsed().as_secs_f64(),
+    })
+}
