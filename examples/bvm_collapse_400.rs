@@ -1,7 +1,7 @@
 //! The 400-cell random shell at Γ = 0.9 in the BVM with collapse handling: VM relaxed with T1s,
 //! level 0 minimised by Newton with contractions of vanishing junction edges and faces, then (if
 //! it converged) refined to level 1 and minimised again. Usage:
-//! `cargo run --release --example bvm_collapse_400 -- [n_cells] [seed] [seconds] [pull_rtol]`.
+//! `cargo run --release --example bvm_collapse_400 -- [n_cells] [seed] [seconds] [pull_rtol] [level-1 seconds]`.
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{CollapseOptions, min_relative_facet_area, minimise_with_collapses};
 use bubbly::bvm::energy::volumes;
@@ -40,8 +40,10 @@ fn main() {
         ..Default::default()
     };
     for level in 0..2 {
+        let mut opts = opts.clone();
         if level == 1 {
             m.refine();
+            opts.max_seconds = Some(arg(5, secs));
         }
         let r = minimise_with_collapses(&mut m, &opts, &copts).unwrap();
         let vmax = volumes(&m, &m.x)
@@ -50,7 +52,7 @@ fn main() {
             .fold(0.0f64, |a, (v, b)| a.max((v - b.target).abs()));
         println!(
             "level {level}: converged {} ({}) E {:.10} |p| {:.3e} max|V-V0| {vmax:.1e} \
-             rounds {} edges {} faces {} vertices removed {} polygons removed {} iterations {} \
+             rounds {} edges {} faces {} folds {} vertices removed {} polygons removed {} iterations {} \
              time {:.1} s; min facet area/mean {:.2e}",
             r.report.converged,
             r.report.message,
@@ -59,6 +61,7 @@ fn main() {
             r.rounds,
             r.edges_contracted,
             r.faces_contracted,
+            r.folds_split,
             r.vertices_removed,
             r.polygons_removed,
             r.iterations,

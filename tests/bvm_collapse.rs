@@ -10,7 +10,7 @@
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{
-    CollapseOptions, contract, minimise_with_collapses, short_junctions, small_polygons,
+    CollapseOptions, contract, flip_edge, minimise_with_collapses, short_junctions, small_polygons,
     split_junction,
 };
 use bubbly::bvm::energy::{Evaluator, volumes};
@@ -293,6 +293,39 @@ fn splitting_a_junction_at_a_centre_on_it_keeps_energy_and_volumes() {
         split_junction(&mut m, c, [a, b]).is_err(),
         "the edge is gone"
     );
+}
+
+#[test]
+fn flipping_an_edge_under_a_corner_on_it_keeps_energy_and_volumes() {
+    let mut m = mesh_11();
+    m.set_kappa(0.0).unwrap();
+    // Fan facets (c, a, b) and (c, b, d) share the spoke c-b; put corner a on it.
+    let f = m.facets[10];
+    let (c, a, b) = (f.v[0], f.v[1], f.v[2]);
+    let g = *m
+        .facets
+        .iter()
+        .find(|g| g.v[0] == c && g.v[1] == b)
+        .unwrap();
+    let d = g.v[2];
+    for k in 0..3 {
+        m.x[3 * a + k] = 0.5 * (m.x[3 * b + k] + m.x[3 * c + k]);
+    }
+    let before = parts(&m);
+    flip_edge(&mut m, a, [b, c]).unwrap();
+    check_valid(&m);
+    assert!(
+        m.facets
+            .iter()
+            .any(|f| f.v.contains(&a) && f.v.contains(&d))
+    );
+    assert!(
+        !m.facets
+            .iter()
+            .any(|f| f.v.contains(&b) && f.v.contains(&c))
+    );
+    assert_same(&before, &parts(&m), "flip");
+    assert!(flip_edge(&mut m, a, [b, c]).is_err(), "the edge is gone");
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! Topological handling of collapsing interfaces: contraction of vanishing junction edges and
-//! polygons, and a minimisation driver that contracts whatever collapses and minimises again.
+//! polygons, resolution of folded facets, and a minimisation driver that applies them whenever
+//! something collapses and minimises again.
 //!
 //! Why: where a face or a junction edge of the BVM shrinks to zero size (pentagons' luminal faces,
 //! short edges of random shells), the minimum of the fixed-topology energy lies on the boundary of
@@ -9,6 +10,13 @@
 //! already has zero size changes neither the energy nor the volumes, so the contracted minimum is
 //! the same configuration with the gradient now well defined (merged junction vertices carry the
 //! sum of the forces of the vertices they replace).
+//!
+//! The same cone appears where a facet folds: a fan centre reaches the junction edge opposite it
+//! (the face wants to bend beyond what one fan can), or a corner reaches an interior edge (the
+//! polygon is no longer star-shaped from its centre). The first is resolved by making the centre a
+//! point of that junction ([`split_junction`], which adds a point the junction can bend at: the
+//! level-0 energy can then fall below that of a plain fan), the second by an edge flip
+//! ([`flip_edge`]).
 //!
 //! Layout after a contraction: vertex indices are compacted in their old order (each merged class
 //! takes the place of its lowest index), so the first `n_corners` vertices are still the surviving
@@ -68,7 +76,7 @@ pub struct CollapseReport {
     /// Vertices removed by merging, and polygons removed because they vanished.
     pub vertices_removed: usize,
     pub polygons_removed: usize,
-    /// Folded facets resolved by [`split_junction`].
+    /// Folded facets resolved by [`resolve_fold`] (junction splits and edge flips).
     pub folds_split: usize,
     /// Minimisation iterations over all rounds, and total wall-clock seconds.
     pub iterations: usize,
@@ -415,9 +423,10 @@ pub fn find_collapses(
     (groups, ne, nf)
 }
 
-/// Facets whose interior vertex has reached the junction edge opposite it (its polygon's fan
-/// folds over that edge; the facet's area is a cone there, as for a vanishing element): returned as
-/// (interior vertex, junction edge). Same size and pull criteria as [`find_collapses`], with the
+/// Facets with a vertex that has reached the edge opposite it (the polygon's triangulation folds
+/// over that edge; the facet's area is a cone there, as for a vanishing element): an interior
+/// vertex on a junction edge, or any vertex on an edge inside a polygon. Returned as (vertex,
+/// edge), for [`resolve_fold`]. Same size and pull criteria as [`find_collapses`], with the
 /// vertex's distance from the edge as the size.
 pub fn find_folds(
     mesh: &BvmMesh,
@@ -440,7 +449,8 @@ pub fn find_folds(
         for r in 0..3 {
             let (c, a, b) = (f.v[r], f.v[(r + 1) % 3], f.v[(r + 2) % 3]);
             let key = [a.min(b), a.max(b)];
-            if mesh.interior_of[c].is_none() || !junctions.contains(&key) {
+            // A junction is split at an interior vertex; an edge inside a polygon is flipped.
+            if junctions.contains(&key) && mesh.interior_of[c].is_none() {
                 continue;
             }
             let (pa, pb, pc) = (mesh_pos(x, a), mesh_pos(x, b), mesh_pos(x, c));
@@ -479,6 +489,59 @@ fn mesh_pos(x: &[f64], v: usize) -> [f64; 3] {
 
 fn dist_pts(a: [f64; 3], b: [f64; 3]) -> f64 {
     (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// Resolve a fold found by [`find_folds`]: [`split_junction`] if `e` is a junction edge, else
+/// [`flip_edge`].
+pub fn resolve_fold(mesh: &mut BvmMesh, v: usize, e: [usize; 2]) -> Result<()> {
+    let key = [e[0].min(e[1]), e[0].max(e[1])];
+    if mesh
+        .junctions
+        .iter()
+        .any(|&([a, b], _)| [a.min(b), a.max(b)] == key)
+    {
+        split_junction(mesh, v, e)
+    } else {
+        flip_edge(mesh, v, e)
+    }
+}
+
+/// Flip the edge `e` inside a polygon, opposite vertex `v`: its two facets (v, p, q) and (w, q, p)
+/// become (v, p, w) and (v, w, q). Exact in energy and volumes when v lies on the edge (bending
+/// stars of the four vertices change).
+pub fn flip_edge(mesh: &mut BvmMesh, v: usize, e: [usize; 2]) -> Result<()> {
+    let on_edge: Vec<usize> = (0..mesh.facets.len())
+        .filter(|&f| mesh.facets[f].v.contains(&e[0]) && mesh.facets[f].v.contains(&e[1]))
+        .collect();
+    let err = |m: &str| Err(BvmError::Input(format!("cannot flip {e:?} at {v}: {m}")));
+    if on_edge.len() != 2 || mesh.facets[on_edge[0]].poly != mesh.facets[on_edge[1]].poly {
+        return err("not an edge between two facets of one polygon");
+    }
+    let (f1, f2) = if mesh.facets[on_edge[0]].v.contains(&v) {
+        (on_edge[0], on_edge[1])
+    } else {
+        (on_edge[1], on_edge[0])
+    };
+    let fv = mesh.facets[f1].v;
+    let Some(r) = fv.iter().position(|&u| u == v) else {
+        return err("vertex not on the edge's facets");
+    };
+    let (p, q) = (fv[(r + 1) % 3], fv[(r + 2) % 3]);
+    let Some(&w) = mesh.facets[f2].v.iter().find(|&&u| u != p && u != q) else {
+        return err("degenerate facet");
+    };
+    if w == v
+        || mesh
+            .facets
+            .iter()
+            .any(|f| f.v.contains(&v) && f.v.contains(&w))
+    {
+        return err("the new edge exists already");
+    }
+    let poly = mesh.facets[f1].poly;
+    mesh.facets[f1] = Facet { v: [v, p, w], poly };
+    mesh.facets[f2] = Facet { v: [v, w, q], poly };
+    Ok(())
 }
 
 /// Make interior vertex `c` a point of junction edge `e`: its facet on `e` is removed, every other
@@ -614,7 +677,7 @@ pub fn minimise_with_collapses(
             let e_before = super::energy::energy(mesh, &mesh.x);
             let n = folds
                 .iter()
-                .filter(|&&(c, e)| split_junction(mesh, c, e).is_ok())
+                .filter(|&&(c, e)| resolve_fold(mesh, c, e).is_ok())
                 .count();
             if n == 0 {
                 break rep;
@@ -623,8 +686,8 @@ pub fn minimise_with_collapses(
             folds_split += n;
             if opts.verbose_every > 0 {
                 eprintln!(
-                    "bvm collapse round {rounds}: {n} folded facets, their centres moved onto the \
-                     junction; E = {e_before:.12e} -> {:.12e}",
+                    "bvm collapse round {rounds}: {n} folded facets split or flipped; E = \
+                     {e_before:.12e} -> {:.12e}",
                     super::energy::energy(mesh, &mesh.x)
                 );
             }

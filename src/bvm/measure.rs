@@ -77,15 +77,19 @@ pub fn measure(mesh: &BvmMesh) -> BvmMeasure {
         pts[i].sort_unstable();
         pts[i].dedup();
     }
-    let mut ap = vec![[0.0; 3]; nc];
-    let mut ba = vec![[0.0; 3]; nc];
+    let mut ap = vec![None; nc];
+    let mut ba = vec![None; nc];
     for (i, poly) in mesh.polygons.iter().enumerate() {
         match poly.kind {
-            FaceKind::Apical => ap[poly.cells[0].unwrap()] = cen[i],
-            FaceKind::Basal => ba[poly.cells[0].unwrap()] = cen[i],
+            FaceKind::Apical => ap[poly.cells[0].unwrap()] = Some(cen[i]),
+            FaceKind::Basal => ba[poly.cells[0].unwrap()] = Some(cen[i]),
             FaceKind::Lateral => {}
         }
     }
+    // A face contracted to a point (crate::bvm::collapse): the point is the cell's lateral corners
+    // off its other face, all merged into one.
+    let ap = apex_fallback(mesh, ap, FaceKind::Basal);
+    let ba = apex_fallback(mesh, ba, FaceKind::Apical);
     let mut sum_angle = vec![0.0; nc];
     let mut n_lat = vec![0usize; nc];
     let centre: Vec<V3> = (0..nc)
@@ -170,4 +174,37 @@ pub fn measure(mesh: &BvmMesh) -> BvmMeasure {
         asphericity: var / r2,
         mean_radius: rm,
     }
+}
+
+/// `face[c]`, or where cell c has no such face (it was contracted to a point), the mean of the
+/// corners of c's lateral faces that are not corners of c's `other` face.
+fn apex_fallback(mesh: &BvmMesh, face: Vec<Option<V3>>, other: FaceKind) -> Vec<V3> {
+    let mut other_corners: Vec<Vec<usize>> = vec![Vec::new(); face.len()];
+    for poly in &mesh.polygons {
+        if poly.kind == other {
+            other_corners[poly.cells[0].unwrap()] = poly.corners.clone();
+        }
+    }
+    let mut out = Vec::with_capacity(face.len());
+    for (c, f) in face.into_iter().enumerate() {
+        out.push(f.unwrap_or_else(|| {
+            let mut vs: Vec<usize> = mesh
+                .polygons
+                .iter()
+                .filter(|p| p.kind == FaceKind::Lateral && p.cells.contains(&Some(c)))
+                .flat_map(|p| p.corners.iter().copied())
+                .filter(|v| !other_corners[c].contains(v))
+                .collect();
+            vs.sort_unstable();
+            vs.dedup();
+            let mut m = [0.0; 3];
+            for &v in &vs {
+                for k in 0..3 {
+                    m[k] += mesh.x[3 * v + k] / vs.len().max(1) as f64;
+                }
+            }
+            m
+        }));
+    }
+    out
 }

@@ -10,6 +10,8 @@
 //! - [`hessian`]: the sparse Hessian of the Lagrangian (area, volume, line tension analytic;
 //!   bending by coloured finite differences of its analytic gradient);
 //! - [`newton`]: the KKT step, factorised by faer's sparse LDLᵀ;
+//! - [`collapse`]: contraction of vanishing junction edges and polygons, fold splits, and the
+//!   minimisation driver that applies them;
 //! - [`measure`]: opening angles and areas per neighbour class;
 //! - [`io`]: Surface Evolver `.fe` of the triangulated model, VTK, JSON report.
 //!
@@ -26,7 +28,10 @@
 //! same), so no method converges the gradient there; runs stop on their iteration or time limit
 //! with the energy on that plateau. Where a face collapses (pentagons' luminal faces at Γ ≳ 0.9 on small
 //! CK shells, short edges of unannealed random shells) the minimum is not smooth: the run stops on
-//! a stall or time limit and says it did not converge. No T1 transitions, no remeshing.
+//! a stall or time limit and says it did not converge; [`collapse`] handles these topologically
+//! (contracting vanishing junction edges and faces, splitting a junction where a fan folds onto it)
+//! and then converges, on a topology that depends on the order of the collapses. No T1 transitions
+//! (a merged fourfold vertex is never split the other way).
 
 pub mod collapse;
 pub mod energy;
