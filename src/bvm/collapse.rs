@@ -628,11 +628,12 @@ fn contract_what_can(mesh: &mut BvmMesh, groups: &[Vec<usize>]) -> Option<Contra
     contract(mesh, &ok).ok()
 }
 
-/// Minimise at fixed volumes; whenever a junction edge or polygon has shrunk below its threshold
-/// (checked every `copts.check_every` steps), stop, contract it, and minimise again. Ends when a
-/// minimisation converges, or stops with nothing (contractible) to contract, or after
-/// `copts.max_rounds` contraction rounds (then one last minimisation without checks).
-/// `opts.max_seconds` bounds the whole run.
+/// Minimise at fixed volumes; whenever a junction edge or polygon has collapsed or a facet folded
+/// (see [`CollapseOptions`]; checked every `copts.check_every` steps), stop, contract the collapsed
+/// elements (or, if there are none, resolve the folds) and minimise again. Ends when a
+/// minimisation converges, or stops with nothing to contract or resolve, or after
+/// `copts.max_rounds` rounds (then one last minimisation without checks). `opts.max_seconds`
+/// bounds the whole run.
 pub fn minimise_with_collapses(
     mesh: &mut BvmMesh,
     opts: &MinimiseOptions,
@@ -674,7 +675,11 @@ pub fn minimise_with_collapses(
         let (groups, ne, nf) = find_collapses(mesh, &mesh.x, last_p.as_deref(), copts);
         if groups.is_empty() {
             let folds = find_folds(mesh, &mesh.x, last_p.as_deref(), copts);
-            let e_before = super::energy::energy(mesh, &mesh.x);
+            let e_before = if opts.verbose_every > 0 {
+                super::energy::energy(mesh, &mesh.x)
+            } else {
+                f64::NAN
+            };
             let n = folds
                 .iter()
                 .filter(|&&(c, e)| resolve_fold(mesh, c, e).is_ok())
