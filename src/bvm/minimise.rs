@@ -582,6 +582,8 @@ pub struct Progress<'a> {
     /// Current positions (on the constraint manifold), e.g. for a checkpoint: a later `minimise`
     /// started from them resumes the run.
     pub x: &'a [f64],
+    /// The projected gradient at `x` (e.g. to see which collapsing elements are pulled shut).
+    pub projected_gradient: &'a [f64],
     /// The method that made this step (L-BFGS or Newton).
     pub method: Method,
 }
@@ -900,6 +902,7 @@ pub fn minimise_reusing(
             grad_norm: gnorm,
             seconds,
             x: &x,
+            projected_gradient: &p,
             method: cur,
         });
         if ctl == Control::Stop {

@@ -13,6 +13,8 @@
 //! - [`regularise`]: levels ≥ 2 made well-posed, as Surface Evolver users do with `V` and
 //!   `hessian_normal`: tangential vertex averaging alternated with normal-motion Newton solves
 //!   (each in the vertices' allowed bases) until both are at their fixed point;
+//! - [`collapse`]: contraction of vanishing junction edges and polygons, fold splits and flips,
+//!   and the minimisation driver that applies them;
 //! - [`measure`]: opening angles and areas per neighbour class;
 //! - [`io`]: Surface Evolver `.fe` of the triangulated model, VTK, JSON report.
 //!
@@ -29,9 +31,13 @@
 //! same). `regularise` gives those levels a converged minimum instead, 9.5e-5 relative above that
 //! plateau on the (2,0) shell at level 2, with the exact limits (sphere, double bubble) and h²
 //! convergence kept. Where a face collapses (pentagons' luminal faces at Γ ≳ 0.9 on small CK
-//! shells, short edges of random shells) the minimum is not smooth: the run stops on a stall or
-//! time limit and says it did not converge. No T1 transitions, no remeshing.
+//! shells, short edges of random shells) the minimum is not smooth: a plain run stops on a stall
+//! or time limit and says it did not converge; [`collapse`] handles these topologically
+//! (contracting vanishing junction edges and faces, splitting a junction or flipping an edge where
+//! a fan folds) and then converges, on a topology that depends on the order of the collapses. No
+//! T1 transitions (a merged fourfold vertex is never split the other way).
 
+pub mod collapse;
 pub mod energy;
 pub mod hessian;
 pub mod io;
