@@ -628,6 +628,18 @@ fn contract_what_can(mesh: &mut BvmMesh, groups: &[Vec<usize>]) -> Option<Contra
     contract(mesh, &ok).ok()
 }
 
+/// A minimisation the driver stopped for a collapse it then could not handle: say so, not
+/// "stopped by observer".
+fn unresolved(mut rep: MinimiseReport, why: &str) -> MinimiseReport {
+    if rep.message == "stopped by observer" {
+        rep.message = format!(
+            "not converged: stopped at a collapse, but {why} (gradient norm {:.3e})",
+            rep.grad_norm
+        );
+    }
+    rep
+}
+
 /// Minimise at fixed volumes; whenever a junction edge or polygon has collapsed or a facet folded
 /// (see [`CollapseOptions`]; checked every `copts.check_every` steps), stop, contract the collapsed
 /// elements (or, if there are none, resolve the folds) and minimise again. Ends when a
@@ -685,7 +697,7 @@ pub fn minimise_with_collapses(
                 .filter(|&&(c, e)| resolve_fold(mesh, c, e).is_ok())
                 .count();
             if n == 0 {
-                break rep;
+                break unresolved(rep, "no collapse to contract and no fold to resolve");
             }
             rounds += 1;
             folds_split += n;
@@ -699,7 +711,7 @@ pub fn minimise_with_collapses(
             continue;
         }
         let Some(c) = contract_what_can(mesh, &groups) else {
-            break rep;
+            break unresolved(rep, "the collapsing elements cannot be contracted");
         };
         rounds += 1;
         edges += ne;

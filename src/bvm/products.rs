@@ -12,6 +12,7 @@
 //! unconverged run is kept (and flagged), not dropped. The final positions are stored too, so a
 //! figure can draw the shells from the cache alone ([`rebuild`]).
 
+use super::collapse::{CollapseOptions, minimise_with_collapses};
 use super::measure::measure as bvm_measure;
 use super::mesh::{BvmError, BvmMesh, Result};
 use super::minimise::{Method, MinimiseOptions, minimise};
@@ -66,6 +67,15 @@ pub struct RunSpec {
     /// of the cache key when None.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bvm_method: Option<String>,
+    /// Contract vanishing junction edges and faces and resolve folds during the levels < 2
+    /// (`super::collapse::minimise_with_collapses`), as Surface Evolver users do with `t` and `w`.
+    /// Left out of the cache key when false.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub collapses: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 impl RunSpec {
@@ -86,6 +96,7 @@ impl RunSpec {
             max_seconds: 60.0,
             t1_length: 0.05,
             bvm_method: None,
+            collapses: false,
         }
     }
 
@@ -232,6 +243,9 @@ pub struct RunResult {
     /// The last BVM level's minimiser message.
     pub message: String,
     pub wall_seconds: f64,
+    /// The final BVM mesh when collapses changed its topology (for [`rebuild`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<BvmMesh>,
 }
 
 impl Side {
@@ -372,8 +386,23 @@ pub fn run(spec: &RunSpec) -> Result<RunResult> {
         opts.method = method_of(m)?;
     }
     let mut levels = Vec::new();
+    let mut contracted = false;
     let last = loop {
-        let r = minimise(&mut mesh, &opts)?;
+        let r = if spec.collapses && mesh.level < 2 {
+            let c = minimise_with_collapses(&mut mesh, &opts, &CollapseOptions::default())?;
+            contracted |= c.rounds > 0;
+            let mut r = c.report;
+            if c.rounds > 0 {
+                r.message = format!(
+                    "{} (after {} collapse rounds: {} junction edges and {} faces contracted, {} \
+                     folds resolved)",
+                    r.message, c.rounds, c.edges_contracted, c.faces_contracted, c.folds_split
+                );
+            }
+            r
+        } else {
+            minimise(&mut mesh, &opts)?
+        };
         levels.push(LevelSummary::from(&r));
         if mesh.level >= spec.level {
             break r;
@@ -401,6 +430,7 @@ pub fn run(spec: &RunSpec) -> Result<RunResult> {
         bvm,
         levels,
         wall_seconds: clock.elapsed().as_secs_f64(),
+        mesh: contracted.then_some(mesh),
     })
 }
 
@@ -416,6 +446,9 @@ pub fn rebuild(res: &RunResult) -> Result<(Shell, BvmMesh)> {
     )
     .map_err(shell_err)?;
     shell.target_volume = 1.0;
+    if let Some(m) = &res.mesh {
+        return Ok((shell, m.clone()));
+    }
     let mut mesh = bvm_from(spec, &shell)?;
     for _ in 0..spec.level {
         mesh.refine();

@@ -5,6 +5,7 @@
 use crate::Ctx;
 use crate::out::{R, Table};
 use crate::plot::{self, Band, LinePanel, RefLine, Series, Style};
+use bubbly::bvm::mesh::FaceKind;
 use bubbly::bvm::products::{RunResult, RunSpec, ShellSpec, Side, rebuild, run_cached};
 use bubbly::render::{Cut, Faces, Image, ScreenTri, Soup, View, class_color, paint_list, render};
 use plotters::coord::Shift;
@@ -64,13 +65,15 @@ pub fn random_ref(ctx: &Ctx) -> RunSpec {
     s
 }
 
-/// Iteration and time limits of the figure runs, and the BVM minimiser: L-BFGS then Newton
+/// Iteration and time limits of the figure runs, collapse handling, and the BVM minimiser: L-BFGS then Newton
 /// ("auto"), named so the runs do not follow changes of the library's default.
 pub fn limits(ctx: &Ctx, s: &mut RunSpec) {
     s.bvm_method = Some("auto".into());
     s.tol = 1e-4;
     s.max_iter = if ctx.quick { 300 } else { 20_000 };
-    s.max_seconds = if ctx.quick { 5.0 } else { 20.0 };
+    s.max_seconds = if ctx.quick { 5.0 } else { 90.0 };
+    // Vanishing edges and faces are contracted (the paper's shells lose luminal faces).
+    s.collapses = true;
 }
 
 pub const SUMMARY_COLUMNS: [&str; 19] = [
@@ -358,9 +361,15 @@ pub fn cell_axis(r: &RunResult, model: Model, cell: usize) -> R<([f64; 3], [f64;
             .iter()
             .map(|&j| shell.pos(shell.basal(j)))
             .collect(),
-        Model::Bvm => shell.cells[cell]
+        // The BVM's own basal polygon: after collapses the mesh's vertex numbering is its own.
+        Model::Bvm => mesh
+            .polygons
             .iter()
-            .map(|&j| mesh.pos(shell.basal(j)))
+            .find(|p| p.kind == FaceKind::Basal && p.cells[0] == Some(cell))
+            .ok_or_else(|| format!("cell {cell} has no basal polygon"))?
+            .corners
+            .iter()
+            .map(|&v| mesh.pos(v))
             .collect(),
     };
     let mut c = [0.0; 3];
