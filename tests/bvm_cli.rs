@@ -99,6 +99,7 @@ fn shell_model_bvm_is_bvm() {
         vec!["--checkpoint", "x.json"],
         vec!["--method", "newton"],
         vec!["--tangential", "free"],
+        vec!["--collapses"],
     ] {
         let out = bubbly()
             .args([&["shell", "--ck", "1,1"], &extra[..]].concat())
@@ -134,6 +135,25 @@ fn level_2_converges_with_tangential_averaging() {
     );
     assert_eq!(free["converged"], false);
     assert!((ea - ef).abs() < 1e-3 * ea, "average {ea} vs free {ef}");
+}
+
+/// A small random shell whose BVM minimum has a vanishing junction edge: `--collapses` contracts
+/// it and converges; the plain run does not (measured: 140.7234533 converged with 1 edge
+/// contracted and 3 folds resolved; 140.7246072 unconverged, |p| = 0.26 after 2000 iterations).
+#[test]
+fn collapses_converge_a_random_shell() {
+    let common = [
+        "--random", "40", "--seed", "1", "--gamma", "0.9", "--refine", "0", "--json",
+    ];
+    let c = run_json(&[&["bvm", "--collapses"], &common[..]].concat());
+    assert_eq!(c["converged"], true, "{}", c["message"]);
+    let plain = run_json(&[&["bvm", "--max-iter", "2000"], &common[..]].concat());
+    assert_eq!(plain["converged"], false, "{}", plain["message"]);
+    let (ec, ep) = (
+        c["energy"].as_f64().unwrap(),
+        plain["energy"].as_f64().unwrap(),
+    );
+    assert!(ec < ep, "contracted {ec} vs plain {ep}");
 }
 
 /// A run halted right after one of its checkpoints (exit 3, as if killed there: the file is

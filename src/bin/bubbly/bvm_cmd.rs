@@ -16,6 +16,7 @@
 
 use crate::shell_cmd::{ShellArgs, nonneg, positive};
 use bubbly::bvm::BvmMesh;
+use bubbly::bvm::collapse::{CollapseOptions, minimise_with_collapses};
 use bubbly::bvm::energy::EnergyParts;
 use bubbly::bvm::io::{LevelSummary, Report, lumen_volume, write_fe, write_vtk, write_vtp};
 use bubbly::bvm::measure::measure;
@@ -88,6 +89,10 @@ pub struct BvmExtras {
     /// it does not converge in 100 steps].
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
+    /// BVM: at levels 0-1, contract junction edges and faces that vanish and resolve folded
+    /// triangles, then minimise again (`bubbly::bvm::collapse`; no checkpoints inside a level).
+    #[arg(long)]
+    pub collapses: bool,
     /// BVM: vertex placement at levels >= 2 [default: average].
     #[arg(long, value_enum)]
     pub tangential: Option<TangentialArg>,
@@ -117,6 +122,7 @@ impl BvmExtras {
             ("defect-gamma-b", self.defect_gamma_b.is_some()),
             ("method", self.method.is_some()),
             ("tangential", self.tangential.is_some()),
+            ("collapses", self.collapses),
             ("checkpoint", self.checkpoint.is_some()),
             ("resume", self.resume),
         ];
@@ -173,6 +179,7 @@ fn inputs(args: &ShellArgs) -> Value {
         "defect_gamma": b.defect_gamma, "defect_gamma_b": b.defect_gamma_b,
         "method": b.method.map(|m| format!("{m:?}")),
         "tangential": format!("{:?}", b.tangential()),
+        "collapses": b.collapses,
     })
 }
 
@@ -429,6 +436,15 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
                 ));
             }
             regularised_level(&mut mesh, &opts)?
+        } else if b.collapses {
+            drop(observer);
+            let c = minimise_with_collapses(&mut mesh, &opts, &CollapseOptions::default())
+                .map_err(|e| e.to_string())?;
+            eprintln!(
+                "bvm: level {l}: {} collapse rounds, {} junction edges and {} faces contracted, {} folds resolved",
+                c.rounds, c.edges_contracted, c.faces_contracted, c.folds_split
+            );
+            c.report
         } else {
             minimise_observed(&mut mesh, &opts, &mut observer).map_err(|e| e.to_string())?
         };
