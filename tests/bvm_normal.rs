@@ -23,49 +23,15 @@
 //!   minimum is not path independent: it falls with every free round, tracking the free plateau
 //!   from ~3e-8 relative above it.
 
+mod bvm_common;
+
 use bubbly::bvm::BvmMesh;
+use bubbly::bvm::collapse::min_relative_facet_area;
 use bubbly::bvm::energy::{Evaluator, energy, volumes};
-use bubbly::bvm::mesh::{Body, BodyKind, FaceKind, Polygon};
 use bubbly::bvm::minimise::{Method, MinimiseOptions, Motion, ladder, minimise, richardson};
 use bubbly::shell::build::SplitMix64;
 use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
-
-fn cube(gamma: f64) -> BvmMesh {
-    let mut x = Vec::new();
-    for i in 0..8 {
-        x.push((i & 1) as f64 - 0.5);
-        x.push(((i >> 1) & 1) as f64 - 0.5);
-        x.push(((i >> 2) & 1) as f64 - 0.5);
-    }
-    let faces = vec![
-        vec![0, 2, 3, 1],
-        vec![4, 5, 7, 6],
-        vec![0, 1, 5, 4],
-        vec![2, 6, 7, 3],
-        vec![0, 4, 6, 2],
-        vec![1, 3, 7, 5],
-    ];
-    let polys = faces
-        .into_iter()
-        .map(|corners| Polygon {
-            kind: FaceKind::Basal,
-            cells: [Some(0), None],
-            bodies: [Some(0), None],
-            corners,
-            tension: gamma,
-        })
-        .collect();
-    BvmMesh::from_polygons(
-        x,
-        8,
-        polys,
-        vec![Body {
-            kind: BodyKind::Cell(0),
-            target: 1.0,
-        }],
-    )
-    .unwrap()
-}
+use bvm_common::cube;
 
 /// The normals `Motion::Normal` uses at positions x (volume gradient of the first body).
 fn normals(m: &BvmMesh, x: &[f64]) -> Vec<Option<[f64; 3]>> {
@@ -221,27 +187,6 @@ fn one_free_cell_with_normal_motion_tends_to_the_sphere_with_h2_convergence() {
     );
 }
 
-/// Smallest facet area relative to the mean.
-fn min_area_ratio(m: &BvmMesh) -> f64 {
-    let a: Vec<f64> = m
-        .facets
-        .iter()
-        .map(|f| {
-            let p: Vec<[f64; 3]> = f.v.iter().map(|&v| m.pos(v)).collect();
-            let u = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
-            let w = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
-            let c = [
-                u[1] * w[2] - u[2] * w[1],
-                u[2] * w[0] - u[0] * w[2],
-                u[0] * w[1] - u[1] * w[0],
-            ];
-            0.5 * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()
-        })
-        .collect();
-    let mean = a.iter().sum::<f64>() / a.len() as f64;
-    a.iter().cloned().fold(f64::INFINITY, f64::min) / mean
-}
-
 fn max_vol_err(m: &BvmMesh) -> f64 {
     let v = volumes(m, &m.x);
     v.iter()
@@ -301,7 +246,7 @@ fn shell_2_0_normal_vs_free() {
                 r.newton_iterations,
                 r.wall_seconds,
                 max_vol_err(&mm),
-                min_area_ratio(&mm),
+                min_relative_facet_area(&mm),
                 r.message
             );
             if motion == Motion::Free {
@@ -392,7 +337,7 @@ fn shell_2_0_normal_alternation() {
                 r.grad_norm,
                 r.iterations,
                 r.wall_seconds,
-                min_area_ratio(&mm),
+                min_relative_facet_area(&mm),
                 r.message
             );
         }

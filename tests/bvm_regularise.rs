@@ -12,30 +12,10 @@
 //! smallest triangle 0.16 of the mean). Differences 3.518, 1.058, 0.292: ratios 3.33, 3.62.
 
 use bubbly::bvm::BvmMesh;
+use bubbly::bvm::collapse::min_relative_facet_area;
 use bubbly::bvm::minimise::{Method, MinimiseOptions, minimise};
 use bubbly::bvm::regularise::{RegulariseOptions, average_tangentially, minimise_regularised};
 use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
-
-fn min_area_ratio(m: &BvmMesh) -> f64 {
-    let p = |v: usize| m.pos(v);
-    let areas: Vec<f64> = m
-        .facets
-        .iter()
-        .map(|f| {
-            let (a, b, c) = (p(f.v[0]), p(f.v[1]), p(f.v[2]));
-            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-            let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-            let n = [
-                u[1] * w[2] - u[2] * w[1],
-                u[2] * w[0] - u[0] * w[2],
-                u[0] * w[1] - u[1] * w[0],
-            ];
-            0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
-        })
-        .collect();
-    let mean = areas.iter().sum::<f64>() / areas.len() as f64;
-    areas.iter().cloned().fold(f64::INFINITY, f64::min) / mean
-}
 
 fn shell_level_2(gamma: f64) -> BvmMesh {
     let mut s = caspar_klug(2, 0, gamma, gamma).unwrap();
@@ -129,12 +109,12 @@ fn the_regularised_minimum_is_a_fixed_point_whatever_the_sweeps() {
             r.last.energy,
             r.rounds.len(),
             r.wall_seconds,
-            min_area_ratio(&m),
+            min_relative_facet_area(&m),
             r.message
         );
         assert!(r.converged, "{}", r.message);
         assert!(r.last.max_volume_error <= 1e-10);
-        assert!(min_area_ratio(&m) > 0.05, "triangles degenerate");
+        assert!(min_relative_facet_area(&m) > 0.05, "triangles degenerate");
         // A fixed point: one more round changes neither positions nor energy.
         let mut again = m.clone();
         let moved = average_tangentially(&mut again, 1);
@@ -217,7 +197,7 @@ fn shell_2_0_regularised_ladder() {
             m.n_vertices(),
             r.last.energy,
             r.wall_seconds,
-            min_area_ratio(&m),
+            min_relative_facet_area(&m),
             r.message
         );
     }
