@@ -644,7 +644,8 @@ fn unresolved(mut rep: MinimiseReport, why: &str) -> MinimiseReport {
 /// (see [`CollapseOptions`]; checked every `copts.check_every` steps), stop, contract the collapsed
 /// elements (or, if there are none, resolve the folds) and minimise again. Ends when a
 /// minimisation converges, or stops with nothing to contract or resolve, or after
-/// `copts.max_rounds` rounds (then one last minimisation without checks). `opts.max_seconds`
+/// `copts.max_rounds` rounds (then one last minimisation without checks; also when a check stops
+/// a minimisation on something that cannot be contracted or resolved). `opts.max_seconds`
 /// bounds the whole run.
 pub fn minimise_with_collapses(
     mesh: &mut BvmMesh,
@@ -655,6 +656,8 @@ pub fn minimise_with_collapses(
     let (mut rounds, mut edges, mut faces, mut verts, mut polys, mut iterations) =
         (0, 0, 0, 0, 0, 0);
     let mut folds_split = 0;
+    // Off once a check fired on something that could not be handled, so that the run goes on.
+    let mut checks_on = true;
     let report = loop {
         let round_opts = MinimiseOptions {
             max_seconds: opts
@@ -662,7 +665,7 @@ pub fn minimise_with_collapses(
                 .map(|t| (t - clock.elapsed().as_secs_f64()).max(0.0)),
             ..opts.clone()
         };
-        let check = rounds < copts.max_rounds;
+        let check = checks_on && rounds < copts.max_rounds;
         let topo = mesh.clone();
         let mut last_p: Option<Vec<f64>> = None;
         let rep = minimise_observed(mesh, &round_opts, &mut |pr| {
@@ -697,6 +700,11 @@ pub fn minimise_with_collapses(
                 .filter(|&&(c, e)| resolve_fold(mesh, c, e).is_ok())
                 .count();
             if n == 0 {
+                if rep.message == "stopped by observer" {
+                    // The check fired but nothing is there to handle: minimise on, unchecked.
+                    checks_on = false;
+                    continue;
+                }
                 break unresolved(rep, "no collapse to contract and no fold to resolve");
             }
             rounds += 1;
@@ -711,6 +719,10 @@ pub fn minimise_with_collapses(
             continue;
         }
         let Some(c) = contract_what_can(mesh, &groups) else {
+            if rep.message == "stopped by observer" {
+                checks_on = false;
+                continue;
+            }
             break unresolved(rep, "the collapsing elements cannot be contracted");
         };
         rounds += 1;

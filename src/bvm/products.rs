@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Bump when the runner or the measurements change, so old cache files are not reused.
-pub const PRODUCTS_VERSION: u32 = 2;
+pub const PRODUCTS_VERSION: u32 = 3;
 
 /// Which shell.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
