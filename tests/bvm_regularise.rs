@@ -49,11 +49,7 @@ fn averaging_moves_interior_points_tangentially_and_junction_points_along_their_
     let mut m = m0.clone();
     let moved = average_tangentially(&mut m, 1);
     assert!(moved > 1e-3, "refined midpoints should move, moved {moved}");
-    let mut line: Vec<Vec<usize>> = vec![Vec::new(); m.n_vertices()];
-    for &([a, b], _) in &m.junctions {
-        line[a].push(b);
-        line[b].push(a);
-    }
+    let line = m.junction_neighbours();
     let (mut n_int, mut n_line) = (0, 0);
     for v in 0..m.n_vertices() {
         let (p, q) = (m0.pos(v), m.pos(v));

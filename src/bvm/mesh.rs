@@ -398,6 +398,16 @@ impl BvmMesh {
         self.level += 1;
     }
 
+    /// For each vertex, its neighbours along junction lines (two for a point inside a junction).
+    pub fn junction_neighbours(&self) -> Vec<Vec<usize>> {
+        let mut nb = vec![Vec::new(); self.n_vertices()];
+        for &([a, b], _) in &self.junctions {
+            nb[a].push(b);
+            nb[b].push(a);
+        }
+        nb
+    }
+
     /// For each vertex, the facets that contain it (CSR: `offsets`, `facets`).
     pub fn vertex_facets(&self) -> (Vec<usize>, Vec<usize>) {
         let nv = self.n_vertices();

@@ -273,14 +273,6 @@ impl Gram {
     }
 }
 
-fn mat_vec(p: &[V3; 3], v: &V3) -> V3 {
-    [
-        p[0][0] * v[0] + p[0][1] * v[1] + p[0][2] * v[2],
-        p[1][0] * v[0] + p[1][1] * v[1] + p[1][2] * v[2],
-        p[2][0] * v[0] + p[2][1] * v[1] + p[2][2] * v[2],
-    ]
-}
-
 /// Evaluator, Jacobian and Gram matrix of one mesh topology.
 pub struct Workspace {
     pub ev: Evaluator,
@@ -290,12 +282,10 @@ pub struct Workspace {
     mu: Vec<f64>,
     rhs: Vec<f64>,
     pub cg_iterations: usize,
-    /// [`Motion::Normal`] / [`Motion::NormalJunctions`]: per vertex the orthogonal projector P_v
-    /// onto its allowed displacements (None: free). When set, `jac` holds J P (each entry
-    /// projected), restoration moves along P Jᵀ, `project` first applies P, and Newton solves
-    /// its KKT system in the coordinates of `bases` (P = B Bᵀ).
-    normals: Option<Vec<Option<[V3; 3]>>>,
-    /// The same allowed spaces as orthonormal bases (for Newton's reduced KKT system).
+    /// [`Motion::Normal`] / [`Motion::NormalJunctions`]: per vertex an orthonormal basis B_v of
+    /// its allowed displacements, P_v = B_v B_vᵀ (None: all free). When set, `jac` holds J P
+    /// (each entry projected), restoration moves along P Jᵀ, `project` first applies P, and
+    /// Newton solves its KKT system in the bases' coordinates.
     bases: Option<Vec<Basis>>,
 }
 
@@ -313,7 +303,6 @@ impl Workspace {
             mu: vec![0.0; nb],
             rhs: vec![0.0; nb],
             cg_iterations: 0,
-            normals: None,
             bases: None,
         }
     }
@@ -322,11 +311,9 @@ impl Workspace {
     fn volumes_jac(&mut self, mesh: &BvmMesh, x: &[f64]) {
         self.ev
             .volumes(mesh, x, &mut self.vols, Some(&mut self.jac));
-        if let Some(nrm) = &self.normals {
+        if let Some(bases) = &self.bases {
             for (e, j) in self.jac.iter_mut().enumerate() {
-                if let Some(p) = &nrm[self.ev.jac_vert[e]] {
-                    *j = mat_vec(p, j);
-                }
+                *j = bases[self.ev.jac_vert[e]].project(*j);
             }
         }
     }
@@ -334,38 +321,22 @@ impl Workspace {
     /// Fix the normals of [`Motion::Normal`] at x: for each interface-interior vertex the volume
     /// gradient of the first body it bounds (the area-weighted star normal), normalised.
     fn set_normals(&mut self, mesh: &BvmMesh, x: &[f64], junctions: bool) {
-        self.normals = None;
+        self.bases = None;
         self.ev
             .volumes(mesh, x, &mut self.vols, Some(&mut self.jac));
-        let mut nrm: Vec<Option<[V3; 3]>> = vec![None; mesh.n_vertices()];
         let mut bases = vec![Basis::FREE; mesh.n_vertices()];
-        let outer = |n: V3| -> [V3; 3] {
-            let mut m = [[0.0; 3]; 3];
-            for a in 0..3 {
-                for b in 0..3 {
-                    m[a][b] = n[a] * n[b];
-                }
-            }
-            m
-        };
         for (e, j) in self.jac.iter().enumerate() {
             let v = self.ev.jac_vert[e];
-            if mesh.interior_of[v].is_some() && nrm[v].is_none() {
+            // The first body's entry only (dim 3: not set yet).
+            if mesh.interior_of[v].is_some() && bases[v].dim == 3 {
                 let l = (j[0] * j[0] + j[1] * j[1] + j[2] * j[2]).sqrt();
                 if l > 0.0 {
-                    let n = [j[0] / l, j[1] / l, j[2] / l];
-                    nrm[v] = Some(outer(n));
-                    bases[v] = Basis::line(n);
+                    bases[v] = Basis::line([j[0] / l, j[1] / l, j[2] / l]);
                 }
             }
         }
         if junctions {
-            let mut jn: Vec<Vec<usize>> = vec![Vec::new(); mesh.n_vertices()];
-            for &([a, b], _) in &mesh.junctions {
-                jn[a].push(b);
-                jn[b].push(a);
-            }
-            for (v, nb) in jn.iter().enumerate() {
+            for (v, nb) in mesh.junction_neighbours().iter().enumerate() {
                 if v < mesh.n_corners || nb.len() != 2 || mesh.interior_of[v].is_some() {
                     continue;
                 }
@@ -374,19 +345,10 @@ impl Workspace {
                     .collect();
                 let l = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
                 if l > 0.0 {
-                    let tu = [t[0] / l, t[1] / l, t[2] / l];
-                    bases[v] = Basis::plane_normal_to(tu);
-                    let mut m = outer(tu);
-                    for (a, row) in m.iter_mut().enumerate() {
-                        for (b, c) in row.iter_mut().enumerate() {
-                            *c = (a == b) as u8 as f64 - *c;
-                        }
-                    }
-                    nrm[v] = Some(m);
+                    bases[v] = Basis::plane_normal_to([t[0] / l, t[1] / l, t[2] / l]);
                 }
             }
         }
-        self.normals = Some(nrm);
         self.bases = Some(bases);
         self.volumes_jac(mesh, x);
         self.gram.assemble(&self.jac);
@@ -394,12 +356,10 @@ impl Workspace {
 
     /// v ← P v (identity unless [`Motion::Normal`]).
     fn restrict(&self, v: &mut [f64]) {
-        if let Some(nrm) = &self.normals {
-            for (i, p) in nrm.iter().enumerate() {
-                if let Some(p) = p {
-                    let w = mat_vec(p, &[v[3 * i], v[3 * i + 1], v[3 * i + 2]]);
-                    v[3 * i..3 * i + 3].copy_from_slice(&w);
-                }
+        if let Some(bases) = &self.bases {
+            for (i, b) in bases.iter().enumerate() {
+                let w = b.project([v[3 * i], v[3 * i + 1], v[3 * i + 2]]);
+                v[3 * i..3 * i + 3].copy_from_slice(&w);
             }
         }
     }
@@ -655,7 +615,6 @@ pub fn minimise_reusing(
         *reuse = Reuse::default();
     }
     let mut ws = reuse.ws.take().unwrap_or_else(|| Workspace::new(mesh));
-    ws.normals = None;
     ws.bases = None;
     ws.cg_iterations = 0;
     let mut x = mesh.x.clone();

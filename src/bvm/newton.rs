@@ -42,6 +42,21 @@ impl Basis {
         cols: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
     };
 
+    /// P v = B Bᵀ v: the part of v in the allowed space.
+    pub fn project(&self, v: [f64; 3]) -> [f64; 3] {
+        if self.dim == 3 {
+            return v;
+        }
+        let mut out = [0.0; 3];
+        for col in &self.cols[..self.dim as usize] {
+            let c = col[0] * v[0] + col[1] * v[1] + col[2] * v[2];
+            for k in 0..3 {
+                out[k] += c * col[k];
+            }
+        }
+        out
+    }
+
     /// Motion along the unit vector n only.
     pub fn line(n: [f64; 3]) -> Basis {
         Basis {

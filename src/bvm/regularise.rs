@@ -99,11 +99,7 @@ fn dot(a: V3, b: V3) -> f64 {
 pub fn average_tangentially(mesh: &mut BvmMesh, sweeps: usize) -> f64 {
     let nv = mesh.n_vertices();
     let h = mean_edge(mesh, &mesh.x).max(f64::MIN_POSITIVE);
-    let mut line_nbrs: Vec<Vec<usize>> = vec![Vec::new(); nv];
-    for &([a, b], _) in &mesh.junctions {
-        line_nbrs[a].push(b);
-        line_nbrs[b].push(a);
-    }
+    let line_nbrs = mesh.junction_neighbours();
     let mut last = 0.0;
     for _ in 0..sweeps {
         let x = &mesh.x;
