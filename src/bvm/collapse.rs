@@ -628,18 +628,6 @@ fn contract_what_can(mesh: &mut BvmMesh, groups: &[Vec<usize>]) -> Option<Contra
     contract(mesh, &ok).ok()
 }
 
-/// A minimisation the driver stopped for a collapse it then could not handle: say so, not
-/// "stopped by observer".
-fn unresolved(mut rep: MinimiseReport, why: &str) -> MinimiseReport {
-    if rep.message == "stopped by observer" {
-        rep.message = format!(
-            "not converged: stopped at a collapse, but {why} (gradient norm {:.3e})",
-            rep.grad_norm
-        );
-    }
-    rep
-}
-
 /// Minimise at fixed volumes; whenever a junction edge or polygon has collapsed or a facet folded
 /// (see [`CollapseOptions`]; checked every `copts.check_every` steps), stop, contract the collapsed
 /// elements (or, if there are none, resolve the folds) and minimise again. Ends when a
@@ -668,6 +656,8 @@ pub fn minimise_with_collapses(
         let check = checks_on && rounds < copts.max_rounds;
         let topo = mesh.clone();
         let mut last_p: Option<Vec<f64>> = None;
+        // Whether this driver's check stopped the minimisation (not a limit).
+        let mut fired = false;
         let rep = minimise_observed(mesh, &round_opts, &mut |pr| {
             last_p = Some(pr.projected_gradient.to_vec());
             if check
@@ -677,6 +667,7 @@ pub fn minimise_with_collapses(
                     .is_empty()
                     || !find_folds(&topo, pr.x, Some(pr.projected_gradient), copts).is_empty())
             {
+                fired = true;
                 Control::Stop
             } else {
                 Control::Continue
@@ -700,12 +691,12 @@ pub fn minimise_with_collapses(
                 .filter(|&&(c, e)| resolve_fold(mesh, c, e).is_ok())
                 .count();
             if n == 0 {
-                if rep.message == "stopped by observer" {
+                if fired {
                     // The check fired but nothing is there to handle: minimise on, unchecked.
                     checks_on = false;
                     continue;
                 }
-                break unresolved(rep, "no collapse to contract and no fold to resolve");
+                break rep;
             }
             rounds += 1;
             folds_split += n;
@@ -719,11 +710,11 @@ pub fn minimise_with_collapses(
             continue;
         }
         let Some(c) = contract_what_can(mesh, &groups) else {
-            if rep.message == "stopped by observer" {
+            if fired {
                 checks_on = false;
                 continue;
             }
-            break unresolved(rep, "the collapsing elements cannot be contracted");
+            break rep;
         };
         rounds += 1;
         edges += ne;
