@@ -1,7 +1,7 @@
 //! The 400-cell random shell at Γ = 0.9 in the BVM with collapse handling: VM relaxed with T1s,
 //! level 0 minimised by Newton with contractions of vanishing junction edges and faces, then (if
 //! it converged) refined to level 1 and minimised again. Usage:
-//! `cargo run --release --example bvm_collapse_400 -- [n_cells] [seed] [seconds] [pull_rtol] [level-1 seconds]`.
+//! `cargo run --release --example bvm_collapse_400 -- [n_cells] [seed] [seconds] [pull_rtol] [level-1 seconds] [gamma]`.
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{CollapseOptions, min_relative_facet_area, minimise_with_collapses};
 use bubbly::bvm::energy::volumes;
@@ -21,7 +21,8 @@ fn main() {
         arg(3, 60.0),
         arg(4, 1e-3),
     );
-    let mut s = bubbly::shell::random_shell(n, seed, 0.9, 0.9).unwrap();
+    let gamma = arg(6, 0.9);
+    let mut s = bubbly::shell::random_shell(n, seed, gamma, gamma).unwrap();
     let (vr, flips) =
         bubbly::shell::t1::minimise_with_t1(&mut s, &VmOptions::default(), 0.05, 50).unwrap();
     println!(
@@ -70,7 +71,11 @@ fn main() {
         );
         smallest_facets(&m, 6);
         if let Ok(path) = std::env::var("BVM_COLLAPSE_DUMP") {
-            std::fs::write(&path, serde_json::to_string(&m).unwrap()).unwrap();
+            std::fs::write(
+                format!("{path}.{level}"),
+                serde_json::to_string(&m).unwrap(),
+            )
+            .unwrap();
         }
         if !r.report.converged {
             break;

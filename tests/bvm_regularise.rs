@@ -15,7 +15,9 @@
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::min_relative_facet_area;
 use bubbly::bvm::minimise::{Method, MinimiseOptions, minimise};
-use bubbly::bvm::regularise::{RegulariseOptions, average_tangentially, minimise_regularised};
+use bubbly::bvm::regularise::{
+    RegulariseOptions, average_tangentially, minimise_regularised, non_rigid_move,
+};
 use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
 
 fn shell_level_2(gamma: f64) -> BvmMesh {
@@ -184,8 +186,14 @@ fn shell_2_0_regularised_ladder() {
         for (k, rd) in r.rounds.iter().enumerate() {
             if k < 10 || k % 10 == 0 || k + 1 == r.rounds.len() {
                 println!(
-                    "  round {k}: move {:.2e}, E = {:.12}, |p| = {:.2e}, {} its, inner converged {}",
-                    rd.max_move, rd.energy, rd.grad_norm, rd.iterations, rd.inner_converged
+                    "  round {k}: move {:.2e}, shape move {:.2e}, E = {:.12}, |p| = {:.2e}, {} its, \
+                     inner converged {}",
+                    rd.max_move,
+                    rd.shape_move,
+                    rd.energy,
+                    rd.grad_norm,
+                    rd.iterations,
+                    rd.inner_converged
                 );
             }
         }
@@ -198,4 +206,86 @@ fn shell_2_0_regularised_ladder() {
             r.message
         );
     }
+}
+
+#[test]
+fn non_rigid_move_ignores_rigid_motions_and_sees_deformations() {
+    let m = shell_level_2(0.9);
+    let (th, t) = (1e-4f64, [0.3, -0.2, 0.1]);
+    let (c, s) = (th.cos(), th.sin());
+    let rotated: Vec<f64> =
+        m.x.chunks(3)
+            .flat_map(|p| {
+                [
+                    c * p[0] - s * p[1] + t[0],
+                    s * p[0] + c * p[1] + t[1],
+                    p[2] + t[2],
+                ]
+            })
+            .collect();
+    let r =
+        m.x.chunks(3)
+            .map(|p| p[0].hypot(p[1]).hypot(p[2]))
+            .fold(0.0, f64::max);
+    // An exact rotation is rigid to second order in the angle: residual ~ θ² r.
+    let rigid = non_rigid_move(&m.x, &rotated);
+    assert!(rigid < 4.0 * th * th * r, "rigid motion left {rigid:.3e}");
+    let eps = 1e-3;
+    let stretched: Vec<f64> =
+        m.x.chunks(3)
+            .flat_map(|p| [p[0] * (1.0 + eps), p[1], p[2]])
+            .collect();
+    let d = non_rigid_move(&m.x, &stretched);
+    assert!(
+        d > 0.5 * eps * r && d < 1.01 * eps * r,
+        "stretch {d:.3e} vs {:.3e}",
+        eps * r
+    );
+}
+
+/// A 40-cell random shell: its level-0 minimum (with collapse handling) refined to level 1 has
+/// faces and junction segments that close at the fixed topology. Regularised rounds with collapse
+/// handling converge (gradient, shape and energy), at exact volumes; without it the rounds end at
+/// the limit with a finite gradient. And the whole shell drifts by a rigid rotation from round to
+/// round (no symmetry pins it), which the shape-move test ignores.
+#[test]
+fn random_shell_level_1_regularised_with_collapses_converges() {
+    use bubbly::bvm::collapse::{CollapseOptions, minimise_with_collapses};
+    use bubbly::bvm::energy::volumes;
+    let mut s = bubbly::shell::random_shell(40, 3, 0.9, 0.9).unwrap();
+    let (vr, _) =
+        bubbly::shell::t1::minimise_with_t1(&mut s, &VmOptions::default(), 0.05, 50).unwrap();
+    assert!(vr.converged, "{}", vr.message);
+    let mut m = BvmMesh::from_shell(&s).unwrap();
+    let opts = MinimiseOptions {
+        method: Method::Newton,
+        ..Default::default()
+    };
+    let r0 = minimise_with_collapses(&mut m, &opts, &CollapseOptions::default()).unwrap();
+    assert!(r0.report.converged, "{}", r0.report.message);
+    m.refine();
+    let plain = RegulariseOptions {
+        max_rounds: 60,
+        ..Default::default()
+    };
+    let mut m_plain = m.clone();
+    let rp = minimise_regularised(&mut m_plain, &plain).unwrap();
+    let with = RegulariseOptions {
+        collapses: Some(CollapseOptions::default()),
+        ..plain.clone()
+    };
+    let r = minimise_regularised(&mut m, &with).unwrap();
+    println!(
+        "level 1: plain {} (E {:.10}); with collapses {} (E {:.10}, {} collapse rounds)",
+        rp.message, rp.last.energy, r.message, r.last.energy, r.collapse_rounds
+    );
+    assert!(!rp.converged && rp.last.grad_norm > 1e-3, "{}", rp.message);
+    assert!(r.converged, "{}", r.message);
+    assert!(r.collapse_rounds > 0 && r.edges_contracted > 0);
+    assert!(r.last.energy < rp.last.energy && r.last.energy < r0.report.energy);
+    let vmax = volumes(&m, &m.x)
+        .iter()
+        .zip(&m.bodies)
+        .fold(0.0f64, |a, (v, b)| a.max((v - b.target).abs()));
+    assert!(vmax < 1e-10, "volume error {vmax:.1e}");
 }

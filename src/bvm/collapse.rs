@@ -628,6 +628,43 @@ fn contract_what_can(mesh: &mut BvmMesh, groups: &[Vec<usize>]) -> Option<Contra
     contract(mesh, &ok).ok()
 }
 
+/// What one [`collapse_step`] changed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Handled {
+    /// Collapsed junction edges and polygons found (`edges`, `faces`) and contracted.
+    Contracted {
+        edges: usize,
+        faces: usize,
+        contraction: Contraction,
+    },
+    /// No collapse, but this many folded facets resolved.
+    Folds(usize),
+}
+
+/// One topological repair at the current positions (projected gradient `p`, if known): contract
+/// the collapsed elements that can be contracted, or, if nothing has collapsed, resolve the folds.
+/// None if there was nothing to do (or nothing that could be done).
+pub fn collapse_step(
+    mesh: &mut BvmMesh,
+    p: Option<&[f64]>,
+    copts: &CollapseOptions,
+) -> Option<Handled> {
+    let (groups, edges, faces) = find_collapses(mesh, &mesh.x, p, copts);
+    if !groups.is_empty() {
+        return contract_what_can(mesh, &groups).map(|contraction| Handled::Contracted {
+            edges,
+            faces,
+            contraction,
+        });
+    }
+    let folds = find_folds(mesh, &mesh.x, p, copts);
+    let n = folds
+        .iter()
+        .filter(|&&(c, e)| resolve_fold(mesh, c, e).is_ok())
+        .count();
+    (n > 0).then_some(Handled::Folds(n))
+}
+
 /// Minimise at fixed volumes; whenever a junction edge or polygon has collapsed or a facet folded
 /// (see [`CollapseOptions`]; checked every `copts.check_every` steps), stop, contract the collapsed
 /// elements (or, if there are none, resolve the folds) and minimise again. Ends when a
@@ -678,57 +715,50 @@ pub fn minimise_with_collapses(
             break rep;
         }
         // Stopped for a collapse, or for another reason with perhaps something to contract.
-        let (groups, ne, nf) = find_collapses(mesh, &mesh.x, last_p.as_deref(), copts);
-        if groups.is_empty() {
-            let folds = find_folds(mesh, &mesh.x, last_p.as_deref(), copts);
-            let e_before = if opts.verbose_every > 0 {
-                super::energy::energy(mesh, &mesh.x)
-            } else {
-                f64::NAN
-            };
-            let n = folds
-                .iter()
-                .filter(|&&(c, e)| resolve_fold(mesh, c, e).is_ok())
-                .count();
-            if n == 0 {
-                if fired {
-                    // The check fired but nothing is there to handle: minimise on, unchecked.
-                    checks_on = false;
-                    continue;
-                }
-                break rep;
-            }
-            rounds += 1;
-            folds_split += n;
-            if opts.verbose_every > 0 {
-                eprintln!(
-                    "bvm collapse round {rounds}: {n} folded facets split or flipped; E = \
-                     {e_before:.12e} -> {:.12e}",
-                    super::energy::energy(mesh, &mesh.x)
-                );
-            }
-            continue;
-        }
-        let Some(c) = contract_what_can(mesh, &groups) else {
+        let e_before = if opts.verbose_every > 0 {
+            super::energy::energy(mesh, &mesh.x)
+        } else {
+            f64::NAN
+        };
+        let Some(h) = collapse_step(mesh, last_p.as_deref(), copts) else {
             if fired {
+                // The check fired but nothing is there to handle: minimise on, unchecked.
                 checks_on = false;
                 continue;
             }
             break rep;
         };
         rounds += 1;
-        edges += ne;
-        faces += nf;
-        verts += c.vertices_removed;
-        polys += c.polygons_removed;
-        if opts.verbose_every > 0 {
-            eprintln!(
-                "bvm collapse round {rounds}: {ne} edges, {nf} polygons found; {} vertices, {} \
-                 polygons removed; E = {:.12e}",
-                c.vertices_removed,
-                c.polygons_removed,
-                super::energy::energy(mesh, &mesh.x)
-            );
+        match h {
+            Handled::Contracted {
+                edges: ne,
+                faces: nf,
+                contraction: c,
+            } => {
+                edges += ne;
+                faces += nf;
+                verts += c.vertices_removed;
+                polys += c.polygons_removed;
+                if opts.verbose_every > 0 {
+                    eprintln!(
+                        "bvm collapse round {rounds}: {ne} edges, {nf} polygons found; {} \
+                         vertices, {} polygons removed; E = {:.12e}",
+                        c.vertices_removed,
+                        c.polygons_removed,
+                        super::energy::energy(mesh, &mesh.x)
+                    );
+                }
+            }
+            Handled::Folds(n) => {
+                folds_split += n;
+                if opts.verbose_every > 0 {
+                    eprintln!(
+                        "bvm collapse round {rounds}: {n} folded facets split or flipped; E = \
+                         {e_before:.12e} -> {:.12e}",
+                        super::energy::energy(mesh, &mesh.x)
+                    );
+                }
+            }
         }
     };
     Ok(CollapseReport {

@@ -16,6 +16,7 @@
 //! energy change of the round exceed their tolerances: the result is the normal equilibrium of a
 //! uniformly spread triangulation, a fixed point of both steps.
 
+use super::collapse::{CollapseOptions, Handled, collapse_step};
 use super::energy::V3;
 use super::mesh::{BvmError, BvmMesh, Result};
 use super::minimise::{
@@ -32,12 +33,17 @@ pub struct RegulariseOptions {
     pub max_rounds: usize,
     /// Jacobi averaging sweeps per round (20: fewest seconds on the (2,0) shell at level 2).
     pub sweeps: usize,
-    /// Converged when the round's largest averaging move is below this times the mean edge ...
+    /// Converged when the round's largest displacement, rigid motion removed ([`Round::shape_move`]),
+    /// is below this times the mean edge ...
     pub move_tol: f64,
     /// ... and the energy changed by less than this times |E| over the round.
     pub energy_rtol: f64,
     /// Wall-clock budget of the whole run (None: unlimited).
     pub max_seconds: Option<f64>,
+    /// If set, after every round vanishing junction edges and faces are contracted and folds
+    /// resolved ([`super::collapse::collapse_step`]) before the next round: the fixed-topology
+    /// minimum of a random shell has such elements at every level.
+    pub collapses: Option<CollapseOptions>,
 }
 
 impl Default for RegulariseOptions {
@@ -52,6 +58,7 @@ impl Default for RegulariseOptions {
             move_tol: 1e-6,
             energy_rtol: 1e-11,
             max_seconds: None,
+            collapses: None,
         }
     }
 }
@@ -61,6 +68,9 @@ impl Default for RegulariseOptions {
 pub struct Round {
     /// Largest averaging move over the mean edge length.
     pub max_move: f64,
+    /// Largest displacement over the whole round (averaging and solve), rigid motion removed
+    /// ([`non_rigid_move`]), over the mean edge length: the convergence test's measure.
+    pub shape_move: f64,
     pub energy: f64,
     pub grad_norm: f64,
     pub iterations: usize,
@@ -75,6 +85,12 @@ pub struct RegularisedReport {
     pub rounds: Vec<Round>,
     pub last: MinimiseReport,
     pub wall_seconds: f64,
+    /// Rounds that ended in a contraction or fold resolution (with `RegulariseOptions::collapses`),
+    /// and what they did.
+    pub collapse_rounds: usize,
+    pub edges_contracted: usize,
+    pub faces_contracted: usize,
+    pub folds_resolved: usize,
 }
 
 fn sub(a: V3, b: V3) -> V3 {
@@ -191,15 +207,33 @@ pub fn minimise_regularised(
     let mut rounds = Vec::new();
     let mut e_prev = f64::NAN;
     let mut reuse = Reuse::default();
+    let (mut collapse_rounds, mut edges_contracted, mut faces_contracted, mut folds_resolved) =
+        (0, 0, 0, 0);
     loop {
+        let x_start = mesh.x.clone();
         let max_move = if rounds.is_empty() {
             0.0
         } else {
             average_tangentially(mesh, opts.sweeps)
         };
-        let r = minimise_reusing(mesh, &inner, &mut |_| Control::Continue, &mut reuse)?;
+        let mut last_p: Option<Vec<f64>> = None;
+        let want_p = opts.collapses.is_some();
+        let r = minimise_reusing(
+            mesh,
+            &inner,
+            &mut |pr| {
+                if want_p {
+                    last_p = Some(pr.projected_gradient.to_vec());
+                }
+                Control::Continue
+            },
+            &mut reuse,
+        )?;
+        let shape_move =
+            non_rigid_move(&x_start, &mesh.x) / mean_edge(mesh, &mesh.x).max(f64::MIN_POSITIVE);
         let round = Round {
             max_move,
+            shape_move,
             energy: r.energy,
             grad_norm: r.grad_norm,
             iterations: r.iterations,
@@ -207,16 +241,41 @@ pub fn minimise_regularised(
         };
         let de = (r.energy - e_prev).abs();
         rounds.push(round);
+        if let Some(copts) = &opts.collapses {
+            if let Some(h) = collapse_step(mesh, last_p.as_deref(), copts) {
+                collapse_rounds += 1;
+                match h {
+                    Handled::Contracted { edges, faces, .. } => {
+                        edges_contracted += edges;
+                        faces_contracted += faces;
+                    }
+                    Handled::Folds(n) => folds_resolved += n,
+                }
+                // New topology: new setup, and the round is not a fixed point.
+                reuse = Reuse::default();
+                e_prev = f64::NAN;
+                if inner.verbose_every > 0 {
+                    eprintln!("bvm regularise round {}: {h:?}", rounds.len());
+                }
+                if rounds.len() < opts.max_rounds
+                    && !opts
+                        .max_seconds
+                        .is_some_and(|t| clock.elapsed().as_secs_f64() > t)
+                {
+                    continue;
+                }
+            }
+        }
         let done = r.converged
             && rounds.len() > 1
-            && max_move < opts.move_tol
+            && shape_move < opts.move_tol
             && de <= opts.energy_rtol * r.energy.abs();
         let secs = clock.elapsed().as_secs_f64();
         let out_of_time = opts.max_seconds.is_some_and(|t| secs > t);
         if done || rounds.len() >= opts.max_rounds || out_of_time {
             let message = if done {
                 format!(
-                    "converged after {} rounds: |p| {:.2e}, last averaging move {max_move:.1e} of \
+                    "converged after {} rounds: |p| {:.2e}, last round's shape move {shape_move:.1e} of \
                      the mean edge, round energy change {:.1e} relative",
                     rounds.len(),
                     r.grad_norm,
@@ -225,7 +284,8 @@ pub fn minimise_regularised(
             } else {
                 format!(
                     "not converged: {} after {} rounds, |p| {:.2e}, last averaging move \
-                     {max_move:.1e} of the mean edge, round energy change {:.1e} relative",
+                     {max_move:.1e}, shape move {shape_move:.1e} of the mean edge, round energy \
+                     change {:.1e} relative",
                     if out_of_time {
                         "time limit"
                     } else {
@@ -242,6 +302,10 @@ pub fn minimise_regularised(
                 rounds,
                 last: r,
                 wall_seconds: secs,
+                collapse_rounds,
+                edges_contracted,
+                faces_contracted,
+                folds_resolved,
             });
         }
         e_prev = r.energy;
@@ -280,4 +344,38 @@ pub fn ladder_regularised(
         }
         mesh.refine();
     }
+}
+
+/// Largest displacement between two configurations of the same mesh (flat position arrays) once
+/// the best-fitting infinitesimal rigid motion (translation t and rotation ω, least squares
+/// d_v ≈ t + ω × (x_v − c)) is removed. Why: on a shell without symmetry the averaging rounds can
+/// drift the whole shell by a slow rotation (a zero-energy mode), so positions never settle even
+/// when the shape has; the shape's fixed point is what the convergence test asks for.
+pub fn non_rigid_move(x0: &[f64], x1: &[f64]) -> f64 {
+    use nalgebra::{Matrix3, Vector3};
+    let n = x0.len() / 3;
+    if n == 0 {
+        return 0.0;
+    }
+    let p = |x: &[f64], v: usize| Vector3::new(x[3 * v], x[3 * v + 1], x[3 * v + 2]);
+    let c = (0..n).map(|v| p(x0, v)).sum::<Vector3<f64>>() / n as f64;
+    let t = (0..n).map(|v| p(x1, v) - p(x0, v)).sum::<Vector3<f64>>() / n as f64;
+    // Normal equations for ω: Σ (|r|² I − r rᵀ) ω = Σ r × (d − t).
+    let mut inertia = Matrix3::zeros();
+    let mut torque = Vector3::zeros();
+    for v in 0..n {
+        let r = p(x0, v) - c;
+        let d = p(x1, v) - p(x0, v) - t;
+        inertia += Matrix3::identity() * r.norm_squared() - r * r.transpose();
+        torque += r.cross(&d);
+    }
+    let omega = inertia
+        .try_inverse()
+        .map_or(Vector3::zeros(), |inv| inv * torque);
+    (0..n)
+        .map(|v| {
+            let r = p(x0, v) - c;
+            (p(x1, v) - p(x0, v) - t - omega.cross(&r)).norm()
+        })
+        .fold(0.0, f64::max)
 }
