@@ -1,5 +1,5 @@
 //! BVM benchmark (`cargo bench --bench bvm [-- --max-level L] [--gamma G] [--ck T1,T2]
-//! [--tol T] [--method newton|lbfgs]`): bubbly's and Surface Evolver's wall time on the same shell
+//! [--tol T] [--method newton|lbfgs] [--evolver-cap SECONDS]`): bubbly's and Surface Evolver's wall time on the same shell
 //! and refinement level, from the same start (bubbly's previous-level minimum, refined, written as
 //! .fe), in one run. Default: (2,0), Γ = 0.6, levels 0–2. bubbly runs Newton (its default) to a
 //! projected gradient of 1e-8 at levels 0–1; at level ≥ 2, where the free-vertex problem has no
@@ -14,8 +14,11 @@
 //! its own `clock` (minus the time to read the file) when its energy first comes within 1e-6 of
 //! bubbly's minimum. At levels ≥ 2 bubbly also runs its regularised discretisation
 //! (`bubbly::bvm::regularise`: tangential averaging + normal Newton, converged) from the same
-//! start; its wall time and energy are extra columns (a different, well-posed minimum, so no
-//! Evolver time to the same energy). Writes `data/bench_bvm.csv` and prints the table.
+//! start; its wall time and energy are extra columns, with the time Evolver's conjugate gradients
+//! (free vertices) take from the same start to come down to that energy (within 1e-6; the
+//! regularised minimum lies above the free-vertex plateau, so Evolver does get there eventually),
+//! stopped after `--evolver-cap` seconds (default 600; then the speed-up is a lower bound).
+//! Writes `data/bench_bvm.csv` and prints the table.
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::io::write_fe;
@@ -84,25 +87,55 @@ fn run_evolver(fe: &std::path::Path, tag: &str, body: &str) -> Option<EvoRun> {
 
 const PRINT: &str = "printf \"BUBBLY_T %.6f %.17g\\n\", clock, total_energy";
 
-/// Conjugate gradients until within `rtol` of `target` (or `blocks` blocks of 50 steps).
-fn evolver_cg(fe: &std::path::Path, target: f64, rtol: f64, blocks: usize) -> Option<EvoRun> {
+/// Conjugate gradients until within `rtol` of `target` (or `blocks` blocks of 50 steps, or
+/// `cap_seconds` of Evolver's clock).
+fn evolver_cg(
+    fe: &std::path::Path,
+    target: f64,
+    rtol: f64,
+    blocks: usize,
+    cap_seconds: f64,
+) -> Option<EvoRun> {
     run_evolver(
         fe,
         "cg",
         &format!(
-            "U\nfor (inx := 1; inx <= {blocks}; inx += 1) {{ g 50; {PRINT}; if abs(total_energy - {target:.17e}) <= {rtol:e} * {target:.17e} then break }}"
+            "U\nbubbly_c0 := clock\nfor (inx := 1; inx <= {blocks}; inx += 1) {{ g 50; {PRINT}; if abs(total_energy - {target:.17e}) <= {rtol:e} * {target:.17e} then break; if clock - bubbly_c0 > {cap_seconds} then break }}"
+        ),
+    )
+}
+
+/// Conjugate gradients until the energy is at or below `target` (1 + `rtol`), or `cap_seconds` of
+/// Evolver's clock have passed.
+fn evolver_cg_below(
+    fe: &std::path::Path,
+    target: f64,
+    rtol: f64,
+    cap_seconds: f64,
+) -> Option<EvoRun> {
+    run_evolver(
+        fe,
+        "cgb",
+        &format!(
+            "U\nbubbly_c0 := clock\nwhile 1 do {{ g 50; {PRINT}; if total_energy <= {target:.17e} + {rtol:e} * abs({target:.17e}) then break; if clock - bubbly_c0 > {cap_seconds} then break }}"
         ),
     )
 }
 
 /// Conjugate gradients to within 1e-4 of `target`, then Newton steps with a line search
 /// (`hessian_seek`).
-fn evolver_hessian(fe: &std::path::Path, target: f64, rtol: f64, blocks: usize) -> Option<EvoRun> {
+fn evolver_hessian(
+    fe: &std::path::Path,
+    target: f64,
+    rtol: f64,
+    blocks: usize,
+    cap_seconds: f64,
+) -> Option<EvoRun> {
     run_evolver(
         fe,
         "hess",
         &format!(
-            "U\nfor (inx := 1; inx <= {blocks}; inx += 1) {{ g 50; {PRINT}; if abs(total_energy - {target:.17e}) <= 1e-4 * {target:.17e} then break }}\n\
+            "U\nbubbly_c0 := clock\nfor (inx := 1; inx <= {blocks}; inx += 1) {{ g 50; {PRINT}; if abs(total_energy - {target:.17e}) <= 1e-4 * {target:.17e} then break; if clock - bubbly_c0 > {cap_seconds} then break }}\n\
              for (inx := 1; inx <= 12; inx += 1) {{ hessian_seek; {PRINT}; if abs(total_energy - {target:.17e}) <= {rtol:e} * {target:.17e} then break }}"
         ),
     )
@@ -112,6 +145,9 @@ fn main() {
     let max_level: usize = arg("--max-level").and_then(|s| s.parse().ok()).unwrap_or(2);
     let gamma: f64 = arg("--gamma").and_then(|s| s.parse().ok()).unwrap_or(0.6);
     let tol: f64 = arg("--tol").and_then(|s| s.parse().ok()).unwrap_or(1e-8);
+    let cap: f64 = arg("--evolver-cap")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(600.0);
     let forced = match arg("--method").as_deref() {
         Some("lbfgs") => Some(Method::Lbfgs),
         Some("newton") => Some(Method::Newton),
@@ -172,6 +208,8 @@ fn main() {
             100_000
         };
         let (mut tr, mut er, mut cr) = (f64::NAN, f64::NAN, false);
+        // Evolver CG's time to the regularised energy, and whether it got there within the cap.
+        let (mut te_reg, mut reached_reg) = (f64::NAN, false);
         if level >= 2 {
             let mut mr = m.clone();
             let t = Instant::now();
@@ -191,6 +229,34 @@ fn main() {
                 r.rounds.len(),
                 r.message
             );
+            if have_evolver {
+                if let Some(ev) = evolver_cg_below(&fe, er, 1e-6, cap) {
+                    match ev.points.iter().find(|(_, e)| *e <= er + 1e-6 * er.abs()) {
+                        Some(&(t, _)) => {
+                            te_reg = t;
+                            reached_reg = true;
+                        }
+                        None => te_reg = ev.points.last().map_or(f64::NAN, |p| p.0),
+                    }
+                    println!(
+                        "level {level}: Evolver CG {} bubbly's regularised energy{} in {te_reg:.1} s \
+                         (last E {:.12}): bubbly {}{:.0}x faster",
+                        if reached_reg {
+                            "reached"
+                        } else {
+                            "did not reach"
+                        },
+                        if reached_reg {
+                            ""
+                        } else {
+                            " (stopped at the cap)"
+                        },
+                        ev.last(),
+                        if reached_reg { "" } else { ">" },
+                        te_reg / tr
+                    );
+                }
+            }
         }
         let t = Instant::now();
         let rep = minimise(
@@ -212,7 +278,7 @@ fn main() {
         let blocks = 80 * 4usize.pow(level as u32);
         let (mut te_cg, mut te_h, mut ee) = (f64::NAN, f64::NAN, f64::NAN);
         if have_evolver {
-            if let Some(r) = evolver_cg(&fe, target, 1e-6, blocks) {
+            if let Some(r) = evolver_cg(&fe, target, 1e-6, blocks, cap) {
                 match r.first_within(target, 1e-6) {
                     Some((t, e)) => {
                         te_cg = t;
@@ -225,7 +291,7 @@ fn main() {
                     ),
                 }
             }
-            if let Some(r) = evolver_hessian(&fe, target, 1e-6, blocks) {
+            if let Some(r) = evolver_hessian(&fe, target, 1e-6, blocks, cap) {
                 match r.first_within(target, 1e-6) {
                     Some((t, e)) => {
                         te_h = t;
@@ -262,19 +328,20 @@ fn main() {
             println!("level {level}: bubbly {}", rep.message);
         }
         rows.push(format!(
-            "{t1},{t2},{gamma},{level},{},{method:?},{tb:.6},{tb_full:.6},{:.15e},{:.3e},{},{},{te_cg:.6},{te_h:.6},{te:.6},{ee:.15e},{:.3},{:.3},{tr:.6},{er:.15e},{cr}",
+            "{t1},{t2},{gamma},{level},{},{method:?},{tb:.6},{tb_full:.6},{:.15e},{:.3e},{},{},{te_cg:.6},{te_h:.6},{te:.6},{ee:.15e},{:.3},{:.3},{tr:.6},{er:.15e},{cr},{te_reg:.6},{reached_reg},{:.3}",
             rep.n_vertices,
             rep.energy,
             rep.grad_norm,
             rep.iterations,
             rep.converged,
             te / tb,
-            te / tb_full
+            te / tb_full,
+            te_reg / tr
         ));
     }
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/bench_bvm.csv");
     let mut out = String::from(
-        "t1,t2,gamma,level,n_vertices,bubbly_method,bubbly_seconds_to_1e-6,bubbly_seconds_to_tol,bubbly_energy,bubbly_grad_norm,bubbly_iterations,bubbly_converged,evolver_cg_seconds_to_1e-6,evolver_hessian_seconds_to_1e-6,evolver_best_seconds_to_1e-6,evolver_energy,speedup_to_1e-6,speedup_vs_bubbly_to_tol,regularised_seconds,regularised_energy,regularised_converged\n",
+        "t1,t2,gamma,level,n_vertices,bubbly_method,bubbly_seconds_to_1e-6,bubbly_seconds_to_tol,bubbly_energy,bubbly_grad_norm,bubbly_iterations,bubbly_converged,evolver_cg_seconds_to_1e-6,evolver_hessian_seconds_to_1e-6,evolver_best_seconds_to_1e-6,evolver_energy,speedup_to_1e-6,speedup_vs_bubbly_to_tol,regularised_seconds,regularised_energy,regularised_converged,evolver_cg_seconds_to_regularised_energy,evolver_reached_regularised_energy,speedup_regularised\n",
     );
     for r in rows {
         out.push_str(&r);

@@ -6,11 +6,12 @@
 //! Measured (`BVM_SWEEPS=S BVM_LEVEL=L cargo test --release --test bvm_regularise -- --ignored
 //! --nocapture`, 2-core machine, 2026-12-13), (2,0) at Γ = 0.6, levels 0–1 free Newton
 //! (122.128713568, 118.610817824): level 2 regularised E = 117.553042377 (7084 vertices; 85
-//! rounds with 1 sweep per round, 18 with 5, 10 with 20 or more; they agree to 4e-12 relative;
-//! smallest triangle 0.23 of the mean; 0.94 s with 20 sweeps, after the reduced KKT system and
-//! the setup reuse), 9.5e-5 relative above the free plateau 117.54189; level 3 (BVM_LEVEL=3, 20
-//! sweeps) E = 117.260554615 (29484 vertices, 14 rounds, 3.84 s, smallest triangle 0.16 of the
-//! mean). Differences 3.518, 1.058, 0.292: ratios 3.33, 3.62.
+//! rounds with 1 sweep per round, 21 with 5, 11 with 20 or 40, since the convergence test measures
+//! the whole round's non-rigid move; they agree to 2e-12 relative; smallest triangle 0.23 of the
+//! mean; 1.00 s with 20 sweeps, idle machine), 9.5e-5 relative above the free plateau 117.54189;
+//! level 3 (BVM_LEVEL=3, 20 sweeps, before the round-move test) E = 117.260554615 (29484
+//! vertices, 14 rounds, 3.84 s, smallest triangle 0.16 of the mean). Differences 3.518, 1.058,
+//! 0.292: ratios 3.33, 3.62.
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::min_relative_facet_area;

@@ -12,9 +12,16 @@
 //! 2. a [`Motion::NormalJunctions`] minimisation: interior points along their normal, junction
 //!    points perpendicular to their line, VM corners free.
 //!
-//! Rounds repeat until a round's Newton solve converges and neither the averaging step nor the
-//! energy change of the round exceed their tolerances: the result is the normal equilibrium of a
-//! uniformly spread triangulation, a fixed point of both steps.
+//! Rounds repeat until a round's Newton solve converges and neither the round's displacement
+//! (rigid motion removed, [`non_rigid_move`]) nor its energy change exceed their tolerances: the
+//! result is the normal equilibrium of a uniformly spread triangulation, a fixed point of both
+//! steps up to a rigid motion. (The rigid part matters: on a shell without symmetry the free VM
+//! corners and the averaged points settle while the whole shell keeps rotating by ~1e-2 of an edge
+//! per round, a zero-energy mode.)
+//!
+//! With [`RegulariseOptions::collapses`], each round ends with the topological repairs of
+//! [`super::collapse`] (vanishing junction edges and faces contracted, folds resolved): a random
+//! shell's fixed-topology minimum has such elements at every level.
 
 use super::collapse::{CollapseOptions, Handled, collapse_step};
 use super::energy::V3;

@@ -89,8 +89,9 @@ pub struct BvmExtras {
     /// it does not converge in 100 steps].
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
-    /// BVM: at levels 0-1, contract junction edges and faces that vanish and resolve folded
-    /// triangles, then minimise again (`bubbly::bvm::collapse`; no checkpoints inside a level).
+    /// BVM: contract junction edges and faces that vanish and resolve folded triangles, then
+    /// minimise again (`bubbly::bvm::collapse`; at levels >= 2 between the averaging rounds; no
+    /// checkpoints inside a level).
     #[arg(long)]
     pub collapses: bool,
     /// BVM: vertex placement at levels >= 2 [default: average].
@@ -435,7 +436,7 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
                     "level {l}/{refine}: averaging + normal Newton rounds"
                 ));
             }
-            regularised_level(&mut mesh, &opts)?
+            regularised_level(&mut mesh, &opts, b.collapses)?
         } else if b.collapses {
             drop(observer);
             let c = minimise_with_collapses(&mut mesh, &opts, &CollapseOptions::default())
@@ -472,18 +473,30 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
     report(args, &ck)
 }
 
-/// One level ≥ 2 by [`minimise_regularised`], reported like a plain minimisation: its converged
-/// flag and message are the rounds', iterations are summed over them. No checkpoints inside.
-fn regularised_level(mesh: &mut BvmMesh, opts: &MinimiseOptions) -> Result<MinimiseReport, String> {
+/// One level ≥ 2 by [`minimise_regularised`] (with collapse handling between rounds if asked),
+/// reported like a plain minimisation: its converged flag and message are the rounds', iterations
+/// are summed over them. No checkpoints inside.
+fn regularised_level(
+    mesh: &mut BvmMesh,
+    opts: &MinimiseOptions,
+    collapses: bool,
+) -> Result<MinimiseReport, String> {
     let ropts = RegulariseOptions {
         inner: MinimiseOptions {
             max_iter: 8,
             ..opts.clone()
         },
         max_seconds: opts.max_seconds,
+        collapses: collapses.then(CollapseOptions::default),
         ..Default::default()
     };
     let rr = minimise_regularised(mesh, &ropts).map_err(|e| e.to_string())?;
+    if collapses {
+        eprintln!(
+            "bvm: {} collapse rounds, {} junction edges and {} faces contracted, {} folds resolved",
+            rr.collapse_rounds, rr.edges_contracted, rr.faces_contracted, rr.folds_resolved
+        );
+    }
     let mut r = rr.last;
     r.converged = rr.converged;
     r.message = rr.message;
