@@ -14,10 +14,12 @@
 //! its own `clock` (minus the time to read the file) when its energy first comes within 1e-6 of
 //! bubbly's minimum. At levels ≥ 2 bubbly also runs its regularised discretisation
 //! (`bubbly::bvm::regularise`: tangential averaging + normal Newton, converged) from the same
-//! start; its wall time and energy are extra columns, with the time Evolver's conjugate gradients
-//! (free vertices) take from the same start to come down to that energy (within 1e-6; the
-//! regularised minimum lies above the free-vertex plateau, so Evolver does get there eventually),
-//! stopped after `--evolver-cap` seconds (default 600; then the speed-up is a lower bound).
+//! start; its wall time (to convergence, and until its round energy first came within 1e-6 of the
+//! converged one, which the speed-up uses) and energy are extra columns, with the time Evolver's
+//! conjugate gradients (free vertices) take from the same start to come down to that energy
+//! (within 1e-6; the regularised minimum lies above the free-vertex plateau, so Evolver does get
+//! there eventually), stopped after `--evolver-cap` seconds (default 600; then the speed-up is a
+//! lower bound).
 //! Writes `data/bench_bvm.csv` and prints the table.
 
 use bubbly::bvm::BvmMesh;
@@ -207,7 +209,7 @@ fn main() {
         } else {
             100_000
         };
-        let (mut tr, mut er, mut cr) = (f64::NAN, f64::NAN, false);
+        let (mut tr, mut tr_full, mut er, mut cr) = (f64::NAN, f64::NAN, f64::NAN, false);
         // Evolver CG's time to the regularised energy, and whether it got there within the cap.
         let (mut te_reg, mut reached_reg) = (f64::NAN, false);
         if level >= 2 {
@@ -221,11 +223,17 @@ fn main() {
                 },
             )
             .unwrap();
-            tr = t.elapsed().as_secs_f64();
+            tr_full = t.elapsed().as_secs_f64();
             er = r.last.energy;
+            // As for the free runs: the time its energy first came within 1e-6 of the final one.
+            tr = r
+                .rounds
+                .iter()
+                .find(|rd| (rd.energy - er).abs() <= 1e-6 * er.abs())
+                .map_or(tr_full, |rd| rd.seconds);
             cr = r.converged;
             println!(
-                "level {level}: bubbly regularised E = {er:.13} in {tr:.3} s ({} rounds): {}",
+                "level {level}: bubbly regularised E = {er:.13} in {tr_full:.3} s (within 1e-6 after {tr:.3} s; {} rounds): {}",
                 r.rounds.len(),
                 r.message
             );
@@ -328,7 +336,7 @@ fn main() {
             println!("level {level}: bubbly {}", rep.message);
         }
         rows.push(format!(
-            "{t1},{t2},{gamma},{level},{},{method:?},{tb:.6},{tb_full:.6},{:.15e},{:.3e},{},{},{te_cg:.6},{te_h:.6},{te:.6},{ee:.15e},{:.3},{:.3},{tr:.6},{er:.15e},{cr},{te_reg:.6},{reached_reg},{:.3}",
+            "{t1},{t2},{gamma},{level},{},{method:?},{tb:.6},{tb_full:.6},{:.15e},{:.3e},{},{},{te_cg:.6},{te_h:.6},{te:.6},{ee:.15e},{:.3},{:.3},{tr:.6},{tr_full:.6},{er:.15e},{cr},{te_reg:.6},{reached_reg},{:.3}",
             rep.n_vertices,
             rep.energy,
             rep.grad_norm,
@@ -341,7 +349,7 @@ fn main() {
     }
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/bench_bvm.csv");
     let mut out = String::from(
-        "t1,t2,gamma,level,n_vertices,bubbly_method,bubbly_seconds_to_1e-6,bubbly_seconds_to_tol,bubbly_energy,bubbly_grad_norm,bubbly_iterations,bubbly_converged,evolver_cg_seconds_to_1e-6,evolver_hessian_seconds_to_1e-6,evolver_best_seconds_to_1e-6,evolver_energy,speedup_to_1e-6,speedup_vs_bubbly_to_tol,regularised_seconds,regularised_energy,regularised_converged,evolver_cg_seconds_to_regularised_energy,evolver_reached_regularised_energy,speedup_regularised\n",
+        "t1,t2,gamma,level,n_vertices,bubbly_method,bubbly_seconds_to_1e-6,bubbly_seconds_to_tol,bubbly_energy,bubbly_grad_norm,bubbly_iterations,bubbly_converged,evolver_cg_seconds_to_1e-6,evolver_hessian_seconds_to_1e-6,evolver_best_seconds_to_1e-6,evolver_energy,speedup_to_1e-6,speedup_vs_bubbly_to_tol,regularised_seconds_to_1e-6,regularised_seconds,regularised_energy,regularised_converged,evolver_cg_seconds_to_regularised_energy,evolver_reached_regularised_energy,speedup_regularised\n",
     );
     for r in rows {
         out.push_str(&r);

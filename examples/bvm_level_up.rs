@@ -1,6 +1,7 @@
 //! Refine a stored BVM mesh (JSON, e.g. from `BVM_COLLAPSE_DUMP` of bvm_collapse_400) and minimise
 //! each further level, by Newton (`free`) or the regularised scheme (`reg`). Usage:
-//! `cargo run --release --example bvm_level_up -- mesh.json levels free|reg seconds`.
+//! `cargo run --release --example bvm_level_up -- mesh.json levels free|reg|regc seconds [max_rounds]`
+//! (`regc`: regularised with collapse handling).
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{CollapseOptions, min_relative_facet_area};
 use bubbly::bvm::minimise::{Method, MinimiseOptions, minimise};
@@ -21,6 +22,7 @@ fn main() {
                 &RegulariseOptions {
                     max_seconds: Some(secs),
                     collapses: (a[3] == "regc").then(CollapseOptions::default),
+                    max_rounds: a.get(5).and_then(|s| s.parse().ok()).unwrap_or(200),
                     ..Default::default()
                 },
             )

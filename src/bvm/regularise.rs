@@ -82,6 +82,8 @@ pub struct Round {
     pub grad_norm: f64,
     pub iterations: usize,
     pub inner_converged: bool,
+    /// Wall-clock seconds since the start of the run, at the end of this round.
+    pub seconds: f64,
 }
 
 /// What [`minimise_regularised`] did; `last` is the final inner solve.
@@ -245,6 +247,7 @@ pub fn minimise_regularised(
             grad_norm: r.grad_norm,
             iterations: r.iterations,
             inner_converged: r.converged,
+            seconds: clock.elapsed().as_secs_f64(),
         };
         let de = (r.energy - e_prev).abs();
         rounds.push(round);
