@@ -89,8 +89,21 @@ fn run_evolver(fe: &std::path::Path, tag: &str, body: &str) -> Option<EvoRun> {
 
 const PRINT: &str = "printf \"BUBBLY_T %.6f %.17g\\n\", clock, total_energy";
 
-/// Conjugate gradients until within `rtol` of `target` (or `blocks` blocks of 50 steps, or
-/// `cap_seconds` of Evolver's clock).
+/// Evolver script: conjugate gradients in blocks of 50 steps, printing the energy after each,
+/// until the Evolver condition `stop` holds, `blocks` blocks are done or `cap_seconds` of its clock
+/// have passed.
+fn cg_blocks(blocks: usize, stop: &str, cap_seconds: f64) -> String {
+    format!(
+        "U\nbubbly_c0 := clock\nfor (inx := 1; inx <= {blocks}; inx += 1) {{ g 50; {PRINT}; if {stop} then break; if clock - bubbly_c0 > {cap_seconds} then break }}"
+    )
+}
+
+/// Evolver condition: the energy is within `rtol` of `target`.
+fn within(target: f64, rtol: f64) -> String {
+    format!("abs(total_energy - {target:.17e}) <= {rtol:e} * abs({target:.17e})")
+}
+
+/// Conjugate gradients until within `rtol` of `target`.
 fn evolver_cg(
     fe: &std::path::Path,
     target: f64,
@@ -101,27 +114,20 @@ fn evolver_cg(
     run_evolver(
         fe,
         "cg",
-        &format!(
-            "U\nbubbly_c0 := clock\nfor (inx := 1; inx <= {blocks}; inx += 1) {{ g 50; {PRINT}; if abs(total_energy - {target:.17e}) <= {rtol:e} * {target:.17e} then break; if clock - bubbly_c0 > {cap_seconds} then break }}"
-        ),
+        &cg_blocks(blocks, &within(target, rtol), cap_seconds),
     )
 }
 
-/// Conjugate gradients until the energy is at or below `target` (1 + `rtol`), or `cap_seconds` of
-/// Evolver's clock have passed.
+/// Conjugate gradients until the energy is at or below `target` (1 + `rtol`): reached or passed.
 fn evolver_cg_below(
     fe: &std::path::Path,
     target: f64,
     rtol: f64,
+    blocks: usize,
     cap_seconds: f64,
 ) -> Option<EvoRun> {
-    run_evolver(
-        fe,
-        "cgb",
-        &format!(
-            "U\nbubbly_c0 := clock\nwhile 1 do {{ g 50; {PRINT}; if total_energy <= {target:.17e} + {rtol:e} * abs({target:.17e}) then break; if clock - bubbly_c0 > {cap_seconds} then break }}"
-        ),
-    )
+    let stop = format!("total_energy <= {target:.17e} + {rtol:e} * abs({target:.17e})");
+    run_evolver(fe, "cgb", &cg_blocks(blocks, &stop, cap_seconds))
 }
 
 /// Conjugate gradients to within 1e-4 of `target`, then Newton steps with a line search
@@ -133,14 +139,12 @@ fn evolver_hessian(
     blocks: usize,
     cap_seconds: f64,
 ) -> Option<EvoRun> {
-    run_evolver(
-        fe,
-        "hess",
-        &format!(
-            "U\nbubbly_c0 := clock\nfor (inx := 1; inx <= {blocks}; inx += 1) {{ g 50; {PRINT}; if abs(total_energy - {target:.17e}) <= 1e-4 * {target:.17e} then break; if clock - bubbly_c0 > {cap_seconds} then break }}\n\
-             for (inx := 1; inx <= 12; inx += 1) {{ hessian_seek; {PRINT}; if abs(total_energy - {target:.17e}) <= {rtol:e} * {target:.17e} then break }}"
-        ),
-    )
+    let within_rtol = within(target, rtol);
+    let body = format!(
+        "{}\nfor (inx := 1; inx <= 12; inx += 1) {{ hessian_seek; {PRINT}; if {within_rtol} then break }}",
+        cg_blocks(blocks, &within(target, 1e-4), cap_seconds)
+    );
+    run_evolver(fe, "hess", &body)
 }
 
 fn main() {
@@ -238,7 +242,7 @@ fn main() {
                 r.message
             );
             if have_evolver {
-                if let Some(ev) = evolver_cg_below(&fe, er, 1e-6, cap) {
+                if let Some(ev) = evolver_cg_below(&fe, er, 1e-6, 1_000_000, cap) {
                     match ev.points.iter().find(|(_, e)| *e <= er + 1e-6 * er.abs()) {
                         Some(&(t, _)) => {
                             te_reg = t;
