@@ -12,7 +12,8 @@
 //! - [`newton`]: the KKT step, factorised by faer's sparse LDLᵀ;
 //! - [`regularise`]: levels ≥ 2 made well-posed, as Surface Evolver users do with `V` and
 //!   `hessian_normal`: tangential vertex averaging alternated with normal-motion Newton solves
-//!   (each in the vertices' allowed bases) until both are at their fixed point;
+//!   (each in the vertices' allowed bases) until both are at their fixed point up to a rigid
+//!   motion, optionally with collapse handling between the rounds;
 //! - [`collapse`]: contraction of vanishing junction edges and polygons, fold splits and flips,
 //!   and the minimisation driver that applies them;
 //! - [`measure`]: opening angles and areas per neighbour class;
