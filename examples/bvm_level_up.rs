@@ -1,5 +1,6 @@
 //! Refine a stored BVM mesh (JSON, e.g. from `BVM_COLLAPSE_DUMP` of bvm_collapse_400) and minimise
-//! each further level, by Newton (`free`) or the regularised scheme (`reg`). Usage:
+//! each further level, by Newton (`free`) or the regularised scheme (`reg`), printing each level's
+//! result and the vertices an averaging sweep would still move most. Usage:
 //! `cargo run --release --example bvm_level_up -- mesh.json levels free|reg|regc seconds [max_rounds]`
 //! (`regc`: regularised with collapse handling).
 use bubbly::bvm::BvmMesh;
@@ -31,54 +32,6 @@ fn main() {
                 "collapse rounds {} edges {} faces {} folds {}",
                 r.collapse_rounds, r.edges_contracted, r.faces_contracted, r.folds_resolved
             );
-            largest_moves(&m);
-            if std::env::var("BVM_DEBUG_CYCLE").is_ok() {
-                let x0 = m.x.clone();
-                bubbly::bvm::regularise::average_tangentially(&mut m, 20);
-                let x1 = m.x.clone();
-                let r2 = minimise(
-                    &mut m,
-                    &MinimiseOptions {
-                        motion: bubbly::bvm::minimise::Motion::NormalJunctions,
-                        max_iter: 8,
-                        ..Default::default()
-                    },
-                )
-                .unwrap();
-                let d = |a: &[f64], b: &[f64], v: usize| {
-                    (0..3)
-                        .map(|k| (a[3 * v + k] - b[3 * v + k]).powi(2))
-                        .sum::<f64>()
-                        .sqrt()
-                };
-                let mut worst: Vec<(f64, usize)> =
-                    (0..m.n_vertices()).map(|v| (d(&x0, &x1, v), v)).collect();
-                worst.sort_by(|a, b| b.0.total_cmp(&a.0));
-                for &(dd, v) in worst.iter().take(4) {
-                    println!(
-                        "  v {v}: averaging moved {dd:.2e}, newton moved {:.2e}, net {:.2e}, corner {}",
-                        d(&x1, &m.x, v),
-                        d(&x0, &m.x, v),
-                        v < m.n_corners
-                    );
-                }
-                let mut worstn: Vec<(f64, usize)> =
-                    (0..m.n_vertices()).map(|v| (d(&x1, &m.x, v), v)).collect();
-                worstn.sort_by(|a, b| b.0.total_cmp(&a.0));
-                for &(dd, v) in worstn.iter().take(4) {
-                    println!(
-                        "  v {v}: newton moved {dd:.2e}, corner {} interior {:?}",
-                        v < m.n_corners,
-                        m.interior_of[v]
-                    );
-                }
-                println!(
-                    "  E after {:.13} |p| {:.2e}; non-rigid move of the round {:.2e}",
-                    r2.energy,
-                    r2.grad_norm,
-                    bubbly::bvm::regularise::non_rigid_move(&x0, &m.x)
-                );
-            }
             println!(
                 "level {} reg: {} E {:.10} |p| {:.2e} rounds {} {:.2} s min facet {:.2e}",
                 m.level,
@@ -89,6 +42,7 @@ fn main() {
                 t.elapsed().as_secs_f64(),
                 min_relative_facet_area(&m)
             );
+            largest_moves(&m);
         } else {
             let r = minimise(
                 &mut m,
@@ -114,9 +68,9 @@ fn main() {
     }
 }
 
-/// Debug: the vertices that one averaging sweep moves most, with their kind.
-#[allow(dead_code)]
-pub fn largest_moves(m: &BvmMesh) {
+/// The vertices that one averaging sweep would move most from the final state, with their kind
+/// (a diagnostic for rounds that do not settle; absolute moves, so a rigid drift shows too).
+fn largest_moves(m: &BvmMesh) {
     let mut t = m.clone();
     bubbly::bvm::regularise::average_tangentially(&mut t, 1);
     let nb = m.junction_neighbours();
