@@ -8,24 +8,10 @@ use bubbly::bvm::energy::Evaluator;
 use bubbly::shell::build::SplitMix64;
 use bubbly::shell::caspar_klug;
 
+mod bvm_common;
+
 fn perturbed_mesh(kappa: f64, tau: f64, lumen: bool, refine: usize) -> BvmMesh {
-    let shell = caspar_klug(1, 1, 0.9, 0.8).unwrap();
-    let mut m = BvmMesh::from_shell(&shell).unwrap();
-    if lumen {
-        m.add_lumen(1.3).unwrap();
-    }
-    m.set_cell_tensions(0, 0.7, 1.1).unwrap();
-    m.set_kappa(kappa).unwrap();
-    m.set_line_tension(tau).unwrap();
-    for _ in 0..refine {
-        m.refine();
-    }
-    // Move every vertex off its flat position so that interfaces curve and bending is non-zero.
-    let mut rng = SplitMix64::new(7);
-    for v in m.x.iter_mut() {
-        *v += 0.03 * (rng.uniform() - 0.5);
-    }
-    m
+    bvm_common::perturbed_1_1(kappa, tau, lumen, refine, 7)
 }
 
 /// max_i |g_i − fd_i| / max_i |g_i| over a sample of coordinates.

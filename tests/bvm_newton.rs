@@ -12,25 +12,10 @@ use bubbly::bvm::minimise::{Control, Method, MinimiseOptions, minimise, minimise
 use bubbly::shell::build::SplitMix64;
 use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
 
-/// A (1,1) shell (32 cells) with optional lumen, refined, every vertex moved off its flat
-/// position so that interfaces curve and bending is non-zero.
+mod bvm_common;
+
 fn perturbed(kappa: f64, tau: f64, lumen: bool, refine: usize) -> BvmMesh {
-    let shell = caspar_klug(1, 1, 0.9, 0.8).unwrap();
-    let mut m = BvmMesh::from_shell(&shell).unwrap();
-    if lumen {
-        m.add_lumen(1.3).unwrap();
-    }
-    m.set_cell_tensions(0, 0.7, 1.1).unwrap();
-    m.set_kappa(kappa).unwrap();
-    m.set_line_tension(tau).unwrap();
-    for _ in 0..refine {
-        m.refine();
-    }
-    let mut rng = SplitMix64::new(11);
-    for v in m.x.iter_mut() {
-        *v += 0.03 * (rng.uniform() - 0.5);
-    }
-    m
+    bvm_common::perturbed_1_1(kappa, tau, lumen, refine, 11)
 }
 
 /// max over sampled columns j and all rows i of |H_ij − FD_ij| relative to max |H| (FD of `grad`),

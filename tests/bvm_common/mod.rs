@@ -45,3 +45,25 @@ pub fn cube(gamma: f64) -> BvmMesh {
     )
     .unwrap()
 }
+
+/// A (1,1) shell (32 cells) with optional lumen (V/V_VM = 1.3), cell 0's tensions changed, bending
+/// κ_if and line tension τ, refined `refine` times, and every vertex moved off its flat position by
+/// up to ±0.015 (seeded) so that interfaces curve and bending is non-zero.
+pub fn perturbed_1_1(kappa: f64, tau: f64, lumen: bool, refine: usize, seed: u64) -> BvmMesh {
+    let shell = bubbly::shell::caspar_klug(1, 1, 0.9, 0.8).unwrap();
+    let mut m = BvmMesh::from_shell(&shell).unwrap();
+    if lumen {
+        m.add_lumen(1.3).unwrap();
+    }
+    m.set_cell_tensions(0, 0.7, 1.1).unwrap();
+    m.set_kappa(kappa).unwrap();
+    m.set_line_tension(tau).unwrap();
+    for _ in 0..refine {
+        m.refine();
+    }
+    let mut rng = bubbly::shell::build::SplitMix64::new(seed);
+    for v in m.x.iter_mut() {
+        *v += 0.03 * (rng.uniform() - 0.5);
+    }
+    m
+}
