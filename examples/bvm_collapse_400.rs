@@ -4,7 +4,7 @@
 //! `cargo run --release --example bvm_collapse_400 -- [n_cells] [seed] [seconds] [pull_rtol] [level-1 seconds] [gamma]`.
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{CollapseOptions, min_relative_facet_area, minimise_with_collapses};
-use bubbly::bvm::energy::volumes;
+use bubbly::bvm::energy::max_volume_error;
 use bubbly::bvm::minimise::{Method, MinimiseOptions};
 use bubbly::shell::MinimiseOptions as VmOptions;
 
@@ -47,10 +47,7 @@ fn main() {
             opts.max_seconds = Some(arg(5, secs));
         }
         let r = minimise_with_collapses(&mut m, &opts, &copts).unwrap();
-        let vmax = volumes(&m, &m.x)
-            .iter()
-            .zip(&m.bodies)
-            .fold(0.0f64, |a, (v, b)| a.max((v - b.target).abs()));
+        let vmax = max_volume_error(&m, &m.x);
         println!(
             "level {level}: converged {} ({}) E {:.10} |p| {:.3e} max|V-V0| {vmax:.1e} \
              rounds {} edges {} faces {} folds {} vertices removed {} polygons removed {} iterations {} \

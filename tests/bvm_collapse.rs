@@ -13,7 +13,7 @@ use bubbly::bvm::collapse::{
     CollapseOptions, contract, flip_edge, minimise_with_collapses, short_junctions, small_polygons,
     split_junction,
 };
-use bubbly::bvm::energy::{Evaluator, volumes};
+use bubbly::bvm::energy::{Evaluator, max_volume_error, volumes};
 use bubbly::bvm::mesh::FaceKind;
 use bubbly::bvm::minimise::{Method, MinimiseOptions, minimise};
 use bubbly::shell::build::SplitMix64;
@@ -351,10 +351,7 @@ fn driver_converges_where_the_fixed_topology_minimiser_stalls() {
         check_valid(&m);
         assert!(r.report.converged, "{name}: {}", r.report.message);
         assert!(r.report.grad_norm < 1e-8);
-        let vmax = volumes(&m, &m.x)
-            .iter()
-            .zip(&m.bodies)
-            .fold(0.0f64, |a, (v, b)| a.max((v - b.target).abs()));
+        let vmax = max_volume_error(&m, &m.x);
         assert!(vmax <= 1e-10, "{name}: max |V - V0| = {vmax}");
         assert!(r.rounds >= 1);
         assert!(

@@ -187,10 +187,7 @@ fn start(gamma: f64) -> BvmMesh {
 }
 
 fn max_vol_err(m: &BvmMesh) -> f64 {
-    let v = bubbly::bvm::energy::volumes(m, &m.x);
-    v.iter()
-        .zip(&m.bodies)
-        .fold(0.0f64, |a, (v, b)| a.max((v - b.target).abs()))
+    bubbly::bvm::energy::max_volume_error(m, &m.x)
 }
 
 #[test]

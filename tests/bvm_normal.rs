@@ -27,7 +27,7 @@ mod bvm_common;
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::min_relative_facet_area;
-use bubbly::bvm::energy::{Evaluator, energy, volumes};
+use bubbly::bvm::energy::{Evaluator, energy};
 use bubbly::bvm::minimise::{Method, MinimiseOptions, Motion, ladder, minimise, richardson};
 use bubbly::shell::build::SplitMix64;
 use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
@@ -188,10 +188,7 @@ fn one_free_cell_with_normal_motion_tends_to_the_sphere_with_h2_convergence() {
 }
 
 fn max_vol_err(m: &BvmMesh) -> f64 {
-    let v = volumes(m, &m.x);
-    v.iter()
-        .zip(&m.bodies)
-        .fold(0.0f64, |a, (v, b)| a.max((v - b.target).abs()))
+    bubbly::bvm::energy::max_volume_error(m, &m.x)
 }
 
 /// Measurement on the (2,0) shell at Γ = 0.6: free and normal motion level by level (each level

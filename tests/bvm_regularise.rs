@@ -252,7 +252,7 @@ fn non_rigid_move_ignores_rigid_motions_and_sees_deformations() {
 #[test]
 fn random_shell_level_1_regularised_with_collapses_converges() {
     use bubbly::bvm::collapse::{CollapseOptions, minimise_with_collapses};
-    use bubbly::bvm::energy::volumes;
+    use bubbly::bvm::energy::max_volume_error;
     let mut s = bubbly::shell::random_shell(40, 3, 0.9, 0.9).unwrap();
     let (vr, _) =
         bubbly::shell::t1::minimise_with_t1(&mut s, &VmOptions::default(), 0.05, 50).unwrap();
@@ -284,9 +284,6 @@ fn random_shell_level_1_regularised_with_collapses_converges() {
     assert!(r.converged, "{}", r.message);
     assert!(r.collapse_rounds > 0 && r.edges_contracted > 0);
     assert!(r.last.energy < rp.last.energy && r.last.energy < r0.report.energy);
-    let vmax = volumes(&m, &m.x)
-        .iter()
-        .zip(&m.bodies)
-        .fold(0.0f64, |a, (v, b)| a.max((v - b.target).abs()));
+    let vmax = max_volume_error(&m, &m.x);
     assert!(vmax < 1e-10, "volume error {vmax:.1e}");
 }

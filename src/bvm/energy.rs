@@ -359,6 +359,14 @@ pub fn volumes(mesh: &BvmMesh, x: &[f64]) -> Vec<f64> {
     v
 }
 
+/// max_b |V_b − V₀,b| at x over all bodies (cells and lumen): how far x is from the constraints.
+pub fn max_volume_error(mesh: &BvmMesh, x: &[f64]) -> f64 {
+    volumes(mesh, x)
+        .iter()
+        .zip(&mesh.bodies)
+        .fold(0.0f64, |a, (v, b)| a.max((v - b.target).abs()))
+}
+
 /// Total area of each kind of interface of each cell: (apical, basal, lateral/2), for measurements.
 pub fn cell_areas(mesh: &BvmMesh, x: &[f64]) -> Vec<[f64; 3]> {
     let mut out = vec![[0.0; 3]; mesh.n_cells()];
