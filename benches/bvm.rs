@@ -103,31 +103,20 @@ fn within(target: f64, rtol: f64) -> String {
     format!("abs(total_energy - {target:.17e}) <= {rtol:e} * abs({target:.17e})")
 }
 
-/// Conjugate gradients until within `rtol` of `target`.
-fn evolver_cg(
-    fe: &std::path::Path,
-    target: f64,
-    rtol: f64,
-    blocks: usize,
-    cap_seconds: f64,
-) -> Option<EvoRun> {
-    run_evolver(
-        fe,
-        "cg",
-        &cg_blocks(blocks, &within(target, rtol), cap_seconds),
-    )
+/// Evolver condition: the energy is at or below `target` (1 + `rtol`): reached or passed.
+fn at_or_below(target: f64, rtol: f64) -> String {
+    format!("total_energy <= {target:.17e} + {rtol:e} * abs({target:.17e})")
 }
 
-/// Conjugate gradients until the energy is at or below `target` (1 + `rtol`): reached or passed.
-fn evolver_cg_below(
+/// Conjugate gradients until the Evolver condition `stop` holds (see [`cg_blocks`]).
+fn evolver_cg(
     fe: &std::path::Path,
-    target: f64,
-    rtol: f64,
+    tag: &str,
+    stop: &str,
     blocks: usize,
     cap_seconds: f64,
 ) -> Option<EvoRun> {
-    let stop = format!("total_energy <= {target:.17e} + {rtol:e} * abs({target:.17e})");
-    run_evolver(fe, "cgb", &cg_blocks(blocks, &stop, cap_seconds))
+    run_evolver(fe, tag, &cg_blocks(blocks, stop, cap_seconds))
 }
 
 /// Conjugate gradients to within 1e-4 of `target`, then Newton steps with a line search
@@ -242,7 +231,7 @@ fn main() {
                 r.message
             );
             if have_evolver {
-                if let Some(ev) = evolver_cg_below(&fe, er, 1e-6, 1_000_000, cap) {
+                if let Some(ev) = evolver_cg(&fe, "cgb", &at_or_below(er, 1e-6), 1_000_000, cap) {
                     match ev.points.iter().find(|(_, e)| *e <= er + 1e-6 * er.abs()) {
                         Some(&(t, _)) => {
                             te_reg = t;
@@ -290,7 +279,7 @@ fn main() {
         let blocks = 80 * 4usize.pow(level as u32);
         let (mut te_cg, mut te_h, mut ee) = (f64::NAN, f64::NAN, f64::NAN);
         if have_evolver {
-            if let Some(r) = evolver_cg(&fe, target, 1e-6, blocks, cap) {
+            if let Some(r) = evolver_cg(&fe, "cg", &within(target, 1e-6), blocks, cap) {
                 match r.first_within(target, 1e-6) {
                     Some((t, e)) => {
                         te_cg = t;
