@@ -9,7 +9,7 @@ use bubbly::bvm::energy::cell_areas;
 use bubbly::bvm::mesh::{Body, BodyKind, BvmMesh, FaceKind, Polygon};
 use bubbly::bvm::minimise::{MinimiseOptions, ladder, richardson};
 use bubbly::bvm::regularise::{RegulariseOptions, ladder_regularised};
-use bvm_common::{cube, cube_corners};
+use bvm_common::{check_sphere_ladder, cube, cube_corners, sphere_energy};
 
 #[test]
 fn one_free_cell_tends_to_the_sphere_with_h2_convergence() {
@@ -20,35 +20,13 @@ fn one_free_cell_tends_to_the_sphere_with_h2_convergence() {
         ..Default::default()
     };
     let reps = ladder(&mut m, 4, &opts).unwrap();
-    let sphere = gamma * (36.0 * std::f64::consts::PI).powf(1.0 / 3.0);
-    let e: Vec<f64> = reps.iter().map(|r| r.energy).collect();
-    for r in &reps {
-        println!(
-            "level {}: E = {:.12}, E - sphere = {:.3e}, iterations {}, |p| {:.1e}, max|dV| {:.1e}, {:.2}s",
-            r.level,
-            r.energy,
-            r.energy - sphere,
-            r.iterations,
-            r.grad_norm,
-            r.max_volume_error,
-            r.wall_seconds
-        );
-        assert!(r.converged, "level {}: {}", r.level, r.message);
-        assert!(r.max_volume_error <= 1e-10);
-        // A closed surface of volume 1 can never beat the sphere (isoperimetric inequality).
-        assert!(r.energy > sphere);
-    }
+    let e = check_sphere_ladder(&reps, gamma);
+    let sphere = sphere_energy(gamma);
     // Monotone decrease towards the sphere.
     for w in e.windows(2) {
         assert!(w[1] < w[0]);
     }
-    // h²: error ratios of successive levels near 4 on the finer levels.
     let err: Vec<f64> = e.iter().map(|v| v - sphere).collect();
-    for l in 2..err.len() {
-        let ratio = err[l - 1] / err[l];
-        println!("error ratio level {}/{}: {ratio:.3}", l - 1, l);
-        assert!((3.3..4.7).contains(&ratio), "ratio {ratio} at level {l}");
-    }
     let rich = richardson(&e);
     let ext = rich.extrapolated.unwrap();
     let est = rich.error_estimate.unwrap();
@@ -183,7 +161,7 @@ fn regularised_levels_tend_to_the_sphere_and_the_double_bubble() {
         },
         ..Default::default()
     };
-    let sphere = 0.9 * (36.0 * std::f64::consts::PI).powf(1.0 / 3.0);
+    let sphere = sphere_energy(0.9);
     for (name, mut m, top, exact) in [
         ("sphere", cube(0.9), 4, sphere),
         ("double bubble", double_cube(), 3, double_bubble_energy()),

@@ -31,7 +31,7 @@ use bubbly::bvm::energy::{Evaluator, energy};
 use bubbly::bvm::minimise::{Method, MinimiseOptions, Motion, ladder, minimise, richardson};
 use bubbly::shell::build::SplitMix64;
 use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
-use bvm_common::cube;
+use bvm_common::{check_sphere_ladder, cube, sphere_energy};
 
 /// The normals `Motion::Normal` uses at positions x (volume gradient of the first body).
 fn normals(m: &BvmMesh, x: &[f64]) -> Vec<Option<[f64; 3]>> {
@@ -159,27 +159,8 @@ fn one_free_cell_with_normal_motion_tends_to_the_sphere_with_h2_convergence() {
         ..Default::default()
     };
     let reps = ladder(&mut m, 4, &opts).unwrap();
-    let sphere = gamma * (36.0 * std::f64::consts::PI).powf(1.0 / 3.0);
-    let e: Vec<f64> = reps.iter().map(|r| r.energy).collect();
-    for r in &reps {
-        println!(
-            "level {}: E = {:.12}, E - sphere = {:.3e}, iterations {}, |p| {:.1e}, {:.2}s",
-            r.level,
-            r.energy,
-            r.energy - sphere,
-            r.iterations,
-            r.grad_norm,
-            r.wall_seconds
-        );
-        assert!(r.converged, "level {}: {}", r.level, r.message);
-        assert!(r.energy > sphere);
-    }
-    let err: Vec<f64> = e.iter().map(|v| v - sphere).collect();
-    for l in 2..err.len() {
-        let ratio = err[l - 1] / err[l];
-        println!("error ratio level {}/{}: {ratio:.3}", l - 1, l);
-        assert!((3.3..4.7).contains(&ratio), "ratio {ratio} at level {l}");
-    }
+    let e = check_sphere_ladder(&reps, gamma);
+    let sphere = sphere_energy(gamma);
     let rich = richardson(&e);
     println!(
         "Richardson: E_inf - sphere = {:.3e}",

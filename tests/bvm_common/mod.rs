@@ -67,3 +67,38 @@ pub fn perturbed_1_1(kappa: f64, tau: f64, lumen: bool, refine: usize, seed: u64
     }
     m
 }
+
+/// Γ (36π)^{1/3}: the energy of a sphere of volume 1 with surface tension Γ.
+pub fn sphere_energy(gamma: f64) -> f64 {
+    gamma * (36.0 * std::f64::consts::PI).powf(1.0 / 3.0)
+}
+
+/// Checks a one-cell refinement ladder against the sphere: every level converged and above the
+/// sphere (isoperimetric inequality), and h² convergence (successive error ratios in 3.3–4.7
+/// from level 2 on). Prints each level; returns the energies.
+pub fn check_sphere_ladder(reps: &[bubbly::bvm::minimise::MinimiseReport], gamma: f64) -> Vec<f64> {
+    let sphere = sphere_energy(gamma);
+    for r in reps {
+        println!(
+            "level {}: E = {:.12}, E - sphere = {:.3e}, iterations {}, |p| {:.1e}, max|dV| {:.1e}, {:.2}s",
+            r.level,
+            r.energy,
+            r.energy - sphere,
+            r.iterations,
+            r.grad_norm,
+            r.max_volume_error,
+            r.wall_seconds
+        );
+        assert!(r.converged, "level {}: {}", r.level, r.message);
+        assert!(r.max_volume_error <= 1e-10);
+        assert!(r.energy > sphere);
+    }
+    let e: Vec<f64> = reps.iter().map(|r| r.energy).collect();
+    let err: Vec<f64> = e.iter().map(|v| v - sphere).collect();
+    for l in 2..err.len() {
+        let ratio = err[l - 1] / err[l];
+        println!("error ratio level {}/{}: {ratio:.3}", l - 1, l);
+        assert!((3.3..4.7).contains(&ratio), "ratio {ratio} at level {l}");
+    }
+    e
+}
