@@ -8,6 +8,8 @@
 //! Newton minimiser stalls while the driver converges the projected gradient (< 1e-8, max
 //! |V − V₀| ≤ 1e-10) to a lower energy.
 
+mod bvm_common;
+
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{
     CollapseOptions, contract, flip_edge, minimise_with_collapses, short_junctions, small_polygons,
@@ -250,9 +252,7 @@ fn gradients_of_a_contracted_mesh_match_finite_differences() {
 /// The (2,0) shell at Γ = 0.9 (VM minimum) with the pentagons' apical tension raised to 3: their
 /// apical faces and lateral faces collapse and fold in the BVM.
 fn shell_20_tense_pentagons() -> BvmMesh {
-    let mut shell = caspar_klug(2, 0, 0.9, 0.9).unwrap();
-    vm_minimise(&mut shell, &VmOptions::default()).unwrap();
-    let mut m = BvmMesh::from_shell(&shell).unwrap();
+    let mut m = bvm_common::relaxed_ck(2, 0, 0.9);
     let nb = m.neighbours();
     for c in 0..m.n_cells() {
         if nb[c] == 5 {

@@ -9,8 +9,8 @@ use bubbly::bvm::BvmMesh;
 use bubbly::bvm::energy::Evaluator;
 use bubbly::bvm::hessian::Hessian;
 use bubbly::bvm::minimise::{Control, Method, MinimiseOptions, minimise, minimise_observed};
+use bubbly::shell::MinimiseOptions as VmOptions;
 use bubbly::shell::build::SplitMix64;
-use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
 
 mod bvm_common;
 
@@ -180,10 +180,7 @@ fn lagrangian_hessian_product_matches_directional_difference() {
 }
 
 fn start(gamma: f64) -> BvmMesh {
-    let mut s = caspar_klug(2, 0, gamma, gamma).unwrap();
-    let r = vm_minimise(&mut s, &VmOptions::default()).unwrap();
-    assert!(r.converged, "VM start: {}", r.message);
-    BvmMesh::from_shell(&s).unwrap()
+    bvm_common::relaxed_ck(2, 0, gamma)
 }
 
 fn max_vol_err(m: &BvmMesh) -> f64 {

@@ -30,8 +30,7 @@ use bubbly::bvm::collapse::min_relative_facet_area;
 use bubbly::bvm::energy::{Evaluator, energy};
 use bubbly::bvm::minimise::{Method, MinimiseOptions, Motion, ladder, minimise, richardson};
 use bubbly::shell::build::SplitMix64;
-use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
-use bvm_common::{check_sphere_ladder, cube, sphere_energy};
+use bvm_common::{check_sphere_ladder, cube, env_or, relaxed_ck, sphere_energy};
 
 /// The normals `Motion::Normal` uses at positions x (volume gradient of the first body).
 fn normals(m: &BvmMesh, x: &[f64]) -> Vec<Option<[f64; 3]>> {
@@ -177,12 +176,9 @@ fn max_vol_err(m: &BvmMesh) -> f64 {
 #[test]
 #[ignore = "measurement, minutes: cargo test --release --test bvm_normal -- --ignored --nocapture"]
 fn shell_2_0_normal_vs_free() {
-    let max_level: usize = std::env::var("BVM_LEVEL").map_or(2, |s| s.parse().unwrap());
-    let secs: f64 = std::env::var("BVM_SECONDS").map_or(120.0, |s| s.parse().unwrap());
-    let mut s = caspar_klug(2, 0, 0.6, 0.6).unwrap();
-    let r = vm_minimise(&mut s, &VmOptions::default()).unwrap();
-    assert!(r.converged);
-    let mut m = BvmMesh::from_shell(&s).unwrap();
+    let max_level: usize = env_or("BVM_LEVEL", 2);
+    let secs: f64 = env_or("BVM_SECONDS", 120.0);
+    let mut m = relaxed_ck(2, 0, 0.6);
     let verbose = std::env::var("BVM_VERBOSE").map_or(0, |v| v.parse().unwrap_or(100));
     for level in 0..=max_level {
         if level > 0 {
@@ -241,17 +237,15 @@ fn shell_2_0_normal_vs_free() {
 #[test]
 #[ignore = "measurement, minutes: cargo test --release --test bvm_normal -- --ignored --nocapture"]
 fn shell_2_0_normal_alternation() {
-    let level: usize = std::env::var("BVM_LEVEL").map_or(1, |s| s.parse().unwrap());
-    let rounds: usize = std::env::var("BVM_ROUNDS").map_or(6, |s| s.parse().unwrap());
-    let free_iters: usize = std::env::var("BVM_FREE_ITERS").map_or(200, |s| s.parse().unwrap());
-    let secs: f64 = std::env::var("BVM_SECONDS").map_or(30.0, |s| s.parse().unwrap());
+    let level: usize = env_or("BVM_LEVEL", 1);
+    let rounds: usize = env_or("BVM_ROUNDS", 6);
+    let free_iters: usize = env_or("BVM_FREE_ITERS", 200);
+    let secs: f64 = env_or("BVM_SECONDS", 30.0);
     let method = match std::env::var("BVM_METHOD").as_deref() {
         Ok("newton") => Method::Newton,
         _ => Method::Lbfgs,
     };
-    let mut s = caspar_klug(2, 0, 0.6, 0.6).unwrap();
-    vm_minimise(&mut s, &VmOptions::default()).unwrap();
-    let mut m = BvmMesh::from_shell(&s).unwrap();
+    let mut m = relaxed_ck(2, 0, 0.6);
     for l in 0..level {
         minimise(
             &mut m,

@@ -13,18 +13,19 @@
 //! vertices, 14 rounds, 3.84 s, smallest triangle 0.16 of the mean). Differences 3.518, 1.058,
 //! 0.292: ratios 3.33, 3.62.
 
+mod bvm_common;
+
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::min_relative_facet_area;
 use bubbly::bvm::minimise::{Method, MinimiseOptions, minimise};
 use bubbly::bvm::regularise::{
     RegulariseOptions, average_tangentially, minimise_regularised, non_rigid_move,
 };
-use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
+use bubbly::shell::MinimiseOptions as VmOptions;
+use bvm_common::{env_or, relaxed_ck};
 
 fn shell_level_2(gamma: f64) -> BvmMesh {
-    let mut s = caspar_klug(2, 0, gamma, gamma).unwrap();
-    vm_minimise(&mut s, &VmOptions::default()).unwrap();
-    let mut m = BvmMesh::from_shell(&s).unwrap();
+    let mut m = relaxed_ck(2, 0, gamma);
     for _ in 0..2 {
         let r = minimise(&mut m, &MinimiseOptions::default()).unwrap();
         assert!(r.converged, "{}", r.message);
@@ -147,13 +148,11 @@ fn the_regularised_minimum_is_a_fixed_point_whatever_the_sweeps() {
 #[test]
 #[ignore = "measurement: cargo test --release --test bvm_regularise -- --ignored --nocapture"]
 fn shell_2_0_regularised_ladder() {
-    let gamma: f64 = std::env::var("BVM_GAMMA").map_or(0.6, |s| s.parse().unwrap());
-    let top: usize = std::env::var("BVM_LEVEL").map_or(2, |s| s.parse().unwrap());
-    let sweeps: usize = std::env::var("BVM_SWEEPS").map_or(1, |s| s.parse().unwrap());
-    let steps: usize = std::env::var("BVM_STEPS").map_or(8, |s| s.parse().unwrap());
-    let mut s = caspar_klug(2, 0, gamma, gamma).unwrap();
-    vm_minimise(&mut s, &VmOptions::default()).unwrap();
-    let mut m = BvmMesh::from_shell(&s).unwrap();
+    let gamma: f64 = env_or("BVM_GAMMA", 0.6);
+    let top: usize = env_or("BVM_LEVEL", 2);
+    let sweeps: usize = env_or("BVM_SWEEPS", 1);
+    let steps: usize = env_or("BVM_STEPS", 8);
+    let mut m = relaxed_ck(2, 0, gamma);
     for level in 0..=top {
         if level > 0 {
             m.refine();

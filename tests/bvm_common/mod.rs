@@ -102,3 +102,20 @@ pub fn check_sphere_ladder(reps: &[bubbly::bvm::minimise::MinimiseReport], gamma
     }
     e
 }
+
+/// Level 0 of the BVM from the Caspar–Klug (t1, t2) shell at Γ_a = Γ_b = `gamma`, relaxed as a VM
+/// first (which must converge).
+pub fn relaxed_ck(t1: u32, t2: u32, gamma: f64) -> BvmMesh {
+    let mut s = bubbly::shell::caspar_klug(t1, t2, gamma, gamma).unwrap();
+    let r = bubbly::shell::minimise(&mut s, &bubbly::shell::MinimiseOptions::default()).unwrap();
+    assert!(r.converged, "VM start: {}", r.message);
+    BvmMesh::from_shell(&s).unwrap()
+}
+
+/// The environment variable `name` parsed (measurement settings), or `default` if unset.
+pub fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T
+where
+    T::Err: std::fmt::Debug,
+{
+    std::env::var(name).map_or(default, |s| s.parse().unwrap())
+}
