@@ -225,6 +225,7 @@ pub fn minimise_regularised(
         } else {
             average_tangentially(mesh, opts.sweeps)
         };
+        // The last projected gradient, for the collapse check's "pulled shut" test.
         let mut last_p: Option<Vec<f64>> = None;
         let want_p = opts.collapses.is_some();
         let r = minimise_reusing(
@@ -232,7 +233,9 @@ pub fn minimise_regularised(
             &inner,
             &mut |pr| {
                 if want_p {
-                    last_p = Some(pr.projected_gradient.to_vec());
+                    let buf = last_p.get_or_insert_with(Vec::new);
+                    buf.clear();
+                    buf.extend_from_slice(pr.projected_gradient);
                 }
                 Control::Continue
             },
@@ -251,32 +254,28 @@ pub fn minimise_regularised(
         };
         let de = (r.energy - e_prev).abs();
         rounds.push(round);
-        if let Some(copts) = &opts.collapses {
-            if let Some(h) = collapse_step(mesh, last_p.as_deref(), copts) {
-                collapse_rounds += 1;
-                match h {
-                    Handled::Contracted { edges, faces, .. } => {
-                        edges_contracted += edges;
-                        faces_contracted += faces;
-                    }
-                    Handled::Folds(n) => folds_resolved += n,
+        let repaired = opts
+            .collapses
+            .as_ref()
+            .and_then(|copts| collapse_step(mesh, last_p.as_deref(), copts));
+        if let Some(h) = repaired {
+            collapse_rounds += 1;
+            match h {
+                Handled::Contracted { edges, faces, .. } => {
+                    edges_contracted += edges;
+                    faces_contracted += faces;
                 }
-                // New topology: new setup, and the round is not a fixed point.
-                reuse = Reuse::default();
-                e_prev = f64::NAN;
-                if inner.verbose_every > 0 {
-                    eprintln!("bvm regularise round {}: {h:?}", rounds.len());
-                }
-                if rounds.len() < opts.max_rounds
-                    && !opts
-                        .max_seconds
-                        .is_some_and(|t| clock.elapsed().as_secs_f64() > t)
-                {
-                    continue;
-                }
+                Handled::Folds(n) => folds_resolved += n,
+            }
+            // New topology: new setup.
+            reuse = Reuse::default();
+            if inner.verbose_every > 0 {
+                eprintln!("bvm regularise round {}: {h:?}", rounds.len());
             }
         }
-        let done = r.converged
+        // A round that ended in a repair is not a fixed point.
+        let done = repaired.is_none()
+            && r.converged
             && rounds.len() > 1
             && shape_move < opts.move_tol
             && de <= opts.energy_rtol * r.energy.abs();
@@ -318,7 +317,11 @@ pub fn minimise_regularised(
                 folds_resolved,
             });
         }
-        e_prev = r.energy;
+        e_prev = if repaired.is_some() {
+            f64::NAN
+        } else {
+            r.energy
+        };
     }
 }
 
@@ -363,6 +366,7 @@ pub fn ladder_regularised(
 /// when the shape has; the shape's fixed point is what the convergence test asks for.
 pub fn non_rigid_move(x0: &[f64], x1: &[f64]) -> f64 {
     use nalgebra::{Matrix3, Vector3};
+    debug_assert_eq!(x0.len(), x1.len(), "configurations of different meshes");
     let n = x0.len() / 3;
     if n == 0 {
         return 0.0;
