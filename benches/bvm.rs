@@ -24,9 +24,10 @@
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::io::write_fe;
-use bubbly::bvm::minimise::{Method, MinimiseOptions, minimise};
+use bubbly::bvm::minimise::{Method, minimise};
 use bubbly::bvm::regularise::{RegulariseOptions, minimise_regularised};
-use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
+use bubbly::constrained::SolverOptions;
+use bubbly::shell::{caspar_klug, minimise as vm_minimise};
 use std::process::Command;
 use std::time::Instant;
 
@@ -168,7 +169,7 @@ fn main() {
     }
     let dir = tempfile::tempdir().unwrap();
     let mut s = caspar_klug(t1, t2, gamma, gamma).unwrap();
-    vm_minimise(&mut s, &VmOptions::default()).unwrap();
+    vm_minimise(&mut s, &SolverOptions::vm()).unwrap();
     let mut m = BvmMesh::from_shell(&s).unwrap();
     let mut rows = Vec::new();
     println!(
@@ -224,11 +225,11 @@ fn main() {
                 .iter()
                 .find(|rd| (rd.energy - er).abs() <= 1e-6 * er.abs())
                 .map_or(tr_full, |rd| rd.seconds);
-            cr = r.converged;
+            cr = r.converged();
             println!(
                 "level {level}: bubbly regularised E = {er:.13} in {tr_full:.3} s (within 1e-6 after {tr:.3} s; {} rounds): {}",
                 r.rounds.len(),
-                r.message
+                r.termination
             );
             if have_evolver {
                 if let Some(ev) = evolver_cg(&fe, "cgb", &at_or_below(er, 1e-6), 1_000_000, cap) {
@@ -262,7 +263,7 @@ fn main() {
         let t = Instant::now();
         let rep = minimise(
             &mut m,
-            &MinimiseOptions {
+            &SolverOptions {
                 tol,
                 trace: true,
                 method,
@@ -325,8 +326,8 @@ fn main() {
             ee,
             te / tb
         );
-        if !rep.converged {
-            println!("level {level}: bubbly {}", rep.message);
+        if !rep.converged() {
+            println!("level {level}: bubbly {}", rep.termination);
         }
         rows.push(format!(
             "{t1},{t2},{gamma},{level},{},{method:?},{tb:.6},{tb_full:.6},{:.15e},{:.3e},{},{},{te_cg:.6},{te_h:.6},{te:.6},{ee:.15e},{:.3},{:.3},{tr:.6},{tr_full:.6},{er:.15e},{cr},{te_reg:.6},{reached_reg},{:.3}",
@@ -334,7 +335,7 @@ fn main() {
             rep.energy,
             rep.grad_norm,
             rep.iterations,
-            rep.converged,
+            rep.converged(),
             te / tb,
             te / tb_full,
             te_reg / tr

@@ -5,8 +5,9 @@
 //!
 //! `cargo bench --bench shell` (env BUBBLY_BENCH_SIZES="4,8,12,16,20", BUBBLY_BENCH_EVOLVER_STEPS="5,15,30"; Evolver runs conjugate gradients, `U`).
 
+use bubbly::constrained::SolverOptions;
 use bubbly::shell::io::write_fe;
-use bubbly::shell::{MinimiseOptions, caspar_klug, minimise};
+use bubbly::shell::{caspar_klug, minimise};
 use std::io::Write;
 use std::process::Command;
 use std::time::Instant;
@@ -53,10 +54,10 @@ fn main() {
         let mut s = caspar_klug(t, 0, gamma, gamma).expect("CK shell");
         let rep = minimise(
             &mut s,
-            &MinimiseOptions {
+            &SolverOptions {
                 tol: 1e-8,
                 max_seconds: Some(300.0),
-                ..Default::default()
+                ..SolverOptions::vm()
             },
         )
         .expect("minimise");
@@ -71,16 +72,16 @@ fn main() {
             rep.energy,
             f64::NAN,
             rep.wall_seconds,
-            rep.converged,
+            rep.converged(),
         );
     }
     // Against tolerance, on (12,0): energy error relative to a 1e-11 reference.
     let mut reference = caspar_klug(12, 0, gamma, gamma).expect("CK shell");
     let r_ref = minimise(
         &mut reference,
-        &MinimiseOptions {
+        &SolverOptions {
             tol: 1e-11,
-            ..Default::default()
+            ..SolverOptions::vm()
         },
     )
     .expect("minimise");
@@ -88,9 +89,9 @@ fn main() {
         let mut s = caspar_klug(12, 0, gamma, gamma).expect("CK shell");
         let rep = minimise(
             &mut s,
-            &MinimiseOptions {
+            &SolverOptions {
                 tol,
-                ..Default::default()
+                ..SolverOptions::vm()
             },
         )
         .expect("minimise");
@@ -106,7 +107,7 @@ fn main() {
             rep.energy,
             de,
             rep.wall_seconds,
-            rep.converged,
+            rep.converged(),
         );
     }
     // Surface Evolver on the (2,0) shell from the same start: energy error after k conjugate-gradient
@@ -118,17 +119,17 @@ fn main() {
         let mut start = s.clone();
         minimise(
             &mut start,
-            &MinimiseOptions {
+            &SolverOptions {
                 max_iter: 0,
-                ..Default::default()
+                ..SolverOptions::vm()
             },
         )
         .expect("restore");
         let rep = minimise(
             &mut s,
-            &MinimiseOptions {
+            &SolverOptions {
                 tol: 1e-11,
-                ..Default::default()
+                ..SolverOptions::vm()
             },
         )
         .expect("minimise");
@@ -143,7 +144,7 @@ fn main() {
             rep.energy,
             0.0,
             rep.wall_seconds,
-            rep.converged,
+            rep.converged(),
         );
         let fe = dir.join("start.fe");
         write_fe(fe.to_str().unwrap(), &start, true).expect("write .fe");

@@ -5,8 +5,8 @@
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{CollapseOptions, min_relative_facet_area, minimise_with_collapses};
 use bubbly::bvm::energy::max_volume_error;
-use bubbly::bvm::minimise::{Method, MinimiseOptions};
-use bubbly::shell::MinimiseOptions as VmOptions;
+use bubbly::bvm::minimise::Method;
+use bubbly::constrained::SolverOptions;
 
 fn main() {
     let arg = |i: usize, d: f64| {
@@ -24,16 +24,16 @@ fn main() {
     let gamma = arg(6, 0.9);
     let mut s = bubbly::shell::random_shell(n, seed, gamma, gamma).unwrap();
     let (vr, flips) =
-        bubbly::shell::t1::minimise_with_t1(&mut s, &VmOptions::default(), 0.05, 50).unwrap();
+        bubbly::shell::t1::minimise_with_t1(&mut s, &SolverOptions::vm(), 0.05, 50).unwrap();
     println!(
         "VM converged {} E {} T1 flips {flips}",
-        vr.converged, vr.energy
+        vr.converged(),
+        vr.energy
     );
     let mut m = BvmMesh::from_shell(&s).unwrap();
-    let opts = MinimiseOptions {
+    let opts = SolverOptions {
         max_seconds: Some(secs),
         method: Method::Newton,
-        verbose_every: 10,
         ..Default::default()
     };
     let copts = CollapseOptions {
@@ -52,8 +52,8 @@ fn main() {
             "level {level}: converged {} ({}) E {:.10} |p| {:.3e} max|V-V0| {vmax:.1e} \
              rounds {} edges {} faces {} folds {} vertices removed {} polygons removed {} iterations {} \
              time {:.1} s; min facet area/mean {:.2e}",
-            r.report.converged,
-            r.report.message,
+            r.report.converged(),
+            r.report.termination,
             r.report.energy,
             r.report.grad_norm,
             r.rounds,
@@ -74,7 +74,7 @@ fn main() {
             )
             .unwrap();
         }
-        if !r.report.converged {
+        if !r.report.converged() {
             break;
         }
     }

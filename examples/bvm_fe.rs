@@ -4,8 +4,9 @@
 //! With PERTURB set, positions are perturbed before writing (for energy-evaluation checks).
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::io::write_fe;
-use bubbly::bvm::minimise::{MinimiseOptions as BOpts, minimise as bmin};
-use bubbly::shell::{MinimiseOptions, caspar_klug, minimise};
+use bubbly::bvm::minimise::minimise as bmin;
+use bubbly::constrained::SolverOptions;
+use bubbly::shell::{caspar_klug, minimise};
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
@@ -17,7 +18,7 @@ fn main() {
         .map(|s| s.parse().unwrap())
         .unwrap_or(0.9);
     let mut s = caspar_klug(t1, t2, g, g).unwrap();
-    minimise(&mut s, &MinimiseOptions::default()).unwrap();
+    minimise(&mut s, &SolverOptions::bvm()).unwrap();
     let mut m = BvmMesh::from_shell(&s).unwrap();
     if lumen > 0.0 {
         m.add_lumen(lumen).unwrap();
@@ -40,10 +41,15 @@ fn main() {
                 p.surface, p.line, p.bending
             );
         } else {
-            let r = bmin(&mut m, &BOpts::default()).unwrap();
+            let r = bmin(&mut m, &SolverOptions::bvm()).unwrap();
             println!(
                 "level {l}: E = {:.15e} it {} |p| {:.2e} conv {} {:.2}s nv {}",
-                r.energy, r.iterations, r.grad_norm, r.converged, r.wall_seconds, r.n_vertices
+                r.energy,
+                r.iterations,
+                r.grad_norm,
+                r.converged(),
+                r.wall_seconds,
+                r.n_vertices
             );
         }
         m.refine();

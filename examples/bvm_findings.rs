@@ -7,9 +7,10 @@
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::measure::measure;
-use bubbly::bvm::minimise::{MinimiseOptions, minimise};
+use bubbly::bvm::minimise::minimise;
+use bubbly::constrained::SolverOptions;
 use bubbly::shell::measure::measure as vm_measure;
-use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
+use bubbly::shell::{caspar_klug, minimise as vm_minimise};
 
 fn main() {
     let a: Vec<String> = std::env::args().skip(1).collect();
@@ -22,7 +23,7 @@ fn main() {
         f(4, 30.0),
     );
     let mut shell = caspar_klug(t1, t2, gamma, gamma).expect("shell");
-    let vm = vm_minimise(&mut shell, &VmOptions::default()).expect("VM");
+    let vm = vm_minimise(&mut shell, &SolverOptions::vm()).expect("VM");
     let vmm = vm_measure(&shell);
     let cls = |n: usize| {
         vmm.class(n)
@@ -33,7 +34,7 @@ fn main() {
     println!(
         "VM: E = {:.6}, converged {}, pentagon {:.3} deg, hexagon {:.3} deg",
         vm.energy,
-        vm.converged,
+        vm.converged(),
         cls(5),
         cls(6)
     );
@@ -78,7 +79,7 @@ fn main() {
             Box::new(move |m| m.set_line_tension(t).unwrap()),
         ));
     }
-    let opts = MinimiseOptions {
+    let opts = SolverOptions {
         tol: 1e-6,
         max_seconds: Some(secs),
         ..Default::default()
@@ -93,7 +94,7 @@ fn main() {
                 m.refine();
             }
             let r = minimise(&mut m, &opts).expect("minimise");
-            conv &= r.converged;
+            conv &= r.converged();
             e = r.energy;
         }
         let mm = measure(&m);

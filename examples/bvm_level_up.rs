@@ -5,8 +5,9 @@
 //! (`regc`: regularised with collapse handling).
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{CollapseOptions, min_relative_facet_area};
-use bubbly::bvm::minimise::{Method, MinimiseOptions, minimise};
+use bubbly::bvm::minimise::{Method, minimise};
 use bubbly::bvm::regularise::{RegulariseOptions, minimise_regularised};
+use bubbly::constrained::SolverOptions;
 use std::time::Instant;
 
 fn main() {
@@ -35,7 +36,7 @@ fn main() {
             println!(
                 "level {} reg: {} E {:.10} |p| {:.2e} rounds {} {:.2} s min facet {:.2e}",
                 m.level,
-                r.message,
+                r.termination,
                 r.last.energy,
                 r.last.grad_norm,
                 r.rounds.len(),
@@ -46,10 +47,9 @@ fn main() {
         } else {
             let r = minimise(
                 &mut m,
-                &MinimiseOptions {
+                &SolverOptions {
                     max_seconds: Some(secs),
                     method: Method::Newton,
-                    verbose_every: 10,
                     ..Default::default()
                 },
             )
@@ -57,7 +57,7 @@ fn main() {
             println!(
                 "level {} free: {} E {:.10} |p| {:.2e} it {} {:.2} s min facet {:.2e}",
                 m.level,
-                r.message,
+                r.termination,
                 r.energy,
                 r.grad_norm,
                 r.iterations,

@@ -10,13 +10,14 @@
 //! `cargo run --release --example vm_validation [-- --t 4,8,12,16,20 --gammas 0.4:1.6:0.1
 //! --max-seconds 600 --redo-collapsed]`
 
+use bubbly::constrained::SolverOptions;
 use bubbly::continuum::{
     scene::{Scene, SceneKind, SceneSpec},
     solve,
 };
 use bubbly::params::{Formulas, FreeCap, KIco, Options, R0Choice, Tensions, Tissue};
 use bubbly::shell::measure::measure;
-use bubbly::shell::{MinimiseOptions, caspar_klug, minimise};
+use bubbly::shell::{caspar_klug, minimise};
 use std::collections::HashSet;
 use std::io::Write;
 
@@ -133,10 +134,10 @@ fn main() -> Result<(), String> {
             let mut shell = caspar_klug(t, 0, g, g).map_err(|e| e.to_string())?;
             let rep = minimise(
                 &mut shell,
-                &MinimiseOptions {
+                &SolverOptions {
                     tol: 1e-8,
                     max_seconds: Some(max_seconds),
-                    ..Default::default()
+                    ..SolverOptions::vm()
                 },
             )
             .map_err(|e| e.to_string())?;
@@ -153,7 +154,7 @@ fn main() -> Result<(), String> {
                 fmt(hex_h),
                 fmt(cont.map(|c| c.0)),
                 fmt(cont.map(|c| c.1)),
-                rep.converged
+                rep.converged()
             )
             .map_err(|e| e.to_string())?;
             out.flush().map_err(|e| e.to_string())?;
@@ -167,7 +168,7 @@ fn main() -> Result<(), String> {
                 rep.iterations,
                 rep.grad_norm,
                 rep.wall_seconds,
-                if rep.converged { "" } else { "NOT CONVERGED" }
+                if rep.converged() { "" } else { "NOT CONVERGED" }
             );
         }
     }

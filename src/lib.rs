@@ -8,9 +8,9 @@
 //! Dimensionless units throughout: lateral tension Γ_l = 1 and cell volume V = 1.
 
 pub mod bvm;
+pub mod constrained;
 pub mod continuum;
 pub mod estimates;
-mod lbfgs;
 pub mod params;
 pub mod render;
 pub mod shell;

@@ -17,16 +17,17 @@ use bubbly::bvm::collapse::{
 };
 use bubbly::bvm::energy::{Evaluator, max_volume_error, volumes};
 use bubbly::bvm::mesh::FaceKind;
-use bubbly::bvm::minimise::{Method, MinimiseOptions, minimise};
+use bubbly::bvm::minimise::{Method, minimise};
+use bubbly::constrained::SolverOptions;
 use bubbly::shell::build::SplitMix64;
-use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
+use bubbly::shell::{caspar_klug, minimise as vm_minimise};
 use std::collections::HashSet;
 
 /// Level 0 of the VM minimum of the (1,1) shell with a lumen, one cell's own tensions, line tension
 /// and bending.
 fn mesh_11() -> BvmMesh {
     let mut shell = caspar_klug(1, 1, 0.9, 0.8).unwrap();
-    vm_minimise(&mut shell, &VmOptions::default()).unwrap();
+    vm_minimise(&mut shell, &SolverOptions::vm()).unwrap();
     let mut m = BvmMesh::from_shell(&shell).unwrap();
     m.add_lumen(1.0).unwrap();
     m.set_cell_tensions(0, 0.7, 1.1).unwrap();
@@ -265,7 +266,7 @@ fn shell_20_tense_pentagons() -> BvmMesh {
 /// A 40-cell random shell at Γ = 0.9, VM minimum with T1s: junction edges collapse in the BVM.
 fn random_40() -> BvmMesh {
     let mut shell = bubbly::shell::random_shell(40, 1, 0.9, 0.9).unwrap();
-    bubbly::shell::t1::minimise_with_t1(&mut shell, &VmOptions::default(), 0.05, 50).unwrap();
+    bubbly::shell::t1::minimise_with_t1(&mut shell, &SolverOptions::vm(), 0.05, 50).unwrap();
     BvmMesh::from_shell(&shell).unwrap()
 }
 
@@ -334,7 +335,7 @@ fn driver_converges_where_the_fixed_topology_minimiser_stalls() {
         ("(2,0), pentagons' Γa = 3", shell_20_tense_pentagons()),
         ("random 40", random_40()),
     ] {
-        let opts = MinimiseOptions {
+        let opts = SolverOptions {
             method: Method::Newton,
             max_seconds: Some(4.0),
             ..Default::default()
@@ -342,14 +343,14 @@ fn driver_converges_where_the_fixed_topology_minimiser_stalls() {
         let mut plain = m0.clone();
         let rp = minimise(&mut plain, &opts).unwrap();
         assert!(
-            !rp.converged,
+            !rp.converged(),
             "{name}: the plain minimiser should stall: {}",
-            rp.message
+            rp.termination
         );
         let mut m = m0.clone();
         let r = minimise_with_collapses(&mut m, &opts, &CollapseOptions::default()).unwrap();
         check_valid(&m);
-        assert!(r.report.converged, "{name}: {}", r.report.message);
+        assert!(r.report.converged(), "{name}: {}", r.report.termination);
         assert!(r.report.grad_norm < 1e-8);
         let vmax = max_volume_error(&m, &m.x);
         assert!(vmax <= 1e-10, "{name}: max |V - V0| = {vmax}");
@@ -366,7 +367,7 @@ fn driver_converges_where_the_fixed_topology_minimiser_stalls() {
         println!(
             "{name}: plain {} E {} |p| {:.2e}; with collapses: rounds {}, edges {}, faces {}, \
              folds {}, E {} |p| {:.2e} in {:.2} s",
-            rp.message,
+            rp.termination,
             rp.energy,
             rp.grad_norm,
             r.rounds,

@@ -19,8 +19,9 @@
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::energy::{Evaluator, volumes};
 use bubbly::bvm::io::write_fe;
-use bubbly::bvm::minimise::{Method, MinimiseOptions, minimise, richardson};
-use bubbly::shell::{MinimiseOptions as VmOptions, caspar_klug, minimise as vm_minimise};
+use bubbly::bvm::minimise::{Method, minimise, richardson};
+use bubbly::constrained::SolverOptions;
+use bubbly::shell::{caspar_klug, minimise as vm_minimise};
 use std::process::Command;
 
 fn evolver() -> bool {
@@ -102,8 +103,8 @@ fn run_evolver(dir: &std::path::Path, name: &str, mesh: &BvmMesh, blocks: usize)
 
 fn vm_start(t1: u32, t2: u32, gamma: f64) -> BvmMesh {
     let mut s = caspar_klug(t1, t2, gamma, gamma).unwrap();
-    let r = vm_minimise(&mut s, &VmOptions::default()).unwrap();
-    assert!(r.converged, "VM start: {}", r.message);
+    let r = vm_minimise(&mut s, &SolverOptions::vm()).unwrap();
+    assert!(r.converged(), "VM start: {}", r.termination);
     BvmMesh::from_shell(&s).unwrap()
 }
 
@@ -120,7 +121,7 @@ fn compare(
         name,
         mesh,
         blocks,
-        &MinimiseOptions {
+        &SolverOptions {
             tol,
             ..Default::default()
         },
@@ -134,7 +135,7 @@ fn compare_with(
     name: &str,
     mesh: &mut BvmMesh,
     blocks: usize,
-    opts: &MinimiseOptions,
+    opts: &SolverOptions,
     converge: bool,
 ) -> (f64, f64) {
     let ev = Evaluator::new(mesh);
@@ -166,7 +167,7 @@ fn compare_with(
     let rep = minimise(mesh, opts).unwrap();
     let tb = t.elapsed().as_secs_f64();
     if converge {
-        assert!(rep.converged, "{name}: {}", rep.message);
+        assert!(rep.converged(), "{name}: {}", rep.termination);
     }
     let n = evo.energies.len();
     let (e_ev, e_prev) = (evo.energies[n - 1], evo.energies[n - 2]);
@@ -207,7 +208,7 @@ fn ladder_agreement(levels: &[(usize, usize, Result<f64, usize>)]) {
                 &name,
                 &mut m,
                 blocks,
-                &MinimiseOptions {
+                &SolverOptions {
                     method: Method::Lbfgs,
                     max_iter: iters,
                     ..Default::default()
@@ -246,7 +247,7 @@ fn evolver_agrees_at_gamma_09_with_lumen_and_bending_at_level_0() {
     compare(dir.path(), "gamma09_lumen15", &mut m, 4, 1e-7);
     // Bending: start from the relaxed BVM (curved fans) so the bending term is not zero.
     let mut m = vm_start(2, 0, 0.9);
-    minimise(&mut m, &MinimiseOptions::default()).unwrap();
+    minimise(&mut m, &SolverOptions::bvm()).unwrap();
     m.set_kappa(0.5).unwrap();
     compare(dir.path(), "gamma09_kappa05", &mut m, 4, 1e-7);
     // Line tension on the basal junctions.

@@ -7,19 +7,20 @@ mod bvm_common;
 
 use bubbly::bvm::energy::cell_areas;
 use bubbly::bvm::mesh::{Body, BodyKind, BvmMesh, FaceKind, Polygon};
-use bubbly::bvm::minimise::{MinimiseOptions, ladder, richardson};
+use bubbly::bvm::minimise::{Motion, ladder, richardson};
 use bubbly::bvm::regularise::{RegulariseOptions, ladder_regularised};
+use bubbly::constrained::SolverOptions;
 use bvm_common::{check_sphere_ladder, cube, cube_corners, sphere_energy};
 
 #[test]
 fn one_free_cell_tends_to_the_sphere_with_h2_convergence() {
     let gamma = 0.9;
     let mut m = cube(gamma);
-    let opts = MinimiseOptions {
+    let opts = SolverOptions {
         tol: 1e-9,
         ..Default::default()
     };
-    let reps = ladder(&mut m, 4, &opts).unwrap();
+    let reps = ladder(&mut m, 4, &opts, Motion::Free).unwrap();
     let e = check_sphere_ladder(&reps, gamma);
     let sphere = sphere_energy(gamma);
     // Monotone decrease towards the sphere.
@@ -116,11 +117,11 @@ fn two_equal_cells_tend_to_the_double_bubble() {
     // two volumes 1: outer caps of radius r and a flat wall, exact energy from the standard
     // construction (three 120° junctions): E = 2 · 2πr²(1 + cos 60°)... computed below.
     let mut m = double_cube();
-    let opts = MinimiseOptions {
+    let opts = SolverOptions {
         tol: 1e-9,
         ..Default::default()
     };
-    let reps = ladder(&mut m, 3, &opts).unwrap();
+    let reps = ladder(&mut m, 3, &opts, Motion::Free).unwrap();
     let exact = double_bubble_energy();
     let e: Vec<f64> = reps.iter().map(|r| r.energy).collect();
     for r in &reps {
@@ -131,7 +132,7 @@ fn two_equal_cells_tend_to_the_double_bubble() {
             r.energy - exact,
             r.iterations
         );
-        assert!(r.converged, "{}", r.message);
+        assert!(r.converged(), "{}", r.termination);
         assert!(r.energy > exact);
     }
     let rich = richardson(&e);
@@ -154,7 +155,7 @@ fn two_equal_cells_tend_to_the_double_bubble() {
 #[test]
 fn regularised_levels_tend_to_the_sphere_and_the_double_bubble() {
     let opts = RegulariseOptions {
-        inner: MinimiseOptions {
+        inner: SolverOptions {
             tol: 1e-9,
             max_iter: 8,
             ..Default::default()
@@ -168,9 +169,9 @@ fn regularised_levels_tend_to_the_sphere_and_the_double_bubble() {
     ] {
         let out = ladder_regularised(&mut m, top, &opts).unwrap();
         let e: Vec<f64> = out.iter().map(|r| r.0).collect();
-        for (l, (el, conv, msg)) in out.iter().enumerate() {
-            println!("{name} level {l}: E - exact = {:.3e}: {msg}", el - exact);
-            assert!(*conv, "{name} level {l}: {msg}");
+        for (l, (el, term)) in out.iter().enumerate() {
+            println!("{name} level {l}: E - exact = {:.3e}: {term}", el - exact);
+            assert!(term.is_converged(), "{name} level {l}: {term}");
             assert!(*el > exact);
         }
         let err: Vec<f64> = e.iter().map(|v| v - exact).collect();

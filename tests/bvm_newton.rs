@@ -8,8 +8,8 @@
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::energy::Evaluator;
 use bubbly::bvm::hessian::Hessian;
-use bubbly::bvm::minimise::{Control, Method, MinimiseOptions, minimise, minimise_observed};
-use bubbly::shell::MinimiseOptions as VmOptions;
+use bubbly::bvm::minimise::{Method, minimise, minimise_observed};
+use bubbly::constrained::{Control, SolverOptions, Termination};
 use bubbly::shell::build::SplitMix64;
 
 mod bvm_common;
@@ -190,9 +190,8 @@ fn max_vol_err(m: &BvmMesh) -> f64 {
 #[test]
 fn newton_converges_levels_0_and_1_and_agrees_with_lbfgs() {
     let mut m = start(0.6);
-    let opts = MinimiseOptions {
+    let opts = SolverOptions {
         tol: 1e-8,
-        verbose_every: std::env::var("BVM_VERBOSE").map_or(0, |_| 1),
         ..Default::default()
     };
     assert_eq!(opts.method, Method::NewtonOrLbfgs);
@@ -206,7 +205,7 @@ fn newton_converges_levels_0_and_1_and_agrees_with_lbfgs() {
             let mut mm = m0.clone();
             let r = minimise(
                 &mut mm,
-                &MinimiseOptions {
+                &SolverOptions {
                     method,
                     ..opts.clone()
                 },
@@ -223,7 +222,7 @@ fn newton_converges_levels_0_and_1_and_agrees_with_lbfgs() {
                 r.factorisations,
                 r.wall_seconds
             );
-            assert!(r.converged, "level {level} {method:?}: {}", r.message);
+            assert!(r.converged(), "level {level} {method:?}: {}", r.termination);
             assert!(r.grad_norm <= 1e-8);
             assert!(dv <= 1e-12, "level {level}: volume error {dv:.2e}");
             if method != Method::Lbfgs {
@@ -254,14 +253,14 @@ fn newton_converges_levels_0_and_1_and_agrees_with_lbfgs() {
 #[test]
 fn level_2_lowers_the_energy_and_reports_not_converged() {
     let mut m = start(0.6);
-    minimise(&mut m, &MinimiseOptions::default()).unwrap();
+    minimise(&mut m, &SolverOptions::bvm()).unwrap();
     m.refine();
-    minimise(&mut m, &MinimiseOptions::default()).unwrap();
+    minimise(&mut m, &SolverOptions::bvm()).unwrap();
     m.refine();
     let e0 = bubbly::bvm::energy::energy(&m, &m.x);
     let r = minimise(
         &mut m,
-        &MinimiseOptions {
+        &SolverOptions {
             max_iter: 800,
             method: Method::Lbfgs,
             ..Default::default()
@@ -270,7 +269,7 @@ fn level_2_lowers_the_energy_and_reports_not_converged() {
     .unwrap();
     println!(
         "level 2: E {:.12} -> {:.12}, |p| = {:.2e}, {} iterations ({} Newton), {:.1}s: {}",
-        e0, r.energy, r.grad_norm, r.iterations, r.newton_iterations, r.wall_seconds, r.message
+        e0, r.energy, r.grad_norm, r.iterations, r.newton_iterations, r.wall_seconds, r.termination
     );
     assert!(r.energy < e0 - 1e-3 * e0);
     assert!(
@@ -279,28 +278,94 @@ fn level_2_lowers_the_energy_and_reports_not_converged() {
         r.energy
     );
     assert!(max_vol_err(&m) <= 1e-12);
-    assert_eq!(r.converged, r.grad_norm < 1e-8);
-    if !r.converged {
-        assert!(r.message.starts_with("not converged"), "{}", r.message);
+    assert_eq!(r.converged(), r.grad_norm < 1e-8);
+    if !r.converged() {
+        assert!(
+            matches!(
+                r.termination,
+                Termination::IterationLimit { .. } | Termination::Stalled { .. }
+            ),
+            "{}",
+            r.termination
+        );
+    }
+}
+
+/// A run stopped by its observer and resumed from the solver state it saw continues exactly as
+/// the uninterrupted run: the same iterations, the same energy to the last bit. Checked for the
+/// default method (Newton, with its shift μ) and for L-BFGS (with its memory), both when the run
+/// converges and when it stops at its iteration limit.
+#[test]
+fn a_run_resumed_from_its_solver_state_is_the_uninterrupted_run() {
+    use bubbly::bvm::minimise::{Motion, Reuse, minimise_with};
+    let mut m = start(0.6);
+    minimise(&mut m, &SolverOptions::bvm()).unwrap();
+    m.refine();
+    let cases = [
+        (Method::NewtonOrLbfgs, 100_000, 3),
+        (Method::Lbfgs, 100_000, 40),
+        (Method::Lbfgs, 60, 25),
+    ];
+    for (method, max_iter, k) in cases {
+        let opts = SolverOptions {
+            method,
+            max_iter,
+            ..SolverOptions::bvm()
+        };
+        let mut full = m.clone();
+        let rf = minimise(&mut full, &opts).unwrap();
+        let mut part = m.clone();
+        let mut saved = None;
+        let rs = minimise_observed(&mut part, &opts, &mut |p| {
+            if p.iteration == k {
+                saved = Some(p.state.clone());
+                Control::Stop
+            } else {
+                Control::Continue
+            }
+        })
+        .unwrap();
+        assert_eq!(rs.termination, Termination::StoppedByObserver);
+        // Through JSON, as a checkpoint file would carry it.
+        let text = serde_json::to_string(&saved.expect("stopped at k")).unwrap();
+        let state = serde_json::from_str(&text).unwrap();
+        let mut resumed = m.clone();
+        let rr = minimise_with(
+            &mut resumed,
+            &opts,
+            Motion::Free,
+            &mut |_| Control::Continue,
+            &mut Reuse::default(),
+            Some(state),
+        )
+        .unwrap();
+        println!(
+            "{method:?} max_iter {max_iter}: uninterrupted {} ({} it, E = {:.15}), resumed {} ({} it, E = {:.15})",
+            rf.termination, rf.iterations, rf.energy, rr.termination, rr.iterations, rr.energy
+        );
+        assert_eq!(rr.termination, rf.termination);
+        assert_eq!(rr.iterations, rf.iterations);
+        assert_eq!(rr.energy, rf.energy);
+        assert_eq!(resumed.x, full.x);
     }
 }
 
 #[test]
 fn observer_sees_every_step_stops_and_the_run_resumes() {
     let mut m = start(0.6);
-    minimise(&mut m, &MinimiseOptions::default()).unwrap();
+    minimise(&mut m, &SolverOptions::bvm()).unwrap();
     m.refine();
-    let opts = MinimiseOptions::default();
+    let opts = SolverOptions::bvm();
     let mut full = m.clone();
     let mut seen = Vec::new();
     let n = m.x.len();
     let rf = minimise_observed(&mut full, &opts, &mut |p| {
-        assert_eq!(p.x.len(), n);
+        assert_eq!(p.state.x.len(), n);
         seen.push((p.iteration, p.energy, p.grad_norm));
         Control::Continue
     })
     .unwrap();
-    assert!(rf.converged, "{}", rf.message);
+    assert!(rf.converged(), "{}", rf.termination);
     assert_eq!(seen.len(), rf.iterations, "one call per accepted step");
     assert_eq!(seen.last().unwrap().1, rf.energy);
     let k = 3;
@@ -308,21 +373,20 @@ fn observer_sees_every_step_stops_and_the_run_resumes() {
     let mut part = m.clone();
     let rs = minimise_observed(&mut part, &opts, &mut |p| {
         if p.iteration == k {
-            saved = p.x.to_vec();
+            saved = p.state.x.clone();
             Control::Stop
         } else {
             Control::Continue
         }
     })
     .unwrap();
-    assert!(!rs.converged);
-    assert_eq!(rs.message, "stopped by observer");
+    assert_eq!(rs.termination, Termination::StoppedByObserver);
     assert_eq!(rs.iterations, k);
     assert_eq!(part.x, saved, "the mesh is left at the last accepted point");
     let mut resumed = m.clone();
     resumed.x = saved;
     let rr = minimise(&mut resumed, &opts).unwrap();
-    assert!(rr.converged, "{}", rr.message);
+    assert!(rr.converged(), "{}", rr.termination);
     let rel = ((rr.energy - rf.energy) / rf.energy).abs();
     println!(
         "uninterrupted E = {:.15} ({} it), resumed after {k}: {:.15} ({} more), rel {rel:.1e}",
@@ -335,15 +399,15 @@ fn observer_sees_every_step_stops_and_the_run_resumes() {
 fn bad_options_are_errors() {
     let mut m = start(0.6);
     for opts in [
-        MinimiseOptions {
+        SolverOptions {
             tol: f64::NAN,
             ..Default::default()
         },
-        MinimiseOptions {
+        SolverOptions {
             tol: -1.0,
             ..Default::default()
         },
-        MinimiseOptions {
+        SolverOptions {
             vol_tol: 0.0,
             ..Default::default()
         },
@@ -351,7 +415,7 @@ fn bad_options_are_errors() {
         assert!(minimise(&mut m, &opts).is_err());
     }
     m.x[0] = f64::INFINITY;
-    assert!(minimise(&mut m, &MinimiseOptions::default()).is_err());
+    assert!(minimise(&mut m, &SolverOptions::bvm()).is_err());
 }
 
 /// Measurement, not a check (run with --ignored): a 400-cell random shell relaxed as a VM with
@@ -362,16 +426,16 @@ fn measure_random_400_to_level_2() {
     let t0 = std::time::Instant::now();
     let mut s = bubbly::shell::random_shell(400, 1, 0.9, 0.9).unwrap();
     let (vr, flips) =
-        bubbly::shell::t1::minimise_with_t1(&mut s, &VmOptions::default(), 0.05, 50).unwrap();
+        bubbly::shell::t1::minimise_with_t1(&mut s, &SolverOptions::vm(), 0.05, 50).unwrap();
     println!(
         "VM: converged {}, E {:.10}, {flips} flips, {:.1}s",
-        vr.converged,
+        vr.converged(),
         vr.energy,
         t0.elapsed().as_secs_f64()
     );
     let mut m = BvmMesh::from_shell(&s).unwrap();
     let t1 = std::time::Instant::now();
-    let opts = MinimiseOptions {
+    let opts = SolverOptions {
         max_seconds: Some(60.0),
         ..Default::default()
     };
@@ -389,7 +453,7 @@ fn measure_random_400_to_level_2() {
             r.newton_iterations,
             r.wall_seconds,
             max_vol_err(&m),
-            r.message
+            r.termination
         );
     }
     println!("BVM levels 0-2: {:.1}s", t1.elapsed().as_secs_f64());

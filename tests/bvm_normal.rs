@@ -28,7 +28,8 @@ mod bvm_common;
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::min_relative_facet_area;
 use bubbly::bvm::energy::{Evaluator, energy};
-use bubbly::bvm::minimise::{Method, MinimiseOptions, Motion, ladder, minimise, richardson};
+use bubbly::bvm::minimise::{Method, Motion, ladder, minimise, minimise_moving, richardson};
+use bubbly::constrained::SolverOptions;
 use bubbly::shell::build::SplitMix64;
 use bvm_common::{check_sphere_ladder, cube, env_or, relaxed_ck, sphere_energy};
 
@@ -121,28 +122,28 @@ fn normal_motion_is_exact_on_its_subspace_and_stationary_at_its_minimum() {
     // Cube refined twice, relaxed with free vertices at level 1, then with normal motion at 2.
     let mut m = cube(0.9);
     m.refine();
-    minimise(&mut m, &MinimiseOptions::default()).unwrap();
+    minimise(&mut m, &SolverOptions::bvm()).unwrap();
     m.refine();
     let x0 = m.x.clone();
     let nrm = normals(&m, &x0);
     assert!(nrm.iter().filter(|n| n.is_some()).count() > 0);
     for method in [Method::Newton, Method::Lbfgs] {
         let mut mm = m.clone();
-        let r = minimise(
+        let r = minimise_moving(
             &mut mm,
-            &MinimiseOptions {
-                motion: Motion::Normal,
+            &SolverOptions {
                 method,
                 tol: 1e-9,
                 ..Default::default()
             },
+            Motion::Normal,
         )
         .unwrap();
         println!(
             "{method:?}: E = {:.14}, |p| = {:.2e}, {} iterations, {:.2}s: {}",
-            r.energy, r.grad_norm, r.iterations, r.wall_seconds, r.message
+            r.energy, r.grad_norm, r.iterations, r.wall_seconds, r.termination
         );
-        assert!(r.converged, "{}", r.message);
+        assert!(r.converged(), "{}", r.termination);
         assert!(r.max_volume_error <= 1e-10);
         check_minimum(&mm, &x0, &r.pressures, &nrm);
     }
@@ -152,12 +153,11 @@ fn normal_motion_is_exact_on_its_subspace_and_stationary_at_its_minimum() {
 fn one_free_cell_with_normal_motion_tends_to_the_sphere_with_h2_convergence() {
     let gamma = 0.9;
     let mut m = cube(gamma);
-    let opts = MinimiseOptions {
+    let opts = SolverOptions {
         tol: 1e-9,
-        motion: Motion::Normal,
         ..Default::default()
     };
-    let reps = ladder(&mut m, 4, &opts).unwrap();
+    let reps = ladder(&mut m, 4, &opts, Motion::Normal).unwrap();
     let e = check_sphere_ladder(&reps, gamma);
     let sphere = sphere_energy(gamma);
     let rich = richardson(&e);
@@ -179,7 +179,6 @@ fn shell_2_0_normal_vs_free() {
     let max_level: usize = env_or("BVM_LEVEL", 2);
     let secs: f64 = env_or("BVM_SECONDS", 120.0);
     let mut m = relaxed_ck(2, 0, 0.6);
-    let verbose = std::env::var("BVM_VERBOSE").map_or(0, |v| v.parse().unwrap_or(100));
     for level in 0..=max_level {
         if level > 0 {
             m.refine();
@@ -194,10 +193,9 @@ fn shell_2_0_normal_vs_free() {
             (Motion::NormalJunctions, Method::Lbfgs),
         ] {
             let mut mm = m0.clone();
-            let r = minimise(
+            let r = minimise_moving(
                 &mut mm,
-                &MinimiseOptions {
-                    motion,
+                &SolverOptions {
                     method,
                     tol: 1e-8,
                     max_iter: if motion == Motion::Free && level >= 2 {
@@ -206,9 +204,9 @@ fn shell_2_0_normal_vs_free() {
                         100_000
                     },
                     max_seconds: Some(secs),
-                    verbose_every: verbose,
                     ..Default::default()
                 },
+                motion,
             )
             .unwrap();
             println!(
@@ -221,7 +219,7 @@ fn shell_2_0_normal_vs_free() {
                 r.wall_seconds,
                 max_vol_err(&mm),
                 min_relative_facet_area(&mm),
-                r.message
+                r.termination
             );
             if motion == Motion::Free {
                 free_mesh = Some(mm);
@@ -249,7 +247,7 @@ fn shell_2_0_normal_alternation() {
     for l in 0..level {
         minimise(
             &mut m,
-            &MinimiseOptions {
+            &SolverOptions {
                 method: Method::Lbfgs,
                 tol: 1e-8,
                 max_seconds: Some(secs),
@@ -272,7 +270,7 @@ fn shell_2_0_normal_alternation() {
             if with_free {
                 let r = minimise(
                     &mut mm,
-                    &MinimiseOptions {
+                    &SolverOptions {
                         method: Method::Lbfgs,
                         max_iter: free_iters,
                         tol: 1e-8,
@@ -286,15 +284,15 @@ fn shell_2_0_normal_alternation() {
                     r.energy, r.grad_norm
                 );
             }
-            let r = minimise(
+            let r = minimise_moving(
                 &mut mm,
-                &MinimiseOptions {
-                    motion,
+                &SolverOptions {
                     method,
                     tol: 1e-8,
                     max_seconds: Some(secs),
                     ..Default::default()
                 },
+                motion,
             )
             .unwrap();
             total += r.wall_seconds;
@@ -310,7 +308,7 @@ fn shell_2_0_normal_alternation() {
                 r.iterations,
                 r.wall_seconds,
                 min_relative_facet_area(&mm),
-                r.message
+                r.termination
             );
         }
     }

@@ -17,18 +17,18 @@ mod bvm_common;
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::min_relative_facet_area;
-use bubbly::bvm::minimise::{Method, MinimiseOptions, minimise};
+use bubbly::bvm::minimise::{Method, minimise};
 use bubbly::bvm::regularise::{
     RegulariseOptions, average_tangentially, minimise_regularised, non_rigid_move,
 };
-use bubbly::shell::MinimiseOptions as VmOptions;
+use bubbly::constrained::SolverOptions;
 use bvm_common::{env_or, relaxed_ck};
 
 fn shell_level_2(gamma: f64) -> BvmMesh {
     let mut m = relaxed_ck(2, 0, gamma);
     for _ in 0..2 {
-        let r = minimise(&mut m, &MinimiseOptions::default()).unwrap();
-        assert!(r.converged, "{}", r.message);
+        let r = minimise(&mut m, &SolverOptions::bvm()).unwrap();
+        assert!(r.converged(), "{}", r.termination);
         m.refine();
     }
     m
@@ -111,9 +111,9 @@ fn the_regularised_minimum_is_a_fixed_point_whatever_the_sweeps() {
             r.rounds.len(),
             r.wall_seconds,
             min_relative_facet_area(&m),
-            r.message
+            r.termination
         );
-        assert!(r.converged, "{}", r.message);
+        assert!(r.converged(), "{}", r.termination);
         assert!(r.last.max_volume_error <= 1e-10);
         assert!(min_relative_facet_area(&m) > 0.05, "triangles degenerate");
         // A fixed point: one more round changes neither positions nor energy.
@@ -128,7 +128,7 @@ fn the_regularised_minimum_is_a_fixed_point_whatever_the_sweeps() {
     let mut free = start.clone();
     let fr = minimise(
         &mut free,
-        &MinimiseOptions {
+        &SolverOptions {
             method: Method::Lbfgs,
             max_iter: 1500,
             ..Default::default()
@@ -160,7 +160,7 @@ fn shell_2_0_regularised_ladder() {
         if level < 2 {
             let r = minimise(
                 &mut m,
-                &MinimiseOptions {
+                &SolverOptions {
                     method: Method::Newton,
                     ..Default::default()
                 },
@@ -173,7 +173,7 @@ fn shell_2_0_regularised_ladder() {
             continue;
         }
         let opts = RegulariseOptions {
-            inner: MinimiseOptions {
+            inner: SolverOptions {
                 method: Method::Newton,
                 max_iter: steps,
                 ..Default::default()
@@ -203,7 +203,7 @@ fn shell_2_0_regularised_ladder() {
             r.last.energy,
             r.wall_seconds,
             min_relative_facet_area(&m),
-            r.message
+            r.termination
         );
     }
 }
@@ -254,15 +254,15 @@ fn random_shell_level_1_regularised_with_collapses_converges() {
     use bubbly::bvm::energy::max_volume_error;
     let mut s = bubbly::shell::random_shell(40, 3, 0.9, 0.9).unwrap();
     let (vr, _) =
-        bubbly::shell::t1::minimise_with_t1(&mut s, &VmOptions::default(), 0.05, 50).unwrap();
-    assert!(vr.converged, "{}", vr.message);
+        bubbly::shell::t1::minimise_with_t1(&mut s, &SolverOptions::vm(), 0.05, 50).unwrap();
+    assert!(vr.converged(), "{}", vr.termination);
     let mut m = BvmMesh::from_shell(&s).unwrap();
-    let opts = MinimiseOptions {
+    let opts = SolverOptions {
         method: Method::Newton,
         ..Default::default()
     };
     let r0 = minimise_with_collapses(&mut m, &opts, &CollapseOptions::default()).unwrap();
-    assert!(r0.report.converged, "{}", r0.report.message);
+    assert!(r0.report.converged(), "{}", r0.report.termination);
     m.refine();
     let plain = RegulariseOptions {
         max_rounds: 60,
@@ -277,10 +277,14 @@ fn random_shell_level_1_regularised_with_collapses_converges() {
     let r = minimise_regularised(&mut m, &with).unwrap();
     println!(
         "level 1: plain {} (E {:.10}); with collapses {} (E {:.10}, {} collapse rounds)",
-        rp.message, rp.last.energy, r.message, r.last.energy, r.collapse_rounds
+        rp.termination, rp.last.energy, r.termination, r.last.energy, r.collapse_rounds
     );
-    assert!(!rp.converged && rp.last.grad_norm > 1e-3, "{}", rp.message);
-    assert!(r.converged, "{}", r.message);
+    assert!(
+        !rp.converged() && rp.last.grad_norm > 1e-3,
+        "{}",
+        rp.termination
+    );
+    assert!(r.converged(), "{}", r.termination);
     assert!(r.collapse_rounds > 0 && r.edges_contracted > 0);
     assert!(r.last.energy < rp.last.energy && r.last.energy < r0.report.energy);
     let vmax = max_volume_error(&m, &m.x);

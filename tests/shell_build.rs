@@ -2,10 +2,11 @@
 //! chiral), closed topology, mean cell volume 1 at thickness h̃, mirror-image chiral shells equal in
 //! energy, random shells seeded and reproducible, bad input rejected.
 
+use bubbly::constrained::SolverOptions;
 use bubbly::params::{Tensions, Tissue};
 use bubbly::shell::energy::{energy, volumes};
 use bubbly::shell::measure::measure;
-use bubbly::shell::{MinimiseOptions, caspar_klug, minimise, random_shell};
+use bubbly::shell::{caspar_klug, minimise, random_shell};
 
 #[test]
 fn caspar_klug_counts_and_pentagons() {
@@ -68,12 +69,12 @@ fn caspar_klug_counts_and_pentagons() {
 fn mirror_chiral_shells_have_equal_minima() {
     let mut a = caspar_klug(2, 1, 1.1, 1.1).unwrap();
     let mut b = caspar_klug(1, 2, 1.1, 1.1).unwrap();
-    let o = MinimiseOptions {
+    let o = SolverOptions {
         tol: 1e-10,
-        ..Default::default()
+        ..SolverOptions::vm()
     };
     let (ra, rb) = (minimise(&mut a, &o).unwrap(), minimise(&mut b, &o).unwrap());
-    assert!(ra.converged && rb.converged);
+    assert!(ra.converged() && rb.converged());
     println!("(2,1): {:.14}  (1,2): {:.14}", ra.energy, rb.energy);
     assert!(((ra.energy - rb.energy) / ra.energy).abs() < 1e-12);
     let (ma, mb) = (measure(&a), measure(&b));

@@ -3,9 +3,10 @@
 //! (centres pinned to corner means by fixed quantities) to bubbly's minimum energy within 1e-8; and
 //! bubbly's minimum, exported, does not move under further Evolver steps. Skipped with a message if evolver-nox-d is not on PATH.
 
+use bubbly::constrained::SolverOptions;
 use bubbly::shell::energy::{energy, volumes};
 use bubbly::shell::io::write_fe;
-use bubbly::shell::{MinimiseOptions, caspar_klug, minimise};
+use bubbly::shell::{caspar_klug, minimise};
 use std::process::Command;
 
 fn evolver() -> Option<&'static str> {
@@ -60,13 +61,13 @@ fn evolver_agrees_on_the_2_0_shell() {
     // Unrelaxed start (volumes restored to 1): energies and volumes as written.
     let rep0 = minimise(
         &mut s,
-        &MinimiseOptions {
+        &SolverOptions {
             max_iter: 0,
-            ..Default::default()
+            ..SolverOptions::vm()
         },
     )
     .unwrap();
-    assert!(!rep0.converged);
+    assert!(!rep0.converged());
     let e_start = energy(&s, &s.x);
     let v_start = volumes(&s);
     write_fe(dir.path().join("start.fe").to_str().unwrap(), &s, true).unwrap();
@@ -75,13 +76,13 @@ fn evolver_agrees_on_the_2_0_shell() {
     let mut relaxed = s.clone();
     let rep = minimise(
         &mut relaxed,
-        &MinimiseOptions {
+        &SolverOptions {
             tol: 1e-11,
-            ..Default::default()
+            ..SolverOptions::vm()
         },
     )
     .unwrap();
-    assert!(rep.converged, "{}", rep.message);
+    assert!(rep.converged(), "{}", rep.termination);
     let rel = ((e[1] - rep.energy) / rep.energy).abs();
     println!(
         "start: bubbly E = {e_start:.15e}, Evolver E = {:.15e}; Evolver after U, g 15: {:.15e}, bubbly minimum {:.15e} (rel {rel:.2e})",
@@ -119,13 +120,13 @@ fn evolver_agrees_on_the_2_0_shell() {
     // bubbly's minimum, relaxed further by Evolver.
     let rep = minimise(
         &mut s,
-        &MinimiseOptions {
+        &SolverOptions {
             tol: 1e-11,
-            ..Default::default()
+            ..SolverOptions::vm()
         },
     )
     .unwrap();
-    assert!(rep.converged, "{}", rep.message);
+    assert!(rep.converged(), "{}", rep.termination);
     write_fe(dir.path().join("min.fe").to_str().unwrap(), &s, true).unwrap();
     let (e, v) = run(exe, dir.path(), "min.fe", "g 2");
     let rel = ((e[1] - rep.energy) / rep.energy).abs();

@@ -1,22 +1,23 @@
 //! Minimisation at fixed cell volumes: every cell ends at V = 1, the projected gradient is below
 //! tolerance, the energy went down, and the icosahedral symmetry is kept (the 12 pentagons agree).
 
+use bubbly::constrained::{SolverOptions, Termination};
 use bubbly::shell::energy::volumes;
 use bubbly::shell::measure::measure;
-use bubbly::shell::{MinimiseOptions, caspar_klug, minimise, random_shell};
+use bubbly::shell::{caspar_klug, minimise, random_shell};
 
 #[test]
 fn ck_shell_minimises_at_fixed_volumes() {
     let mut s = caspar_klug(4, 0, 0.9, 0.9).unwrap();
     let rep = minimise(
         &mut s,
-        &MinimiseOptions {
+        &SolverOptions {
             tol: 1e-9,
-            ..Default::default()
+            ..SolverOptions::vm()
         },
     )
     .unwrap();
-    println!("{}", rep.message);
+    println!("{}", rep.termination);
     println!(
         "iters {} E {} -> {} |p| {:.2e} dV {:.2e} t {:.2}s",
         rep.iterations,
@@ -26,7 +27,7 @@ fn ck_shell_minimises_at_fixed_volumes() {
         rep.max_volume_error,
         rep.wall_seconds
     );
-    assert!(rep.converged, "{}", rep.message);
+    assert!(rep.converged(), "{}", rep.termination);
     assert!(rep.grad_norm < 1e-9);
     assert!(rep.energy < rep.initial_energy);
     let v = volumes(&s);
@@ -54,20 +55,27 @@ fn random_shell_reports_honestly() {
     let mut s = random_shell(200, 3, 1.0, 1.0).unwrap();
     let rep = minimise(
         &mut s,
-        &MinimiseOptions {
+        &SolverOptions {
             tol: 1e-8,
             max_seconds: Some(3.0),
-            ..Default::default()
+            ..SolverOptions::vm()
         },
     )
     .unwrap();
     println!(
         "{} iters {} t {:.2}",
-        rep.message, rep.iterations, rep.wall_seconds
+        rep.termination, rep.iterations, rep.wall_seconds
     );
-    assert_eq!(rep.converged, rep.grad_norm < 1e-8);
-    if !rep.converged {
-        assert!(rep.message.starts_with("not converged"), "{}", rep.message);
+    assert_eq!(rep.converged(), rep.grad_norm < 1e-8);
+    if !rep.converged() {
+        assert!(
+            matches!(
+                rep.termination,
+                Termination::IterationLimit { .. } | Termination::Stalled { .. }
+            ),
+            "{}",
+            rep.termination
+        );
     }
     assert!(rep.energy < rep.initial_energy);
     let v = volumes(&s);
@@ -82,8 +90,8 @@ fn hexagon_heights_approach_h_tilde() {
     let mut last = f64::INFINITY;
     for t in [2, 4, 8] {
         let mut s = caspar_klug(t, 0, 0.9, 0.9).unwrap();
-        let rep = minimise(&mut s, &MinimiseOptions::default()).unwrap();
-        assert!(rep.converged, "{}", rep.message);
+        let rep = minimise(&mut s, &SolverOptions::vm()).unwrap();
+        assert!(rep.converged(), "{}", rep.termination);
         let hh = measure(&s).class(6).unwrap().height_mean;
         let d = (hh - h).abs() / h;
         println!("({t},0): hexagon height {hh:.5}, h~ {h:.5}, rel diff {d:.2e}");
@@ -106,16 +114,16 @@ fn rigid_motions_do_not_matter() {
         v[1] = y - 2.0;
         v[2] = s * x + c * z + 0.5;
     }
-    let o = MinimiseOptions {
+    let o = SolverOptions {
         tol: 1e-9,
-        ..Default::default()
+        ..SolverOptions::vm()
     };
     let (ra, rb) = (minimise(&mut a, &o).unwrap(), minimise(&mut b, &o).unwrap());
     assert!(
-        ra.converged && rb.converged,
+        ra.converged() && rb.converged(),
         "{} / {}",
-        ra.message,
-        rb.message
+        ra.termination,
+        rb.termination
     );
     println!(
         "E {:.14} vs {:.14}; iterations {} vs {}",

@@ -1,22 +1,23 @@
 //! T1 transitions let random shells reach a smooth, converged minimum: the topology stays a closed
 //! shell (Σ(6 − n) = 12), volumes stay exact, and the energy ends below the fixed-topology run.
 
+use bubbly::constrained::SolverOptions;
 use bubbly::shell::energy::volumes;
 use bubbly::shell::t1::minimise_with_t1;
-use bubbly::shell::{MinimiseOptions, minimise, random_shell};
+use bubbly::shell::{minimise, random_shell};
 
 #[test]
 fn random_shell_relaxes_with_t1() {
     let mut s = random_shell(200, 3, 1.0, 1.0).unwrap();
     let mut fixed = s.clone();
-    let o = MinimiseOptions {
+    let o = SolverOptions {
         tol: 1e-8,
         max_seconds: Some(20.0),
-        ..Default::default()
+        ..SolverOptions::vm()
     };
     let rf = minimise(
         &mut fixed,
-        &MinimiseOptions {
+        &SolverOptions {
             max_seconds: Some(3.0),
             ..o.clone()
         },
@@ -25,10 +26,10 @@ fn random_shell_relaxes_with_t1() {
     let (rep, flips) = minimise_with_t1(&mut s, &o, 0.05, 50).unwrap();
     println!(
         "fixed topology: {} (E = {}); with {flips} T1s: {} (E = {}, {} iters)",
-        rf.message, rf.energy, rep.message, rep.energy, rep.iterations
+        rf.termination, rf.energy, rep.termination, rep.energy, rep.iterations
     );
     assert!(flips > 0);
-    assert!(rep.converged, "{}", rep.message);
+    assert!(rep.converged(), "{}", rep.termination);
     assert!(rep.energy < rf.energy);
     assert_eq!(
         s.neighbours().iter().map(|&k| 6 - k as i64).sum::<i64>(),

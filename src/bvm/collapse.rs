@@ -27,7 +27,9 @@
 
 use super::energy::tri_area_grad;
 use super::mesh::{BvmError, BvmMesh, Facet, Polygon, Result};
-use super::minimise::{Control, MinimiseOptions, MinimiseReport, minimise_observed};
+use super::minimise::{BvmReport, minimise_observed};
+use crate::constrained::topology::{Change, WhenNothingToChange, minimise_with_changes};
+use crate::constrained::{Progress, SolverOptions};
 use std::collections::HashMap;
 use std::time::Instant;
 
@@ -67,7 +69,7 @@ impl Default for CollapseOptions {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CollapseReport {
     /// The last minimisation.
-    pub report: MinimiseReport,
+    pub report: BvmReport,
     /// Contraction rounds (minimisations stopped for a contraction).
     pub rounds: usize,
     /// Contracted junction edges and polygons, over all rounds.
@@ -665,111 +667,102 @@ pub fn collapse_step(
     (n > 0).then_some(Handled::Folds(n))
 }
 
+/// Contraction of collapsed elements and fold resolution ([`collapse_step`]) as a topology
+/// change, with its running totals.
+#[derive(Debug, Clone, Default)]
+pub struct Collapses {
+    pub opts: CollapseOptions,
+    pub edges: usize,
+    pub faces: usize,
+    pub vertices_removed: usize,
+    pub polygons_removed: usize,
+    pub folds: usize,
+}
+
+impl Collapses {
+    pub fn new(opts: CollapseOptions) -> Self {
+        Self {
+            opts,
+            ..Self::default()
+        }
+    }
+
+    fn count(&mut self, h: Handled) {
+        match h {
+            Handled::Contracted {
+                edges,
+                faces,
+                contraction,
+            } => {
+                self.edges += edges;
+                self.faces += faces;
+                self.vertices_removed += contraction.vertices_removed;
+                self.polygons_removed += contraction.polygons_removed;
+            }
+            Handled::Folds(n) => self.folds += n,
+        }
+    }
+}
+
+impl Change<BvmMesh, BvmError> for Collapses {
+    /// Checked every `check_every` steps: anything collapsed or folded at the current positions?
+    fn due(&mut self, topo: &BvmMesh, pr: &Progress<'_>) -> bool {
+        let (x, p) = (&pr.state.x, &pr.state.p);
+        pr.iteration % self.opts.check_every.max(1) == 0
+            && (!find_collapses(topo, x, Some(p), &self.opts).0.is_empty()
+                || !find_folds(topo, x, Some(p), &self.opts).is_empty())
+    }
+
+    fn apply(&mut self, mesh: &mut BvmMesh, p: Option<&[f64]>) -> Result<usize> {
+        Ok(match collapse_step(mesh, p, &self.opts) {
+            Some(h) => {
+                self.count(h);
+                1
+            }
+            None => 0,
+        })
+    }
+}
+
 /// Minimise at fixed volumes; whenever a junction edge or polygon has collapsed or a facet folded
 /// (see [`CollapseOptions`]; checked every `copts.check_every` steps), stop, contract the collapsed
-/// elements (or, if there are none, resolve the folds) and minimise again. Ends when a
-/// minimisation converges, or stops with nothing to contract or resolve, or after
-/// `copts.max_rounds` rounds (then one last minimisation without checks; also when a check stops
-/// a minimisation on something that cannot be contracted or resolved). `opts.max_seconds`
-/// bounds the whole run.
+/// elements (or, if there are none, resolve the folds) and minimise again
+/// ([`crate::constrained::topology`]'s loop). Ends when a minimisation converges, or stops with
+/// nothing to contract or resolve, or after `copts.max_rounds` rounds (then one last
+/// minimisation without checks; also when a check stops a minimisation on something that cannot
+/// be contracted or resolved). `opts.max_seconds` bounds the whole run.
 pub fn minimise_with_collapses(
     mesh: &mut BvmMesh,
-    opts: &MinimiseOptions,
+    opts: &SolverOptions,
     copts: &CollapseOptions,
 ) -> Result<CollapseReport> {
     let clock = Instant::now();
-    let (mut rounds, mut edges, mut faces, mut verts, mut polys, mut iterations) =
-        (0, 0, 0, 0, 0, 0);
-    let mut folds_split = 0;
-    // Off once a check fired on something that could not be handled, so that the run goes on.
-    let mut checks_on = true;
-    let report = loop {
-        let round_opts = MinimiseOptions {
-            max_seconds: opts
-                .max_seconds
-                .map(|t| (t - clock.elapsed().as_secs_f64()).max(0.0)),
-            ..opts.clone()
-        };
-        let check = checks_on && rounds < copts.max_rounds;
-        let topo = mesh.clone();
-        let mut last_p: Option<Vec<f64>> = None;
-        // Whether this driver's check stopped the minimisation (not a limit).
-        let mut fired = false;
-        let rep = minimise_observed(mesh, &round_opts, &mut |pr| {
-            last_p = Some(pr.projected_gradient.to_vec());
-            if check
-                && pr.iteration % copts.check_every.max(1) == 0
-                && (!find_collapses(&topo, pr.x, Some(pr.projected_gradient), copts)
-                    .0
-                    .is_empty()
-                    || !find_folds(&topo, pr.x, Some(pr.projected_gradient), copts).is_empty())
-            {
-                fired = true;
-                Control::Stop
-            } else {
-                Control::Continue
-            }
-        })?;
-        iterations += rep.iterations;
-        if rep.converged || !check {
-            break rep;
-        }
-        // Stopped for a collapse, or for another reason with perhaps something to contract.
-        let e_before = if opts.verbose_every > 0 {
-            super::energy::energy(mesh, &mesh.x)
-        } else {
-            f64::NAN
-        };
-        let Some(h) = collapse_step(mesh, last_p.as_deref(), copts) else {
-            if fired {
-                // The check fired but nothing is there to handle: minimise on, unchecked.
-                checks_on = false;
-                continue;
-            }
-            break rep;
-        };
-        rounds += 1;
-        match h {
-            Handled::Contracted {
-                edges: ne,
-                faces: nf,
-                contraction: c,
-            } => {
-                edges += ne;
-                faces += nf;
-                verts += c.vertices_removed;
-                polys += c.polygons_removed;
-                if opts.verbose_every > 0 {
-                    eprintln!(
-                        "bvm collapse round {rounds}: {ne} edges, {nf} polygons found; {} \
-                         vertices, {} polygons removed; E = {:.12e}",
-                        c.vertices_removed,
-                        c.polygons_removed,
-                        super::energy::energy(mesh, &mesh.x)
-                    );
-                }
-            }
-            Handled::Folds(n) => {
-                folds_split += n;
-                if opts.verbose_every > 0 {
-                    eprintln!(
-                        "bvm collapse round {rounds}: {n} folded facets split or flipped; E = \
-                         {e_before:.12e} -> {:.12e}",
-                        super::energy::energy(mesh, &mesh.x)
-                    );
-                }
-            }
-        }
-    };
+    let mut change = Collapses::new(copts.clone());
+    let out = minimise_with_changes(
+        mesh,
+        &mut change,
+        copts.max_rounds,
+        WhenNothingToChange::Finish,
+        &mut |mesh, _checked, watch| {
+            let round_opts = SolverOptions {
+                max_seconds: opts
+                    .max_seconds
+                    .map(|t| (t - clock.elapsed().as_secs_f64()).max(0.0)),
+                ..opts.clone()
+            };
+            let topo = mesh.clone();
+            minimise_observed(mesh, &round_opts, &mut |pr| watch(&topo, pr))
+        },
+    )?;
     Ok(CollapseReport {
-        report,
-        rounds,
-        edges_contracted: edges,
-        faces_contracted: faces,
-        vertices_removed: verts,
-        polygons_removed: polys,
-        folds_split,
-        iterations,
+        report: out.report,
+        rounds: out.rounds,
+        edges_contracted: change.edges,
+        faces_contracted: change.faces,
+        vertices_removed: change.vertices_removed,
+        polygons_removed: change.polygons_removed,
+        folds_split: change.folds,
+        iterations: out.iterations,
         wall_seconds: clock.elapsed().as_secs_f64(),
     })
 }

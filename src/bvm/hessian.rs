@@ -304,7 +304,7 @@ impl Hessian {
         let mut xp = x.to_vec();
         let mut gp = vec![0.0; n];
         let mut gm = vec![0.0; n];
-        let scale = super::minimise::mean_edge(mesh, x).max(1e-300);
+        let scale = mesh.mean_edge(x).max(1e-300);
         let h = 1e-5 * scale;
         let colours = std::mem::take(&mut self.colours);
         for verts in &colours {

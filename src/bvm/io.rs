@@ -4,7 +4,7 @@
 use super::energy::EnergyParts;
 use super::measure::BvmMeasure;
 use super::mesh::{BvmError, BvmMesh, FaceKind, Result};
-use super::minimise::{Extrapolation, MinimiseReport};
+use super::minimise::{BvmReport, Extrapolation};
 use std::collections::HashMap;
 use std::fmt::Write as _;
 
@@ -234,8 +234,8 @@ pub struct LevelSummary {
     pub wall_seconds: f64,
 }
 
-impl From<&MinimiseReport> for LevelSummary {
-    fn from(r: &MinimiseReport) -> Self {
+impl From<&BvmReport> for LevelSummary {
+    fn from(r: &BvmReport) -> Self {
         Self {
             level: r.level,
             n_vertices: r.n_vertices,
@@ -244,8 +244,8 @@ impl From<&MinimiseReport> for LevelSummary {
             iterations: r.iterations,
             grad_norm: r.grad_norm,
             max_volume_error: r.max_volume_error,
-            converged: r.converged,
-            message: r.message.clone(),
+            converged: r.converged(),
+            message: r.termination.to_string(),
             wall_seconds: r.wall_seconds,
         }
     }

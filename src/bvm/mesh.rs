@@ -16,8 +16,8 @@ use std::collections::HashMap;
 pub enum BvmError {
     #[error("invalid BVM input: {0}")]
     Input(String),
-    #[error("volume restoration failed: {0}")]
-    Restore(String),
+    #[error(transparent)]
+    Solve(#[from] crate::constrained::SolveError),
     #[error("i/o error: {0}")]
     Io(String),
     #[error("shell error: {0}")]
@@ -239,6 +239,21 @@ impl BvmMesh {
             kappa: 0.0,
             line_tension: 0.0,
         })
+    }
+
+    /// Mean facet edge length at x: the scale that caps line-search steps.
+    pub fn mean_edge(&self, x: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for f in &self.facets {
+            for k in 0..3 {
+                let (a, b) = (f.v[k], f.v[(k + 1) % 3]);
+                s += ((x[3 * a] - x[3 * b]).powi(2)
+                    + (x[3 * a + 1] - x[3 * b + 1]).powi(2)
+                    + (x[3 * a + 2] - x[3 * b + 2]).powi(2))
+                .sqrt();
+            }
+        }
+        s / (3 * self.facets.len().max(1)) as f64
     }
 
     pub fn n_vertices(&self) -> usize {

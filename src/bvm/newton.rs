@@ -19,6 +19,7 @@
 use super::energy::Evaluator;
 use super::hessian::Hessian;
 use super::mesh::{BvmError, Result};
+use crate::constrained::Basis;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::sparse::linalg::cholesky::{
@@ -26,70 +27,6 @@ use faer::sparse::linalg::cholesky::{
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
-
-/// The allowed displacements of one vertex: its first `dim` columns, orthonormal. Under
-/// `Motion::Normal*` Newton solves in these coordinates (one unknown per interface point, two per
-/// junction point), a KKT system about a third the size of the full one.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Basis {
-    pub dim: u8,
-    pub cols: [[f64; 3]; 3],
-}
-
-impl Basis {
-    pub const FREE: Basis = Basis {
-        dim: 3,
-        cols: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-    };
-
-    /// P v = B Bᵀ v: the part of v in the allowed space.
-    pub fn project(&self, v: [f64; 3]) -> [f64; 3] {
-        if self.dim == 3 {
-            return v;
-        }
-        let mut out = [0.0; 3];
-        for col in &self.cols[..self.dim as usize] {
-            let c = col[0] * v[0] + col[1] * v[1] + col[2] * v[2];
-            for k in 0..3 {
-                out[k] += c * col[k];
-            }
-        }
-        out
-    }
-
-    /// Motion along the unit vector n only.
-    pub fn line(n: [f64; 3]) -> Basis {
-        Basis {
-            dim: 1,
-            cols: [n, [0.0; 3], [0.0; 3]],
-        }
-    }
-
-    /// Motion in the plane perpendicular to the unit vector t.
-    pub fn plane_normal_to(t: [f64; 3]) -> Basis {
-        // The axis least aligned with t, made perpendicular to it.
-        let k = (0..3)
-            .min_by(|&a, &b| t[a].abs().total_cmp(&t[b].abs()))
-            .unwrap();
-        let mut u = [0.0; 3];
-        u[k] = 1.0;
-        let c = t[k];
-        for a in 0..3 {
-            u[a] -= c * t[a];
-        }
-        let l = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
-        u.iter_mut().for_each(|x| *x /= l);
-        let w = [
-            t[1] * u[2] - t[2] * u[1],
-            t[2] * u[0] - t[0] * u[2],
-            t[0] * u[1] - t[1] * u[0],
-        ];
-        Basis {
-            dim: 2,
-            cols: [u, w, [0.0; 3]],
-        }
-    }
-}
 
 /// Where a KKT entry comes from.
 #[derive(Debug, Clone, Copy)]
@@ -103,7 +40,7 @@ enum Src {
     Zero,
 }
 
-pub(crate) struct Kkt {
+pub struct Kkt {
     n: usize,
     nx: usize,
     /// Per vertex: the offset of its unknowns, and its basis (None: all free, 3 each).

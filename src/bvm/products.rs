@@ -15,12 +15,11 @@
 use super::collapse::{CollapseOptions, minimise_with_collapses};
 use super::measure::measure as bvm_measure;
 use super::mesh::{BvmError, BvmMesh, Result};
-use super::minimise::{Method, MinimiseOptions, minimise};
+use super::minimise::{Method, minimise};
+use crate::constrained::SolverOptions;
 use crate::shell::measure::measure as vm_measure;
 use crate::shell::t1::minimise_with_t1;
-use crate::shell::{
-    MinimiseOptions as VmOptions, Shell, caspar_klug, minimise as vm_minimise, random_shell,
-};
+use crate::shell::{Shell, caspar_klug, minimise as vm_minimise, random_shell};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -353,22 +352,22 @@ pub fn run(spec: &RunSpec) -> Result<RunResult> {
     spec.check()?;
     let clock = Instant::now();
     let mut shell = build_shell(spec)?;
-    let vm_opts = VmOptions {
+    let vm_opts = SolverOptions {
         tol: 1e-8,
         max_iter: 20_000,
         max_seconds: Some(spec.max_seconds),
-        ..Default::default()
+        ..SolverOptions::vm()
     };
     let (vm_rep, flips) = match spec.shell {
         ShellSpec::Random { .. } => {
             minimise_with_t1(&mut shell, &vm_opts, spec.t1_length, 20).map_err(shell_err)?
         }
-        ShellSpec::CasparKlug { .. } => (vm_minimise(&mut shell, &vm_opts).map_err(shell_err)?, 0),
+        ShellSpec::CasparKlug { .. } => (vm_minimise(&mut shell, &vm_opts)?, 0),
     };
     let vm_m = vm_measure(&shell);
     let vm = Side {
-        converged: vm_rep.converged,
-        message: vm_rep.message.clone(),
+        converged: vm_rep.converged(),
+        message: vm_rep.termination.to_string(),
         energy: vm_rep.energy,
         asphericity: vm_m.asphericity,
         mean_radius: vm_m.mean_radius,
@@ -376,11 +375,11 @@ pub fn run(spec: &RunSpec) -> Result<RunResult> {
         x: shell.x.clone(),
     };
     let mut mesh = bvm_from(spec, &shell)?;
-    let mut opts = MinimiseOptions {
+    let mut opts = SolverOptions {
         tol: spec.tol,
         max_iter: spec.max_iter,
         max_seconds: Some(spec.max_seconds),
-        ..Default::default()
+        ..SolverOptions::bvm()
     };
     if let Some(m) = &spec.bvm_method {
         opts.method = method_of(m)?;
@@ -391,19 +390,22 @@ pub fn run(spec: &RunSpec) -> Result<RunResult> {
         let r = if spec.collapses && mesh.level < 2 {
             let c = minimise_with_collapses(&mut mesh, &opts, &CollapseOptions::default())?;
             contracted |= c.rounds > 0;
-            let mut r = c.report;
+            let r = c.report;
+            let mut level = LevelSummary::from(&r);
             if c.rounds > 0 {
-                r.message = format!(
+                level.message = format!(
                     "{} (after {} collapse rounds: {} junction edges and {} faces contracted, {} \
                      folds resolved)",
-                    r.message, c.rounds, c.edges_contracted, c.faces_contracted, c.folds_split
+                    level.message, c.rounds, c.edges_contracted, c.faces_contracted, c.folds_split
                 );
             }
+            levels.push(level);
             r
         } else {
-            minimise(&mut mesh, &opts)?
+            let r = minimise(&mut mesh, &opts)?;
+            levels.push(LevelSummary::from(&r));
+            r
         };
-        levels.push(LevelSummary::from(&r));
         if mesh.level >= spec.level {
             break r;
         }
@@ -412,7 +414,7 @@ pub fn run(spec: &RunSpec) -> Result<RunResult> {
     let m = bvm_measure(&mesh);
     let bvm = Side {
         converged: levels.iter().all(|l| l.converged),
-        message: last.message.clone(),
+        message: levels.last().expect("one level at least").message.clone(),
         energy: last.energy,
         asphericity: m.asphericity,
         mean_radius: m.mean_radius,
@@ -425,7 +427,7 @@ pub fn run(spec: &RunSpec) -> Result<RunResult> {
         shell_cells: shell.cells.clone(),
         t1_flips: flips,
         converged: bvm.converged,
-        message: last.message,
+        message: bvm.message.clone(),
         vm,
         bvm,
         levels,

@@ -23,20 +23,20 @@
 //! [`super::collapse`] (vanishing junction edges and faces contracted, folds resolved): a random
 //! shell's fixed-topology minimum has such elements at every level.
 
-use super::collapse::{CollapseOptions, Handled, collapse_step};
+use super::collapse::{CollapseOptions, Collapses};
 use super::energy::V3;
 use super::mesh::{BvmError, BvmMesh, Result};
-use super::minimise::{
-    Control, MinimiseOptions, MinimiseReport, Motion, Reuse, mean_edge, minimise, minimise_reusing,
-};
+use super::minimise::{BvmReport, Motion, Reuse, minimise, minimise_with};
+use crate::constrained::topology::Change;
+use crate::constrained::{Control, SolverOptions, StallTest, Termination};
 use serde::Serialize;
 
 /// Settings of [`minimise_regularised`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RegulariseOptions {
     /// The inner (normal-motion) solves: their `tol`, method, time budget per solve; `max_iter`
-    /// caps each round's steps. Its `motion` is overridden by [`Motion::NormalJunctions`].
-    pub inner: MinimiseOptions,
+    /// caps each round's steps. They run with [`Motion::NormalJunctions`] and no stall test.
+    pub inner: SolverOptions,
     pub max_rounds: usize,
     /// Jacobi averaging sweeps per round (20: fewest seconds on the (2,0) shell at level 2).
     pub sweeps: usize,
@@ -56,9 +56,9 @@ pub struct RegulariseOptions {
 impl Default for RegulariseOptions {
     fn default() -> Self {
         Self {
-            inner: MinimiseOptions {
+            inner: SolverOptions {
                 max_iter: 8,
-                ..Default::default()
+                ..SolverOptions::bvm()
             },
             max_rounds: 200,
             sweeps: 20,
@@ -89,10 +89,12 @@ pub struct Round {
 /// What [`minimise_regularised`] did; `last` is the final inner solve.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RegularisedReport {
-    pub converged: bool,
-    pub message: String,
+    /// Converged: the last round's inner solve converged, its shape move and energy change are
+    /// below `move_tol` and `energy_rtol` (the [`Round`]s say by how much); otherwise the round
+    /// or time limit.
+    pub termination: Termination,
     pub rounds: Vec<Round>,
-    pub last: MinimiseReport,
+    pub last: BvmReport,
     pub wall_seconds: f64,
     /// Rounds that ended in a contraction or fold resolution (with `RegulariseOptions::collapses`),
     /// and what they did.
@@ -100,6 +102,12 @@ pub struct RegularisedReport {
     pub edges_contracted: usize,
     pub faces_contracted: usize,
     pub folds_resolved: usize,
+}
+
+impl RegularisedReport {
+    pub fn converged(&self) -> bool {
+        self.termination.is_converged()
+    }
 }
 
 fn sub(a: V3, b: V3) -> V3 {
@@ -123,7 +131,7 @@ fn dot(a: V3, b: V3) -> f64 {
 /// (the moves are tangential, so they change volumes only at second order).
 pub fn average_tangentially(mesh: &mut BvmMesh, sweeps: usize) -> f64 {
     let nv = mesh.n_vertices();
-    let h = mean_edge(mesh, &mesh.x).max(f64::MIN_POSITIVE);
+    let h = mesh.mean_edge(&mesh.x).max(f64::MIN_POSITIVE);
     let line_nbrs = mesh.junction_neighbours();
     let mut last = 0.0;
     for _ in 0..sweeps {
@@ -208,16 +216,15 @@ pub fn minimise_regularised(
         }
     }
     let clock = std::time::Instant::now();
-    let inner = MinimiseOptions {
-        motion: Motion::NormalJunctions,
-        stall_window: 0,
+    let inner = SolverOptions {
+        stall: StallTest::Never,
         ..opts.inner.clone()
     };
+    let mut collapses = opts.collapses.clone().map(Collapses::new);
     let mut rounds = Vec::new();
     let mut e_prev = f64::NAN;
     let mut reuse = Reuse::default();
-    let (mut collapse_rounds, mut edges_contracted, mut faces_contracted, mut folds_resolved) =
-        (0, 0, 0, 0);
+    let mut collapse_rounds = 0;
     loop {
         let x_start = mesh.x.clone();
         let max_move = if rounds.is_empty() {
@@ -228,129 +235,109 @@ pub fn minimise_regularised(
         // The last projected gradient, for the collapse check's "pulled shut" test.
         let mut last_p: Option<Vec<f64>> = None;
         let want_p = opts.collapses.is_some();
-        let r = minimise_reusing(
+        let r = minimise_with(
             mesh,
             &inner,
+            Motion::NormalJunctions,
             &mut |pr| {
                 if want_p {
                     let buf = last_p.get_or_insert_with(Vec::new);
                     buf.clear();
-                    buf.extend_from_slice(pr.projected_gradient);
+                    buf.extend_from_slice(&pr.state.p);
                 }
                 Control::Continue
             },
             &mut reuse,
+            None,
         )?;
         let shape_move =
-            non_rigid_move(&x_start, &mesh.x) / mean_edge(mesh, &mesh.x).max(f64::MIN_POSITIVE);
+            non_rigid_move(&x_start, &mesh.x) / mesh.mean_edge(&mesh.x).max(f64::MIN_POSITIVE);
         let round = Round {
             max_move,
             shape_move,
             energy: r.energy,
             grad_norm: r.grad_norm,
             iterations: r.iterations,
-            inner_converged: r.converged,
+            inner_converged: r.converged(),
             seconds: clock.elapsed().as_secs_f64(),
         };
         let de = (r.energy - e_prev).abs();
         rounds.push(round);
-        let repaired = opts
-            .collapses
-            .as_ref()
-            .and_then(|copts| collapse_step(mesh, last_p.as_deref(), copts));
-        if let Some(h) = repaired {
+        let repaired = match collapses.as_mut() {
+            Some(c) => c.apply(mesh, last_p.as_deref())? > 0,
+            None => false,
+        };
+        if repaired {
             collapse_rounds += 1;
-            match h {
-                Handled::Contracted { edges, faces, .. } => {
-                    edges_contracted += edges;
-                    faces_contracted += faces;
-                }
-                Handled::Folds(n) => folds_resolved += n,
-            }
             // New topology: new setup.
             reuse = Reuse::default();
-            if inner.verbose_every > 0 {
-                eprintln!("bvm regularise round {}: {h:?}", rounds.len());
-            }
         }
         // A round that ended in a repair is not a fixed point.
-        let done = repaired.is_none()
-            && r.converged
+        let done = !repaired
+            && r.converged()
             && rounds.len() > 1
             && shape_move < opts.move_tol
             && de <= opts.energy_rtol * r.energy.abs();
         let secs = clock.elapsed().as_secs_f64();
         let out_of_time = opts.max_seconds.is_some_and(|t| secs > t);
         if done || rounds.len() >= opts.max_rounds || out_of_time {
-            let message = if done {
-                format!(
-                    "converged after {} rounds: |p| {:.2e}, last round's shape move {shape_move:.1e} of \
-                     the mean edge, round energy change {:.1e} relative",
-                    rounds.len(),
-                    r.grad_norm,
-                    de / r.energy.abs()
-                )
+            let termination = if done {
+                Termination::Converged {
+                    grad_norm: r.grad_norm,
+                    tol: inner.tol,
+                }
+            } else if out_of_time {
+                Termination::TimeLimit {
+                    seconds: opts.max_seconds.unwrap_or(secs),
+                    grad_norm: r.grad_norm,
+                }
             } else {
-                format!(
-                    "not converged: {} after {} rounds, |p| {:.2e}, last averaging move \
-                     {max_move:.1e}, shape move {shape_move:.1e} of the mean edge, round energy \
-                     change {:.1e} relative",
-                    if out_of_time {
-                        "time limit"
-                    } else {
-                        "round limit"
-                    },
-                    rounds.len(),
-                    r.grad_norm,
-                    de / r.energy.abs()
-                )
+                Termination::RoundLimit {
+                    rounds: rounds.len(),
+                }
             };
+            let c = collapses.unwrap_or_default();
             return Ok(RegularisedReport {
-                converged: done,
-                message,
+                termination,
                 rounds,
                 last: r,
                 wall_seconds: secs,
                 collapse_rounds,
-                edges_contracted,
-                faces_contracted,
-                folds_resolved,
+                edges_contracted: c.edges,
+                faces_contracted: c.faces,
+                folds_resolved: c.folds,
             });
         }
-        e_prev = if repaired.is_some() {
-            f64::NAN
-        } else {
-            r.energy
-        };
+        e_prev = if repaired { f64::NAN } else { r.energy };
     }
 }
 
 /// A refinement ladder up to `max_level`: levels 0–1 by a free-vertex [`minimise`] (`opts.inner`
 /// without its per-round step cap), levels ≥ 2 by [`minimise_regularised`]. Returns each level's
-/// energy, converged flag and message, for [`super::minimise::richardson`].
+/// energy and termination, for [`super::minimise::richardson`].
 pub fn ladder_regularised(
     mesh: &mut BvmMesh,
     max_level: usize,
     opts: &RegulariseOptions,
-) -> Result<Vec<(f64, bool, String)>> {
+) -> Result<Vec<(f64, Termination)>> {
     if max_level < mesh.level {
         return Err(BvmError::Input(format!(
             "refinement level {max_level} is below the mesh's level {}",
             mesh.level
         )));
     }
-    let free = MinimiseOptions {
-        max_iter: MinimiseOptions::default().max_iter,
+    let free = SolverOptions {
+        max_iter: SolverOptions::bvm().max_iter,
         ..opts.inner.clone()
     };
     let mut out = Vec::new();
     loop {
         out.push(if mesh.level >= 2 {
             let r = minimise_regularised(mesh, opts)?;
-            (r.last.energy, r.converged, r.message)
+            (r.last.energy, r.termination)
         } else {
             let r = minimise(mesh, &free)?;
-            (r.energy, r.converged, r.message)
+            (r.energy, r.termination)
         });
         if mesh.level >= max_level {
             return Ok(out);

@@ -1,5 +1,6 @@
-//! Surface energy E = Σ_c Γ_a A_a + Γ_b A_b + Σ_lateral Γ_l A_l (each lateral face once: the ½ of
-//! both cells) and cell volumes, with analytic gradients. Every polygon is triangulated around the
+//! The vertex-model energy of the paper's `eq:continuum_bubbly_vertex_energy` with flat polygons
+//! (the classical VM): E = Σ_c Γ_a A_a + Γ_b A_b + Σ_lateral Γ_l A_l (each lateral face once: the ½
+//! of both cells) and cell volumes, with analytic gradients. Every polygon is triangulated around the
 //! mean of its corners (the classical VM); the mean is a function of the corners, so its gradient is
 //! spread back onto them.
 

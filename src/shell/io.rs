@@ -3,8 +3,8 @@
 
 use super::measure::{ClassStats, ShellMeasure};
 use super::mesh::Shell;
-use super::minimise::MinimiseReport;
 use super::{Result, ShellError};
+use crate::constrained::Report;
 use serde::Serialize;
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -42,13 +42,7 @@ pub struct Summary {
 }
 
 impl Summary {
-    pub fn new(
-        label: &str,
-        shell: &Shell,
-        rep: &MinimiseReport,
-        m: &ShellMeasure,
-        h_tilde: f64,
-    ) -> Self {
+    pub fn new(label: &str, shell: &Shell, rep: &Report, m: &ShellMeasure, h_tilde: f64) -> Self {
         let n = shell.n_cells() as f64;
         let mut pc: std::collections::BTreeMap<usize, (f64, usize)> = Default::default();
         for (c, p) in rep.pressures.iter().enumerate() {
@@ -71,8 +65,8 @@ impl Summary {
             cg_iterations: rep.cg_iterations,
             grad_norm: rep.grad_norm,
             max_volume_error: rep.max_volume_error,
-            converged: rep.converged,
-            message: rep.message.clone(),
+            converged: rep.converged(),
+            message: rep.termination.to_string(),
             asphericity: m.asphericity,
             mean_radius: m.mean_radius,
             classes: m.classes.clone(),

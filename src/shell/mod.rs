@@ -5,7 +5,8 @@
 //! - [`build`]: Caspar–Klug icosahedral shells and random (RSA + spherical Voronoi) shells;
 //! - [`energy`]: surface energy and cell volumes with analytic gradients (classical VM: each polygon
 //!   triangulated around the mean of its corners);
-//! - [`minimise`]: L-BFGS on the manifold {V_c = 1 for every cell}, with Newton restoration;
+//! - [`minimise`]: the shell as a [`crate::constrained::Problem`] (L-BFGS on the manifold
+//!   {V_c = 1 for every cell}, with Newton restoration);
 //! - [`measure`]: neighbour numbers, opening angles, areas, heights, asphericity;
 //! - [`io`]: JSON summary, legacy VTK, Surface Evolver `.fe`.
 //!
@@ -26,17 +27,17 @@ pub mod t1;
 
 pub use build::{caspar_klug, random_shell};
 pub use mesh::Shell;
-pub use minimise::{MinimiseOptions, MinimiseReport, minimise};
+pub use minimise::{VmProblem, minimise};
 
 /// Errors of the discrete-shell wing, each with the context a user needs.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ShellError {
     #[error("invalid shell input: {0}")]
     Input(String),
+    #[error(transparent)]
+    Solve(#[from] crate::constrained::SolveError),
     #[error("shell construction failed: {0}")]
     Build(String),
-    #[error("volume restoration failed: {0}")]
-    Restore(String),
     #[error("i/o error: {0}")]
     Io(String),
 }

@@ -3,10 +3,12 @@
 //! Random shells need this: without it their short edges would have to pass through zero length,
 //! where the energy is not smooth (the paper anneals its random shells with T1s for the same reason).
 
-use super::Result;
 use super::energy::{V3, add, dot, norm, scale, sub};
 use super::mesh::Shell;
-use super::minimise::{MinimiseOptions, MinimiseReport, minimise};
+use super::minimise::minimise_observed;
+use super::{Result, ShellError};
+use crate::constrained::topology::{Change, WhenNothingToChange, minimise_with_changes};
+use crate::constrained::{Report, SolverOptions, StallTest};
 
 /// The ccw triangle (cells) of each corner, recovered from the cell polygons.
 fn corner_triangles(shell: &Shell) -> Vec<[usize; 3]> {
@@ -162,42 +164,53 @@ pub fn shortest_edge(shell: &Shell) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Minimise with T1 transitions: alternate bounded minimisations with flips of edges shorter than
-/// `min_len`, until a minimisation converges or `rounds` is used up. Returns the last report and
-/// the total number of flips.
+/// T1 flips of lateral faces whose edges are shorter than `min_len`, as a topology change.
+pub struct ShortEdgeFlips {
+    pub min_len: f64,
+    /// Flips made so far.
+    pub flips: usize,
+}
+
+impl Change<Shell, ShellError> for ShortEdgeFlips {
+    fn apply(&mut self, shell: &mut Shell, _p: Option<&[f64]>) -> Result<usize> {
+        let n = flip_short_edges(shell, self.min_len)?;
+        self.flips += n;
+        Ok(n)
+    }
+}
+
+/// Minimise with T1 transitions: bounded minimisations (at most 2000 iterations, stalled after
+/// 300 without the gradient halving) alternated with flips of edges shorter than `min_len`, at
+/// most `rounds` of each, then, unless a bounded one converged, one minimisation with `opts`
+/// itself (also as soon as a round finds nothing to flip). Returns the last report and the total number of flips.
 pub fn minimise_with_t1(
     shell: &mut Shell,
-    opts: &MinimiseOptions,
+    opts: &SolverOptions,
     min_len: f64,
     rounds: usize,
-) -> Result<(MinimiseReport, usize)> {
-    let mut total = 0;
-    let inner = MinimiseOptions {
-        stall_iter: opts.stall_iter.min(300),
+) -> Result<(Report, usize)> {
+    let stall = match opts.stall {
+        StallTest::GradientNotHalved { iterations } => StallTest::GradientNotHalved {
+            iterations: iterations.min(300),
+        },
+        s => s,
+    };
+    let bounded = SolverOptions {
+        stall,
         max_iter: opts.max_iter.min(2000),
         ..opts.clone()
     };
-    let mut rep = minimise(shell, &inner)?;
-    for _ in 0..rounds {
-        if rep.converged {
-            break;
-        }
-        let n = flip_short_edges(shell, min_len)?;
-        total += n;
-        if opts.verbose_every > 0 {
-            eprintln!(
-                "T1 round: {n} flips, shortest edge {:.3e}, |p| = {:.3e}",
-                shortest_edge(shell),
-                rep.grad_norm
-            );
-        }
-        if n == 0 {
-            break;
-        }
-        rep = minimise(shell, &inner)?;
-    }
-    if !rep.converged {
-        rep = minimise(shell, opts)?;
-    }
-    Ok((rep, total))
+    let mut flips = ShortEdgeFlips { min_len, flips: 0 };
+    let out = minimise_with_changes(
+        shell,
+        &mut flips,
+        rounds,
+        WhenNothingToChange::FinalRun,
+        &mut |shell, checked, watch| {
+            let o = if checked { &bounded } else { opts };
+            let topo = shell.clone();
+            Ok(minimise_observed(shell, o, &mut |pr| watch(&topo, pr))?)
+        },
+    )?;
+    Ok((out.report, flips.flips))
 }

@@ -76,7 +76,7 @@ pub fn sphere_energy(gamma: f64) -> f64 {
 /// Checks a one-cell refinement ladder against the sphere: every level converged and above the
 /// sphere (isoperimetric inequality), and h² convergence (successive error ratios in 3.3–4.7
 /// from level 2 on). Prints each level; returns the energies.
-pub fn check_sphere_ladder(reps: &[bubbly::bvm::minimise::MinimiseReport], gamma: f64) -> Vec<f64> {
+pub fn check_sphere_ladder(reps: &[bubbly::bvm::minimise::BvmReport], gamma: f64) -> Vec<f64> {
     let sphere = sphere_energy(gamma);
     for r in reps {
         println!(
@@ -89,7 +89,7 @@ pub fn check_sphere_ladder(reps: &[bubbly::bvm::minimise::MinimiseReport], gamma
             r.max_volume_error,
             r.wall_seconds
         );
-        assert!(r.converged, "level {}: {}", r.level, r.message);
+        assert!(r.converged(), "level {}: {}", r.level, r.termination);
         assert!(r.max_volume_error <= 1e-10);
         assert!(r.energy > sphere);
     }
@@ -107,8 +107,8 @@ pub fn check_sphere_ladder(reps: &[bubbly::bvm::minimise::MinimiseReport], gamma
 /// first (which must converge).
 pub fn relaxed_ck(t1: u32, t2: u32, gamma: f64) -> BvmMesh {
     let mut s = bubbly::shell::caspar_klug(t1, t2, gamma, gamma).unwrap();
-    let r = bubbly::shell::minimise(&mut s, &bubbly::shell::MinimiseOptions::default()).unwrap();
-    assert!(r.converged, "VM start: {}", r.message);
+    let r = bubbly::shell::minimise(&mut s, &bubbly::constrained::SolverOptions::vm()).unwrap();
+    assert!(r.converged(), "VM start: {}", r.termination);
     BvmMesh::from_shell(&s).unwrap()
 }
 

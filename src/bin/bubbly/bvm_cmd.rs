@@ -2,7 +2,7 @@
 //! (Caspar–Klug or random, random shells with T1 transitions), minimises it as a VM (the BVM's
 //! start, as in the paper), frees every polygon's centre (level 0), refines `--refine` times
 //! relaxing each level at fixed cell volumes, and reports energies per level with their Richardson
-//! extrapolation, the convergence state and the opening angles by class next to the VM's. Options:
+//! extrapolation, the convergence state and the opening angles by class next to the VM's. SolverOptions:
 //! interfacial bending, a lumen at V/V_VM, basal line tension, defect tensions.
 //!
 //! Levels ≥ 2 use `--tangential average` by default (tangential vertex averaging alternated with
@@ -20,10 +20,9 @@ use bubbly::bvm::collapse::{CollapseOptions, minimise_with_collapses};
 use bubbly::bvm::energy::EnergyParts;
 use bubbly::bvm::io::{LevelSummary, Report, lumen_volume, write_fe, write_vtk, write_vtp};
 use bubbly::bvm::measure::measure;
-use bubbly::bvm::minimise::{
-    Control, Method, MinimiseOptions, MinimiseReport, Progress, minimise_observed, richardson,
-};
+use bubbly::bvm::minimise::{BvmReport, Method, minimise_observed, richardson};
 use bubbly::bvm::regularise::{RegulariseOptions, minimise_regularised};
+use bubbly::constrained::{Control, Progress, SolverOptions};
 use bubbly::shell::measure::measure as vm_measure;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -293,7 +292,9 @@ fn start(args: &ShellArgs, inputs: Value) -> Result<Checkpoint, String> {
     let vm_m = vm_measure(&shell);
     eprintln!(
         "bvm: VM E = {:.10} ({} iterations, {flips} T1 flips, converged = {})",
-        vm.energy, vm.iterations, vm.converged
+        vm.energy,
+        vm.iterations,
+        vm.converged()
     );
     let mut mesh = BvmMesh::from_shell(&shell).map_err(|e| e.to_string())?;
     if b.defect_gamma.is_some() || b.defect_gamma_b.is_some() {
@@ -322,7 +323,7 @@ fn start(args: &ShellArgs, inputs: Value) -> Result<Checkpoint, String> {
         inputs,
         label,
         vm_energy: vm.energy,
-        vm_converged: vm.converged,
+        vm_converged: vm.converged(),
         vm_t1_flips: flips,
         vm_half_angle_deg: vm_m
             .classes
@@ -381,15 +382,14 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
         }
     };
     let before = ck.seconds;
-    let opts = MinimiseOptions {
+    let opts = SolverOptions {
         tol: args.tol(),
         max_iter: args.max_iter,
         max_seconds: args.max_seconds,
-        verbose_every: args.verbose,
-        ..Default::default()
+        ..SolverOptions::bvm()
     };
     let opts = match b.method {
-        Some(m) => MinimiseOptions {
+        Some(m) => SolverOptions {
             method: m.method(),
             ..opts
         },
@@ -418,7 +418,7 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
                 ));
             }
             if saver.path.is_some() && last_save.elapsed().as_secs_f64() >= b.checkpoint_every {
-                ck.mesh.x.copy_from_slice(p.x);
+                ck.mesh.x.copy_from_slice(&p.state.x);
                 ck.level_iterations = done_before + p.iteration;
                 ck.seconds = before + clock.elapsed().as_secs_f64();
                 if let Err(e) = saver.save(&ck) {
@@ -452,13 +452,18 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
         if let Some(e) = failed {
             return Err(e);
         }
-        r.iterations += done_before;
+        r.solve.iterations += done_before;
         if let Some(bar) = &bar {
             bar.set_message(String::new());
         }
         eprintln!(
             "bvm: level {l}: E = {:.10}, {} iterations, |p| = {:.2e}, max|dV| = {:.1e}, converged = {}, {:.1}s",
-            r.energy, r.iterations, r.grad_norm, r.max_volume_error, r.converged, r.wall_seconds
+            r.energy,
+            r.iterations,
+            r.grad_norm,
+            r.max_volume_error,
+            r.converged(),
+            r.wall_seconds
         );
         ck.mesh = mesh;
         ck.levels.push(LevelSummary::from(&r));
@@ -478,11 +483,11 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
 /// are summed over them. No checkpoints inside.
 fn regularised_level(
     mesh: &mut BvmMesh,
-    opts: &MinimiseOptions,
+    opts: &SolverOptions,
     collapses: bool,
-) -> Result<MinimiseReport, String> {
+) -> Result<BvmReport, String> {
     let ropts = RegulariseOptions {
-        inner: MinimiseOptions {
+        inner: SolverOptions {
             max_iter: 8,
             ..opts.clone()
         },
@@ -498,10 +503,9 @@ fn regularised_level(
         );
     }
     let mut r = rr.last;
-    r.converged = rr.converged;
-    r.message = rr.message;
-    r.iterations = rr.rounds.iter().map(|x| x.iterations).sum();
-    r.wall_seconds = rr.wall_seconds;
+    r.solve.termination = rr.termination;
+    r.solve.iterations = rr.rounds.iter().map(|x| x.iterations).sum();
+    r.solve.wall_seconds = rr.wall_seconds;
     Ok(r)
 }
 

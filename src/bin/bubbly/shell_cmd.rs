@@ -5,11 +5,13 @@
 //! bubbly vertex model (`bvm_cmd`), which is also what `bubbly bvm` runs.
 
 use crate::bvm_cmd::{self, BvmExtras};
+use bubbly::constrained::{Control, Report, SolverOptions};
 use bubbly::params::{Tensions, Tissue};
 use bubbly::shell::io::{Summary, write_fe, write_vtk, write_vtp};
 use bubbly::shell::measure::measure;
+use bubbly::shell::minimise::minimise_observed;
 use bubbly::shell::t1::minimise_with_t1;
-use bubbly::shell::{MinimiseOptions, MinimiseReport, Shell, caspar_klug, minimise, random_shell};
+use bubbly::shell::{Shell, caspar_klug, random_shell};
 
 /// Which discrete model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -189,18 +191,27 @@ impl ShellArgs {
 
     /// Minimise the VM shell (random shells with T1 transitions unless --no-t1): the VM result and
     /// the BVM's start. Returns the report and the number of T1 flips.
-    pub fn relax_vm(&self, shell: &mut Shell, tol: f64) -> Result<(MinimiseReport, usize), String> {
-        let opts = MinimiseOptions {
+    pub fn relax_vm(&self, shell: &mut Shell, tol: f64) -> Result<(Report, usize), String> {
+        let opts = SolverOptions {
             tol,
             max_iter: if self.no_minimise { 0 } else { self.max_iter },
             max_seconds: self.max_seconds,
-            verbose_every: self.verbose,
-            ..Default::default()
+            ..SolverOptions::vm()
         };
         if self.random.is_some() && !self.no_t1 && !self.no_minimise {
             minimise_with_t1(shell, &opts, self.t1_length, 100).map_err(|e| e.to_string())
         } else {
-            Ok((minimise(shell, &opts).map_err(|e| e.to_string())?, 0))
+            let verbose = self.verbose;
+            let rep = minimise_observed(shell, &opts, &mut |p| {
+                if verbose > 0 && p.iteration % verbose == 0 {
+                    eprintln!(
+                        "iter {:6}  E = {:.12e}  |p| = {:.3e}  t = {:.2}s",
+                        p.iteration, p.energy, p.grad_norm, p.seconds
+                    );
+                }
+                Control::Continue
+            });
+            Ok((rep.map_err(|e| e.to_string())?, 0))
         }
     }
 }
@@ -264,8 +275,8 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
             );
         }
     }
-    if !rep.converged {
-        eprintln!("warning: {}", rep.message);
+    if !rep.converged() {
+        eprintln!("warning: {}", rep.termination);
     }
     Ok(())
 }
