@@ -305,6 +305,8 @@ pub struct SolverState {
     pub last_check: usize,
     pub start: Option<StartPoint>,
     pub bases: Option<Vec<Basis>>,
+    /// The step-length scale, fixed at the start.
+    pub step_cap: f64,
     /// Wall-clock seconds spent up to this state.
     pub seconds: f64,
     pub trace: Vec<(f64, f64)>,
@@ -399,7 +401,7 @@ pub fn minimise(
     let mut xt = vec![0.0; ndof];
     let mut gt = vec![0.0; ndof];
     let mut pt = vec![0.0; ndof];
-    let step_cap = problem.step_scale(&st.x);
+    let step_cap = st.step_cap;
     let termination = loop {
         let gnorm = st.grad_norm;
         match opts.stall {
@@ -685,6 +687,7 @@ fn start_state(
     } else {
         Vec::new()
     };
+    let step_cap = problem.step_scale(&x);
     Ok(SolverState {
         x,
         g,
@@ -709,6 +712,7 @@ fn start_state(
         last_check: 0,
         start,
         bases,
+        step_cap,
         seconds: 0.0,
         trace,
     })
