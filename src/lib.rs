@@ -11,6 +11,7 @@ pub mod bvm;
 pub mod constrained;
 pub mod continuum;
 pub mod estimates;
+pub mod geom;
 pub mod params;
 pub mod render;
 pub mod shell;
