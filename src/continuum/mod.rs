@@ -3,12 +3,17 @@
 //!
 //! - [`core`]: the defect cell itself: vertex line, cap heights from the volume constraint, E_core.
 //! - [`tissue`]: the mean-field tissue terms, one function per term of the paper.
+//! - [`rb`]: the buckling radius R_B minimising the tissue energy, and the 1D Brent minimiser.
 //! - [`scene`]: plain data naming which terms a figure uses, and its energy.
-//! - [`solve`]: R_B minimisation, VM reference, landscapes, local minima, folds.
+//! - [`solve`]: VM reference, landscapes, local minima, folds.
+//! - [`products`], [`accuracy`]: what the figures plot, and the solvers' speed against error.
+//!
+//! Imports run one way: `core`, `tissue`, `rb` ← `scene` ← `solve` ← `products`, `accuracy`.
 
 pub mod accuracy;
 pub mod core;
 pub mod products;
+pub mod rb;
 pub mod scene;
 pub mod solve;
 pub mod tissue;

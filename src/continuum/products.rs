@@ -1,6 +1,7 @@
 //! Derived products the figures plot (minimum lines, curves over Γ, the spherical-cap model, ...),
 //! built on [`super::solve`]. Each function names the figure panel it serves.
 
+use super::rb::brent_min;
 use super::scene::{Evaluation, RbMode, Scene, SceneKind, SceneSpec};
 use super::solve::{self, LocalMinimum, VmReference};
 use super::tissue::{self, CapArc};
@@ -27,7 +28,7 @@ fn minimise_1d(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, samples: usize) -> Resu
     }
     let a = xs[i.saturating_sub(1)];
     let b = xs[(i + 1).min(samples)];
-    let (x, fx) = solve::brent_min(f, a, b, 1e-12)?;
+    let (x, fx) = brent_min(f, a, b, 1e-12)?;
     Ok(if fx.is_finite() && fx <= fbest {
         (x, fx)
     } else {

@@ -9,6 +9,7 @@
 //! | line     | screened + E_line                                  | 3 r0_hex         | arcsin(R_B/R_bg)      |
 
 use super::core::{CAP_TOL, CoreState, DefectCell};
+use super::rb::minimise_rb;
 use super::tissue::{self, CapArc};
 use super::{ContinuumError, Result, infeasible};
 use crate::params::{self, Options, Polygon, R0Choice, Tensions, Tissue};
@@ -274,12 +275,12 @@ impl Scene {
     }
 
     /// The R_B the scene uses at (δ/2, r0): fixed, or the unique minimiser of the tissue energy.
-    /// `hint`: a nearby R_B to start the search from (see [`super::solve::minimise_rb`]).
+    /// `hint`: a nearby R_B to start the search from (see [`minimise_rb`]).
     pub fn buckling_radius(&self, half_angle: f64, r0: f64, hint: Option<f64>) -> Result<f64> {
         match self.rb {
             RbMode::Fixed(r_b) => Ok(r_b),
             RbMode::Minimised => {
-                super::solve::minimise_rb(|r_b| self.tissue_rb_part(half_angle, r0, r_b), r0, hint)
+                minimise_rb(|r_b| self.tissue_rb_part(half_angle, r0, r_b), r0, hint)
             }
         }
     }
