@@ -83,7 +83,7 @@ fn main() {
 /// The `k` smallest facets: polygon, kind, corners, the facet's edge lengths and the polygon's
 /// area, relative to the means.
 fn smallest_facets(m: &BvmMesh, k: usize) {
-    use bubbly::bvm::energy::tri_area_grad;
+    use bubbly::geom::tri_area_grad;
     let area = |f: &bubbly::bvm::mesh::Facet| tri_area_grad(f.v.map(|v| m.pos(v))).0;
     let areas: Vec<f64> = m.facets.iter().map(area).collect();
     let mean = areas.iter().sum::<f64>() / areas.len() as f64;

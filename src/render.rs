@@ -15,28 +15,9 @@
 
 use crate::bvm::BvmMesh;
 use crate::bvm::mesh::FaceKind;
+use crate::geom::{V3, cross, dot, sub, try_normalize};
 use crate::shell::Shell;
 use std::collections::HashSet;
-
-type V3 = [f64; 3];
-
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn normalize(a: V3) -> Option<V3> {
-    let n = dot(a, a).sqrt();
-    (n.is_finite() && n > 0.0).then(|| [a[0] / n, a[1] / n, a[2] / n])
-}
 
 /// Colour of a cell with `n` neighbours: 5 red, 6 light grey, 7 blue, 4 green, 8 purple, 3 orange,
 /// ≥ 9 brown.
@@ -370,16 +351,16 @@ pub struct ScreenTri {
 /// output pixel coordinates. [`render`] rasterises this list; a vector backend can draw it as is.
 /// Errors on a degenerate view (zero or non-finite direction, `up` parallel to `dir`, zero size).
 pub fn paint_list(soup: &Soup, view: &View) -> Result<Vec<ScreenTri>, String> {
-    let f = normalize(view.dir).ok_or("render: view direction must be a non-zero vector")?;
-    let r = normalize(cross(f, view.up)).ok_or("render: `up` must not be parallel to `dir`")?;
+    let f = try_normalize(view.dir).ok_or("render: view direction must be a non-zero vector")?;
+    let r = try_normalize(cross(f, view.up)).ok_or("render: `up` must not be parallel to `dir`")?;
     let u = cross(r, f);
     if view.width == 0 || view.height == 0 {
         return Err("render: image size must be > 0".into());
     }
     let (w, h) = (view.width as f64, view.height as f64);
     let light = match view.light {
-        Some(l) => normalize(l).ok_or("render: light direction must be non-zero")?,
-        None => normalize([
+        Some(l) => try_normalize(l).ok_or("render: light direction must be non-zero")?,
+        None => try_normalize([
             -f[0] + 0.45 * u[0] - 0.35 * r[0],
             -f[1] + 0.45 * u[1] - 0.35 * r[1],
             -f[2] + 0.45 * u[2] - 0.35 * r[2],
@@ -458,7 +439,7 @@ pub fn paint_list(soup: &Soup, view: &View) -> Result<Vec<ScreenTri>, String> {
     for &(_, i) in &order {
         let t = kept[i];
         let n = cross(sub(t.p[1], t.p[0]), sub(t.p[2], t.p[0]));
-        let shade = match normalize(n) {
+        let shade = match try_normalize(n) {
             Some(n) if view.cull_back && dot(n, f) > 0.0 => continue,
             Some(n) => 0.35 + 0.65 * dot(n, light).abs(),
             None => continue,

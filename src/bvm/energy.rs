@@ -23,62 +23,10 @@
 
 use super::mesh::{BvmMesh, FaceKind};
 
-pub type V3 = [f64; 3];
-
-#[inline]
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-#[inline]
-fn add(a: V3, b: V3) -> V3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-#[inline]
-fn scale(a: V3, s: f64) -> V3 {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-#[inline]
-fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-#[inline]
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-#[inline]
-fn at(x: &[f64], v: usize) -> V3 {
-    [x[3 * v], x[3 * v + 1], x[3 * v + 2]]
-}
-#[inline]
-fn acc(g: &mut [f64], v: usize, d: V3) {
-    g[3 * v] += d[0];
-    g[3 * v + 1] += d[1];
-    g[3 * v + 2] += d[2];
-}
-
-/// Area of triangle (p0, p1, p2) and its gradients with respect to the three points
-/// (∇_{p0} A = ½ n̂ × (p2 − p1) and cyclic). A degenerate triangle has zero gradient.
-#[inline]
-pub fn tri_area_grad(p: [V3; 3]) -> (f64, [V3; 3]) {
-    let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-    let nn = dot(n, n).sqrt();
-    if nn <= 1e-300 {
-        return (0.0, [[0.0; 3]; 3]);
-    }
-    let u = scale(n, 0.5 / nn);
-    (
-        0.5 * nn,
-        [
-            cross(u, sub(p[2], p[1])),
-            cross(u, sub(p[0], p[2])),
-            cross(u, sub(p[1], p[0])),
-        ],
-    )
-}
+// `V3` and `tri_area_grad` are re-exported for `bvm::{minimise, regularise, collapse}`, which
+// still import them from here.
+pub use crate::geom::{V3, tri_area_grad};
+use crate::geom::{acc, add, at, cross, dot, scale, sub};
 
 /// Energy terms separately.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]

@@ -18,21 +18,10 @@
 
 use super::energy::Evaluator;
 use super::mesh::BvmMesh;
+use crate::geom::{at, dot, sub};
 
 type M3 = [[f64; 3]; 3];
 
-#[inline]
-fn at(x: &[f64], v: usize) -> [f64; 3] {
-    [x[3 * v], x[3 * v + 1], x[3 * v + 2]]
-}
-#[inline]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-#[inline]
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
 #[inline]
 fn outer(a: [f64; 3], b: [f64; 3]) -> M3 {
     let mut m = [[0.0; 3]; 3];

@@ -4,8 +4,9 @@
 //! the PCA normal of all its points (corners, junction and interior points), oriented into the cell;
 //! δ/2 = asin(n_in · axis), averaged over the cell's lateral faces (> 0: the cell widens outward).
 
-use super::energy::{cell_areas, tri_area_grad};
+use super::energy::cell_areas;
 use super::mesh::{BvmMesh, FaceKind};
+use crate::geom::{V3, at, dot, norm, sub, tri_area_grad};
 use crate::shell::measure::pca_normal;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -42,12 +43,6 @@ impl BvmMeasure {
     }
 }
 
-type V3 = [f64; 3];
-
-fn p(x: &[f64], v: usize) -> V3 {
-    [x[3 * v], x[3 * v + 1], x[3 * v + 2]]
-}
-
 /// Measure every cell of `mesh` and summarise by neighbour class.
 pub fn measure(mesh: &BvmMesh) -> BvmMeasure {
     let x = &mesh.x;
@@ -58,7 +53,7 @@ pub fn measure(mesh: &BvmMesh) -> BvmMeasure {
     let mut area = vec![0.0; np];
     let mut pts: Vec<Vec<usize>> = vec![Vec::new(); np];
     for f in &mesh.facets {
-        let q = [p(x, f.v[0]), p(x, f.v[1]), p(x, f.v[2])];
+        let q = [at(x, f.v[0]), at(x, f.v[1]), at(x, f.v[2])];
         let (a, _) = tri_area_grad(q);
         for k in 0..3 {
             for c in 0..3 {
@@ -99,20 +94,14 @@ pub fn measure(mesh: &BvmMesh) -> BvmMeasure {
         if poly.kind != FaceKind::Lateral {
             continue;
         }
-        let q: Vec<V3> = pts[i].iter().map(|&v| p(x, v)).collect();
+        let q: Vec<V3> = pts[i].iter().map(|&v| at(x, v)).collect();
         let nrm = pca_normal(&q);
         for c in poly.cells.into_iter().flatten() {
-            let to_c: V3 = std::array::from_fn(|k| centre[c][k] - cen[i][k]);
-            let s = if nrm[0] * to_c[0] + nrm[1] * to_c[1] + nrm[2] * to_c[2] < 0.0 {
-                -1.0
-            } else {
-                1.0
-            };
-            let axis: V3 = std::array::from_fn(|k| ba[c][k] - ap[c][k]);
-            let l = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
-                .sqrt()
-                .max(1e-300);
-            let d = s * (nrm[0] * axis[0] + nrm[1] * axis[1] + nrm[2] * axis[2]) / l;
+            let to_c = sub(centre[c], cen[i]);
+            let s = if dot(nrm, to_c) < 0.0 { -1.0 } else { 1.0 };
+            let axis = sub(ba[c], ap[c]);
+            let l = norm(axis).max(1e-300);
+            let d = s * dot(nrm, axis) / l;
             sum_angle[c] += d.clamp(-1.0, 1.0).asin();
             n_lat[c] += 1;
         }
@@ -127,15 +116,15 @@ pub fn measure(mesh: &BvmMesh) -> BvmMeasure {
     }
     let cells: Vec<BvmCellMeasure> = (0..nc)
         .map(|c| {
-            let h: V3 = std::array::from_fn(|k| ba[c][k] - ap[c][k]);
-            let r: V3 = std::array::from_fn(|k| centre[c][k] - shell_c[k]);
+            let h = sub(ba[c], ap[c]);
+            let r = sub(centre[c], shell_c);
             BvmCellMeasure {
                 neighbours: nb[c],
                 apical_area: areas[c][0],
                 basal_area: areas[c][1],
-                height: (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt(),
+                height: norm(h),
                 half_angle: sum_angle[c] / n_lat[c].max(1) as f64,
-                radius: (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt(),
+                radius: norm(r),
             }
         })
         .collect();

@@ -6,6 +6,7 @@
 use super::hull::sphere_hull;
 use super::mesh::{Shell, check_tension};
 use super::{Result, ShellError};
+use crate::geom::{cross, dot, normalize, sub};
 use crate::params::{Tensions, Tissue};
 use std::collections::HashMap;
 
@@ -45,11 +46,6 @@ impl SplitMix64 {
         let s = (1.0 - z * z).max(0.0).sqrt();
         [s * phi.cos(), s * phi.sin(), z]
     }
-}
-
-fn normalize(p: [f64; 3]) -> [f64; 3] {
-    let n = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-    [p[0] / n, p[1] / n, p[2] / n]
 }
 
 /// The 12 vertices and 20 outward (counter-clockwise) faces of the unit icosahedron.
@@ -96,14 +92,8 @@ fn icosahedron() -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
     ];
     for tri in f.iter_mut() {
         let (a, b, c) = (v[tri[0]], v[tri[1]], v[tri[2]]);
-        let ab = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let ac = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let n = [
-            ab[1] * ac[2] - ab[2] * ac[1],
-            ab[2] * ac[0] - ab[0] * ac[2],
-            ab[0] * ac[1] - ab[1] * ac[0],
-        ];
-        if n[0] * a[0] + n[1] * a[1] + n[2] * a[2] < 0.0 {
+        let n = cross(sub(b, a), sub(c, a));
+        if dot(n, a) < 0.0 {
             tri.swap(1, 2);
         }
     }
@@ -237,13 +227,7 @@ pub fn spherical_voronoi(pts: &[[f64; 3]], seed: u64) -> Result<(Vec<[f64; 3]>, 
         .iter()
         .map(|f| {
             let (a, b, c) = (pts[f[0]], pts[f[1]], pts[f[2]]);
-            let ab = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-            let ac = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-            normalize([
-                ab[1] * ac[2] - ab[2] * ac[1],
-                ab[2] * ac[0] - ab[0] * ac[2],
-                ab[0] * ac[1] - ab[1] * ac[0],
-            ])
+            normalize(cross(sub(b, a), sub(c, a)))
         })
         .collect();
     let cells = cells_from_triangles(&tris, pts.len())?;

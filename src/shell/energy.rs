@@ -6,40 +6,9 @@
 
 use super::mesh::Shell;
 
-pub type V3 = [f64; 3];
-
-#[inline]
-pub fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-#[inline]
-pub fn add(a: V3, b: V3) -> V3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-#[inline]
-pub fn scale(a: V3, s: f64) -> V3 {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-#[inline]
-pub fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-#[inline]
-pub fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-#[inline]
-pub fn norm(a: V3) -> f64 {
-    dot(a, a).sqrt()
-}
-#[inline]
-fn at(x: &[f64], v: usize) -> V3 {
-    [x[3 * v], x[3 * v + 1], x[3 * v + 2]]
-}
+// The vector helpers are re-exported for `shell::t1`, which still imports them from here.
+pub use crate::geom::{V3, add, cross, dot, norm, scale, sub};
+use crate::geom::{acc, at};
 
 /// Largest polygon handled without allocation.
 const MAXK: usize = 32;
@@ -79,16 +48,12 @@ pub fn face_area(x: &[f64], verts: &[usize], w: f64, grad: Option<&mut [f64]>) -
                 gm = add(gm, cross(u, sub(p[i1], p[i])));
                 let gi = cross(u, sub(m, p[i1]));
                 let gi1 = cross(u, sub(p[i], m));
-                for a in 0..3 {
-                    g[3 * verts[i] + a] += gi[a];
-                    g[3 * verts[i1] + a] += gi1[a];
-                }
+                acc(g, verts[i], gi);
+                acc(g, verts[i1], gi1);
             }
             let gm = scale(gm, 1.0 / k as f64);
             for &v in verts {
-                for a in 0..3 {
-                    g[3 * v + a] += gm[a];
-                }
+                acc(g, v, gm);
             }
         }
     }

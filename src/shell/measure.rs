@@ -1,8 +1,9 @@
 //! Measurements of a shell (SPEC.md "Discrete shells"): neighbour numbers, opening angles from a PCA
 //! of each lateral face, apical/basal areas, heights, asphericity, and statistics per class.
 
-use super::energy::{V3, add, dot, face_area, norm, scale, sub};
+use super::energy::face_area;
 use super::mesh::Shell;
+use crate::geom::{V3, add, dot, norm, scale, sub};
 use nalgebra::{Matrix3, SymmetricEigen};
 use serde::Serialize;
 use std::collections::BTreeMap;
