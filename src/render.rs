@@ -326,16 +326,10 @@ impl Image {
         Ok(bytes)
     }
 
-    /// Write the PNG atomically (temporary file in the same directory, then rename).
+    /// Write the PNG atomically ([`crate::geom::write_atomic`]).
     pub fn save_png(&self, path: &std::path::Path) -> Result<(), String> {
         let bytes = self.encode_png()?;
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-        std::fs::write(&tmp, &bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
-        std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+        crate::geom::write_atomic(path, bytes).map_err(|e| e.to_string())
     }
 }
 

@@ -199,7 +199,14 @@ fn halted_run_resumes_to_the_same_result() {
         );
         halted += 1;
         assert!(out.stdout.is_empty(), "a halted run prints no report");
-        assert!(!std::path::Path::new(&format!("{ck}.tmp")).exists());
+        // No temporary file (`.NAME.tmpPID`, bubbly::geom::write_atomic) is left behind.
+        for e in std::fs::read_dir(dir.path()).unwrap() {
+            let name = e.unwrap().file_name();
+            assert!(
+                !name.to_string_lossy().starts_with('.'),
+                "{name:?} left behind"
+            );
+        }
         let saved: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(ck).unwrap()).unwrap();
         if saved["level_iterations"].as_u64().unwrap() > 0 {

@@ -134,7 +134,7 @@ pub fn fe_string(mesh: &BvmMesh) -> String {
 }
 
 pub fn write_fe(path: &str, mesh: &BvmMesh) -> Result<()> {
-    std::fs::write(path, fe_string(mesh)).map_err(|e| BvmError::Io(format!("{path}: {e}")))
+    write_file(path, fe_string(mesh))
 }
 
 /// Legacy VTK PolyData of the triangulation, with per-triangle cell id, neighbour number and face
@@ -183,7 +183,7 @@ pub fn vtk_string(mesh: &BvmMesh) -> String {
 }
 
 pub fn write_vtk(path: &str, mesh: &BvmMesh) -> Result<()> {
-    std::fs::write(path, vtk_string(mesh)).map_err(|e| BvmError::Io(format!("{path}: {e}")))
+    write_file(path, vtk_string(mesh))
 }
 
 /// The JSON report of `bubbly bvm`.
@@ -285,8 +285,15 @@ pub fn vtp_string(mesh: &BvmMesh) -> String {
     crate::shell::io::vtp_polydata(&points, &polys)
 }
 
-/// Write [`vtp_string`] atomically (temporary file, then rename).
+/// Write [`vtp_string`] atomically ([`crate::geom::write_atomic`]).
 pub fn write_vtp(path: &str, mesh: &BvmMesh) -> Result<()> {
-    crate::shell::io::write_atomic_str(path, &vtp_string(mesh))
-        .map_err(|e| BvmError::Io(e.to_string()))
+    Ok(crate::geom::write_atomic(path, vtp_string(mesh))?)
+}
+
+/// `std::fs::write` with the error naming the path.
+fn write_file(path: &str, text: String) -> Result<()> {
+    std::fs::write(path, text).map_err(|source| BvmError::Io {
+        path: path.into(),
+        source,
+    })
 }

@@ -12,16 +12,29 @@ use crate::shell::Shell;
 use std::collections::HashMap;
 
 /// Error of the BVM wing, with the context a user needs.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum BvmError {
     #[error("invalid BVM input: {0}")]
     Input(String),
     #[error(transparent)]
     Solve(#[from] crate::constrained::SolveError),
-    #[error("i/o error: {0}")]
-    Io(String),
+    #[error("cannot write {}: {source}", path.display())]
+    Io {
+        path: std::path::PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("shell error: {0}")]
     Shell(String),
+}
+
+impl From<crate::geom::WriteError> for BvmError {
+    fn from(e: crate::geom::WriteError) -> Self {
+        BvmError::Io {
+            path: e.path,
+            source: e.source,
+        }
+    }
 }
 
 pub type Result<T> = std::result::Result<T, BvmError>;

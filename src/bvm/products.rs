@@ -480,12 +480,16 @@ pub fn load_cached(spec: &RunSpec, dir: &Path) -> Option<RunResult> {
 
 /// Write a result into the cache atomically (temporary file, then rename).
 pub fn store(res: &RunResult, dir: &Path) -> Result<PathBuf> {
-    std::fs::create_dir_all(dir).map_err(|e| BvmError::Io(format!("{}: {e}", dir.display())))?;
+    std::fs::create_dir_all(dir).map_err(|source| BvmError::Io {
+        path: dir.into(),
+        source,
+    })?;
     let path = cache_path(&res.spec, dir);
-    let text = serde_json::to_string(res).map_err(|e| BvmError::Io(e.to_string()))?;
-    let tmp = path.with_extension(format!("json.tmp{}", std::process::id()));
-    std::fs::write(&tmp, text).map_err(|e| BvmError::Io(format!("{}: {e}", tmp.display())))?;
-    std::fs::rename(&tmp, &path).map_err(|e| BvmError::Io(format!("{}: {e}", path.display())))?;
+    let text = serde_json::to_string(res).map_err(|e| BvmError::Io {
+        path: path.clone(),
+        source: e.into(),
+    })?;
+    crate::geom::write_atomic(&path, text)?;
     Ok(path)
 }
 

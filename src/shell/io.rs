@@ -79,8 +79,12 @@ impl Summary {
     }
 }
 
-fn io_err(e: std::io::Error) -> ShellError {
-    ShellError::Io(e.to_string())
+/// `std::fs::write` with the error naming the path.
+fn write_file(path: &str, text: String) -> Result<()> {
+    std::fs::write(path, text).map_err(|source| ShellError::Io {
+        path: path.into(),
+        source,
+    })
 }
 
 /// Legacy ASCII VTK PolyData: every apical, basal and lateral polygon as one VTK polygon, with
@@ -128,7 +132,7 @@ pub fn vtk_string(shell: &Shell, m: &ShellMeasure) -> String {
 }
 
 pub fn write_vtk(path: &str, shell: &Shell, m: &ShellMeasure) -> Result<()> {
-    std::fs::write(path, vtk_string(shell, m)).map_err(io_err)
+    write_file(path, vtk_string(shell, m))
 }
 
 /// A polygon of the shell for export: its corner vertices (outward for `cells[0]`), tension, and the
@@ -305,7 +309,7 @@ pub fn fe_string(shell: &Shell, pin_centres: bool) -> String {
 }
 
 pub fn write_fe(path: &str, shell: &Shell, pin_centres: bool) -> Result<()> {
-    std::fs::write(path, fe_string(shell, pin_centres)).map_err(io_err)
+    write_file(path, fe_string(shell, pin_centres))
 }
 
 /// Every apical, basal and lateral polygon with its owning cell (a lateral face's first cell) and
@@ -340,21 +344,9 @@ pub fn vtp_string(shell: &Shell) -> String {
     vtp_polydata(&points, &cells)
 }
 
-/// Write [`vtp_string`] atomically (temporary file, then rename).
+/// Write [`vtp_string`] atomically ([`crate::geom::write_atomic`]).
 pub fn write_vtp(path: &str, shell: &Shell) -> Result<()> {
-    write_atomic_str(path, &vtp_string(shell))
-}
-
-/// Write text to a temporary file next to `path`, then rename it over `path`.
-pub fn write_atomic_str(path: &str, text: &str) -> Result<()> {
-    let p = std::path::Path::new(path);
-    let name = p
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = p.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, text).map_err(io_err)?;
-    std::fs::rename(&tmp, p).map_err(io_err)
+    Ok(crate::geom::write_atomic(path, vtp_string(shell))?)
 }
 
 /// A VTK XML PolyData document from points and polygons (vertex list, cell id (−1: none),

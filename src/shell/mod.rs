@@ -30,7 +30,7 @@ pub use mesh::Shell;
 pub use minimise::{VmProblem, minimise};
 
 /// Errors of the discrete-shell wing, each with the context a user needs.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum ShellError {
     #[error("invalid shell input: {0}")]
     Input(String),
@@ -38,8 +38,21 @@ pub enum ShellError {
     Solve(#[from] crate::constrained::SolveError),
     #[error("shell construction failed: {0}")]
     Build(String),
-    #[error("i/o error: {0}")]
-    Io(String),
+    #[error("cannot write {}: {source}", path.display())]
+    Io {
+        path: std::path::PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl From<crate::geom::WriteError> for ShellError {
+    fn from(e: crate::geom::WriteError) -> Self {
+        ShellError::Io {
+            path: e.path,
+            source: e.source,
+        }
+    }
 }
 
 pub type Result<T> = std::result::Result<T, ShellError>;

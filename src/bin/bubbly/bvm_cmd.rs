@@ -235,11 +235,7 @@ impl Saver<'_> {
 
 fn save(path: &Path, ck: &Checkpoint) -> Result<(), String> {
     let text = serde_json::to_string(ck).map_err(|e| e.to_string())?;
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, text).map_err(|e| format!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+    bubbly::geom::write_atomic(path, text).map_err(|e| e.to_string())
 }
 
 fn load(path: &Path, want: &Value) -> Result<Checkpoint, String> {

@@ -446,19 +446,14 @@ fn parse_range(s: &str) -> Result<Vec<f64>, String> {
     }
 }
 
-/// Write a file atomically: a temporary file beside it, then rename.
+/// Write a file atomically ([`bubbly::geom::write_atomic`]), creating its folder if needed.
 fn write_atomic(path: &std::path::Path, contents: &[u8]) -> Result<(), String> {
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(std::path::Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp",
-        path.file_name().and_then(|f| f.to_str()).unwrap_or("out")
-    ));
-    std::fs::write(&tmp, contents).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("cannot rename to {}: {e}", path.display()))
+    bubbly::geom::write_atomic(path, contents).map_err(|e| e.to_string())
 }
 
 fn cmd_critical(a: &CriticalArgs) -> Result<(), String> {

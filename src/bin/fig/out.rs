@@ -1,7 +1,6 @@
-//! Tables (the plotted numbers), CSV output and atomic file writes.
+//! Tables (the plotted numbers) and CSV output (written atomically by [`bubbly::geom`]).
 
-use std::fs;
-use std::io::Write;
+use bubbly::geom::write_atomic;
 use std::path::{Path, PathBuf};
 
 pub type R<T> = Result<T, Box<dyn std::error::Error + Send + Sync>>;
@@ -161,32 +160,6 @@ impl Table {
         write_atomic(&path, self.to_csv()?.as_bytes())?;
         Ok(path)
     }
-}
-
-/// A temporary path in the same directory as `path`, keeping its extension (so encoders that pick
-/// the format from the extension still work).
-pub fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let ext = path
-        .extension()
-        .map(|e| format!(".{}", e.to_string_lossy()))
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp{}{ext}", std::process::id()))
-}
-
-/// Write bytes to a temporary file in the target's directory, then rename it over the target.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> R<()> {
-    let tmp = temp_path(path);
-    {
-        let mut f = fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-    }
-    fs::rename(&tmp, path).map_err(|e| format!("rename to {}: {e}", path.display()))?;
-    Ok(())
 }
 
 /// Read a CSV someone else wrote (benchmark, VM shells): header → rows of strings.

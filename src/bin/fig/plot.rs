@@ -1,7 +1,8 @@
 //! Drawing helpers on plotters: the bundled font, PNG + SVG output, line panels, landscape heat
 //! maps with colour bars. Everything drawn comes from a [`crate::out::Table`].
 
-use crate::out::{R, temp_path, write_atomic};
+use crate::out::R;
+use bubbly::geom::{write_atomic, write_atomic_with};
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::ValueFormatter;
 use plotters::element::DashedPathElement;
@@ -44,14 +45,14 @@ pub fn render(fig: &impl Draw, dir: &Path, stem: &str, thumbs: Option<&Path>) ->
     }
     let png = dir.join(format!("{stem}.png"));
     let svg = dir.join(format!("{stem}.svg"));
-    let tmp = temp_path(&png);
-    {
-        let root = BitMapBackend::new(&tmp, fig.size()).into_drawing_area();
+    // plotters encodes to a path and picks the format by its extension, which the temporary keeps.
+    write_atomic_with(&png, |tmp| -> R<()> {
+        let root = BitMapBackend::new(tmp, fig.size()).into_drawing_area();
         root.fill(&WHITE)?;
         fig.draw(&root)?;
         root.present()?;
-    }
-    std::fs::rename(&tmp, &png)?;
+        Ok(())
+    })?;
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, fig.size()).into_drawing_area();
