@@ -3,9 +3,16 @@
 //! Two wings share one set of parameters:
 //! - [`continuum`]: a defect cell (any regular n-gon) in a mean-field tissue, after the paper's
 //!   `sec:continuum` and its appendices (see `../shared/SPEC.md` for our reading and errata);
-//! - [`shell`]: discrete vertex-model shells (Caspar–Klug and random) with exact volume constraints.
+//! - [`shell`]: discrete vertex-model shells (Caspar–Klug and random) with exact volume constraints;
+//!   [`bvm`] makes their interfaces curve.
+//!
+//! Below both: [`params`] and [`geom`] (3-vectors, triangles, atomic file writes).
 //!
 //! Dimensionless units throughout: lateral tension Γ_l = 1 and cell volume V = 1.
+//!
+//! Cargo features: `render` (the shell renderer `render`, PNG via `png`), `cli` (the `bubbly`
+//! binary's crates: clap, csv, indicatif, libc) and `plot` (the `fig` binary: plotters), all on by
+//! default. `--no-default-features` builds the library alone, without any front-end crate.
 
 pub mod bvm;
 pub mod constrained;
@@ -13,6 +20,7 @@ pub mod continuum;
 pub mod estimates;
 pub mod geom;
 pub mod params;
+#[cfg(feature = "render")]
 pub mod render;
 pub mod shell;
 

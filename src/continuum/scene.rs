@@ -16,7 +16,7 @@ use crate::params::{self, Options, Polygon, R0Choice, Tensions, Tissue};
 use serde::Serialize;
 
 /// Which scene of the paper.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SceneKind {
     Core,

@@ -90,6 +90,26 @@ enum FormulasArg {
     Corrected,
     Printed,
 }
+#[derive(ValueEnum, Clone, Copy)]
+enum SceneArg {
+    Core,
+    TipVm,
+    Tip,
+    Screened,
+    Line,
+}
+
+impl SceneArg {
+    fn kind(self) -> SceneKind {
+        match self {
+            SceneArg::Core => SceneKind::Core,
+            SceneArg::TipVm => SceneKind::TipVm,
+            SceneArg::Tip => SceneKind::Tip,
+            SceneArg::Screened => SceneKind::Screened,
+            SceneArg::Line => SceneKind::Line,
+        }
+    }
+}
 
 impl OptionArgs {
     fn options(&self) -> Options {
@@ -210,8 +230,8 @@ struct CriticalArgs {
 
 #[derive(Args)]
 struct LandscapeArgs {
-    #[arg(long, value_enum, default_value_t = SceneKind::Tip)]
-    scene: SceneKind,
+    #[arg(long, value_enum, default_value_t = SceneArg::Tip)]
+    scene: SceneArg,
     /// Defect, tissue, background radius (screened and line scenes) and τ (line scene).
     #[command(flatten)]
     params: ScreenedArgs,
@@ -528,12 +548,13 @@ fn cmd_landscape(a: &LandscapeArgs) -> Result<(), String> {
             )
         })?;
     let e = |e: ContinuumError| e.to_string();
-    let mut s = spec(a.scene, a.params.n, &a.params.tensions, &a.params.opts).map_err(e)?;
-    if matches!(a.scene, SceneKind::Screened | SceneKind::Line) {
+    let kind = a.scene.kind();
+    let mut s = spec(kind, a.params.n, &a.params.tensions, &a.params.opts).map_err(e)?;
+    if matches!(kind, SceneKind::Screened | SceneKind::Line) {
         s.rbg_over_h = Some(a.params.rbg_over_h);
     }
     s.tau = a.params.tau;
-    let reference_energy = match a.scene {
+    let reference_energy = match kind {
         SceneKind::Core => None,
         SceneKind::TipVm => {
             return Err(
