@@ -99,32 +99,45 @@ fn bad_options_are_errors() {
     assert!(m.add_lumen(2.0).is_err(), "a second lumen must be refused");
 }
 
-/// A failed write is a typed i/o error naming the path, with the OS error as its source; an
-/// atomic write onto a directory leaves no temporary file behind.
+/// A failed export is a typed i/o error naming the path, with the OS error as its source, for the
+/// VM and the BVM alike; an atomic write onto a directory leaves no temporary file behind.
 #[test]
 fn failed_writes_name_the_path_and_leave_nothing() {
     use bubbly::bvm::BvmError;
-    use bubbly::bvm::io::{write_fe, write_vtp};
+    use bubbly::shell::ShellError;
     let shell = caspar_klug(1, 1, 0.9, 0.9).unwrap();
     let m = BvmMesh::from_shell(&shell).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let target = dir.path().join("mesh.vtp");
+    let target = dir.path().join("out.vtp");
     std::fs::create_dir(&target).unwrap();
-    let err = write_vtp(target.to_str().unwrap(), &m).unwrap_err();
-    match &err {
-        BvmError::Io { path, .. } => assert_eq!(path, &target),
-        e => panic!("{e:?}"),
-    }
+    let t = target.to_str().unwrap();
+    let vm = bubbly::shell::io::write_vtp(t, &shell).unwrap_err();
+    let bvm = bubbly::bvm::io::write_vtp(t, &m).unwrap_err();
     assert!(
-        err.to_string()
-            .starts_with(&format!("cannot write {}: ", target.display()))
+        matches!(&vm, ShellError::Io { path, .. } if path == &target),
+        "{vm:?}"
     );
-    assert!(std::error::Error::source(&err).is_some());
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
-    let missing = dir.path().join("no").join("such.fe");
-    let err = write_fe(missing.to_str().unwrap(), &m).unwrap_err();
     assert!(
-        matches!(&err, BvmError::Io { path, .. } if path == &missing),
-        "{err:?}"
+        matches!(&bvm, BvmError::Io { path, .. } if path == &target),
+        "{bvm:?}"
+    );
+    for e in [&vm as &dyn std::error::Error, &bvm] {
+        let msg = e.to_string();
+        assert!(msg.starts_with(&format!("cannot write {t}: ")), "{msg}");
+        assert!(e.source().is_some(), "{msg}");
+    }
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    // Plain (non-atomic) exports into a missing folder: the same variants.
+    let missing = dir.path().join("no").join("such.fe");
+    let ms = missing.to_str().unwrap();
+    let vm = bubbly::shell::io::write_fe(ms, &shell, false).unwrap_err();
+    let bvm = bubbly::bvm::io::write_fe(ms, &m).unwrap_err();
+    assert!(
+        matches!(&vm, ShellError::Io { path, .. } if path == &missing),
+        "{vm:?}"
+    );
+    assert!(
+        matches!(&bvm, BvmError::Io { path, .. } if path == &missing),
+        "{bvm:?}"
     );
 }

@@ -109,33 +109,3 @@ fn bad_input_is_rejected() {
     let e = caspar_klug(0, 0, 1.0, 1.0).unwrap_err().to_string();
     assert!(e.contains("(0,0)"), "{e}");
 }
-
-/// A failed write is a typed i/o error naming the path, with the OS error as its source; an
-/// atomic write onto a directory leaves no temporary file behind.
-#[test]
-fn failed_writes_name_the_path_and_leave_nothing() {
-    use bubbly::shell::ShellError;
-    use bubbly::shell::io::{write_vtk, write_vtp};
-    let s = caspar_klug(1, 0, 0.9, 0.9).unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let target = dir.path().join("shell.vtp");
-    std::fs::create_dir(&target).unwrap();
-    let err = write_vtp(target.to_str().unwrap(), &s).unwrap_err();
-    match &err {
-        ShellError::Io { path, .. } => assert_eq!(path, &target),
-        e => panic!("{e:?}"),
-    }
-    let msg = err.to_string();
-    assert!(
-        msg.starts_with(&format!("cannot write {}: ", target.display())),
-        "{msg}"
-    );
-    assert!(std::error::Error::source(&err).is_some());
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
-    let missing = dir.path().join("no").join("such.vtk");
-    let err = write_vtk(missing.to_str().unwrap(), &s, &measure(&s)).unwrap_err();
-    assert!(
-        matches!(&err, ShellError::Io { path, .. } if path == &missing),
-        "{err:?}"
-    );
-}
