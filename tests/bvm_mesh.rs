@@ -100,7 +100,8 @@ fn bad_options_are_errors() {
 }
 
 /// A failed export is a typed i/o error naming the path, with the OS error as its source, for the
-/// VM and the BVM alike; an atomic write onto a directory leaves no temporary file behind.
+/// VM and the BVM alike (atomic writes onto a directory, plain ones into a missing folder); the
+/// atomic writes leave no temporary file behind.
 #[test]
 fn failed_writes_name_the_path_and_leave_nothing() {
     use bubbly::bvm::BvmError;
@@ -110,34 +111,35 @@ fn failed_writes_name_the_path_and_leave_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let target = dir.path().join("out.vtp");
     std::fs::create_dir(&target).unwrap();
-    let t = target.to_str().unwrap();
-    let vm = bubbly::shell::io::write_vtp(t, &shell).unwrap_err();
-    let bvm = bubbly::bvm::io::write_vtp(t, &m).unwrap_err();
-    assert!(
-        matches!(&vm, ShellError::Io { path, .. } if path == &target),
-        "{vm:?}"
-    );
-    assert!(
-        matches!(&bvm, BvmError::Io { path, .. } if path == &target),
-        "{bvm:?}"
-    );
-    for e in [&vm as &dyn std::error::Error, &bvm] {
-        let msg = e.to_string();
-        assert!(msg.starts_with(&format!("cannot write {t}: ")), "{msg}");
-        assert!(e.source().is_some(), "{msg}");
-    }
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
-    // Plain (non-atomic) exports into a missing folder: the same variants.
     let missing = dir.path().join("no").join("such.fe");
-    let ms = missing.to_str().unwrap();
-    let vm = bubbly::shell::io::write_fe(ms, &shell, false).unwrap_err();
-    let bvm = bubbly::bvm::io::write_fe(ms, &m).unwrap_err();
-    assert!(
-        matches!(&vm, ShellError::Io { path, .. } if path == &missing),
-        "{vm:?}"
-    );
-    assert!(
-        matches!(&bvm, BvmError::Io { path, .. } if path == &missing),
-        "{bvm:?}"
-    );
+    for (p, atomic) in [(&target, true), (&missing, false)] {
+        let s = p.to_str().unwrap();
+        let (vm, bvm) = if atomic {
+            (
+                bubbly::shell::io::write_vtp(s, &shell),
+                bubbly::bvm::io::write_vtp(s, &m),
+            )
+        } else {
+            (
+                bubbly::shell::io::write_fe(s, &shell, false),
+                bubbly::bvm::io::write_fe(s, &m),
+            )
+        };
+        let (vm, bvm) = (vm.unwrap_err(), bvm.unwrap_err());
+        assert!(
+            matches!(&vm, ShellError::Io { path, .. } if path == p),
+            "{vm:?}"
+        );
+        assert!(
+            matches!(&bvm, BvmError::Io { path, .. } if path == p),
+            "{bvm:?}"
+        );
+        for e in [&vm as &dyn std::error::Error, &bvm] {
+            let msg = e.to_string();
+            assert!(msg.starts_with(&format!("cannot write {s}: ")), "{msg}");
+            assert!(e.source().is_some(), "{msg}");
+        }
+    }
+    // Only the directory target: no temporary file was left behind.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
 }
