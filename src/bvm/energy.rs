@@ -26,7 +26,7 @@ use super::mesh::{BvmMesh, FaceKind};
 // `V3` and `tri_area_grad` are re-exported for `bvm::{minimise, regularise, collapse}`, which
 // still import them from here.
 pub use crate::geom::{V3, tri_area_grad};
-use crate::geom::{acc, add, at, cross, dot, scale, sub};
+use crate::geom::{acc, add, at, cross, dot, norm, scale, sub};
 
 /// Energy terms separately.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -168,7 +168,7 @@ impl Evaluator {
                     continue;
                 }
                 let d = sub(at(x, b), at(x, a));
-                let l = dot(d, d).sqrt();
+                let l = norm(d);
                 parts.line += tau * l;
                 if l > 1e-300 {
                     if let Some(g) = grad.as_deref_mut() {
@@ -241,7 +241,7 @@ impl Evaluator {
                 // c_F · ∇_{p0} A_t: its gradient is the Hessian of A_t applied to c_F at p0, i.e.
                 // the change of each ∇_{pm} A_t when p0 moves along u = c_F.
                 let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-                let nn = dot(n, n).sqrt();
+                let nn = norm(n);
                 if nn <= 1e-300 {
                     continue;
                 }

@@ -18,7 +18,7 @@
 
 use super::energy::Evaluator;
 use super::mesh::BvmMesh;
-use crate::geom::{at, dot, sub};
+use crate::geom::{at, dot, norm, sub};
 
 type M3 = [[f64; 3]; 3];
 
@@ -271,7 +271,7 @@ impl Hessian {
                     continue;
                 }
                 let d = sub(at(x, b), at(x, a));
-                let l = dot(d, d).sqrt();
+                let l = norm(d);
                 if l <= 1e-300 {
                     continue;
                 }
