@@ -1,9 +1,12 @@
 //! bubbly: mechanics of cell bulging and extrusion at topological defects in curved epithelial sheets.
 //!
-//! Two wings share one set of parameters:
+//! The wings share one set of parameters:
 //! - [`continuum`]: a defect cell (any regular n-gon) in a mean-field tissue, after the paper's
 //!   `sec:continuum` and its appendices (see `../shared/SPEC.md` for our reading and errata);
-//! - [`shell`]: discrete vertex-model shells (Caspar–Klug and random) with exact volume constraints.
+//! - [`shell`]: discrete vertex-model shells (Caspar–Klug and random) with exact volume constraints;
+//! - [`bvm`]: the bubbly vertex model on those shells (curved interfaces, refinement);
+//! - [`pipeline`]: one run of a shell as data ([`pipeline::RunSpec`]): VM start, BVM ladder,
+//!   measurements, cache and checkpoints; what the CLI and the figures both call.
 //!
 //! Dimensionless units throughout: lateral tension Γ_l = 1 and cell volume V = 1.
 
@@ -12,6 +15,7 @@ pub mod constrained;
 pub mod continuum;
 pub mod estimates;
 pub mod params;
+pub mod pipeline;
 pub mod render;
 pub mod shell;
 

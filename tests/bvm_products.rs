@@ -1,15 +1,15 @@
-//! The figures' BVM runs (`bubbly::bvm::products`): a tiny run's measurements are finite and
+//! The figures' BVM runs (`bubbly::pipeline`): a tiny run's measurements are finite and
 //! consistent, its cache file round-trips, a cached run is not run again, and a rebuilt mesh has
 //! the stored geometry.
 
-use bubbly::bvm::products::{
+use bubbly::pipeline::{
     RunSpec, ShellSpec, cache_path, load_cached, quantile, rebuild, run, run_cached, store,
 };
 
 fn tiny() -> RunSpec {
     let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: 1, t2: 1 }, 0.9, 0);
     s.max_iter = 300;
-    s.max_seconds = 20.0;
+    s.max_seconds = Some(20.0);
     s
 }
 
@@ -48,8 +48,7 @@ fn tiny_run_measures_finite_numbers() {
 fn pentagon_tension_and_refinement_are_applied() {
     let mut s = tiny();
     s.level = 1;
-    s.pentagon_gamma_a = Some(0.5);
-    s.pentagon_gamma_b = Some(0.5);
+    s.defect_gamma = Some(0.5);
     s.max_iter = 200;
     let r = run(&s).unwrap();
     assert_eq!(r.levels.len(), 2);
@@ -111,15 +110,15 @@ fn bad_specs_are_refused() {
     let mut s = tiny();
     s.level = 9;
     assert!(run(&s).is_err());
-    let mut s = tiny();
-    s.bvm_method = Some("simplex".into());
-    assert!(run(&s).unwrap_err().to_string().contains("bvm_method"));
-    // No method given: the key does not mention it (older cache files stay valid).
-    assert!(
-        !serde_json::to_string(&tiny())
-            .unwrap()
-            .contains("bvm_method")
-    );
+    // The minimiser is typed: an unknown one does not even parse.
+    let text = serde_json::to_string(&tiny()).unwrap();
+    assert!(text.contains(r#""method":"NewtonOrLbfgs""#), "{text}");
+    let bad = text.replace(r#""method":"NewtonOrLbfgs""#, r#""method":"simplex""#);
+    let err = serde_json::from_str::<RunSpec>(&bad)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("simplex"), "{err}");
+    assert_eq!(serde_json::from_str::<RunSpec>(&text).unwrap(), tiny());
 }
 
 #[test]

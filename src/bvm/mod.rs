@@ -46,7 +46,6 @@ pub mod measure;
 pub mod mesh;
 pub mod minimise;
 pub mod newton;
-pub mod products;
 pub mod regularise;
 
 pub use mesh::{BvmError, BvmMesh, Result};

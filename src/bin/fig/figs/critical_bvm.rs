@@ -32,8 +32,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     let mut runs = Vec::new();
     for &g in &g5s {
         let mut s = base.clone();
-        s.pentagon_gamma_a = unless_ref(g, G);
-        s.pentagon_gamma_b = unless_ref(g, G);
+        s.defect_gamma = unless_ref(g, G);
         let r = shells::get(ctx, STEM, &s)?;
         add_run(&mut summary, Some(&mut cells), "e", g, &r);
         runs.push(r);

@@ -8,7 +8,7 @@ use super::shells::{self, HEX, Model, PENT, cell_axis, draw_pic, pic, section_vi
 use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, Series, Style};
 use crate::{Ctx, Outcome};
-use bubbly::bvm::products::{RunSpec, ShellSpec};
+use bubbly::pipeline::{Method, RunSpec, ShellSpec};
 use bubbly::render::Faces;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -51,7 +51,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         shells::limits(ctx, &mut s);
         s.kappa = KAPPA;
         // L-BFGS (the default's first phase) diverges with bending here.
-        s.bvm_method = Some("newton".into());
+        s.method = Method::Newton;
         level = s.level;
         let r = shells::get(ctx, STEM, &s)?;
         let (p5v, p5b) = (r.vm.class(5), r.bvm.class(5));

@@ -9,7 +9,7 @@ use super::shells::{self, HEX, Model, OUTSIDE, PENT, draw_pic, oblique, pic};
 use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, RefLine, Series, Style};
 use crate::{Ctx, Outcome};
-use bubbly::bvm::products::{RunResult, RunSpec, ShellSpec, Side};
+use bubbly::pipeline::{RunResult, RunSpec, ShellSpec, Side};
 use bubbly::{Tensions, Tissue};
 use plotters::coord::Shift;
 use plotters::prelude::*;

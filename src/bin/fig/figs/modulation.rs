@@ -16,7 +16,7 @@ use super::shells::{
 use crate::out::{R, Table};
 use crate::plot::{self, Draw};
 use crate::{Ctx, Outcome};
-use bubbly::bvm::products::ShellSpec;
+use bubbly::pipeline::{Method, ShellSpec};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -101,7 +101,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             s.kappa = k;
             if k > 0.0 {
                 // L-BFGS (the default's first phase) diverges with bending here.
-                s.bvm_method = Some("newton".into());
+                s.method = Method::Newton;
             }
             s
         },
@@ -120,8 +120,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         &g5s,
         |g| {
             let mut s = base.clone();
-            s.pentagon_gamma_a = unless_ref(g, G);
-            s.pentagon_gamma_b = unless_ref(g, G);
+            s.defect_gamma = unless_ref(g, G);
             s
         },
         &mut summary,
@@ -139,7 +138,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         &gb5s,
         |g| {
             let mut s = base.clone();
-            s.pentagon_gamma_b = unless_ref(g, G);
+            s.defect_gamma_b = unless_ref(g, G);
             s
         },
         &mut summary,

@@ -11,7 +11,7 @@ use super::shells::{
 use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, Series, Style};
 use crate::{Ctx, Outcome};
-use bubbly::bvm::products::{RunSpec, ShellSpec};
+use bubbly::pipeline::{RunSpec, ShellSpec};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

@@ -1,4 +1,4 @@
-//! Shared pieces of the shell figures: the cached BVM runs (`bubbly::bvm::products`, cached under
+//! Shared pieces of the shell figures: the cached BVM runs (`bubbly::pipeline`, cached under
 //! `<data-dir>/bvm_runs/`), the tables every shell figure writes (per-class summaries and per-cell
 //! rows), shell pictures (`bubbly::render`) placed into plotters panels, and sweep panels.
 
@@ -6,7 +6,7 @@ use crate::Ctx;
 use crate::out::{R, Table};
 use crate::plot::{self, Band, LinePanel, RefLine, Series, Style};
 use bubbly::bvm::mesh::FaceKind;
-use bubbly::bvm::products::{RunResult, RunSpec, ShellSpec, Side, rebuild, run_cached};
+use bubbly::pipeline::{Method, RunResult, RunSpec, ShellSpec, Side, rebuild, run_cached};
 use bubbly::render::{Cut, Faces, Image, ScreenTri, Soup, View, class_color, paint_list, render};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -66,12 +66,12 @@ pub fn random_ref(ctx: &Ctx) -> RunSpec {
 }
 
 /// Iteration and time limits of the figure runs, collapse handling, and the BVM minimiser: L-BFGS then Newton
-/// ("auto"), named so the runs do not follow changes of the library's default.
+/// (`Method::Auto`), named so the runs do not follow changes of the library's default.
 pub fn limits(ctx: &Ctx, s: &mut RunSpec) {
-    s.bvm_method = Some("auto".into());
+    s.method = Method::Auto;
     s.tol = 1e-4;
     s.max_iter = if ctx.quick { 300 } else { 20_000 };
-    s.max_seconds = if ctx.quick { 5.0 } else { 90.0 };
+    s.max_seconds = Some(if ctx.quick { 5.0 } else { 90.0 });
     // Vanishing edges and faces are contracted (the paper's shells lose luminal faces).
     s.collapses = true;
 }

@@ -1,0 +1,157 @@
+//! Checkpoints of a run ([`super::run_observed`]): the state is saved atomically (temporary file,
+//! then rename) after the VM start, after every level and, inside a plain level, every
+//! [`CheckpointOptions::every_seconds`] with the current positions. A resumed run skips the
+//! finished levels and restarts the current one from its saved positions (a fresh minimiser state:
+//! the resumed level ends where the uninterrupted one does to the minimiser's tolerance, not
+//! bit for bit). The file records the spec, and a resume with another spec is refused.
+
+use super::result::{CollapseStats, Side};
+use super::spec::RunSpec;
+use super::{PipelineError, Result};
+use crate::bvm::BvmMesh;
+use crate::bvm::energy::EnergyParts;
+use crate::bvm::io::LevelSummary;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+/// Where and how often a run saves its state, and whether it starts from it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckpointOptions {
+    pub path: PathBuf,
+    /// Continue from `path` (it must exist and match the spec) instead of starting afresh.
+    pub resume: bool,
+    /// Inside a level, save at most every this many seconds (0: after every accepted step).
+    /// Levels ≥ 2 with tangential averaging and levels with collapse handling save only at their
+    /// end.
+    pub every_seconds: f64,
+    /// Test hook: stop with [`PipelineError::Halted`] right after the K-th checkpoint is written,
+    /// as a kill at that moment would.
+    pub halt_after: Option<usize>,
+}
+
+impl CheckpointOptions {
+    /// Save to `path` every 30 s inside a level; no resume, no halt.
+    pub fn new(path: impl Into<PathBuf>) -> Self {
+        Self {
+            path: path.into(),
+            resume: false,
+            every_seconds: 30.0,
+            halt_after: None,
+        }
+    }
+}
+
+/// Why a checkpoint file cannot be resumed.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointProblem {
+    #[error("not a bubbly checkpoint ({0})")]
+    NotACheckpoint(#[source] serde_json::Error),
+    #[error("checkpoint format '{found}', expected '{FORMAT}'")]
+    Format { found: String },
+    #[error("checkpoint was written for other inputs ({found}); rerun with those or drop --resume")]
+    OtherInputs { found: Value },
+    #[error("checkpoint mesh is inconsistent")]
+    Inconsistent,
+}
+
+pub const FORMAT: &str = "bubbly-bvm-checkpoint-3";
+
+/// What a checkpoint must match: the spec without its wall-clock limit (a resumed run gets its own
+/// time budget; every other field determines the result).
+pub fn inputs(spec: &RunSpec) -> Value {
+    let mut v = serde_json::to_value(spec).unwrap_or(Value::Null);
+    if let Value::Object(m) = &mut v {
+        m.remove("max_seconds");
+    }
+    v
+}
+
+/// The state of a run between its stages (what a checkpoint file holds).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct State {
+    pub format: String,
+    /// [`inputs`] of the spec.
+    pub inputs: Value,
+    /// The relaxed VM shell's polygons and its side of the result.
+    pub shell_cells: Vec<Vec<usize>>,
+    pub t1_flips: usize,
+    pub vm: Side,
+    pub vm_half_angle_deg: Vec<(usize, f64)>,
+    /// Finished levels 0..levels.len().
+    pub levels: Vec<LevelSummary>,
+    /// Energy terms of the last finished level.
+    pub parts: EnergyParts,
+    /// Collapse handling so far (None: not asked for).
+    pub collapses: Option<CollapseStats>,
+    /// The mesh at level `levels.len()` (not yet minimised there), or the last level's minimum
+    /// when every level is done.
+    pub mesh: BvmMesh,
+    /// Iterations already spent on the current (unfinished) level's mesh.
+    pub level_iterations: usize,
+    /// Wall time spent before this checkpoint.
+    pub seconds: f64,
+}
+
+/// Writes checkpoints (if asked for) and counts them, for the halt hook.
+pub(super) struct Saver<'a> {
+    pub(super) opts: Option<&'a CheckpointOptions>,
+    pub(super) written: usize,
+}
+
+impl Saver<'_> {
+    /// Save `st` if checkpoints are on; [`PipelineError::Halted`] right after the K-th one if the
+    /// halt hook says so. Returns whether a file was written.
+    pub(super) fn save(&mut self, st: &State) -> Result<bool> {
+        let Some(o) = self.opts else {
+            return Ok(false);
+        };
+        let text = serde_json::to_string(st).map_err(PipelineError::Serialise)?;
+        let p = o.path.to_string_lossy();
+        crate::shell::io::write_atomic_str(&p, &text).map_err(|source| PipelineError::Write {
+            path: o.path.clone(),
+            source,
+        })?;
+        self.written += 1;
+        if o.halt_after == Some(self.written) {
+            return Err(PipelineError::Halted {
+                checkpoints: self.written,
+            });
+        }
+        Ok(true)
+    }
+}
+
+/// Read a checkpoint and check it belongs to `want` ([`inputs`]) and is consistent.
+pub fn load(path: &Path, want: &Value) -> Result<State> {
+    let bad = |problem| PipelineError::Checkpoint {
+        path: path.to_path_buf(),
+        problem,
+    };
+    let text = std::fs::read_to_string(path).map_err(|source| PipelineError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let st: State =
+        serde_json::from_str(&text).map_err(|e| bad(CheckpointProblem::NotACheckpoint(e)))?;
+    if st.format != FORMAT {
+        return Err(bad(CheckpointProblem::Format { found: st.format }));
+    }
+    if &st.inputs != want {
+        return Err(bad(CheckpointProblem::OtherInputs { found: st.inputs }));
+    }
+    let m = &st.mesh;
+    let (nv, nb) = (m.n_vertices(), m.bodies.len());
+    if m.x.len() != 3 * nv
+        || m.x.iter().any(|v| !v.is_finite())
+        || m.facets.iter().any(|f| f.v.iter().any(|&v| v >= nv))
+        || m.polygons
+            .iter()
+            .any(|p| p.bodies.iter().flatten().any(|&b| b >= nb))
+        || st.levels.len() > m.level + 1
+        || st.shell_cells.len() != st.vm.cells.len()
+    {
+        return Err(bad(CheckpointProblem::Inconsistent));
+    }
+    Ok(st)
+}

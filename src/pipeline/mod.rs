@@ -1,0 +1,81 @@
+//! The shell pipeline: one [`RunSpec`] → VM start → BVM ladder → measurements → report, the one
+//! path that `bubbly shell` (both models), the figures (`fig`) and a library user all call, so the
+//! same spec gives the same numbers everywhere.
+//!
+//! - [`spec`]: [`RunSpec`], typed serde data (the cache key and the checkpoint's inputs), with the
+//!   defect-tension rule written once ([`RunSpec::defect_tensions`]);
+//! - [`run`](mod@run): the stages ([`relax_vm`], [`bvm_start`], one level at a time) and the
+//!   entry points [`run()`](fn@run) (plain) and [`run_observed`] (progress [`Event`]s to a
+//!   caller's observer, optional checkpoints); [`rebuild`] of the meshes from a stored result;
+//! - [`result`]: [`RunResult`] (what the figures plot and the cache stores), [`VmRun`] and
+//!   [`BvmRun`] with the CLI's summaries;
+//! - [`checkpoint`]: the run's state saved atomically after the VM start, inside a level and
+//!   after every level; resume refuses a file written for another spec;
+//! - [`cache`]: the figures' on-disk cache, one JSON file per spec, keyed by it and
+//!   [`PRODUCTS_VERSION`].
+//!
+//! Layering: the pipeline sits above [`crate::shell`] and [`crate::bvm`] (which never import it)
+//! and below the binaries. It does not print: progress reaches the caller through the observer.
+
+pub mod cache;
+pub mod checkpoint;
+pub mod result;
+pub mod run;
+pub mod spec;
+
+pub use cache::{PRODUCTS_VERSION, cache_path, load_cached, run_cached, store};
+pub use checkpoint::CheckpointOptions;
+pub use result::{BvmRun, CellRow, ClassSummary, CollapseStats, RunResult, Side, VmRun, quantile};
+pub use run::{Event, RunOptions, bvm_start, rebuild, relax_vm, run, run_observed};
+pub use spec::{RunSpec, ShellSpec, Tangential, VmStart};
+
+pub use crate::bvm::io::LevelSummary;
+pub use crate::bvm::minimise::Method;
+
+use std::path::PathBuf;
+
+/// Errors of a pipeline run. The shell, BVM and parameter errors keep their own text.
+#[derive(Debug, thiserror::Error)]
+pub enum PipelineError {
+    /// A spec no run can honour (field names in the message).
+    #[error("invalid run spec: {0}")]
+    Spec(String),
+    #[error(transparent)]
+    Shell(#[from] crate::shell::ShellError),
+    #[error(transparent)]
+    Bvm(#[from] crate::bvm::BvmError),
+    #[error(transparent)]
+    Solve(#[from] crate::constrained::SolveError),
+    #[error(transparent)]
+    Param(#[from] crate::params::ParamError),
+    /// A file could not be read.
+    #[error("{}: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A file could not be written (or its directory made).
+    #[error("{}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: crate::shell::ShellError,
+    },
+    /// A result or checkpoint could not be serialised.
+    #[error("cannot serialise: {0}")]
+    Serialise(#[source] serde_json::Error),
+    /// A checkpoint that cannot be resumed.
+    #[error("{}: {problem}", path.display())]
+    Checkpoint {
+        path: PathBuf,
+        #[source]
+        problem: checkpoint::CheckpointProblem,
+    },
+    /// [`CheckpointOptions::halt_after`] was reached: the run stopped right after writing its
+    /// `checkpoints`-th checkpoint, as if killed there (a test hook).
+    #[error("halted after checkpoint {checkpoints}")]
+    Halted { checkpoints: usize },
+}
+
+pub type Result<T> = std::result::Result<T, PipelineError>;

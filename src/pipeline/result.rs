@@ -1,0 +1,263 @@
+//! What a run gives: [`RunResult`] (plain data, what the figures plot and the cache stores), and
+//! the fuller [`VmRun`] / [`BvmRun`] the CLI prints ([`VmRun::summary`], [`BvmRun::report`]).
+
+use super::spec::RunSpec;
+use crate::bvm::BvmMesh;
+use crate::bvm::energy::EnergyParts;
+use crate::bvm::io::{LevelSummary, Report, lumen_volume};
+use crate::bvm::measure::BvmMeasure;
+use crate::bvm::minimise::richardson;
+use crate::constrained::Report as VmReport;
+use crate::params::{Tensions, Tissue};
+use crate::shell::Shell;
+use crate::shell::io::Summary;
+use crate::shell::measure::{CellMeasure, ShellMeasure};
+use serde::{Deserialize, Serialize};
+
+/// One cell's measurements (degrees for the angle).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellRow {
+    pub neighbours: usize,
+    pub half_angle_deg: f64,
+    /// Luminal (apical) and outer (basal) interface areas.
+    pub apical_area: f64,
+    pub basal_area: f64,
+    pub height: f64,
+    pub radius: f64,
+}
+
+impl From<&CellMeasure> for CellRow {
+    fn from(c: &CellMeasure) -> Self {
+        Self {
+            neighbours: c.neighbours,
+            half_angle_deg: c.half_angle.to_degrees(),
+            apical_area: c.apical_area,
+            basal_area: c.basal_area,
+            height: c.height,
+            radius: c.radius,
+        }
+    }
+}
+
+/// One model's side of a run (VM or BVM).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Side {
+    pub converged: bool,
+    pub message: String,
+    pub energy: f64,
+    pub asphericity: f64,
+    pub mean_radius: f64,
+    pub cells: Vec<CellRow>,
+    /// Final vertex positions (for [`super::rebuild`]).
+    pub x: Vec<f64>,
+}
+
+/// Statistics of one neighbour class of one side.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClassSummary {
+    pub neighbours: usize,
+    pub count: usize,
+    pub half_angle_deg_mean: f64,
+    pub half_angle_deg_q05: f64,
+    pub half_angle_deg_q95: f64,
+    pub half_angle_deg_min: f64,
+    pub half_angle_deg_max: f64,
+    pub apical_area_mean: f64,
+    pub basal_area_mean: f64,
+    /// Mean of A_apical / A_basal over the class.
+    pub area_ratio_mean: f64,
+}
+
+/// What collapse handling did over a run's levels ([`crate::bvm::collapse`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct CollapseStats {
+    /// Minimisation (or averaging) rounds that ended in a repair.
+    pub rounds: usize,
+    pub edges_contracted: usize,
+    pub faces_contracted: usize,
+    pub folds_resolved: usize,
+}
+
+impl CollapseStats {
+    pub(super) fn add(&mut self, o: &CollapseStats) {
+        self.rounds += o.rounds;
+        self.edges_contracted += o.edges_contracted;
+        self.faces_contracted += o.faces_contracted;
+        self.folds_resolved += o.folds_resolved;
+    }
+}
+
+/// The result of a run: plain data, cached by the figures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    pub spec: RunSpec,
+    pub n_cells: usize,
+    /// The VM shell's polygons after T1 flips (corner indices), for [`super::rebuild`].
+    pub shell_cells: Vec<Vec<usize>>,
+    pub t1_flips: usize,
+    pub vm: Side,
+    pub bvm: Side,
+    pub levels: Vec<LevelSummary>,
+    /// Every BVM level converged (the VM's state is in `vm.converged`).
+    pub converged: bool,
+    /// The last BVM level's minimiser message.
+    pub message: String,
+    /// Collapse handling summed over the levels (None: `spec.collapses` is off).
+    pub collapses: Option<CollapseStats>,
+    /// Wall time of the whole run (all sessions of a resumed one).
+    pub wall_seconds: f64,
+    /// The final BVM mesh when collapses changed its topology (for [`super::rebuild`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh: Option<BvmMesh>,
+}
+
+impl Side {
+    /// Per-class statistics, classes in increasing neighbour number.
+    pub fn classes(&self) -> Vec<ClassSummary> {
+        let mut ns: Vec<usize> = self.cells.iter().map(|c| c.neighbours).collect();
+        ns.sort_unstable();
+        ns.dedup();
+        ns.into_iter()
+            .map(|n| {
+                let rows: Vec<&CellRow> = self.cells.iter().filter(|c| c.neighbours == n).collect();
+                let mut a: Vec<f64> = rows.iter().map(|c| c.half_angle_deg).collect();
+                a.sort_by(f64::total_cmp);
+                let k = rows.len() as f64;
+                ClassSummary {
+                    neighbours: n,
+                    count: rows.len(),
+                    half_angle_deg_mean: a.iter().sum::<f64>() / k,
+                    half_angle_deg_q05: quantile(&a, 0.05),
+                    half_angle_deg_q95: quantile(&a, 0.95),
+                    half_angle_deg_min: a[0],
+                    half_angle_deg_max: a[a.len() - 1],
+                    apical_area_mean: rows.iter().map(|c| c.apical_area).sum::<f64>() / k,
+                    basal_area_mean: rows.iter().map(|c| c.basal_area).sum::<f64>() / k,
+                    area_ratio_mean: rows
+                        .iter()
+                        .map(|c| c.apical_area / c.basal_area.max(1e-300))
+                        .sum::<f64>()
+                        / k,
+                }
+            })
+            .collect()
+    }
+
+    pub fn class(&self, n: usize) -> Option<ClassSummary> {
+        self.classes().into_iter().find(|c| c.neighbours == n)
+    }
+}
+
+/// Linear-interpolation quantile of sorted data (q in [0, 1]).
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let t = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
+    let (i, f) = (t.floor() as usize, t.fract());
+    if i + 1 < sorted.len() {
+        sorted[i] * (1.0 - f) + sorted[i + 1] * f
+    } else {
+        sorted[i]
+    }
+}
+
+/// The VM start of a run (a `--model vm` run is this alone).
+#[derive(Debug, Clone)]
+pub struct VmRun {
+    /// The relaxed shell (after T1 flips).
+    pub shell: Shell,
+    pub report: VmReport,
+    pub t1_flips: usize,
+    pub measure: ShellMeasure,
+    /// Wall time of building, relaxing and measuring.
+    pub wall_seconds: f64,
+}
+
+impl VmRun {
+    /// The VM side of a [`RunResult`].
+    pub fn side(&self) -> Side {
+        Side {
+            converged: self.report.converged(),
+            message: self.report.termination.to_string(),
+            energy: self.report.energy,
+            asphericity: self.measure.asphericity,
+            mean_radius: self.measure.mean_radius,
+            cells: self.measure.cells.iter().map(CellRow::from).collect(),
+            x: self.shell.x.clone(),
+        }
+    }
+
+    /// Mean opening angle (degrees) per neighbour class, as the shell measurement gives it.
+    pub fn half_angle_deg(&self) -> Vec<(usize, f64)> {
+        self.measure
+            .classes
+            .iter()
+            .map(|c| (c.neighbours, c.half_angle_deg_mean))
+            .collect()
+    }
+
+    /// The summary `bubbly shell --model vm` prints (h̃ from the continuum tissue of Γ_a, Γ_b).
+    pub fn summary(&self, spec: &RunSpec) -> super::Result<Summary> {
+        let h = Tissue::new(Tensions::new(spec.gamma_a, spec.gamma_b)?).height;
+        let mut s = Summary::new(
+            &spec.shell.name(),
+            &self.shell,
+            &self.report,
+            &self.measure,
+            h,
+        );
+        s.t1_flips = self.t1_flips;
+        s.wall_seconds = self.wall_seconds;
+        Ok(s)
+    }
+}
+
+/// A whole run: the cached result and what the CLI prints and writes besides.
+#[derive(Debug, Clone)]
+pub struct BvmRun {
+    pub result: RunResult,
+    /// The final BVM mesh (at `spec.level`).
+    pub mesh: BvmMesh,
+    pub measure: BvmMeasure,
+    /// Energy terms of the last level.
+    pub parts: EnergyParts,
+    /// The VM start's mean opening angle per class ([`VmRun::half_angle_deg`]).
+    pub vm_half_angle_deg: Vec<(usize, f64)>,
+}
+
+impl BvmRun {
+    /// The report `bubbly shell --model bvm --json` prints.
+    pub fn report(&self) -> Report {
+        let r = &self.result;
+        let spec = &r.spec;
+        let last = r.levels.last().expect("level 0 at least");
+        let energies: Vec<f64> = r.levels.iter().map(|l| l.energy).collect();
+        Report {
+            shell: spec.shell.name(),
+            n_cells: self.mesh.n_cells(),
+            gamma_a: spec.gamma_a,
+            gamma_b: spec.gamma_b,
+            kappa_if: spec.kappa,
+            line_tension: spec.line_tension,
+            lumen_ratio: spec.lumen_ratio,
+            defect_gamma: spec.defect_gamma,
+            vm_energy: r.vm.energy,
+            vm_converged: r.vm.converged,
+            level: self.mesh.level,
+            energy: last.energy,
+            parts: self.parts,
+            iterations: last.iterations,
+            grad_norm: last.grad_norm,
+            max_volume_error: last.max_volume_error,
+            converged: r.converged,
+            message: last.message.clone(),
+            extrapolation: richardson(&energies),
+            levels: r.levels.clone(),
+            vm_half_angle_deg: self.vm_half_angle_deg.clone(),
+            lumen_volume: lumen_volume(&self.mesh),
+            measure: self.measure.clone(),
+            wall_seconds: r.wall_seconds,
+        }
+    }
+}

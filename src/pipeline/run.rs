@@ -1,0 +1,386 @@
+//! The stages of a run and its two entry points: [`run`] (what the figures call, through
+//! [`super::run_cached`]) and [`run_observed`] (what `bubbly shell --model bvm` calls: progress to
+//! an observer, optional checkpoints and resume). Both execute the same code, so a spec gives the
+//! same numbers in either.
+
+use super::checkpoint::{self, CheckpointOptions, Saver, State};
+use super::result::{BvmRun, CellRow, CollapseStats, RunResult, Side, VmRun};
+use super::spec::{RunSpec, ShellSpec, Tangential};
+use super::{PipelineError, Result};
+use crate::bvm::collapse::{CollapseOptions, minimise_with_collapses};
+use crate::bvm::io::LevelSummary;
+use crate::bvm::measure::measure as bvm_measure;
+use crate::bvm::minimise::{BvmReport, minimise_observed};
+use crate::bvm::regularise::{RegulariseOptions, minimise_regularised};
+use crate::bvm::{BvmError, BvmMesh};
+use crate::constrained::{Control, Report as VmReport, SolverOptions};
+use crate::shell::measure::measure as vm_measure;
+use crate::shell::minimise::minimise_observed as vm_minimise_observed;
+use crate::shell::t1::minimise_with_t1;
+use crate::shell::{Shell, caspar_klug, random_shell};
+use std::path::Path;
+use std::time::Instant;
+
+/// What a run tells its observer, in order.
+#[derive(Debug, Clone, Copy)]
+pub enum Event<'a> {
+    /// The shell is built; the VM start begins.
+    Built { name: &'a str, n_cells: usize },
+    /// An accepted step of the VM start's minimisation (not reported inside T1 rounds).
+    VmStep {
+        iteration: usize,
+        energy: f64,
+        grad_norm: f64,
+        seconds: f64,
+    },
+    /// The VM start is done.
+    VmRelaxed {
+        report: &'a VmReport,
+        t1_flips: usize,
+    },
+    /// The run continues from a checkpoint with `levels_done` of `levels` levels finished.
+    Resumed {
+        path: &'a Path,
+        levels_done: usize,
+        levels: usize,
+    },
+    /// An accepted step of a plain minimisation at `level` (of `last_level`); `iteration` counts
+    /// the level's steps, before a resume included.
+    Step {
+        level: usize,
+        last_level: usize,
+        iteration: usize,
+        energy: f64,
+        grad_norm: f64,
+        seconds: f64,
+    },
+    /// A level ≥ 2 starts its averaging + normal-Newton rounds (no steps reported inside).
+    Regularising { level: usize, last_level: usize },
+    /// What collapse handling did at `level` (only when the spec asks for collapses).
+    Collapses {
+        level: usize,
+        stats: &'a CollapseStats,
+    },
+    /// `level` is finished (converged or at its limits).
+    LevelDone { summary: &'a LevelSummary },
+    /// The `written`-th checkpoint of this session was saved.
+    Saved { written: usize },
+}
+
+/// How to execute a run (none of this changes its result).
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Save (and maybe resume from) a checkpoint.
+    pub checkpoint: Option<CheckpointOptions>,
+}
+
+fn build_shell(spec: &RunSpec) -> Result<Shell> {
+    Ok(match spec.shell {
+        ShellSpec::CasparKlug { t1, t2 } => caspar_klug(t1, t2, spec.gamma_a, spec.gamma_b)?,
+        ShellSpec::Random { n, seed } => random_shell(n, seed, spec.gamma_a, spec.gamma_b)?,
+    })
+}
+
+/// Build the shell and minimise it as a VM ([`super::VmStart`]): random shells with T1 rounds
+/// unless `spec.vm.t1_rounds` is 0, with `spec.max_seconds` as the time budget.
+pub fn relax_vm(spec: &RunSpec, observer: &mut dyn FnMut(&Event<'_>)) -> Result<VmRun> {
+    spec.check()?;
+    let mut shell = build_shell(spec)?;
+    observer(&Event::Built {
+        name: &spec.shell.name(),
+        n_cells: shell.n_cells(),
+    });
+    let clock = Instant::now();
+    let opts = SolverOptions {
+        tol: spec.vm.tol,
+        max_iter: spec.vm.max_iter,
+        max_seconds: spec.max_seconds,
+        ..SolverOptions::vm()
+    };
+    let (report, t1_flips) = match spec.shell {
+        ShellSpec::Random { .. } if spec.vm.t1_rounds > 0 => {
+            minimise_with_t1(&mut shell, &opts, spec.vm.t1_length, spec.vm.t1_rounds)?
+        }
+        _ => {
+            let r = vm_minimise_observed(&mut shell, &opts, &mut |p| {
+                observer(&Event::VmStep {
+                    iteration: p.iteration,
+                    energy: p.energy,
+                    grad_norm: p.grad_norm,
+                    seconds: p.seconds,
+                });
+                Control::Continue
+            })?;
+            (r, 0)
+        }
+    };
+    observer(&Event::VmRelaxed {
+        report: &report,
+        t1_flips,
+    });
+    let measure = vm_measure(&shell);
+    Ok(VmRun {
+        shell,
+        report,
+        t1_flips,
+        measure,
+        wall_seconds: clock.elapsed().as_secs_f64(),
+    })
+}
+
+/// The level-0 BVM mesh of a relaxed VM shell with the spec's options: the defect tensions
+/// ([`RunSpec::defect_tensions`]) on the pentagons, the lumen, κ_if, τ.
+pub fn bvm_start(spec: &RunSpec, shell: &Shell) -> Result<BvmMesh> {
+    let mut mesh = BvmMesh::from_shell(shell)?;
+    if let Some((a5, b5)) = spec.defect_tensions() {
+        for (c, &n) in mesh.neighbours().iter().enumerate() {
+            if n == 5 {
+                mesh.set_cell_tensions(c, a5, b5)?;
+            }
+        }
+    }
+    if let Some(r) = spec.lumen_ratio {
+        mesh.add_lumen(r)?;
+    }
+    mesh.set_kappa(spec.kappa)?;
+    mesh.set_line_tension(spec.line_tension)?;
+    Ok(mesh)
+}
+
+/// Run a spec (no observer, no checkpoint): the figures' runs.
+pub fn run(spec: &RunSpec) -> Result<RunResult> {
+    Ok(run_observed(spec, &RunOptions::default(), &mut |_| {})?.result)
+}
+
+/// Run a spec, telling `observer` what happens and saving checkpoints if `opts` asks for them.
+pub fn run_observed(
+    spec: &RunSpec,
+    opts: &RunOptions,
+    observer: &mut dyn FnMut(&Event<'_>),
+) -> Result<BvmRun> {
+    spec.check()?;
+    let clock = Instant::now();
+    let ck = opts.checkpoint.as_ref();
+    let mut saver = Saver {
+        opts: ck,
+        written: 0,
+    };
+    let want = checkpoint::inputs(spec);
+    let mut st = match ck {
+        Some(c) if c.resume => {
+            let st = checkpoint::load(&c.path, &want)?;
+            observer(&Event::Resumed {
+                path: &c.path,
+                levels_done: st.levels.len(),
+                levels: spec.level + 1,
+            });
+            st
+        }
+        _ => {
+            let vm = relax_vm(spec, observer)?;
+            let st = State {
+                format: checkpoint::FORMAT.into(),
+                inputs: want,
+                shell_cells: vm.shell.cells.clone(),
+                t1_flips: vm.t1_flips,
+                vm: vm.side(),
+                vm_half_angle_deg: vm.half_angle_deg(),
+                levels: Vec::new(),
+                parts: Default::default(),
+                collapses: spec.collapses.then(CollapseStats::default),
+                mesh: bvm_start(spec, &vm.shell)?,
+                level_iterations: 0,
+                seconds: 0.0,
+            };
+            save(&mut saver, &st, observer)?;
+            st
+        }
+    };
+    let before = st.seconds;
+    let lopts = SolverOptions {
+        tol: spec.tol,
+        max_iter: spec.max_iter,
+        max_seconds: spec.max_seconds,
+        method: spec.method,
+        ..SolverOptions::bvm()
+    };
+    let every = ck.map_or(f64::INFINITY, |c| c.every_seconds);
+    let last_level = spec.level;
+    // One level at a time, each saved as soon as it is done; inside a plain level the current
+    // positions are saved every `every` seconds.
+    while st.levels.len() <= last_level {
+        let l = st.levels.len();
+        if st.mesh.level < l {
+            st.mesh.refine();
+            st.level_iterations = 0;
+        }
+        let mut mesh = st.mesh.clone();
+        let done_before = st.level_iterations;
+        let (mut r, stats) = if l >= 2 && spec.tangential == Tangential::Average {
+            observer(&Event::Regularising {
+                level: l,
+                last_level,
+            });
+            regularised_level(&mut mesh, &lopts, spec.collapses)?
+        } else if spec.collapses {
+            let c = minimise_with_collapses(&mut mesh, &lopts, &CollapseOptions::default())?;
+            let stats = CollapseStats {
+                rounds: c.rounds,
+                edges_contracted: c.edges_contracted,
+                faces_contracted: c.faces_contracted,
+                folds_resolved: c.folds_split,
+            };
+            (c.report, Some(stats))
+        } else {
+            let mut last_save = Instant::now();
+            let mut failed: Option<PipelineError> = None;
+            let r = minimise_observed(&mut mesh, &lopts, &mut |p| {
+                observer(&Event::Step {
+                    level: l,
+                    last_level,
+                    iteration: done_before + p.iteration,
+                    energy: p.energy,
+                    grad_norm: p.grad_norm,
+                    seconds: p.seconds,
+                });
+                if ck.is_some() && last_save.elapsed().as_secs_f64() >= every {
+                    st.mesh.x.copy_from_slice(&p.state.x);
+                    st.level_iterations = done_before + p.iteration;
+                    st.seconds = before + clock.elapsed().as_secs_f64();
+                    if let Err(e) = save(&mut saver, &st, observer) {
+                        failed = Some(e);
+                        return Control::Stop;
+                    }
+                    last_save = Instant::now();
+                }
+                Control::Continue
+            })?;
+            if let Some(e) = failed {
+                return Err(e);
+            }
+            (r, None)
+        };
+        r.solve.iterations += done_before;
+        if let (Some(s), Some(total)) = (&stats, &mut st.collapses) {
+            observer(&Event::Collapses { level: l, stats: s });
+            total.add(s);
+        }
+        let summary = LevelSummary::from(&r);
+        observer(&Event::LevelDone { summary: &summary });
+        st.mesh = mesh;
+        st.levels.push(summary);
+        st.parts = r.parts;
+        st.level_iterations = 0;
+        st.seconds = before + clock.elapsed().as_secs_f64();
+        save(&mut saver, &st, observer)?;
+    }
+    Ok(finish(spec, st))
+}
+
+fn save(saver: &mut Saver<'_>, st: &State, observer: &mut dyn FnMut(&Event<'_>)) -> Result<()> {
+    if saver.save(st)? {
+        observer(&Event::Saved {
+            written: saver.written,
+        });
+    }
+    Ok(())
+}
+
+/// One level ≥ 2 by [`minimise_regularised`] (with collapse handling between rounds if asked),
+/// reported like a plain minimisation: its converged flag and message are the rounds', iterations
+/// are summed over them.
+fn regularised_level(
+    mesh: &mut BvmMesh,
+    opts: &SolverOptions,
+    collapses: bool,
+) -> Result<(BvmReport, Option<CollapseStats>)> {
+    let ropts = RegulariseOptions {
+        inner: SolverOptions {
+            max_iter: 8,
+            ..opts.clone()
+        },
+        max_seconds: opts.max_seconds,
+        collapses: collapses.then(CollapseOptions::default),
+        ..Default::default()
+    };
+    let rr = minimise_regularised(mesh, &ropts)?;
+    let stats = collapses.then_some(CollapseStats {
+        rounds: rr.collapse_rounds,
+        edges_contracted: rr.edges_contracted,
+        faces_contracted: rr.faces_contracted,
+        folds_resolved: rr.folds_resolved,
+    });
+    let mut r = rr.last;
+    r.solve.termination = rr.termination;
+    r.solve.iterations = rr.rounds.iter().map(|x| x.iterations).sum();
+    r.solve.wall_seconds = rr.wall_seconds;
+    Ok((r, stats))
+}
+
+/// The result of a finished state.
+fn finish(spec: &RunSpec, st: State) -> BvmRun {
+    let m = bvm_measure(&st.mesh);
+    let last = st.levels.last().expect("level 0 at least");
+    let converged = st.levels.iter().all(|l| l.converged);
+    let bvm = Side {
+        converged,
+        message: last.message.clone(),
+        energy: last.energy,
+        asphericity: m.asphericity,
+        mean_radius: m.mean_radius,
+        cells: m.cells.iter().map(CellRow::from).collect(),
+        x: st.mesh.x.clone(),
+    };
+    let contracted = st.collapses.is_some_and(|c| c.rounds > 0);
+    let result = RunResult {
+        spec: spec.clone(),
+        n_cells: st.shell_cells.len(),
+        t1_flips: st.t1_flips,
+        converged,
+        message: last.message.clone(),
+        collapses: st.collapses,
+        wall_seconds: st.seconds,
+        mesh: contracted.then(|| st.mesh.clone()),
+        shell_cells: st.shell_cells,
+        vm: st.vm,
+        bvm,
+        levels: st.levels,
+    };
+    BvmRun {
+        result,
+        mesh: st.mesh,
+        measure: m,
+        parts: st.parts,
+        vm_half_angle_deg: st.vm_half_angle_deg,
+    }
+}
+
+/// The relaxed VM shell and the final BVM mesh of a result, rebuilt from its stored topology and
+/// positions (no minimisation).
+pub fn rebuild(res: &RunResult) -> Result<(Shell, BvmMesh)> {
+    let spec = &res.spec;
+    let mut shell = Shell::from_cells(
+        res.shell_cells.clone(),
+        res.vm.x.clone(),
+        spec.gamma_a,
+        spec.gamma_b,
+    )?;
+    shell.target_volume = 1.0;
+    if let Some(m) = &res.mesh {
+        return Ok((shell, m.clone()));
+    }
+    let mut mesh = bvm_start(spec, &shell)?;
+    for _ in 0..spec.level {
+        mesh.refine();
+    }
+    if mesh.x.len() != res.bvm.x.len() {
+        return Err(BvmError::Input(format!(
+            "stored BVM positions ({}) do not fit the rebuilt mesh ({})",
+            res.bvm.x.len(),
+            mesh.x.len()
+        ))
+        .into());
+    }
+    mesh.x = res.bvm.x.clone();
+    Ok((shell, mesh))
+}

@@ -1,0 +1,230 @@
+//! [`RunSpec`]: everything that determines a shell run, as typed serde data. It is the cache key of
+//! the figures' runs ([`super::cache`]) and what a checkpoint must match to be resumed
+//! ([`super::checkpoint`]); `bubbly shell` builds one from its flags.
+
+use super::{PipelineError, Result};
+use crate::bvm::minimise::Method;
+use serde::{Deserialize, Serialize};
+
+/// Which shell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ShellSpec {
+    /// Caspar–Klug (T1, T2): N = 10 T + 2 cells.
+    CasparKlug { t1: u32, t2: u32 },
+    /// Random (RSA + spherical Voronoi), relaxed with T1 flips.
+    Random { n: usize, seed: u64 },
+}
+
+impl ShellSpec {
+    /// Short label for file names: `ck2_0`, `rand400s1`.
+    pub fn label(&self) -> String {
+        match *self {
+            ShellSpec::CasparKlug { t1, t2 } => format!("ck{t1}_{t2}"),
+            ShellSpec::Random { n, seed } => format!("rand{n}s{seed}"),
+        }
+    }
+
+    /// The name reports print: `ck 2,0`, `random 400 seed 1`.
+    pub fn name(&self) -> String {
+        match *self {
+            ShellSpec::CasparKlug { t1, t2 } => format!("ck {t1},{t2}"),
+            ShellSpec::Random { n, seed } => format!("random {n} seed {seed}"),
+        }
+    }
+}
+
+/// How the vertices inside interfaces and along junction lines are placed at levels ≥ 2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Tangential {
+    /// Tangential vertex averaging alternated with normal-motion Newton solves
+    /// ([`crate::bvm::regularise::minimise_regularised`]): a converged, well-posed minimum.
+    #[default]
+    Average,
+    /// Every vertex free, as at levels 0–1: no smooth minimum at level ≥ 2 (triangles slide toward
+    /// zero area), so runs stop on their limits on the energy plateau Surface Evolver's CG reaches.
+    Free,
+}
+
+/// The VM start: the shell minimised as a vertex model at every cell volume 1 (the BVM's start,
+/// as in the paper; a `--model vm` run is this stage alone).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VmStart {
+    /// Projected-gradient tolerance of the VM minimisation.
+    pub tol: f64,
+    /// Its iteration limit (0: no minimisation, only the volume restoration).
+    pub max_iter: usize,
+    /// Random shells: rounds of T1 flips of edges shorter than `t1_length` between bounded
+    /// minimisations ([`crate::shell::t1::minimise_with_t1`]); 0: keep the Voronoi topology (a
+    /// plain minimisation). Caspar–Klug shells never flip.
+    pub t1_rounds: usize,
+    /// T1 threshold length of random shells.
+    pub t1_length: f64,
+}
+
+impl Default for VmStart {
+    /// Tolerance 1e-8, 20 000 iterations, 100 T1 rounds of edges below 0.05.
+    fn default() -> Self {
+        Self {
+            tol: 1e-8,
+            max_iter: 20_000,
+            t1_rounds: 100,
+            t1_length: 0.05,
+        }
+    }
+}
+
+/// Everything that determines a run (and its cache key).
+///
+/// A run: build the shell; minimise it as a VM ([`VmStart`]); convert it to level 0 of the BVM
+/// (every polygon a fan around a free centre point); apply the BVM options (the pentagons' own
+/// tensions, a lumen at V/V_VM, κ_if, basal line tension τ); minimise; refine and minimise again
+/// until `level`. Levels 0–1 are plain minimisations by `method` (with collapse handling if
+/// `collapses`); levels ≥ 2 follow `tangential`.
+///
+/// **Defect tensions, one rule.** The pentagons' (five-neighbour cells') own tensions in the BVM
+/// (the VM start keeps Γ_a, Γ_b everywhere):
+///
+/// - apical Γ_a^(5) = `defect_gamma_a`, else `defect_gamma`, else `gamma_a`;
+/// - basal Γ_b^(5) = `defect_gamma_b`, else `defect_gamma`, else `gamma_b`.
+///
+/// So `defect_gamma` is the paper's Γ^(5)_defect, "the apical and basal defect tension" lowered in
+/// `sec:bvm` (`fig:critical_tension_defect` c–e; Γ^(5) = Γ_a^(5) = Γ_b^(5) in
+/// `fig:modulation_pressure_rigidity` f), and `defect_gamma_b` alone is that figure's panel g
+/// (only the pentagons' basal, outer tension changed). [`RunSpec::defect_tensions`] is the rule's
+/// one implementation; the CLI's `--defect-gamma` and `--defect-gamma-b` set the two fields.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSpec {
+    pub shell: ShellSpec,
+    /// Apical (luminal) and basal (outer) tension of every cell; ΔΓ = Γ_a − Γ_b.
+    pub gamma_a: f64,
+    pub gamma_b: f64,
+    /// The pentagons' apical and basal tension Γ^(5) (see the rule above; None: Γ_a, Γ_b).
+    pub defect_gamma: Option<f64>,
+    /// The pentagons' apical tension, overriding `defect_gamma` on the apical side.
+    pub defect_gamma_a: Option<f64>,
+    /// The pentagons' basal tension, overriding `defect_gamma` on the basal side.
+    pub defect_gamma_b: Option<f64>,
+    /// Luminal volume constraint V/V_VM (None: no lumen body).
+    pub lumen_ratio: Option<f64>,
+    /// Interfacial bending rigidity κ_if.
+    pub kappa: f64,
+    /// Basal line tension τ.
+    pub line_tension: f64,
+    /// Final refinement level (0: the VM's polygons with free centre points).
+    pub level: usize,
+    /// Projected-gradient tolerance of each BVM level.
+    pub tol: f64,
+    /// Iteration limit per BVM level (the deterministic limit).
+    pub max_iter: usize,
+    /// Wall-clock limit in seconds of the VM start and of each BVM level (the safety net; None:
+    /// unlimited).
+    pub max_seconds: Option<f64>,
+    /// The BVM minimiser at levels 0–1 (and of the inner solves at levels ≥ 2).
+    pub method: Method,
+    /// Vertex placement at levels ≥ 2.
+    pub tangential: Tangential,
+    /// Contract vanishing junction edges and faces and resolve folds
+    /// ([`crate::bvm::collapse`]), as Surface Evolver users do with `t` and `w`: inside the
+    /// minimisation at levels 0–1 (and at levels ≥ 2 with [`Tangential::Free`]), between the
+    /// averaging rounds at levels ≥ 2 with [`Tangential::Average`].
+    pub collapses: bool,
+    /// The VM start.
+    pub vm: VmStart,
+}
+
+impl RunSpec {
+    /// A run with the paper's defaults: Γ_a = Γ_b = `gamma`, no lumen, κ_if = τ = 0, no defect
+    /// tensions; BVM tolerance 1e-5, 4000 iterations and 60 s per level, the default minimiser,
+    /// tangential averaging at levels ≥ 2, no collapses; [`VmStart::default`].
+    pub fn new(shell: ShellSpec, gamma: f64, level: usize) -> Self {
+        Self {
+            shell,
+            gamma_a: gamma,
+            gamma_b: gamma,
+            defect_gamma: None,
+            defect_gamma_a: None,
+            defect_gamma_b: None,
+            lumen_ratio: None,
+            kappa: 0.0,
+            line_tension: 0.0,
+            level,
+            tol: 1e-5,
+            max_iter: 4000,
+            max_seconds: Some(60.0),
+            method: Method::default(),
+            tangential: Tangential::default(),
+            collapses: false,
+            vm: VmStart::default(),
+        }
+    }
+
+    /// Short label for file names and logs ([`ShellSpec::label`]).
+    pub fn label(&self) -> String {
+        self.shell.label()
+    }
+
+    /// The pentagons' (apical, basal) tensions in the BVM, or None when no defect tension is
+    /// given (every cell keeps Γ_a, Γ_b): the rule of the type's doc comment.
+    pub fn defect_tensions(&self) -> Option<(f64, f64)> {
+        if self.defect_gamma.is_none()
+            && self.defect_gamma_a.is_none()
+            && self.defect_gamma_b.is_none()
+        {
+            return None;
+        }
+        Some((
+            self.defect_gamma_a
+                .or(self.defect_gamma)
+                .unwrap_or(self.gamma_a),
+            self.defect_gamma_b
+                .or(self.defect_gamma)
+                .unwrap_or(self.gamma_b),
+        ))
+    }
+
+    /// Refuse a spec no run can honour (names are the field names).
+    pub fn check(&self) -> Result<()> {
+        let bad = |name: &str, v: f64, what: &str| {
+            Err(PipelineError::Spec(format!(
+                "{name} must be a finite number {what}, got {v}"
+            )))
+        };
+        for (name, v) in [
+            ("gamma_a", self.gamma_a),
+            ("gamma_b", self.gamma_b),
+            ("tol", self.tol),
+            ("vm.tol", self.vm.tol),
+            ("vm.t1_length", self.vm.t1_length),
+        ]
+        .into_iter()
+        .chain(self.max_seconds.map(|t| ("max_seconds", t)))
+        .chain(self.lumen_ratio.map(|r| ("lumen_ratio", r)))
+        {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(name, v, "> 0");
+            }
+        }
+        for (name, v) in [("kappa", self.kappa), ("line_tension", self.line_tension)]
+            .into_iter()
+            .chain(self.defect_gamma.map(|g| ("defect_gamma", g)))
+            .chain(self.defect_gamma_a.map(|g| ("defect_gamma_a", g)))
+            .chain(self.defect_gamma_b.map(|g| ("defect_gamma_b", g)))
+        {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(name, v, ">= 0");
+            }
+        }
+        if self.level > MAX_LEVEL {
+            return Err(PipelineError::Spec(format!(
+                "refinement level {} is too fine (each level has 4x the triangles); use <= \
+                 {MAX_LEVEL}",
+                self.level
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// The finest refinement level a run accepts.
+pub const MAX_LEVEL: usize = 5;
