@@ -250,11 +250,19 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Screened(a) => cmd_screened(&a).map_err(err),
         Command::Critical(a) => cmd_critical(&a),
         Command::Landscape(a) => cmd_landscape(&a),
-        Command::Shell(a) => shell_cmd::run(&a),
+        Command::Shell(a) => shell(&a),
         Command::Bvm(mut a) => {
             a.model = shell_cmd::Model::Bvm;
-            shell_cmd::run(&a)
+            shell(&a)
         }
+    }
+}
+
+/// `bubbly shell` (and `bubbly bvm`): the VM or the BVM run of the flags.
+fn shell(a: &shell_cmd::ShellArgs) -> Result<(), String> {
+    match a.model {
+        shell_cmd::Model::Vm => shell_cmd::run(a),
+        shell_cmd::Model::Bvm => bvm_cmd::run(a),
     }
 }
 

@@ -2,16 +2,13 @@
 //! it, and print a summary (text or JSON); optionally write VTK and Surface Evolver files.
 //!
 //! `--model vm` (default) is the vertex model; `--model bvm` continues from the VM minimum into the
-//! bubbly vertex model (`bvm_cmd`), which is also what `bubbly bvm` runs.
+//! bubbly vertex model (`bvm_cmd`), which is also what `bubbly bvm` runs. Both parse their flags
+//! into one `bubbly::pipeline::RunSpec` ([`ShellArgs::spec`]) and run it through the library's
+//! pipeline, the figures' path too.
 
-use crate::bvm_cmd::{self, BvmExtras};
-use bubbly::constrained::{Control, Report, SolverOptions};
-use bubbly::params::{Tensions, Tissue};
-use bubbly::shell::io::{Summary, write_fe, write_vtk, write_vtp};
-use bubbly::shell::measure::measure;
-use bubbly::shell::minimise::minimise_observed;
-use bubbly::shell::t1::minimise_with_t1;
-use bubbly::shell::{Shell, caspar_klug, random_shell};
+use bubbly::pipeline::{self, Event, Method, RunSpec, ShellSpec, Tangential, VmStart};
+use bubbly::shell::io::{write_fe, write_vtk, write_vtp};
+use std::path::PathBuf;
 
 /// Which discrete model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -91,6 +88,147 @@ pub struct ShellArgs {
     pub bvm: BvmExtras,
 }
 
+/// The BVM minimisers (`bubbly::bvm::minimise::Method`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// Projected L-BFGS.
+    Lbfgs,
+    /// Projected Newton (sparse KKT, Levenberg–Marquardt shift).
+    Newton,
+    /// L-BFGS, then Newton once the projected gradient is small.
+    Auto,
+    /// Newton, falling back to L-BFGS.
+    NewtonOrLbfgs,
+}
+
+impl MethodArg {
+    pub fn method(self) -> Method {
+        match self {
+            MethodArg::Lbfgs => Method::Lbfgs,
+            MethodArg::Newton => Method::Newton,
+            MethodArg::Auto => Method::Auto,
+            MethodArg::NewtonOrLbfgs => Method::NewtonOrLbfgs,
+        }
+    }
+}
+
+/// How the vertices inside interfaces and along junction lines are placed at levels ≥ 2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TangentialArg {
+    /// Tangential vertex averaging alternated with normal-motion Newton solves
+    /// (`bubbly::bvm::regularise`): a converged, well-posed minimum.
+    Average,
+    /// Every vertex free, as at levels 0–1: no smooth minimum at level ≥ 2 (triangles slide toward
+    /// zero area), so runs stop on their limits on the energy plateau Surface Evolver's CG reaches.
+    Free,
+}
+
+/// The BVM-only arguments of `bubbly shell --model bvm`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BvmExtras {
+    /// BVM: refinement levels after level 0 (each triangle into four) [default: 1].
+    #[arg(long)]
+    pub refine: Option<usize>,
+    /// BVM: interfacial bending rigidity κ_if (H = c1 + c2) [default: 0].
+    #[arg(long)]
+    pub bending: Option<f64>,
+    /// BVM: luminal volume constraint V/V_VM (a lumen body; none if not given).
+    #[arg(long)]
+    pub lumen_ratio: Option<f64>,
+    /// BVM: line tension τ on each basal junction edge (each edge once) [default: 0].
+    #[arg(long)]
+    pub line_tension: Option<f64>,
+    /// BVM: apical and basal tension Γ^(5) of the pentagons (the VM start keeps Γ).
+    #[arg(long)]
+    pub defect_gamma: Option<f64>,
+    /// BVM: basal tension Γ_b^(5) of the pentagons (overrides --defect-gamma on the basal side).
+    #[arg(long)]
+    pub defect_gamma_b: Option<f64>,
+    /// BVM: minimiser [default: newton-or-lbfgs: Newton, falling back to L-BFGS from the start when
+    /// it does not converge in 100 steps].
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
+    /// BVM: contract junction edges and faces that vanish and resolve folded triangles, then
+    /// minimise again (`bubbly::bvm::collapse`; at levels >= 2 between the averaging rounds; no
+    /// checkpoints inside a level).
+    #[arg(long)]
+    pub collapses: bool,
+    /// BVM: vertex placement at levels >= 2 [default: average].
+    #[arg(long, value_enum)]
+    pub tangential: Option<TangentialArg>,
+    /// BVM: save the run's state to this file after the VM start and every level.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
+    /// BVM: continue from the --checkpoint file (it must exist and match the inputs).
+    #[arg(long)]
+    pub resume: bool,
+    /// BVM: also save during a level, at most every this many seconds (0: after every step).
+    #[arg(long, default_value_t = 30.0)]
+    pub checkpoint_every: f64,
+    /// Test hook: exit with code 3 right after the K-th checkpoint is written, as if killed.
+    #[arg(long, hide = true)]
+    pub halt_after_checkpoints: Option<usize>,
+}
+
+impl BvmExtras {
+    /// `--model vm` takes none of these.
+    pub fn reject_for_vm(&self) -> Result<(), String> {
+        let given = [
+            ("refine", self.refine.is_some()),
+            ("bending", self.bending.is_some()),
+            ("lumen-ratio", self.lumen_ratio.is_some()),
+            ("line-tension", self.line_tension.is_some()),
+            ("defect-gamma", self.defect_gamma.is_some()),
+            ("defect-gamma-b", self.defect_gamma_b.is_some()),
+            ("method", self.method.is_some()),
+            ("tangential", self.tangential.is_some()),
+            ("collapses", self.collapses),
+            ("checkpoint", self.checkpoint.is_some()),
+            ("resume", self.resume),
+        ];
+        match given.iter().find(|(_, g)| *g) {
+            Some((name, _)) => Err(format!("--{name} needs --model bvm")),
+            None => Ok(()),
+        }
+    }
+
+    pub fn refine(&self) -> usize {
+        self.refine.unwrap_or(1)
+    }
+
+    fn tangential(&self) -> Tangential {
+        match self.tangential {
+            None | Some(TangentialArg::Average) => Tangential::Average,
+            Some(TangentialArg::Free) => Tangential::Free,
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        nonneg("bending", self.bending.unwrap_or(0.0))?;
+        nonneg("line-tension", self.line_tension.unwrap_or(0.0))?;
+        if let Some(r) = self.lumen_ratio {
+            positive("lumen-ratio", r)?;
+        }
+        if let Some(g) = self.defect_gamma {
+            nonneg("defect-gamma", g)?;
+        }
+        if let Some(g) = self.defect_gamma_b {
+            nonneg("defect-gamma-b", g)?;
+        }
+        if self.refine() > 5 {
+            return Err(format!(
+                "--refine {} is too fine (each level has 4x the triangles); use <= 5",
+                self.refine()
+            ));
+        }
+        nonneg("checkpoint-every", self.checkpoint_every)?;
+        if self.resume && self.checkpoint.is_none() {
+            return Err("--resume needs --checkpoint FILE".into());
+        }
+        Ok(())
+    }
+}
+
 fn parse_ck(s: &str, max_cells: u32) -> Result<(u32, u32), String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 2 {
@@ -161,9 +299,8 @@ impl ShellArgs {
         Ok(())
     }
 
-    /// The shell named by --ck / --random, before minimisation, and its label.
-    pub fn build(&self) -> Result<(Shell, String), String> {
-        let (ga, gb) = self.tensions();
+    /// The shell named by --ck / --random (within this model's size limit).
+    fn shell_spec(&self) -> Result<ShellSpec, String> {
         let max_cells = match self.model {
             Model::Vm => 200_000,
             Model::Bvm => 20_000,
@@ -172,75 +309,92 @@ impl ShellArgs {
             if !(12..=max_cells as usize).contains(&n) {
                 return Err(format!("--random needs 12..={max_cells} cells, got {n}"));
             }
-            Ok((
-                random_shell(n, self.seed, ga, gb).map_err(|e| e.to_string())?,
-                format!("random {n} seed {}", self.seed),
-            ))
+            Ok(ShellSpec::Random { n, seed: self.seed })
         } else {
             let default = match self.model {
                 Model::Vm => "8,0",
                 Model::Bvm => "2,0",
             };
-            let (a, b) = parse_ck(self.ck.as_deref().unwrap_or(default), max_cells)?;
-            Ok((
-                caspar_klug(a, b, ga, gb).map_err(|e| e.to_string())?,
-                format!("ck {a},{b}"),
-            ))
+            let (t1, t2) = parse_ck(self.ck.as_deref().unwrap_or(default), max_cells)?;
+            Ok(ShellSpec::CasparKlug { t1, t2 })
         }
     }
 
-    /// Minimise the VM shell (random shells with T1 transitions unless --no-t1): the VM result and
-    /// the BVM's start. Returns the report and the number of T1 flips.
-    pub fn relax_vm(&self, shell: &mut Shell, tol: f64) -> Result<(Report, usize), String> {
-        let opts = SolverOptions {
-            tol,
+    /// The run the flags describe. The VM start: `--tol` (VM) or 1e-8 (BVM), `--max-iter`,
+    /// `--max-seconds`, 100 T1 rounds of edges below `--t1-length` (none with `--no-t1`), no
+    /// minimisation with `--no-minimise`; the BVM levels: `--tol`, `--max-iter`, `--max-seconds`
+    /// each, and the BVM extras.
+    pub fn spec(&self) -> Result<RunSpec, String> {
+        let (ga, gb) = self.tensions();
+        let b = &self.bvm;
+        let mut spec = RunSpec::new(self.shell_spec()?, ga, b.refine());
+        spec.gamma_b = gb;
+        spec.defect_gamma = b.defect_gamma;
+        spec.defect_gamma_b = b.defect_gamma_b;
+        spec.lumen_ratio = b.lumen_ratio;
+        spec.kappa = b.bending.unwrap_or(0.0);
+        spec.line_tension = b.line_tension.unwrap_or(0.0);
+        spec.tol = self.tol();
+        spec.max_iter = self.max_iter;
+        spec.max_seconds = self.max_seconds;
+        spec.method = b.method.map_or(Method::default(), MethodArg::method);
+        spec.tangential = b.tangential();
+        spec.collapses = b.collapses;
+        spec.vm = VmStart {
+            tol: match self.model {
+                Model::Vm => self.tol(),
+                Model::Bvm => 1e-8,
+            },
             max_iter: if self.no_minimise { 0 } else { self.max_iter },
-            max_seconds: self.max_seconds,
-            ..SolverOptions::vm()
+            t1_rounds: if self.no_t1 || self.no_minimise {
+                0
+            } else {
+                VmStart::default().t1_rounds
+            },
+            t1_length: self.t1_length,
         };
-        if self.random.is_some() && !self.no_t1 && !self.no_minimise {
-            minimise_with_t1(shell, &opts, self.t1_length, 100).map_err(|e| e.to_string())
-        } else {
-            let verbose = self.verbose;
-            let rep = minimise_observed(shell, &opts, &mut |p| {
-                if verbose > 0 && p.iteration % verbose == 0 {
-                    eprintln!(
-                        "iter {:6}  E = {:.12e}  |p| = {:.3e}  t = {:.2}s",
-                        p.iteration, p.energy, p.grad_norm, p.seconds
-                    );
-                }
-                Control::Continue
-            });
-            Ok((rep.map_err(|e| e.to_string())?, 0))
-        }
+        Ok(spec)
     }
 }
 
-/// Run `bubbly shell`; errors become a one-line message and exit code 2 in main.
+/// `--verbose N`: one progress line on stderr every N iterations of a minimisation.
+pub fn verbose_line(every: usize, iteration: usize, energy: f64, grad_norm: f64, seconds: f64) {
+    if every > 0 && iteration % every == 0 {
+        eprintln!(
+            "iter {iteration:6}  E = {energy:.12e}  |p| = {grad_norm:.3e}  t = {seconds:.2}s"
+        );
+    }
+}
+
+/// Run `bubbly shell --model vm`; errors become a one-line message and exit code 2 in main.
 pub fn run(args: &ShellArgs) -> Result<(), String> {
     args.validate()?;
-    match args.model {
-        Model::Bvm => return bvm_cmd::run(args),
-        Model::Vm => args.bvm.reject_for_vm()?,
-    }
-    let (ga, gb) = args.tensions();
-    let (mut shell, label) = args.build()?;
-    let clock = std::time::Instant::now();
-    let (rep, flips) = args.relax_vm(&mut shell, args.tol())?;
-    let m = measure(&shell);
-    let h = Tissue::new(Tensions::new(ga, gb).map_err(|e| e.to_string())?).height;
-    let mut summary = Summary::new(&label, &shell, &rep, &m, h);
-    summary.t1_flips = flips;
-    // All minimisation rounds (T1 included) and the measurement.
-    summary.wall_seconds = clock.elapsed().as_secs_f64();
+    args.bvm.reject_for_vm()?;
+    let spec = args.spec()?;
+    let verbose = args.verbose;
+    let vm = pipeline::relax_vm(&spec, &mut |e| {
+        if let Event::VmStep {
+            iteration,
+            energy,
+            grad_norm,
+            seconds,
+        } = *e
+        {
+            verbose_line(verbose, iteration, energy, grad_norm, seconds);
+        }
+    })
+    .map_err(|e| e.to_string())?;
+    let (shell, rep) = (&vm.shell, &vm.report);
+    let summary = vm.summary(&spec).map_err(|e| e.to_string())?;
+    let (ga, gb, h) = (spec.gamma_a, spec.gamma_b, summary.h_tilde);
     if let Some(f) = &args.vtk {
-        write_vtk(f, &shell, &m).map_err(|e| e.to_string())?;
+        write_vtk(f, shell, &vm.measure).map_err(|e| e.to_string())?;
     }
     if let Some(f) = &args.fe {
-        write_fe(f, &shell, !args.fe_unpinned).map_err(|e| e.to_string())?;
+        write_fe(f, shell, !args.fe_unpinned).map_err(|e| e.to_string())?;
     }
     if let Some(f) = &args.vtp {
-        write_vtp(f, &shell).map_err(|e| e.to_string())?;
+        write_vtp(f, shell).map_err(|e| e.to_string())?;
     }
     if args.json {
         println!(
