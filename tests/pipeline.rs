@@ -1,0 +1,237 @@
+//! One pipeline (`bubbly::pipeline`): a `RunSpec` run through `bubbly shell --model bvm --json` and
+//! through the figures' library call (`run_cached`, what `fig` calls) gives the same energies,
+//! opening angles and termination; the defect-tension rule; a library run halted after a
+//! checkpoint resumes to the uninterrupted result.
+
+use bubbly::pipeline::{
+    self, CheckpointOptions, Method, PipelineError, RunOptions, RunSpec, ShellSpec, Tangential,
+    VmStart,
+};
+use std::process::Command;
+
+/// The `bubbly shell --model bvm` flags of `spec`; panics on a field the CLI cannot express
+/// (the CLI's VM start uses --max-iter, tolerance 1e-8 and the default T1 rounds).
+fn cli_args(spec: &RunSpec) -> Vec<String> {
+    let ShellSpec::CasparKlug { t1, t2 } = spec.shell else {
+        panic!("a CK shell");
+    };
+    assert_eq!(
+        spec.vm,
+        VmStart {
+            max_iter: spec.max_iter,
+            ..VmStart::default()
+        },
+        "not expressible by the CLI"
+    );
+    assert!(spec.defect_gamma_a.is_none(), "no --defect-gamma-a flag");
+    let mut a: Vec<String> = [
+        "shell",
+        "--model",
+        "bvm",
+        "--json",
+        "--ck",
+        &format!("{t1},{t2}"),
+        "--gamma-a",
+        &spec.gamma_a.to_string(),
+        "--gamma-b",
+        &spec.gamma_b.to_string(),
+        "--refine",
+        &spec.level.to_string(),
+        "--tol",
+        &spec.tol.to_string(),
+        "--max-iter",
+        &spec.max_iter.to_string(),
+        "--bending",
+        &spec.kappa.to_string(),
+        "--line-tension",
+        &spec.line_tension.to_string(),
+        "--t1-length",
+        &spec.vm.t1_length.to_string(),
+        "--method",
+        match spec.method {
+            Method::Lbfgs => "lbfgs",
+            Method::Newton => "newton",
+            Method::Auto => "auto",
+            Method::NewtonOrLbfgs => "newton-or-lbfgs",
+        },
+        "--tangential",
+        match spec.tangential {
+            Tangential::Average => "average",
+            Tangential::Free => "free",
+        },
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let mut opt = |flag: &str, v: Option<f64>| {
+        if let Some(v) = v {
+            a.push(flag.into());
+            a.push(v.to_string());
+        }
+    };
+    opt("--max-seconds", spec.max_seconds);
+    opt("--defect-gamma", spec.defect_gamma);
+    opt("--defect-gamma-b", spec.defect_gamma_b);
+    opt("--lumen-ratio", spec.lumen_ratio);
+    if spec.collapses {
+        a.push("--collapses".into());
+    }
+    a
+}
+
+fn close(a: f64, b: f64, what: &str) {
+    assert!(
+        (a - b).abs() <= 1e-12 * a.abs().max(1.0),
+        "{what}: CLI {a} vs library {b}"
+    );
+}
+
+/// Run `spec` both ways and compare.
+fn same_both_ways(spec: &RunSpec) -> pipeline::RunResult {
+    let args = cli_args(spec);
+    let out = Command::new(env!("CARGO_BIN_EXE_bubbly"))
+        .args(&args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cli: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (lib, cached) = pipeline::run_cached(spec, dir.path()).unwrap();
+    assert!(!cached);
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    close(f(&cli["vm_energy"]), lib.vm.energy, "VM energy");
+    assert_eq!(cli["vm_converged"], lib.vm.converged);
+    close(f(&cli["energy"]), lib.bvm.energy, "BVM energy");
+    let levels = cli["levels"].as_array().unwrap();
+    assert_eq!(levels.len(), lib.levels.len());
+    for (c, l) in levels.iter().zip(&lib.levels) {
+        close(f(&c["energy"]), l.energy, "level energy");
+        assert_eq!(c["iterations"], l.iterations);
+        assert_eq!(c["converged"], l.converged);
+        assert_eq!(c["message"], l.message.as_str());
+    }
+    assert_eq!(cli["converged"], lib.converged);
+    assert_eq!(cli["message"], lib.message.as_str());
+    // Opening angles: every cell's, and the class means of both models.
+    let cells = cli["measure"]["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), lib.bvm.cells.len());
+    for (c, l) in cells.iter().zip(&lib.bvm.cells) {
+        close(
+            f(&c["half_angle"]).to_degrees(),
+            l.half_angle_deg,
+            "cell angle",
+        );
+    }
+    for c in cli["measure"]["classes"].as_array().unwrap() {
+        let n = c["neighbours"].as_u64().unwrap() as usize;
+        let l = lib.bvm.class(n).unwrap();
+        assert_eq!(c["count"], l.count);
+        assert!((f(&c["half_angle_deg_mean"]) - l.half_angle_deg_mean).abs() < 1e-10);
+    }
+    for c in cli["vm_half_angle_deg"].as_array().unwrap() {
+        let n = c[0].as_u64().unwrap() as usize;
+        assert!((f(&c[1]) - lib.vm.class(n).unwrap().half_angle_deg_mean).abs() < 1e-10);
+    }
+    lib
+}
+
+/// CK (2,0) at Γ = 0.9, BVM level 1, the CLI's defaults: converged at both levels.
+#[test]
+fn cli_and_figures_agree_on_a_converged_run() {
+    let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: 2, t2: 0 }, 0.9, 1);
+    s.tol = 1e-6;
+    s.max_iter = 100_000;
+    s.max_seconds = None;
+    s.vm.max_iter = s.max_iter;
+    let r = same_both_ways(&s);
+    assert!(r.converged && r.vm.converged, "{}", r.message);
+}
+
+/// The same shell with the figures' settings (L-BFGS then Newton, collapses), its pentagons'
+/// tensions lowered (apical 0.7, basal 0.8), stopped by its iteration limit at level 1.
+#[test]
+fn cli_and_figures_agree_on_a_run_at_its_limit() {
+    let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: 2, t2: 0 }, 0.9, 1);
+    s.method = Method::Auto;
+    s.tol = 1e-4;
+    s.max_iter = 300;
+    s.max_seconds = None;
+    s.vm.max_iter = s.max_iter;
+    s.collapses = true;
+    s.defect_gamma = Some(0.7);
+    s.defect_gamma_b = Some(0.8);
+    let r = same_both_ways(&s);
+    assert!(r.levels[0].converged);
+    assert!(!r.converged, "{}", r.message);
+    assert!(r.message.contains("iteration limit"), "{}", r.message);
+    assert!(r.collapses.unwrap().rounds > 0);
+    // The rule: both pentagon tensions set, the hexagons keep Γ.
+    let (_, mesh) = pipeline::rebuild(&r).unwrap();
+    let nb = mesh.neighbours();
+    for p in &mesh.polygons {
+        let Some(c) = p.cells[0] else { continue };
+        let want = match (p.kind, nb[c]) {
+            (bubbly::bvm::mesh::FaceKind::Apical, 5) => 0.7,
+            (bubbly::bvm::mesh::FaceKind::Basal, 5) => 0.8,
+            (bubbly::bvm::mesh::FaceKind::Lateral, _) => continue,
+            _ => 0.9,
+        };
+        assert_eq!(p.tension, want);
+    }
+}
+
+#[test]
+fn defect_tension_rule() {
+    let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: 1, t2: 1 }, 0.9, 0);
+    s.gamma_b = 1.0;
+    assert_eq!(s.defect_tensions(), None);
+    s.defect_gamma = Some(0.5);
+    assert_eq!(s.defect_tensions(), Some((0.5, 0.5)));
+    s.defect_gamma_b = Some(0.957);
+    assert_eq!(s.defect_tensions(), Some((0.5, 0.957)));
+    s.defect_gamma = None;
+    assert_eq!(s.defect_tensions(), Some((0.9, 0.957)));
+    s.defect_gamma_a = Some(0.3);
+    assert_eq!(s.defect_tensions(), Some((0.3, 0.957)));
+}
+
+/// The library's checkpoints: halted right after its 4th checkpoint (inside level 0, with a save
+/// after every step), resumed, the run ends where the uninterrupted one does; another spec is
+/// refused.
+#[test]
+fn library_run_halts_and_resumes() {
+    let spec = RunSpec::new(ShellSpec::CasparKlug { t1: 1, t2: 1 }, 0.6, 1);
+    let whole = pipeline::run(&spec).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.ckpt.json");
+    let mut ck = CheckpointOptions::new(&path);
+    ck.every_seconds = 0.0;
+    ck.halt_after = Some(4);
+    let mut opts = RunOptions {
+        checkpoint: Some(ck),
+    };
+    let mut events = Vec::new();
+    let err =
+        pipeline::run_observed(&spec, &opts, &mut |e| events.push(format!("{e:?}"))).unwrap_err();
+    assert!(
+        matches!(err, PipelineError::Halted { checkpoints: 4 }),
+        "{err}"
+    );
+    assert!(events.iter().any(|e| e.starts_with("VmRelaxed")));
+    let ck = opts.checkpoint.as_mut().unwrap();
+    ck.halt_after = None;
+    ck.resume = true;
+    let resumed = pipeline::run_observed(&spec, &opts, &mut |_| {}).unwrap();
+    let (e0, e1) = (whole.bvm.energy, resumed.result.bvm.energy);
+    assert!((e0 - e1).abs() <= 1e-9 * e0, "{e0} vs {e1}");
+    assert_eq!(resumed.result.levels.len(), 2);
+    assert_eq!(resumed.result.vm, whole.vm);
+    let mut other = spec.clone();
+    other.gamma_a = 0.7;
+    let err = pipeline::run_observed(&other, &opts, &mut |_| {}).unwrap_err();
+    assert!(err.to_string().contains("other inputs"), "{err}");
+}
