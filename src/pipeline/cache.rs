@@ -1,10 +1,10 @@
 //! The figures' on-disk cache of runs: one JSON file per [`RunSpec`] under a directory, named by
 //! its label and key, written atomically; a file is reused only for exactly its spec.
 
+use super::error::{PipelineError, Result};
 use super::result::RunResult;
 use super::run::run;
 use super::spec::RunSpec;
-use super::{PipelineError, Result};
 use std::path::{Path, PathBuf};
 
 /// Bump when the runner or the measurements change, so old cache files are not reused.

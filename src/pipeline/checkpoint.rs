@@ -5,9 +5,9 @@
 //! the resumed level ends where the uninterrupted one does to the minimiser's tolerance, not
 //! bit for bit). The file records the spec, and a resume with another spec is refused.
 
+use super::error::{CheckpointProblem, PipelineError, Result};
 use super::result::{CollapseStats, Side};
 use super::spec::RunSpec;
-use super::{PipelineError, Result};
 use crate::bvm::BvmMesh;
 use crate::bvm::energy::EnergyParts;
 use crate::bvm::io::LevelSummary;
@@ -40,19 +40,6 @@ impl CheckpointOptions {
             halt_after: None,
         }
     }
-}
-
-/// Why a checkpoint file cannot be resumed.
-#[derive(Debug, thiserror::Error)]
-pub enum CheckpointProblem {
-    #[error("not a bubbly checkpoint ({0})")]
-    NotACheckpoint(#[source] serde_json::Error),
-    #[error("checkpoint format '{found}', expected '{FORMAT}'")]
-    Format { found: String },
-    #[error("checkpoint was written for other inputs ({found}); rerun with those or drop --resume")]
-    OtherInputs { found: Value },
-    #[error("checkpoint mesh is inconsistent")]
-    Inconsistent,
 }
 
 pub const FORMAT: &str = "bubbly-bvm-checkpoint-3";
@@ -135,7 +122,10 @@ pub fn load(path: &Path, want: &Value) -> Result<State> {
     let st: State =
         serde_json::from_str(&text).map_err(|e| bad(CheckpointProblem::NotACheckpoint(e)))?;
     if st.format != FORMAT {
-        return Err(bad(CheckpointProblem::Format { found: st.format }));
+        return Err(bad(CheckpointProblem::Format {
+            found: st.format,
+            expected: FORMAT,
+        }));
     }
     if &st.inputs != want {
         return Err(bad(CheckpointProblem::OtherInputs { found: st.inputs }));

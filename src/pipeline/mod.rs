@@ -19,63 +19,17 @@
 
 pub mod cache;
 pub mod checkpoint;
+pub mod error;
 pub mod result;
 pub mod run;
 pub mod spec;
 
 pub use cache::{PRODUCTS_VERSION, cache_path, load_cached, run_cached, store};
 pub use checkpoint::CheckpointOptions;
+pub use error::{CheckpointProblem, PipelineError, Result};
 pub use result::{BvmRun, CellRow, ClassSummary, CollapseStats, RunResult, Side, VmRun, quantile};
 pub use run::{Event, RunOptions, bvm_start, rebuild, relax_vm, run, run_observed};
 pub use spec::{RunSpec, ShellSpec, Tangential, VmStart};
 
 pub use crate::bvm::io::LevelSummary;
 pub use crate::bvm::minimise::Method;
-
-use std::path::PathBuf;
-
-/// Errors of a pipeline run. The shell, BVM and parameter errors keep their own text.
-#[derive(Debug, thiserror::Error)]
-pub enum PipelineError {
-    /// A spec no run can honour (field names in the message).
-    #[error("invalid run spec: {0}")]
-    Spec(String),
-    #[error(transparent)]
-    Shell(#[from] crate::shell::ShellError),
-    #[error(transparent)]
-    Bvm(#[from] crate::bvm::BvmError),
-    #[error(transparent)]
-    Solve(#[from] crate::constrained::SolveError),
-    #[error(transparent)]
-    Param(#[from] crate::params::ParamError),
-    /// A file could not be read.
-    #[error("{}: {source}", path.display())]
-    Read {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    /// A file could not be written (or its directory made).
-    #[error("{}: {source}", path.display())]
-    Write {
-        path: PathBuf,
-        #[source]
-        source: crate::shell::ShellError,
-    },
-    /// A result or checkpoint could not be serialised.
-    #[error("cannot serialise: {0}")]
-    Serialise(#[source] serde_json::Error),
-    /// A checkpoint that cannot be resumed.
-    #[error("{}: {problem}", path.display())]
-    Checkpoint {
-        path: PathBuf,
-        #[source]
-        problem: checkpoint::CheckpointProblem,
-    },
-    /// [`CheckpointOptions::halt_after`] was reached: the run stopped right after writing its
-    /// `checkpoints`-th checkpoint, as if killed there (a test hook).
-    #[error("halted after checkpoint {checkpoints}")]
-    Halted { checkpoints: usize },
-}
-
-pub type Result<T> = std::result::Result<T, PipelineError>;

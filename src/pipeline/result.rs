@@ -1,6 +1,7 @@
 //! What a run gives: [`RunResult`] (plain data, what the figures plot and the cache stores), and
 //! the fuller [`VmRun`] / [`BvmRun`] the CLI prints ([`VmRun::summary`], [`BvmRun::report`]).
 
+use super::error::Result;
 use super::spec::RunSpec;
 use crate::bvm::BvmMesh;
 use crate::bvm::energy::EnergyParts;
@@ -198,7 +199,7 @@ impl VmRun {
     }
 
     /// The summary `bubbly shell --model vm` prints (h̃ from the continuum tissue of Γ_a, Γ_b).
-    pub fn summary(&self, spec: &RunSpec) -> super::Result<Summary> {
+    pub fn summary(&self, spec: &RunSpec) -> Result<Summary> {
         let h = Tissue::new(Tensions::new(spec.gamma_a, spec.gamma_b)?).height;
         let mut s = Summary::new(
             &spec.shell.name(),

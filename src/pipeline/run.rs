@@ -4,9 +4,9 @@
 //! same numbers in either.
 
 use super::checkpoint::{self, CheckpointOptions, Saver, State};
+use super::error::{PipelineError, Result};
 use super::result::{BvmRun, CellRow, CollapseStats, RunResult, Side, VmRun};
 use super::spec::{RunSpec, ShellSpec, Tangential};
-use super::{PipelineError, Result};
 use crate::bvm::collapse::{CollapseOptions, minimise_with_collapses};
 use crate::bvm::io::LevelSummary;
 use crate::bvm::measure::measure as bvm_measure;

@@ -2,7 +2,7 @@
 //! the figures' runs ([`super::cache`]) and what a checkpoint must match to be resumed
 //! ([`super::checkpoint`]); `bubbly shell` builds one from its flags.
 
-use super::{PipelineError, Result};
+use super::error::{PipelineError, Result};
 use crate::bvm::minimise::Method;
 use serde::{Deserialize, Serialize};
 
@@ -183,14 +183,9 @@ impl RunSpec {
         ))
     }
 
-    /// Refuse a spec no run can honour (names are the field names).
+    /// Refuse a spec no run can honour (the errors name the fields).
     pub fn check(&self) -> Result<()> {
-        let bad = |name: &str, v: f64, what: &str| {
-            Err(PipelineError::Spec(format!(
-                "{name} must be a finite number {what}, got {v}"
-            )))
-        };
-        for (name, v) in [
+        let positive = [
             ("gamma_a", self.gamma_a),
             ("gamma_b", self.gamma_b),
             ("tol", self.tol),
@@ -200,27 +195,23 @@ impl RunSpec {
         .into_iter()
         .chain(self.max_seconds.map(|t| ("max_seconds", t)))
         .chain(self.lumen_ratio.map(|r| ("lumen_ratio", r)))
-        {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(name, v, "> 0");
-            }
-        }
-        for (name, v) in [("kappa", self.kappa), ("line_tension", self.line_tension)]
+        .map(|(f, v)| (f, v, v > 0.0, "> 0"));
+        let nonneg = [("kappa", self.kappa), ("line_tension", self.line_tension)]
             .into_iter()
             .chain(self.defect_gamma.map(|g| ("defect_gamma", g)))
             .chain(self.defect_gamma_a.map(|g| ("defect_gamma_a", g)))
             .chain(self.defect_gamma_b.map(|g| ("defect_gamma_b", g)))
-        {
-            if !(v.is_finite() && v >= 0.0) {
-                return bad(name, v, ">= 0");
+            .map(|(f, v)| (f, v, v >= 0.0, ">= 0"));
+        for (field, value, ok, need) in positive.chain(nonneg) {
+            if !(value.is_finite() && ok) {
+                return Err(PipelineError::BadValue { field, value, need });
             }
         }
         if self.level > MAX_LEVEL {
-            return Err(PipelineError::Spec(format!(
-                "refinement level {} is too fine (each level has 4x the triangles); use <= \
-                 {MAX_LEVEL}",
-                self.level
-            )));
+            return Err(PipelineError::LevelTooFine {
+                level: self.level,
+                max: MAX_LEVEL,
+            });
         }
         Ok(())
     }
