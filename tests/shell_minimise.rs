@@ -57,7 +57,8 @@ fn random_shell_reports_honestly() {
         &mut s,
         &SolverOptions {
             tol: 1e-8,
-            max_seconds: Some(3.0),
+            // An iteration limit, not a time limit: the outcome must not depend on the machine.
+            max_iter: 3000,
             ..SolverOptions::vm()
         },
     )

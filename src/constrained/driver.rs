@@ -445,7 +445,7 @@ pub fn minimise(
             };
         }
         if let Some(tmax) = opts.max_seconds {
-            if clock.elapsed().as_secs_f64() > tmax {
+            if seconds(&clock) > tmax {
                 break Termination::TimeLimit {
                     seconds: tmax,
                     grad_norm: gnorm,
