@@ -8,7 +8,7 @@
 //! Newton minimiser stalls while the driver converges the projected gradient (< 1e-8, max
 //! |V − V₀| ≤ 1e-10) to a lower energy.
 
-mod bvm_common;
+use crate::common as bvm_common;
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{

@@ -12,7 +12,7 @@
 //!
 //! Run with `-- --nocapture` to see the worst error of each check.
 
-mod continuum_common;
+use crate::common as continuum_common;
 
 use bubbly::continuum::core::{
     DefectCell, cap_area, cap_curvature, cap_height_smaller, cap_volume,

@@ -8,7 +8,7 @@ use bubbly::bvm::energy::Evaluator;
 use bubbly::shell::build::SplitMix64;
 use bubbly::shell::caspar_klug;
 
-mod bvm_common;
+use crate::common as bvm_common;
 
 fn perturbed_mesh(kappa: f64, tau: f64, lumen: bool, refine: usize) -> BvmMesh {
     bvm_common::perturbed_1_1(kappa, tau, lumen, refine, 7)

@@ -23,7 +23,7 @@
 //!   minimum is not path independent: it falls with every free round, tracking the free plateau
 //!   from ~3e-8 relative above it.
 
-mod bvm_common;
+use crate::common as bvm_common;
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::min_relative_facet_area;

@@ -3,7 +3,7 @@
 //! Richardson extrapolation beating the finest level; two equal cells sharing a face tend to the
 //! symmetric double bubble. Volumes stay at their targets throughout.
 
-mod bvm_common;
+use crate::common as bvm_common;
 
 use bubbly::bvm::energy::cell_areas;
 use bubbly::bvm::mesh::{Body, BodyKind, BvmMesh, FaceKind, Polygon};

@@ -13,7 +13,7 @@
 //! vertices, 14 rounds, 3.84 s, smallest triangle 0.16 of the mean). Differences 3.518, 1.058,
 //! 0.292: ratios 3.33, 3.62.
 
-mod bvm_common;
+use crate::common as bvm_common;
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::min_relative_facet_area;

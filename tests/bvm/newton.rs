@@ -12,7 +12,7 @@ use bubbly::bvm::minimise::{Method, minimise, minimise_observed};
 use bubbly::constrained::{Control, SolverOptions, Termination};
 use bubbly::shell::build::SplitMix64;
 
-mod bvm_common;
+use crate::common as bvm_common;
 
 fn perturbed(kappa: f64, tau: f64, lumen: bool, refine: usize) -> BvmMesh {
     bvm_common::perturbed_1_1(kappa, tau, lumen, refine, 11)

@@ -3,7 +3,7 @@
 //! Err and checked against an independent brute-force root search; continuity of E_core and of
 //! the scene energy across a = 0, the hemisphere and the vertex line; and the exact limits.
 
-mod continuum_common;
+use crate::common as continuum_common;
 
 use bubbly::continuum::ContinuumError;
 use bubbly::continuum::core::DefectCell;

@@ -3,7 +3,7 @@
 //! is `Infeasible`, and inside the domain it is confirmed by a brute-force root search; every
 //! energy that is returned is finite. Seeds are proptest's own (failures persist and shrink).
 
-mod continuum_common;
+use crate::common as continuum_common;
 
 use bubbly::continuum::ContinuumError;
 use bubbly::continuum::core::DefectCell;

@@ -1,0 +1,14 @@
+//! The BVM's tests, one crate: mesh and refinement, gradients and Hessian against finite
+//! differences, exact limits (sphere, double bubble), Newton and resume, normal motion,
+//! regularised levels, collapse handling, the pipeline's products, Surface Evolver cross-checks.
+
+mod collapse;
+mod common;
+mod evolver;
+mod gradients;
+mod limits;
+mod mesh;
+mod newton;
+mod normal;
+mod products;
+mod regularise;

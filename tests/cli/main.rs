@@ -1,0 +1,9 @@
+//! The binaries' tests, one crate: `bubbly`'s continuum subcommands, `bubbly shell` (VM and BVM),
+//! the pipeline seen through the CLI and the library, `fig`'s quick products, the renderer.
+
+mod bvm_cli;
+mod continuum_cli;
+mod fig_quick;
+mod pipeline;
+mod render;
+mod shell_cli;

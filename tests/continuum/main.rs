@@ -1,0 +1,9 @@
+//! The continuum calculator's tests, one crate (one binary to build and link): closed forms
+//! against independent computations, the defect core, property tests over the input domain, the
+//! scenes.
+
+mod closed_forms;
+mod common;
+mod defect_core;
+mod props;
+mod scenes;
