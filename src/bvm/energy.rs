@@ -21,7 +21,7 @@
 //! b. Every body is closed (cells, and the lumen bounded by the apical faces), so this does not
 //! depend on the origin.
 
-use super::mesh::{BvmMesh, FaceKind};
+use super::mesh::{Body, BodyKind, BvmError, BvmMesh, FaceKind, Result};
 
 // `V3` and `tri_area_grad` are re-exported for `bvm::{minimise, regularise, collapse}`, which
 // still import them from here.
@@ -332,4 +332,40 @@ pub fn cell_areas(mesh: &BvmMesh, x: &[f64]) -> Vec<[f64; 3]> {
         }
     }
     out
+}
+
+/// Adding a lumen needs the apical surface's volume, so it lives with the volumes (the mesh module
+/// stays below the energy).
+impl BvmMesh {
+    /// Add a luminal body bounded by the apical faces, with target volume `ratio` × its current
+    /// volume (V/V_VM when the mesh is at the VM minimum). The apical facets are oriented outward for
+    /// their cells, i.e. into the lumen, so they bound the lumen with the inward sign.
+    pub fn add_lumen(&mut self, ratio: f64) -> Result<usize> {
+        if !(ratio.is_finite() && ratio > 0.0) {
+            return Err(BvmError::Input(format!(
+                "lumen ratio V/V_VM must be a finite number > 0, got {ratio}"
+            )));
+        }
+        if self.lumen().is_some() {
+            return Err(BvmError::Input("the mesh already has a lumen".into()));
+        }
+        let id = self.bodies.len();
+        for p in self.polygons.iter_mut() {
+            if p.kind == FaceKind::Apical {
+                p.bodies[1] = Some(id);
+            }
+        }
+        self.bodies.push(Body {
+            kind: BodyKind::Lumen,
+            target: 1.0,
+        });
+        let v = volumes(self, &self.x)[id];
+        if !(v > 0.0) {
+            return Err(BvmError::Input(format!(
+                "the apical surface encloses a non-positive volume {v}: no lumen"
+            )));
+        }
+        self.bodies[id].target = ratio * v;
+        Ok(id)
+    }
 }

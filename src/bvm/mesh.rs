@@ -296,38 +296,6 @@ impl BvmMesh {
         self.polygons[self.facets[f].poly].bodies
     }
 
-    /// Add a luminal body bounded by the apical faces, with target volume `ratio` × its current
-    /// volume (V/V_VM when the mesh is at the VM minimum). The apical facets are oriented outward for
-    /// their cells, i.e. into the lumen, so they bound the lumen with the inward sign.
-    pub fn add_lumen(&mut self, ratio: f64) -> Result<usize> {
-        if !(ratio.is_finite() && ratio > 0.0) {
-            return Err(BvmError::Input(format!(
-                "lumen ratio V/V_VM must be a finite number > 0, got {ratio}"
-            )));
-        }
-        if self.lumen().is_some() {
-            return Err(BvmError::Input("the mesh already has a lumen".into()));
-        }
-        let id = self.bodies.len();
-        for p in self.polygons.iter_mut() {
-            if p.kind == FaceKind::Apical {
-                p.bodies[1] = Some(id);
-            }
-        }
-        self.bodies.push(Body {
-            kind: BodyKind::Lumen,
-            target: 1.0,
-        });
-        let v = super::energy::volumes(self, &self.x)[id];
-        if !(v > 0.0) {
-            return Err(BvmError::Input(format!(
-                "the apical surface encloses a non-positive volume {v}: no lumen"
-            )));
-        }
-        self.bodies[id].target = ratio * v;
-        Ok(id)
-    }
-
     /// Set the tensions of one cell's apical and basal polygons (e.g. a defect's Γ^(5)).
     pub fn set_cell_tensions(&mut self, cell: usize, gamma_a: f64, gamma_b: f64) -> Result<()> {
         check_nonneg("gamma_a", gamma_a)?;

@@ -19,11 +19,11 @@
 //! - [`measure`]: opening angles and areas per neighbour class;
 //! - [`io`]: Surface Evolver `.fe` of the triangulated model, VTK, JSON report.
 //!
-//! Verified (tests/bvm_*.rs): analytic gradients against finite differences; one free cell → the
+//! Verified (tests/bvm/): analytic gradients against finite differences; one free cell → the
 //! sphere with h² convergence, two cells → the double bubble; Surface Evolver evaluates the same
 //! .fe to the same energy, bending, line and volume values (1e-12) and relaxes it to the same
 //! energy (levels 0–2 and the lumen, bending, line-tension variants); every Hessian term matches
-//! finite differences of the gradient (tests/bvm_newton.rs).
+//! finite differences of the gradient (tests/bvm/newton.rs).
 //!
 //! Known limits: with every vertex free, the nearly flat faces' tangential modes are soft (L-BFGS
 //! needs thousands of iterations at level 1, Newton tens), and at level ≥ 2 of a shell the

@@ -174,7 +174,7 @@ fn max_vol_err(m: &BvmMesh) -> f64 {
 /// Measurement on the (2,0) shell at Γ = 0.6: free and normal motion level by level (each level
 /// refined from the free run's minimum, so both start from the same positions).
 #[test]
-#[ignore = "measurement, minutes: cargo test --release --test bvm_normal -- --ignored --nocapture"]
+#[ignore = "measurement, minutes: cargo test --release --test bvm normal:: -- --ignored --nocapture"]
 fn shell_2_0_normal_vs_free() {
     let max_level: usize = env_or("BVM_LEVEL", 2);
     let secs: f64 = env_or("BVM_SECONDS", 120.0);
@@ -233,7 +233,7 @@ fn shell_2_0_normal_vs_free() {
 /// minimum of the level below, repeated Normal calls (normals re-solved at every call), and
 /// repeated (free L-BFGS for `BVM_FREE_ITERS` iterations, then Normal) rounds.
 #[test]
-#[ignore = "measurement, minutes: cargo test --release --test bvm_normal -- --ignored --nocapture"]
+#[ignore = "measurement, minutes: cargo test --release --test bvm normal:: -- --ignored --nocapture"]
 fn shell_2_0_normal_alternation() {
     let level: usize = env_or("BVM_LEVEL", 1);
     let rounds: usize = env_or("BVM_ROUNDS", 6);

@@ -3,7 +3,7 @@
 //! a fixed point (the same energy whatever the number of sweeps per round), a stationary point of
 //! the normal-motion problem with healthy triangles, and lies above the free-vertex plateau.
 //!
-//! Measured (`BVM_SWEEPS=S BVM_LEVEL=L cargo test --release --test bvm_regularise -- --ignored
+//! Measured (`BVM_SWEEPS=S BVM_LEVEL=L cargo test --release --test bvm regularise:: -- --ignored
 //! --nocapture`, 2-core machine, 2026-12-13), (2,0) at Γ = 0.6, levels 0–1 free Newton
 //! (122.128713568, 118.610817824): level 2 regularised E = 117.553042377 (7084 vertices; 85
 //! rounds with 1 sweep per round, 21 with 5, 11 with 20 or 40, since the convergence test measures
@@ -146,7 +146,7 @@ fn the_regularised_minimum_is_a_fixed_point_whatever_the_sweeps() {
 /// Measurement: (2,0) at Γ = BVM_GAMMA (0.6): free Newton at levels 0–1, then regularised
 /// rounds at levels 2.. BVM_LEVEL (2).
 #[test]
-#[ignore = "measurement: cargo test --release --test bvm_regularise -- --ignored --nocapture"]
+#[ignore = "measurement: cargo test --release --test bvm regularise:: -- --ignored --nocapture"]
 fn shell_2_0_regularised_ladder() {
     let gamma: f64 = env_or("BVM_GAMMA", 0.6);
     let top: usize = env_or("BVM_LEVEL", 2);

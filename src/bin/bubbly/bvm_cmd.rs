@@ -13,9 +13,10 @@
 //!
 //! With `--checkpoint FILE` the pipeline saves the run's state (atomically: temporary file, then
 //! rename) after the VM start, every `--checkpoint-every` seconds inside a level and after every
-//! level; `--resume` continues from that file: finished levels are not redone, the current level
-//! restarts from its saved positions. The file records the inputs and a resume with different
-//! inputs is refused.
+//! level; `--resume` continues from that file: finished levels are not redone, a plain level
+//! continues from the minimiser's saved state, bit for bit (a collapse or regularised level restarts
+//! from its saved positions). The file records the inputs and a resume with different inputs is
+//! refused.
 
 use crate::shell_cmd::{ShellArgs, verbose_line};
 use bubbly::bvm::io::{Report, write_fe, write_vtk, write_vtp};
