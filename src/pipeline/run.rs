@@ -9,15 +9,12 @@ use super::result::{BvmRun, CellRow, CollapseStats, RunResult, Side, VmRun};
 use super::spec::{RunSpec, ShellSpec, Tangential};
 use crate::bvm::collapse::{CollapseOptions, minimise_with_collapses};
 use crate::bvm::io::LevelSummary;
-use crate::bvm::measure::measure as bvm_measure;
 use crate::bvm::minimise::{BvmReport, Motion, Reuse, minimise_with};
 use crate::bvm::regularise::{RegulariseOptions, minimise_regularised};
 use crate::bvm::{BvmError, BvmMesh};
 use crate::constrained::{Control, Report as VmReport, SolverOptions};
-use crate::shell::measure::measure as vm_measure;
-use crate::shell::minimise::minimise_observed as vm_minimise_observed;
 use crate::shell::t1::minimise_with_t1;
-use crate::shell::{Shell, caspar_klug, random_shell};
+use crate::shell::{self, Shell, caspar_klug, random_shell};
 use std::path::Path;
 use std::time::Instant;
 
@@ -102,7 +99,7 @@ pub fn relax_vm(spec: &RunSpec, observer: &mut dyn FnMut(&Event<'_>)) -> Result<
             minimise_with_t1(&mut shell, &opts, spec.vm.t1_length, spec.vm.t1_rounds)?
         }
         _ => {
-            let r = vm_minimise_observed(&mut shell, &opts, &mut |p| {
+            let r = shell::minimise::minimise_observed(&mut shell, &opts, &mut |p| {
                 observer(&Event::VmStep {
                     iteration: p.iteration,
                     energy: p.energy,
@@ -118,7 +115,7 @@ pub fn relax_vm(spec: &RunSpec, observer: &mut dyn FnMut(&Event<'_>)) -> Result<
         report: &report,
         t1_flips,
     });
-    let measure = vm_measure(&shell);
+    let measure = shell::measure::measure(&shell);
     Ok(VmRun {
         shell,
         report,
@@ -337,7 +334,7 @@ fn regularised_level(
 
 /// The result of a finished state.
 fn finish(spec: &RunSpec, st: State) -> BvmRun {
-    let m = bvm_measure(&st.mesh);
+    let m = crate::bvm::measure::measure(&st.mesh);
     let last = st.levels.last().expect("level 0 at least");
     let converged = st.levels.iter().all(|l| l.converged);
     let bvm = Side {
