@@ -199,37 +199,67 @@ fn defect_tension_rule() {
     assert_eq!(s.defect_tensions(), Some((0.3, 0.957)));
 }
 
-/// The library's checkpoints: halted right after its 4th checkpoint (inside level 0, with a save
-/// after every step), resumed, the run ends where the uninterrupted one does; another spec is
-/// refused.
+/// Resume `spec` from the checkpoint of `opts` (the halt hook off) to the end.
+fn resume(spec: &RunSpec, opts: &mut RunOptions) -> pipeline::RunResult {
+    let ck = opts.checkpoint.as_mut().unwrap();
+    ck.halt_after = None;
+    ck.resume = true;
+    pipeline::run_observed(spec, opts, &mut |_| {})
+        .unwrap()
+        .result
+}
+
+/// The library's checkpoints: a converging run (Newton on (1,1) to level 1) halted right after
+/// its 2nd checkpoint, one in the middle and its last but one (a save after every step, so the
+/// halts land inside level 0, inside level 1 and after it), and resumed, ends exactly where the
+/// uninterrupted run does (energy, positions, iterations to the last bit); another spec is refused.
 #[test]
 fn library_run_halts_and_resumes() {
     let spec = RunSpec::new(ShellSpec::CasparKlug { t1: 1, t2: 1 }, 0.6, 1);
     let whole = pipeline::run(&spec).unwrap();
+    assert!(whole.converged, "{}", whole.message);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.ckpt.json");
-    let mut ck = CheckpointOptions::new(&path);
-    ck.every_seconds = 0.0;
-    ck.halt_after = Some(4);
-    let mut opts = RunOptions {
-        checkpoint: Some(ck),
+    let every_step = |halt_after| {
+        let mut ck = CheckpointOptions::new(&path);
+        ck.every_seconds = 0.0;
+        ck.halt_after = halt_after;
+        RunOptions {
+            checkpoint: Some(ck),
+        }
     };
-    let mut events = Vec::new();
-    let err =
-        pipeline::run_observed(&spec, &opts, &mut |e| events.push(format!("{e:?}"))).unwrap_err();
-    assert!(
-        matches!(err, PipelineError::Halted { checkpoints: 4 }),
-        "{err}"
-    );
-    assert!(events.iter().any(|e| e.starts_with("VmRelaxed")));
-    let ck = opts.checkpoint.as_mut().unwrap();
-    ck.halt_after = None;
-    ck.resume = true;
-    let resumed = pipeline::run_observed(&spec, &opts, &mut |_| {}).unwrap();
-    let (e0, e1) = (whole.bvm.energy, resumed.result.bvm.energy);
-    assert!((e0 - e1).abs() <= 1e-9 * e0, "{e0} vs {e1}");
-    assert_eq!(resumed.result.levels.len(), 2);
-    assert_eq!(resumed.result.vm, whole.vm);
+    let mut saved = 0;
+    pipeline::run_observed(&spec, &every_step(None), &mut |e| {
+        if let pipeline::Event::Saved { written } = e {
+            saved = *written;
+        }
+    })
+    .unwrap();
+    assert!(saved > 10, "{saved} checkpoints");
+    let mut opts = every_step(None);
+    for halt in [2, saved / 2, saved - 1] {
+        opts = every_step(Some(halt));
+        let mut events = Vec::new();
+        let err = pipeline::run_observed(&spec, &opts, &mut |e| events.push(format!("{e:?}")))
+            .unwrap_err();
+        assert!(
+            matches!(err, PipelineError::Halted { checkpoints } if checkpoints == halt),
+            "{err}"
+        );
+        assert!(events.iter().any(|e| e.starts_with("VmRelaxed")));
+        let resumed = resume(&spec, &mut opts);
+        assert_eq!(resumed.vm, whole.vm, "halt {halt}");
+        assert_eq!(resumed.bvm.energy, whole.bvm.energy, "halt {halt}");
+        assert_eq!(resumed.bvm.x, whole.bvm.x, "halt {halt}");
+        assert_eq!(resumed.levels.len(), 2);
+        for (a, b) in resumed.levels.iter().zip(&whole.levels) {
+            assert_eq!(
+                (a.energy, a.iterations, &a.message),
+                (b.energy, b.iterations, &b.message),
+                "halt {halt}"
+            );
+        }
+    }
     let mut other = spec.clone();
     other.gamma_a = 0.7;
     let err = pipeline::run_observed(&other, &opts, &mut |_| {}).unwrap_err();
@@ -270,12 +300,7 @@ fn a_resumed_level_is_the_uninterrupted_level() {
         saved["solver"].is_object(),
         "the solver state is in the checkpoint"
     );
-    let ck = opts.checkpoint.as_mut().unwrap();
-    ck.halt_after = None;
-    ck.resume = true;
-    let resumed = pipeline::run_observed(&spec, &opts, &mut |_| {})
-        .unwrap()
-        .result;
+    let resumed = resume(&spec, &mut opts);
     let rl = resumed.levels.last().unwrap();
     assert_eq!(rl.message, last.message);
     assert_eq!(rl.iterations, last.iterations);
