@@ -93,35 +93,76 @@ pub struct Landscape {
     pub energies: Vec<Option<f64>>,
 }
 
-/// Energies on an n_half × n_a grid over δ/2 ∈ [0, δ_max/2], a ∈ [0, a_max(0)]. Rows run in
-/// parallel (rayon); each row is computed serially, so the output does not depend on threads.
+/// Energies on an n_half × n_a grid over δ/2 ∈ [0, δ_max/2], a ∈ [0, a_max(0)]: [`landscape_on`]
+/// on the scene's whole domain.
 pub fn landscape(scene: &Scene, n_half: usize, n_a: usize) -> Result<Landscape> {
-    if n_half < 2 || n_a < 2 {
-        return Err(ContinuumError::Domain(format!(
-            "a landscape needs at least 2x2 points, got {n_half}x{n_a}"
-        )));
+    let grid = LandscapeGrid::whole(scene, n_half, n_a)?;
+    landscape_on(scene, &grid, &|| {})
+}
+
+/// The axes of a landscape: `n` evenly spaced points from `lo` to `hi` inclusive, δ/2 in radians.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LandscapeGrid {
+    pub half_angle: (f64, f64, usize),
+    pub a: (f64, f64, usize),
+}
+
+impl LandscapeGrid {
+    /// The scene's whole domain: δ/2 ∈ [0, δ_max/2], a ∈ [0, a_max(0)] (the vertex line at δ/2 = 0).
+    pub fn whole(scene: &Scene, n_half: usize, n_a: usize) -> Result<Self> {
+        let a_top = scene.cell.a_max(0.0).unwrap_or(0.0);
+        Self::new((0.0, scene.half_angle_max(), n_half), (0.0, a_top, n_a))
     }
-    let top = scene.half_angle_max();
-    let a_top = scene.cell.a_max(0.0).unwrap_or(0.0);
-    let half_angles: Vec<f64> = (0..n_half)
-        .map(|i| top * i as f64 / (n_half - 1) as f64)
-        .collect();
-    let edges: Vec<f64> = (0..n_a)
-        .map(|j| a_top * j as f64 / (n_a - 1) as f64)
-        .collect();
+
+    /// Fallible: at least 2 points per axis, finite bounds with lo < hi (lo = hi for a = 0 only).
+    pub fn new(half_angle: (f64, f64, usize), a: (f64, f64, usize)) -> Result<Self> {
+        for (name, (lo, hi, n)) in [("δ/2", half_angle), ("a", a)] {
+            if n < 2 {
+                return Err(ContinuumError::Domain(format!(
+                    "a landscape needs at least 2 points along {name}, got {n}"
+                )));
+            }
+            if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo <= hi) {
+                return Err(ContinuumError::Domain(format!(
+                    "a landscape needs 0 <= lo <= hi along {name}, got {lo}..{hi}"
+                )));
+            }
+        }
+        Ok(Self { half_angle, a })
+    }
+
+    fn axis((lo, hi, n): (f64, f64, usize)) -> Vec<f64> {
+        (0..n)
+            .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+            .collect()
+    }
+}
+
+/// Energies on a grid; points outside the scene's domain or infeasible are `None`. Rows run in
+/// parallel (rayon); each row is computed serially, so the output does not depend on threads.
+/// `on_row` is called once per finished row (progress).
+pub fn landscape_on(
+    scene: &Scene,
+    grid: &LandscapeGrid,
+    on_row: &(dyn Fn() + Sync),
+) -> Result<Landscape> {
+    let half_angles = LandscapeGrid::axis(grid.half_angle);
+    let edges = LandscapeGrid::axis(grid.a);
     // Along a row R_B varies smoothly, so each point starts its R_B search from its neighbour's.
     let rows: Vec<Vec<Option<f64>>> = half_angles
         .par_iter()
         .map(|&h| {
             let mut hint = None;
-            edges
+            let row = edges
                 .iter()
                 .map(|&a| {
                     let ev = scene.evaluate_hinted(h, a, hint).ok()?;
                     hint = ev.r_b.or(hint);
-                    Some(ev.terms.total)
+                    Some(ev.terms.total).filter(|e| e.is_finite())
                 })
-                .collect()
+                .collect();
+            on_row();
+            row
         })
         .collect();
     Ok(Landscape {

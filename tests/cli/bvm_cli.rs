@@ -21,6 +21,8 @@ fn json_report_of_a_small_shell() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["input"]["spec"]["gamma_a"], 0.6);
+    let v = &v["result"];
     assert_eq!(v["n_cells"], 32);
     let levels = v["levels"].as_array().unwrap();
     assert_eq!(levels.len(), 2);
@@ -68,14 +70,18 @@ fn bad_input_is_a_clear_error() {
     }
 }
 
+/// The JSON report's "result"; the exit code is 0 when it says converged and 3 when not.
 fn run_json(args: &[&str]) -> serde_json::Value {
     let out = bubbly().args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    let err = String::from_utf8_lossy(&out.stderr);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("{args:?}: {e}: {err}"));
+    assert_eq!(v["version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(v["input"]["model"], "bvm");
+    let r = v["result"].clone();
+    let code = if r["converged"] == true { 0 } else { 3 };
+    assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+    r
 }
 
 #[test]
@@ -156,7 +162,7 @@ fn collapses_converge_a_random_shell() {
     assert!(ec < ep, "contracted {ec} vs plain {ep}");
 }
 
-/// A run halted right after one of its checkpoints (exit 3, as if killed there: the file is
+/// A run halted right after one of its checkpoints (exit 1, as if killed there: the file is
 /// replaced atomically, so a kill leaves the previous or the next one) and resumed gives the
 /// uninterrupted run's result. With --checkpoint-every 0 a checkpoint follows every accepted step,
 /// so the halts below land after the VM start, inside levels and between them.
@@ -193,7 +199,7 @@ fn halted_run_resumes_to_the_same_result() {
         }
         assert_eq!(
             out.status.code(),
-            Some(3),
+            Some(1),
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );

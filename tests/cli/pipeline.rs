@@ -70,8 +70,8 @@ fn cli_args(spec: &RunSpec) -> Vec<String> {
         }
     };
     opt("--max-seconds", spec.max_seconds);
-    opt("--defect-gamma", spec.defect_gamma);
-    opt("--defect-gamma-b", spec.defect_gamma_b);
+    opt("--gamma-defect", spec.defect_gamma);
+    opt("--gamma-defect-b", spec.defect_gamma_b);
     opt("--lumen-ratio", spec.lumen_ratio);
     if spec.collapses {
         a.push("--collapses".into());
@@ -93,12 +93,14 @@ fn same_both_ways(spec: &RunSpec) -> pipeline::RunResult {
         .args(&args)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let cli: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let whole: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!("{args:?}: {e}: {}", String::from_utf8_lossy(&out.stderr))
+    });
+    let cli = &whole["result"];
+    let code = if cli["converged"] == true { 0 } else { 3 };
+    assert_eq!(out.status.code(), Some(code), "{args:?}");
+    // The echoed input is the library's spec, field for field.
+    assert_eq!(whole["input"]["spec"], serde_json::to_value(spec).unwrap());
     let dir = tempfile::tempdir().unwrap();
     let (lib, cached) = pipeline::run_cached(spec, dir.path()).unwrap();
     assert!(!cached);

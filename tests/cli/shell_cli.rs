@@ -33,6 +33,11 @@ fn json_summary_of_a_ck_shell() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
+    assert_eq!(v["version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(v["input"]["model"], "vm");
+    assert_eq!(v["input"]["spec"]["gamma_a"], 1.1);
+    assert_eq!(v["input"]["vtk"], vtk.to_str().unwrap());
+    let v = &v["result"];
     assert_eq!(v["n_cells"], 92);
     assert_eq!(v["converged"], true);
     assert!(v["grad_norm"].as_f64().unwrap() < 1e-8);
@@ -65,7 +70,7 @@ fn json_summary_of_a_ck_shell() {
 
 #[test]
 fn text_summary_of_a_random_shell() {
-    let out = bubbly(&["--random", "60", "--seed", "3", "--max-seconds", "2"]);
+    let out = bubbly(&["--random", "60", "--seed", "3"]);
     assert!(
         out.status.success(),
         "{}",
@@ -74,11 +79,39 @@ fn text_summary_of_a_random_shell() {
     let s = String::from_utf8_lossy(&out.stdout);
     assert!(s.contains("n_cells          60"), "{s}");
     assert!(!s.contains("NaN"), "{s}");
-    // Converged or not, it says which.
-    assert!(
-        s.contains("converged        true") || s.contains("converged        false  (not converged"),
-        "{s}"
-    );
+    assert!(s.contains("converged        true"), "{s}");
+}
+
+/// A run stopped by its iteration limit prints its report and exits 3, so a script can tell.
+#[test]
+fn an_unconverged_run_exits_3_with_its_report() {
+    let out = bubbly(&["--ck", "3,0", "--max-iter", "5", "--json"]);
+    assert_eq!(out.status.code(), Some(3));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
+    assert_eq!(v["result"]["converged"], false);
+    assert_eq!(v["result"]["iterations"], 5);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("not converged"), "{err}");
+}
+
+/// Output files are checked before the run: a missing folder is named, nothing is computed.
+#[test]
+fn output_paths_are_checked_up_front() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no/such/s.vtk");
+    for flag in ["--vtk", "--vtp", "--fe"] {
+        let out = bubbly(&["--ck", "12,0", flag, missing.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(2), "{flag}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(flag) && err.contains("does not exist") && err.contains("no/such"),
+            "{flag}: {err}"
+        );
+        let out = bubbly(&["--ck", "12,0", flag, dir.path().to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(2), "{flag}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("is a folder"));
+    }
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "nothing written");
 }
 
 #[test]
@@ -92,6 +125,11 @@ fn bad_input_exits_2_with_one_line() {
         vec!["--ck", "2,0", "--gamma-b=-0.5"],
         vec!["--ck", "2,0", "--tol=0"],
         vec!["--ck", "2,0", "--random", "50"],
+        vec!["--ck", "2,0", "--gamma", "1e308"],
+        vec!["--ck", "2,0", "--gamma", "-1"],
+        vec!["--ck", "2,0", "--gamma", "nan"],
+        vec!["--gamma-defect", "0.5"],
+        vec!["--ck", "2,0", "--max-seconds", "inf"],
     ] {
         let out = bubbly(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");

@@ -18,20 +18,10 @@
 //! from its saved positions). The file records the inputs and a resume with different inputs is
 //! refused.
 
-use crate::shell_cmd::{ShellArgs, verbose_line};
+use crate::report::{Done, Outcome, emit, input, other, spinner};
+use crate::shell_cmd::{ShellArgs, pipeline_failure, verbose_line};
 use bubbly::bvm::io::{Report, write_fe, write_vtk, write_vtp};
 use bubbly::pipeline::{self, CheckpointOptions, Event, PipelineError, RunOptions};
-
-/// A spinner with the current level and iteration on stderr, if stderr is a terminal.
-fn progress_bar() -> Option<indicatif::ProgressBar> {
-    use std::io::IsTerminal;
-    if !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let bar = indicatif::ProgressBar::new_spinner();
-    bar.enable_steady_tick(std::time::Duration::from_millis(200));
-    Some(bar)
-}
 
 /// Progress of a run on stderr: one line per stage, the spinner inside a level, and with
 /// `--verbose N` a line every N iterations of the VM start and of each plain level.
@@ -103,14 +93,15 @@ fn show(bar: Option<&indicatif::ProgressBar>, verbose: usize, e: &Event<'_>) {
     }
 }
 
-/// Run the BVM; errors become a one-line message and exit code 2 in main; the
-/// `--halt-after-checkpoints` hook exits with code 3.
-pub fn run(args: &ShellArgs) -> Result<(), String> {
+/// Run the BVM; the `--halt-after-checkpoints` hook exits with code 1, as if killed.
+pub fn run(args: &ShellArgs) -> Outcome {
     args.validate()?;
     let b = &args.bvm;
     b.validate()?;
     if args.no_minimise || args.fe_unpinned {
-        return Err("--no-minimise and --fe-unpinned are VM options (--model vm)".into());
+        return Err(input(
+            "--no-minimise and --fe-unpinned are VM options (--model vm)",
+        ));
     }
     let spec = args.spec()?;
     let opts = RunOptions {
@@ -121,15 +112,15 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
             halt_after: b.halt_after_checkpoints,
         }),
     };
-    let bar = progress_bar();
+    let bar = spinner();
     let done = pipeline::run_observed(&spec, &opts, &mut |e| show(bar.as_ref(), args.verbose, e));
     let done = match done {
         Ok(d) => d,
         Err(PipelineError::Halted { checkpoints }) => {
             eprintln!("bvm: halted after checkpoint {checkpoints} (--halt-after-checkpoints)");
-            std::process::exit(3);
+            std::process::exit(1);
         }
-        Err(e) => return Err(e.to_string()),
+        Err(e) => return Err(pipeline_failure(e)),
     };
     if let Some(bar) = bar {
         bar.finish_and_clear();
@@ -137,26 +128,31 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
     let mesh = &done.mesh;
     let report = done.report();
     if let Some(f) = &args.vtk {
-        write_vtk(f, mesh).map_err(|e| e.to_string())?;
+        write_vtk(&f.to_string_lossy(), mesh).map_err(other)?;
     }
     if let Some(f) = &args.fe {
-        write_fe(f, mesh).map_err(|e| e.to_string())?;
+        write_fe(&f.to_string_lossy(), mesh).map_err(other)?;
     }
     if let Some(f) = &args.vtp {
-        write_vtp(f, mesh).map_err(|e| e.to_string())?;
+        write_vtp(&f.to_string_lossy(), mesh).map_err(other)?;
     }
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
-        );
+        emit(
+            true,
+            args.echo(&spec),
+            serde_json::to_value(&report).map_err(other)?,
+        )?;
     } else {
         print_text(&report);
     }
-    if !report.converged {
-        eprintln!("warning: not every level converged: {}", report.message);
+    if report.converged {
+        Ok(Done::Ok)
+    } else {
+        Ok(Done::NotConverged(format!(
+            "not every level converged: {}",
+            report.message
+        )))
     }
-    Ok(())
 }
 
 fn print_text(report: &Report) {

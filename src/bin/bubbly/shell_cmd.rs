@@ -6,8 +6,13 @@
 //! into one `bubbly::pipeline::RunSpec` ([`ShellArgs::spec`]) and run it through the library's
 //! pipeline, the figures' path too.
 
-use bubbly::pipeline::{self, Event, Method, RunSpec, ShellSpec, Tangential, VmStart};
+use crate::report::{
+    Done, Failure, Outcome, check_optional_output, emit, in_range, input, other, positive_up_to,
+    spinner, tension,
+};
+use bubbly::pipeline::{self, Event, Method, PipelineError, RunSpec, ShellSpec, Tangential, VmStart};
 use bubbly::shell::io::{write_fe, write_vtk, write_vtp};
+use serde_json::json;
 use std::path::PathBuf;
 
 /// Which discrete model.
@@ -35,27 +40,28 @@ pub struct ShellArgs {
     /// Seed of the random shell.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Γ_a = Γ_b = Γ (units of Γ_l).
+    /// Γ_a = Γ_b = Γ (units of Γ_l), in [1e-2, 1e2].
     #[arg(long, default_value_t = 0.9)]
     pub gamma: f64,
-    /// Apical tension (overrides --gamma for the apical side; ΔΓ = Γ_a − Γ_b).
+    /// Apical tension Γ_a (units of Γ_l; overrides --gamma on the apical side).
     #[arg(long)]
     pub gamma_a: Option<f64>,
-    /// Basal tension (overrides --gamma for the basal side).
+    /// Basal tension Γ_b (units of Γ_l; overrides --gamma on the basal side).
     #[arg(long)]
     pub gamma_b: Option<f64>,
-    /// Projected-gradient norm at which the minimisation stops (each BVM level). Default 1e-8
-    /// (VM) or 1e-6 (BVM).
+    /// Projected-gradient norm |p| at which a minimisation has converged (each BVM level; units of
+    /// Γ_l V^{1/3}) [default: 1e-8 (VM) or 1e-6 (BVM)].
     #[arg(long)]
     pub tol: Option<f64>,
-    /// Iteration limit (per level).
+    /// Iteration limit per minimisation (per level): what decides a run's result.
     #[arg(long, default_value_t = 100_000)]
     pub max_iter: usize,
-    /// Wall-clock limit in seconds (per level).
+    /// Wall-clock safety net in seconds per level: a run stopped by it is reported unconverged
+    /// (exit 3), and its numbers depend on the machine's speed [default: none].
     #[arg(long)]
     pub max_seconds: Option<f64>,
-    /// Random shells: flip edges shorter than this by T1 transitions between VM minimisation
-    /// rounds.
+    /// Random shells: flip edges shorter than this (units of V^{1/3}) by T1 transitions between VM
+    /// minimisation rounds.
     #[arg(long, default_value_t = 0.05)]
     pub t1_length: f64,
     /// Random shells: keep the Voronoi topology (no T1 transitions).
@@ -67,16 +73,16 @@ pub struct ShellArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
-    /// Write legacy VTK PolyData here.
+    /// Write legacy VTK PolyData here (its folder must exist).
     #[arg(long)]
-    pub vtk: Option<String>,
+    pub vtk: Option<PathBuf>,
     /// Write a Surface Evolver datafile here (VM: centres pinned to corner means by fixed
     /// quantities; BVM: the final triangulated mesh).
     #[arg(long)]
-    pub fe: Option<String>,
+    pub fe: Option<PathBuf>,
     /// Write VTK XML PolyData (.vtp, for ParaView) here, with cell id and neighbour number.
     #[arg(long)]
-    pub vtp: Option<String>,
+    pub vtp: Option<PathBuf>,
     /// VM: write the .fe without the centre pins (free interpolation points, a BVM start for
     /// Evolver).
     #[arg(long)]
@@ -129,21 +135,23 @@ pub struct BvmExtras {
     /// BVM: refinement levels after level 0 (each triangle into four) [default: 1].
     #[arg(long)]
     pub refine: Option<usize>,
-    /// BVM: interfacial bending rigidity κ_if (H = c1 + c2) [default: 0].
+    /// BVM: interfacial bending rigidity κ_if (H = c1 + c2; units of Γ_l V^{2/3}) [default: 0].
     #[arg(long)]
     pub bending: Option<f64>,
     /// BVM: luminal volume constraint V/V_VM (a lumen body; none if not given).
     #[arg(long)]
     pub lumen_ratio: Option<f64>,
-    /// BVM: line tension τ on each basal junction edge (each edge once) [default: 0].
-    #[arg(long)]
+    /// BVM: line tension τ on each basal junction edge (each edge once; units of Γ_l V^{1/3})
+    /// [default: 0].
+    #[arg(long, alias = "tau")]
     pub line_tension: Option<f64>,
-    /// BVM: apical and basal tension Γ^(5) of the pentagons (the VM start keeps Γ).
-    #[arg(long)]
-    pub defect_gamma: Option<f64>,
-    /// BVM: basal tension Γ_b^(5) of the pentagons (overrides --defect-gamma on the basal side).
-    #[arg(long)]
-    pub defect_gamma_b: Option<f64>,
+    /// BVM: the pentagons' own tension Γ_defect on both faces (units of Γ_l; the VM start keeps
+    /// the tissue's Γ).
+    #[arg(long, alias = "defect-gamma")]
+    pub gamma_defect: Option<f64>,
+    /// BVM: the pentagons' basal tension Γ_b^(5) (overrides --gamma-defect on the basal face).
+    #[arg(long, alias = "defect-gamma-b")]
+    pub gamma_defect_b: Option<f64>,
     /// BVM: minimiser [default: newton-or-lbfgs: Newton, falling back to L-BFGS from the start when
     /// it does not converge in 100 steps].
     #[arg(long, value_enum)]
@@ -156,30 +164,33 @@ pub struct BvmExtras {
     /// BVM: vertex placement at levels >= 2 [default: average].
     #[arg(long, value_enum)]
     pub tangential: Option<TangentialArg>,
-    /// BVM: save the run's state to this file after the VM start and every level.
+    /// BVM: save the run's state to this file after the VM start and every level (its folder must
+    /// exist).
     #[arg(long)]
     pub checkpoint: Option<PathBuf>,
-    /// BVM: continue from the --checkpoint file (it must exist and match the inputs).
+    /// BVM: continue from the --checkpoint file (it must exist and match the inputs; only
+    /// --max-seconds may change).
     #[arg(long)]
     pub resume: bool,
-    /// BVM: also save during a level, at most every this many seconds (0: after every step).
+    /// BVM: also save during a level, at most every this many seconds (0: after every step; when
+    /// saved does not change the result).
     #[arg(long, default_value_t = 30.0)]
     pub checkpoint_every: f64,
-    /// Test hook: exit with code 3 right after the K-th checkpoint is written, as if killed.
+    /// Test hook: exit with code 1 right after the K-th checkpoint is written, as if killed.
     #[arg(long, hide = true)]
     pub halt_after_checkpoints: Option<usize>,
 }
 
 impl BvmExtras {
     /// `--model vm` takes none of these.
-    pub fn reject_for_vm(&self) -> Result<(), String> {
+    pub fn reject_for_vm(&self) -> Result<(), Failure> {
         let given = [
             ("refine", self.refine.is_some()),
             ("bending", self.bending.is_some()),
             ("lumen-ratio", self.lumen_ratio.is_some()),
             ("line-tension", self.line_tension.is_some()),
-            ("defect-gamma", self.defect_gamma.is_some()),
-            ("defect-gamma-b", self.defect_gamma_b.is_some()),
+            ("gamma-defect", self.gamma_defect.is_some()),
+            ("gamma-defect-b", self.gamma_defect_b.is_some()),
             ("method", self.method.is_some()),
             ("tangential", self.tangential.is_some()),
             ("collapses", self.collapses),
@@ -187,7 +198,7 @@ impl BvmExtras {
             ("resume", self.resume),
         ];
         match given.iter().find(|(_, g)| *g) {
-            Some((name, _)) => Err(format!("--{name} needs --model bvm")),
+            Some((name, _)) => Err(input(format!("--{name} needs --model bvm"))),
             None => Ok(()),
         }
     }
@@ -203,66 +214,63 @@ impl BvmExtras {
         }
     }
 
-    pub fn validate(&self) -> Result<(), String> {
-        nonneg("bending", self.bending.unwrap_or(0.0))?;
-        nonneg("line-tension", self.line_tension.unwrap_or(0.0))?;
+    pub fn validate(&self) -> Result<(), Failure> {
+        in_range("bending", self.bending.unwrap_or(0.0), 0.0, 1e3)?;
+        in_range("line-tension", self.line_tension.unwrap_or(0.0), 0.0, 1e3)?;
         if let Some(r) = self.lumen_ratio {
-            positive("lumen-ratio", r)?;
+            positive_up_to("lumen-ratio", r, 1e3)?;
         }
-        if let Some(g) = self.defect_gamma {
-            nonneg("defect-gamma", g)?;
+        if let Some(g) = self.gamma_defect {
+            tension("gamma-defect", g)?;
         }
-        if let Some(g) = self.defect_gamma_b {
-            nonneg("defect-gamma-b", g)?;
+        if let Some(g) = self.gamma_defect_b {
+            tension("gamma-defect-b", g)?;
         }
         if self.refine() > 5 {
-            return Err(format!(
+            return Err(input(format!(
                 "--refine {} is too fine (each level has 4x the triangles); use <= 5",
                 self.refine()
-            ));
+            )));
         }
-        nonneg("checkpoint-every", self.checkpoint_every)?;
+        in_range("checkpoint-every", self.checkpoint_every, 0.0, 1e9)?;
         if self.resume && self.checkpoint.is_none() {
-            return Err("--resume needs --checkpoint FILE".into());
+            return Err(input("--resume needs --checkpoint FILE"));
         }
-        Ok(())
+        check_optional_output("checkpoint", self.checkpoint.as_ref())
     }
 }
 
-fn parse_ck(s: &str, max_cells: u32) -> Result<(u32, u32), String> {
+fn parse_ck(s: &str, max_cells: u32) -> Result<(u32, u32), Failure> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != 2 {
-        return Err(format!("--ck expects T1,T2 (e.g. 8,0), got '{s}'"));
+        return Err(input(format!("--ck expects T1,T2 (e.g. 8,0), got '{s}'")));
     }
     let p = |t: &str| {
         t.parse::<u32>()
-            .map_err(|_| format!("--ck expects non-negative integers, got '{s}'"))
+            .map_err(|_| input(format!("--ck expects non-negative integers, got '{s}'")))
     };
     let (a, b) = (p(parts[0])?, p(parts[1])?);
     if a == 0 && b == 0 {
-        return Err("--ck 0,0 gives no shell: T1 + T2 must be >= 1".into());
+        return Err(input("--ck 0,0 gives no shell: T1 + T2 must be >= 1"));
     }
     if a > 1000 || b > 1000 || 10 * (a * a + a * b + b * b) + 2 > max_cells {
-        return Err(format!(
+        return Err(input(format!(
             "--ck {a},{b} is too large for this model (more than {max_cells} cells)"
-        ));
+        )));
     }
     Ok((a, b))
 }
 
-pub fn positive(name: &str, v: f64) -> Result<(), String> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(format!("--{name} must be a finite number > 0, got {v}"))
-    }
-}
-
-pub fn nonneg(name: &str, v: f64) -> Result<(), String> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(format!("--{name} must be a finite number >= 0, got {v}"))
+/// A library error: a spec outside its range, an unreadable input file or a checkpoint that
+/// cannot be resumed is the user's input.
+pub fn pipeline_failure(e: PipelineError) -> Failure {
+    match e {
+        PipelineError::BadValue { .. }
+        | PipelineError::LevelTooFine { .. }
+        | PipelineError::Param(_)
+        | PipelineError::Read { .. }
+        | PipelineError::Checkpoint { .. } => input(e),
+        e => other(e),
     }
 }
 
@@ -282,32 +290,39 @@ impl ShellArgs {
         })
     }
 
-    /// Check the arguments both models share.
-    pub fn validate(&self) -> Result<(), String> {
-        let (ga, gb) = self.tensions();
-        positive("gamma", self.gamma)?;
-        positive("gamma-a", ga)?;
-        positive("gamma-b", gb)?;
-        positive("tol", self.tol())?;
-        positive("t1-length", self.t1_length)?;
+    /// Check the arguments both models share, output paths included, before any work.
+    pub fn validate(&self) -> Result<(), Failure> {
+        tension("gamma", self.gamma)?;
+        if let Some(g) = self.gamma_a {
+            tension("gamma-a", g)?;
+        }
+        if let Some(g) = self.gamma_b {
+            tension("gamma-b", g)?;
+        }
+        positive_up_to("tol", self.tol(), 1e3)?;
+        positive_up_to("t1-length", self.t1_length, 1e3)?;
         if let Some(t) = self.max_seconds {
-            positive("max-seconds", t)?;
+            positive_up_to("max-seconds", t, 1e9)?;
         }
         if self.ck.is_some() && self.random.is_some() {
-            return Err("give either --ck or --random, not both".into());
+            return Err(input("give either --ck or --random, not both"));
         }
-        Ok(())
+        check_optional_output("vtk", self.vtk.as_ref())?;
+        check_optional_output("fe", self.fe.as_ref())?;
+        check_optional_output("vtp", self.vtp.as_ref())
     }
 
     /// The shell named by --ck / --random (within this model's size limit).
-    fn shell_spec(&self) -> Result<ShellSpec, String> {
+    fn shell_spec(&self) -> Result<ShellSpec, Failure> {
         let max_cells = match self.model {
             Model::Vm => 200_000,
             Model::Bvm => 20_000,
         };
         if let Some(n) = self.random {
             if !(12..=max_cells as usize).contains(&n) {
-                return Err(format!("--random needs 12..={max_cells} cells, got {n}"));
+                return Err(input(format!(
+                    "--random needs 12..={max_cells} cells, got {n}"
+                )));
             }
             Ok(ShellSpec::Random { n, seed: self.seed })
         } else {
@@ -324,13 +339,13 @@ impl ShellArgs {
     /// `--max-seconds`, 100 T1 rounds of edges below `--t1-length` (none with `--no-t1`), no
     /// minimisation with `--no-minimise`; the BVM levels: `--tol`, `--max-iter`, `--max-seconds`
     /// each, and the BVM extras.
-    pub fn spec(&self) -> Result<RunSpec, String> {
+    pub fn spec(&self) -> Result<RunSpec, Failure> {
         let (ga, gb) = self.tensions();
         let b = &self.bvm;
         let mut spec = RunSpec::new(self.shell_spec()?, ga, b.refine());
         spec.gamma_b = gb;
-        spec.defect_gamma = b.defect_gamma;
-        spec.defect_gamma_b = b.defect_gamma_b;
+        spec.defect_gamma = b.gamma_defect;
+        spec.defect_gamma_b = b.gamma_defect_b;
         spec.lumen_ratio = b.lumen_ratio;
         spec.kappa = b.bending.unwrap_or(0.0);
         spec.line_tension = b.line_tension.unwrap_or(0.0);
@@ -355,6 +370,23 @@ impl ShellArgs {
         };
         Ok(spec)
     }
+
+    /// The JSON's "input": the model, the run spec and the output files.
+    pub fn echo(&self, spec: &RunSpec) -> serde_json::Value {
+        json!({
+            "model": match self.model { Model::Vm => "vm", Model::Bvm => "bvm" },
+            "spec": spec,
+            "vtk": self.vtk, "vtp": self.vtp, "fe": self.fe,
+        })
+    }
+}
+
+/// `bubbly shell` (and `bubbly bvm`): the VM or the BVM run of the flags.
+pub fn shell(a: &ShellArgs) -> Outcome {
+    match a.model {
+        Model::Vm => run(a),
+        Model::Bvm => crate::bvm_cmd::run(a),
+    }
 }
 
 /// `--verbose N`: one progress line on stderr every N iterations of a minimisation.
@@ -366,12 +398,13 @@ pub fn verbose_line(every: usize, iteration: usize, energy: f64, grad_norm: f64,
     }
 }
 
-/// Run `bubbly shell --model vm`; errors become a one-line message and exit code 2 in main.
-pub fn run(args: &ShellArgs) -> Result<(), String> {
+/// Run `bubbly shell --model vm`.
+pub fn run(args: &ShellArgs) -> Outcome {
     args.validate()?;
     args.bvm.reject_for_vm()?;
     let spec = args.spec()?;
     let verbose = args.verbose;
+    let bar = spinner();
     let vm = pipeline::relax_vm(&spec, &mut |e| {
         if let Event::VmStep {
             iteration,
@@ -381,26 +414,35 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
         } = *e
         {
             verbose_line(verbose, iteration, energy, grad_norm, seconds);
+            if let Some(b) = &bar {
+                b.set_message(format!(
+                    "VM: iteration {iteration}, E = {energy:.10}, |p| = {grad_norm:.2e}"
+                ));
+            }
         }
     })
-    .map_err(|e| e.to_string())?;
+    .map_err(pipeline_failure)?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
     let (shell, rep) = (&vm.shell, &vm.report);
-    let summary = vm.summary(&spec).map_err(|e| e.to_string())?;
+    let summary = vm.summary(&spec).map_err(pipeline_failure)?;
     let (ga, gb, h) = (spec.gamma_a, spec.gamma_b, summary.h_tilde);
     if let Some(f) = &args.vtk {
-        write_vtk(f, shell, &vm.measure).map_err(|e| e.to_string())?;
+        write_vtk(&f.to_string_lossy(), shell, &vm.measure).map_err(other)?;
     }
     if let Some(f) = &args.fe {
-        write_fe(f, shell, !args.fe_unpinned).map_err(|e| e.to_string())?;
+        write_fe(&f.to_string_lossy(), shell, !args.fe_unpinned).map_err(other)?;
     }
     if let Some(f) = &args.vtp {
-        write_vtp(f, shell).map_err(|e| e.to_string())?;
+        write_vtp(&f.to_string_lossy(), shell).map_err(other)?;
     }
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?
-        );
+        emit(
+            true,
+            args.echo(&spec),
+            serde_json::to_value(&summary).map_err(other)?,
+        )?;
     } else {
         println!("shell            {}", summary.shell);
         println!("n_cells          {}", summary.n_cells);
@@ -429,8 +471,9 @@ pub fn run(args: &ShellArgs) -> Result<(), String> {
             );
         }
     }
-    if !rep.converged() {
-        eprintln!("warning: {}", rep.termination);
+    if rep.converged() || args.no_minimise {
+        Ok(Done::Ok)
+    } else {
+        Ok(Done::NotConverged(rep.termination.to_string()))
     }
-    Ok(())
 }
