@@ -5,5 +5,6 @@ mod bvm_cli;
 mod continuum_cli;
 mod fig_quick;
 mod pipeline;
+mod readme;
 mod render;
 mod shell_cli;
