@@ -7,7 +7,9 @@
 //! - [`bvm`]: the bubbly vertex model on those shells (curved interfaces, refinement);
 //! - [`constrained`]: the one volume-constrained minimiser both shell models use;
 //! - [`pipeline`]: one run of a shell as data ([`pipeline::RunSpec`]): VM start, BVM ladder,
-//!   measurements, cache and checkpoints; what the CLI and the figures both call.
+//!   measurements, cache and checkpoints; what the CLI and the figures both call;
+//! - [`api`]: each CLI subcommand as a function of plain serde input (the flags), returning the
+//!   JSON report: what the CLI and the Python package call.
 //!
 //! Below all: [`params`] and [`geom`] (3-vectors, triangles, atomic file writes).
 //!
@@ -17,6 +19,7 @@
 //! binary's crates: clap, csv, indicatif, libc) and `plot` (the `fig` binary: plotters), all on by
 //! default. `--no-default-features` builds the library alone, without any front-end crate.
 
+pub mod api;
 pub mod bvm;
 pub mod constrained;
 pub mod continuum;

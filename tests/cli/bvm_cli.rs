@@ -74,8 +74,8 @@ fn bad_input_is_a_clear_error() {
 fn run_json(args: &[&str]) -> serde_json::Value {
     let out = bubbly().args(args).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout)
-        .unwrap_or_else(|e| panic!("{args:?}: {e}: {err}"));
+    let v: serde_json::Value =
+        serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{args:?}: {e}: {err}"));
     assert_eq!(v["version"], env!("CARGO_PKG_VERSION"));
     assert_eq!(v["input"]["model"], "bvm");
     let r = v["result"].clone();

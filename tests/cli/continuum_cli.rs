@@ -146,7 +146,10 @@ fn critical_curve_and_landscape_write_csv() {
         }
     }
     // Booleans are 0/1 (data/README.md); infeasible points have empty energies.
-    assert!(rows.iter().all(|r| r[2] == *"1" || (r[2] == *"0" && r[3].is_empty())));
+    assert!(
+        rows.iter()
+            .all(|r| r[2] == *"1" || (r[2] == *"0" && r[3].is_empty()))
+    );
     // Leaves no temporary file behind.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
 }
@@ -195,8 +198,22 @@ fn landscape_ranges_critical_summary_and_flag_aliases() {
     assert!(v["result"]["curve"].is_null(), "{v}");
     assert_eq!(v["result"]["points"], 3);
     assert!(v["result"]["min"]["gamma_defect_crit"].as_f64().unwrap() > 0.0);
-    let new = json(&["screened", "--gamma-defect", "0.7", "--line-tension", "0.05", "--json"]);
-    let old = json(&["screened", "--defect-gamma", "0.7", "--tau", "0.05", "--json"]);
+    let new = json(&[
+        "screened",
+        "--gamma-defect",
+        "0.7",
+        "--line-tension",
+        "0.05",
+        "--json",
+    ]);
+    let old = json(&[
+        "screened",
+        "--defect-gamma",
+        "0.7",
+        "--tau",
+        "0.05",
+        "--json",
+    ]);
     assert_eq!(new, old);
     assert_eq!(new["input"]["scene"], "line");
     assert_eq!(new["input"]["gamma"], 0.9, "echoed as given");
@@ -222,13 +239,33 @@ fn bad_input_exits_2_with_one_line() {
         &["screened", "--line-tension", "-0.1"],
         &["screened", "--tau", "-0.1"],
         &["landscape", "--scene", "tip-vm", "--out", "/tmp/never.csv"],
-        &["landscape", "--grid", "5000x5000", "--out", "/tmp/never.csv"],
-        &["landscape", "--half-angle-deg", "30:10", "--out", "/tmp/never.csv"],
+        &[
+            "landscape",
+            "--grid",
+            "5000x5000",
+            "--out",
+            "/tmp/never.csv",
+        ],
+        &[
+            "landscape",
+            "--half-angle-deg",
+            "30:10",
+            "--out",
+            "/tmp/never.csv",
+        ],
         &["landscape", "--a", "0:x", "--out", "/tmp/never.csv"],
         &["landscape", "--out", "/nonexistent/dir/l.csv"],
         &["landscape", "--out", "/tmp"],
         &["critical", "--out", "/nonexistent/dir/c.csv"],
-        &["core", "--half-angle-deg", "5", "--a", "0.1", "--cap-tol", "1"],
+        &[
+            "core",
+            "--half-angle-deg",
+            "5",
+            "--a",
+            "0.1",
+            "--cap-tol",
+            "1",
+        ],
     ];
     for args in cases {
         let out = bubbly(args);

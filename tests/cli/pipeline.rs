@@ -93,9 +93,8 @@ fn same_both_ways(spec: &RunSpec) -> pipeline::RunResult {
         .args(&args)
         .output()
         .unwrap();
-    let whole: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
-        panic!("{args:?}: {e}: {}", String::from_utf8_lossy(&out.stderr))
-    });
+    let whole: serde_json::Value = serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("{args:?}: {e}: {}", String::from_utf8_lossy(&out.stderr)));
     let cli = &whole["result"];
     let code = if cli["converged"] == true { 0 } else { 3 };
     assert_eq!(out.status.code(), Some(code), "{args:?}");

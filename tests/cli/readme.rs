@@ -67,21 +67,34 @@ fn check(cmd: &str, want: &[String], stdout: &str) -> Result<(), String> {
 
 #[test]
 fn every_readme_example_gives_its_output() {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
     let examples = examples(&readme);
-    assert!(examples.len() >= 9, "only {} examples found", examples.len());
+    assert!(
+        examples.len() >= 9,
+        "only {} examples found",
+        examples.len()
+    );
     let dir = tempfile::tempdir().unwrap();
     let mut failures = Vec::new();
     for (cmd, want) in &examples {
         let mut words = cmd.split_whitespace();
-        assert_eq!(words.next(), Some("bubbly"), "a README example runs bubbly: {cmd}");
+        assert_eq!(
+            words.next(),
+            Some("bubbly"),
+            "a README example runs bubbly: {cmd}"
+        );
         let out = Command::new(env!("CARGO_BIN_EXE_bubbly"))
             .args(words)
             .current_dir(dir.path())
             .output()
             .unwrap();
         if !out.status.success() {
-            failures.push(format!("`{cmd}` exited {:?}: {}", out.status.code(), String::from_utf8_lossy(&out.stderr)));
+            failures.push(format!(
+                "`{cmd}` exited {:?}: {}",
+                out.status.code(),
+                String::from_utf8_lossy(&out.stderr)
+            ));
             continue;
         }
         if let Err(e) = check(cmd, want, &String::from_utf8_lossy(&out.stdout)) {
@@ -94,8 +107,18 @@ fn every_readme_example_gives_its_output() {
 /// The comparison itself can fail: a changed digit, a missing key, a different word.
 #[test]
 fn the_comparison_rejects_a_changed_output() {
-    let want = vec!["energy = 3.083473822140024".to_string(), "feasible = true".to_string()];
-    assert!(check("x", &want, "a = 1\nenergy = 3.0834738221\nfeasible = true\n").is_ok());
+    let want = vec![
+        "energy = 3.083473822140024".to_string(),
+        "feasible = true".to_string(),
+    ];
+    assert!(
+        check(
+            "x",
+            &want,
+            "a = 1\nenergy = 3.0834738221\nfeasible = true\n"
+        )
+        .is_ok()
+    );
     assert!(check("x", &want, "energy = 3.0834739\nfeasible = true\n").is_err());
     assert!(check("x", &want, "energy = 3.083473822140024\n").is_err());
     assert!(check("x", &want, "energy = 3.083473822140024\nfeasible = false\n").is_err());

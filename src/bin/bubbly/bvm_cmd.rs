@@ -18,14 +18,13 @@
 //! from its saved positions). The file records the inputs and a resume with different inputs is
 //! refused.
 
-use crate::report::{Done, Outcome, emit, input, other, spinner};
-use crate::shell_cmd::{ShellArgs, pipeline_failure, verbose_line};
-use bubbly::bvm::io::{Report, write_fe, write_vtk, write_vtp};
-use bubbly::pipeline::{self, CheckpointOptions, Event, PipelineError, RunOptions};
+use crate::shell_cmd::verbose_line;
+use bubbly::bvm::io::Report;
+use bubbly::pipeline::Event;
 
 /// Progress of a run on stderr: one line per stage, the spinner inside a level, and with
 /// `--verbose N` a line every N iterations of the VM start and of each plain level.
-fn show(bar: Option<&indicatif::ProgressBar>, verbose: usize, e: &Event<'_>) {
+pub fn show(bar: Option<&indicatif::ProgressBar>, verbose: usize, e: &Event<'_>) {
     match *e {
         Event::Built { name, n_cells } => eprintln!("bvm: {name}, {n_cells} cells: VM start ..."),
         Event::VmStep {
@@ -93,69 +92,8 @@ fn show(bar: Option<&indicatif::ProgressBar>, verbose: usize, e: &Event<'_>) {
     }
 }
 
-/// Run the BVM; the `--halt-after-checkpoints` hook exits with code 1, as if killed.
-pub fn run(args: &ShellArgs) -> Outcome {
-    args.validate()?;
-    let b = &args.bvm;
-    b.validate()?;
-    if args.no_minimise || args.fe_unpinned {
-        return Err(input(
-            "--no-minimise and --fe-unpinned are VM options (--model vm)",
-        ));
-    }
-    let spec = args.spec()?;
-    let opts = RunOptions {
-        checkpoint: b.checkpoint.as_ref().map(|path| CheckpointOptions {
-            path: path.clone(),
-            resume: b.resume,
-            every_seconds: b.checkpoint_every,
-            halt_after: b.halt_after_checkpoints,
-        }),
-    };
-    let bar = spinner();
-    let done = pipeline::run_observed(&spec, &opts, &mut |e| show(bar.as_ref(), args.verbose, e));
-    let done = match done {
-        Ok(d) => d,
-        Err(PipelineError::Halted { checkpoints }) => {
-            eprintln!("bvm: halted after checkpoint {checkpoints} (--halt-after-checkpoints)");
-            std::process::exit(1);
-        }
-        Err(e) => return Err(pipeline_failure(e)),
-    };
-    if let Some(bar) = bar {
-        bar.finish_and_clear();
-    }
-    let mesh = &done.mesh;
-    let report = done.report();
-    if let Some(f) = &args.vtk {
-        write_vtk(&f.to_string_lossy(), mesh).map_err(other)?;
-    }
-    if let Some(f) = &args.fe {
-        write_fe(&f.to_string_lossy(), mesh).map_err(other)?;
-    }
-    if let Some(f) = &args.vtp {
-        write_vtp(&f.to_string_lossy(), mesh).map_err(other)?;
-    }
-    if args.json {
-        emit(
-            true,
-            args.echo(&spec),
-            serde_json::to_value(&report).map_err(other)?,
-        )?;
-    } else {
-        print_text(&report);
-    }
-    if report.converged {
-        Ok(Done::Ok)
-    } else {
-        Ok(Done::NotConverged(format!(
-            "not every level converged: {}",
-            report.message
-        )))
-    }
-}
-
-fn print_text(report: &Report) {
+/// The BVM's text report.
+pub fn print_text(report: &Report) {
     let kv = |k: &str, v: String| println!("{k:<28} = {v}");
     kv("shell", report.shell.clone());
     kv("n_cells", report.n_cells.to_string());

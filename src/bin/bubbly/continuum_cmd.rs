@@ -4,24 +4,17 @@
 //! Γ_l, lengths in V^{1/3}, energies in Γ_l V^{2/3}, angles in degrees.
 
 use crate::report::{
-    Done, Failure, Outcome, check_optional_output, check_output, emit, in_range, input, other,
-    positive_up_to, progress, tension, write_file,
+    Failure, Outcome, check_optional_output, check_output, finish, input, other, progress,
+    write_file,
 };
-use bubbly::continuum::scene::{Scene, SceneKind, SceneSpec};
-use bubbly::continuum::solve::{self, LandscapeGrid};
-use bubbly::continuum::ContinuumError;
-use bubbly::params::{Formulas, FreeCap, KIco, Options, R0Choice, Tensions, Tissue};
+use bubbly::api::continuum::{
+    self as api, CoreInput, CriticalInput, LandscapeInput, LandscapeScene as Scene, Model,
+    ScreenedInput, TipInput,
+};
+use bubbly::params::{Formulas, FreeCap, KIco, Options, R0Choice};
 use clap::{Args, ValueEnum};
-use serde_json::{Value, json};
+use serde_json::json;
 use std::path::PathBuf;
-
-/// Largest polygon accepted for the defect cell.
-const MAX_SIDES: u32 = 1000;
-/// Largest R_bg/h̃ and line tension accepted.
-const MAX_RBG: f64 = 1e6;
-const MAX_LINE_TENSION: f64 = 1e3;
-/// Landscapes above this many points need --force.
-const LANDSCAPE_GUARD: usize = 10_000_000;
 
 /// The model options: the paper's ambiguous readings (README, "Options").
 #[derive(Args, Clone, Copy)]
@@ -105,16 +98,6 @@ impl OptionArgs {
             },
         }
     }
-
-    fn validate(&self) -> Result<(), Failure> {
-        if !(self.cap_tol > 0.0 && self.cap_tol < 1e-2) {
-            return Err(input(format!(
-                "--cap-tol must be in (0, 1e-2), got {}",
-                self.cap_tol
-            )));
-        }
-        Ok(())
-    }
 }
 
 /// Tissue tensions: Γ for both faces, or Γ_a and Γ_b separately.
@@ -132,27 +115,15 @@ pub struct TensionArgs {
 }
 
 impl TensionArgs {
-    fn pair(&self) -> (f64, f64) {
-        (
-            self.gamma_a.unwrap_or(self.gamma),
-            self.gamma_b.unwrap_or(self.gamma),
-        )
-    }
-
-    fn validate(&self) -> Result<(), Failure> {
-        tension("gamma", self.gamma)?;
-        if let Some(g) = self.gamma_a {
-            tension("gamma-a", g)?;
+    fn model(&self, n: u32, o: &OptionArgs) -> Model {
+        Model {
+            n,
+            gamma: self.gamma,
+            gamma_a: self.gamma_a,
+            gamma_b: self.gamma_b,
+            options: o.options(),
+            cap_tol: o.cap_tol,
         }
-        if let Some(g) = self.gamma_b {
-            tension("gamma-b", g)?;
-        }
-        Ok(())
-    }
-
-    fn echo(&self) -> Value {
-        let (a, b) = self.pair();
-        json!({ "gamma": self.gamma, "gamma_a": a, "gamma_b": b })
     }
 }
 
@@ -207,19 +178,13 @@ pub struct ScreenedArgs {
 }
 
 impl ScreenedArgs {
-    /// `with_rbg`: the scene has a background sphere (screened, line).
-    fn validate(&self, with_rbg: bool) -> Result<(), Failure> {
-        sides(self.n)?;
-        self.tensions.validate()?;
-        self.opts.validate()?;
-        if let Some(g) = self.gamma_defect {
-            tension("gamma-defect", g)?;
+    fn input(&self) -> ScreenedInput {
+        ScreenedInput {
+            model: self.tensions.model(self.n, &self.opts),
+            gamma_defect: self.gamma_defect,
+            rbg_over_h: self.rbg_over_h,
+            line_tension: self.line_tension,
         }
-        in_range("line-tension", self.line_tension, 0.0, MAX_LINE_TENSION)?;
-        if with_rbg {
-            rbg("rbg-over-h", self.rbg_over_h, &self.tensions)?;
-        }
-        Ok(())
     }
 }
 
@@ -270,204 +235,31 @@ pub struct LandscapeArgs {
     out: PathBuf,
 }
 
-fn sides(n: u32) -> Result<(), Failure> {
-    if (3..=MAX_SIDES).contains(&n) {
-        Ok(())
-    } else {
-        Err(input(format!("--n must be in [3, {MAX_SIDES}], got {n}")))
-    }
-}
-
-/// R_bg/h̃ above R_B/h̃ (which depends on the tissue's tensions) and at most 1e6.
-fn rbg(flag: &str, v: f64, t: &TensionArgs) -> Result<(), Failure> {
-    positive_up_to(flag, v, MAX_RBG)?;
-    let (ga, gb) = t.pair();
-    let tissue = Tissue::new(Tensions::new(ga, gb).map_err(input)?);
-    let min = 3.0 * tissue.r0_hex() / tissue.height;
-    if v <= min {
-        return Err(input(format!(
-            "--{flag} must exceed R_B/h̃ = {min:.6} at these tensions, got {v}"
-        )));
-    }
-    Ok(())
-}
-
-/// A library error: outside the domain is the user's input, the rest are failures.
-fn lib(e: ContinuumError) -> Failure {
-    match e {
-        ContinuumError::Param(_) | ContinuumError::Domain(_) => input(e),
-        _ => other(e),
-    }
-}
-
-fn spec(kind: SceneKind, n: u32, t: &TensionArgs, o: &OptionArgs) -> Result<SceneSpec, Failure> {
-    let mut s = SceneSpec::new(kind, n, 1.0).map_err(lib)?;
-    let (ga, gb) = t.pair();
-    s.tissue = Tensions::new(ga, gb).map_err(input)?;
-    s.options = o.options();
-    s.cap_tol = o.cap_tol;
-    Ok(s)
-}
-
-fn finite_or_null(x: f64) -> Value {
-    if x.is_finite() { json!(x) } else { Value::Null }
-}
-
-/// The inputs as the user gave them (after defaults), for the JSON's "input".
-fn echo(kind: &str, n: u32, t: &TensionArgs, o: &OptionArgs) -> Value {
-    let mut v = json!({ "scene": kind, "n": n, "options": o.options(), "cap_tol": o.cap_tol });
-    for (k, x) in t.echo().as_object().into_iter().flatten() {
-        v[k] = x.clone();
-    }
-    v
-}
-
 pub fn core(a: &CoreArgs) -> Outcome {
-    sides(a.n)?;
-    a.tensions.validate()?;
-    a.opts.validate()?;
-    in_range("a", a.a, 0.0, 1e3)?;
-    if !(a.half_angle_deg.is_finite() && (0.0..90.0).contains(&a.half_angle_deg)) {
-        return Err(input(format!(
-            "--half-angle-deg must be in [0, 90), got {}",
-            a.half_angle_deg
-        )));
-    }
-    let s = spec(SceneKind::Core, a.n, &a.tensions, &a.opts)?;
-    let scene = Scene::new(s).map_err(lib)?;
-    let h = a.half_angle_deg.to_radians();
-    let mut inputs = echo("core", a.n, &a.tensions, &a.opts);
-    inputs["half_angle_deg"] = json!(a.half_angle_deg);
-    inputs["a"] = json!(a.a);
-    let a_max = finite_or_null(scene.cell.a_max(h).unwrap_or(f64::NAN));
-    // Outside the domain (an error) is not the same as infeasible (reported as such).
-    let res = match scene.core_state(h, a.a) {
-        Ok(c) => json!({
-            "feasible": true, "energy": c.energy, "h_a": c.h_a, "h_b": c.h_b, "b": c.b,
-            "volume": c.volume, "a_max": a_max,
-        }),
-        Err(e @ ContinuumError::Infeasible { .. }) => json!({
-            "feasible": false, "reason": e.to_string(), "a_max": a_max,
-        }),
-        Err(e) => return Err(lib(e)),
+    let i = CoreInput {
+        model: a.tensions.model(a.n, &a.opts),
+        half_angle_deg: a.half_angle_deg,
+        a: a.a,
     };
-    emit(a.opts.json, inputs, res)?;
-    Ok(Done::Ok)
-}
-
-fn vm_json(r: &solve::VmReference) -> Value {
-    json!({
-        "half_angle_deg": r.half_angle.to_degrees(), "a": r.a, "b": r.b,
-        "r_b": r.r_b, "energy": r.energy, "area_ratio": finite_or_null(r.area_ratio), "collapsed": r.collapsed,
-    })
-}
-
-fn tip_sides(n: u32) -> Result<(), Failure> {
-    if (3..6).contains(&n) {
-        Ok(())
-    } else {
-        Err(input(format!(
-            "--n must be 3, 4 or 5 at an icosahedral tip (a positive disclination), got {n}"
-        )))
-    }
+    finish(a.opts.json, api::core(&i)?)
 }
 
 pub fn tip_vm(a: &TipArgs) -> Outcome {
-    tip_sides(a.n)?;
-    a.tensions.validate()?;
-    a.opts.validate()?;
-    let s = spec(SceneKind::TipVm, a.n, &a.tensions, &a.opts)?;
-    let r = solve::vm_reference(&Scene::new(s).map_err(lib)?).map_err(lib)?;
-    emit(
-        a.opts.json,
-        echo("tip-vm", a.n, &a.tensions, &a.opts),
-        vm_json(&r),
-    )?;
-    Ok(Done::Ok)
-}
-
-fn summary_json(s: &solve::SceneSummary) -> Value {
-    json!({
-        "converged": s.local_min.converged,
-        "vm_reference": vm_json(&s.vm_reference),
-        "local_min": {
-            "half_angle_deg": s.local_min.half_angle.to_degrees(), "a": s.local_min.a,
-            "delta_e": s.local_min_delta_e, "outer_area": s.local_min_outer_area,
-            "extruded": s.local_min.extruded, "converged": s.local_min.converged,
-            "iterations": s.local_min.iterations, "projected_gradient": s.local_min.projected_gradient,
-        },
-        "extruded_delta_e": s.extruded_delta_e,
-        "fully_bulged": match (s.fully_bulged_half_angle, s.fully_bulged_delta_e) {
-            (Some(h), Some(e)) => json!({ "half_angle_deg": h.to_degrees(), "delta_e": e }),
-            _ => Value::Null,
-        },
-    })
-}
-
-fn summary_done(s: &solve::SceneSummary) -> Done {
-    if s.local_min.converged {
-        Done::Ok
-    } else {
-        let p = s.local_min.projected_gradient;
-        Done::NotConverged(format!(
-            "the descent to the local minimum stopped after {} iterations at |p| = {}",
-            s.local_min.iterations,
-            if p.is_finite() { format!("{p:.3e}") } else { "(not finite)".into() }
-        ))
-    }
+    let i = TipInput {
+        model: a.tensions.model(a.n, &a.opts),
+    };
+    finish(a.opts.json, api::tip_vm(&i)?)
 }
 
 pub fn tip(a: &TipArgs) -> Outcome {
-    tip_sides(a.n)?;
-    a.tensions.validate()?;
-    a.opts.validate()?;
-    let s = spec(SceneKind::Tip, a.n, &a.tensions, &a.opts)?;
-    let scene = Scene::new(s).map_err(lib)?;
-    let sum = solve::summarise(&scene, &scene).map_err(lib)?;
-    emit(
-        a.opts.json,
-        echo("tip", a.n, &a.tensions, &a.opts),
-        summary_json(&sum),
-    )?;
-    Ok(summary_done(&sum))
-}
-
-/// The screened (or, with a line tension, line) scene of the flags, and its reference (the
-/// defect at the tissue's tension).
-fn screened_scenes(a: &ScreenedArgs, kind: SceneKind) -> Result<(SceneSpec, SceneSpec), Failure> {
-    let mut s = spec(kind, a.n, &a.tensions, &a.opts)?;
-    if matches!(kind, SceneKind::Screened | SceneKind::Line) {
-        s.rbg_over_h = Some(a.rbg_over_h);
-    }
-    s.tau = a.line_tension;
-    let reference = s;
-    if let Some(gd) = a.gamma_defect {
-        s.defect = Some(Tensions::equal(gd).map_err(input)?);
-    }
-    Ok((s, reference))
-}
-
-fn screened_echo(a: &ScreenedArgs, kind: &str) -> Value {
-    let mut v = echo(kind, a.n, &a.tensions, &a.opts);
-    v["gamma_defect"] = json!(a.gamma_defect.unwrap_or(a.tensions.gamma));
-    v["rbg_over_h"] = json!(a.rbg_over_h);
-    v["line_tension"] = json!(a.line_tension);
-    v
+    let i = TipInput {
+        model: a.tensions.model(a.n, &a.opts),
+    };
+    finish(a.opts.json, api::tip(&i)?)
 }
 
 pub fn screened(a: &ScreenedArgs) -> Outcome {
-    a.validate(true)?;
-    let (kind, name) = if a.line_tension > 0.0 {
-        (SceneKind::Line, "line")
-    } else {
-        (SceneKind::Screened, "screened")
-    };
-    let (s, r) = screened_scenes(a, kind)?;
-    let scene = Scene::new(s).map_err(lib)?;
-    let reference = Scene::new(r).map_err(lib)?;
-    let sum = solve::summarise(&scene, &reference).map_err(lib)?;
-    emit(a.opts.json, screened_echo(a, name), summary_json(&sum))?;
-    Ok(summary_done(&sum))
+    finish(a.opts.json, api::screened(&a.input())?)
 }
 
 /// Parse `X` or `START:END:COUNT` for `--FLAG`.
@@ -503,21 +295,14 @@ fn parse_range(flag: &str, s: &str) -> Result<Vec<f64>, Failure> {
     }
 }
 
-/// Parse `LO:HI` for `--FLAG`, both in [0, max], LO < HI.
-fn parse_interval(flag: &str, s: &str, max: f64) -> Result<(f64, f64), Failure> {
-    let bad = || {
-        input(format!(
-            "--{flag} expects LO:HI with 0 <= LO < HI <= {max}, got '{s}'"
-        ))
-    };
+/// Parse `LO:HI` for `--FLAG` (the range itself is checked by the library).
+fn parse_interval(flag: &str, s: &str) -> Result<[f64; 2], Failure> {
+    let bad = || input(format!("--{flag} expects LO:HI, e.g. 0:30, got '{s}'"));
     let (lo, hi) = s.split_once(':').ok_or_else(bad)?;
-    let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
-    let hi: f64 = hi.trim().parse().map_err(|_| bad())?;
-    if lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo < hi && hi <= max {
-        Ok((lo, hi))
-    } else {
-        Err(bad())
-    }
+    Ok([
+        lo.trim().parse().map_err(|_| bad())?,
+        hi.trim().parse().map_err(|_| bad())?,
+    ])
 }
 
 fn csv_bytes(rows: impl IntoIterator<Item = Vec<String>>) -> Result<Vec<u8>, Failure> {
@@ -529,35 +314,24 @@ fn csv_bytes(rows: impl IntoIterator<Item = Vec<String>>) -> Result<Vec<u8>, Fai
 }
 
 pub fn critical(a: &CriticalArgs) -> Outcome {
-    sides(a.n)?;
-    a.tensions.validate()?;
-    a.opts.validate()?;
     check_optional_output("out", a.out.as_ref())?;
-    let radii = parse_range("rbg-over-h", &a.rbg_over_h)?;
-    for &r in &radii {
-        rbg("rbg-over-h", r, &a.tensions)?;
-    }
-    if !(a.tol > 0.0 && a.tol < 0.1) {
-        return Err(input(format!("--tol must be in (0, 0.1), got {}", a.tol)));
-    }
-    let mut s = spec(SceneKind::Screened, a.n, &a.tensions, &a.opts)?;
-    let bar = (radii.len() > 1)
-        .then(|| progress(radii.len() as u64, "Γ_crit(R_bg)"))
+    let i = CriticalInput {
+        model: a.tensions.model(a.n, &a.opts),
+        rbg_over_h: parse_range("rbg-over-h", &a.rbg_over_h)?,
+        tol: a.tol,
+    };
+    let bar = (i.rbg_over_h.len() > 1)
+        .then(|| progress(i.rbg_over_h.len() as u64, "Γ_crit(R_bg)"))
         .flatten();
-    let mut rows = Vec::new();
-    for &r in &radii {
-        s.rbg_over_h = Some(r);
-        let c = Scene::new(s)
-            .and_then(|_| solve::critical_defect_tension(&s, a.tol))
-            .map_err(|e| other(format!("R_bg/h̃ = {r}: {e}")))?;
-        rows.push((r, c));
+    let c = api::critical(&i, &mut || {
         if let Some(b) = &bar {
             b.inc(1);
         }
-    }
+    })?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    let mut report = c.report;
     if let Some(out) = &a.out {
         let head = [
             "rbg_over_h",
@@ -568,7 +342,7 @@ pub fn critical(a: &CriticalArgs) -> Outcome {
         ]
         .map(String::from)
         .to_vec();
-        let body = rows.iter().map(|(r, c)| {
+        let body = c.rows.iter().map(|(r, c)| {
             [
                 *r,
                 c.gamma_defect_crit,
@@ -580,44 +354,20 @@ pub fn critical(a: &CriticalArgs) -> Outcome {
             .to_vec()
         });
         write_file(out, &csv_bytes(std::iter::once(head).chain(body))?)?;
-    }
-    let mut inputs = echo("screened", a.n, &a.tensions, &a.opts);
-    inputs["rbg_over_h"] = json!(a.rbg_over_h);
-    inputs["tol"] = json!(a.tol);
-    let crit = |i: usize| rows[i].1.gamma_defect_crit;
-    let res = if rows.len() == 1 {
-        let c = &rows[0].1;
-        json!({ "gamma_defect_crit": c.gamma_defect_crit, "bracket": c.bracket,
-                "last_bulged_half_angle_deg": c.last_bulged.half_angle.to_degrees(), "last_bulged_a": c.last_bulged.a,
-                "descents": c.evaluations })
-    } else {
-        let (lo, hi) = (0..rows.len()).fold((0, 0), |(lo, hi), i| {
-            (
-                if crit(i) < crit(lo) { i } else { lo },
-                if crit(i) > crit(hi) { i } else { hi },
-            )
-        });
-        let point = |i: usize| json!({ "rbg_over_h": rows[i].0, "gamma_defect_crit": crit(i) });
-        match &a.out {
-            Some(out) => json!({ "out": out, "points": rows.len(), "min": point(lo), "max": point(hi) }),
-            None => {
-                json!({ "curve": (0..rows.len()).map(point).collect::<Vec<_>>(), "min": point(lo), "max": point(hi) })
-            }
+        // The curve is in the file: the report keeps a summary.
+        if let Some(m) = report.result.as_object_mut() {
+            m.remove("curve");
         }
-    };
-    emit(a.opts.json, inputs, res)?;
-    Ok(Done::Ok)
+        report.result["out"] = json!(out);
+        report.result["points"] = json!(c.rows.len());
+        report.input["out"] = json!(out);
+    }
+    finish(a.opts.json, report)
 }
 
-fn parse_grid(s: &str) -> Result<(usize, usize), Failure> {
+fn parse_grid(s: &str) -> Result<[usize; 2], Failure> {
     s.split_once('x')
-        .and_then(|(x, y)| {
-            Some((
-                x.trim().parse::<usize>().ok()?,
-                y.trim().parse::<usize>().ok()?,
-            ))
-        })
-        .filter(|&(x, y)| x >= 2 && y >= 2 && x.checked_mul(y).is_some())
+        .and_then(|(x, y)| Some([x.trim().parse().ok()?, y.trim().parse().ok()?]))
         .ok_or_else(|| {
             input(format!(
                 "--grid: malformed '{s}': use NHALFxNA with both >= 2, e.g. 201x201"
@@ -626,78 +376,43 @@ fn parse_grid(s: &str) -> Result<(usize, usize), Failure> {
 }
 
 pub fn landscape(a: &LandscapeArgs) -> Outcome {
-    let p = &a.params;
-    p.validate(matches!(a.scene, LandscapeScene::Screened | LandscapeScene::Line))?;
     check_output("out", &a.out)?;
-    let (nh, na) = parse_grid(&a.grid)?;
-    let points = nh * na;
-    if points > LANDSCAPE_GUARD && !a.force {
-        return Err(input(format!(
-            "--grid {}: {points} points (~{} MB of CSV); above 10^7 points add --force",
-            a.grid,
-            points * 60 / 1_000_000
-        )));
-    }
-    if points > 10 * LANDSCAPE_GUARD {
-        return Err(input(format!(
-            "--grid {}: {points} points is above the hard limit 10^8",
-            a.grid
-        )));
-    }
-    let (kind, name) = match a.scene {
-        LandscapeScene::Core => (SceneKind::Core, "core"),
-        LandscapeScene::Tip => (SceneKind::Tip, "tip"),
-        LandscapeScene::Screened => (SceneKind::Screened, "screened"),
-        LandscapeScene::Line => (SceneKind::Line, "line"),
+    let i = LandscapeInput {
+        scene: match a.scene {
+            LandscapeScene::Core => Scene::Core,
+            LandscapeScene::Tip => Scene::Tip,
+            LandscapeScene::Screened => Scene::Screened,
+            LandscapeScene::Line => Scene::Line,
+        },
+        params: a.params.input(),
+        grid: parse_grid(&a.grid)?,
+        half_angle_deg: a
+            .half_angle_deg
+            .as_deref()
+            .map(|t| parse_interval("half-angle-deg", t))
+            .transpose()?,
+        a: a.a.as_deref().map(|t| parse_interval("a", t)).transpose()?,
+        force: a.force,
     };
-    if kind == SceneKind::Tip {
-        tip_sides(p.n)?;
-    }
-    let (s, r) = screened_scenes(p, kind)?;
-    let reference_energy = match kind {
-        SceneKind::Core => None,
-        _ => Some(
-            solve::vm_reference(&Scene::new(r).map_err(lib)?)
-                .map_err(lib)?
-                .energy,
-        ),
-    };
-    let scene = Scene::new(s).map_err(lib)?;
-    let whole = LandscapeGrid::whole(&scene, nh, na).map_err(lib)?;
-    // Kept in the user's degrees for the echo; radians for the library.
-    let half_deg = match &a.half_angle_deg {
-        Some(t) => parse_interval("half-angle-deg", t, 90.0)?,
-        None => (whole.half_angle.0.to_degrees(), whole.half_angle.1.to_degrees()),
-    };
-    let half = (half_deg.0.to_radians(), half_deg.1.to_radians());
-    let edge = match &a.a {
-        Some(t) => parse_interval("a", t, 1e3)?,
-        None => (whole.a.0, whole.a.1),
-    };
-    let grid = LandscapeGrid::new((half.0, half.1, nh), (edge.0, edge.1, na)).map_err(lib)?;
-    let bar = progress(nh as u64, "landscape rows");
-    let t0 = std::time::Instant::now();
-    let l = solve::landscape_on(&scene, &grid, &|| {
+    let bar = progress(i.grid[0] as u64, "landscape rows");
+    let out = api::landscape(&i, &|| {
         if let Some(b) = &bar {
             b.inc(1);
         }
-    })
-    .map_err(lib)?;
-    let secs = t0.elapsed().as_secs_f64();
+    })?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let mut feasible = 0usize;
+    let l = &out.landscape;
     let head = ["half_angle_deg", "a", "feasible", "energy", "delta_e"]
         .map(String::from)
         .to_vec();
     let mut rows = vec![head];
-    for (i, &h) in l.half_angles.iter().enumerate() {
+    for (k, &h) in l.half_angles.iter().enumerate() {
         for (j, &ea) in l.edges.iter().enumerate() {
-            let (f, en, de) = match l.energies[i * l.edges.len() + j] {
+            let (f, en, de) = match l.energies[k * l.edges.len() + j] {
                 Some(x) => {
-                    feasible += 1;
-                    let de = reference_energy.map(|r| (x - r).to_string());
+                    let de = out.reference_energy.map(|r| (x - r).to_string());
                     ("1", x.to_string(), de.unwrap_or_default())
                 }
                 None => ("0", String::new(), String::new()),
@@ -712,25 +427,10 @@ pub fn landscape(a: &LandscapeArgs) -> Outcome {
         }
     }
     write_file(&a.out, &csv_bytes(rows)?)?;
-    let mut inputs = screened_echo(p, name);
-    if kind == SceneKind::Core || kind == SceneKind::Tip {
-        for k in ["gamma_defect", "rbg_over_h", "line_tension"] {
-            if let Some(m) = inputs.as_object_mut() {
-                m.remove(k);
-            }
-        }
-    }
-    inputs["grid"] = json!(a.grid);
-    inputs["half_angle_deg"] = json!([half_deg.0, half_deg.1]);
-    inputs["a"] = json!([edge.0, edge.1]);
-    inputs["out"] = json!(a.out);
-    emit(
-        p.opts.json,
-        inputs,
-        json!({ "out": a.out, "points": points, "feasible_points": feasible,
-                "reference_energy": reference_energy, "seconds": secs }),
-    )?;
-    Ok(Done::Ok)
+    let mut report = out.report;
+    report.input["out"] = json!(a.out);
+    report.result["out"] = json!(a.out);
+    finish(a.params.opts.json, report)
 }
 
 #[cfg(test)]

@@ -75,7 +75,11 @@ fn main() -> ExitCode {
                 .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
                 .collect();
             let msg = lines.join("; ");
-            eprintln!("bubbly: {}", msg.strip_prefix("error: ").map_or(msg.clone(), |m| format!("error: {m}")));
+            eprintln!(
+                "bubbly: {}",
+                msg.strip_prefix("error: ")
+                    .map_or(msg.clone(), |m| format!("error: {m}"))
+            );
             return ExitCode::from(2);
         }
     };

@@ -1,7 +1,7 @@
 //! What every subcommand shares: the exit codes, the one JSON layout, the text report, output
 //! paths checked before any work, input ranges, and progress bars on stderr.
 
-use serde_json::{Value, json};
+use serde_json::Value;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -52,50 +52,20 @@ pub fn other(msg: impl std::fmt::Display) -> Failure {
     Failure::Other(msg.to_string())
 }
 
-/// Tensions (units of Γ_l) accepted by every subcommand: 10^-2 to 10^2 times the lateral tension
-/// covers every epithelium the model describes; beyond, the cells' aspect ratio exceeds ~100 and
-/// the continuum descents stop unconverged (measured: `bubbly tip --gamma 1000`).
-pub const TENSION_RANGE: (f64, f64) = (1e-2, 1e2);
-
-/// A number as a message shows it: plain when moderate, in exponent form when huge or tiny.
-pub fn num(v: f64) -> String {
-    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
-        format!("{v:e}")
-    } else {
-        v.to_string()
+impl From<bubbly::api::ApiError> for Failure {
+    fn from(e: bubbly::api::ApiError) -> Self {
+        match e {
+            bubbly::api::ApiError::Input(m) => Failure::Input(m),
+            bubbly::api::ApiError::Failed(m) => Failure::Other(m),
+            e @ bubbly::api::ApiError::Halted { .. } => Failure::Other(e.to_string()),
+        }
     }
 }
 
-/// `--NAME` must be a finite number in [lo, hi].
-pub fn in_range(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), Failure> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(input(format!(
-            "--{name} must be in [{}, {}], got {}",
-            num(lo),
-            num(hi),
-            num(v)
-        )))
-    }
-}
-
-/// `--NAME` must be a finite number in (0, hi].
-pub fn positive_up_to(name: &str, v: f64, hi: f64) -> Result<(), Failure> {
-    if v.is_finite() && v > 0.0 && v <= hi {
-        Ok(())
-    } else {
-        Err(input(format!(
-            "--{name} must be in (0, {}], got {}",
-            num(hi),
-            num(v)
-        )))
-    }
-}
-
-/// A tension flag.
-pub fn tension(name: &str, v: f64) -> Result<(), Failure> {
-    in_range(name, v, TENSION_RANGE.0, TENSION_RANGE.1)
+/// Print a library report (`--json`: its envelope) and turn its convergence into the outcome.
+pub fn finish(json_mode: bool, r: bubbly::api::Report) -> Outcome {
+    emit(json_mode, r.input, r.result)?;
+    Ok(r.not_converged.map_or(Done::Ok, Done::NotConverged))
 }
 
 /// An output file named by `--FLAG`: its folder must exist and the path must not be a folder, so
@@ -129,17 +99,17 @@ pub fn check_optional_output(flag: &str, path: Option<&PathBuf>) -> Result<(), F
     path.map_or(Ok(()), |p| check_output(flag, p))
 }
 
-/// The JSON every subcommand prints with `--json`: `{"version", "input", "result"}`.
-pub fn envelope(input: Value, result: Value) -> Value {
-    json!({ "version": env!("CARGO_PKG_VERSION"), "input": input, "result": result })
-}
-
 /// Print a result: the JSON envelope, or `key = value` lines with nested keys dotted. A
 /// non-finite number never reaches the output: serde_json writes it as null, the text as "null".
 pub fn emit(json_mode: bool, input: Value, result: Value) -> Result<(), Failure> {
     let mut out = std::io::stdout().lock();
     if json_mode {
-        let text = serde_json::to_string_pretty(&envelope(input, result)).map_err(other)?;
+        let report = bubbly::api::Report {
+            input,
+            result,
+            not_converged: None,
+        };
+        let text = serde_json::to_string_pretty(&report.envelope()).map_err(other)?;
         let _ = writeln!(out, "{text}");
     } else {
         let mut lines = Vec::new();
@@ -187,9 +157,9 @@ pub fn progress(len: u64, what: &str) -> Option<indicatif::ProgressBar> {
         return None;
     }
     let bar = indicatif::ProgressBar::new(len);
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} ({elapsed}, eta {eta})")
-    {
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{msg} [{bar:30}] {pos}/{len} ({elapsed}, eta {eta})",
+    ) {
         bar.set_style(style.progress_chars("=> "));
     }
     bar.set_message(what.to_string());

@@ -2,15 +2,14 @@
 //! it, and print a summary (text or JSON); optionally write VTK and Surface Evolver files.
 //!
 //! `--model vm` (default) is the vertex model; `--model bvm` continues from the VM minimum into the
-//! bubbly vertex model (`bvm_cmd`), which is also what `bubbly bvm` runs. Both parse their flags
-//! into one `bubbly::pipeline::RunSpec` ([`ShellArgs::spec`]) and run it through the library's
-//! pipeline, the figures' path too.
+//! bubbly vertex model, which is also what `bubbly bvm` runs. Both turn their flags into one
+//! `bubbly::api::shell::ShellInput` ([`ShellArgs::input`]), which the library makes a
+//! `bubbly::pipeline::RunSpec` and runs through the pipeline, the figures' path too; `bvm_cmd`
+//! shows the BVM's progress and prints its report.
 
-use crate::report::{
-    Done, Failure, Outcome, check_optional_output, emit, in_range, input, other, positive_up_to,
-    spinner, tension,
-};
-use bubbly::pipeline::{self, Event, Method, PipelineError, RunSpec, ShellSpec, Tangential, VmStart};
+use crate::report::{Failure, Outcome, check_optional_output, emit, input, other, spinner};
+use bubbly::api::shell::{self as api, MethodName, Relaxed, ShellInput};
+use bubbly::pipeline::{CheckpointOptions, RunOptions, Tangential};
 use bubbly::shell::io::{write_fe, write_vtk, write_vtp};
 use serde_json::json;
 use std::path::PathBuf;
@@ -108,12 +107,12 @@ pub enum MethodArg {
 }
 
 impl MethodArg {
-    pub fn method(self) -> Method {
+    fn name(self) -> MethodName {
         match self {
-            MethodArg::Lbfgs => Method::Lbfgs,
-            MethodArg::Newton => Method::Newton,
-            MethodArg::Auto => Method::Auto,
-            MethodArg::NewtonOrLbfgs => Method::NewtonOrLbfgs,
+            MethodArg::Lbfgs => MethodName::Lbfgs,
+            MethodArg::Newton => MethodName::Newton,
+            MethodArg::Auto => MethodName::Auto,
+            MethodArg::NewtonOrLbfgs => MethodName::NewtonOrLbfgs,
         }
     }
 }
@@ -182,210 +181,110 @@ pub struct BvmExtras {
 }
 
 impl BvmExtras {
-    /// `--model vm` takes none of these.
-    pub fn reject_for_vm(&self) -> Result<(), Failure> {
-        let given = [
-            ("refine", self.refine.is_some()),
-            ("bending", self.bending.is_some()),
-            ("lumen-ratio", self.lumen_ratio.is_some()),
-            ("line-tension", self.line_tension.is_some()),
-            ("gamma-defect", self.gamma_defect.is_some()),
-            ("gamma-defect-b", self.gamma_defect_b.is_some()),
-            ("method", self.method.is_some()),
-            ("tangential", self.tangential.is_some()),
-            ("collapses", self.collapses),
-            ("checkpoint", self.checkpoint.is_some()),
-            ("resume", self.resume),
-        ];
-        match given.iter().find(|(_, g)| *g) {
-            Some((name, _)) => Err(input(format!("--{name} needs --model bvm"))),
-            None => Ok(()),
-        }
-    }
-
-    pub fn refine(&self) -> usize {
-        self.refine.unwrap_or(1)
-    }
-
-    fn tangential(&self) -> Tangential {
-        match self.tangential {
-            None | Some(TangentialArg::Average) => Tangential::Average,
-            Some(TangentialArg::Free) => Tangential::Free,
-        }
-    }
-
-    pub fn validate(&self) -> Result<(), Failure> {
-        in_range("bending", self.bending.unwrap_or(0.0), 0.0, 1e3)?;
-        in_range("line-tension", self.line_tension.unwrap_or(0.0), 0.0, 1e3)?;
-        if let Some(r) = self.lumen_ratio {
-            positive_up_to("lumen-ratio", r, 1e3)?;
-        }
-        if let Some(g) = self.gamma_defect {
-            tension("gamma-defect", g)?;
-        }
-        if let Some(g) = self.gamma_defect_b {
-            tension("gamma-defect-b", g)?;
-        }
-        if self.refine() > 5 {
+    /// The CLI-only BVM flags (checkpoints) given to a VM run.
+    fn reject_for_vm(&self) -> Result<(), Failure> {
+        if self.checkpoint.is_some() || self.resume {
             return Err(input(format!(
-                "--refine {} is too fine (each level has 4x the triangles); use <= 5",
-                self.refine()
+                "--{} needs --model bvm",
+                if self.resume { "resume" } else { "checkpoint" }
             )));
         }
-        in_range("checkpoint-every", self.checkpoint_every, 0.0, 1e9)?;
+        Ok(())
+    }
+
+    fn validate(&self) -> Result<(), Failure> {
+        if !(self.checkpoint_every.is_finite() && self.checkpoint_every >= 0.0) {
+            return Err(input(format!(
+                "--checkpoint-every must be a finite number >= 0, got {}",
+                self.checkpoint_every
+            )));
+        }
         if self.resume && self.checkpoint.is_none() {
             return Err(input("--resume needs --checkpoint FILE"));
         }
         check_optional_output("checkpoint", self.checkpoint.as_ref())
     }
+
+    fn run_options(&self) -> RunOptions {
+        RunOptions {
+            checkpoint: self.checkpoint.as_ref().map(|path| CheckpointOptions {
+                path: path.clone(),
+                resume: self.resume,
+                every_seconds: self.checkpoint_every,
+                halt_after: self.halt_after_checkpoints,
+            }),
+        }
+    }
 }
 
-fn parse_ck(s: &str, max_cells: u32) -> Result<(u32, u32), Failure> {
+fn parse_ck(s: &str) -> Result<[u32; 2], Failure> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != 2 {
-        return Err(input(format!("--ck expects T1,T2 (e.g. 8,0), got '{s}'")));
-    }
     let p = |t: &str| {
-        t.parse::<u32>()
-            .map_err(|_| input(format!("--ck expects non-negative integers, got '{s}'")))
+        t.parse::<u32>().map_err(|_| {
+            input(format!(
+                "--ck expects non-negative integers T1,T2, got '{s}'"
+            ))
+        })
     };
-    let (a, b) = (p(parts[0])?, p(parts[1])?);
-    if a == 0 && b == 0 {
-        return Err(input("--ck 0,0 gives no shell: T1 + T2 must be >= 1"));
-    }
-    if a > 1000 || b > 1000 || 10 * (a * a + a * b + b * b) + 2 > max_cells {
-        return Err(input(format!(
-            "--ck {a},{b} is too large for this model (more than {max_cells} cells)"
-        )));
-    }
-    Ok((a, b))
-}
-
-/// A library error: a spec outside its range, an unreadable input file or a checkpoint that
-/// cannot be resumed is the user's input.
-pub fn pipeline_failure(e: PipelineError) -> Failure {
-    match e {
-        PipelineError::BadValue { .. }
-        | PipelineError::LevelTooFine { .. }
-        | PipelineError::Param(_)
-        | PipelineError::Read { .. }
-        | PipelineError::Checkpoint { .. } => input(e),
-        e => other(e),
+    match parts.as_slice() {
+        [a, b] => Ok([p(a)?, p(b)?]),
+        _ => Err(input(format!("--ck expects T1,T2 (e.g. 8,0), got '{s}'"))),
     }
 }
 
 impl ShellArgs {
-    /// (Γ_a, Γ_b) after the overrides.
-    pub fn tensions(&self) -> (f64, f64) {
-        (
-            self.gamma_a.unwrap_or(self.gamma),
-            self.gamma_b.unwrap_or(self.gamma),
-        )
-    }
-
-    pub fn tol(&self) -> f64 {
-        self.tol.unwrap_or(match self.model {
-            Model::Vm => 1e-8,
-            Model::Bvm => 1e-6,
+    /// The library's input of these flags.
+    pub fn input(&self) -> Result<ShellInput, Failure> {
+        let b = &self.bvm;
+        Ok(ShellInput {
+            model: match self.model {
+                Model::Vm => api::Model::Vm,
+                Model::Bvm => api::Model::Bvm,
+            },
+            ck: self.ck.as_deref().map(parse_ck).transpose()?,
+            random: self.random,
+            seed: self.seed,
+            gamma: self.gamma,
+            gamma_a: self.gamma_a,
+            gamma_b: self.gamma_b,
+            tol: self.tol,
+            max_iter: self.max_iter,
+            max_seconds: self.max_seconds,
+            t1_length: self.t1_length,
+            no_t1: self.no_t1,
+            no_minimise: self.no_minimise,
+            refine: b.refine,
+            bending: b.bending,
+            lumen_ratio: b.lumen_ratio,
+            line_tension: b.line_tension,
+            gamma_defect: b.gamma_defect,
+            gamma_defect_b: b.gamma_defect_b,
+            method: b.method.map(MethodArg::name),
+            collapses: b.collapses,
+            tangential: b.tangential.map(|t| match t {
+                TangentialArg::Average => Tangential::Average,
+                TangentialArg::Free => Tangential::Free,
+            }),
         })
     }
 
-    /// Check the arguments both models share, output paths included, before any work.
-    pub fn validate(&self) -> Result<(), Failure> {
-        tension("gamma", self.gamma)?;
-        if let Some(g) = self.gamma_a {
-            tension("gamma-a", g)?;
-        }
-        if let Some(g) = self.gamma_b {
-            tension("gamma-b", g)?;
-        }
-        positive_up_to("tol", self.tol(), 1e3)?;
-        positive_up_to("t1-length", self.t1_length, 1e3)?;
-        if let Some(t) = self.max_seconds {
-            positive_up_to("max-seconds", t, 1e9)?;
-        }
-        if self.ck.is_some() && self.random.is_some() {
-            return Err(input("give either --ck or --random, not both"));
+    /// Check the flags, output paths included, before any work.
+    fn validate(&self) -> Result<ShellInput, Failure> {
+        let i = self.input()?;
+        i.validate()?;
+        match self.model {
+            Model::Vm => self.bvm.reject_for_vm()?,
+            Model::Bvm => {
+                self.bvm.validate()?;
+                if self.fe_unpinned {
+                    return Err(input("--fe-unpinned is a VM option (--model vm)"));
+                }
+            }
         }
         check_optional_output("vtk", self.vtk.as_ref())?;
         check_optional_output("fe", self.fe.as_ref())?;
-        check_optional_output("vtp", self.vtp.as_ref())
-    }
-
-    /// The shell named by --ck / --random (within this model's size limit).
-    fn shell_spec(&self) -> Result<ShellSpec, Failure> {
-        let max_cells = match self.model {
-            Model::Vm => 200_000,
-            Model::Bvm => 20_000,
-        };
-        if let Some(n) = self.random {
-            if !(12..=max_cells as usize).contains(&n) {
-                return Err(input(format!(
-                    "--random needs 12..={max_cells} cells, got {n}"
-                )));
-            }
-            Ok(ShellSpec::Random { n, seed: self.seed })
-        } else {
-            let default = match self.model {
-                Model::Vm => "8,0",
-                Model::Bvm => "2,0",
-            };
-            let (t1, t2) = parse_ck(self.ck.as_deref().unwrap_or(default), max_cells)?;
-            Ok(ShellSpec::CasparKlug { t1, t2 })
-        }
-    }
-
-    /// The run the flags describe. The VM start: `--tol` (VM) or 1e-8 (BVM), `--max-iter`,
-    /// `--max-seconds`, 100 T1 rounds of edges below `--t1-length` (none with `--no-t1`), no
-    /// minimisation with `--no-minimise`; the BVM levels: `--tol`, `--max-iter`, `--max-seconds`
-    /// each, and the BVM extras.
-    pub fn spec(&self) -> Result<RunSpec, Failure> {
-        let (ga, gb) = self.tensions();
-        let b = &self.bvm;
-        let mut spec = RunSpec::new(self.shell_spec()?, ga, b.refine());
-        spec.gamma_b = gb;
-        spec.defect_gamma = b.gamma_defect;
-        spec.defect_gamma_b = b.gamma_defect_b;
-        spec.lumen_ratio = b.lumen_ratio;
-        spec.kappa = b.bending.unwrap_or(0.0);
-        spec.line_tension = b.line_tension.unwrap_or(0.0);
-        spec.tol = self.tol();
-        spec.max_iter = self.max_iter;
-        spec.max_seconds = self.max_seconds;
-        spec.method = b.method.map_or(Method::default(), MethodArg::method);
-        spec.tangential = b.tangential();
-        spec.collapses = b.collapses;
-        spec.vm = VmStart {
-            tol: match self.model {
-                Model::Vm => self.tol(),
-                Model::Bvm => 1e-8,
-            },
-            max_iter: if self.no_minimise { 0 } else { self.max_iter },
-            t1_rounds: if self.no_t1 || self.no_minimise {
-                0
-            } else {
-                VmStart::default().t1_rounds
-            },
-            t1_length: self.t1_length,
-        };
-        Ok(spec)
-    }
-
-    /// The JSON's "input": the model, the run spec and the output files.
-    pub fn echo(&self, spec: &RunSpec) -> serde_json::Value {
-        json!({
-            "model": match self.model { Model::Vm => "vm", Model::Bvm => "bvm" },
-            "spec": spec,
-            "vtk": self.vtk, "vtp": self.vtp, "fe": self.fe,
-        })
-    }
-}
-
-/// `bubbly shell` (and `bubbly bvm`): the VM or the BVM run of the flags.
-pub fn shell(a: &ShellArgs) -> Outcome {
-    match a.model {
-        Model::Vm => run(a),
-        Model::Bvm => crate::bvm_cmd::run(a),
+        check_optional_output("vtp", self.vtp.as_ref())?;
+        Ok(i)
     }
 }
 
@@ -398,82 +297,98 @@ pub fn verbose_line(every: usize, iteration: usize, energy: f64, grad_norm: f64,
     }
 }
 
-/// Run `bubbly shell --model vm`.
-pub fn run(args: &ShellArgs) -> Outcome {
-    args.validate()?;
-    args.bvm.reject_for_vm()?;
-    let spec = args.spec()?;
-    let verbose = args.verbose;
+/// `bubbly shell` (and `bubbly bvm`): the VM or the BVM run of the flags; the
+/// `--halt-after-checkpoints` hook exits with code 1, as if killed.
+pub fn shell(args: &ShellArgs) -> Outcome {
+    let i = args.validate()?;
     let bar = spinner();
-    let vm = pipeline::relax_vm(&spec, &mut |e| {
-        if let Event::VmStep {
-            iteration,
-            energy,
-            grad_norm,
-            seconds,
-        } = *e
-        {
-            verbose_line(verbose, iteration, energy, grad_norm, seconds);
-            if let Some(b) = &bar {
-                b.set_message(format!(
-                    "VM: iteration {iteration}, E = {energy:.10}, |p| = {grad_norm:.2e}"
-                ));
-            }
-        }
-    })
-    .map_err(pipeline_failure)?;
-    if let Some(b) = bar {
+    let verbose = args.verbose;
+    let relaxed = api::relax(&i, &args.bvm.run_options(), &mut |e| {
+        crate::bvm_cmd::show(bar.as_ref(), verbose, e)
+    });
+    if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let (shell, rep) = (&vm.shell, &vm.report);
-    let summary = vm.summary(&spec).map_err(pipeline_failure)?;
-    let (ga, gb, h) = (spec.gamma_a, spec.gamma_b, summary.h_tilde);
-    if let Some(f) = &args.vtk {
-        write_vtk(&f.to_string_lossy(), shell, &vm.measure).map_err(other)?;
-    }
-    if let Some(f) = &args.fe {
-        write_fe(&f.to_string_lossy(), shell, !args.fe_unpinned).map_err(other)?;
-    }
-    if let Some(f) = &args.vtp {
-        write_vtp(&f.to_string_lossy(), shell).map_err(other)?;
-    }
-    if args.json {
-        emit(
-            true,
-            args.echo(&spec),
-            serde_json::to_value(&summary).map_err(other)?,
-        )?;
-    } else {
-        println!("shell            {}", summary.shell);
-        println!("n_cells          {}", summary.n_cells);
-        println!("gamma_a, gamma_b {}, {}  (h~ = {:.6})", ga, gb, h);
-        println!("energy           {:.12}", summary.energy);
-        println!("iterations       {}", summary.iterations);
-        println!("t1_flips         {}", summary.t1_flips);
-        println!("grad_norm        {:.3e}", summary.grad_norm);
-        println!("max_volume_error {:.3e}", summary.max_volume_error);
-        println!(
-            "converged        {}  ({})",
-            summary.converged, summary.message
-        );
-        println!("asphericity      {:.6e}", summary.asphericity);
-        println!("wall_time        {:.3} s", summary.wall_seconds);
-        println!("class  count  half_angle_deg(mean±std)  area_ratio_a/b  height");
-        for c in &summary.classes {
-            println!(
-                "{:5}  {:5}  {:10.5} ± {:8.5}      {:10.6}  {:8.5}",
-                c.neighbours,
-                c.count,
-                c.half_angle_deg_mean,
-                c.half_angle_deg_std,
-                c.area_ratio_mean,
-                c.height_mean
-            );
+    let (report, relaxed) = match relaxed {
+        Ok(r) => r,
+        Err(e @ bubbly::api::ApiError::Halted { .. }) => {
+            eprintln!("bvm: {e} (--halt-after-checkpoints)");
+            std::process::exit(1);
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let path = |f: &PathBuf| f.to_string_lossy().into_owned();
+    match &relaxed {
+        Relaxed::Vm(vm) => {
+            if let Some(f) = &args.vtk {
+                write_vtk(&path(f), &vm.shell, &vm.measure).map_err(other)?;
+            }
+            if let Some(f) = &args.fe {
+                write_fe(&path(f), &vm.shell, !args.fe_unpinned).map_err(other)?;
+            }
+            if let Some(f) = &args.vtp {
+                write_vtp(&path(f), &vm.shell).map_err(other)?;
+            }
+        }
+        Relaxed::Bvm(run) => {
+            use bubbly::bvm::io as bio;
+            if let Some(f) = &args.vtk {
+                bio::write_vtk(&path(f), &run.mesh).map_err(other)?;
+            }
+            if let Some(f) = &args.fe {
+                bio::write_fe(&path(f), &run.mesh).map_err(other)?;
+            }
+            if let Some(f) = &args.vtp {
+                bio::write_vtp(&path(f), &run.mesh).map_err(other)?;
+            }
         }
     }
-    if rep.converged() || args.no_minimise {
-        Ok(Done::Ok)
+    let mut input = report.input.clone();
+    input["vtk"] = json!(args.vtk);
+    input["vtp"] = json!(args.vtp);
+    input["fe"] = json!(args.fe);
+    if args.json {
+        emit(true, input, report.result.clone())?;
     } else {
-        Ok(Done::NotConverged(rep.termination.to_string()))
+        match &relaxed {
+            Relaxed::Vm(vm) => print_vm(vm, &i)?,
+            Relaxed::Bvm(run) => crate::bvm_cmd::print_text(&run.report()),
+        }
     }
+    Ok(report
+        .not_converged
+        .map_or(crate::report::Done::Ok, crate::report::Done::NotConverged))
+}
+
+fn print_vm(vm: &bubbly::pipeline::VmRun, i: &ShellInput) -> Result<(), Failure> {
+    let spec = i.spec()?;
+    let summary = vm.summary(&spec).map_err(|e| other(e))?;
+    let (ga, gb, h) = (spec.gamma_a, spec.gamma_b, summary.h_tilde);
+    println!("shell            {}", summary.shell);
+    println!("n_cells          {}", summary.n_cells);
+    println!("gamma_a, gamma_b {}, {}  (h~ = {:.6})", ga, gb, h);
+    println!("energy           {:.12}", summary.energy);
+    println!("iterations       {}", summary.iterations);
+    println!("t1_flips         {}", summary.t1_flips);
+    println!("grad_norm        {:.3e}", summary.grad_norm);
+    println!("max_volume_error {:.3e}", summary.max_volume_error);
+    println!(
+        "converged        {}  ({})",
+        summary.converged, summary.message
+    );
+    println!("asphericity      {:.6e}", summary.asphericity);
+    println!("wall_time        {:.3} s", summary.wall_seconds);
+    println!("class  count  half_angle_deg(mean±std)  area_ratio_a/b  height");
+    for c in &summary.classes {
+        println!(
+            "{:5}  {:5}  {:10.5} ± {:8.5}      {:10.6}  {:8.5}",
+            c.neighbours,
+            c.count,
+            c.half_angle_deg_mean,
+            c.half_angle_deg_std,
+            c.area_ratio_mean,
+            c.height_mean
+        );
+    }
+    Ok(())
 }

@@ -1,0 +1,304 @@
+//! The shell call: a VM or BVM run from the CLI's flags (serde, snake_case, with the CLI's
+//! defaults) through [`crate::pipeline`], reported as JSON beside the relaxed mesh.
+
+use super::{ApiError, Report, Result, in_range, input, positive_up_to, tension, tension_opt};
+use crate::pipeline::{
+    self, BvmRun, Event, Method, PipelineError, RunOptions, RunSpec, ShellSpec, Tangential, VmRun,
+    VmStart,
+};
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+
+/// Which discrete model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Model {
+    /// Vertex model: every polygon flat-triangulated around its corners' mean.
+    #[default]
+    Vm,
+    /// Bubbly vertex model: free triangulation points, refinement, curved interfaces.
+    Bvm,
+}
+
+/// The BVM minimisers, by the CLI's names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MethodName {
+    /// Projected L-BFGS.
+    Lbfgs,
+    /// Projected Newton (sparse KKT, Levenberg–Marquardt shift).
+    Newton,
+    /// L-BFGS, then Newton once the projected gradient is small.
+    Auto,
+    /// Newton, falling back to L-BFGS.
+    NewtonOrLbfgs,
+}
+
+impl MethodName {
+    pub fn method(self) -> Method {
+        match self {
+            MethodName::Lbfgs => Method::Lbfgs,
+            MethodName::Newton => Method::Newton,
+            MethodName::Auto => Method::Auto,
+            MethodName::NewtonOrLbfgs => Method::NewtonOrLbfgs,
+        }
+    }
+}
+
+/// A shell run as the CLI's flags give it. `None` fields take the model's default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ShellInput {
+    pub model: Model,
+    /// Caspar–Klug (T1, T2) [default: (8,0) for the VM, (2,0) for the BVM, unless `random`].
+    pub ck: Option<[u32; 2]>,
+    /// A random shell of this many cells.
+    pub random: Option<usize>,
+    pub seed: u64,
+    pub gamma: f64,
+    pub gamma_a: Option<f64>,
+    pub gamma_b: Option<f64>,
+    /// Projected-gradient norm of convergence [default: 1e-8 (VM), 1e-6 (BVM)].
+    pub tol: Option<f64>,
+    pub max_iter: usize,
+    /// Wall-clock safety net per level (a run stopped by it is unconverged).
+    pub max_seconds: Option<f64>,
+    pub t1_length: f64,
+    pub no_t1: bool,
+    /// VM only: measure the volume-restored start without minimising.
+    pub no_minimise: bool,
+    /// BVM: refinement levels after level 0 [default: 1].
+    pub refine: Option<usize>,
+    /// BVM: interfacial bending rigidity κ_if.
+    pub bending: Option<f64>,
+    pub lumen_ratio: Option<f64>,
+    pub line_tension: Option<f64>,
+    pub gamma_defect: Option<f64>,
+    pub gamma_defect_b: Option<f64>,
+    pub method: Option<MethodName>,
+    pub collapses: bool,
+    pub tangential: Option<Tangential>,
+}
+
+impl Default for ShellInput {
+    fn default() -> Self {
+        Self {
+            model: Model::Vm,
+            ck: None,
+            random: None,
+            seed: 1,
+            gamma: 0.9,
+            gamma_a: None,
+            gamma_b: None,
+            tol: None,
+            max_iter: 100_000,
+            max_seconds: None,
+            t1_length: 0.05,
+            no_t1: false,
+            no_minimise: false,
+            refine: None,
+            bending: None,
+            lumen_ratio: None,
+            line_tension: None,
+            gamma_defect: None,
+            gamma_defect_b: None,
+            method: None,
+            collapses: false,
+            tangential: None,
+        }
+    }
+}
+
+/// A library error: a spec outside its range, an unreadable input file or a checkpoint that
+/// cannot be resumed is the user's input.
+pub fn pipeline_error(e: PipelineError) -> ApiError {
+    match e {
+        PipelineError::BadValue { .. }
+        | PipelineError::LevelTooFine { .. }
+        | PipelineError::Param(_)
+        | PipelineError::Read { .. }
+        | PipelineError::Checkpoint { .. } => input(e),
+        PipelineError::Halted { checkpoints } => ApiError::Halted { checkpoints },
+        e => super::failed(e),
+    }
+}
+
+impl ShellInput {
+    pub fn tol(&self) -> f64 {
+        self.tol.unwrap_or(match self.model {
+            Model::Vm => 1e-8,
+            Model::Bvm => 1e-6,
+        })
+    }
+
+    /// The BVM flags given to a VM run.
+    fn bvm_only_given(&self) -> Option<&'static str> {
+        [
+            ("refine", self.refine.is_some()),
+            ("bending", self.bending.is_some()),
+            ("lumen-ratio", self.lumen_ratio.is_some()),
+            ("line-tension", self.line_tension.is_some()),
+            ("gamma-defect", self.gamma_defect.is_some()),
+            ("gamma-defect-b", self.gamma_defect_b.is_some()),
+            ("method", self.method.is_some()),
+            ("tangential", self.tangential.is_some()),
+            ("collapses", self.collapses),
+        ]
+        .into_iter()
+        .find_map(|(name, g)| g.then_some(name))
+    }
+
+    /// Every range, before any work.
+    pub fn validate(&self) -> Result<()> {
+        tension("gamma", self.gamma)?;
+        tension_opt("gamma-a", self.gamma_a)?;
+        tension_opt("gamma-b", self.gamma_b)?;
+        positive_up_to("tol", self.tol(), 1e3)?;
+        positive_up_to("t1-length", self.t1_length, 1e3)?;
+        if let Some(t) = self.max_seconds {
+            positive_up_to("max-seconds", t, 1e9)?;
+        }
+        if self.ck.is_some() && self.random.is_some() {
+            return Err(input("give either --ck or --random, not both"));
+        }
+        match self.model {
+            Model::Vm => {
+                if let Some(name) = self.bvm_only_given() {
+                    return Err(input(format!("--{name} needs --model bvm")));
+                }
+            }
+            Model::Bvm => {
+                if self.no_minimise {
+                    return Err(input("--no-minimise is a VM option (--model vm)"));
+                }
+                in_range("bending", self.bending.unwrap_or(0.0), 0.0, 1e3)?;
+                in_range("line-tension", self.line_tension.unwrap_or(0.0), 0.0, 1e3)?;
+                if let Some(r) = self.lumen_ratio {
+                    positive_up_to("lumen-ratio", r, 1e3)?;
+                }
+                tension_opt("gamma-defect", self.gamma_defect)?;
+                tension_opt("gamma-defect-b", self.gamma_defect_b)?;
+                if self.refine() > 5 {
+                    return Err(input(format!(
+                        "--refine {} is too fine (each level has 4x the triangles); use <= 5",
+                        self.refine()
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    pub fn refine(&self) -> usize {
+        self.refine.unwrap_or(1)
+    }
+
+    /// The shell named by `ck` / `random` (within this model's size limit).
+    fn shell_spec(&self) -> Result<ShellSpec> {
+        let max_cells = match self.model {
+            Model::Vm => 200_000,
+            Model::Bvm => 20_000,
+        };
+        if let Some(n) = self.random {
+            if !(12..=max_cells as usize).contains(&n) {
+                return Err(input(format!(
+                    "--random needs 12..={max_cells} cells, got {n}"
+                )));
+            }
+            return Ok(ShellSpec::Random { n, seed: self.seed });
+        }
+        let [a, b] = self.ck.unwrap_or(match self.model {
+            Model::Vm => [8, 0],
+            Model::Bvm => [2, 0],
+        });
+        if a == 0 && b == 0 {
+            return Err(input("--ck 0,0 gives no shell: T1 + T2 must be >= 1"));
+        }
+        if a > 1000 || b > 1000 || 10 * (a * a + a * b + b * b) + 2 > max_cells {
+            return Err(input(format!(
+                "--ck {a},{b} is too large for this model (more than {max_cells} cells)"
+            )));
+        }
+        Ok(ShellSpec::CasparKlug { t1: a, t2: b })
+    }
+
+    /// The run the flags describe. The VM start: `tol` (VM) or 1e-8 (BVM), `max_iter`,
+    /// `max_seconds`, 100 T1 rounds of edges below `t1_length` (none with `no_t1`), no
+    /// minimisation with `no_minimise`; the BVM levels: `tol`, `max_iter`, `max_seconds` each.
+    pub fn spec(&self) -> Result<RunSpec> {
+        self.validate()?;
+        let mut spec = RunSpec::new(
+            self.shell_spec()?,
+            self.gamma_a.unwrap_or(self.gamma),
+            self.refine(),
+        );
+        spec.gamma_b = self.gamma_b.unwrap_or(self.gamma);
+        spec.defect_gamma = self.gamma_defect;
+        spec.defect_gamma_b = self.gamma_defect_b;
+        spec.lumen_ratio = self.lumen_ratio;
+        spec.kappa = self.bending.unwrap_or(0.0);
+        spec.line_tension = self.line_tension.unwrap_or(0.0);
+        spec.tol = self.tol();
+        spec.max_iter = self.max_iter;
+        spec.max_seconds = self.max_seconds;
+        spec.method = self.method.map_or(Method::default(), MethodName::method);
+        spec.tangential = self.tangential.unwrap_or(Tangential::Average);
+        spec.collapses = self.collapses;
+        spec.vm = VmStart {
+            tol: match self.model {
+                Model::Vm => self.tol(),
+                Model::Bvm => 1e-8,
+            },
+            max_iter: if self.no_minimise { 0 } else { self.max_iter },
+            t1_rounds: if self.no_t1 || self.no_minimise {
+                0
+            } else {
+                VmStart::default().t1_rounds
+            },
+            t1_length: self.t1_length,
+        };
+        Ok(spec)
+    }
+}
+
+/// A relaxed shell: the VM's run (shell, report, measurements) or the BVM's (mesh, result).
+pub enum Relaxed {
+    Vm(Box<VmRun>),
+    Bvm(Box<BvmRun>),
+}
+
+/// Run the shell; `observer` sees the pipeline's events (progress). The report's input is
+/// `{"model", "spec"}` (the library's [`RunSpec`]); its result the VM summary or the BVM report.
+pub fn relax(
+    i: &ShellInput,
+    opts: &RunOptions,
+    observer: &mut dyn FnMut(&Event<'_>),
+) -> Result<(Report, Relaxed)> {
+    let spec = i.spec()?;
+    let input = json!({ "model": i.model, "spec": spec });
+    let ser = |e: serde_json::Error| super::failed(e);
+    match i.model {
+        Model::Vm => {
+            let vm = pipeline::relax_vm(&spec, observer).map_err(pipeline_error)?;
+            let summary = vm.summary(&spec).map_err(pipeline_error)?;
+            let converged = vm.report.converged() || i.no_minimise;
+            let report = Report {
+                input,
+                result: serde_json::to_value(&summary).map_err(ser)?,
+                not_converged: (!converged).then(|| vm.report.termination.to_string()),
+            };
+            Ok((report, Relaxed::Vm(Box::new(vm))))
+        }
+        Model::Bvm => {
+            let done = pipeline::run_observed(&spec, opts, observer).map_err(pipeline_error)?;
+            let r = done.report();
+            let report = Report {
+                input,
+                result: serde_json::to_value(&r).map_err(ser)?,
+                not_converged: (!r.converged)
+                    .then(|| format!("not every level converged: {}", r.message)),
+            };
+            Ok((report, Relaxed::Bvm(Box::new(done))))
+        }
+    }
+}
