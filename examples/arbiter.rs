@@ -63,6 +63,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     free_cap: FreeCap::Basal,
                     k_ico,
                     formulas,
+                    ..Options::default()
                 };
                 let (mut s_h, mut s_r, mut n) = (0.0, 0.0, 0usize);
                 for (&key, &(_, h, ratio)) in &best {

@@ -204,6 +204,7 @@ fn main() -> Result<(), String> {
                         free_cap,
                         k_ico,
                         formulas,
+                        ..Options::default()
                     };
                     let (mut sa, mut sr, mut n) = (0.0, 0.0, 0usize);
                     for &g in &gammas {

@@ -225,6 +225,31 @@ pub enum Formulas {
     Printed,
 }
 
+/// How many lateral faces the first term of the boundary energy counts
+/// (`eq:extrusion_boundary_defect_energy`: E_bndry = 5 h̃/4 (2a + h̃ sin(δ/2)/η) − π r0 h̃ as printed).
+/// The printed 5 is a pentagon's face count; the screened section's hexagon paragraph updates η and ζ
+/// for n = 6 but not that 5.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum BndryFaces {
+    /// n, the defect's own number of lateral faces (default; SPEC.md's reading: the term is half the
+    /// defect frustum's lateral area, which has n trapezoids).
+    #[default]
+    N,
+    /// The printed literal 5 for every n: a hexagon then carries 5/6 of its lateral boundary energy.
+    Five,
+}
+
+impl BndryFaces {
+    /// The face count the boundary term uses for an n-gon.
+    pub fn count(self, n: u32) -> u32 {
+        match self {
+            BndryFaces::N => n,
+            BndryFaces::Five => 5,
+        }
+    }
+}
+
 /// The model options: every ambiguous reading of the paper, with defaults.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub struct Options {
@@ -232,6 +257,10 @@ pub struct Options {
     pub free_cap: FreeCap,
     pub k_ico: KIco,
     pub formulas: Formulas,
+    /// The boundary term's face count; absent in JSON written before it existed, which then reads
+    /// as the default `n`.
+    #[serde(default)]
+    pub bndry_faces: BndryFaces,
 }
 
 #[cfg(test)]

@@ -337,7 +337,14 @@ impl Scene {
                 t.stretch = tissue::e_stretch(self.young, self.polygon.q_s, half_angle, r0, r_b);
             }
             if self.terms.bndry {
-                t.bndry = tissue::e_bndry(&self.polygon, self.tissue.height, a, half_angle, r0);
+                t.bndry = tissue::e_bndry(
+                    &self.polygon,
+                    opts.bndry_faces,
+                    self.tissue.height,
+                    a,
+                    half_angle,
+                    r0,
+                );
             }
             r0_out = Some(r0);
             r_b_out = Some(r_b);

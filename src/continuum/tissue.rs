@@ -4,7 +4,7 @@
 //! One function per energy term; each names the paper's equation and our erratum where there is one.
 
 use super::{ContinuumError, Result};
-use crate::params::{Formulas, Polygon};
+use crate::params::{BndryFaces, Formulas, Polygon};
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -226,12 +226,21 @@ pub fn e_stretch(young: f64, q_s: f64, half_angle: f64, r0: f64, r_b: f64) -> f6
     PI * young / half_angle.cos() * ds * ds * stretch_ring_factor(r0, r_b)
 }
 
-/// E_bndry = n h̃/4 (2a + h̃ sin(δ/2)/η) − π r0 h̃ (`eq:extrusion_boundary_defect_energy`, with n for
-/// the printed 5): the defect's other half of its lateral energy, less the mean field's lateral
-/// energy along a circular cut-out of radius r0 and slant h̃.
-pub fn e_bndry(polygon: &Polygon, height: f64, a: f64, half_angle: f64, r0: f64) -> f64 {
-    polygon.n as f64 * height / 4.0 * (2.0 * a + height / polygon.eta * half_angle.sin())
-        - PI * r0 * height
+/// E_bndry = m h̃/4 (2a + h̃ sin(δ/2)/η) − π r0 h̃ (`eq:extrusion_boundary_defect_energy`): the
+/// defect's other half of its lateral energy, less the mean field's lateral energy along a circular
+/// cut-out of radius r0 and slant h̃. The face count m is the printed 5 under [`BndryFaces::Five`] and
+/// the polygon's n under [`BndryFaces::N`] (default, SPEC.md's reading; the two agree for n = 5).
+/// η is the polygon's own in either reading.
+pub fn e_bndry(
+    polygon: &Polygon,
+    faces: BndryFaces,
+    height: f64,
+    a: f64,
+    half_angle: f64,
+    r0: f64,
+) -> f64 {
+    let m = faces.count(polygon.n) as f64;
+    m * height / 4.0 * (2.0 * a + height / polygon.eta * half_angle.sin()) - PI * r0 * height
 }
 
 /// E_line = n τ a (`eq:line_tension_energy`): apical (luminal) line tension on the defect's edges.

@@ -18,7 +18,7 @@ use bubbly::continuum::core::{
     DefectCell, cap_area, cap_curvature, cap_height_smaller, cap_volume,
 };
 use bubbly::continuum::tissue::{self, CapArc};
-use bubbly::params::{Formulas, FreeCap, Polygon, Tensions, Tissue};
+use bubbly::params::{BndryFaces, Formulas, FreeCap, Polygon, Tensions, Tissue};
 use continuum_common::{Quad, Rng, Worst, frustum_polyhedron, rel, revolution_curvatures, rk4};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -766,7 +766,7 @@ fn e_bndry_and_e_line_match_the_polyhedron() {
             0.0,
         );
         let want = 0.5 * lat - 0.5 * cut;
-        let got = tissue::e_bndry(&polygon, slant, a, d, r0);
+        let got = tissue::e_bndry(&polygon, BndryFaces::N, slant, a, d, r0);
         // E_bndry is a difference; measure it against the size of its parts.
         let e = (got - want).abs() / (0.5 * lat).max(0.5 * cut);
         w.record(e);

@@ -2,6 +2,7 @@
 //! against independent computations, the defect core, property tests over the input domain, the
 //! scenes.
 
+mod bndry_faces;
 mod closed_forms;
 mod common;
 mod defect_core;

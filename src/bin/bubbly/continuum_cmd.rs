@@ -10,7 +10,7 @@ use crate::report::{
 use bubbly::continuum::scene::{Scene, SceneKind, SceneSpec};
 use bubbly::continuum::solve::{self, LandscapeGrid};
 use bubbly::continuum::ContinuumError;
-use bubbly::params::{Formulas, FreeCap, KIco, Options, R0Choice, Tensions, Tissue};
+use bubbly::params::{BndryFaces, Formulas, FreeCap, KIco, Options, R0Choice, Tensions, Tissue};
 use clap::{Args, ValueEnum};
 use serde_json::{Value, json};
 use std::path::PathBuf;
@@ -39,6 +39,10 @@ pub struct OptionArgs {
     /// Printed or corrected formulas (errata, SPEC.md).
     #[arg(long, value_enum, default_value_t = FormulasArg::Corrected)]
     formulas: FormulasArg,
+    /// Face count of the boundary term (`eq:extrusion_boundary_defect_energy`): n = the defect's own
+    /// n lateral faces (SPEC.md's reading), five = the printed literal 5 for every n.
+    #[arg(long, value_enum, default_value_t = BndryFacesArg::N)]
+    bndry_faces: BndryFacesArg,
     /// Absolute tolerance of the cap-height root (volume and height, units of V and V^{1/3}), in
     /// (0, 1e-2).
     #[arg(long, default_value = "1e-14")]
@@ -71,6 +75,11 @@ enum FormulasArg {
     Corrected,
     Printed,
 }
+#[derive(ValueEnum, Clone, Copy)]
+enum BndryFacesArg {
+    N,
+    Five,
+}
 
 /// The scenes a landscape can be drawn for: the ones with two free variables (δ/2, a).
 #[derive(ValueEnum, Clone, Copy)]
@@ -102,6 +111,10 @@ impl OptionArgs {
             formulas: match self.formulas {
                 FormulasArg::Corrected => Formulas::Corrected,
                 FormulasArg::Printed => Formulas::Printed,
+            },
+            bndry_faces: match self.bndry_faces {
+                BndryFacesArg::N => BndryFaces::N,
+                BndryFacesArg::Five => BndryFaces::Five,
             },
         }
     }
