@@ -509,9 +509,22 @@ pub struct CriticalTension {
     pub evaluations: usize,
 }
 
+/// How many times [`critical_defect_tension`] continues an unconverged descent.
+const MAX_RESTARTS: usize = 3;
+
 /// Solve for Γ_defect^crit: continuation downward from Γ_defect = Γ (warm-started descents), then
 /// bisection on the existence of the tracked bulged minimum, to `tol` in Γ_defect.
 pub fn critical_defect_tension(spec: &SceneSpec, tol: f64) -> Result<CriticalTension> {
+    critical_defect_tension_with(spec, tol, &|sc| sc)
+}
+
+/// [`critical_defect_tension`] on scenes changed by `alter` after they are built (e.g. one term
+/// switched off in [`Scene::terms`]): what-if folds that show which term a result depends on.
+pub fn critical_defect_tension_with(
+    spec: &SceneSpec,
+    tol: f64,
+    alter: &dyn Fn(Scene) -> Scene,
+) -> Result<CriticalTension> {
     if !matches!(
         spec.kind,
         SceneKind::Screened | SceneKind::Line | SceneKind::Tip
@@ -521,12 +534,26 @@ pub fn critical_defect_tension(spec: &SceneSpec, tol: f64) -> Result<CriticalTen
         ));
     }
     let g0 = spec.tissue.gamma_a.min(spec.tissue.gamma_b);
+    // A descent that stops at its iteration limit neither at a minimum nor at the extruded corner
+    // (it can crawl through the bottleneck just below the fold) is continued from where it stopped,
+    // so that a non-stationary point is not taken for the bulged minimum.
     let descend = |gd: f64, from: (f64, f64)| -> Result<LocalMinimum> {
-        let sc = with_defect_tension(spec, gd)?;
-        local_minimum(&sc, from.0, from.1)
+        let sc = alter(with_defect_tension(spec, gd)?);
+        let mut m = local_minimum(&sc, from.0, from.1)?;
+        for _ in 0..MAX_RESTARTS {
+            if m.converged || m.extruded {
+                break;
+            }
+            let next = local_minimum(&sc, m.half_angle, m.a)?;
+            m = LocalMinimum {
+                iterations: m.iterations + next.iterations,
+                ..next
+            };
+        }
+        Ok(m)
     };
     // Start: the descent from the VM reference of the scene at Γ_defect = Γ.
-    let start_scene = with_defect_tension(spec, g0)?;
+    let start_scene = alter(with_defect_tension(spec, g0)?);
     let vm = vm_reference(&start_scene)?;
     let mut evals = 1;
     let mut hi = g0;

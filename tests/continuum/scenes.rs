@@ -183,6 +183,58 @@ fn critical_tension_brackets_the_fold() {
 }
 
 #[test]
+fn critical_tension_reports_a_converged_bulged_minimum() {
+    // Just below the fold a descent can stop at its iteration limit on its way to the extruded
+    // corner (n = 5, R_bg/h̃ = 4 did, at |p| = 0.2); such a point is neither bulged nor a minimum.
+    for n in [5, 6] {
+        for r in [4.0, 5.0, 8.0] {
+            let mut spec = SceneSpec::new(SceneKind::Screened, n, 0.9).unwrap();
+            spec.rbg_over_h = Some(r);
+            let c = solve::critical_defect_tension(&spec, 1e-7).unwrap();
+            let m = c.last_bulged;
+            assert!(
+                m.converged && !m.extruded && m.projected_gradient < 1e-6,
+                "n {n}, R_bg/h̃ {r}: last bulged {m:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn without_the_bending_terms_the_critical_tension_does_not_depend_on_r_bg() {
+    // R_bg enters the screened scene only through θ_B = arcsin(R_B/R_bg): in E_mean, E_gauss and
+    // the bound δ/2 < θ_B. With both bending terms off, a fold that stays off the bound is the same
+    // for every R_bg.
+    let off = |mut s: Scene| {
+        s.terms.mean = false;
+        s.terms.gauss = false;
+        s
+    };
+    for n in [5, 6] {
+        let at = |r: f64| {
+            let mut spec = SceneSpec::new(SceneKind::Screened, n, 0.9).unwrap();
+            spec.rbg_over_h = Some(r);
+            let c = solve::critical_defect_tension_with(&spec, 1e-7, &off).unwrap();
+            let theta_b = solve::with_defect_tension(&spec, 0.9).unwrap().theta_b;
+            assert!(
+                c.last_bulged.half_angle < theta_b * (1.0 - 1e-3),
+                "n {n}, R {r}"
+            );
+            c.gamma_defect_crit
+        };
+        let g2 = at(2.0);
+        for r in [5.0, 20.0] {
+            assert!((at(r) - g2).abs() < 1e-6, "n {n}: R_bg/h̃ {r} vs 2");
+        }
+        // ... and differs from the full scene's, so the switch is not a no-op.
+        let mut spec = SceneSpec::new(SceneKind::Screened, n, 0.9).unwrap();
+        spec.rbg_over_h = Some(5.0);
+        let full = solve::critical_defect_tension(&spec, 1e-7).unwrap();
+        assert!((full.gamma_defect_crit - g2).abs() > 1e-2);
+    }
+}
+
+#[test]
 fn scenes_reject_bad_input() {
     assert!(SceneSpec::new(SceneKind::Tip, 5, -0.1).is_err());
     assert!(
