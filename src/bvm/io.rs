@@ -1,5 +1,9 @@
 //! Output of a BVM mesh: a Surface Evolver datafile of exactly this triangulation (so both programs
 //! relax the same discrete surface), legacy VTK PolyData for ParaView, and the JSON report.
+//! Input: [`read`] (a mesh from a Surface Evolver datafile or a JSON that stores one).
+
+pub mod read;
+pub use read::{BvmImport, read_fe, read_json};
 
 use super::energy::EnergyParts;
 use super::measure::BvmMeasure;

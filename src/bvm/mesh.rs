@@ -26,6 +26,9 @@ pub enum BvmError {
     },
     #[error("shell error: {0}")]
     Shell(String),
+    /// A file that could not be read as a mesh (names the file and line).
+    #[error(transparent)]
+    Import(#[from] crate::shell::io::ImportError),
 }
 
 impl From<crate::geom::WriteError> for BvmError {

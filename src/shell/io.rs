@@ -1,5 +1,9 @@
 //! Output: a JSON summary (serde), legacy VTK PolyData for ParaView, and a Surface Evolver `.fe`
-//! file of the same shell.
+//! file of the same shell. Input: [`read`] (Surface Evolver datafiles, bubbly's own `.vtp` and
+//! JSON, per-cell tension CSVs).
+
+pub mod read;
+pub use read::{ImportError, read_cell_tensions, read_fe, read_json, read_vtp};
 
 use super::measure::{ClassStats, ShellMeasure};
 use super::mesh::Shell;
@@ -371,7 +375,8 @@ pub fn vtp_polydata(points: &[[f64; 3]], polys: &[(Vec<usize>, i64, usize, u8)])
         "        <DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">"
     );
     for p in points {
-        let _ = writeln!(s, "          {:.12e} {:.12e} {:.12e}", p[0], p[1], p[2]);
+        // 17 significant digits: the positions read back bit for bit (`read::read_vtp`).
+        let _ = writeln!(s, "          {:.16e} {:.16e} {:.16e}", p[0], p[1], p[2]);
     }
     let _ = writeln!(s, "        </DataArray>\n      </Points>");
     let _ = writeln!(s, "      <Polys>");

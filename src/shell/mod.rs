@@ -8,7 +8,8 @@
 //! - [`minimise`]: the shell as a [`crate::constrained::Problem`] (L-BFGS on the manifold
 //!   {V_c = 1 for every cell}, with Newton restoration);
 //! - [`measure`]: neighbour numbers, opening angles, areas, heights, asphericity;
-//! - [`io`]: JSON summary, legacy VTK, Surface Evolver `.fe`.
+//! - [`io`]: JSON summary, legacy VTK, Surface Evolver `.fe`; readers of `.fe`, `.vtp`, JSON and
+//!   per-cell tension CSVs ([`io::read`]).
 //!
 //! - [`t1`]: T1 transitions between minimisation rounds, for random shells.
 //!
@@ -38,6 +39,9 @@ pub enum ShellError {
     Solve(#[from] crate::constrained::SolveError),
     #[error("shell construction failed: {0}")]
     Build(String),
+    /// A file that could not be read as a shell (names the file and line).
+    #[error(transparent)]
+    Import(#[from] io::ImportError),
     #[error("cannot write {}: {source}", path.display())]
     Io {
         path: std::path::PathBuf,

@@ -4,5 +4,6 @@
 mod build;
 mod evolver;
 mod gradients;
+mod io;
 mod minimise;
 mod t1;

@@ -1,0 +1,174 @@
+//! Readers of a BVM mesh: a Surface Evolver datafile of a cell monolayer (what `bubbly shell
+//! --model bvm --fe` writes, at any refinement level, and any other monolayer datafile that
+//! [`crate::shell::io::read::read_monolayer`] accepts) and a JSON file that stores a whole mesh
+//! (a BVM checkpoint, a pipeline result whose collapses changed the topology, or a serialised
+//! [`BvmMesh`]).
+
+use crate::bvm::mesh::{Body, BodyKind, BvmMesh, FaceKind, Facet, Polygon};
+use crate::shell::Shell;
+use crate::shell::io::read::{ImportError, Interface, Monolayer, read_json_value, read_monolayer};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// A BVM mesh read from a file, with the VM shell of its corners.
+#[derive(Debug, Clone)]
+pub struct BvmImport {
+    /// The triangulation as the file has it (every point free, tensions from the file, no bending
+    /// or line tension: a run sets its own), at its refinement level.
+    pub mesh: BvmMesh,
+    /// The VM shell of the mesh's corners (file tensions), for a VM start.
+    pub shell: Shell,
+    /// Whether the file is a VM configuration (level 0, every centre at its corners' mean): then
+    /// the mesh is exactly `BvmMesh::from_shell(&shell)`'s and a run may as well start from the VM.
+    pub flat: bool,
+    /// The factor the file's positions were scaled by to give mean cell volume 1.
+    pub scale: f64,
+}
+
+/// The BVM mesh of an imported monolayer: its triangles as facets, its polygons, cell bodies of
+/// target 1 and the lumen (if the file has one with a volume); junctions are the polygons'
+/// boundary edges (basal if on a basal polygon), every other point is interior to its polygon. The
+/// level is the file's refinement level, 0 for a triangulation that is not a refined fan.
+pub fn mesh_from_monolayer(mono: &Monolayer) -> BvmMesh {
+    let n_cells = mono.n_cells();
+    let lumen = mono.lumen_volume.map(|_| n_cells);
+    let polygons: Vec<Polygon> = mono
+        .polygons
+        .iter()
+        .map(|p| {
+            let kind = match p.kind {
+                Interface::Apical => FaceKind::Apical,
+                Interface::Basal => FaceKind::Basal,
+                Interface::Lateral => FaceKind::Lateral,
+            };
+            let bodies = match kind {
+                FaceKind::Apical => [p.cells[0], lumen],
+                _ => p.cells,
+            };
+            Polygon {
+                kind,
+                cells: p.cells,
+                bodies,
+                corners: p.corners.clone(),
+                tension: p.tension,
+            }
+        })
+        .collect();
+    let facets: Vec<Facet> = mono
+        .triangles
+        .iter()
+        .map(|&(v, poly)| Facet { v, poly })
+        .collect();
+    let nv = mono.x.len() / 3;
+    // Boundary edges of each polygon: a directed edge whose reverse is not in the same polygon.
+    let mut directed: HashMap<(usize, usize), usize> = HashMap::new();
+    for f in &facets {
+        for k in 0..3 {
+            directed.insert((f.v[k], f.v[(k + 1) % 3]), f.poly);
+        }
+    }
+    let mut junction_set: HashMap<(usize, usize), bool> = HashMap::new();
+    for (&(a, b), &p) in &directed {
+        if directed.get(&(b, a)) != Some(&p) {
+            let basal = polygons[p].kind == FaceKind::Basal;
+            *junction_set.entry((a.min(b), a.max(b))).or_insert(false) |= basal;
+        }
+    }
+    let mut on_junction = vec![false; nv];
+    for &(a, b) in junction_set.keys() {
+        on_junction[a] = true;
+        on_junction[b] = true;
+    }
+    let mut interior_of = vec![None; nv];
+    for f in &facets {
+        for &v in &f.v {
+            if !on_junction[v] {
+                interior_of[v] = Some(f.poly);
+            }
+        }
+    }
+    let mut junctions: Vec<([usize; 2], bool)> = junction_set
+        .into_iter()
+        .map(|((a, b), basal)| ([a, b], basal))
+        .collect();
+    junctions.sort_unstable();
+    let mut bodies: Vec<Body> = (0..n_cells)
+        .map(|c| Body {
+            kind: BodyKind::Cell(c),
+            target: 1.0,
+        })
+        .collect();
+    if let Some(v) = mono.lumen_volume {
+        bodies.push(Body {
+            kind: BodyKind::Lumen,
+            target: v,
+        });
+    }
+    BvmMesh {
+        x: mono.x.clone(),
+        n_corners: mono.n_corners,
+        polygons,
+        facets,
+        bodies,
+        junctions,
+        interior_of,
+        level: mono.level.unwrap_or(0),
+        kappa: 0.0,
+        line_tension: 0.0,
+    }
+}
+
+/// A BVM mesh from a Surface Evolver datafile of a cell monolayer (see
+/// [`crate::shell::io::read`] for what is read and how the interfaces are rebuilt).
+pub fn read_fe(path: &Path) -> Result<BvmImport, ImportError> {
+    let mono = read_monolayer(path)?;
+    let shell = mono.shell(path)?;
+    Ok(BvmImport {
+        mesh: mesh_from_monolayer(&mono),
+        shell,
+        flat: mono.flat,
+        scale: mono.scale,
+    })
+}
+
+/// The whole BVM mesh stored in a JSON file, if it stores one: the file itself a serialised
+/// [`BvmMesh`], or its `mesh` field (a BVM checkpoint, or a pipeline result whose collapses changed
+/// the topology). None for a JSON that holds only a VM shell (a pipeline result without `mesh`:
+/// [`crate::shell::io::read_json`] reads its VM shell).
+pub fn read_json(path: &Path) -> Result<Option<BvmMesh>, ImportError> {
+    let v = read_json_value(path)?;
+    let candidate = if v.get("facets").is_some() {
+        Some(&v)
+    } else {
+        v.get("mesh").filter(|m| !m.is_null())
+    };
+    let Some(m) = candidate else {
+        return Ok(None);
+    };
+    let mesh: BvmMesh = serde_json::from_value(m.clone()).map_err(|e| ImportError {
+        path: path.to_path_buf(),
+        line: None,
+        message: format!("its mesh is not a bubbly BVM mesh: {e}"),
+    })?;
+    let nv = mesh.x.len() / 3;
+    let bad = mesh.x.len() != 3 * nv
+        || mesh.x.iter().any(|v| !v.is_finite())
+        || mesh.interior_of.len() != nv
+        || mesh
+            .facets
+            .iter()
+            .any(|f| f.v.iter().any(|&v| v >= nv) || f.poly >= mesh.polygons.len())
+        || mesh
+            .polygons
+            .iter()
+            .any(|p| p.bodies.iter().flatten().any(|&b| b >= mesh.bodies.len()));
+    if bad {
+        return Err(ImportError {
+            path: path.to_path_buf(),
+            line: None,
+            message: "its mesh is inconsistent (indices out of range or non-finite positions)"
+                .into(),
+        });
+    }
+    Ok(Some(mesh))
+}
