@@ -6,6 +6,7 @@ mod collapse;
 mod common;
 mod evolver;
 mod gradients;
+mod io;
 mod limits;
 mod mesh;
 mod newton;
