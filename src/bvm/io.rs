@@ -3,7 +3,7 @@
 //! Input: [`read`] (a mesh from a Surface Evolver datafile or a JSON that stores one).
 
 pub mod read;
-pub use read::{BvmImport, read_fe, read_json};
+pub use read::{BvmImport, read_fe, read_json, shell_of_mesh};
 
 use super::energy::EnergyParts;
 use super::measure::BvmMeasure;

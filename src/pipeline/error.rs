@@ -20,6 +20,33 @@ pub enum PipelineError {
          triangles); use <= {max}"
     )]
     LevelTooFine { level: usize, max: usize },
+    /// A shell file that cannot be read (names the file and line).
+    #[error(transparent)]
+    Import(#[from] crate::shell::io::ImportError),
+    /// A file shell whose content is not the one the spec was made for.
+    #[error(
+        "{}: the file changed since the run spec was made (content hash {expected}, now {found})",
+        path.display()
+    )]
+    FileChanged {
+        path: PathBuf,
+        expected: String,
+        found: String,
+    },
+    /// A per-cell tension the shell cannot take.
+    #[error("invalid run spec: cell_tensions: cell {cell} {problem}")]
+    CellTension { cell: usize, problem: String },
+    /// A final level below the level the imported mesh already has.
+    #[error(
+        "invalid run spec: level {level} is below the level {file_level} of the mesh in {}; \
+         a run refines, never coarsens",
+        path.display()
+    )]
+    LevelBelowFile {
+        level: usize,
+        file_level: usize,
+        path: PathBuf,
+    },
     #[error(transparent)]
     Shell(#[from] crate::shell::ShellError),
     #[error(transparent)]

@@ -28,8 +28,11 @@ pub use cache::{PRODUCTS_VERSION, cache_path, load_cached, run_cached, store};
 pub use checkpoint::CheckpointOptions;
 pub use error::{CheckpointProblem, PipelineError, Result};
 pub use result::{BvmRun, CellRow, ClassSummary, CollapseStats, RunResult, Side, VmRun, quantile};
-pub use run::{Event, RunOptions, bvm_start, rebuild, relax_vm, run, run_observed};
-pub use spec::{RunSpec, ShellSpec, Tangential, VmStart};
+pub use run::{
+    Event, FileStart, RunOptions, bvm_start, bvm_start_from_file, read_file_shell, rebuild,
+    relax_vm, run, run_observed,
+};
+pub use spec::{FileFormat, RunSpec, ShellSpec, Tangential, VmStart, content_hash};
 
 pub use crate::bvm::io::LevelSummary;
 pub use crate::bvm::minimise::Method;

@@ -6,9 +6,10 @@
 use super::checkpoint::{self, CheckpointOptions, Saver, State};
 use super::error::{PipelineError, Result};
 use super::result::{BvmRun, CellRow, CollapseStats, RunResult, Side, VmRun};
-use super::spec::{RunSpec, ShellSpec, Tangential};
+use super::spec::{FileFormat, RunSpec, ShellSpec, Tangential, content_hash, file_bytes};
 use crate::bvm::collapse::{CollapseOptions, minimise_with_collapses};
 use crate::bvm::io::LevelSummary;
+use crate::bvm::mesh::FaceKind;
 use crate::bvm::minimise::{BvmReport, Motion, Reuse, minimise_with};
 use crate::bvm::regularise::{RegulariseOptions, minimise_regularised};
 use crate::bvm::{BvmError, BvmMesh};
@@ -71,18 +72,109 @@ pub struct RunOptions {
     pub checkpoint: Option<CheckpointOptions>,
 }
 
-fn build_shell(spec: &RunSpec) -> Result<Shell> {
-    Ok(match spec.shell {
+/// What a file shell starts from: the VM shell and, when the file holds a BVM mesh (curved or
+/// refined), that mesh, at its level.
+#[derive(Debug, Clone)]
+pub struct FileStart {
+    pub shell: Shell,
+    pub mesh: Option<BvmMesh>,
+}
+
+/// Read a [`ShellSpec::File`] (after checking its content hash): the VM shell with the spec's
+/// tensions (uniform Γ_a, Γ_b, Γ_l = 1, volume 1, then `cell_tensions`) and the BVM mesh if the
+/// file holds one (tensions not yet the spec's: [`bvm_start`] sets them). A `.fe` that is a VM
+/// configuration gives no mesh: the run starts from the VM as for a built shell.
+pub fn read_file_shell(spec: &RunSpec) -> Result<FileStart> {
+    let ShellSpec::File { path, format, hash } = &spec.shell else {
+        return Err(PipelineError::BadValue {
+            field: "shell (not a file shell)",
+            value: f64::NAN,
+            need: "a file",
+        });
+    };
+    let found = content_hash(&file_bytes(path)?);
+    if &found != hash {
+        return Err(PipelineError::FileChanged {
+            path: path.clone(),
+            expected: hash.clone(),
+            found,
+        });
+    }
+    let (mut shell, mesh) = match format {
+        FileFormat::Fe => {
+            let imp = crate::bvm::io::read_fe(path)?;
+            let mesh = (!imp.flat).then_some(imp.mesh);
+            (imp.shell, mesh)
+        }
+        FileFormat::Vtp => (shell::io::read_vtp(path)?, None),
+        FileFormat::Json => match crate::bvm::io::read_json(path)? {
+            Some(m) => (crate::bvm::io::shell_of_mesh(&m, path)?, Some(m)),
+            None => (shell::io::read_json(path)?, None),
+        },
+    };
+    for c in 0..shell.n_cells() {
+        shell.set_cell_tensions(c, spec.gamma_a, spec.gamma_b)?;
+    }
+    shell.gamma_l = 1.0;
+    shell.target_volume = 1.0;
+    apply_cell_tensions(spec, &mut shell)?;
+    if let Some(m) = &mesh {
+        if spec.level < m.level {
+            return Err(PipelineError::LevelBelowFile {
+                level: spec.level,
+                file_level: m.level,
+                path: path.clone(),
+            });
+        }
+    }
+    Ok(FileStart { shell, mesh })
+}
+
+/// The spec's per-cell tensions on a VM shell.
+fn apply_cell_tensions(spec: &RunSpec, shell: &mut Shell) -> Result<()> {
+    let n = shell.n_cells();
+    for &(c, a, b) in &spec.cell_tensions {
+        if c >= n {
+            return Err(PipelineError::CellTension {
+                cell: c,
+                problem: format!(
+                    "is out of range: the shell has cells 0..{}",
+                    n.saturating_sub(1)
+                ),
+            });
+        }
+        shell.set_cell_tensions(c, a, b)?;
+    }
+    Ok(())
+}
+
+fn build_shell(spec: &RunSpec) -> Result<(Shell, Option<BvmMesh>)> {
+    let mut shell = match spec.shell {
         ShellSpec::CasparKlug { t1, t2 } => caspar_klug(t1, t2, spec.gamma_a, spec.gamma_b)?,
         ShellSpec::Random { n, seed } => random_shell(n, seed, spec.gamma_a, spec.gamma_b)?,
-    })
+        ShellSpec::File { .. } => {
+            let f = read_file_shell(spec)?;
+            return Ok((f.shell, f.mesh));
+        }
+    };
+    apply_cell_tensions(spec, &mut shell)?;
+    Ok((shell, None))
 }
 
 /// Build the shell and minimise it as a VM ([`super::VmStart`]): random shells with T1 rounds
 /// unless `spec.vm.t1_rounds` is 0, with `spec.max_seconds` as the time budget.
 pub fn relax_vm(spec: &RunSpec, observer: &mut dyn FnMut(&Event<'_>)) -> Result<VmRun> {
     spec.check()?;
-    let mut shell = build_shell(spec)?;
+    let (shell, _) = build_shell(spec)?;
+    relax_shell(spec, shell, observer)
+}
+
+/// [`relax_vm`] of an already built shell.
+fn relax_shell(
+    spec: &RunSpec,
+    mut shell: Shell,
+    observer: &mut dyn FnMut(&Event<'_>),
+) -> Result<VmRun> {
     observer(&Event::Built {
         name: &spec.shell.name(),
         n_cells: shell.n_cells(),
@@ -126,15 +218,35 @@ pub fn relax_vm(spec: &RunSpec, observer: &mut dyn FnMut(&Event<'_>)) -> Result<
 }
 
 /// The level-0 BVM mesh of a relaxed VM shell with the spec's options: the defect tensions
-/// ([`RunSpec::defect_tensions`]) on the pentagons, the lumen, κ_if, τ.
+/// ([`RunSpec::defect_tensions`]) on the pentagons, the per-cell tensions, the lumen, κ_if, τ.
 pub fn bvm_start(spec: &RunSpec, shell: &Shell) -> Result<BvmMesh> {
-    let mut mesh = BvmMesh::from_shell(shell)?;
+    bvm_options(spec, BvmMesh::from_shell(shell)?)
+}
+
+/// A mesh read from a file with the spec's options: every polygon's tension the spec's (Γ_a,
+/// Γ_b, Γ_l = 1), then as [`bvm_start`]. A lumen the file has is kept (with its volume);
+/// `lumen_ratio` then is refused.
+pub fn bvm_start_from_file(spec: &RunSpec, mut mesh: BvmMesh) -> Result<BvmMesh> {
+    for p in mesh.polygons.iter_mut() {
+        p.tension = match p.kind {
+            FaceKind::Apical => spec.gamma_a,
+            FaceKind::Basal => spec.gamma_b,
+            FaceKind::Lateral => 1.0,
+        };
+    }
+    bvm_options(spec, mesh)
+}
+
+fn bvm_options(spec: &RunSpec, mut mesh: BvmMesh) -> Result<BvmMesh> {
     if let Some((a5, b5)) = spec.defect_tensions() {
         for (c, &n) in mesh.neighbours().iter().enumerate() {
             if n == 5 {
                 mesh.set_cell_tensions(c, a5, b5)?;
             }
         }
+    }
+    for &(c, a, b) in &spec.cell_tensions {
+        mesh.set_cell_tensions(c, a, b)?;
     }
     if let Some(r) = spec.lumen_ratio {
         mesh.add_lumen(r)?;
@@ -174,7 +286,12 @@ pub fn run_observed(
             st
         }
         _ => {
-            let vm = relax_vm(spec, observer)?;
+            let (shell, imported) = build_shell(spec)?;
+            let vm = relax_shell(spec, shell, observer)?;
+            let mesh = match imported {
+                Some(m) => bvm_start_from_file(spec, m)?,
+                None => bvm_start(spec, &vm.shell)?,
+            };
             let st = State {
                 format: checkpoint::FORMAT.into(),
                 inputs: want,
@@ -185,7 +302,7 @@ pub fn run_observed(
                 levels: Vec::new(),
                 parts: Default::default(),
                 collapses: spec.collapses.then(CollapseStats::default),
-                mesh: bvm_start(spec, &vm.shell)?,
+                mesh,
                 level_iterations: 0,
                 solver: None,
                 seconds: 0.0,
@@ -204,10 +321,12 @@ pub fn run_observed(
     };
     let every = ck.map_or(f64::INFINITY, |c| c.every_seconds);
     let last_level = spec.level;
+    // A mesh read from a file starts at its own level; built shells at level 0.
+    let first = st.levels.first().map_or(st.mesh.level, |s| s.level);
     // One level at a time, each saved as soon as it is done; inside a plain level the current
     // positions are saved every `every` seconds.
-    while st.levels.len() <= last_level {
-        let l = st.levels.len();
+    while first + st.levels.len() <= last_level {
+        let l = first + st.levels.len();
         if st.mesh.level < l {
             st.mesh.refine();
             st.level_iterations = 0;
@@ -346,7 +465,10 @@ fn finish(spec: &RunSpec, st: State) -> BvmRun {
         cells: m.cells.iter().map(CellRow::from).collect(),
         x: st.mesh.x.clone(),
     };
-    let contracted = st.collapses.is_some_and(|c| c.rounds > 0);
+    // A file shell's mesh is stored too: a mesh read at its own level cannot be rebuilt by
+    // refining the VM shell.
+    let contracted =
+        st.collapses.is_some_and(|c| c.rounds > 0) || matches!(spec.shell, ShellSpec::File { .. });
     let result = RunResult {
         spec: spec.clone(),
         n_cells: st.shell_cells.len(),
@@ -381,6 +503,7 @@ pub fn rebuild(res: &RunResult) -> Result<(Shell, BvmMesh)> {
         spec.gamma_b,
     )?;
     shell.target_volume = 1.0;
+    apply_cell_tensions(spec, &mut shell)?;
     if let Some(m) = &res.mesh {
         return Ok((shell, m.clone()));
     }

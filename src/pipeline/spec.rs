@@ -5,6 +5,7 @@
 use super::error::{PipelineError, Result};
 use crate::bvm::minimise::Method;
 use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 
 /// Which shell.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -13,22 +14,116 @@ pub enum ShellSpec {
     CasparKlug { t1: u32, t2: u32 },
     /// Random (RSA + spherical Voronoi), relaxed with T1 flips.
     Random { n: usize, seed: u64 },
+    /// A shell read from a file ([`FileFormat`]): its topology and positions; the run's tensions
+    /// are the spec's (`gamma_a`, `gamma_b`, `cell_tensions`; Γ_l = 1), not the file's. No T1
+    /// flips: the file's topology is kept.
+    ///
+    /// `hash` is the FNV-1a 64-bit hash of the file's bytes when the spec was made
+    /// ([`ShellSpec::file`]), so the spec, and with it the cache key and a checkpoint's inputs,
+    /// name the content and not only the path: a cached result is reused only for the same
+    /// content, and a run refuses a file whose content changed since ([`PipelineError::FileChanged`]).
+    /// The path is part of the key too (the same content under another path is another spec).
+    File {
+        path: PathBuf,
+        format: FileFormat,
+        hash: String,
+    },
+}
+
+/// The formats a shell can be read from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FileFormat {
+    /// A Surface Evolver datafile of a cell monolayer ([`crate::shell::io::read`]): a VM
+    /// configuration (level 0, centres at their corners' mean, or polygonal faces) starts from the
+    /// VM like a built shell; a curved or refined BVM mesh starts the BVM at its own level.
+    Fe,
+    /// bubbly's own VM `.vtp` ([`crate::shell::io::read_vtp`]); a BVM `.vtp` is refused.
+    Vtp,
+    /// A JSON that carries a shell: a BVM mesh (checkpoint, result with `mesh`, a serialised
+    /// mesh), which starts the BVM at its level, or a VM shell (`shell_cells` + `vm.x` of a
+    /// pipeline result).
+    Json,
+}
+
+impl FileFormat {
+    pub fn name(self) -> &'static str {
+        match self {
+            FileFormat::Fe => "fe",
+            FileFormat::Vtp => "vtp",
+            FileFormat::Json => "json",
+        }
+    }
+}
+
+/// FNV-1a 64-bit hash of bytes, as 16 hex digits.
+pub fn content_hash(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The file's bytes, with the error naming it.
+pub(super) fn file_bytes(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|source| PipelineError::Read {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 impl ShellSpec {
-    /// Short label for file names: `ck2_0`, `rand400s1`.
+    /// A file shell, its content hashed now (see [`ShellSpec::File`]).
+    pub fn file(path: impl Into<PathBuf>, format: FileFormat) -> Result<Self> {
+        let path = path.into();
+        let hash = content_hash(&file_bytes(&path)?);
+        Ok(ShellSpec::File { path, format, hash })
+    }
+
+    /// Short label for file names: `ck2_0`, `rand400s1`, `file-NAME-HASH8`.
     pub fn label(&self) -> String {
-        match *self {
+        match self {
             ShellSpec::CasparKlug { t1, t2 } => format!("ck{t1}_{t2}"),
             ShellSpec::Random { n, seed } => format!("rand{n}s{seed}"),
+            ShellSpec::File { path, hash, .. } => {
+                let stem: String = path
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+                    .chars()
+                    .map(|c| {
+                        if c.is_ascii_alphanumeric() || c == '_' {
+                            c
+                        } else {
+                            '_'
+                        }
+                    })
+                    .collect();
+                format!("file-{stem}-{}", &hash[..hash.len().min(8)])
+            }
         }
     }
 
-    /// The name reports print: `ck 2,0`, `random 400 seed 1`.
+    /// The name reports print: `ck 2,0`, `random 400 seed 1`, `file PATH`.
     pub fn name(&self) -> String {
-        match *self {
+        match self {
             ShellSpec::CasparKlug { t1, t2 } => format!("ck {t1},{t2}"),
             ShellSpec::Random { n, seed } => format!("random {n} seed {seed}"),
+            ShellSpec::File { path, .. } => format!("file {}", path.display()),
+        }
+    }
+
+    /// Number of cells, when the spec alone tells it (CK: 10 T + 2; random: n; a file: None).
+    pub fn n_cells(&self) -> Option<usize> {
+        match *self {
+            ShellSpec::CasparKlug { t1, t2 } => {
+                let (a, b) = (t1 as usize, t2 as usize);
+                Some(10 * (a * a + a * b + b * b) + 2)
+            }
+            ShellSpec::Random { n, .. } => Some(n),
+            ShellSpec::File { .. } => None,
         }
     }
 }
@@ -131,6 +226,11 @@ pub struct RunSpec {
     pub collapses: bool,
     /// The VM start.
     pub vm: VmStart,
+    /// Per-cell tensions (cell, Γ_a, Γ_b) overriding `gamma_a`, `gamma_b` for the cells listed,
+    /// in the VM start and in the BVM (where they also override the defect-tension rule). Empty:
+    /// none (and then absent from the spec's JSON, so existing cache keys are unchanged).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cell_tensions: Vec<(usize, f64, f64)>,
 }
 
 impl RunSpec {
@@ -156,6 +256,7 @@ impl RunSpec {
             tangential: Tangential::default(),
             collapses: false,
             vm: VmStart::default(),
+            cell_tensions: Vec::new(),
         }
     }
 
@@ -205,6 +306,24 @@ impl RunSpec {
         for (field, value, ok, need) in positive.chain(nonneg) {
             if !(value.is_finite() && ok) {
                 return Err(PipelineError::BadValue { field, value, need });
+            }
+        }
+        let mut seen = std::collections::HashSet::new();
+        for &(c, a, b) in &self.cell_tensions {
+            for (field, value) in [("cell_tensions gamma_a", a), ("cell_tensions gamma_b", b)] {
+                if !(value.is_finite() && value >= 0.0) {
+                    return Err(PipelineError::BadValue {
+                        field,
+                        value,
+                        need: ">= 0",
+                    });
+                }
+            }
+            if !seen.insert(c) {
+                return Err(PipelineError::CellTension {
+                    cell: c,
+                    problem: "is listed twice".into(),
+                });
             }
         }
         if self.level > MAX_LEVEL {

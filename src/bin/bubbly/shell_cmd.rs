@@ -6,7 +6,7 @@
 //! into one `bubbly::pipeline::RunSpec` ([`ShellArgs::spec`]) and run it through the library's
 //! pipeline, the figures' path too.
 
-use bubbly::pipeline::{self, Event, Method, RunSpec, ShellSpec, Tangential, VmStart};
+use bubbly::pipeline::{self, Event, FileFormat, Method, RunSpec, ShellSpec, Tangential, VmStart};
 use bubbly::shell::io::{write_fe, write_vtk, write_vtp};
 use std::path::PathBuf;
 
@@ -86,6 +86,92 @@ pub struct ShellArgs {
     pub verbose: usize,
     #[command(flatten)]
     pub bvm: BvmExtras,
+    #[command(flatten)]
+    pub import: ImportArgs,
+}
+
+/// Your own shell and per-cell tensions (`bubbly::shell::io::read`, `bubbly::bvm::io::read`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct ImportArgs {
+    /// Read the shell from a Surface Evolver datafile of a cell monolayer (bodies = cells, faces
+    /// with tensions; bubbly's --fe output or OrganoidChaste's) instead of building one. A VM
+    /// configuration starts from the VM; a curved or refined BVM mesh (--model bvm) starts the
+    /// BVM at its own level (--refine defaults to it). Topology and positions come from the file,
+    /// tensions from --gamma/--gamma-a/--gamma-b/--cell-tensions (Γ_l = 1); positions are scaled
+    /// so that the mean cell volume is 1.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["ck", "random", "from_vtp", "from_json"])]
+    pub from_fe: Option<PathBuf>,
+    /// Read the shell from bubbly's own VM .vtp (--vtp of --model vm). A BVM .vtp cannot be read
+    /// (it does not record a lateral facet's second cell nor the tensions): use its --fe file.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["ck", "random", "from_json"])]
+    pub from_vtp: Option<PathBuf>,
+    /// Read the shell from a JSON that carries one: a --checkpoint file or a pipeline result (the
+    /// figures' cache). The --json summaries carry no topology and cannot be read.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["ck", "random"])]
+    pub from_json: Option<PathBuf>,
+    /// Per-cell tensions: a CSV of lines "cell,gamma_a,gamma_b" (cell = bubbly's 0-based cell
+    /// index, e.g. the VTK cell_id; an optional header line). Listed cells override --gamma* in
+    /// the VM start and in the BVM (and the defect tensions there).
+    #[arg(long, value_name = "FILE.csv")]
+    pub cell_tensions: Option<PathBuf>,
+}
+
+impl ImportArgs {
+    /// The file shell, if one of --from-* is given, with the flag's name.
+    fn file(&self) -> Option<(&'static str, &PathBuf, FileFormat)> {
+        [
+            ("from-fe", &self.from_fe, FileFormat::Fe),
+            ("from-vtp", &self.from_vtp, FileFormat::Vtp),
+            ("from-json", &self.from_json, FileFormat::Json),
+        ]
+        .into_iter()
+        .find_map(|(flag, p, f)| p.as_ref().map(|p| (flag, p, f)))
+    }
+
+    /// Complete a spec with the file shell and the per-cell tensions. The file is read now, so a
+    /// bad one fails before any computation with an error naming the flag, the file and the line;
+    /// a BVM mesh's level is the default of --refine.
+    fn apply(&self, spec: &mut RunSpec, refine_given: bool) -> Result<(), String> {
+        let mut n_cells = spec.shell.n_cells();
+        if let Some((flag, path, format)) = self.file() {
+            spec.shell = ShellSpec::file(path, format).map_err(|e| format!("--{flag}: {e}"))?;
+            let mut probe = spec.clone();
+            probe.level = pipeline::spec::MAX_LEVEL;
+            probe.cell_tensions.clear();
+            let start = pipeline::read_file_shell(&probe).map_err(|e| format!("--{flag}: {e}"))?;
+            n_cells = Some(start.shell.n_cells());
+            if let Some(m) = &start.mesh {
+                if !refine_given {
+                    spec.level = m.level;
+                } else if spec.level < m.level {
+                    return Err(format!(
+                        "--refine {} is below the level {} of the mesh in {}: a run refines, never coarsens",
+                        spec.level,
+                        m.level,
+                        path.display()
+                    ));
+                }
+            }
+        }
+        if let Some(path) = &self.cell_tensions {
+            let rows = bubbly::shell::io::read_cell_tensions(path)
+                .map_err(|e| format!("--cell-tensions: {e}"))?;
+            if let (Some(n), Some(r)) = (n_cells, rows.iter().find(|r| Some(r.cell) >= n_cells)) {
+                return Err(format!(
+                    "--cell-tensions: {}:{}: cell {} is out of range: the shell has cells 0..{}",
+                    path.display(),
+                    r.line,
+                    r.cell,
+                    n - 1
+                ));
+            }
+            spec.cell_tensions = rows
+                .iter()
+                .map(|r| (r.cell, r.gamma_a, r.gamma_b))
+                .collect();
+        }
+        Ok(())
+    }
 }
 
 /// The BVM minimisers (`bubbly::bvm::minimise::Method`).
@@ -353,6 +439,7 @@ impl ShellArgs {
             },
             t1_length: self.t1_length,
         };
+        self.import.apply(&mut spec, b.refine.is_some())?;
         Ok(spec)
     }
 }

@@ -172,3 +172,54 @@ pub fn read_json(path: &Path) -> Result<Option<BvmMesh>, ImportError> {
     }
     Ok(Some(mesh))
 }
+
+/// The VM shell of a mesh's corners: corner vertices 0..2M (apical j, basal M + j), each cell's
+/// corners from its basal polygon; tensions the mesh's (each cell's apical and basal polygon, Γ_l
+/// of the first lateral polygon). Fails for a mesh whose corners are not in that layout (e.g.
+/// after collapses merged corners).
+pub fn shell_of_mesh(mesh: &BvmMesh, path: &Path) -> Result<Shell, ImportError> {
+    let err = |message: String| ImportError {
+        path: path.to_path_buf(),
+        line: None,
+        message,
+    };
+    let m = mesh.n_corners;
+    let n = mesh.n_cells();
+    let mut cells: Vec<Option<Vec<usize>>> = vec![None; n];
+    let mut tensions = vec![(1.0, 1.0); n];
+    let mut gamma_l = None;
+    for p in &mesh.polygons {
+        let Some(c) = p.cells[0] else { continue };
+        match p.kind {
+            FaceKind::Basal => {
+                if p.corners.iter().any(|&v| v < m || v >= 2 * m) {
+                    return Err(err(format!(
+                        "cell {c}'s basal corners are not the mesh's basal corner vertices {m}..{}: \
+                         its corners cannot be read as a VM shell",
+                        2 * m
+                    )));
+                }
+                cells[c] = Some(p.corners.iter().map(|&v| v - m).collect());
+                tensions[c].1 = p.tension;
+            }
+            FaceKind::Apical => tensions[c].0 = p.tension,
+            FaceKind::Lateral => {
+                gamma_l.get_or_insert(p.tension);
+            }
+        }
+    }
+    let cells: Vec<Vec<usize>> = cells
+        .into_iter()
+        .enumerate()
+        .map(|(c, p)| p.ok_or_else(|| err(format!("cell {c} has no basal polygon"))))
+        .collect::<Result<_, _>>()?;
+    let mut shell = Shell::from_cells(cells, mesh.x[..6 * m].to_vec(), 1.0, 1.0)
+        .map_err(|e| err(format!("its corners are not a closed VM shell: {e}")))?;
+    for (c, &(a, b)) in tensions.iter().enumerate() {
+        shell
+            .set_cell_tensions(c, a, b)
+            .map_err(|e| err(e.to_string()))?;
+    }
+    shell.gamma_l = gamma_l.unwrap_or(1.0);
+    Ok(shell)
+}
