@@ -15,7 +15,10 @@ fn check_round_trip(m: &BvmMesh, what: &str) -> BvmMesh {
     std::fs::write(&path, fe_string(m)).unwrap();
     let imp = read_fe(&path).unwrap();
     let mut back = imp.mesh;
-    assert!(!imp.flat, "{what}: a perturbed mesh is not a VM configuration");
+    assert!(
+        !imp.flat,
+        "{what}: a perturbed mesh is not a VM configuration"
+    );
     assert_eq!(imp.scale, 1.0);
     // The datafile's bending and line-tension quantities are not read: a run sets its own.
     back.set_kappa(m.kappa).unwrap();
@@ -25,7 +28,11 @@ fn check_round_trip(m: &BvmMesh, what: &str) -> BvmMesh {
     assert_eq!(back.facets.len(), m.facets.len());
     assert_eq!(back.polygons.len(), m.polygons.len());
     assert_eq!(back.bodies.len(), m.bodies.len());
-    assert_eq!(back.junctions.len(), m.junctions.len(), "{what}: junction edges");
+    assert_eq!(
+        back.junctions.len(),
+        m.junctions.len(),
+        "{what}: junction edges"
+    );
     assert_eq!(
         back.interior_of.iter().filter(|p| p.is_some()).count(),
         m.interior_of.iter().filter(|p| p.is_some()).count(),
@@ -34,7 +41,10 @@ fn check_round_trip(m: &BvmMesh, what: &str) -> BvmMesh {
     assert_eq!(back.neighbours(), m.neighbours());
     for (a, b) in back.bodies.iter().zip(&m.bodies) {
         assert_eq!(a.kind, b.kind);
-        assert!((a.target - b.target).abs() <= 1e-12 * b.target, "{what}: targets");
+        assert!(
+            (a.target - b.target).abs() <= 1e-12 * b.target,
+            "{what}: targets"
+        );
     }
     let e0 = Evaluator::new(m).energy(m, &m.x, None);
     let e1 = Evaluator::new(&back).energy(&back, &back.x, None);
@@ -63,7 +73,10 @@ fn check_round_trip(m: &BvmMesh, what: &str) -> BvmMesh {
 fn fe_round_trip_keeps_energy_and_volumes() {
     for refine in [0, 1, 2] {
         let m = bvm_common::perturbed_1_1(0.7, 0.3, true, refine, 5);
-        check_round_trip(&m, &format!("(1,1) lumen, bending, line tension, level {refine}"));
+        check_round_trip(
+            &m,
+            &format!("(1,1) lumen, bending, line tension, level {refine}"),
+        );
     }
     // No lumen: apical and basal faces told apart by their orientation.
     let shell = caspar_klug(2, 0, 0.9, 0.9).unwrap();
@@ -96,7 +109,11 @@ fn json_mesh_round_trip() {
     let path = dir.path().join("m.json");
     std::fs::write(&path, serde_json::to_string(&m).unwrap()).unwrap();
     assert_eq!(read_json(&path).unwrap(), Some(m.clone()));
-    std::fs::write(&path, format!("{{\"mesh\": {}}}", serde_json::to_string(&m).unwrap())).unwrap();
+    std::fs::write(
+        &path,
+        format!("{{\"mesh\": {}}}", serde_json::to_string(&m).unwrap()),
+    )
+    .unwrap();
     assert_eq!(read_json(&path).unwrap(), Some(m));
     std::fs::write(&path, "{\"shell_cells\": []}").unwrap();
     assert_eq!(read_json(&path).unwrap(), None);
