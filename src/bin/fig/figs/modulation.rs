@@ -189,7 +189,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         cells,
         n_cells: match base.shell {
             ShellSpec::Random { n, .. } => n,
-            ShellSpec::CasparKlug { .. } => 0,
+            ShellSpec::CasparKlug { .. } | ShellSpec::File { .. } => 0,
         },
         level: base.level,
     };

@@ -115,7 +115,7 @@ pub const CELL_COLUMNS: [&str; 11] = [
 fn seed_of(spec: &RunSpec) -> f64 {
     match spec.shell {
         ShellSpec::Random { seed, .. } => seed as f64,
-        ShellSpec::CasparKlug { .. } => 0.0,
+        ShellSpec::CasparKlug { .. } | ShellSpec::File { .. } => 0.0,
     }
 }
 
