@@ -118,14 +118,12 @@ pub fn read_file_shell(spec: &RunSpec) -> Result<FileStart> {
     shell.gamma_l = 1.0;
     shell.target_volume = 1.0;
     apply_cell_tensions(spec, &mut shell)?;
-    if let Some(m) = &mesh {
-        if spec.level < m.level {
-            return Err(PipelineError::LevelBelowFile {
-                level: spec.level,
-                file_level: m.level,
-                path: path.clone(),
-            });
-        }
+    if let Some(m) = mesh.as_ref().filter(|m| spec.level < m.level) {
+        return Err(PipelineError::LevelBelowFile {
+            level: spec.level,
+            file_level: m.level,
+            path: path.clone(),
+        });
     }
     Ok(FileStart { shell, mesh })
 }

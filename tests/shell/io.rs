@@ -231,17 +231,7 @@ fn malformed_vtp_and_json_are_refused_with_the_reason() {
     let shell = caspar_klug(2, 0, 0.9, 0.9).unwrap();
     let path = Path::new("bad.vtp");
     let good = vtp_string(&shell);
-    let e = parse_vtp(
-        path,
-        &good
-            .replacen(
-                "<DataArray type=\"Float64\"",
-                "<DataArray type=\"Float64\"",
-                1,
-            )
-            .replace("face_type", "kind"),
-    )
-    .unwrap_err();
+    let e = parse_vtp(path, &good.replace("face_type", "kind")).unwrap_err();
     assert!(e.to_string().contains("face_type"), "{e}");
     let line = good
         .lines()

@@ -164,10 +164,8 @@ fn logical_lines(text: &str) -> Vec<(usize, String)> {
             out.push((start, acc));
         }
     }
-    if let Some((start, acc)) = pending {
-        if !acc.trim().is_empty() {
-            out.push((start, acc));
-        }
+    if let Some((start, acc)) = pending.filter(|(_, a)| !a.trim().is_empty()) {
+        out.push((start, acc));
     }
     out
 }
@@ -589,13 +587,11 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
             return Err(ctx.at(el.line, format!("body {} lists no faces", el.id)));
         }
         let vol = keyword_value(&ctx, el.line, &el.tokens[rest..], &["volume"])?;
-        if let Some(v) = vol {
-            if v <= 0.0 {
-                return Err(ctx.at(
-                    el.line,
-                    format!("body {} has volume {v}: a cell's volume must be > 0", el.id),
-                ));
-            }
+        if let Some(v) = vol.filter(|&v| v <= 0.0) {
+            return Err(ctx.at(
+                el.line,
+                format!("body {} has volume {v}: a cell's volume must be > 0", el.id),
+            ));
         }
         let mut mine = Vec::with_capacity(fs.len());
         for &f in &fs {
@@ -664,9 +660,9 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
     // Cell numbering: the other bodies in file order.
     let mut cell_of = vec![None; nb];
     let mut n_cells = 0;
-    for b in 0..nb {
+    for (b, c) in cell_of.iter_mut().enumerate() {
         if Some(b) != lumen {
-            cell_of[b] = Some(n_cells);
+            *c = Some(n_cells);
             n_cells += 1;
         }
     }
@@ -759,14 +755,14 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
     let mut comp_of_root: HashMap<usize, usize> = HashMap::new();
     let mut comps: Vec<Vec<usize>> = Vec::new();
     let mut tri_comp = vec![0; nt];
-    for t in 0..nt {
+    for (t, tc) in tri_comp.iter_mut().enumerate() {
         let r = dsu.find(t);
         let c = *comp_of_root.entry(r).or_insert_with(|| {
             comps.push(Vec::new());
             comps.len() - 1
         });
         comps[c].push(t);
-        tri_comp[t] = c;
+        *tc = c;
     }
     // Each component's tension (one per interface).
     let mut comp_tension = Vec::with_capacity(comps.len());
@@ -1040,7 +1036,7 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
             }
         }
         let mean = v.iter().sum::<f64>() / n_cells.max(1) as f64;
-        if !(mean > 0.0) {
+        if mean.is_nan() || mean <= 0.0 {
             return Err(ctx.whole(format!(
                 "the cells' mean volume is {mean}: the faces are oriented inward (bodies must list a face with + where it points out of the body)"
             )));
