@@ -3,11 +3,12 @@
 
 use super::{ApiError, Report, Result, in_range, input, positive_up_to, tension, tension_opt};
 use crate::pipeline::{
-    self, BvmRun, Event, Method, PipelineError, RunOptions, RunSpec, ShellSpec, Tangential, VmRun,
-    VmStart,
+    self, BvmRun, Event, FileFormat, Method, PipelineError, RunOptions, RunSpec, ShellSpec,
+    Tangential, VmRun, VmStart,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::json;
+use std::path::PathBuf;
 
 /// Which discrete model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -78,6 +79,13 @@ pub struct ShellInput {
     pub method: Option<MethodName>,
     pub collapses: bool,
     pub tangential: Option<Tangential>,
+    /// Your own shell: a Surface Evolver datafile of a cell monolayer, bubbly's VM .vtp, or a JSON
+    /// that carries one (a checkpoint or a pipeline result); at most one of the three.
+    pub from_fe: Option<PathBuf>,
+    pub from_vtp: Option<PathBuf>,
+    pub from_json: Option<PathBuf>,
+    /// A CSV of "cell,gamma_a,gamma_b" lines: per-cell tensions overriding `gamma*`.
+    pub cell_tensions: Option<PathBuf>,
 }
 
 impl Default for ShellInput {
@@ -105,6 +113,10 @@ impl Default for ShellInput {
             method: None,
             collapses: false,
             tangential: None,
+            from_fe: None,
+            from_vtp: None,
+            from_json: None,
+            cell_tensions: None,
         }
     }
 }
@@ -117,7 +129,11 @@ pub fn pipeline_error(e: PipelineError) -> ApiError {
         | PipelineError::LevelTooFine { .. }
         | PipelineError::Param(_)
         | PipelineError::Read { .. }
-        | PipelineError::Checkpoint { .. } => input(e),
+        | PipelineError::Checkpoint { .. }
+        | PipelineError::Import(_)
+        | PipelineError::FileChanged { .. }
+        | PipelineError::CellTension { .. }
+        | PipelineError::LevelBelowFile { .. } => input(e),
         PipelineError::Halted { checkpoints } => ApiError::Halted { checkpoints },
         e => super::failed(e),
     }
@@ -158,8 +174,19 @@ impl ShellInput {
         if let Some(t) = self.max_seconds {
             positive_up_to("max-seconds", t, 1e9)?;
         }
-        if self.ck.is_some() && self.random.is_some() {
-            return Err(input("give either --ck or --random, not both"));
+        let sources = [
+            ("ck", self.ck.is_some()),
+            ("random", self.random.is_some()),
+            ("from-fe", self.from_fe.is_some()),
+            ("from-vtp", self.from_vtp.is_some()),
+            ("from-json", self.from_json.is_some()),
+        ];
+        let given: Vec<&str> = sources.iter().filter(|s| s.1).map(|s| s.0).collect();
+        if given.len() > 1 {
+            return Err(input(format!(
+                "give one shell, not --{}",
+                given.join(" and --")
+            )));
         }
         match self.model {
             Model::Vm => {
@@ -257,7 +284,78 @@ impl ShellInput {
             },
             t1_length: self.t1_length,
         };
+        self.apply_import(&mut spec)?;
         Ok(spec)
+    }
+
+    /// The file shell, if one of `from_*` is given, with the flag's name.
+    fn file(&self) -> Option<(&'static str, &PathBuf, FileFormat)> {
+        [
+            ("from-fe", &self.from_fe, FileFormat::Fe),
+            ("from-vtp", &self.from_vtp, FileFormat::Vtp),
+            ("from-json", &self.from_json, FileFormat::Json),
+        ]
+        .into_iter()
+        .find_map(|(flag, p, f)| p.as_ref().map(|p| (flag, p, f)))
+    }
+
+    /// Complete a spec with the file shell and the per-cell tensions. The file is read now, so a
+    /// bad one fails before any computation with an error naming the flag, the file and the line;
+    /// a BVM mesh's level is the default of `refine`.
+    fn apply_import(&self, spec: &mut RunSpec) -> Result<()> {
+        let mut n_cells = spec.shell.n_cells();
+        if let Some((flag, path, format)) = self.file() {
+            spec.shell =
+                ShellSpec::file(path, format).map_err(|e| input(format!("--{flag}: {e}")))?;
+            let mut probe = spec.clone();
+            probe.level = pipeline::spec::MAX_LEVEL;
+            probe.cell_tensions.clear();
+            let start =
+                pipeline::read_file_shell(&probe).map_err(|e| input(format!("--{flag}: {e}")))?;
+            n_cells = Some(start.shell.n_cells());
+            if let Some(m) = &start.mesh {
+                if self.refine.is_none() {
+                    spec.level = m.level;
+                } else if spec.level < m.level {
+                    return Err(input(format!(
+                        "--refine {} is below the level {} of the mesh in {}: a run refines, never coarsens",
+                        spec.level,
+                        m.level,
+                        path.display()
+                    )));
+                }
+            }
+        }
+        if let Some(path) = &self.cell_tensions {
+            let rows = crate::shell::io::read_cell_tensions(path)
+                .map_err(|e| input(format!("--cell-tensions: {e}")))?;
+            if let (Some(n), Some(r)) = (n_cells, rows.iter().find(|r| Some(r.cell) >= n_cells)) {
+                return Err(input(format!(
+                    "--cell-tensions: {}:{}: cell {} is out of range: the shell has cells 0..{}",
+                    path.display(),
+                    r.line,
+                    r.cell,
+                    n - 1
+                )));
+            }
+            for r in &rows {
+                for (name, v) in [("gamma_a", r.gamma_a), ("gamma_b", r.gamma_b)] {
+                    tension(name, v).map_err(|e| {
+                        input(format!(
+                            "--cell-tensions: {}:{}: {}",
+                            path.display(),
+                            r.line,
+                            e.to_string().trim_start_matches("--")
+                        ))
+                    })?;
+                }
+            }
+            spec.cell_tensions = rows
+                .iter()
+                .map(|r| (r.cell, r.gamma_a, r.gamma_b))
+                .collect();
+        }
+        Ok(())
     }
 }
 

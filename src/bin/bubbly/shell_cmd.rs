@@ -91,6 +91,34 @@ pub struct ShellArgs {
     pub verbose: usize,
     #[command(flatten)]
     pub bvm: BvmExtras,
+    #[command(flatten)]
+    pub import: ImportArgs,
+}
+
+/// Your own shell and per-cell tensions (`bubbly::shell::io::read`, `bubbly::bvm::io::read`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct ImportArgs {
+    /// Read the shell from a Surface Evolver datafile of a cell monolayer (bodies = cells, faces
+    /// with tensions; bubbly's --fe output or OrganoidChaste's) instead of building one. A VM
+    /// configuration starts from the VM; a curved or refined BVM mesh (--model bvm) starts the
+    /// BVM at its own level (--refine defaults to it). Topology and positions come from the file,
+    /// tensions from --gamma/--gamma-a/--gamma-b/--cell-tensions (Γ_l = 1); positions are scaled
+    /// so that the mean cell volume is 1.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["ck", "random", "from_vtp", "from_json"])]
+    pub from_fe: Option<PathBuf>,
+    /// Read the shell from bubbly's own VM .vtp (--vtp of --model vm). A BVM .vtp cannot be read
+    /// (it does not record a lateral facet's second cell nor the tensions): use its --fe file.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["ck", "random", "from_json"])]
+    pub from_vtp: Option<PathBuf>,
+    /// Read the shell from a JSON that carries one: a --checkpoint file or a pipeline result (the
+    /// figures' cache). The --json summaries carry no topology and cannot be read.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["ck", "random"])]
+    pub from_json: Option<PathBuf>,
+    /// Per-cell tensions: a CSV of lines "cell,gamma_a,gamma_b" (cell = bubbly's 0-based cell
+    /// index, e.g. the VTK cell_id; an optional header line). Listed cells override --gamma* in
+    /// the VM start and in the BVM (and the defect tensions there).
+    #[arg(long, value_name = "FILE.csv")]
+    pub cell_tensions: Option<PathBuf>,
 }
 
 /// The BVM minimisers (`bubbly::bvm::minimise::Method`).
@@ -265,6 +293,10 @@ impl ShellArgs {
                 TangentialArg::Average => Tangential::Average,
                 TangentialArg::Free => Tangential::Free,
             }),
+            from_fe: self.import.from_fe.clone(),
+            from_vtp: self.import.from_vtp.clone(),
+            from_json: self.import.from_json.clone(),
+            cell_tensions: self.import.cell_tensions.clone(),
         })
     }
 
