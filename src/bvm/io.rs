@@ -141,8 +141,9 @@ pub fn write_fe(path: &str, mesh: &BvmMesh) -> Result<()> {
     write_file(path, fe_string(mesh))
 }
 
-/// Legacy VTK PolyData of the triangulation, with per-triangle cell id, neighbour number and face
-/// kind (0 apical, 1 basal, 2 lateral).
+/// Legacy VTK PolyData of the triangulation, with the VM's array names: per-triangle `cell_id`
+/// (its polygon's first cell, −1 if none), `neighbours` of that cell and `face_type` (0 apical,
+/// 1 basal, 2 lateral).
 pub fn vtk_string(mesh: &BvmMesh) -> String {
     let nb = mesh.neighbours();
     let mut s = String::new();
@@ -162,7 +163,7 @@ pub fn vtk_string(mesh: &BvmMesh) -> String {
         let _ = writeln!(s, "3 {} {} {}", f.v[0], f.v[1], f.v[2]);
     }
     let _ = writeln!(s, "CELL_DATA {nf}");
-    let _ = writeln!(s, "SCALARS cell int 1\nLOOKUP_TABLE default");
+    let _ = writeln!(s, "SCALARS cell_id int 1\nLOOKUP_TABLE default");
     for f in &mesh.facets {
         let c = mesh.polygons[f.poly].cells[0]
             .map(|c| c as i64)
@@ -174,7 +175,7 @@ pub fn vtk_string(mesh: &BvmMesh) -> String {
         let n = mesh.polygons[f.poly].cells[0].map(|c| nb[c]).unwrap_or(0);
         let _ = writeln!(s, "{n}");
     }
-    let _ = writeln!(s, "SCALARS kind int 1\nLOOKUP_TABLE default");
+    let _ = writeln!(s, "SCALARS face_type int 1\nLOOKUP_TABLE default");
     for f in &mesh.facets {
         let k = match mesh.polygons[f.poly].kind {
             FaceKind::Apical => 0,

@@ -142,3 +142,55 @@ fn bad_input_exits_2_with_one_line() {
         assert!(out.stdout.is_empty(), "{args:?}");
     }
 }
+
+/// VM and BVM files name their arrays alike (cell_id, neighbours, face_type), legacy and XML.
+#[test]
+fn vm_and_bvm_vtk_share_array_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let names = |text: &str, legacy: bool| -> Vec<String> {
+        let mut v: Vec<String> = text
+            .lines()
+            .filter_map(|l| {
+                if legacy {
+                    l.strip_prefix("SCALARS ")?
+                        .split_whitespace()
+                        .next()
+                        .map(String::from)
+                } else {
+                    let i = l.find("Name=\"")? + 6;
+                    Some(l[i..].split('"').next()?.to_string())
+                }
+            })
+            .filter(|n| ["cell_id", "neighbours", "face_type"].contains(&n.as_str()))
+            .collect();
+        v.sort();
+        v
+    };
+    let want = vec!["cell_id", "face_type", "neighbours"];
+    for model in ["vm", "bvm"] {
+        let (vtk, vtp) = (dir.path().join("s.vtk"), dir.path().join("s.vtp"));
+        let out = bubbly(&[
+            "--model",
+            model,
+            "--ck",
+            "1,1",
+            "--gamma",
+            "0.6",
+            "--vtk",
+            vtk.to_str().unwrap(),
+            "--vtp",
+            vtp.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{model}");
+        assert_eq!(
+            names(&std::fs::read_to_string(&vtk).unwrap(), true),
+            want,
+            "{model} .vtk"
+        );
+        assert_eq!(
+            names(&std::fs::read_to_string(&vtp).unwrap(), false),
+            want,
+            "{model} .vtp"
+        );
+    }
+}
