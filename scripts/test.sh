@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The test command of the README: the Rust tests, then the Python package built into a fresh
-# virtual environment and its pytest suite run against the CLI just built.
+# virtual environment and its pytest suite run against the CLI just built, then (when a SLURM
+# cluster answers, e.g. scripts/slurm-local.sh start) a sweep through sbatch.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release
@@ -17,4 +18,9 @@ set -e
 if [ "$code" -ne 0 ]; then
   echo "python tests failed (pytest exit code $code)" >&2
   exit 1
+fi
+if command -v sbatch >/dev/null 2>&1 && sinfo -h >/dev/null 2>&1; then
+  scripts/slurm-check.sh
+else
+  echo "SKIPPED: the SLURM sweep check (no cluster answers; scripts/slurm-local.sh start makes one)"
 fi

@@ -30,5 +30,6 @@ pub mod pipeline;
 #[cfg(feature = "render")]
 pub mod render;
 pub mod shell;
+pub mod sweep;
 
 pub use params::{Options, Polygon, Tensions, Tissue};

@@ -252,6 +252,7 @@ impl BndryFaces {
 
 /// The model options: every ambiguous reading of the paper, with defaults.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(default)]
 pub struct Options {
     pub r0: R0Choice,
     pub free_cap: FreeCap,

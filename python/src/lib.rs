@@ -37,7 +37,11 @@ fn continuum(py: Python<'_>, name: &str, input: &str) -> PyResult<(String, Optio
             "tip" => c::tip(&parse(&input)?),
             "screened" => c::screened(&parse(&input)?),
             "critical" => c::critical(&parse(&input)?, &mut || {}).map(|c| c.report),
-            other => return Err(PyValueError::new_err(format!("no continuum call '{other}'"))),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "no continuum call '{other}'"
+                )));
+            }
         };
         Ok(out(r.map_err(py_err)?))
     })
@@ -56,8 +60,18 @@ fn landscape(py: Python<'_>, input: &str) -> PyResult<(String, Vec<f64>, Vec<f64
             .iter()
             .map(|e| e.unwrap_or(f64::NAN))
             .collect();
-        let h = l.landscape.half_angles.iter().map(|h| h.to_degrees()).collect();
-        Ok((l.report.envelope().to_string(), h, l.landscape.edges.clone(), e))
+        let h = l
+            .landscape
+            .half_angles
+            .iter()
+            .map(|h| h.to_degrees())
+            .collect();
+        Ok((
+            l.report.envelope().to_string(),
+            h,
+            l.landscape.edges.clone(),
+            e,
+        ))
     })
 }
 
@@ -133,8 +147,12 @@ impl Relaxed {
     /// Write VTK XML PolyData (.vtp) of the shell.
     fn write_vtp(&self, path: &str) -> PyResult<()> {
         let r = match &self.inner {
-            api::shell::Relaxed::Vm(vm) => bubbly::shell::io::write_vtp(path, &vm.shell).map_err(|e| e.to_string()),
-            api::shell::Relaxed::Bvm(run) => bubbly::bvm::io::write_vtp(path, &run.mesh).map_err(|e| e.to_string()),
+            api::shell::Relaxed::Vm(vm) => {
+                bubbly::shell::io::write_vtp(path, &vm.shell).map_err(|e| e.to_string())
+            }
+            api::shell::Relaxed::Bvm(run) => {
+                bubbly::bvm::io::write_vtp(path, &run.mesh).map_err(|e| e.to_string())
+            }
         };
         r.map_err(PyValueError::new_err)
     }
@@ -142,8 +160,12 @@ impl Relaxed {
     /// Write a Surface Evolver datafile of the shell (VM: centres pinned to corner means).
     fn write_fe(&self, path: &str) -> PyResult<()> {
         let r = match &self.inner {
-            api::shell::Relaxed::Vm(vm) => bubbly::shell::io::write_fe(path, &vm.shell, true).map_err(|e| e.to_string()),
-            api::shell::Relaxed::Bvm(run) => bubbly::bvm::io::write_fe(path, &run.mesh).map_err(|e| e.to_string()),
+            api::shell::Relaxed::Vm(vm) => {
+                bubbly::shell::io::write_fe(path, &vm.shell, true).map_err(|e| e.to_string())
+            }
+            api::shell::Relaxed::Bvm(run) => {
+                bubbly::bvm::io::write_fe(path, &run.mesh).map_err(|e| e.to_string())
+            }
         };
         r.map_err(PyValueError::new_err)
     }
@@ -165,8 +187,19 @@ fn relax(
         let mut callback_error: Option<PyErr> = None;
         let mut observer = |e: &bubbly::pipeline::Event<'_>| {
             let (level, iteration, energy, grad) = match *e {
-                bubbly::pipeline::Event::VmStep { iteration, energy, grad_norm, .. } => (-1i64, iteration, energy, grad_norm),
-                bubbly::pipeline::Event::Step { level, iteration, energy, grad_norm, .. } => (level as i64, iteration, energy, grad_norm),
+                bubbly::pipeline::Event::VmStep {
+                    iteration,
+                    energy,
+                    grad_norm,
+                    ..
+                } => (-1i64, iteration, energy, grad_norm),
+                bubbly::pipeline::Event::Step {
+                    level,
+                    iteration,
+                    energy,
+                    grad_norm,
+                    ..
+                } => (level as i64, iteration, energy, grad_norm),
                 _ => return,
             };
             if iteration % every != 0 || callback_error.is_some() {
@@ -180,7 +213,8 @@ fn relax(
                 });
             }
         };
-        let (r, relaxed) = api::shell::relax(&i, &Default::default(), &mut observer).map_err(py_err)?;
+        let (r, relaxed) =
+            api::shell::relax(&i, &Default::default(), &mut observer).map_err(py_err)?;
         if let Some(err) = callback_error {
             return Err(err);
         }

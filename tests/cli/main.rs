@@ -9,3 +9,4 @@ mod pipeline;
 mod readme;
 mod render;
 mod shell_cli;
+mod sweep_cli;

@@ -6,6 +6,7 @@ mod bvm_cmd;
 mod continuum_cmd;
 mod report;
 mod shell_cmd;
+mod sweep_cmd;
 
 use clap::{Parser, Subcommand};
 use report::{Done, EXIT_CODES};
@@ -53,6 +54,9 @@ enum Command {
     /// Bubbly vertex-model shells: the same as `shell --model bvm`.
     #[command(after_help = EXIT_CODES, allow_negative_numbers = true)]
     Bvm(shell_cmd::ShellArgs),
+    /// Parameter sweeps from a TOML plan, locally or as a SLURM job array.
+    #[command(subcommand, after_help = EXIT_CODES)]
+    Sweep(sweep_cmd::SweepCommand),
 }
 
 fn main() -> ExitCode {
@@ -91,6 +95,7 @@ fn main() -> ExitCode {
         Command::Critical(a) => continuum_cmd::critical(&a),
         Command::Landscape(a) => continuum_cmd::landscape(&a),
         Command::Shell(a) => shell_cmd::shell(&a),
+        Command::Sweep(c) => sweep_cmd::sweep(&c),
         Command::Bvm(mut a) => {
             a.model = shell_cmd::Model::Bvm;
             shell_cmd::shell(&a)
