@@ -16,7 +16,15 @@ start)
     chown munge:munge /etc/munge/munge.key 2>/dev/null || true
     chmod 400 /etc/munge/munge.key
   fi
-  pgrep -x munged >/dev/null || runuser -u munge -- munged --force 2>/dev/null || munged --force
+  # munged: started unless one answers, then waited for (its socket appears a moment later).
+  if ! munge -n >/dev/null 2>&1; then
+    runuser -u munge -- munged --force 2>/dev/null || munged --force
+  fi
+  for _ in $(seq 50); do
+    munge -n >/dev/null 2>&1 && break
+    sleep 0.2
+  done
+  munge -n >/dev/null || { echo "slurm-local: munged does not answer" >&2; exit 1; }
   cpus=$(nproc)
   mem=$(awk '/MemTotal/ {print int($2 / 1024 * 0.8)}' /proc/meminfo)
   cat > "$conf" <<CONF
@@ -65,7 +73,16 @@ stop)
   done
   pkill -x slurmd 2>/dev/null || true
   pkill -x slurmctld 2>/dev/null || true
+  # Wait for the daemons to go before munged, so a quick restart finds nothing half-stopped.
+  for _ in $(seq 50); do
+    pgrep -x slurmd >/dev/null || pgrep -x slurmctld >/dev/null || break
+    sleep 0.2
+  done
   pkill -x munged 2>/dev/null || true
+  for _ in $(seq 50); do
+    pgrep -x munged >/dev/null || break
+    sleep 0.2
+  done
   rm -rf "$dir/state" "$dir/spool"
   echo "slurm-local: stopped"
   ;;
