@@ -28,7 +28,7 @@
 use super::energy::tri_area_grad;
 use super::mesh::{BvmError, BvmMesh, Facet, Polygon, Result};
 use super::minimise::{BvmReport, minimise_observed};
-use crate::constrained::topology::{Change, WhenNothingToChange, minimise_with_changes};
+use crate::constrained::topology::{Change, Outcome, WhenNothingToChange, minimise_with_changes};
 use crate::constrained::{Progress, SolverOptions};
 use std::collections::HashMap;
 use std::time::Instant;
@@ -738,10 +738,42 @@ pub fn minimise_with_collapses(
 ) -> Result<CollapseReport> {
     let clock = Instant::now();
     let mut change = Collapses::new(copts.clone());
-    let out = minimise_with_changes(
+    let out = minimise_changing(mesh, opts, &mut change, copts.max_rounds)?;
+    Ok(change.report(out, clock.elapsed().as_secs_f64()))
+}
+
+impl Collapses {
+    /// The report of a [`minimise_changing`] run with this change.
+    pub fn report(&self, out: Outcome<BvmReport>, wall_seconds: f64) -> CollapseReport {
+        CollapseReport {
+            report: out.report,
+            rounds: out.rounds,
+            edges_contracted: self.edges,
+            faces_contracted: self.faces,
+            vertices_removed: self.vertices_removed,
+            polygons_removed: self.polygons_removed,
+            folds_split: self.folds,
+            iterations: out.iterations,
+            wall_seconds,
+        }
+    }
+}
+
+/// The driver of [`minimise_with_collapses`] for any topology change of the BVM mesh (collapses,
+/// T1 flips, both): checked minimisations stopped when `change` is due, the change applied, at
+/// most `max_rounds` rounds (then one last unchecked minimisation); `opts.max_seconds` bounds the
+/// whole run.
+pub fn minimise_changing(
+    mesh: &mut BvmMesh,
+    opts: &SolverOptions,
+    change: &mut dyn Change<BvmMesh, BvmError>,
+    max_rounds: usize,
+) -> Result<Outcome<BvmReport>> {
+    let clock = Instant::now();
+    minimise_with_changes(
         mesh,
-        &mut change,
-        copts.max_rounds,
+        change,
+        max_rounds,
         WhenNothingToChange::Finish,
         &mut |mesh, _checked, watch| {
             let round_opts = SolverOptions {
@@ -753,16 +785,5 @@ pub fn minimise_with_collapses(
             let topo = mesh.clone();
             minimise_observed(mesh, &round_opts, &mut |pr| watch(&topo, pr))
         },
-    )?;
-    Ok(CollapseReport {
-        report: out.report,
-        rounds: out.rounds,
-        edges_contracted: change.edges,
-        faces_contracted: change.faces,
-        vertices_removed: change.vertices_removed,
-        polygons_removed: change.polygons_removed,
-        folds_split: change.folds,
-        iterations: out.iterations,
-        wall_seconds: clock.elapsed().as_secs_f64(),
-    })
+    )
 }

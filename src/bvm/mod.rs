@@ -47,5 +47,6 @@ pub mod mesh;
 pub mod minimise;
 pub mod newton;
 pub mod regularise;
+pub mod t1;
 
 pub use mesh::{BvmError, BvmMesh, Result};

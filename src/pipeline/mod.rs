@@ -29,7 +29,7 @@ pub use checkpoint::CheckpointOptions;
 pub use error::{CheckpointProblem, PipelineError, Result};
 pub use result::{BvmRun, CellRow, ClassSummary, CollapseStats, RunResult, Side, VmRun, quantile};
 pub use run::{Event, RunOptions, bvm_start, rebuild, relax_vm, run, run_observed};
-pub use spec::{RunSpec, ShellSpec, Tangential, VmStart};
+pub use spec::{RunSpec, ShellSpec, Tangential, Topology, VmStart};
 
 pub use crate::bvm::io::LevelSummary;
 pub use crate::bvm::minimise::Method;

@@ -77,6 +77,9 @@ pub struct CollapseStats {
     pub edges_contracted: usize,
     pub faces_contracted: usize,
     pub folds_resolved: usize,
+    /// T1 flips of short lateral faces ([`crate::bvm::t1`], the `t1` topology policy).
+    #[serde(default)]
+    pub t1_flips: usize,
 }
 
 impl CollapseStats {
@@ -85,6 +88,7 @@ impl CollapseStats {
         self.edges_contracted += o.edges_contracted;
         self.faces_contracted += o.faces_contracted;
         self.folds_resolved += o.folds_resolved;
+        self.t1_flips += o.t1_flips;
     }
 }
 

@@ -6,8 +6,9 @@
 use super::checkpoint::{self, CheckpointOptions, Saver, State};
 use super::error::{PipelineError, Result};
 use super::result::{BvmRun, CellRow, CollapseStats, RunResult, Side, VmRun};
-use super::spec::{RunSpec, ShellSpec, Tangential};
-use crate::bvm::collapse::{CollapseOptions, minimise_with_collapses};
+use super::spec::{RunSpec, ShellSpec, Tangential, Topology};
+use crate::bvm::collapse::{CollapseOptions, Collapses, minimise_changing, minimise_with_collapses};
+use crate::bvm::t1::{FlipsThenCollapses, JunctionFlips, T1Options, is_plain_level0};
 use crate::bvm::io::LevelSummary;
 use crate::bvm::minimise::{BvmReport, Motion, Reuse, minimise_with};
 use crate::bvm::regularise::{RegulariseOptions, minimise_regularised};
@@ -184,7 +185,7 @@ pub fn run_observed(
                 vm_half_angle_deg: vm.half_angle_deg(),
                 levels: Vec::new(),
                 parts: Default::default(),
-                collapses: spec.collapses.then(CollapseStats::default),
+                collapses: spec.contracts().then(CollapseStats::default),
                 mesh: bvm_start(spec, &vm.shell)?,
                 level_iterations: 0,
                 solver: None,
@@ -226,14 +227,32 @@ pub fn run_observed(
                 level: l,
                 last_level,
             });
-            regularised_level(&mut mesh, &lopts, spec.collapses)?
-        } else if spec.collapses {
-            let c = minimise_with_collapses(&mut mesh, &lopts, &CollapseOptions::default())?;
+            regularised_level(&mut mesh, &lopts, spec.contracts())?
+        } else if spec.contracts() {
+            let copts = CollapseOptions::default();
+            let (c, t1_flips) = if spec.topology == Topology::T1 && is_plain_level0(&mesh) {
+                let clock = Instant::now();
+                let mut change = FlipsThenCollapses {
+                    flips: JunctionFlips::new(T1Options::default()),
+                    collapses: Collapses::new(copts.clone()),
+                };
+                let out = minimise_changing(&mut mesh, &lopts, &mut change, copts.max_rounds)?;
+                let n = change.flips.flips.len();
+                (
+                    change
+                        .collapses
+                        .report(out, clock.elapsed().as_secs_f64()),
+                    n,
+                )
+            } else {
+                (minimise_with_collapses(&mut mesh, &lopts, &copts)?, 0)
+            };
             let stats = CollapseStats {
                 rounds: c.rounds,
                 edges_contracted: c.edges_contracted,
                 faces_contracted: c.faces_contracted,
                 folds_resolved: c.folds_split,
+                t1_flips,
             };
             (c.report, Some(stats))
         } else {
@@ -324,6 +343,7 @@ fn regularised_level(
         edges_contracted: rr.edges_contracted,
         faces_contracted: rr.faces_contracted,
         folds_resolved: rr.folds_resolved,
+        t1_flips: 0,
     });
     let mut r = rr.last;
     r.solve.termination = rr.termination;

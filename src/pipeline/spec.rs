@@ -46,6 +46,29 @@ pub enum Tangential {
     Free,
 }
 
+/// What may change the cells' neighbour topology inside the BVM (after the VM start, whose random
+/// shells always anneal with T1 flips, [`VmStart`]).
+///
+/// The serde default is `Fixed`, what every spec written before this field existed ran with (so
+/// cached results keep their meaning) and what the paper does ("this topology is then fixed for
+/// the comparison between VM and BVM shapes"). The CLI's default is `T1`: on random shells the
+/// fixed-topology minimum has junctions that vanish, and their contracted fourfold vertices keep
+/// collapsing the refined faces next to them at level 1 (docs/shells.md, "Topology policies").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Topology {
+    /// The VM's topology; vanishing elements are contracted only if [`RunSpec::collapses`].
+    #[default]
+    Fixed,
+    /// At level 0, a lateral face whose width (mean of its apical and basal edge) falls below
+    /// 0.1 of the mean junction length is flipped to the other pair of cells, apical and basal
+    /// side alike, and the minimisation goes on ([`crate::bvm::t1`]; a pair that lost its face
+    /// never gets it back, so flips cannot cycle). What flips cannot resolve (faces shrinking on
+    /// one side only, vanishing polygons, folds) is contracted as with [`RunSpec::collapses`],
+    /// which this policy implies.
+    T1,
+}
+
 /// The VM start: the shell minimised as a vertex model at every cell volume 1 (the BVM's start,
 /// as in the paper; a `--model vm` run is this stage alone).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -129,6 +152,9 @@ pub struct RunSpec {
     /// minimisation at levels 0–1 (and at levels ≥ 2 with [`Tangential::Free`]), between the
     /// averaging rounds at levels ≥ 2 with [`Tangential::Average`].
     pub collapses: bool,
+    /// The topology policy inside the BVM (absent in older specs: [`Topology::Fixed`]).
+    #[serde(default)]
+    pub topology: Topology,
     /// The VM start.
     pub vm: VmStart,
 }
@@ -155,6 +181,7 @@ impl RunSpec {
             method: Method::default(),
             tangential: Tangential::default(),
             collapses: false,
+            topology: Topology::Fixed,
             vm: VmStart::default(),
         }
     }
@@ -181,6 +208,11 @@ impl RunSpec {
                 .or(self.defect_gamma)
                 .unwrap_or(self.gamma_b),
         ))
+    }
+
+    /// Whether vanishing elements are contracted: asked for, or implied by [`Topology::T1`].
+    pub fn contracts(&self) -> bool {
+        self.collapses || self.topology == Topology::T1
     }
 
     /// Refuse a spec no run can honour (the errors name the fields).

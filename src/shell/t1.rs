@@ -47,17 +47,7 @@ fn corner_triangles(shell: &Shell) -> Vec<[usize; 3]> {
 /// faces that touch an already flipped one this round, cells that would drop below 4 sides and
 /// pairs that are already neighbours. Returns the number of flips.
 pub fn flip_short_edges(shell: &mut Shell, min_len: f64) -> Result<usize> {
-    let mut tris = corner_triangles(shell);
-    let mut touched = vec![false; shell.n_cells()];
-    let mut nsides: Vec<usize> = shell.cells.iter().map(|p| p.len()).collect();
-    let mut neighbours: std::collections::HashSet<(usize, usize)> = shell
-        .laterals
-        .iter()
-        .map(|l| (l.cells[0].min(l.cells[1]), l.cells[0].max(l.cells[1])))
-        .collect();
-    let mut x = shell.x.clone();
-    let mut flips = 0;
-    let mut order: Vec<(f64, usize)> = shell
+    let order: Vec<(f64, usize)> = shell
         .laterals
         .iter()
         .enumerate()
@@ -69,7 +59,41 @@ pub fn flip_short_edges(shell: &mut Shell, min_len: f64) -> Result<usize> {
         })
         .filter(|(l, _)| *l < min_len)
         .collect();
-    order.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(flip_laterals(shell, order, min_len, &mut |_, _| true)?.len())
+}
+
+/// One neighbour exchange: the pair of cells that lost its lateral face and the pair that gained one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Flip {
+    pub removed: (usize, usize),
+    pub created: (usize, usize),
+}
+
+/// The T1 flip itself: flip the lateral faces `candidates` (key, lateral index; smallest key
+/// first), skipping faces that touch an already flipped one, cells that would drop below 4 sides,
+/// pairs that are already neighbours and flips `allow(removed, created)` refuses (pairs as
+/// (min, max)). The new edge's corners sit `new_len` apart across the old edge's midpoint, on
+/// the apical and the basal side alike. Returns the flips made.
+pub fn flip_laterals(
+    shell: &mut Shell,
+    candidates: Vec<(f64, usize)>,
+    new_len: f64,
+    allow: &mut dyn FnMut((usize, usize), (usize, usize)) -> bool,
+) -> Result<Vec<Flip>> {
+    let min_len = new_len;
+    let mut done = Vec::new();
+    let mut tris = corner_triangles(shell);
+    let mut touched = vec![false; shell.n_cells()];
+    let mut nsides: Vec<usize> = shell.cells.iter().map(|p| p.len()).collect();
+    let mut neighbours: std::collections::HashSet<(usize, usize)> = shell
+        .laterals
+        .iter()
+        .map(|l| (l.cells[0].min(l.cells[1]), l.cells[0].max(l.cells[1])))
+        .collect();
+    let mut x = shell.x.clone();
+    let mut flips = 0;
+    let mut order = candidates;
+    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     for (_, li) in order {
         let l = shell.laterals[li];
         let (c, d) = (l.cells[0], l.cells[1]);
@@ -88,6 +112,7 @@ pub fn flip_short_edges(shell: &mut Shell, min_len: f64) -> Result<usize> {
             || nsides[d] <= 4
             || neighbours.contains(&key)
             || e == f
+            || !allow((c.min(d), c.max(d)), key)
         {
             continue;
         }
@@ -135,6 +160,10 @@ pub fn flip_short_edges(shell: &mut Shell, min_len: f64) -> Result<usize> {
         nsides[f] += 1;
         neighbours.remove(&(c.min(d), c.max(d)));
         neighbours.insert(key);
+        done.push(Flip {
+            removed: (c.min(d), c.max(d)),
+            created: key,
+        });
         flips += 1;
     }
     if flips > 0 {
@@ -146,7 +175,7 @@ pub fn flip_short_edges(shell: &mut Shell, min_len: f64) -> Result<usize> {
         new.target_volume = shell.target_volume;
         *shell = new;
     }
-    Ok(flips)
+    Ok(done)
 }
 
 /// Shortest apical or basal edge of a lateral face.

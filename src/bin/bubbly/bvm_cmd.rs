@@ -71,8 +71,12 @@ fn show(bar: Option<&indicatif::ProgressBar>, verbose: usize, e: &Event<'_>) {
             }
         }
         Event::Collapses { level, stats } => eprintln!(
-            "bvm: level {level}: {} collapse rounds, {} junction edges and {} faces contracted, {} folds resolved",
-            stats.rounds, stats.edges_contracted, stats.faces_contracted, stats.folds_resolved
+            "bvm: level {level}: {} topology rounds, {} T1 flips, {} junction edges and {} faces contracted, {} folds resolved",
+            stats.rounds,
+            stats.t1_flips,
+            stats.edges_contracted,
+            stats.faces_contracted,
+            stats.folds_resolved
         ),
         Event::LevelDone { summary: r } => {
             if let Some(bar) = bar {

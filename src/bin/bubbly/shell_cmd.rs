@@ -10,7 +10,9 @@ use crate::report::{
     Done, Failure, Outcome, check_optional_output, emit, in_range, input, other, positive_up_to,
     spinner, tension,
 };
-use bubbly::pipeline::{self, Event, Method, PipelineError, RunSpec, ShellSpec, Tangential, VmStart};
+use bubbly::pipeline::{
+    self, Event, Method, PipelineError, RunSpec, ShellSpec, Tangential, Topology, VmStart,
+};
 use bubbly::shell::io::{write_fe, write_vtk, write_vtp};
 use serde_json::json;
 use std::path::PathBuf;
@@ -118,6 +120,13 @@ impl MethodArg {
     }
 }
 
+/// `bubbly::pipeline::Topology`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TopologyArg {
+    Fixed,
+    T1,
+}
+
 /// How the vertices inside interfaces and along junction lines are placed at levels ≥ 2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum TangentialArg {
@@ -164,6 +173,10 @@ pub struct BvmExtras {
     /// BVM: vertex placement at levels >= 2 [default: average].
     #[arg(long, value_enum)]
     pub tangential: Option<TangentialArg>,
+    /// BVM: topology policy [default: t1: short junctions flip at level 0, the rest is
+    /// contracted; fixed: the VM's topology, contractions only with --collapses].
+    #[arg(long, value_enum)]
+    pub topology: Option<TopologyArg>,
     /// BVM: save the run's state to this file after the VM start and every level (its folder must
     /// exist).
     #[arg(long)]
@@ -193,6 +206,7 @@ impl BvmExtras {
             ("gamma-defect-b", self.gamma_defect_b.is_some()),
             ("method", self.method.is_some()),
             ("tangential", self.tangential.is_some()),
+            ("topology", self.topology.is_some()),
             ("collapses", self.collapses),
             ("checkpoint", self.checkpoint.is_some()),
             ("resume", self.resume),
@@ -355,6 +369,10 @@ impl ShellArgs {
         spec.method = b.method.map_or(Method::default(), MethodArg::method);
         spec.tangential = b.tangential();
         spec.collapses = b.collapses;
+        spec.topology = match b.topology {
+            None | Some(TopologyArg::T1) => Topology::T1,
+            Some(TopologyArg::Fixed) => Topology::Fixed,
+        };
         spec.vm = VmStart {
             tol: match self.model {
                 Model::Vm => self.tol(),
