@@ -12,3 +12,4 @@ mod newton;
 mod normal;
 mod products;
 mod regularise;
+mod t1;
