@@ -49,11 +49,12 @@ pub enum Tangential {
 /// What may change the cells' neighbour topology inside the BVM (after the VM start, whose random
 /// shells always anneal with T1 flips, [`VmStart`]).
 ///
-/// The serde default is `Fixed`, what every spec written before this field existed ran with (so
-/// cached results keep their meaning) and what the paper does ("this topology is then fixed for
-/// the comparison between VM and BVM shapes"). The CLI's default is `T1`: on random shells the
-/// fixed-topology minimum has junctions that vanish, and their contracted fourfold vertices keep
-/// collapsing the refined faces next to them at level 1 (docs/shells.md, "Topology policies").
+/// The default (serde, [`RunSpec::new`], the CLI) is `Fixed`: what the paper does ("this
+/// topology is then fixed for the comparison between VM and BVM shapes"), what every spec written
+/// before this field existed ran with (so cached results keep their meaning), and on the
+/// T1-annealed random shells `T1` converges no more runs: there no lateral face narrows on both
+/// sides (the junctions that vanish do so on one side only, apical 2e-4 against basal 1.3), so it
+/// flips nothing and equals `Fixed` with `collapses` (docs/shells.md, "Topology policies").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Topology {

@@ -173,8 +173,9 @@ pub struct BvmExtras {
     /// BVM: vertex placement at levels >= 2 [default: average].
     #[arg(long, value_enum)]
     pub tangential: Option<TangentialArg>,
-    /// BVM: topology policy [default: t1: short junctions flip at level 0, the rest is
-    /// contracted; fixed: the VM's topology, contractions only with --collapses].
+    /// BVM: topology policy [default: fixed: the VM's topology, as in the paper (contractions
+    /// only with --collapses); t1: lateral faces that narrow on both sides flip at level 0 and
+    /// what cannot flip is contracted (implies --collapses)].
     #[arg(long, value_enum)]
     pub topology: Option<TopologyArg>,
     /// BVM: save the run's state to this file after the VM start and every level (its folder must
@@ -370,8 +371,8 @@ impl ShellArgs {
         spec.tangential = b.tangential();
         spec.collapses = b.collapses;
         spec.topology = match b.topology {
-            None | Some(TopologyArg::T1) => Topology::T1,
-            Some(TopologyArg::Fixed) => Topology::Fixed,
+            None | Some(TopologyArg::Fixed) => Topology::Fixed,
+            Some(TopologyArg::T1) => Topology::T1,
         };
         spec.vm = VmStart {
             tol: match self.model {
