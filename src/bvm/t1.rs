@@ -51,7 +51,8 @@ impl Default for T1Options {
     }
 }
 
-/// Is this mesh a plain level 0 built by [`BvmMesh::from_shell`] (no contraction, no split)?
+/// Is this mesh a plain level 0 built by [`BvmMesh::from_shell`] (no contraction, no fold split
+/// or edge flip since)?
 /// Then its first 2M vertices are the shell's corners, polygon 2c and 2c+1 are cell c's apical and
 /// basal faces, and the rest are the lateral quads.
 pub fn is_plain_level0(mesh: &BvmMesh) -> bool {
@@ -60,6 +61,10 @@ pub fn is_plain_level0(mesh: &BvmMesh) -> bool {
     mesh.level == 0
         && mesh.n_vertices() == 2 * m + mesh.polygons.len()
         && mesh.polygons.len() >= 2 * nc
+        // Still one fan per polygon around its own centre (no fold split since).
+        && mesh.polygons.iter().map(|p| p.corners.len()).sum::<usize>() == mesh.facets.len()
+        && mesh.facets.iter().all(|f| f.v[0] == 2 * m + f.poly)
+        && (0..mesh.polygons.len()).all(|p| mesh.interior_of[2 * m + p] == Some(p))
         && mesh.polygons.iter().enumerate().all(|(i, p)| {
             if i < 2 * nc {
                 let want = if i % 2 == 0 {
@@ -232,6 +237,11 @@ impl JunctionFlips {
 
     /// Is a flip due at positions x of `mesh`?
     pub fn is_due(&mut self, mesh: &BvmMesh, x: &[f64]) -> bool {
+        // After a contraction or a fold split no flip can be made (and the cached shell is stale).
+        if !is_plain_level0(mesh) {
+            self.shell = None;
+            return false;
+        }
         if self.shell.as_ref().is_none_or(|s| s.n_corners != mesh.n_corners) {
             self.shell = to_shell(mesh);
         }
