@@ -5,15 +5,35 @@ use bubbly::bvm::minimise::minimise;
 use bubbly::constrained::SolverOptions;
 
 fn main() {
-    let arg = |i: usize, d: f64| std::env::args().nth(i).and_then(|s| s.parse().ok()).unwrap_or(d);
-    let (n, seed, iters, gamma) = (arg(1, 400.0) as usize, arg(2, 1.0) as u64, arg(3, 300.0) as usize, arg(4, 0.9));
+    let arg = |i: usize, d: f64| {
+        std::env::args()
+            .nth(i)
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(d)
+    };
+    let (n, seed, iters, gamma) = (
+        arg(1, 400.0) as usize,
+        arg(2, 1.0) as u64,
+        arg(3, 300.0) as usize,
+        arg(4, 0.9),
+    );
     let mut s = bubbly::shell::random_shell(n, seed, gamma, gamma).unwrap();
     let (vr, flips) =
         bubbly::shell::t1::minimise_with_t1(&mut s, &SolverOptions::vm(), 0.05, 100).unwrap();
     println!("VM E {} flips {flips}", vr.energy);
     let mut m = BvmMesh::from_shell(&s).unwrap();
-    let r = minimise(&mut m, &SolverOptions { max_iter: iters, ..SolverOptions::bvm() }).unwrap();
-    println!("level 0 E {} |p| {:.3e} it {}", r.solve.energy, r.solve.grad_norm, r.solve.iterations);
+    let r = minimise(
+        &mut m,
+        &SolverOptions {
+            max_iter: iters,
+            ..SolverOptions::bvm()
+        },
+    )
+    .unwrap();
+    println!(
+        "level 0 E {} |p| {:.3e} it {}",
+        r.solve.energy, r.solve.grad_norm, r.solve.iterations
+    );
     let sh = bubbly::bvm::t1::to_shell(&m).unwrap();
     let d = |a: usize, b: usize| {
         let p = sh.pos(a);
@@ -34,6 +54,9 @@ fn main() {
     println!("mean edge {mean:.4}");
     rows.sort_by(|a, b| a.0.total_cmp(&b.0));
     for r in rows.iter().take(60) {
-        println!("min {:.4} apical {:.4} basal {:.4} width {:.4} cells {:?}", r.0, r.1, r.2, r.3, r.4);
+        println!(
+            "min {:.4} apical {:.4} basal {:.4} width {:.4} cells {:?}",
+            r.0, r.1, r.2, r.3, r.4
+        );
     }
 }

@@ -3,7 +3,9 @@
 //! limit decides). Usage: `cargo run --release --example topology_levels -- N SEED GAMMA
 //! fixed|t1 ANNEAL(0|1) ROUNDS`.
 use bubbly::bvm::BvmMesh;
-use bubbly::bvm::collapse::{CollapseOptions, Collapses, min_relative_facet_area, minimise_changing};
+use bubbly::bvm::collapse::{
+    CollapseOptions, Collapses, min_relative_facet_area, minimise_changing,
+};
 use bubbly::bvm::energy::max_volume_error;
 use bubbly::bvm::regularise::{RegulariseOptions, minimise_regularised};
 use bubbly::bvm::t1::{FlipsThenCollapses, JunctionFlips, T1Options};
@@ -21,13 +23,19 @@ fn main() {
     let clock = Instant::now();
     let mut s = bubbly::shell::random_shell(n, seed, gamma, gamma).unwrap();
     let vm_flips = if anneal {
-        bubbly::shell::t1::minimise_with_t1(&mut s, &SolverOptions::vm(), 0.05, 100).unwrap().1
+        bubbly::shell::t1::minimise_with_t1(&mut s, &SolverOptions::vm(), 0.05, 100)
+            .unwrap()
+            .1
     } else {
         bubbly::shell::minimise::minimise(&mut s, &SolverOptions::vm()).unwrap();
         0
     };
     let mut m = BvmMesh::from_shell(&s).unwrap();
-    let opts = SolverOptions { tol: 1e-6, max_iter: 20_000, ..SolverOptions::bvm() };
+    let opts = SolverOptions {
+        tol: 1e-6,
+        max_iter: 20_000,
+        ..SolverOptions::bvm()
+    };
     let copts = CollapseOptions::default();
     let (out, flips, edges, folds) = if t1 {
         let mut ch = FlipsThenCollapses {
@@ -35,7 +43,12 @@ fn main() {
             collapses: Collapses::new(copts.clone()),
         };
         let out = minimise_changing(&mut m, &opts, &mut ch, copts.max_rounds).unwrap();
-        (out, ch.flips.flips.len(), ch.collapses.edges, ch.collapses.folds)
+        (
+            out,
+            ch.flips.flips.len(),
+            ch.collapses.edges,
+            ch.collapses.folds,
+        )
     } else {
         let mut ch = Collapses::new(copts.clone());
         let out = minimise_changing(&mut m, &opts, &mut ch, copts.max_rounds).unwrap();
@@ -43,18 +56,37 @@ fn main() {
     };
     println!(
         "N {n} seed {seed} gamma {gamma} policy {} anneal {anneal} (VM flips {vm_flips}): level 0 {} E {:.10} |p| {:.2e} max|V-1| {:.1e} minq {:.2e}; {} rounds, {flips} T1 flips, {edges} edges contracted, {folds} folds; {:.1} s",
-        a[4], out.report.solve.termination, out.report.solve.energy, out.report.solve.grad_norm,
-        max_volume_error(&m, &m.x), min_relative_facet_area(&m), out.rounds, clock.elapsed().as_secs_f64()
+        a[4],
+        out.report.solve.termination,
+        out.report.solve.energy,
+        out.report.solve.grad_norm,
+        max_volume_error(&m, &m.x),
+        min_relative_facet_area(&m),
+        out.rounds,
+        clock.elapsed().as_secs_f64()
     );
     m.refine();
     let r = minimise_regularised(
         &mut m,
-        &RegulariseOptions { max_rounds: rounds, collapses: Some(copts), ..Default::default() },
+        &RegulariseOptions {
+            max_rounds: rounds,
+            collapses: Some(copts),
+            ..Default::default()
+        },
     )
     .unwrap();
     println!(
         "  level 1 regularised: {} E {:.10} |p| {:.2e} max|V-1| {:.1e} minq {:.2e}; {} rounds ({} collapse rounds: {} edges, {} faces, {} folds); total {:.1} s",
-        r.termination, r.last.energy, r.last.grad_norm, max_volume_error(&m, &m.x), min_relative_facet_area(&m),
-        r.rounds.len(), r.collapse_rounds, r.edges_contracted, r.faces_contracted, r.folds_resolved, clock.elapsed().as_secs_f64()
+        r.termination,
+        r.last.energy,
+        r.last.grad_norm,
+        max_volume_error(&m, &m.x),
+        min_relative_facet_area(&m),
+        r.rounds.len(),
+        r.collapse_rounds,
+        r.edges_contracted,
+        r.faces_contracted,
+        r.folds_resolved,
+        clock.elapsed().as_secs_f64()
     );
 }

@@ -89,7 +89,13 @@ pub fn to_shell(mesh: &BvmMesh) -> Option<Shell> {
     let m = mesh.n_corners;
     let nc = mesh.n_cells();
     let cells: Vec<Vec<usize>> = (0..nc)
-        .map(|c| mesh.polygons[2 * c + 1].corners.iter().map(|&v| v - m).collect())
+        .map(|c| {
+            mesh.polygons[2 * c + 1]
+                .corners
+                .iter()
+                .map(|&v| v - m)
+                .collect()
+        })
         .collect();
     let mut shell = Shell::from_cells(cells, mesh.x[..6 * m].to_vec(), 1.0, 1.0).ok()?;
     for c in 0..nc {
@@ -219,9 +225,12 @@ impl JunctionFlips {
             return Ok(0);
         }
         let tabu = &self.tabu;
-        let made = flip_laterals(&mut shell, cand, self.opts.rlen * lbar, &mut |_, created| {
-            !tabu.contains(&created)
-        })
+        let made = flip_laterals(
+            &mut shell,
+            cand,
+            self.opts.rlen * lbar,
+            &mut |_, created| !tabu.contains(&created),
+        )
         .map_err(|e| BvmError::Shell(e.to_string()))?;
         if made.is_empty() {
             return Ok(0);
@@ -242,7 +251,11 @@ impl JunctionFlips {
             self.shell = None;
             return false;
         }
-        if self.shell.as_ref().is_none_or(|s| s.n_corners != mesh.n_corners) {
+        if self
+            .shell
+            .as_ref()
+            .is_none_or(|s| s.n_corners != mesh.n_corners)
+        {
             self.shell = to_shell(mesh);
         }
         let Some(shell) = &self.shell else {
@@ -272,7 +285,7 @@ impl JunctionFlips {
 
 impl Change<BvmMesh, BvmError> for JunctionFlips {
     fn due(&mut self, mesh: &BvmMesh, pr: &Progress<'_>) -> bool {
-        pr.iteration % self.opts.check_every.max(1) == 0 && self.is_due(mesh, &pr.state.x)
+        pr.iteration.is_multiple_of(self.opts.check_every.max(1)) && self.is_due(mesh, &pr.state.x)
     }
 
     fn apply(&mut self, mesh: &mut BvmMesh, _p: Option<&[f64]>) -> Result<usize> {

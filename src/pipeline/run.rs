@@ -7,11 +7,13 @@ use super::checkpoint::{self, CheckpointOptions, Saver, State};
 use super::error::{PipelineError, Result};
 use super::result::{BvmRun, CellRow, CollapseStats, RunResult, Side, VmRun};
 use super::spec::{RunSpec, ShellSpec, Tangential, Topology};
-use crate::bvm::collapse::{CollapseOptions, Collapses, minimise_changing, minimise_with_collapses};
-use crate::bvm::t1::{FlipsThenCollapses, JunctionFlips, T1Options, is_plain_level0};
+use crate::bvm::collapse::{
+    CollapseOptions, Collapses, minimise_changing, minimise_with_collapses,
+};
 use crate::bvm::io::LevelSummary;
 use crate::bvm::minimise::{BvmReport, Motion, Reuse, minimise_with};
 use crate::bvm::regularise::{RegulariseOptions, minimise_regularised};
+use crate::bvm::t1::{FlipsThenCollapses, JunctionFlips, T1Options, is_plain_level0};
 use crate::bvm::{BvmError, BvmMesh};
 use crate::constrained::{Control, Report as VmReport, SolverOptions};
 use crate::shell::t1::minimise_with_t1;
@@ -239,9 +241,7 @@ pub fn run_observed(
                 let out = minimise_changing(&mut mesh, &lopts, &mut change, copts.max_rounds)?;
                 let n = change.flips.flips.len();
                 (
-                    change
-                        .collapses
-                        .report(out, clock.elapsed().as_secs_f64()),
+                    change.collapses.report(out, clock.elapsed().as_secs_f64()),
                     n,
                 )
             } else {

@@ -277,7 +277,11 @@ fn two_levels(t1: bool) -> (f64, f64, usize, usize) {
             0,
         )
     };
-    assert!(out.report.converged(), "level 0: {}", out.report.solve.termination);
+    assert!(
+        out.report.converged(),
+        "level 0: {}",
+        out.report.solve.termination
+    );
     let e0 = out.report.energy;
     m.refine();
     let r = minimise_regularised(
