@@ -16,6 +16,8 @@
 //!   motion, optionally with collapse handling between the rounds;
 //! - [`collapse`]: contraction of vanishing junction edges and polygons, fold splits and flips,
 //!   and the minimisation driver that applies them;
+//! - [`t1`]: T1 flips of lateral faces that narrow on both sides at level 0 (the `t1` topology
+//!   policy), through the VM shell's flip, with a tabu rule against cycling;
 //! - [`measure`]: opening angles and areas per neighbour class;
 //! - [`io`]: Surface Evolver `.fe` of the triangulated model, VTK, JSON report.
 //!
@@ -35,8 +37,10 @@
 //! shells, short edges of random shells) the minimum is not smooth: a plain run stops on a stall
 //! or time limit and says it did not converge; [`collapse`] handles these topologically
 //! (contracting vanishing junction edges and faces, splitting a junction or flipping an edge where
-//! a fan folds) and then converges, on a topology that depends on the order of the collapses. No
-//! T1 transitions (a merged fourfold vertex is never split the other way).
+//! a fan folds) and then converges, on a topology that depends on the order of the collapses. A
+//! merged fourfold vertex is never split the other way; [`t1`] flips faces before they vanish,
+//! but only faces that narrow on both sides (junctions that vanish on one side only stay to
+//! contraction).
 
 pub mod collapse;
 pub mod energy;
