@@ -4,7 +4,7 @@
 use super::{ApiError, Report, Result, in_range, input, positive_up_to, tension, tension_opt};
 use crate::pipeline::{
     self, BvmRun, Event, FileFormat, Method, PipelineError, RunOptions, RunSpec, ShellSpec,
-    Tangential, VmRun, VmStart,
+    Tangential, Topology, VmRun, VmStart,
 };
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -79,6 +79,8 @@ pub struct ShellInput {
     pub method: Option<MethodName>,
     pub collapses: bool,
     pub tangential: Option<Tangential>,
+    /// BVM: the topology policy [default: fixed].
+    pub topology: Option<Topology>,
     /// Your own shell: a Surface Evolver datafile of a cell monolayer, bubbly's VM .vtp, or a JSON
     /// that carries one (a checkpoint or a pipeline result); at most one of the three.
     pub from_fe: Option<PathBuf>,
@@ -113,6 +115,7 @@ impl Default for ShellInput {
             method: None,
             collapses: false,
             tangential: None,
+            topology: None,
             from_fe: None,
             from_vtp: None,
             from_json: None,
@@ -158,6 +161,7 @@ impl ShellInput {
             ("gamma-defect-b", self.gamma_defect_b.is_some()),
             ("method", self.method.is_some()),
             ("tangential", self.tangential.is_some()),
+            ("topology", self.topology.is_some()),
             ("collapses", self.collapses),
         ]
         .into_iter()
@@ -271,6 +275,7 @@ impl ShellInput {
         spec.method = self.method.map_or(Method::default(), MethodName::method);
         spec.tangential = self.tangential.unwrap_or(Tangential::Average);
         spec.collapses = self.collapses;
+        spec.topology = self.topology.unwrap_or_default();
         spec.vm = VmStart {
             tol: match self.model {
                 Model::Vm => self.tol(),

@@ -141,6 +141,30 @@ pub enum Tangential {
     Free,
 }
 
+/// What may change the cells' neighbour topology inside the BVM (after the VM start, whose random
+/// shells always anneal with T1 flips, [`VmStart`]).
+///
+/// The default (serde, [`RunSpec::new`], the CLI) is `Fixed`: what the paper does ("this
+/// topology is then fixed for the comparison between VM and BVM shapes"), what every spec written
+/// before this field existed ran with (so cached results keep their meaning), and on the
+/// T1-annealed random shells `T1` converges no more runs: there no lateral face narrows on both
+/// sides (the junctions that vanish do so on one side only, apical 2e-4 against basal 1.3), so it
+/// flips nothing and equals `Fixed` with `collapses` (docs/shells.md, "Topology policies").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Topology {
+    /// The VM's topology; vanishing elements are contracted only if [`RunSpec::collapses`].
+    #[default]
+    Fixed,
+    /// At level 0, a lateral face whose width (mean of its apical and basal edge) falls below
+    /// 0.1 of the mean junction length is flipped to the other pair of cells, apical and basal
+    /// side alike, and the minimisation goes on ([`crate::bvm::t1`]; a pair that lost its face
+    /// never gets it back, so flips cannot cycle). What flips cannot resolve (faces shrinking on
+    /// one side only, vanishing polygons, folds) is contracted as with [`RunSpec::collapses`],
+    /// which this policy implies.
+    T1,
+}
+
 /// The VM start: the shell minimised as a vertex model at every cell volume 1 (the BVM's start,
 /// as in the paper; a `--model vm` run is this stage alone).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -224,6 +248,9 @@ pub struct RunSpec {
     /// minimisation at levels 0–1 (and at levels ≥ 2 with [`Tangential::Free`]), between the
     /// averaging rounds at levels ≥ 2 with [`Tangential::Average`].
     pub collapses: bool,
+    /// The topology policy inside the BVM (absent in older specs: [`Topology::Fixed`]).
+    #[serde(default)]
+    pub topology: Topology,
     /// The VM start.
     pub vm: VmStart,
     /// Per-cell tensions (cell, Γ_a, Γ_b) overriding `gamma_a`, `gamma_b` for the cells listed,
@@ -255,6 +282,7 @@ impl RunSpec {
             method: Method::default(),
             tangential: Tangential::default(),
             collapses: false,
+            topology: Topology::Fixed,
             vm: VmStart::default(),
             cell_tensions: Vec::new(),
         }
@@ -282,6 +310,11 @@ impl RunSpec {
                 .or(self.defect_gamma)
                 .unwrap_or(self.gamma_b),
         ))
+    }
+
+    /// Whether vanishing elements are contracted: asked for, or implied by [`Topology::T1`].
+    pub fn contracts(&self) -> bool {
+        self.collapses || self.topology == Topology::T1
     }
 
     /// Refuse a spec no run can honour (the errors name the fields).

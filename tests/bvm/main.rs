@@ -13,3 +13,4 @@ mod newton;
 mod normal;
 mod products;
 mod regularise;
+mod t1;

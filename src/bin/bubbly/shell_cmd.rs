@@ -9,7 +9,7 @@
 
 use crate::report::{Failure, Outcome, check_optional_output, emit, input, other, spinner};
 use bubbly::api::shell::{self as api, MethodName, Relaxed, ShellInput};
-use bubbly::pipeline::{CheckpointOptions, RunOptions, Tangential};
+use bubbly::pipeline::{CheckpointOptions, RunOptions, Tangential, Topology};
 use bubbly::shell::io::{write_fe, write_vtk, write_vtp};
 use serde_json::json;
 use std::path::PathBuf;
@@ -145,6 +145,13 @@ impl MethodArg {
     }
 }
 
+/// `bubbly::pipeline::Topology`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TopologyArg {
+    Fixed,
+    T1,
+}
+
 /// How the vertices inside interfaces and along junction lines are placed at levels ≥ 2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum TangentialArg {
@@ -191,6 +198,11 @@ pub struct BvmExtras {
     /// BVM: vertex placement at levels >= 2 [default: average].
     #[arg(long, value_enum)]
     pub tangential: Option<TangentialArg>,
+    /// BVM: topology policy [default: fixed: the VM's topology, as in the paper (contractions
+    /// only with --collapses); t1: lateral faces that narrow on both sides flip at level 0 and
+    /// what cannot flip is contracted (implies --collapses)].
+    #[arg(long, value_enum)]
+    pub topology: Option<TopologyArg>,
     /// BVM: save the run's state to this file after the VM start and every level (its folder must
     /// exist).
     #[arg(long)]
@@ -292,6 +304,10 @@ impl ShellArgs {
             tangential: b.tangential.map(|t| match t {
                 TangentialArg::Average => Tangential::Average,
                 TangentialArg::Free => Tangential::Free,
+            }),
+            topology: b.topology.map(|t| match t {
+                TopologyArg::Fixed => Topology::Fixed,
+                TopologyArg::T1 => Topology::T1,
             }),
             from_fe: self.import.from_fe.clone(),
             from_vtp: self.import.from_vtp.clone(),
