@@ -94,7 +94,7 @@ pub struct Contraction {
 }
 
 /// Mean length of the junction edges at x.
-fn mean_junction_length(mesh: &BvmMesh, x: &[f64]) -> f64 {
+pub(crate) fn mean_junction_length(mesh: &BvmMesh, x: &[f64]) -> f64 {
     let n = mesh.junctions.len().max(1) as f64;
     mesh.junctions
         .iter()
@@ -103,7 +103,8 @@ fn mean_junction_length(mesh: &BvmMesh, x: &[f64]) -> f64 {
         / n
 }
 
-fn dist(x: &[f64], a: usize, b: usize) -> f64 {
+/// Distance between vertices a and b at positions x.
+pub(crate) fn dist(x: &[f64], a: usize, b: usize) -> f64 {
     (0..3)
         .map(|k| (x[3 * a + k] - x[3 * b + k]).powi(2))
         .sum::<f64>()

@@ -21,7 +21,7 @@
 //! left to contraction ([`super::collapse`]), as are faces that shrink on one side only (a
 //! scutoid-like shape a prism cannot take): a whole-face flip does not resolve those.
 
-use super::collapse::Collapses;
+use super::collapse::{Collapses, dist, mean_junction_length as mean_junction};
 use super::mesh::{BodyKind, BvmError, BvmMesh, FaceKind, Result};
 use crate::constrained::Progress;
 use crate::constrained::topology::Change;
@@ -150,23 +150,6 @@ pub fn rebuild(old: &BvmMesh, shell: &Shell) -> Result<BvmMesh> {
     mesh.kappa = old.kappa;
     mesh.line_tension = old.line_tension;
     Ok(mesh)
-}
-
-/// Mean junction length ℓ̄ of a plain level 0 (its polygon edges).
-fn mean_junction(mesh: &BvmMesh, x: &[f64]) -> f64 {
-    let n = mesh.junctions.len().max(1) as f64;
-    mesh.junctions
-        .iter()
-        .map(|&([a, b], _)| dist(x, a, b))
-        .sum::<f64>()
-        / n
-}
-
-fn dist(x: &[f64], a: usize, b: usize) -> f64 {
-    (0..3)
-        .map(|k| (x[3 * a + k] - x[3 * b + k]).powi(2))
-        .sum::<f64>()
-        .sqrt()
 }
 
 /// Width of each lateral face of `shell` at positions x (the mean of its apical and basal edge).
