@@ -496,11 +496,11 @@ pub fn landscape(i: &LandscapeInput, on_row: &(dyn Fn() + Sync)) -> Result<Lands
     let seconds = t0.elapsed().as_secs_f64();
     let feasible = l.energies.iter().filter(|e| e.is_some()).count();
     let mut input = echo(i, name);
-    if matches!(kind, SceneKind::Core | SceneKind::Tip) {
-        if let Some(m) = input.as_object_mut() {
-            for k in ["gamma_defect", "rbg_over_h", "line_tension"] {
-                m.remove(k);
-            }
+    if matches!(kind, SceneKind::Core | SceneKind::Tip)
+        && let Some(m) = input.as_object_mut()
+    {
+        for k in ["gamma_defect", "rbg_over_h", "line_tension"] {
+            m.remove(k);
         }
     }
     input["half_angle_deg"] = json!([half_deg.0, half_deg.1]);

@@ -6,6 +6,7 @@ use crate::pipeline::{
     self, BvmRun, Event, FileFormat, Method, PipelineError, RunOptions, RunSpec, ShellSpec,
     Tangential, Topology, VmRun, VmStart,
 };
+use crate::shell::io::Summary;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::path::PathBuf;
@@ -366,8 +367,21 @@ impl ShellInput {
 
 /// A relaxed shell: the VM's run (shell, report, measurements) or the BVM's (mesh, result).
 pub enum Relaxed {
-    Vm(Box<VmRun>),
+    Vm(Box<VmRelaxed>),
     Bvm(Box<BvmRun>),
+}
+
+/// A VM run beside the summary its report was made of (it derefs to the run).
+pub struct VmRelaxed {
+    pub run: VmRun,
+    pub summary: Summary,
+}
+
+impl std::ops::Deref for VmRelaxed {
+    type Target = VmRun;
+    fn deref(&self) -> &VmRun {
+        &self.run
+    }
 }
 
 /// Run the shell; `observer` sees the pipeline's events (progress). The report's input is
@@ -390,7 +404,10 @@ pub fn relax(
                 result: serde_json::to_value(&summary).map_err(ser)?,
                 not_converged: (!converged).then(|| vm.report.termination.to_string()),
             };
-            Ok((report, Relaxed::Vm(Box::new(vm))))
+            Ok((
+                report,
+                Relaxed::Vm(Box::new(VmRelaxed { run: vm, summary })),
+            ))
         }
         Model::Bvm => {
             let done = pipeline::run_observed(&spec, opts, observer).map_err(pipeline_error)?;

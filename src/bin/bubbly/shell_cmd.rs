@@ -338,7 +338,7 @@ impl ShellArgs {
 
 /// `--verbose N`: one progress line on stderr every N iterations of a minimisation.
 pub fn verbose_line(every: usize, iteration: usize, energy: f64, grad_norm: f64, seconds: f64) {
-    if every > 0 && iteration % every == 0 {
+    if every > 0 && iteration.is_multiple_of(every) {
         eprintln!(
             "iter {iteration:6}  E = {energy:.12e}  |p| = {grad_norm:.3e}  t = {seconds:.2}s"
         );
@@ -399,7 +399,7 @@ pub fn shell(args: &ShellArgs) -> Outcome {
         emit(true, input, report.result.clone())?;
     } else {
         match &relaxed {
-            Relaxed::Vm(vm) => print_vm(vm, &i)?,
+            Relaxed::Vm(vm) => print_vm(&vm.summary),
             Relaxed::Bvm(run) => crate::bvm_cmd::print_text(&run.report()),
         }
     }
@@ -408,10 +408,9 @@ pub fn shell(args: &ShellArgs) -> Outcome {
         .map_or(crate::report::Done::Ok, crate::report::Done::NotConverged))
 }
 
-fn print_vm(vm: &bubbly::pipeline::VmRun, i: &ShellInput) -> Result<(), Failure> {
-    let spec = i.spec()?;
-    let summary = vm.summary(&spec).map_err(|e| other(e))?;
-    let (ga, gb, h) = (spec.gamma_a, spec.gamma_b, summary.h_tilde);
+/// The VM's text report, from the summary its JSON was made of.
+fn print_vm(summary: &bubbly::shell::io::Summary) {
+    let (ga, gb, h) = (summary.gamma_a, summary.gamma_b, summary.h_tilde);
     println!("shell            {}", summary.shell);
     println!("n_cells          {}", summary.n_cells);
     println!("gamma_a, gamma_b {}, {}  (h~ = {:.6})", ga, gb, h);
@@ -438,5 +437,4 @@ fn print_vm(vm: &bubbly::pipeline::VmRun, i: &ShellInput) -> Result<(), Failure>
             c.height_mean
         );
     }
-    Ok(())
 }

@@ -85,7 +85,7 @@ pub struct SlurmArgs {
     wait: bool,
 }
 
-fn load(plan: &PathBuf) -> Result<(Plan, Vec<Run>), Failure> {
+fn load(plan: &std::path::Path) -> Result<(Plan, Vec<Run>), Failure> {
     let p = Plan::read(plan).map_err(input)?;
     let runs = p.runs(plan).map_err(input)?;
     Ok((p, runs))
