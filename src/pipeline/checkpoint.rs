@@ -6,7 +6,7 @@
 //! bit for bit). The file records the spec, and a resume with another spec is refused.
 
 use super::error::{CheckpointProblem, PipelineError, Result};
-use super::result::{CollapseStats, Side};
+use super::result::{CellRow, CollapseStats, Side};
 use super::spec::RunSpec;
 use crate::bvm::BvmMesh;
 use crate::bvm::energy::EnergyParts;
@@ -67,6 +67,9 @@ pub struct State {
     pub vm_half_angle_deg: Vec<(usize, f64)>,
     /// Finished levels 0..levels.len().
     pub levels: Vec<LevelSummary>,
+    /// Every cell measured at each finished level's minimum (absent in older checkpoints).
+    #[serde(default)]
+    pub level_cells: Vec<Vec<CellRow>>,
     /// Energy terms of the last finished level.
     pub parts: EnergyParts,
     /// Collapse handling so far (None: not asked for).

@@ -103,6 +103,10 @@ pub struct RunResult {
     pub vm: Side,
     pub bvm: Side,
     pub levels: Vec<LevelSummary>,
+    /// Every cell measured at each level's minimum, `level_cells[k]` at `levels[k]` (so the
+    /// level-to-level change of a shape can be read from one run; absent in older results).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub level_cells: Vec<Vec<CellRow>>,
     /// Every BVM level converged (the VM's state is in `vm.converged`).
     pub converged: bool,
     /// The last BVM level's minimiser message.

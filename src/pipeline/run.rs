@@ -6,7 +6,7 @@
 use super::checkpoint::{self, CheckpointOptions, Saver, State};
 use super::error::{PipelineError, Result};
 use super::result::{BvmRun, CellRow, CollapseStats, RunResult, Side, VmRun};
-use super::spec::{FileFormat, RunSpec, ShellSpec, Tangential, Topology, content_hash, file_bytes};
+use super::spec::{FileFormat, RunSpec, ShellSpec, Topology, content_hash, file_bytes};
 use crate::bvm::collapse::{
     CollapseOptions, Collapses, minimise_changing, minimise_with_collapses,
 };
@@ -304,6 +304,7 @@ pub fn run_observed(
                 parts: Default::default(),
                 collapses: spec.contracts().then(CollapseStats::default),
                 mesh,
+                level_cells: Vec::new(),
                 level_iterations: 0,
                 solver: None,
                 seconds: 0.0,
@@ -341,7 +342,7 @@ pub fn run_observed(
         } else {
             st.level_iterations
         };
-        let (mut r, stats) = if l >= 2 && spec.tangential == Tangential::Average {
+        let (mut r, stats) = if spec.tangential.averages_at(l) {
             observer(&Event::Regularising {
                 level: l,
                 last_level,
@@ -420,6 +421,13 @@ pub fn run_observed(
         observer(&Event::LevelDone { summary: &summary });
         st.mesh = mesh;
         st.levels.push(summary);
+        st.level_cells.push(
+            crate::bvm::measure::measure(&st.mesh)
+                .cells
+                .iter()
+                .map(CellRow::from)
+                .collect(),
+        );
         st.parts = r.parts;
         st.level_iterations = 0;
         st.seconds = before + clock.elapsed().as_secs_f64();
@@ -437,7 +445,7 @@ fn save(saver: &mut Saver<'_>, st: &State, observer: &mut dyn FnMut(&Event<'_>))
     Ok(())
 }
 
-/// One level ≥ 2 by [`minimise_regularised`] (with collapse handling between rounds if asked),
+/// One refined level by [`minimise_regularised`] (with collapse handling between rounds if asked),
 /// reported like a plain minimisation: its converged flag and message are the rounds', iterations
 /// are summed over them.
 fn regularised_level(
@@ -500,6 +508,7 @@ fn finish(spec: &RunSpec, st: State) -> BvmRun {
         vm: st.vm,
         bvm,
         levels: st.levels,
+        level_cells: st.level_cells,
     };
     BvmRun {
         result,

@@ -128,17 +128,33 @@ impl ShellSpec {
     }
 }
 
-/// How the vertices inside interfaces and along junction lines are placed at levels ≥ 2.
+/// How the vertices inside interfaces and along junction lines are placed at refined levels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Tangential {
-    /// Tangential vertex averaging alternated with normal-motion Newton solves
-    /// ([`crate::bvm::regularise::minimise_regularised`]): a converged, well-posed minimum.
+    /// At levels ≥ 2, tangential vertex averaging alternated with normal-motion Newton solves
+    /// ([`crate::bvm::regularise::minimise_regularised`]): a converged, well-posed minimum; level 1
+    /// free.
     #[default]
     Average,
+    /// The same scheme from level 1 on. Why: at level 1 with free vertices the triangles next to a
+    /// shutting luminal face fold and slide, and Caspar–Klug (3,0) and (4,0) at Γ = 0.9 stop
+    /// unconverged (|p| ≈ 0.2 after 150 s) where this converges in 4 s and 11 s (docs/shells.md).
+    AverageAll,
     /// Every vertex free, as at levels 0–1: no smooth minimum at level ≥ 2 (triangles slide toward
     /// zero area), so runs stop on their limits on the energy plateau Surface Evolver's CG reaches.
     Free,
+}
+
+impl Tangential {
+    /// Whether refinement level `level` is minimised by the regularised scheme.
+    pub fn averages_at(self, level: usize) -> bool {
+        match self {
+            Tangential::Average => level >= 2,
+            Tangential::AverageAll => level >= 1,
+            Tangential::Free => false,
+        }
+    }
 }
 
 /// What may change the cells' neighbour topology inside the BVM (after the VM start, whose random

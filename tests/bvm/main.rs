@@ -2,6 +2,7 @@
 //! differences, exact limits (sphere, double bubble), Newton and resume, normal motion,
 //! regularised levels, collapse handling, the pipeline's products, Surface Evolver cross-checks.
 
+mod arbiter;
 mod collapse;
 mod common;
 mod evolver;

@@ -57,6 +57,7 @@ fn cli_args(spec: &RunSpec) -> Vec<String> {
         "--tangential",
         match spec.tangential {
             Tangential::Average => "average",
+            Tangential::AverageAll => "average-all",
             Tangential::Free => "free",
         },
     ]

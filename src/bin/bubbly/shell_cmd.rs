@@ -152,12 +152,14 @@ pub enum TopologyArg {
     T1,
 }
 
-/// How the vertices inside interfaces and along junction lines are placed at levels ≥ 2.
+/// How the vertices inside interfaces and along junction lines are placed at refined levels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum TangentialArg {
-    /// Tangential vertex averaging alternated with normal-motion Newton solves
-    /// (`bubbly::bvm::regularise`): a converged, well-posed minimum.
+    /// At levels >= 2, tangential vertex averaging alternated with normal-motion Newton solves
+    /// (`bubbly::bvm::regularise`): a converged, well-posed minimum; level 1 free.
     Average,
+    /// The same scheme from level 1 on (converges Caspar–Klug shells whose luminal faces shut).
+    AverageAll,
     /// Every vertex free, as at levels 0–1: no smooth minimum at level ≥ 2 (triangles slide toward
     /// zero area), so runs stop on their limits on the energy plateau Surface Evolver's CG reaches.
     Free,
@@ -195,7 +197,7 @@ pub struct BvmExtras {
     /// checkpoints inside a level).
     #[arg(long)]
     pub collapses: bool,
-    /// BVM: vertex placement at levels >= 2 [default: average].
+    /// BVM: vertex placement at refined levels [default: average].
     #[arg(long, value_enum)]
     pub tangential: Option<TangentialArg>,
     /// BVM: topology policy [default: fixed: the VM's topology, as in the paper (contractions
@@ -303,6 +305,7 @@ impl ShellArgs {
             collapses: b.collapses,
             tangential: b.tangential.map(|t| match t {
                 TangentialArg::Average => Tangential::Average,
+                TangentialArg::AverageAll => Tangential::AverageAll,
                 TangentialArg::Free => Tangential::Free,
             }),
             topology: b.topology.map(|t| match t {

@@ -1,0 +1,337 @@
+//! The bubbly arbiter: Caspar–Klug (T,0) BVM shells against the continuum `tip` scene.
+//!
+//! Every shell (T, Γ) is one pipeline run (`bubbly::pipeline`, cached under
+//! `data/bvm_arbiter_runs/`, so a rerun resumes): VM start, then BVM levels 0–2 with collapse
+//! handling and the regularised scheme from level 1 on (`Tangential::AverageAll`); each level's
+//! minimum is measured (`RunResult::level_cells`). Limits are iteration and round counts; the
+//! wall-clock limit is only a safety net (a run stopped by it is reported unconverged).
+//!
+//! Writes `data/bvm_arbiter.csv` (one row per (T, Γ, level): convergence, |p|, max |V − 1|, the
+//! pentagons' δ/2, luminal edge a = sqrt(A_luminal / ζ₅), luminal/outer area ratio, outer area,
+//! collapsed luminal faces, the level's time), `data/bvm_arbiter_limit.csv` (per Γ: the largest
+//! usable shell's level-2 values, the level-1 → 2 change and the h → 0 extrapolation) and
+//! `data/bvm_arbiter_rms.csv` (per continuum option set: the tip local minimum from the VM
+//! reference against those shells, RMS over Γ, and the continuum's luminal-collapse Γ).
+//!
+//! Usage: `cargo run --release --example bvm_arbiter [-- --t 2,3,4,6,8 --jobs 2]`.
+use bubbly::continuum::{scene::*, solve};
+use bubbly::params::*;
+use bubbly::pipeline::{CellRow, Method, RunResult, RunSpec, ShellSpec, Tangential, run_cached};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::Path;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+const GAMMAS: [f64; 11] = [0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4];
+const LEVEL: usize = 2;
+/// A level counts if it converged to these (the issue's acceptance).
+const P_TOL: f64 = 1e-6;
+const V_TOL: f64 = 1e-10;
+/// A luminal face counts as collapsed below this fraction of the outer face's area.
+const COLLAPSED: f64 = 1e-6;
+
+fn spec(t: u32, gamma: f64) -> RunSpec {
+    let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: t, t2: 0 }, gamma, LEVEL);
+    s.collapses = true;
+    s.tangential = Tangential::AverageAll;
+    s.method = Method::NewtonOrLbfgs;
+    s.tol = P_TOL;
+    s.max_iter = 20_000;
+    // Safety net only: every run here ends on its tolerance or its iteration/round limits.
+    s.max_seconds = Some(1800.0);
+    s
+}
+
+/// The pentagons' measurements at one level.
+#[derive(Debug, Clone, Copy)]
+struct Pent {
+    half_angle_deg: f64,
+    a: f64,
+    ratio: f64,
+    outer_area: f64,
+    collapsed: usize,
+}
+
+fn pentagons(cells: &[CellRow]) -> Pent {
+    let zeta = Polygon::new(5).expect("pentagon").zeta;
+    let p: Vec<&CellRow> = cells.iter().filter(|c| c.neighbours == 5).collect();
+    let k = p.len().max(1) as f64;
+    let mean = |f: &dyn Fn(&CellRow) -> f64| p.iter().map(|c| f(c)).sum::<f64>() / k;
+    Pent {
+        half_angle_deg: mean(&|c| c.half_angle_deg),
+        a: mean(&|c| (c.apical_area / zeta).sqrt()),
+        ratio: mean(&|c| c.apical_area / c.basal_area),
+        outer_area: mean(&|c| c.basal_area),
+        collapsed: p
+            .iter()
+            .filter(|c| c.apical_area < COLLAPSED * c.basal_area)
+            .count(),
+    }
+}
+
+fn arg(name: &str) -> Option<String> {
+    let a: Vec<String> = std::env::args().collect();
+    a.iter()
+        .position(|x| x == name)
+        .and_then(|i| a.get(i + 1).cloned())
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let ts: Vec<u32> = arg("--t")
+        .unwrap_or_else(|| "2,3,4,6,8".into())
+        .split(',')
+        .map(|s| s.trim().parse())
+        .collect::<Result<_, _>>()?;
+    let jobs: usize = arg("--jobs").map_or(Ok(2), |s| s.parse())?;
+    let cache = Path::new("data/bvm_arbiter_runs");
+    std::fs::create_dir_all(cache)?;
+    // Largest shells first, so the pool's last runs are short.
+    let mut todo: Vec<(u32, f64)> = ts
+        .iter()
+        .rev()
+        .flat_map(|&t| GAMMAS.iter().map(move |&g| (t, g)))
+        .collect();
+    todo.sort_by_key(|&(t, _)| std::cmp::Reverse(t));
+    let clock = Instant::now();
+    let next = AtomicUsize::new(0);
+    let done: Mutex<BTreeMap<(u32, i64), RunResult>> = Mutex::new(BTreeMap::new());
+    let failed: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..jobs.max(1) {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(&(t, g)) = todo.get(i) else { break };
+                    let t0 = Instant::now();
+                    match run_cached(&spec(t, g), cache) {
+                        Ok((r, cached)) => {
+                            if !cached {
+                                eprintln!(
+                                    "({t},0) Γ = {g}: converged = {} in {:.1} s ({})",
+                                    r.converged,
+                                    t0.elapsed().as_secs_f64(),
+                                    r.message
+                                );
+                            }
+                            done.lock()
+                                .unwrap()
+                                .insert((t, (g * 1000.0).round() as i64), r);
+                        }
+                        Err(e) => failed.lock().unwrap().push(format!("({t},0) Γ = {g}: {e}")),
+                    }
+                }
+            });
+        }
+    });
+    for f in failed.lock().unwrap().iter() {
+        eprintln!("failed: {f}");
+    }
+    let done = done.into_inner().unwrap();
+    eprintln!("shell runs: {:.1} s wall", clock.elapsed().as_secs_f64());
+
+    // Per (T, Γ, level) rows; a level is usable if it and every level before it converged.
+    let mut out = std::fs::File::create("data/bvm_arbiter.csv")?;
+    writeln!(
+        out,
+        "t,gamma,level,n_cells,converged,usable,grad_norm,max_volume_error,energy,\
+         pent_half_angle_deg,pent_a,pent_area_ratio,pent_outer_area,pent_collapsed,seconds,message"
+    )?;
+    // usable[(Γ key)] = (T, [Pent per level])
+    let mut best: BTreeMap<i64, (u32, Vec<Pent>)> = BTreeMap::new();
+    for (&(t, gk), r) in &done {
+        let mut ok_so_far = true;
+        let mut pents = Vec::new();
+        for (l, (lev, cells)) in r.levels.iter().zip(&r.level_cells).enumerate() {
+            let usable = ok_so_far
+                && lev.converged
+                && lev.grad_norm <= P_TOL
+                && lev.max_volume_error <= V_TOL;
+            ok_so_far = usable;
+            let p = pentagons(cells);
+            if usable {
+                pents.push(p);
+            }
+            writeln!(
+                out,
+                "{t},{},{l},{},{},{},{:e},{:e},{},{},{},{},{},{},{:.3},\"{}\"",
+                gk as f64 / 1000.0,
+                r.n_cells,
+                lev.converged as u8,
+                usable as u8,
+                lev.grad_norm,
+                lev.max_volume_error,
+                lev.energy,
+                p.half_angle_deg,
+                p.a,
+                p.ratio,
+                p.outer_area,
+                p.collapsed,
+                lev.wall_seconds,
+                lev.message.replace('"', "'")
+            )?;
+        }
+        // The largest shell whose levels 0..=LEVEL are all usable.
+        if pents.len() == LEVEL + 1 && best.get(&gk).is_none_or(|b| b.0 < t) {
+            best.insert(gk, (t, pents));
+        }
+    }
+
+    // Per Γ: level 2, its change from level 1, and the h → 0 extrapolation (error ∝ h², h halves
+    // per level) where the change shrinks from level to level; else level 2 itself.
+    let mut lim = std::fs::File::create("data/bvm_arbiter_limit.csv")?;
+    writeln!(
+        lim,
+        "gamma,t,quantity,level0,level1,level2,change_1_2,converging,limit"
+    )?;
+    type Get = fn(&Pent) -> f64;
+    let quantities: [(&str, Get); 4] = [
+        ("half_angle_deg", |p| p.half_angle_deg),
+        ("a", |p| p.a),
+        ("area_ratio", |p| p.ratio),
+        ("outer_area", |p| p.outer_area),
+    ];
+    let mut limits: BTreeMap<i64, [f64; 4]> = BTreeMap::new();
+    println!("BVM shells (largest usable T per Γ; values at h → 0 where levels converge):");
+    println!(
+        "{:>5} {:>4} {:>10} {:>8} {:>8} {:>9} {:>10}",
+        "Γ", "T", "δ/2 (°)", "a", "ratio", "outer A", "collapsed"
+    );
+    for (&gk, (t, p)) in &best {
+        let mut vals = [0.0; 4];
+        for (qi, (name, get)) in quantities.iter().enumerate() {
+            let v: Vec<f64> = p.iter().map(get).collect();
+            let (d01, d12) = (v[1] - v[0], v[2] - v[1]);
+            let converging = d12.abs() < d01.abs();
+            let limit = if converging { v[2] + d12 / 3.0 } else { v[2] };
+            vals[qi] = limit;
+            writeln!(
+                lim,
+                "{},{t},{name},{},{},{},{},{},{}",
+                gk as f64 / 1000.0,
+                v[0],
+                v[1],
+                v[2],
+                d12,
+                converging as u8,
+                limit
+            )?;
+        }
+        limits.insert(gk, vals);
+        println!(
+            "{:>5.2} {:>4} {:>10.3} {:>8.4} {:>8.4} {:>9.4} {:>10}",
+            gk as f64 / 1000.0,
+            t,
+            vals[0],
+            vals[1],
+            vals[2],
+            vals[3],
+            p[LEVEL].collapsed
+        );
+    }
+    if limits.is_empty() {
+        return Err("no (T,0) shell converged at every level".into());
+    }
+
+    // The continuum tip scene's local minimum from the VM reference, per option set.
+    let mut rms = std::fs::File::create("data/bvm_arbiter_rms.csv")?;
+    writeln!(
+        rms,
+        "r0,free_cap,k_ico,formulas,bndry_faces,rms_half_angle_deg,rms_a,rms_area_ratio,\
+         rms_outer_area,luminal_collapse_gamma,points"
+    )?;
+    println!("\ncontinuum tip local minimum against the shells above (RMS over Γ):");
+    println!(
+        "{:<7} {:<7} {:<10} {:<10} {:<5} {:>9} {:>7} {:>7} {:>8} {:>9}",
+        "r0", "cap", "k_ico", "formulas", "faces", "δ/2 (°)", "a", "ratio", "outer A", "collapse Γ"
+    );
+    for r0 in [R0Choice::Mid, R0Choice::Apical, R0Choice::Basal] {
+        for free_cap in [FreeCap::Basal, FreeCap::Apical] {
+            for k_ico in [KIco::Off, KIco::InYoung, KIco::InKappa, KIco::InBending] {
+                for formulas in [Formulas::Corrected, Formulas::Printed] {
+                    for bndry_faces in [BndryFaces::N, BndryFaces::Five] {
+                        let options = Options {
+                            r0,
+                            free_cap,
+                            k_ico,
+                            formulas,
+                            bndry_faces,
+                        };
+                        let mut sq = [0.0; 4];
+                        let mut n = 0usize;
+                        for (&gk, v) in &limits {
+                            let mut sp = SceneSpec::new(SceneKind::Tip, 5, gk as f64 / 1000.0)?;
+                            sp.options = options;
+                            let Ok(scene) = Scene::new(sp) else { continue };
+                            let Ok(s) = solve::summarise(&scene, &scene) else {
+                                continue;
+                            };
+                            let lm = s.local_min;
+                            // Curved areas on both sides: the continuum's caps ζ a² + π h²,
+                            // the shells' triangulated faces.
+                            let Ok(ev) = scene.evaluate(lm.half_angle, lm.a) else {
+                                continue;
+                            };
+                            let c = [
+                                lm.half_angle.to_degrees(),
+                                lm.a,
+                                ev.core.area_a / ev.core.area_b,
+                                s.local_min_outer_area,
+                            ];
+                            for k in 0..4 {
+                                sq[k] += (c[k] - v[k]).powi(2);
+                            }
+                            n += 1;
+                        }
+                        let mut sp = SceneSpec::new(SceneKind::Tip, 5, 1.0)?;
+                        sp.options = options;
+                        let collapse = solve::luminal_collapse_gamma(&sp, 0.4, 3.0, 1e-5)
+                            .map(|g| format!("{g:.3}"))
+                            .unwrap_or_else(|_| "none".into());
+                        let r: Vec<f64> = sq
+                            .iter()
+                            .map(|s| {
+                                if n > 0 {
+                                    (s / n as f64).sqrt()
+                                } else {
+                                    f64::NAN
+                                }
+                            })
+                            .collect();
+                        let name = |d: &dyn std::fmt::Debug| format!("{d:?}");
+                        println!(
+                            "{:<7} {:<7} {:<10} {:<10} {:<5} {:>9.2} {:>7.4} {:>7.4} {:>8.4} {:>9}  ({n} Γ)",
+                            name(&r0),
+                            name(&free_cap),
+                            name(&k_ico),
+                            name(&formulas),
+                            name(&bndry_faces),
+                            r[0],
+                            r[1],
+                            r[2],
+                            r[3],
+                            collapse
+                        );
+                        writeln!(
+                            rms,
+                            "{:?},{:?},{:?},{:?},{:?},{},{},{},{},{},{n}",
+                            r0,
+                            free_cap,
+                            k_ico,
+                            formulas,
+                            bndry_faces,
+                            r[0],
+                            r[1],
+                            r[2],
+                            r[3],
+                            collapse
+                        )?;
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("total {:.1} s wall", clock.elapsed().as_secs_f64());
+    Ok(())
+}
