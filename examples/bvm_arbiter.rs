@@ -35,6 +35,7 @@ const COLLAPSED: f64 = 1e-6;
 fn spec(t: u32, gamma: f64) -> RunSpec {
     let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: t, t2: 0 }, gamma, LEVEL);
     s.collapses = true;
+    s.stop_unconverged = true;
     s.tangential = Tangential::AverageAll;
     s.method = Method::NewtonOrLbfgs;
     s.tol = P_TOL;
@@ -286,7 +287,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         }
                         let mut sp = SceneSpec::new(SceneKind::Tip, 5, 1.0)?;
                         sp.options = options;
-                        let collapse = solve::luminal_collapse_gamma(&sp, 0.4, 3.0, 1e-5)
+                        let collapse = solve::luminal_collapse_gamma(&sp, 0.6, 3.0, 1e-5)
                             .map(|g| format!("{g:.3}"))
                             .unwrap_or_else(|_| "none".into());
                         let r: Vec<f64> = sq

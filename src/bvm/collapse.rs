@@ -29,7 +29,7 @@ use super::energy::tri_area_grad;
 use super::mesh::{BvmError, BvmMesh, Facet, Polygon, Result};
 use super::minimise::{BvmReport, minimise_observed};
 use crate::constrained::topology::{Change, Outcome, WhenNothingToChange, minimise_with_changes};
-use crate::constrained::{Progress, SolverOptions};
+use crate::constrained::{Progress, SolverOptions, Termination};
 use std::collections::HashMap;
 use std::time::Instant;
 
@@ -762,8 +762,9 @@ impl Collapses {
 
 /// The driver of [`minimise_with_collapses`] for any topology change of the BVM mesh (collapses,
 /// T1 flips, both): checked minimisations stopped when `change` is due, the change applied, at
-/// most `max_rounds` rounds (then one last unchecked minimisation); `opts.max_seconds` bounds the
-/// whole run.
+/// most `max_rounds` rounds (then one last unchecked minimisation). `opts.max_iter` is the budget
+/// of the whole run, shared by its rounds (so the iteration count, not the machine's speed,
+/// bounds it); `opts.max_seconds` is the wall-clock safety net of the whole run.
 pub fn minimise_changing(
     mesh: &mut BvmMesh,
     opts: &SolverOptions,
@@ -771,6 +772,7 @@ pub fn minimise_changing(
     max_rounds: usize,
 ) -> Result<Outcome<BvmReport>> {
     let clock = Instant::now();
+    let mut used = 0usize;
     minimise_with_changes(
         mesh,
         change,
@@ -778,13 +780,20 @@ pub fn minimise_changing(
         WhenNothingToChange::Finish,
         &mut |mesh, _checked, watch| {
             let round_opts = SolverOptions {
+                max_iter: opts.max_iter.saturating_sub(used),
                 max_seconds: opts
                     .max_seconds
                     .map(|t| (t - clock.elapsed().as_secs_f64()).max(0.0)),
                 ..opts.clone()
             };
             let topo = mesh.clone();
-            minimise_observed(mesh, &round_opts, &mut |pr| watch(&topo, pr))
+            let mut r = minimise_observed(mesh, &round_opts, &mut |pr| watch(&topo, pr))?;
+            used += r.solve.iterations;
+            // The limit reached is the run's budget, not what was left of it for this round.
+            if let Termination::IterationLimit { limit, .. } = &mut r.solve.termination {
+                *limit = opts.max_iter;
+            }
+            Ok(r)
         },
     )
 }

@@ -327,7 +327,9 @@ pub fn run_observed(
     let first = st.levels.first().map_or(st.mesh.level, |s| s.level);
     // One level at a time, each saved as soon as it is done; inside a plain level the current
     // positions are saved every `every` seconds.
-    while first + st.levels.len() <= last_level {
+    let stopped =
+        |st: &State| spec.stop_unconverged && st.levels.last().is_some_and(|l| !l.converged);
+    while first + st.levels.len() <= last_level && !stopped(&st) {
         let l = first + st.levels.len();
         if st.mesh.level < l {
             st.mesh.refine();

@@ -274,6 +274,12 @@ pub struct RunSpec {
     /// none (and then absent from the spec's JSON, so existing cache keys are unchanged).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cell_tensions: Vec<(usize, f64, f64)>,
+    /// Stop the ladder at the first level that does not converge instead of refining its
+    /// unconverged minimum (false, the default, is absent from the JSON: existing keys unchanged).
+    /// Why: a level started from an unconverged one costs its whole round limit and measures
+    /// nothing a comparison can use.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub stop_unconverged: bool,
 }
 
 impl RunSpec {
@@ -301,6 +307,7 @@ impl RunSpec {
             topology: Topology::Fixed,
             vm: VmStart::default(),
             cell_tensions: Vec::new(),
+            stop_unconverged: false,
         }
     }
 

@@ -4,6 +4,7 @@ use crate::out::{R, Table};
 use crate::plot::{Draw, render};
 use crate::{Ctx, Outcome};
 
+mod bvm_arbiter;
 mod comparison;
 mod core_energy;
 mod critical;
@@ -118,6 +119,13 @@ pub fn registry() -> Vec<Figure> {
             about: "BVM panels c–e of fig:critical_tension_defect: shells and a section at several Γ^(5)_defect, outer area",
             run: critical_bvm::run,
             available: always,
+        },
+        Figure {
+            name: "bvm_arbiter",
+            stem: "fig_bvm_arbiter",
+            about: "CK BVM shells (levels 0–2) against the tip scene's local minimum vs Γ, from data/bvm_arbiter.csv",
+            run: bvm_arbiter::run,
+            available: bvm_arbiter::available,
         },
         Figure {
             name: "speed_vs_error",

@@ -1,0 +1,220 @@
+//! `bvm_arbiter`: the Caspar–Klug BVM shells of `examples/bvm_arbiter.rs` (its
+//! `data/bvm_arbiter.csv`) as symbols on the continuum `tip` scene's local minimum against Γ:
+//! the pentagon's δ/2, luminal edge a, outer area and luminal/outer area ratio. Continuum curves:
+//! the default option set and the one with the smallest δ/2 RMS in `data/bvm_arbiter_rms.csv`.
+
+use super::finish;
+use crate::out::{R, Table, read_csv};
+use crate::plot::{self, Draw, LinePanel, PALETTE, Series, Style};
+use crate::{Ctx, Outcome};
+use bubbly::continuum::{scene::*, solve};
+use bubbly::params::*;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+const STEM: &str = "fig_bvm_arbiter";
+pub const INPUT: &str = "bvm_arbiter.csv";
+const RMS: &str = "bvm_arbiter_rms.csv";
+const QUANTITIES: [(&str, &str); 4] = [
+    ("pent_half_angle_deg", "δ/2 (°)"),
+    ("pent_a", "luminal edge a = √(A_luminal/ζ₅)"),
+    ("pent_outer_area", "outer area"),
+    ("pent_area_ratio", "luminal / outer area"),
+];
+
+pub fn available(ctx: &Ctx) -> Result<(), String> {
+    if ctx.data_dir.join(INPUT).exists() {
+        Ok(())
+    } else {
+        Err(format!(
+            "needs {}/{INPUT}: cargo run --release --example bvm_arbiter",
+            ctx.data_dir.display()
+        ))
+    }
+}
+
+fn parse_options(r: &[String]) -> Option<Options> {
+    let r0 = match r[0].as_str() {
+        "Mid" => R0Choice::Mid,
+        "Apical" => R0Choice::Apical,
+        "Basal" => R0Choice::Basal,
+        _ => return None,
+    };
+    let free_cap = match r[1].as_str() {
+        "Basal" => FreeCap::Basal,
+        "Apical" => FreeCap::Apical,
+        _ => return None,
+    };
+    let k_ico = match r[2].as_str() {
+        "Off" => KIco::Off,
+        "InYoung" => KIco::InYoung,
+        "InKappa" => KIco::InKappa,
+        "InBending" => KIco::InBending,
+        _ => return None,
+    };
+    let formulas = match r[3].as_str() {
+        "Corrected" => Formulas::Corrected,
+        "Printed" => Formulas::Printed,
+        _ => return None,
+    };
+    let bndry_faces = match r[4].as_str() {
+        "N" => BndryFaces::N,
+        "Five" => BndryFaces::Five,
+        _ => return None,
+    };
+    Some(Options {
+        r0,
+        free_cap,
+        k_ico,
+        formulas,
+        bndry_faces,
+    })
+}
+
+/// The option set with the smallest δ/2 RMS, if the RMS table is there.
+fn best_options(ctx: &Ctx) -> R<Option<(Options, String)>> {
+    let p = ctx.data_dir.join(RMS);
+    if !p.exists() {
+        return Ok(None);
+    }
+    let (header, rows) = read_csv(&p)?;
+    let col = header
+        .iter()
+        .position(|h| h == "rms_half_angle_deg")
+        .ok_or_else(|| format!("{RMS}: no column rms_half_angle_deg"))?;
+    let best = rows
+        .iter()
+        .filter_map(|r| Some((r.get(col)?.parse::<f64>().ok()?, r)))
+        .filter(|(v, _)| v.is_finite())
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(best.and_then(|(_, r)| parse_options(r).map(|o| (o, r[..5].join("/")))))
+}
+
+pub fn run(ctx: &Ctx) -> R<Outcome> {
+    let (header, rows) = read_csv(&ctx.data_dir.join(INPUT))?;
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| format!("{INPUT}: no column {name}"))
+    };
+    let (ct, cg, cl, cu) = (col("t")?, col("gamma")?, col("level")?, col("usable")?);
+    let qcols: Vec<usize> = QUANTITIES
+        .iter()
+        .map(|(c, _)| col(c))
+        .collect::<Result<_, _>>()?;
+    let mut t = Table::new(
+        STEM,
+        &["source", "t", "level", "gamma", "quantity", "value"],
+    );
+    for r in &rows {
+        if r[cu] != "1" || r[cl] != "2" {
+            continue;
+        }
+        for (qi, &c) in qcols.iter().enumerate() {
+            t.push(vec![
+                "bvm".into(),
+                r[ct].parse::<f64>()?.into(),
+                2.0.into(),
+                r[cg].parse::<f64>()?.into(),
+                QUANTITIES[qi].0.into(),
+                r[c].parse::<f64>()?.into(),
+            ]);
+        }
+    }
+    let mut sets = vec![(Options::default(), "default".to_string())];
+    if let Some((o, name)) = best_options(ctx)? {
+        if o != Options::default() {
+            sets.push((o, format!("best δ/2 RMS: {name}")));
+        }
+    }
+    let n = ctx.n(41, 11);
+    for (o, name) in &sets {
+        for i in 0..n {
+            let g = 0.4 + 1.0 * i as f64 / (n - 1) as f64;
+            let mut sp = SceneSpec::new(SceneKind::Tip, 5, g).map_err(|e| e.to_string())?;
+            sp.options = *o;
+            let Ok(scene) = Scene::new(sp) else { continue };
+            let Ok(s) = solve::summarise(&scene, &scene) else {
+                continue;
+            };
+            let lm = s.local_min;
+            let Ok(ev) = scene.evaluate(lm.half_angle, lm.a) else {
+                continue;
+            };
+            let vals = [
+                lm.half_angle.to_degrees(),
+                lm.a,
+                s.local_min_outer_area,
+                ev.core.area_a / ev.core.area_b,
+            ];
+            for (qi, v) in vals.into_iter().enumerate() {
+                t.push(vec![
+                    format!("continuum {name}").into(),
+                    None.into(),
+                    None.into(),
+                    g.into(),
+                    QUANTITIES[qi].0.into(),
+                    v.into(),
+                ]);
+            }
+        }
+    }
+    let fig = Fig { t };
+    finish(ctx, STEM, &[&fig.t], &fig)
+}
+
+struct Fig {
+    t: Table,
+}
+
+impl Draw for Fig {
+    fn size(&self) -> (u32, u32) {
+        (1400, 1000)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> R<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let areas = plot::grid(
+            root,
+            "bvm_arbiter — CK (T,0) BVM shells (level 2, converged) against the tip scene's minimum",
+            2,
+            2,
+        )?;
+        for (qi, (q, label)) in QUANTITIES.iter().enumerate() {
+            let tq = self.t.filter("quantity", q);
+            let mut series = Vec::new();
+            for (k, src) in tq.distinct("source").iter().enumerate() {
+                if src == "bvm" {
+                    continue;
+                }
+                let mut pts = tq.filter("source", src).xy("gamma", "value");
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let style = if k == 0 { Style::Solid } else { Style::Dashed };
+                series.push(Series::new(src.clone(), pts, RGBColor(0, 0, 0), style));
+            }
+            let bvm = tq.filter("source", "bvm");
+            for (k, tt) in bvm.distinct("t").iter().enumerate() {
+                let pts = bvm.filter("t", tt).xy("gamma", "value");
+                series.push(Series::new(
+                    format!("BVM ({tt},0)"),
+                    pts,
+                    PALETTE[k % PALETTE.len()],
+                    Style::Markers((k % 4) as u8),
+                ));
+            }
+            let p = LinePanel {
+                title: format!("({}) pentagon {label}", (b'a' + qi as u8) as char),
+                x_label: "Γ".into(),
+                y_label: label.to_string(),
+                series,
+                legend: Some(SeriesLabelPosition::UpperRight),
+                headroom: 0.35,
+                ..Default::default()
+            };
+            plot::line_panel(&areas[qi], &p)?;
+        }
+        Ok(())
+    }
+}
