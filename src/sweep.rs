@@ -1,14 +1,18 @@
-//! Parameter sweeps: a plan (TOML) names one kind of call (a continuum call or a shell run), its
-//! base input (the CLI's flags, as [`crate::api`] takes them) and axes combined as a product or
-//! zipped. Each run has an index (its place in the plan) and a key (a hash of its input), runs
-//! one at a time through [`crate::api`], and leaves one JSON file `KEY.json` in the results folder
-//! (atomically; `KEY.err` if it failed), so finished runs are skipped, shards and local pools
-//! share one folder, and a BVM run killed in the middle resumes from `KEY.ckpt.json`. [`merge`]
-//! writes one tidy table in index order: the same plan gives the same table whatever the sharding
-//! or the order (machine-dependent timings are left out).
+//! Parameter sweeps: a plan (TOML) names one kind of call (a continuum call, a shell run as the CLI
+//! flags give it, or a whole [`RunSpec`]), its base input (the CLI's flags, as [`crate::api`] takes
+//! them, or the spec's fields) and either axes combined as a product or zipped, or a list of
+//! explicit runs (`[[run]]` tables, each merged onto the base). Each run has an index (its place
+//! in the plan) and a key (a hash of its input; for `kind = "run"` the pipeline's own
+//! [`RunSpec::key`], so the figures find their runs by it), runs one at a time, and leaves one JSON
+//! file `KEY.json` in the results folder (atomically; `KEY.err` if it failed), so finished runs
+//! are skipped, shards and local pools share one folder, and a BVM run killed in the middle
+//! resumes from `KEY.ckpt.json`. [`merge`] writes one tidy table in index order: the same plan
+//! gives the same table whatever the sharding or the order (machine-dependent timings are left
+//! out).
 
 use crate::api::{self, ApiError};
 use crate::geom::write_atomic;
+use crate::pipeline::{CheckpointOptions, RunOptions, RunResult, RunSpec};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value, json};
 use std::path::{Path, PathBuf};
@@ -23,6 +27,10 @@ pub enum Kind {
     Screened,
     Critical,
     Shell,
+    /// A whole pipeline run: the input is a [`RunSpec`] (its serde fields; TOML has no null, so
+    /// a field that is None is left out), the record keeps its [`RunResult`] (what `fig --results`
+    /// draws from) and the merge its scalar outputs.
+    Run,
 }
 
 /// How the axes combine.
@@ -49,18 +57,26 @@ pub struct Axis {
     pub range: Option<(f64, f64, usize)>,
 }
 
-/// A sweep plan.
+/// A sweep plan: `base` with either axes or a list of explicit runs (not both).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Plan {
     pub kind: Kind,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_default")]
     pub combine: Combine,
     /// The input every run starts from.
     #[serde(default)]
     pub base: Map<String, Value>,
-    #[serde(default, rename = "axis")]
+    #[serde(default, rename = "axis", skip_serializing_if = "Vec::is_empty")]
     pub axes: Vec<Axis>,
+    /// Explicit runs (`[[run]]` tables): each one's keys replace the base's keys of the same name
+    /// (a whole value, e.g. a whole `shell`, not merged field by field).
+    #[serde(default, rename = "run", skip_serializing_if = "Vec::is_empty")]
+    pub listed: Vec<Map<String, Value>>,
+}
+
+fn is_default(c: &Combine) -> bool {
+    *c == Combine::default()
 }
 
 /// One run of a plan.
@@ -68,7 +84,8 @@ pub struct Plan {
 pub struct Run {
     pub index: usize,
     pub key: String,
-    /// The axes' values of this run, in the plan's axis order.
+    /// The axes' values of this run, in the plan's axis order; for a plan of `[[run]]` tables,
+    /// this run's value of every field some table sets (null: none).
     pub params: Vec<(String, Value)>,
     /// The whole input: base with the params set.
     pub input: Value,
@@ -132,9 +149,62 @@ impl Plan {
         toml::from_str(&text).map_err(|e| plan_err(path, e.to_string().trim().replace('\n', " ")))
     }
 
+    /// A plan of explicit runs of one kind: a field every input has goes into the base with its
+    /// most frequent value (the first on a tie), and each run's table lists what differs from
+    /// the base (a field only some inputs have stays in theirs). Nulls are left out (TOML has
+    /// none; a missing Option field reads back as None), so [`Plan::to_toml`] and [`Plan::read`]
+    /// give the same runs and keys.
+    pub fn listing(kind: Kind, inputs: &[Value]) -> Plan {
+        let maps: Vec<Map<String, Value>> = inputs
+            .iter()
+            .map(|v| match without_nulls(v) {
+                Value::Object(m) => m,
+                _ => Map::new(),
+            })
+            .collect();
+        let mut base = Map::new();
+        for k in maps.first().map(|m| m.keys()).into_iter().flatten() {
+            let values: Option<Vec<&Value>> = maps.iter().map(|m| m.get(k)).collect();
+            let Some(values) = values else { continue };
+            let count = |v: &Value| values.iter().filter(|w| **w == v).count();
+            let mut best = values[0];
+            for v in &values {
+                if count(v) > count(best) {
+                    best = v;
+                }
+            }
+            base.insert(k.clone(), best.clone());
+        }
+        let listed = maps
+            .into_iter()
+            .map(|mut m| {
+                m.retain(|k, v| base.get(k) != Some(v));
+                m
+            })
+            .collect();
+        Plan {
+            kind,
+            combine: Combine::default(),
+            base,
+            axes: Vec::new(),
+            listed,
+        }
+    }
+
+    /// The plan as TOML text.
+    pub fn to_toml(&self) -> Result<String> {
+        toml::to_string(self).map_err(|e| SweepError::Io(format!("plan as TOML: {e}")))
+    }
+
     /// Every run, in index order; each input is checked against its call's fields (a misspelt
-    /// axis or base key is an error, not silently ignored).
+    /// axis, base or run key is an error, not silently ignored).
     pub fn runs(&self, path: &Path) -> Result<Vec<Run>> {
+        if !self.listed.is_empty() && !self.axes.is_empty() {
+            return Err(plan_err(
+                path,
+                "give [[axis]] tables or [[run]] tables, not both",
+            ));
+        }
         let axes: Vec<(String, Vec<Value>)> = self
             .axes
             .iter()
@@ -168,33 +238,102 @@ impl Plan {
                     .collect()
             }
         };
-        combos
-            .into_iter()
-            .enumerate()
-            .map(|(index, values)| {
-                let mut input = self.base.clone();
-                let params: Vec<(String, Value)> = axes
-                    .iter()
-                    .zip(values)
-                    .map(|((name, _), v)| (name.clone(), v))
-                    .collect();
-                for (k, v) in &params {
-                    input.insert(k.clone(), v.clone());
+        // Each run's own values (the axes' or its [[run]] table's) and the names the listing
+        // shows: the axes, or every field some [[run]] table sets, with each run's value of it
+        // (its table's or the base's; null where neither has it).
+        let (own, shown): (Vec<Vec<(String, Value)>>, Vec<String>) = if self.listed.is_empty() {
+            let own = combos
+                .into_iter()
+                .map(|values| {
+                    axes.iter()
+                        .zip(values)
+                        .map(|((name, _), v)| (name.clone(), v))
+                        .collect()
+                })
+                .collect();
+            (own, axes.iter().map(|a| a.0.clone()).collect())
+        } else {
+            let mut shown: Vec<String> = Vec::new();
+            for k in self.listed.iter().flat_map(|m| m.keys()) {
+                if !shown.contains(k) {
+                    shown.push(k.clone());
                 }
+            }
+            let own = self
+                .listed
+                .iter()
+                .map(|m| m.iter().map(|(k, v)| (k.clone(), v.clone())).collect())
+                .collect();
+            (own, shown)
+        };
+        own.into_iter()
+            .enumerate()
+            .map(|(index, own)| {
+                let mut input = self.base.clone();
+                input.extend(own);
+                let params = shown
+                    .iter()
+                    .map(|k| (k.clone(), input.get(k).cloned().unwrap_or(Value::Null)))
+                    .collect();
                 let input = Value::Object(input);
                 check_fields(self.kind, &input)
                     .map_err(|m| plan_err(path, format!("run {index}: {m}")))?;
-                let canon = serde_json::to_string(&json!({ "kind": self.kind, "input": input }))
-                    .unwrap_or_default();
                 Ok(Run {
                     index,
-                    key: format!("{:016x}", fnv1a(canon.as_bytes())),
+                    key: key(self.kind, &input),
                     params,
                     input,
                 })
             })
             .collect()
     }
+}
+
+/// A run's key: for `kind = "run"` the spec's own [`RunSpec::key`] (of the parsed spec, so a spec
+/// read from TOML has the key it has in memory), else FNV-1a of the kind and the input as given.
+/// Call after [`check_fields`].
+fn key(kind: Kind, input: &Value) -> String {
+    match kind {
+        Kind::Run => serde_json::from_value::<RunSpec>(input.clone())
+            .map(|s| s.key())
+            .unwrap_or_default(),
+        _ => {
+            let canon =
+                serde_json::to_string(&json!({ "kind": kind, "input": input })).unwrap_or_default();
+            format!("{:016x}", fnv1a(canon.as_bytes()))
+        }
+    }
+}
+
+/// `v` without its null values (in objects, at any depth).
+fn without_nulls(v: &Value) -> Value {
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .filter(|(_, x)| !x.is_null())
+                .map(|(k, x)| (k.clone(), without_nulls(x)))
+                .collect(),
+        ),
+        Value::Array(xs) => Value::Array(xs.iter().map(without_nulls).collect()),
+        x => x.clone(),
+    }
+}
+
+/// Every key of `input` must be a field of `known` (its call's input parsed and written back),
+/// at any depth of nested tables (e.g. a spec's `vm` or `shell`).
+fn unknown_key(input: &Value, known: &Value, at: &str) -> Option<String> {
+    let m = input.as_object()?;
+    m.iter().find_map(|(k, v)| {
+        let name = if at.is_empty() {
+            k.clone()
+        } else {
+            format!("{at}.{k}")
+        };
+        match known.get(k) {
+            None => Some(name),
+            Some(kv) => unknown_key(v, kv, &name),
+        }
+    })
 }
 
 /// The input's keys must be fields of its call: parse, write back, compare the keys.
@@ -212,28 +351,33 @@ fn check_fields(kind: Kind, input: &Value) -> std::result::Result<(), String> {
         Kind::Screened => back::<c::ScreenedInput>(input),
         Kind::Critical => back::<c::CriticalInput>(input),
         Kind::Shell => back::<api::shell::ShellInput>(input),
+        Kind::Run => back::<RunSpec>(input),
     }?;
-    for k in input.as_object().into_iter().flat_map(|m| m.keys()) {
-        if known.get(k).is_none() {
-            return Err(format!(
-                "'{k}' is not an input of {kind:?} (a flag's snake_case name)"
-            ));
-        }
+    match unknown_key(input, &known, "") {
+        Some(k) if kind == Kind::Run => Err(format!("'{k}' is not a field of a RunSpec")),
+        Some(k) => Err(format!(
+            "'{k}' is not an input of {kind:?} (a flag's snake_case name)"
+        )),
+        None => Ok(()),
     }
-    Ok(())
 }
 
-/// Where a run's files go.
+/// A run's file `KEY.EXT` in the results folder.
+fn key_file(dir: &Path, key: &str, ext: &str) -> PathBuf {
+    dir.join(format!("{key}.{ext}"))
+}
+
+/// Where a run's result goes.
 pub fn result_path(dir: &Path, run: &Run) -> PathBuf {
-    dir.join(format!("{}.json", run.key))
+    key_file(dir, &run.key, "json")
 }
 
 fn error_path(dir: &Path, run: &Run) -> PathBuf {
-    dir.join(format!("{}.err", run.key))
+    key_file(dir, &run.key, "err")
 }
 
 fn checkpoint_path(dir: &Path, run: &Run) -> PathBuf {
-    dir.join(format!("{}.ckpt.json", run.key))
+    key_file(dir, &run.key, "ckpt.json")
 }
 
 /// What happened to a run.
@@ -245,18 +389,69 @@ pub enum Status {
 }
 
 pub fn status(dir: &Path, run: &Run) -> Status {
-    if result_path(dir, run).exists() {
+    status_of(dir, &run.key)
+}
+
+/// What happened to the run of this key (its files exist or not; nothing is read).
+pub fn status_of(dir: &Path, key: &str) -> Status {
+    if key_file(dir, key, "json").exists() {
         Status::Done
-    } else if error_path(dir, run).exists() {
+    } else if key_file(dir, key, "err").exists() {
         Status::Failed
     } else {
         Status::Missing
     }
 }
 
+/// The checkpoint options of a BVM run of a sweep: save to `path` every 30 s, resume if it is there.
+fn checkpointed(path: &Path) -> RunOptions {
+    RunOptions {
+        checkpoint: Some(CheckpointOptions {
+            resume: path.exists(),
+            ..CheckpointOptions::new(path)
+        }),
+    }
+}
+
+/// A `kind = "run"` result's scalar outputs, the merge's columns (no timings, no per-cell rows):
+/// the shell, its size and level, the BVM's energy, last projected-gradient norm, iterations
+/// (all levels), volume error and shape, the VM start's, collapse counts, and per neighbour class
+/// and model the count, mean opening angle and interface areas.
+fn run_outputs(r: &RunResult) -> Value {
+    let last = r.levels.last();
+    let classes = |side: &crate::pipeline::Side| -> Map<String, Value> {
+        side.classes()
+            .into_iter()
+            .map(|c| {
+                (
+                    format!("n{}", c.neighbours),
+                    json!({
+                        "count": c.count, "half_angle_deg_mean": c.half_angle_deg_mean,
+                        "apical_area_mean": c.apical_area_mean, "basal_area_mean": c.basal_area_mean,
+                    }),
+                )
+            })
+            .collect()
+    };
+    json!({
+        "label": r.spec.label(), "n_cells": r.n_cells, "level": r.spec.level,
+        "message": r.message, "t1_flips": r.t1_flips,
+        "energy": r.bvm.energy, "grad_norm": last.map(|l| l.grad_norm),
+        "iterations": r.levels.iter().map(|l| l.iterations).sum::<usize>(),
+        "max_volume_error": last.map(|l| l.max_volume_error),
+        "asphericity": r.bvm.asphericity, "mean_radius": r.bvm.mean_radius,
+        "vm": { "energy": r.vm.energy, "converged": r.vm.converged, "message": r.vm.message,
+                "asphericity": r.vm.asphericity, "mean_radius": r.vm.mean_radius },
+        "collapses": r.collapses,
+        "classes": { "bvm": classes(&r.bvm), "vm": classes(&r.vm) },
+    })
+}
+
 /// Run one run unless its result exists; returns whether it ran. A failed run leaves `KEY.err`
-/// with the one-line message (an input error there is the plan's); a BVM shell run saves its
-/// checkpoint as `KEY.ckpt.json` and resumes from it.
+/// with the one-line message (an input error there is the plan's); a BVM run (a BVM shell run or
+/// a `kind = "run"` spec) saves its checkpoint as `KEY.ckpt.json` and resumes from it (a resumed
+/// level ends where an uninterrupted one does to the minimiser's tolerance, not bit for bit).
+/// A `kind = "run"` record keeps the whole [`RunResult`] under `"run"`.
 pub fn run_one(kind: Kind, run: &Run, dir: &Path) -> Result<bool> {
     if result_path(dir, run).exists() {
         return Ok(false);
@@ -266,6 +461,7 @@ pub fn run_one(kind: Kind, run: &Run, dir: &Path) -> Result<bool> {
         serde_json::from_value(v.clone()).map_err(|e| ApiError::Input(e.to_string()))
     }
     let ckpt = checkpoint_path(dir, run);
+    let mut whole: Option<RunResult> = None;
     let report = match kind {
         Kind::Core => inp(&run.input).and_then(|i| c::core(&i)),
         Kind::TipVm => inp(&run.input).and_then(|i| c::tip_vm(&i)),
@@ -275,27 +471,39 @@ pub fn run_one(kind: Kind, run: &Run, dir: &Path) -> Result<bool> {
             inp(&run.input).and_then(|i| c::critical(&i, &mut || {}).map(|c| c.report))
         }
         Kind::Shell => inp::<api::shell::ShellInput>(&run.input).and_then(|i| {
-            let opts = crate::pipeline::RunOptions {
-                checkpoint: (i.model == api::shell::Model::Bvm).then(|| {
-                    crate::pipeline::CheckpointOptions {
-                        resume: ckpt.exists(),
-                        path: ckpt.clone(),
-                        every_seconds: 30.0,
-                        halt_after: None,
-                    }
-                }),
+            let opts = if i.model == api::shell::Model::Bvm {
+                checkpointed(&ckpt)
+            } else {
+                RunOptions::default()
             };
             api::shell::relax(&i, &opts, &mut |_| {}).map(|r| r.0)
+        }),
+        Kind::Run => inp::<RunSpec>(&run.input).and_then(|spec| {
+            let done = crate::pipeline::run_observed(&spec, &checkpointed(&ckpt), &mut |_| {})
+                .map_err(api::shell::pipeline_error)?;
+            let r = done.result;
+            let report = api::Report {
+                input: json!(spec),
+                result: run_outputs(&r),
+                not_converged: (!r.converged)
+                    .then(|| format!("not every level converged: {}", r.message)),
+            };
+            whole = Some(r);
+            Ok(report)
         }),
     };
     let io = |e: crate::geom::WriteError| SweepError::Io(e.to_string());
     match report {
         Ok(r) => {
-            let record = json!({
+            let mut record = json!({
                 "index": run.index, "key": run.key, "params": Value::Object(run.params.iter().cloned().collect()),
                 "converged": r.not_converged.is_none(), "termination": r.not_converged.clone().unwrap_or_else(|| "converged".into()),
                 "report": r.envelope(),
             });
+            if let Some(w) = whole {
+                record["run"] =
+                    serde_json::to_value(w).map_err(|e| SweepError::Io(e.to_string()))?;
+            }
             let text =
                 serde_json::to_string_pretty(&record).map_err(|e| SweepError::Io(e.to_string()))?;
             write_atomic(result_path(dir, run), text).map_err(io)?;
@@ -311,6 +519,43 @@ pub fn run_one(kind: Kind, run: &Run, dir: &Path) -> Result<bool> {
         }
     }
     Ok(true)
+}
+
+/// What a results folder holds for one [`RunSpec`] of a `kind = "run"` plan (found by its key).
+#[derive(Debug, Clone)]
+pub enum Stored {
+    Done(Box<RunResult>),
+    /// The run failed: its `.err` message.
+    Failed(String),
+    Missing,
+}
+
+/// The result of `spec` in `dir`, as a `kind = "run"` plan's run left it. An unreadable record,
+/// or one whose spec is not `spec` (a key collision), is an error naming the file.
+pub fn stored(dir: &Path, spec: &RunSpec) -> Result<Stored> {
+    let key = spec.key();
+    let path = key_file(dir, &key, "json");
+    let bad = |m: String| SweepError::Io(format!("{}: {m}", path.display()));
+    match std::fs::read_to_string(&path) {
+        Ok(text) => {
+            #[derive(Deserialize)]
+            struct Record {
+                run: RunResult,
+            }
+            let rec: Record = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+            if rec.run.spec != *spec {
+                return Err(bad("its run is of another spec".into()));
+            }
+            Ok(Stored::Done(Box::new(rec.run)))
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            match std::fs::read_to_string(key_file(dir, &key, "err")) {
+                Ok(msg) => Ok(Stored::Failed(msg.trim().to_string())),
+                Err(_) => Ok(Stored::Missing),
+            }
+        }
+        Err(e) => Err(bad(e.to_string())),
+    }
 }
 
 /// Which runs a share takes: all, one index, or shard i of n (indices ≡ i mod n).
@@ -409,13 +654,19 @@ pub fn merge(runs: &[Run], dir: &Path) -> Result<String> {
             ("key".into(), run.key.clone()),
         ];
         for (k, v) in &run.params {
-            let mut cell = Vec::new();
-            flatten("", v, &mut cell);
-            let text = match v {
-                Value::Array(_) | Value::Object(_) => v.to_string(),
-                _ => cell.first().map(|c| c.1.clone()).unwrap_or_default(),
-            };
-            row.push((k.clone(), text));
+            match v {
+                // A table (a spec's `shell`, `vm`): one dotted column per field.
+                Value::Object(_) => flatten(k, v, &mut row),
+                Value::Array(_) => row.push((k.clone(), v.to_string())),
+                _ => {
+                    let mut cell = Vec::new();
+                    flatten("", v, &mut cell);
+                    row.push((
+                        k.clone(),
+                        cell.first().map(|c| c.1.clone()).unwrap_or_default(),
+                    ));
+                }
+            }
         }
         match status(dir, run) {
             Status::Done => {
@@ -514,4 +765,85 @@ pub fn slurm_script(n_runs: usize, o: &SlurmOptions) -> String {
         mem = o.mem,
         exe = o.exe.display(),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pipeline::{Method, ShellSpec};
+
+    /// Specs as the figures make them: options set and unset, awkward floats, several shells.
+    fn specs() -> Vec<RunSpec> {
+        let mut a = RunSpec::new(ShellSpec::Random { n: 62, seed: 1 }, 0.9, 0);
+        a.method = Method::Auto;
+        a.tol = 1e-4;
+        a.max_seconds = Some(5.0);
+        a.collapses = true;
+        let mut b = a.clone();
+        b.gamma_a = 0.9 + 0.1 / 2.0;
+        b.gamma_b = 0.9 - 0.1 / 2.0;
+        b.defect_gamma_b = Some(0.957);
+        let mut c = a.clone();
+        c.shell = ShellSpec::CasparKlug { t1: 2, t2: 0 };
+        c.kappa = 0.1 + 0.2;
+        c.lumen_ratio = Some(1.5);
+        c.max_seconds = None;
+        c.method = Method::Newton;
+        c.level = 1;
+        let mut d = a.clone();
+        d.line_tension = 1e-300;
+        d.cell_tensions = vec![(3, 0.5, 0.7)];
+        vec![a, b, c, d]
+    }
+
+    #[test]
+    fn a_run_plan_round_trips_through_toml_with_the_same_keys() {
+        let specs = specs();
+        let inputs: Vec<Value> = specs.iter().map(|s| json!(s)).collect();
+        let plan = Plan::listing(Kind::Run, &inputs);
+        let text = plan.to_toml().unwrap();
+        assert!(!text.contains("null"), "{text}");
+        let back: Plan = toml::from_str(&text).unwrap();
+        let runs = back.runs(Path::new("plan.toml")).unwrap();
+        assert_eq!(runs.len(), specs.len());
+        for (r, s) in runs.iter().zip(&specs) {
+            assert_eq!(r.key, s.key(), "{text}");
+            assert_eq!(
+                serde_json::from_value::<RunSpec>(r.input.clone()).unwrap(),
+                *s
+            );
+        }
+        // The most frequent values are the base; each run lists what differs from it.
+        assert_eq!(back.base["shell"], json!({"Random": {"n": 62, "seed": 1}}));
+        // A field some specs leave None (out of the TOML) is in the tables of the others only.
+        assert!(!back.base.contains_key("lumen_ratio") && !back.base.contains_key("max_seconds"));
+        assert_eq!(back.listed[0].keys().collect::<Vec<_>>(), ["max_seconds"]);
+        assert!(
+            back.listed[2].contains_key("shell") && !back.listed[2].contains_key("max_seconds")
+        );
+    }
+
+    #[test]
+    fn misspelt_fields_of_a_run_plan_are_errors_naming_them() {
+        let s = json!(specs()[0]);
+        for (bad, name) in [
+            (("gama_a", json!(0.9)), "gama_a"),
+            (
+                (
+                    "vm",
+                    json!({"tol": 1e-8, "max_iter": 1, "t1_rounds": 0, "t1_length": 0.05, "tl": 1}),
+                ),
+                "vm.tl",
+            ),
+        ] {
+            let mut m = s.as_object().unwrap().clone();
+            m.insert(bad.0.into(), bad.1);
+            let plan = Plan::listing(Kind::Run, &[Value::Object(m)]);
+            let err = plan.runs(Path::new("p.toml")).unwrap_err().to_string();
+            assert!(
+                err.contains("p.toml") && err.contains(&format!("'{name}'")),
+                "{err}"
+            );
+        }
+    }
 }

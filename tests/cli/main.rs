@@ -4,6 +4,7 @@
 mod bvm_cli;
 mod continuum_cli;
 mod fig_quick;
+mod fig_sweep;
 mod import_cli;
 mod pipeline;
 mod readme;

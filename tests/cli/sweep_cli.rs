@@ -164,6 +164,15 @@ fn bad_plans_are_one_line_errors() {
             "kind = \"tip\"\n[[axis]]\nname = \"gamma\"\nvalues = []\n",
         ),
         ("toml", "kind = \n"),
+        (
+            "both",
+            "kind = \"tip\"\n[[axis]]\nname = \"gamma\"\nvalues = [0.9]\n[[run]]\ngamma = 0.8\n",
+        ),
+        (
+            "listed",
+            "kind = \"tip\"\n[[run]]\ngamma = 0.8\n[[run]]\ngama = 0.8\n",
+        ),
+        ("spec", "kind = \"run\"\n[[run]]\ngamma_a = 0.8\n"),
     ] {
         let plan = tmp.path().join(format!("{name}.toml"));
         std::fs::write(&plan, text).unwrap();

@@ -24,7 +24,7 @@ pub enum SweepCommand {
 
 #[derive(Args)]
 pub struct PlanArg {
-    /// The plan file (TOML: kind, combine, [base], [[axis]]; README, "Sweeps").
+    /// The plan file (TOML: kind, combine, [base], [[axis]] or [[run]]; README, "Sweeps").
     plan: PathBuf,
 }
 
@@ -116,8 +116,12 @@ pub fn sweep(cmd: &SweepCommand) -> Outcome {
         SweepCommand::List(a) => {
             let (_, runs) = load(&a.plan)?;
             for r in &runs {
-                let params: Vec<String> =
-                    r.params.iter().map(|(k, v)| format!("{k}={v}")).collect();
+                let params: Vec<String> = r
+                    .params
+                    .iter()
+                    .filter(|(_, v)| !v.is_null())
+                    .map(|(k, v)| format!("{k}={v}"))
+                    .collect();
                 println!("{:5}  {}  {}", r.index, r.key, params.join(" "));
             }
             Ok(Done::Ok)

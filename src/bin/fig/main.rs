@@ -2,7 +2,9 @@
 //!
 //! `cargo run --release --bin fig` draws every figure into `figures/` (PNG + SVG) and writes every
 //! plotted number to `data/` (CSV) first; `--list` lists the figures, `NAME...` draws some, `--quick`
-//! uses coarse grids (for CI). The binary holds no physics: it calls `bubbly::continuum`.
+//! uses coarse grids (for CI). The binary holds no physics: it calls `bubbly::continuum` and
+//! `bubbly::pipeline`. The shell figures' runs can be computed elsewhere as a sweep: `--plan FILE`
+//! writes them as a `bubbly sweep` plan, `--results DIR` draws from that sweep's results folder.
 
 mod figs;
 mod out;
@@ -38,6 +40,14 @@ struct Cli {
     /// figures/readme/).
     #[arg(long, value_name = "DIR")]
     thumbs: Option<PathBuf>,
+    /// Write the plan (a `bubbly sweep` plan, kind "run") of every shell run the chosen figures
+    /// need to FILE, print how many, and exit without drawing.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["list", "results"])]
+    plan: Option<PathBuf>,
+    /// Read the shell runs from this sweep results folder (`bubbly sweep run PLAN --results DIR`
+    /// of a `--plan` plan) instead of computing or caching them; a run missing there is an error.
+    #[arg(long, value_name = "DIR")]
+    results: Option<PathBuf>,
     /// Figures to draw, by the paper's label (e.g. fig:extrusion_core_energy, or without "fig:");
     /// default: all.
     names: Vec<String>,
@@ -49,6 +59,8 @@ pub struct Ctx {
     pub data_dir: PathBuf,
     pub quick: bool,
     pub thumbs: Option<PathBuf>,
+    /// Where the shell runs are read from (`--results`); None: computed and cached.
+    pub results: Option<PathBuf>,
 }
 
 impl Ctx {
@@ -93,6 +105,7 @@ fn main() {
         data_dir: cli.data_dir.clone(),
         quick: cli.quick,
         thumbs: cli.thumbs.clone(),
+        results: cli.results.clone(),
     };
     let all = figs::registry();
     if cli.list {
@@ -122,8 +135,72 @@ fn main() {
             })
             .collect()
     };
+    if let Some(path) = &cli.plan {
+        match write_plan(&ctx, &chosen, path) {
+            Ok(n) => println!("{n} shell runs -> {}", path.display()),
+            Err(e) => fail(&e),
+        }
+        return;
+    }
+    if let Some(dir) = &ctx.results {
+        check_results(&ctx, &chosen, dir);
+    }
     if let Err(e) = run(&ctx, &chosen) {
         eprintln!("fig: error: {e}");
+        std::process::exit(1);
+    }
+}
+
+/// Write the sweep plan of the chosen figures' shell runs; returns how many runs it has.
+fn write_plan(
+    ctx: &Ctx,
+    chosen: &[&figs::Figure],
+    path: &std::path::Path,
+) -> Result<usize, String> {
+    let needed = figs::needed(ctx, chosen);
+    if needed.is_empty() {
+        return Err("none of the chosen figures has shell runs (see --list)".into());
+    }
+    let inputs: Vec<serde_json::Value> = needed
+        .iter()
+        .map(|(_, _, spec)| serde_json::to_value(spec).map_err(|e| e.to_string()))
+        .collect::<Result<_, _>>()?;
+    let plan = bubbly::sweep::Plan::listing(bubbly::sweep::Kind::Run, &inputs);
+    let mut figures: Vec<&str> = needed.iter().map(|n| n.0).collect();
+    figures.dedup();
+    let quick = if ctx.quick { " --quick" } else { "" };
+    let text = format!(
+        "# The shell runs of {} ({} runs), written by `fig{quick} --plan`.\n\
+         # Compute: bubbly sweep run THIS --results DIR [--jobs J] (or bubbly sweep slurm ...)\n\
+         # Draw:    fig{quick} --results DIR {}\n{}",
+        figures.join(", "),
+        needed.len(),
+        figures.join(" "),
+        plan.to_toml().map_err(|e| e.to_string())?
+    );
+    bubbly::geom::write_atomic(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(needed.len())
+}
+
+/// Before drawing from `--results DIR`: every run the chosen figures need must be there, else one
+/// line (how many are not, the first, how to compute them) and exit 1, with nothing drawn.
+fn check_results(ctx: &Ctx, chosen: &[&figs::Figure], dir: &std::path::Path) {
+    let needed = figs::needed(ctx, chosen);
+    let absent: Vec<(String, String, &bubbly::pipeline::RunSpec)> = needed
+        .iter()
+        .filter_map(|(_, name, spec)| {
+            figs::shells::absent(dir, spec).map(|why| (name.clone(), why, spec))
+        })
+        .collect();
+    if let Some((name, why, spec)) = absent.first() {
+        eprintln!(
+            "fig: error: {} of the {} shell runs are not in {} (the first: {name}, run {} {why}); {}",
+            absent.len(),
+            needed.len(),
+            dir.display(),
+            figs::shells::run_name(spec),
+            figs::shells::how_to_compute(ctx, dir)
+        );
         std::process::exit(1);
     }
 }

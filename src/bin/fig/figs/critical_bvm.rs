@@ -7,8 +7,8 @@
 
 use super::finish;
 use super::shells::{
-    self, CELL_COLUMNS, HEX, Model, OUTSIDE, PENT, SUMMARY_COLUMNS, add_run, cell_axis, draw_pic,
-    oblique, pic, section_view, select, unless_ref,
+    self, CELL_COLUMNS, HEX, Model, OUTSIDE, PENT, Panel, Runs, SUMMARY_COLUMNS, cell_axis,
+    draw_pic, oblique, panel_runs, pic, section_view, select, sweep, unless_ref,
 };
 use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, RefLine, Series, Style};
@@ -20,23 +20,32 @@ use plotters::prelude::*;
 const STEM: &str = "fig_critical_tension_defect_bvm";
 const G: f64 = 0.9;
 
-pub fn run(ctx: &Ctx) -> R<Outcome> {
-    let mut summary = Table::new(STEM, &SUMMARY_COLUMNS);
-    let mut cells = Table::new(format!("{STEM}-cells"), &CELL_COLUMNS);
-    let base = shells::random_ref(ctx);
+/// Panel (e)'s runs: the reference shell at every Γ^(5)_defect.
+fn panel(ctx: &Ctx) -> Panel {
     let g5s: Vec<f64> = if ctx.quick {
         vec![0.3, 0.6, 0.9]
     } else {
         vec![0.3, 0.45, 0.6, 0.75, 0.9]
     };
-    let mut runs = Vec::new();
-    for &g in &g5s {
-        let mut s = base.clone();
-        s.defect_gamma = unless_ref(g, G);
-        let r = shells::get(ctx, STEM, &s)?;
-        add_run(&mut summary, Some(&mut cells), "e", g, &r);
-        runs.push(r);
-    }
+    Panel::of_reference(
+        ctx,
+        "e",
+        &g5s,
+        |s, g| s.defect_gamma = unless_ref(g, G),
+        true,
+    )
+}
+
+pub fn runs(ctx: &Ctx) -> Runs {
+    panel_runs(STEM, &[panel(ctx)])
+}
+
+pub fn run(ctx: &Ctx) -> R<Outcome> {
+    let mut summary = Table::new(STEM, &SUMMARY_COLUMNS);
+    let mut cells = Table::new(format!("{STEM}-cells"), &CELL_COLUMNS);
+    let e = panel(ctx);
+    let g5s = e.xs();
+    let runs = sweep(ctx, STEM, &e, &mut summary, &mut cells)?;
     let size = if ctx.quick { 360 } else { 520 };
     let mut top = Vec::new();
     for k in [0, g5s.len() / 2, g5s.len() - 1] {
@@ -83,7 +92,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         top,
         sections,
         n_cells: low.n_cells,
-        level: base.level,
+        level: low.spec.level,
     };
     finish(ctx, STEM, &[&fig.summary, &fig.cells], &fig)
 }

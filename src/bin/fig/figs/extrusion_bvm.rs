@@ -4,7 +4,7 @@
 //! BVM against the VM start.
 
 use super::finish;
-use super::shells::{self, HEX, Model, PENT, cell_axis, draw_pic, pic, section_view};
+use super::shells::{self, HEX, Model, PENT, Runs, cell_axis, draw_pic, pic, section_view};
 use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, Series, Style};
 use crate::{Ctx, Outcome};
@@ -16,13 +16,32 @@ use plotters::prelude::*;
 const STEM: &str = "fig_energy_landscapes_extrusion_bvm";
 const KAPPA: f64 = 5.0;
 
-pub fn run(ctx: &Ctx) -> R<Outcome> {
-    let t1 = if ctx.quick { 2 } else { 12 };
+/// The (T1, 0) shell's size.
+fn t1(ctx: &Ctx) -> u32 {
+    if ctx.quick { 2 } else { 12 }
+}
+
+/// The run at every Γ = Γ_a = Γ_b.
+pub fn runs(ctx: &Ctx) -> Runs {
     let gs: Vec<f64> = if ctx.quick {
         vec![0.5, 0.7, 1.0]
     } else {
         vec![0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
     };
+    gs.into_iter()
+        .map(|g| {
+            let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: t1(ctx), t2: 0 }, g, 0);
+            shells::limits(ctx, &mut s);
+            s.kappa = KAPPA;
+            // L-BFGS (the default's first phase) diverges with bending here.
+            s.method = Method::Newton;
+            (format!("{STEM} (Γ = {g})"), s)
+        })
+        .collect()
+}
+
+pub fn run(ctx: &Ctx) -> R<Outcome> {
+    let t1 = t1(ctx);
     let mut t = Table::new(
         STEM,
         &[
@@ -46,14 +65,10 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     );
     let mut pics = Vec::new();
     let mut level = 0;
-    for &g in &gs {
-        let mut s = RunSpec::new(ShellSpec::CasparKlug { t1, t2: 0 }, g, 0);
-        shells::limits(ctx, &mut s);
-        s.kappa = KAPPA;
-        // L-BFGS (the default's first phase) diverges with bending here.
-        s.method = Method::Newton;
+    for (what, s) in runs(ctx) {
+        let g = s.gamma_a;
         level = s.level;
-        let r = shells::get(ctx, STEM, &s)?;
+        let r = shells::get(ctx, &what, &s)?;
         let (p5v, p5b) = (r.vm.class(5), r.bvm.class(5));
         let (p6v, p6b) = (r.vm.class(6), r.bvm.class(6));
         t.push(vec![

@@ -5,7 +5,7 @@
 //! (d) (2,0): the mean luminal/outer area ratio against Γ, BVM solid and VM dashed.
 
 use super::finish;
-use super::shells::{self, HEX, Model, OUTSIDE, PENT, draw_pic, oblique, pic};
+use super::shells::{self, HEX, Model, OUTSIDE, PENT, Runs, draw_pic, oblique, pic};
 use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, RefLine, Series, Style};
 use crate::{Ctx, Outcome};
@@ -32,11 +32,69 @@ fn ratio(side: &Side) -> f64 {
         / side.cells.len() as f64
 }
 
-pub fn run(ctx: &Ctx) -> R<Outcome> {
+/// The figure's runs: (a, b)'s (big, 0) shell; (c)'s shells by T1 at Γ = 0.6; (d)'s (2,0) shell
+/// by Γ.
+struct Specs {
+    big: u32,
+    level_ab: usize,
+    ab: RunSpec,
+    c: Vec<(u32, RunSpec)>,
+    d: Vec<(f64, RunSpec)>,
+}
+
+fn specs(ctx: &Ctx) -> Specs {
     let q = ctx.quick;
     let big = if q { 2 } else { 8 };
     let level_ab = if q { 0 } else { 1 };
-    let r8 = shells::get(ctx, STEM, &ck(ctx, big, G_AB, level_ab))?;
+    let ts: Vec<u32> = if q {
+        vec![1, 2]
+    } else {
+        vec![2, 3, 4, 5, 6, 8]
+    };
+    let gs: Vec<f64> = if q {
+        vec![0.6, 1.0]
+    } else {
+        vec![0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2]
+    };
+    Specs {
+        big,
+        level_ab,
+        ab: ck(ctx, big, G_AB, level_ab),
+        c: ts.into_iter().map(|t| (t, ck(ctx, t, G_AB, 0))).collect(),
+        d: gs
+            .into_iter()
+            .map(|g| (g, ck(ctx, 2, g, LEVEL_D)))
+            .collect(),
+    }
+}
+
+const LEVEL_D: usize = 1;
+
+fn name(panel: &str) -> String {
+    format!("{STEM} ({panel})")
+}
+
+fn name_c(t: u32) -> String {
+    name(&format!("c, T1 = {t}"))
+}
+
+fn name_d(g: f64) -> String {
+    name(&format!("d, Γ = {g}"))
+}
+
+pub fn runs(ctx: &Ctx) -> Runs {
+    let s = specs(ctx);
+    std::iter::once((name("a, b"), s.ab))
+        .chain(s.c.into_iter().map(|(t, x)| (name_c(t), x)))
+        .chain(s.d.into_iter().map(|(g, x)| (name_d(g), x)))
+        .collect()
+}
+
+pub fn run(ctx: &Ctx) -> R<Outcome> {
+    let q = ctx.quick;
+    let sp = specs(ctx);
+    let (big, level_ab) = (sp.big, sp.level_ab);
+    let r8 = shells::get(ctx, &name("a, b"), &sp.ab)?;
     let size = if q { 420 } else { 640 };
     let pics = [
         pic(
@@ -71,17 +129,13 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             "bvm_converged",
         ],
     );
-    let ts: Vec<u32> = if q {
-        vec![1, 2]
-    } else {
-        vec![2, 3, 4, 5, 6, 8]
-    };
     let tissue = Tissue::new(Tensions::equal(G_AB)?);
-    for &t in &ts {
-        let r = if t == big && level_ab == 0 {
+    for (t, s) in &sp.c {
+        let t = *t;
+        let r = if *s == sp.ab {
             r8.clone()
         } else {
-            shells::get(ctx, STEM, &ck(ctx, t, G_AB, 0))?
+            shells::get(ctx, &name_c(t), s)?
         };
         let rad = r.vm.mean_radius;
         let fvk = tissue.k_ico * tissue.young * rad * rad / tissue.kappa;
@@ -113,15 +167,11 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             "bvm_converged",
         ],
     );
-    let gs: Vec<f64> = if q {
-        vec![0.6, 1.0]
-    } else {
-        vec![0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2]
-    };
-    let level_d = 1;
+    let level_d = LEVEL_D;
     let mut inset: Option<RunResult> = None;
-    for &g in &gs {
-        let r = shells::get(ctx, STEM, &ck(ctx, 2, g, level_d))?;
+    for (g, s) in &sp.d {
+        let g = *g;
+        let r = shells::get(ctx, &name_d(g), s)?;
         let p5 = |s: &Side| s.class(5).map(|c| c.area_ratio_mean);
         areas.push(vec![
             g.into(),

@@ -3,6 +3,7 @@
 use crate::out::{R, Table};
 use crate::plot::{Draw, render};
 use crate::{Ctx, Outcome};
+use bubbly::pipeline::RunSpec;
 
 mod comparison;
 mod core_energy;
@@ -15,7 +16,7 @@ mod landscapes;
 mod linetension;
 mod modulation;
 mod pentagonal;
-mod shells;
+pub mod shells;
 mod si_linetension;
 mod speed;
 
@@ -28,6 +29,9 @@ pub struct Figure {
     pub run: fn(&Ctx) -> R<Outcome>,
     /// Ok, or why the figure is skipped (a missing input file).
     pub available: fn(&Ctx) -> Result<(), String>,
+    /// A shell figure's runs (named), without running them: what `run` runs, for `fig --plan`
+    /// and the check of a `--results` folder.
+    pub runs: Option<fn(&Ctx) -> shells::Runs>,
 }
 
 impl Figure {
@@ -48,6 +52,7 @@ pub fn registry() -> Vec<Figure> {
             about: "E_core vs a at fixed δ/2, vertex and minimum lines (Γ = 0.65, 1.0)",
             run: core_energy::run,
             available: always,
+            runs: None,
         },
         Figure {
             name: "fig:energy_landscapes_extrusion",
@@ -55,6 +60,7 @@ pub fn registry() -> Vec<Figure> {
             about: "tip ΔE landscapes (a–c) and the minimum/extruded states vs Γ (d–f)",
             run: landscapes::run,
             available: always,
+            runs: None,
         },
         Figure {
             name: "fig:critical_tension_defect",
@@ -62,6 +68,7 @@ pub fn registry() -> Vec<Figure> {
             about: "screened ΔE vs Γ_defect (b), critical Γ_defect vs R_bg/h̃ (f), n = 5 minus n = 6 (g)",
             run: critical::run,
             available: always,
+            runs: None,
         },
         Figure {
             name: "fig:energy_landscapes_linetension",
@@ -69,6 +76,7 @@ pub fn registry() -> Vec<Figure> {
             about: "screened pentagon ΔE landscapes for several apical line tensions τ",
             run: linetension::run,
             available: always,
+            runs: None,
         },
         Figure {
             name: "fig:extrusion_comparison_mean_field_VM",
@@ -76,6 +84,7 @@ pub fn registry() -> Vec<Figure> {
             about: "tip-vm energy vs δ/2 (b); δ/2 and area ratio vs Γ, defect vs spherical-cap model (c)",
             run: comparison::run,
             available: always,
+            runs: None,
         },
         Figure {
             name: "fig:fig_shells_pentagonal_collapse",
@@ -83,6 +92,7 @@ pub fn registry() -> Vec<Figure> {
             about: "random 400-cell shell, VM vs BVM: renders (b), angles by class (c), class means vs Γ (d)",
             run: pentagonal::run,
             available: always,
+            runs: Some(pentagonal::runs),
         },
         Figure {
             name: "fig:fig_ico_shells_bubbly",
@@ -90,6 +100,7 @@ pub fn registry() -> Vec<Figure> {
             about: "CK shells VM vs BVM: (8,0) renders (a, b), asphericity vs γ_FvK (c), (2,0) luminal/outer area vs Γ (d)",
             run: ico::run,
             available: always,
+            runs: Some(ico::runs),
         },
         Figure {
             name: "fig:modulation_pressure_rigidity",
@@ -97,6 +108,7 @@ pub fn registry() -> Vec<Figure> {
             about: "BVM opening angles vs N, ΔΓ, V/V_VM, κ_if, Γ^(5), Γ_b^(5) (b–g)",
             run: modulation::run,
             available: always,
+            runs: Some(modulation::runs),
         },
         Figure {
             name: "fig:si_stabilization_linetension",
@@ -104,6 +116,7 @@ pub fn registry() -> Vec<Figure> {
             about: "BVM opening angles vs basal line tension τ (a), the shell at τ = 0.05 (b)",
             run: si_linetension::run,
             available: always,
+            runs: Some(si_linetension::runs),
         },
         Figure {
             name: "fig:energy_landscapes_extrusion_bvm",
@@ -111,6 +124,7 @@ pub fn registry() -> Vec<Figure> {
             about: "BVM panels g–i of fig:energy_landscapes_extrusion: (12,0), κ_if = 5, sections, δ/2 and outer area vs Γ",
             run: extrusion_bvm::run,
             available: always,
+            runs: Some(extrusion_bvm::runs),
         },
         Figure {
             name: "fig:critical_tension_defect_bvm",
@@ -118,6 +132,7 @@ pub fn registry() -> Vec<Figure> {
             about: "BVM panels c–e of fig:critical_tension_defect: shells and a section at several Γ^(5)_defect, outer area",
             run: critical_bvm::run,
             available: always,
+            runs: Some(critical_bvm::runs),
         },
         Figure {
             name: "speed_vs_error",
@@ -125,6 +140,7 @@ pub fn registry() -> Vec<Figure> {
             about: "solver time against error, from the benchmark's data/bench_speed_error.csv",
             run: speed::run,
             available: speed::available,
+            runs: None,
         },
         Figure {
             name: "errata",
@@ -132,6 +148,7 @@ pub fn registry() -> Vec<Figure> {
             about: "printed vs corrected formulas of the paper and what they change",
             run: errata::run,
             available: always,
+            runs: None,
         },
     ]
 }
@@ -145,6 +162,21 @@ pub fn find<'a>(all: &'a [Figure], name: &str) -> Option<&'a Figure> {
     };
     all.iter()
         .find(|f| f.name == name || f.stem == name || bare(f.name) == bare(name))
+}
+
+/// Every shell run the chosen figures need, once each (by key; the first figure and name that
+/// needs a run keeps it), in the figures' order: (figure, name, spec).
+pub fn needed(ctx: &Ctx, chosen: &[&Figure]) -> Vec<(&'static str, String, RunSpec)> {
+    let mut seen = std::collections::HashSet::new();
+    let mut out = Vec::new();
+    for f in chosen {
+        for (name, spec) in f.runs.map_or_else(Vec::new, |runs| runs(ctx)) {
+            if seen.insert(spec.key()) {
+                out.push((f.name, name, spec));
+            }
+        }
+    }
+    out
 }
 
 /// Write every table (data first), then draw the figure from them.

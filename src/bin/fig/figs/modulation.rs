@@ -10,8 +10,8 @@
 
 use super::finish;
 use super::shells::{
-    self, CELL_COLUMNS, Model, OUTSIDE, SUMMARY_COLUMNS, draw_pic, oblique, pic, sweep,
-    sweep_panel, unless_ref,
+    self, CELL_COLUMNS, Model, OUTSIDE, Panel, Runs, SUMMARY_COLUMNS, draw_pic, oblique,
+    panel_runs, pic, sweep, sweep_panel, unless_ref,
 };
 use crate::out::{R, Table};
 use crate::plot::{self, Draw};
@@ -23,127 +23,94 @@ use plotters::prelude::*;
 const STEM: &str = "fig_modulation_pressure_rigidity";
 const G: f64 = 0.9;
 
-pub fn run(ctx: &Ctx) -> R<Outcome> {
-    let mut summary = Table::new(STEM, &SUMMARY_COLUMNS);
-    let mut cells = Table::new(format!("{STEM}-cells"), &CELL_COLUMNS);
-    let base = shells::random_ref(ctx);
+/// Panels (b)–(g)'s runs: the reference shell with one thing changed.
+fn panels(ctx: &Ctx) -> Vec<Panel> {
     let q = ctx.quick;
     let ns: Vec<f64> = if q {
         vec![42.0, 62.0]
     } else {
         vec![100.0, 200.0, 400.0, 800.0]
     };
-    sweep(
-        ctx,
-        STEM,
-        "b",
-        &ns,
-        |n| {
-            let mut s = base.clone();
-            s.shell = ShellSpec::Random {
-                n: n as usize,
-                seed: 1,
-            };
-            s
-        },
-        &mut summary,
-        None,
-    )?;
     let dgs: Vec<f64> = if q {
         vec![-0.2, 0.0, 0.2]
     } else {
         vec![-0.2, -0.1, 0.0, 0.1, 0.2]
     };
-    sweep(
-        ctx,
-        STEM,
-        "c",
-        &dgs,
-        |d| {
-            let mut s = base.clone();
-            s.gamma_a = G + d / 2.0;
-            s.gamma_b = G - d / 2.0;
-            s
-        },
-        &mut summary,
-        Some(&mut cells),
-    )?;
     let lumens: Vec<f64> = if q {
         vec![1.0, 2.0]
     } else {
         vec![1.0, 1.5, 2.0, 3.0]
     };
-    let runs_d = sweep(
-        ctx,
-        STEM,
-        "d",
-        &lumens,
-        |v| {
-            let mut s = base.clone();
-            s.lumen_ratio = Some(v);
-            s
-        },
-        &mut summary,
-        Some(&mut cells),
-    )?;
     let kappas: Vec<f64> = if q {
         vec![0.0, 0.7]
     } else {
         vec![0.0, 0.35, 0.7, 1.4]
     };
-    let runs_e = sweep(
-        ctx,
-        STEM,
-        "e",
-        &kappas,
-        |k| {
-            let mut s = base.clone();
-            s.kappa = k;
-            if k > 0.0 {
-                // L-BFGS (the default's first phase) diverges with bending here.
-                s.method = Method::Newton;
-            }
-            s
-        },
-        &mut summary,
-        Some(&mut cells),
-    )?;
     let g5s: Vec<f64> = if q {
         vec![0.6, 0.9]
     } else {
         vec![0.6, 0.75, 0.9, 1.05, 1.2]
     };
-    sweep(
-        ctx,
-        STEM,
-        "f",
-        &g5s,
-        |g| {
-            let mut s = base.clone();
-            s.defect_gamma = unless_ref(g, G);
-            s
-        },
-        &mut summary,
-        Some(&mut cells),
-    )?;
     let gb5s: Vec<f64> = if q {
         vec![0.9, 1.0]
     } else {
         vec![0.8, 0.9, 0.957, 1.0, 1.1]
     };
-    let runs_g = sweep(
-        ctx,
-        STEM,
-        "g",
-        &gb5s,
-        |g| {
-            let mut s = base.clone();
-            s.defect_gamma_b = unless_ref(g, G);
-            s
-        },
-        &mut summary,
-        Some(&mut cells),
-    )?;
+    let with = |panel, xs: &[f64], set, cells| Panel::of_reference(ctx, panel, xs, set, cells);
+    vec![
+        with(
+            "b",
+            &ns,
+            |s, n| {
+                s.shell = ShellSpec::Random {
+                    n: n as usize,
+                    seed: 1,
+                }
+            },
+            false,
+        ),
+        with(
+            "c",
+            &dgs,
+            |s, d| {
+                s.gamma_a = G + d / 2.0;
+                s.gamma_b = G - d / 2.0;
+            },
+            true,
+        ),
+        with("d", &lumens, |s, v| s.lumen_ratio = Some(v), true),
+        with(
+            "e",
+            &kappas,
+            |s, k| {
+                s.kappa = k;
+                if k > 0.0 {
+                    // L-BFGS (the default's first phase) diverges with bending here.
+                    s.method = Method::Newton;
+                }
+            },
+            true,
+        ),
+        with("f", &g5s, |s, g| s.defect_gamma = unless_ref(g, G), true),
+        with("g", &gb5s, |s, g| s.defect_gamma_b = unless_ref(g, G), true),
+    ]
+}
+
+pub fn runs(ctx: &Ctx) -> Runs {
+    panel_runs(STEM, &panels(ctx))
+}
+
+pub fn run(ctx: &Ctx) -> R<Outcome> {
+    let mut summary = Table::new(STEM, &SUMMARY_COLUMNS);
+    let mut cells = Table::new(format!("{STEM}-cells"), &CELL_COLUMNS);
+    let q = ctx.quick;
+    let panels = panels(ctx);
+    let mut runs = Vec::new();
+    for p in &panels {
+        runs.push(sweep(ctx, STEM, p, &mut summary, &mut cells)?);
+    }
+    let (lumens, kappas, gb5s) = (panels[2].xs(), panels[3].xs(), panels[5].xs());
+    let (runs_d, runs_e, runs_g) = (&runs[2], &runs[3], &runs[5]);
     // (a): the reference (κ_if = 0 is the unmodified shell) and the strongest modification of
     // (d) and (e), and Γb^(5) nearest the paper's 0.957 in (g).
     let size = if q { 300 } else { 460 };
@@ -187,11 +154,8 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         pics,
         summary,
         cells,
-        n_cells: match base.shell {
-            ShellSpec::Random { n, .. } => n,
-            ShellSpec::CasparKlug { .. } | ShellSpec::File { .. } => 0,
-        },
-        level: base.level,
+        n_cells: runs_e[0].n_cells,
+        level: runs_e[0].spec.level,
     };
     finish(ctx, STEM, &[&fig.summary, &fig.cells], &fig)
 }

@@ -5,8 +5,8 @@
 
 use super::finish;
 use super::shells::{
-    self, CELL_COLUMNS, HEPT, HEX, Model, OUTSIDE, PENT, SUMMARY_COLUMNS, add_run, class_rgb,
-    draw_pic, filter_num, oblique, pic, select,
+    self, CELL_COLUMNS, HEPT, HEX, Model, OUTSIDE, PENT, Panel, Runs, SUMMARY_COLUMNS, class_rgb,
+    draw_pic, filter_num, oblique, panel_runs, pic, select, sweep,
 };
 use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, Series, Style};
@@ -17,18 +17,16 @@ use plotters::prelude::*;
 
 const STEM: &str = "fig_shells_pentagonal_collapse";
 
-pub fn run(ctx: &Ctx) -> R<Outcome> {
-    let mut summary = Table::new(STEM, &SUMMARY_COLUMNS);
-    let mut cells = Table::new(format!("{STEM}-cells"), &CELL_COLUMNS);
+/// Panel (c)'s run (the reference shell) and panel (d)'s (several shells at every Γ).
+fn panels(ctx: &Ctx) -> [Panel; 2] {
     let reference = shells::random_ref(ctx);
-    let r = shells::get(ctx, STEM, &reference)?;
-    add_run(&mut summary, Some(&mut cells), "c", 0.9, &r);
     let gammas: Vec<f64> = if ctx.quick {
         vec![0.7, 1.1]
     } else {
         vec![0.5, 0.7, 0.9, 1.1]
     };
     let seeds: Vec<u64> = if ctx.quick { vec![1] } else { vec![1, 2, 3] };
+    let mut d = Vec::new();
     for &g in &gammas {
         for &seed in &seeds {
             let mut s = RunSpec::new(
@@ -40,10 +38,33 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
                 0,
             );
             shells::limits(ctx, &mut s);
-            let rr = shells::get(ctx, STEM, &s)?;
-            add_run(&mut summary, None, "d", g, &rr);
+            d.push((g, s));
         }
     }
+    [
+        Panel {
+            panel: "c",
+            runs: vec![(0.9, reference)],
+            cells: true,
+        },
+        Panel {
+            panel: "d",
+            runs: d,
+            cells: false,
+        },
+    ]
+}
+
+pub fn runs(ctx: &Ctx) -> Runs {
+    panel_runs(STEM, &panels(ctx))
+}
+
+pub fn run(ctx: &Ctx) -> R<Outcome> {
+    let mut summary = Table::new(STEM, &SUMMARY_COLUMNS);
+    let mut cells = Table::new(format!("{STEM}-cells"), &CELL_COLUMNS);
+    let [c, d] = panels(ctx);
+    let r = sweep(ctx, STEM, &c, &mut summary, &mut cells)?.remove(0);
+    sweep(ctx, STEM, &d, &mut summary, &mut cells)?;
     let size = if ctx.quick { 420 } else { 640 };
     let pics = [
         pic(&r, Model::Vm, &oblique(size), OUTSIDE, "(b) VM, Γ = 0.9")?,
@@ -53,7 +74,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         summary,
         cells,
         pics,
-        level: reference.level,
+        level: r.spec.level,
         n_cells: r.n_cells,
     };
     finish(ctx, STEM, &[&fig.summary, &fig.cells], &fig)

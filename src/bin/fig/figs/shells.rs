@@ -1,6 +1,11 @@
-//! Shared pieces of the shell figures: the cached BVM runs (`bubbly::pipeline`, cached under
-//! `<data-dir>/bvm_runs/`), the tables every shell figure writes (per-class summaries and per-cell
-//! rows), shell pictures (`bubbly::render`) placed into plotters panels, and sweep panels.
+//! Shared pieces of the shell figures: the BVM runs (`bubbly::pipeline`, cached under
+//! `<data-dir>/bvm_runs/`, or read from a sweep's results folder with `--results`), the tables
+//! every shell figure writes (per-class summaries and per-cell rows), shell pictures
+//! (`bubbly::render`) placed into plotters panels, and sweep panels.
+//!
+//! Each shell figure lists its runs before running any (`runs(ctx)`, from the same list its
+//! drawing code runs), so `fig --plan` can write them as a sweep plan; no figure's spec depends
+//! on another run's result.
 
 use crate::Ctx;
 use crate::out::{R, Table};
@@ -8,9 +13,10 @@ use crate::plot::{self, Band, LinePanel, RefLine, Series, Style};
 use bubbly::bvm::mesh::FaceKind;
 use bubbly::pipeline::{Method, RunResult, RunSpec, ShellSpec, Side, rebuild, run_cached};
 use bubbly::render::{Cut, Faces, Image, ScreenTri, Soup, View, class_color, paint_list, render};
+use bubbly::sweep::{self, Status, Stored};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub const PENT: RGBColor = RGBColor(214, 39, 40);
@@ -33,8 +39,53 @@ pub fn cache_dir(ctx: &Ctx) -> PathBuf {
     ctx.data_dir.join("bvm_runs")
 }
 
-/// The run of `spec`, from the cache or computed (and cached); one progress line on stderr.
+/// A figure's shell runs, each with the name its progress line gives it.
+pub type Runs = Vec<(String, RunSpec)>;
+
+/// Why a run is not in a `--results` folder (without reading its record), or None when it is.
+pub fn absent(dir: &Path, spec: &RunSpec) -> Option<String> {
+    match sweep::status_of(dir, &spec.key()) {
+        Status::Done => None,
+        Status::Missing => Some("is missing".into()),
+        Status::Failed => Some(match sweep::stored(dir, spec) {
+            Ok(Stored::Failed(m)) => format!("failed ({m})"),
+            _ => "failed".into(),
+        }),
+    }
+}
+
+/// How to fill a `--results` folder: how the missing-run errors end.
+pub fn how_to_compute(ctx: &Ctx, dir: &Path) -> String {
+    format!(
+        "compute the missing runs with `fig{} --plan PLAN FIGURE...` then `bubbly sweep run PLAN \
+         --results {}`",
+        if ctx.quick { " --quick" } else { "" },
+        dir.display()
+    )
+}
+
+/// A run as the cache and the errors name it: label and key.
+pub fn run_name(spec: &RunSpec) -> String {
+    format!("{}-{}", spec.label(), spec.key())
+}
+
+/// The run of `spec`: with `--results DIR` read from the sweep's results folder, else from the
+/// cache or computed (and cached), with one progress line on stderr.
 pub fn get(ctx: &Ctx, what: &str, spec: &RunSpec) -> R<RunResult> {
+    if let Some(dir) = &ctx.results {
+        let why = match sweep::stored(dir, spec).map_err(|e| format!("{what}: {e}"))? {
+            Stored::Done(r) => return Ok(*r),
+            Stored::Failed(m) => format!("failed ({m})"),
+            Stored::Missing => "is missing".into(),
+        };
+        return Err(format!(
+            "{what}: run {} {why} in {}; {}",
+            run_name(spec),
+            dir.display(),
+            how_to_compute(ctx, dir)
+        )
+        .into());
+    }
     let t = Instant::now();
     let (r, cached) = run_cached(spec, &cache_dir(ctx)).map_err(|e| format!("{what}: {e}"))?;
     if !cached {
@@ -122,7 +173,7 @@ fn seed_of(spec: &RunSpec) -> f64 {
 /// A run's two sides as rows of a summary table (one row per class and model) and, if given, of a
 /// per-cell table.
 pub fn add_run(summary: &mut Table, cells: Option<&mut Table>, panel: &str, x: f64, r: &RunResult) {
-    let run = format!("{}-{}", r.spec.label(), r.spec.key());
+    let run = run_name(&r.spec);
     let sides: [(&str, &Side, bool, f64); 2] = [
         ("VM", &r.vm, r.vm.converged, 0.0),
         ("BVM", &r.bvm, r.converged, r.spec.level as f64),
@@ -545,21 +596,80 @@ where
     Ok(())
 }
 
-/// Run `make(x)` for every x (cached), adding each run to the summary (and per-cell) tables under
-/// `panel`.
+/// A sweep panel's runs: each x (repeated for several shells at one x) with its spec, and whether
+/// the panel writes per-cell rows.
+pub struct Panel {
+    pub panel: &'static str,
+    pub runs: Vec<(f64, RunSpec)>,
+    pub cells: bool,
+}
+
+impl Panel {
+    /// `make(x)` for every x.
+    pub fn new(
+        panel: &'static str,
+        xs: &[f64],
+        make: impl Fn(f64) -> RunSpec,
+        cells: bool,
+    ) -> Self {
+        Self {
+            panel,
+            runs: xs.iter().map(|&x| (x, make(x))).collect(),
+            cells,
+        }
+    }
+
+    /// The reference random shell ([`random_ref`]) with `set(spec, x)` applied at every x.
+    pub fn of_reference(
+        ctx: &Ctx,
+        panel: &'static str,
+        xs: &[f64],
+        set: fn(&mut RunSpec, f64),
+        cells: bool,
+    ) -> Self {
+        let base = random_ref(ctx);
+        Self::new(
+            panel,
+            xs,
+            |x| {
+                let mut s = base.clone();
+                set(&mut s, x);
+                s
+            },
+            cells,
+        )
+    }
+
+    pub fn xs(&self) -> Vec<f64> {
+        self.runs.iter().map(|r| r.0).collect()
+    }
+
+    fn name(&self, what: &str, x: f64) -> String {
+        format!("{what} ({}, x = {x})", self.panel)
+    }
+}
+
+/// The runs of some panels, named as [`sweep`] names them.
+pub fn panel_runs(what: &str, panels: &[Panel]) -> Runs {
+    panels
+        .iter()
+        .flat_map(|p| p.runs.iter().map(|(x, s)| (p.name(what, *x), s.clone())))
+        .collect()
+}
+
+/// Run every run of a panel (cached), adding each to the summary (and, if the panel says so, the
+/// per-cell) table under the panel's name.
 pub fn sweep(
     ctx: &Ctx,
     what: &str,
-    panel: &str,
-    xs: &[f64],
-    make: impl Fn(f64) -> RunSpec,
+    p: &Panel,
     summary: &mut Table,
-    mut cells: Option<&mut Table>,
+    cells: &mut Table,
 ) -> R<Vec<RunResult>> {
     let mut out = Vec::new();
-    for &x in xs {
-        let r = get(ctx, &format!("{what} ({panel}, x = {x})"), &make(x))?;
-        add_run(summary, cells.as_deref_mut(), panel, x, &r);
+    for (x, spec) in &p.runs {
+        let r = get(ctx, &p.name(what, *x), spec)?;
+        add_run(summary, p.cells.then_some(&mut *cells), p.panel, *x, &r);
         out.push(r);
     }
     Ok(out)

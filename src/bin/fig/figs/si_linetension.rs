@@ -5,7 +5,8 @@
 
 use super::finish;
 use super::shells::{
-    self, CELL_COLUMNS, Model, OUTSIDE, SUMMARY_COLUMNS, draw_pic, oblique, pic, sweep, sweep_panel,
+    self, CELL_COLUMNS, Model, OUTSIDE, Panel, Runs, SUMMARY_COLUMNS, draw_pic, oblique,
+    panel_runs, pic, sweep, sweep_panel,
 };
 use crate::out::{R, Table};
 use crate::plot::{self, Draw};
@@ -15,28 +16,26 @@ use plotters::prelude::*;
 
 const STEM: &str = "fig_si_stabilization_linetension";
 
-pub fn run(ctx: &Ctx) -> R<Outcome> {
-    let mut summary = Table::new(STEM, &SUMMARY_COLUMNS);
-    let mut cells = Table::new(format!("{STEM}-cells"), &CELL_COLUMNS);
-    let base = shells::random_ref(ctx);
+/// Panel (a)'s runs: the reference shell at every τ.
+fn panel(ctx: &Ctx) -> Panel {
     let taus: Vec<f64> = if ctx.quick {
         vec![0.0, 0.05]
     } else {
         vec![0.0, 0.02, 0.05, 0.1, 0.2]
     };
-    let runs = sweep(
-        ctx,
-        STEM,
-        "a",
-        &taus,
-        |t| {
-            let mut s = base.clone();
-            s.line_tension = t;
-            s
-        },
-        &mut summary,
-        Some(&mut cells),
-    )?;
+    Panel::of_reference(ctx, "a", &taus, |s, t| s.line_tension = t, true)
+}
+
+pub fn runs(ctx: &Ctx) -> Runs {
+    panel_runs(STEM, &[panel(ctx)])
+}
+
+pub fn run(ctx: &Ctx) -> R<Outcome> {
+    let mut summary = Table::new(STEM, &SUMMARY_COLUMNS);
+    let mut cells = Table::new(format!("{STEM}-cells"), &CELL_COLUMNS);
+    let a = panel(ctx);
+    let taus = a.xs();
+    let runs = sweep(ctx, STEM, &a, &mut summary, &mut cells)?;
     let at = taus.iter().position(|&t| t == 0.05).unwrap_or(0);
     let p = pic(
         &runs[at],
@@ -49,7 +48,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         summary,
         cells,
         pic: p,
-        level: base.level,
+        level: runs[0].spec.level,
         n_cells: runs[0].n_cells,
     };
     finish(ctx, STEM, &[&fig.summary, &fig.cells], &fig)
