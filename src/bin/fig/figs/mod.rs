@@ -141,6 +141,7 @@ pub fn registry() -> Vec<Figure> {
             about: "CK BVM shells (levels 0–2) against the tip scene's local minimum vs Γ, from data/bvm_arbiter.csv",
             run: bvm_arbiter::run,
             available: bvm_arbiter::available,
+            runs: None,
         },
         Figure {
             name: "speed_vs_error",
