@@ -37,9 +37,12 @@ fn spec(t: u32, gamma: f64) -> RunSpec {
     s.collapses = true;
     s.stop_unconverged = true;
     s.tangential = Tangential::AverageAll;
-    s.method = Method::NewtonOrLbfgs;
+    // Projected Newton throughout (the inner solves of the regularised levels too): at level 0 it
+    // converges shells where the default's L-BFGS fallback stalls just above the tolerance
+    // ((6,0) at Γ = 0.6: |p| = 4.8e-6 after 20 000 L-BFGS steps).
+    s.method = Method::Newton;
     s.tol = P_TOL;
-    s.max_iter = 20_000;
+    s.max_iter = 2000;
     // Safety net only: every run here ends on its tolerance or its iteration/round limits.
     s.max_seconds = Some(1800.0);
     s

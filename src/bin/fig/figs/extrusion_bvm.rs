@@ -8,7 +8,7 @@ use super::shells::{self, HEX, Model, PENT, Runs, cell_axis, draw_pic, pic, sect
 use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, Series, Style};
 use crate::{Ctx, Outcome};
-use bubbly::pipeline::{Method, RunSpec, ShellSpec};
+use bubbly::pipeline::{RunSpec, ShellSpec};
 use bubbly::render::Faces;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -34,7 +34,7 @@ pub fn runs(ctx: &Ctx) -> Runs {
             shells::limits(ctx, &mut s);
             s.kappa = KAPPA;
             // L-BFGS (the default's first phase) diverges with bending here.
-            s.method = Method::Newton;
+            shells::newton(&mut s);
             (format!("{STEM} (Γ = {g})"), s)
         })
         .collect()

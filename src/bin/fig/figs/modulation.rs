@@ -16,7 +16,7 @@ use super::shells::{
 use crate::out::{R, Table};
 use crate::plot::{self, Draw};
 use crate::{Ctx, Outcome};
-use bubbly::pipeline::{Method, ShellSpec};
+use bubbly::pipeline::ShellSpec;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -86,7 +86,7 @@ fn panels(ctx: &Ctx) -> Vec<Panel> {
                 s.kappa = k;
                 if k > 0.0 {
                     // L-BFGS (the default's first phase) diverges with bending here.
-                    s.method = Method::Newton;
+                    shells::newton(s);
                 }
             },
             true,

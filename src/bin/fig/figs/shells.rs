@@ -116,15 +116,26 @@ pub fn random_ref(ctx: &Ctx) -> RunSpec {
     s
 }
 
-/// Iteration and time limits of the figure runs, collapse handling, and the BVM minimiser: L-BFGS then Newton
-/// (`Method::Auto`), named so the runs do not follow changes of the library's default.
+/// Iteration limits of the figure runs, collapse handling, and the BVM minimiser: L-BFGS then
+/// Newton (`Method::Auto`), named so the runs do not follow changes of the library's default.
+/// The iteration limit (shared by a level's topology rounds) decides every result, so every
+/// machine draws the same numbers; the wall-clock limit is a safety net far above what the runs
+/// take here (a run stopped by it is reported unconverged, with "time limit" in its message).
 pub fn limits(ctx: &Ctx, s: &mut RunSpec) {
     s.method = Method::Auto;
     s.tol = 1e-4;
     s.max_iter = if ctx.quick { 300 } else { 20_000 };
-    s.max_seconds = Some(if ctx.quick { 5.0 } else { 90.0 });
+    s.max_seconds = Some(if ctx.quick { 120.0 } else { 1800.0 });
     // Vanishing edges and faces are contracted (the paper's shells lose luminal faces).
     s.collapses = true;
+}
+
+/// Projected Newton from the start (bending, where L-BFGS diverges) with its own iteration limit:
+/// one Newton step of a bending shell costs a sparse KKT factorisation (~2.5 s for the (12,0)
+/// shell at level 0 here), thousands of L-BFGS steps' worth.
+pub fn newton(s: &mut RunSpec) {
+    s.method = Method::Newton;
+    s.max_iter = 40;
 }
 
 pub const SUMMARY_COLUMNS: [&str; 19] = [
