@@ -243,7 +243,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     writeln!(
         rms,
         "r0,free_cap,k_ico,formulas,bndry_faces,rms_half_angle_deg,rms_a,rms_area_ratio,\
-         rms_outer_area,luminal_collapse_gamma,points"
+         rms_outer_area,luminal_collapse_gamma,points,unconverged"
     )?;
     println!("\ncontinuum tip local minimum against the shells above (RMS over Γ):");
     println!(
@@ -263,7 +263,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             bndry_faces,
                         };
                         let mut sq = [0.0; 4];
-                        let mut n = 0usize;
+                        let (mut n, mut skipped) = (0usize, 0usize);
                         for (&gk, v) in &limits {
                             let mut sp = SceneSpec::new(SceneKind::Tip, 5, gk as f64 / 1000.0)?;
                             sp.options = options;
@@ -272,6 +272,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                                 continue;
                             };
                             let lm = s.local_min;
+                            // An unconverged descent is no minimum to compare with.
+                            if !lm.converged {
+                                skipped += 1;
+                                continue;
+                            }
                             // Curved areas on both sides: the continuum's caps ζ a² + π h²,
                             // the shells' triangulated faces.
                             let Ok(ev) = scene.evaluate(lm.half_angle, lm.a) else {
@@ -305,7 +310,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             .collect();
                         let name = |d: &dyn std::fmt::Debug| format!("{d:?}");
                         println!(
-                            "{:<7} {:<7} {:<10} {:<10} {:<5} {:>9.2} {:>7.4} {:>7.4} {:>8.4} {:>9}  ({n} Γ)",
+                            "{:<7} {:<7} {:<10} {:<10} {:<5} {:>9.2} {:>7.4} {:>7.4} {:>8.4} {:>9}  ({n} Γ, {skipped} unconverged)",
                             name(&r0),
                             name(&free_cap),
                             name(&k_ico),
@@ -319,7 +324,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         );
                         writeln!(
                             rms,
-                            "{:?},{:?},{:?},{:?},{:?},{},{},{},{},{},{n}",
+                            "{:?},{:?},{:?},{:?},{:?},{},{},{},{},{},{n},{skipped}",
                             r0,
                             free_cap,
                             k_ico,

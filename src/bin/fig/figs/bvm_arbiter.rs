@@ -4,7 +4,7 @@
 //! the default option set and the one with the smallest δ/2 RMS in `data/bvm_arbiter_rms.csv`.
 
 use super::finish;
-use crate::out::{R, Table, read_csv};
+use crate::out::{Cell, R, Table, read_csv};
 use crate::plot::{self, Draw, LinePanel, PALETTE, Series, Style};
 use crate::{Ctx, Outcome};
 use bubbly::continuum::{scene::*, solve};
@@ -107,15 +107,23 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         STEM,
         &["source", "t", "level", "gamma", "quantity", "value"],
     );
+    // Level 2 of every shell, and level 0 (flat fans around free centres) of the largest one.
+    let largest = rows
+        .iter()
+        .filter_map(|r| r[ct].parse::<u32>().ok())
+        .max()
+        .unwrap_or(0);
     for r in &rows {
-        if r[cu] != "1" || r[cl] != "2" {
+        let level: u32 = r[cl].parse()?;
+        let t_cell: u32 = r[ct].parse()?;
+        if r[cu] != "1" || !(level == 2 || (level == 0 && t_cell == largest)) {
             continue;
         }
         for (qi, &c) in qcols.iter().enumerate() {
             t.push(vec![
                 "bvm".into(),
-                r[ct].parse::<f64>()?.into(),
-                2.0.into(),
+                format!("({t_cell},0)").into(),
+                (level as f64).into(),
                 r[cg].parse::<f64>()?.into(),
                 QUANTITIES[qi].0.into(),
                 r[c].parse::<f64>()?.into(),
@@ -139,6 +147,9 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
                 continue;
             };
             let lm = s.local_min;
+            if !lm.converged {
+                continue;
+            }
             let Ok(ev) = scene.evaluate(lm.half_angle, lm.a) else {
                 continue;
             };
@@ -151,7 +162,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             for (qi, v) in vals.into_iter().enumerate() {
                 t.push(vec![
                     format!("continuum {name}").into(),
-                    None.into(),
+                    "".into(),
                     None.into(),
                     g.into(),
                     QUANTITIES[qi].0.into(),
@@ -178,17 +189,15 @@ impl Draw for Fig {
     {
         let areas = plot::grid(
             root,
-            "bvm_arbiter — CK (T,0) BVM shells (level 2, converged) against the tip scene's minimum",
+            "bvm_arbiter — CK (T,0) BVM shells (converged; level 2, and level 0 open) against the tip scene's minimum",
             2,
             2,
         )?;
         for (qi, (q, label)) in QUANTITIES.iter().enumerate() {
             let tq = self.t.filter("quantity", q);
             let mut series = Vec::new();
-            for (k, src) in tq.distinct("source").iter().enumerate() {
-                if src == "bvm" {
-                    continue;
-                }
+            let sources = tq.distinct("source");
+            for (k, src) in sources.iter().filter(|s| *s != "bvm").enumerate() {
                 let mut pts = tq.filter("source", src).xy("gamma", "value");
                 pts.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let style = if k == 0 { Style::Solid } else { Style::Dashed };
@@ -196,13 +205,30 @@ impl Draw for Fig {
             }
             let bvm = tq.filter("source", "bvm");
             for (k, tt) in bvm.distinct("t").iter().enumerate() {
-                let pts = bvm.filter("t", tt).xy("gamma", "value");
-                series.push(Series::new(
-                    format!("BVM ({tt},0)"),
-                    pts,
-                    PALETTE[k % PALETTE.len()],
-                    Style::Markers((k % 4) as u8),
-                ));
+                let bt = bvm.filter("t", tt);
+                for level in [2.0, 0.0] {
+                    let rows = bt
+                        .rows
+                        .iter()
+                        .filter(|r| r[2] == Cell::Num(level))
+                        .cloned()
+                        .collect::<Vec<_>>();
+                    if rows.is_empty() {
+                        continue;
+                    }
+                    let pts = Table { rows, ..bt.clone() }.xy("gamma", "value");
+                    let style = if level == 2.0 {
+                        Style::Markers((k % 4) as u8)
+                    } else {
+                        Style::Open
+                    };
+                    series.push(Series::new(
+                        format!("BVM {tt}, level {level}"),
+                        pts,
+                        PALETTE[k % PALETTE.len()],
+                        style,
+                    ));
+                }
             }
             let p = LinePanel {
                 title: format!("({}) pentagon {label}", (b'a' + qi as u8) as char),
@@ -210,7 +236,7 @@ impl Draw for Fig {
                 y_label: label.to_string(),
                 series,
                 legend: Some(SeriesLabelPosition::UpperRight),
-                headroom: 0.35,
+                headroom: 0.9,
                 ..Default::default()
             };
             plot::line_panel(&areas[qi], &p)?;
