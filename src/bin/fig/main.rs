@@ -223,6 +223,32 @@ fn run(ctx: &Ctx, chosen: &[&figs::Figure]) -> R<()> {
     } else {
         ProgressBar::hidden()
     };
+    // Every shell run of the chosen figures first, as one pool over runs (the figures' run lists
+    // are uneven: one figure holds half of them), so both cores stay busy; each run is
+    // independent and cached, so the order does not change a number.
+    if ctx.results.is_none() {
+        let mut seen = std::collections::HashSet::new();
+        let runs: Vec<(String, bubbly::pipeline::RunSpec)> = chosen
+            .iter()
+            .filter(|f| (f.available)(ctx).is_ok())
+            .filter_map(|f| f.runs.map(|r| r(ctx)))
+            .flatten()
+            .filter(|(_, s)| seen.insert(s.key()))
+            .filter(|(_, s)| {
+                bubbly::pipeline::load_cached(s, &figs::shells::cache_dir(ctx)).is_none()
+            })
+            .collect();
+        if !runs.is_empty() {
+            eprintln!("fig: {} shell runs to compute", runs.len());
+        }
+        let failed: Vec<String> = runs
+            .par_iter()
+            .filter_map(|(what, s)| figs::shells::get(ctx, what, s).err().map(|e| e.to_string()))
+            .collect();
+        if let Some(e) = failed.first() {
+            return Err(format!("{} shell run(s) failed, first: {e}", failed.len()).into());
+        }
+    }
     let results: Vec<(String, R<Outcome>, f64)> = chosen
         .par_iter()
         .map(|f| {
