@@ -140,6 +140,8 @@ pub enum Tangential {
     /// The same scheme from level 1 on. Why: at level 1 with free vertices the triangles next to a
     /// shutting luminal face fold and slide, and Caspar–Klug (3,0) and (4,0) at Γ = 0.9 stop
     /// unconverged (|p| ≈ 0.2 after 150 s) where this converges in 4 s and 11 s (docs/shells.md).
+    /// Written `average_all`; the CLI's spelling `average-all` is read too.
+    #[serde(alias = "average-all")]
     AverageAll,
     /// Every vertex free, as at levels 0–1: no smooth minimum at level ≥ 2 (triangles slide toward
     /// zero area), so runs stop on their limits on the energy plateau Surface Evolver's CG reaches.

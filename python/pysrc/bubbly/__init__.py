@@ -386,7 +386,7 @@ def relax(shell: Shell, model: str = "vm", *, gamma: float = 0.9,
     fixed cell volumes V = 1, as ``bubbly shell`` does with the same flags (tensions in units of
     Γ_l; ``refine`` BVM levels after level 0; ``bending`` κ_if; ``lumen_ratio`` V/V_VM;
     ``line_tension`` τ on basal junctions; ``gamma_defect`` the pentagons' tension; ``method``
-    "lbfgs", "newton", "auto", "newton-or-lbfgs"; ``tangential`` "average" or "free").
+    "lbfgs", "newton", "auto", "newton-or-lbfgs"; ``tangential`` "average", "average-all" or "free").
 
     ``progress(level, iteration, energy, grad_norm)`` is called every ``progress_every``
     iterations (level −1: the VM start). The GIL is released while the shell relaxes.
