@@ -13,7 +13,8 @@
 //! `data/bvm_arbiter_rms.csv` (per continuum option set: the tip local minimum from the VM
 //! reference against those shells, RMS over Γ, and the continuum's luminal-collapse Γ).
 //!
-//! Usage: `cargo run --release --example bvm_arbiter [-- --t 2,3,4,6,8 --jobs 2]`.
+//! Usage: `cargo run --release --example bvm_arbiter [-- --t 2,3,4,6 --jobs 2]` ((8,0) runs take
+//! minutes each, and at Γ = 0.6 its level 1 stopped at the round limit).
 use bubbly::continuum::{scene::*, solve};
 use bubbly::params::*;
 use bubbly::pipeline::{CellRow, Method, RunResult, RunSpec, ShellSpec, Tangential, run_cached};
@@ -84,7 +85,7 @@ fn arg(name: &str) -> Option<String> {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ts: Vec<u32> = arg("--t")
-        .unwrap_or_else(|| "2,3,4,6,8".into())
+        .unwrap_or_else(|| "2,3,4,6".into())
         .split(',')
         .map(|s| s.trim().parse())
         .collect::<Result<_, _>>()?;
@@ -308,14 +309,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                                 }
                             })
                             .collect();
-                        let name = |d: &dyn std::fmt::Debug| format!("{d:?}");
+                        // The options' own (serde, CLI) names, which `fig bvm_arbiter` reads back.
+                        let v = serde_json::to_value(options)?;
+                        let name = |k: &str| v[k].as_str().unwrap_or("?").to_string();
                         println!(
                             "{:<7} {:<7} {:<10} {:<10} {:<5} {:>9.2} {:>7.4} {:>7.4} {:>8.4} {:>9}  ({n} Γ, {skipped} unconverged)",
-                            name(&r0),
-                            name(&free_cap),
-                            name(&k_ico),
-                            name(&formulas),
-                            name(&bndry_faces),
+                            name("r0"),
+                            name("free_cap"),
+                            name("k_ico"),
+                            name("formulas"),
+                            name("bndry_faces"),
                             r[0],
                             r[1],
                             r[2],
@@ -324,12 +327,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         );
                         writeln!(
                             rms,
-                            "{:?},{:?},{:?},{:?},{:?},{},{},{},{},{},{n},{skipped}",
-                            r0,
-                            free_cap,
-                            k_ico,
-                            formulas,
-                            bndry_faces,
+                            "{},{},{},{},{},{},{},{},{},{},{n},{skipped}",
+                            name("r0"),
+                            name("free_cap"),
+                            name("k_ico"),
+                            name("formulas"),
+                            name("bndry_faces"),
                             r[0],
                             r[1],
                             r[2],

@@ -227,23 +227,24 @@ fn run(ctx: &Ctx, chosen: &[&figs::Figure]) -> R<()> {
     // are uneven: one figure holds half of them), so both cores stay busy; each run is
     // independent and cached, so the order does not change a number.
     if ctx.results.is_none() {
-        let mut seen = std::collections::HashSet::new();
-        let runs: Vec<(String, bubbly::pipeline::RunSpec)> = chosen
+        let drawable: Vec<&figs::Figure> = chosen
             .iter()
+            .copied()
             .filter(|f| (f.available)(ctx).is_ok())
-            .filter_map(|f| f.runs.map(|r| r(ctx)))
-            .flatten()
-            .filter(|(_, s)| seen.insert(s.key()))
-            .filter(|(_, s)| {
-                bubbly::pipeline::load_cached(s, &figs::shells::cache_dir(ctx)).is_none()
-            })
+            .collect();
+        let dir = figs::shells::cache_dir(ctx);
+        // Cached runs are left to the figures (a cache file that does not match its spec is
+        // recomputed there, as before).
+        let runs: Vec<_> = figs::needed(ctx, &drawable)
+            .into_iter()
+            .filter(|(_, _, s)| !bubbly::pipeline::cache_path(s, &dir).exists())
             .collect();
         if !runs.is_empty() {
             eprintln!("fig: {} shell runs to compute", runs.len());
         }
         let failed: Vec<String> = runs
             .par_iter()
-            .filter_map(|(what, s)| figs::shells::get(ctx, what, s).err().map(|e| e.to_string()))
+            .filter_map(|(_, what, s)| figs::shells::get(ctx, what, s).err().map(|e| e.to_string()))
             .collect();
         if let Some(e) = failed.first() {
             return Err(format!("{} shell run(s) failed, first: {e}", failed.len()).into());

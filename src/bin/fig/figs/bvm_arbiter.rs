@@ -33,42 +33,15 @@ pub fn available(ctx: &Ctx) -> Result<(), String> {
     }
 }
 
+/// An option set from its five columns (the options' serde names, as the example writes them).
 fn parse_options(r: &[String]) -> Option<Options> {
-    let r0 = match r[0].as_str() {
-        "Mid" => R0Choice::Mid,
-        "Apical" => R0Choice::Apical,
-        "Basal" => R0Choice::Basal,
-        _ => return None,
-    };
-    let free_cap = match r[1].as_str() {
-        "Basal" => FreeCap::Basal,
-        "Apical" => FreeCap::Apical,
-        _ => return None,
-    };
-    let k_ico = match r[2].as_str() {
-        "Off" => KIco::Off,
-        "InYoung" => KIco::InYoung,
-        "InKappa" => KIco::InKappa,
-        "InBending" => KIco::InBending,
-        _ => return None,
-    };
-    let formulas = match r[3].as_str() {
-        "Corrected" => Formulas::Corrected,
-        "Printed" => Formulas::Printed,
-        _ => return None,
-    };
-    let bndry_faces = match r[4].as_str() {
-        "N" => BndryFaces::N,
-        "Five" => BndryFaces::Five,
-        _ => return None,
-    };
-    Some(Options {
-        r0,
-        free_cap,
-        k_ico,
-        formulas,
-        bndry_faces,
-    })
+    let keys = ["r0", "free_cap", "k_ico", "formulas", "bndry_faces"];
+    let obj: serde_json::Map<String, serde_json::Value> = keys
+        .iter()
+        .zip(r)
+        .map(|(k, v)| (k.to_string(), serde_json::Value::String(v.clone())))
+        .collect();
+    serde_json::from_value(serde_json::Value::Object(obj)).ok()
 }
 
 /// The option set with the smallest δ/2 RMS, if the RMS table is there.
