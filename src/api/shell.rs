@@ -3,7 +3,7 @@
 
 use super::{ApiError, Report, Result, in_range, input, positive_up_to, tension, tension_opt};
 use crate::pipeline::{
-    self, BvmRun, Event, FileFormat, Method, PipelineError, RunOptions, RunSpec, ShellSpec,
+    self, BvmRun, CellSet, Event, FileFormat, SharedFace, Method, PipelineError, RunOptions, RunSpec, ShellSpec,
     Tangential, Topology, VmRun, VmStart,
 };
 use crate::shell::io::Summary;
@@ -89,6 +89,12 @@ pub struct ShellInput {
     pub from_json: Option<PathBuf>,
     /// A CSV of "cell,gamma_a,gamma_b" lines: per-cell tensions overriding `gamma*`.
     pub cell_tensions: Option<PathBuf>,
+    /// BVM: the cells whose faces stay flat (the VM's) [default: none].
+    pub flat: Option<CellSet>,
+    /// BVM: a lateral face between a flat and a curved cell [default: flat].
+    pub shared_face: Option<SharedFace>,
+    /// BVM: the cells whose interfaces carry `bending` [default: all].
+    pub bending_cells: Option<CellSet>,
 }
 
 impl Default for ShellInput {
@@ -121,6 +127,9 @@ impl Default for ShellInput {
             from_vtp: None,
             from_json: None,
             cell_tensions: None,
+            flat: None,
+            shared_face: None,
+            bending_cells: None,
         }
     }
 }
@@ -164,6 +173,9 @@ impl ShellInput {
             ("tangential", self.tangential.is_some()),
             ("topology", self.topology.is_some()),
             ("collapses", self.collapses),
+            ("flat", self.flat.is_some()),
+            ("shared-face", self.shared_face.is_some()),
+            ("bending-cells", self.bending_cells.is_some()),
         ]
         .into_iter()
         .find_map(|(name, g)| g.then_some(name))
@@ -210,6 +222,9 @@ impl ShellInput {
                 }
                 tension_opt("gamma-defect", self.gamma_defect)?;
                 tension_opt("gamma-defect-b", self.gamma_defect_b)?;
+                if self.bending_cells.is_some() && self.bending.is_none() {
+                    return Err(input("--bending-cells needs --bending K"));
+                }
                 if self.refine() > 5 {
                     return Err(input(format!(
                         "--refine {} is too fine (each level has 4x the triangles); use <= 5",
@@ -277,6 +292,9 @@ impl ShellInput {
         spec.tangential = self.tangential.unwrap_or(Tangential::Average);
         spec.collapses = self.collapses;
         spec.topology = self.topology.unwrap_or_default();
+        spec.flat = self.flat.clone().unwrap_or_default();
+        spec.shared_face = self.shared_face.unwrap_or_default();
+        spec.bending_cells = self.bending_cells.clone().unwrap_or(CellSet::All);
         spec.vm = VmStart {
             tol: match self.model {
                 Model::Vm => self.tol(),

@@ -21,7 +21,8 @@
 //! b. Every body is closed (cells, and the lumen bounded by the apical faces), so this does not
 //! depend on the origin.
 
-use super::mesh::{Body, BodyKind, BvmError, BvmMesh, FaceKind, Result};
+use super::mesh::{Body, BodyKind, BvmError, BvmMesh, FaceKind, Result, Ties};
+use std::borrow::Cow;
 
 // `V3` and `tri_area_grad` are re-exported for `bvm::{minimise, regularise, collapse}`, which
 // still import them from here.
@@ -46,8 +47,9 @@ impl EnergyParts {
 /// sparsity. Build once per mesh topology (again after refinement or adding a lumen).
 #[derive(Debug, Clone)]
 pub struct Evaluator {
-    /// Bending vertices and, CSR, the facets of each one's star.
+    /// Bending vertices, each one's κ_if, and, CSR, the facets of each one's star.
     bend_verts: Vec<usize>,
+    bend_kappa: Vec<f64>,
     star_off: Vec<usize>,
     star_facets: Vec<usize>,
     /// Volume Jacobian: for body b, entries `jac_off[b]..jac_off[b+1]` name vertices `jac_vert`.
@@ -56,31 +58,45 @@ pub struct Evaluator {
     /// For facet f and its side s (0: outward-for body, 1: inward-for), the Jacobian entries of its
     /// three vertices (usize::MAX when the side has no body).
     facet_slots: Vec<[[usize; 3]; 2]>,
+    /// The flat polygons' tied vertices, and the Jacobian folds (from entry, to entry, weight)
+    /// that move a tied vertex's volume gradient onto its masters.
+    ties: Ties,
+    jac_fold: Vec<(usize, usize, f64)>,
 }
 
 impl Evaluator {
     pub fn new(mesh: &BvmMesh) -> Self {
         let (off, list) = mesh.vertex_facets();
         let mut bend_verts = Vec::new();
+        let mut bend_kappa = Vec::new();
         let mut star_off = vec![0];
         let mut star_facets = Vec::new();
+        // Without any bending, every interior vertex stays listed (κ = 0 costs nothing), as before
+        // per-polygon κ existed; with some, only the vertices of polygons that bend.
+        let any_bending = mesh.has_bending();
         for v in 0..mesh.n_vertices() {
             if let Some(p) = mesh.interior_of[v] {
                 let star = &list[off[v]..off[v + 1]];
                 // A vertex inside a polygon has all its facets in that polygon by construction.
                 debug_assert!(star.iter().all(|&f| mesh.facets[f].poly == p));
-                if star.len() >= 3 {
+                let k = mesh.kappa_of(p);
+                if star.len() >= 3 && (k != 0.0 || !any_bending) && !mesh.polygons[p].flat {
                     bend_verts.push(v);
+                    bend_kappa.push(k);
                     star_facets.extend_from_slice(star);
                     star_off.push(star_facets.len());
                 }
             }
         }
+        let ties = mesh.ties();
         let nb = mesh.bodies.len();
         let mut body_verts: Vec<Vec<usize>> = vec![Vec::new(); nb];
         for (fi, f) in mesh.facets.iter().enumerate() {
             for b in mesh.facet_bodies(fi).into_iter().flatten() {
                 body_verts[b].extend_from_slice(&f.v);
+                for &v in &f.v {
+                    body_verts[b].extend(ties.masters(v).map(|(m, _)| m));
+                }
             }
         }
         let mut jac_off = vec![0];
@@ -108,13 +124,42 @@ impl Evaluator {
                 s
             })
             .collect();
+        let mut jac_fold = Vec::new();
+        for b in 0..nb {
+            let range = &jac_vert[jac_off[b]..jac_off[b + 1]];
+            for (i, &v) in range.iter().enumerate() {
+                for (m, w) in ties.masters(v) {
+                    let to = jac_off[b] + range.binary_search(&m).expect("master in the pattern");
+                    jac_fold.push((jac_off[b] + i, to, w));
+                }
+            }
+        }
         Self {
             bend_verts,
+            bend_kappa,
             star_off,
             star_facets,
             jac_off,
             jac_vert,
             facet_slots,
+            ties,
+            jac_fold,
+        }
+    }
+
+    /// The mesh's tied vertices (flat polygons), as this evaluator folds them.
+    pub fn ties(&self) -> &Ties {
+        &self.ties
+    }
+
+    /// x with every tied vertex at its tied position (x itself when nothing is tied).
+    pub fn tied<'x>(&self, x: &'x [f64]) -> Cow<'x, [f64]> {
+        if self.ties.is_empty() {
+            Cow::Borrowed(x)
+        } else {
+            let mut y = x.to_vec();
+            self.ties.apply(&mut y);
+            Cow::Owned(y)
         }
     }
 
@@ -133,16 +178,34 @@ impl Evaluator {
 
     /// The bending term alone at x; `grad` is overwritten with its gradient (for the Hessian's
     /// finite differences).
+    /// Positions are taken as given (tied vertices included) and the gradient is not folded: the
+    /// Hessian folds its blocks itself.
     pub fn bending_gradient(&self, mesh: &BvmMesh, x: &[f64], grad: &mut [f64]) -> f64 {
         grad.iter_mut().for_each(|v| *v = 0.0);
-        if mesh.kappa == 0.0 {
+        if !self.has_bending() {
             return 0.0;
         }
         self.bending(mesh, x, Some(grad))
     }
 
-    /// Energy parts at x; if `grad` is given, it is overwritten with ∇E.
+    /// Whether some bending vertex has κ_if ≠ 0.
+    pub fn has_bending(&self) -> bool {
+        self.bend_kappa.iter().any(|&k| k != 0.0)
+    }
+
+    /// Energy parts at x; if `grad` is given, it is overwritten with ∇E with respect to the free
+    /// vertices (tied vertices: zero; see [`Ties`]).
     pub fn energy(&self, mesh: &BvmMesh, x: &[f64], mut grad: Option<&mut [f64]>) -> EnergyParts {
+        let xt = self.tied(x);
+        let parts = self.energy_at(mesh, &xt, grad.as_deref_mut());
+        if let Some(g) = grad {
+            self.ties.fold(g);
+        }
+        parts
+    }
+
+    /// Energy parts at positions x taken as given; `grad`, if given, overwritten with ∇E.
+    fn energy_at(&self, mesh: &BvmMesh, x: &[f64], mut grad: Option<&mut [f64]>) -> EnergyParts {
         if let Some(g) = grad.as_deref_mut() {
             g.iter_mut().for_each(|v| *v = 0.0);
         }
@@ -179,7 +242,7 @@ impl Evaluator {
                 }
             }
         }
-        if mesh.kappa != 0.0 {
+        if self.has_bending() {
             parts.bending = self.bending(mesh, x, grad);
         }
         parts
@@ -187,9 +250,12 @@ impl Evaluator {
 
     /// κ/2 Σ_v H_v² A_v (see the module docs); adds its gradient to `grad`.
     fn bending(&self, mesh: &BvmMesh, x: &[f64], mut grad: Option<&mut [f64]>) -> f64 {
-        let kappa = mesh.kappa;
         let mut e = 0.0;
         for (i, &v) in self.bend_verts.iter().enumerate() {
+            let kappa = self.bend_kappa[i];
+            if kappa == 0.0 {
+                continue;
+            }
             let star = &self.star_facets[self.star_off[i]..self.star_off[i + 1]];
             // Each star triangle rotated so that v comes first: (v, j, k) keeps the orientation.
             let tri = |f: usize| -> [V3; 3] {
@@ -262,7 +328,21 @@ impl Evaluator {
 
     /// Body volumes at x into `vols`; if `jac` is given (length `jac_vert.len()`), the volume
     /// gradients: entry e is ∂V_b/∂x_{jac_vert[e]} for the body b whose range contains e.
+    /// Tied vertices are placed first and their gradients folded onto their masters.
     pub fn volumes(&self, mesh: &BvmMesh, x: &[f64], vols: &mut [f64], mut jac: Option<&mut [V3]>) {
+        let xt = self.tied(x);
+        self.volumes_at(mesh, &xt, vols, jac.as_deref_mut());
+        if let Some(j) = jac {
+            for &(from, to, w) in &self.jac_fold {
+                j[to] = add(j[to], scale(j[from], w));
+            }
+            for &(from, _, _) in &self.jac_fold {
+                j[from] = [0.0; 3];
+            }
+        }
+    }
+
+    fn volumes_at(&self, mesh: &BvmMesh, x: &[f64], vols: &mut [f64], mut jac: Option<&mut [V3]>) {
         vols.iter_mut().for_each(|v| *v = 0.0);
         if let Some(j) = jac.as_deref_mut() {
             j.iter_mut().for_each(|v| *v = [0.0; 3]);

@@ -17,7 +17,7 @@
 //!   differences are accurate to about 1e-10 relative, which Newton does not notice.
 
 use super::energy::Evaluator;
-use super::mesh::BvmMesh;
+use super::mesh::{BvmMesh, Ties};
 use crate::geom::{at, dot, norm, sub};
 
 type M3 = [[f64; 3]; 3];
@@ -123,31 +123,40 @@ pub struct Hessian {
     colours: Vec<Vec<usize>>,
     sten_off: Vec<usize>,
     sten: Vec<usize>,
+    /// Tied vertices (flat polygons): every block is folded onto their masters, H_red = Tᵀ H T,
+    /// so a tied vertex's own row and column stay zero.
+    ties: Ties,
 }
 
 impl Hessian {
     /// Pattern for `mesh` (facet pairs; bending-star pairs if κ > 0).
     pub fn new(mesh: &BvmMesh, ev: &Evaluator) -> Self {
         let nv = mesh.n_vertices();
+        let ties = ev.ties().clone();
         let mut adj: Vec<Vec<usize>> = (0..nv).map(|v| vec![v]).collect();
+        let couple = |adj: &mut Vec<Vec<usize>>, a: usize, b: usize| {
+            for (ma, _) in ties.expand(a) {
+                adj[ma].extend(ties.expand(b).map(|(mb, _)| mb));
+            }
+        };
         for f in &mesh.facets {
             for &a in &f.v {
                 for &b in &f.v {
-                    adj[a].push(b);
+                    couple(&mut adj, a, b);
                 }
             }
         }
         for &([a, b], _) in &mesh.junctions {
-            adj[a].push(b);
-            adj[b].push(a);
+            couple(&mut adj, a, b);
+            couple(&mut adj, b, a);
         }
         let mut sten: Vec<Vec<usize>> = vec![Vec::new(); nv];
-        if mesh.kappa != 0.0 {
+        if ev.has_bending() {
             for i in 0..ev.n_bending_vertices() {
                 let s = star_vertices(mesh, ev, i);
                 for &a in &s {
                     for &b in &s {
-                        adj[a].push(b);
+                        couple(&mut adj, a, b);
                         sten[a].push(b);
                     }
                 }
@@ -210,6 +219,7 @@ impl Hessian {
             colours,
             sten_off,
             sten: sten_flat,
+            ties,
         }
     }
 
@@ -224,8 +234,24 @@ impl Hessian {
         self.nbr_off[u] + r.binary_search(&w).expect("pair in the Hessian pattern")
     }
 
+    /// Add block m at (u, w), folded onto the masters of tied vertices.
     #[inline]
     fn add(&mut self, u: usize, w: usize, m: M3) {
+        if self.ties.is_tied(u) || self.ties.is_tied(w) {
+            let ties = std::mem::take(&mut self.ties);
+            for (mu, au) in ties.expand(u) {
+                for (mw, aw) in ties.expand(w) {
+                    self.add_block(mu, mw, mscale(m, au * aw));
+                }
+            }
+            self.ties = ties;
+            return;
+        }
+        self.add_block(u, w, m);
+    }
+
+    #[inline]
+    fn add_block(&mut self, u: usize, w: usize, m: M3) {
         let k = self.slot(u, w);
         let b = &mut self.blocks[k];
         for i in 0..3 {
@@ -235,9 +261,12 @@ impl Hessian {
         }
     }
 
-    /// H = w ∇²E − Σ_b λ_b ∇²V_b at x (`lambda` one per body; a shorter slice means zeros).
+    /// H = w ∇²E − Σ_b λ_b ∇²V_b at x (`lambda` one per body; a shorter slice means zeros), with
+    /// respect to the free vertices (tied ones placed from x's masters and folded).
     pub fn assemble(&mut self, mesh: &BvmMesh, ev: &Evaluator, x: &[f64], w: f64, lambda: &[f64]) {
         self.blocks.iter_mut().for_each(|b| *b = [0.0; 9]);
+        let xt = ev.tied(x);
+        let x: &[f64] = &xt;
         for (fi, f) in mesh.facets.iter().enumerate() {
             let p = [at(x, f.v[0]), at(x, f.v[1]), at(x, f.v[2])];
             let t = w * mesh.polygons[f.poly].tension;
@@ -283,7 +312,7 @@ impl Hessian {
                 self.add(b, a, mscale(m, -1.0));
             }
         }
-        if mesh.kappa != 0.0 && w != 0.0 && !self.colours.is_empty() {
+        if ev.has_bending() && w != 0.0 && !self.colours.is_empty() {
             self.add_bending_fd(mesh, ev, x, w);
         }
     }
@@ -313,10 +342,12 @@ impl Hessian {
                 for &u in verts {
                     for si in self.sten_off[u]..self.sten_off[u + 1] {
                         let r = self.sten[si];
-                        let k = self.slot(r, u);
+                        // Column a of block (r, u).
+                        let mut m = [[0.0; 3]; 3];
                         for b in 0..3 {
-                            self.blocks[k][3 * b + a] += c * (gp[3 * r + b] - gm[3 * r + b]);
+                            m[b][a] = c * (gp[3 * r + b] - gm[3 * r + b]);
                         }
+                        self.add(r, u, m);
                     }
                 }
             }

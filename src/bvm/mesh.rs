@@ -66,6 +66,13 @@ pub struct Polygon {
     /// Corner vertices (VM vertices) in boundary order, oriented outward for `bodies[0]`.
     pub corners: Vec<usize>,
     pub tension: f64,
+    /// Flat (the VM's face: a fan around its corners' mean, never refined inside, its edges
+    /// straight) instead of curved. See [`Ties`].
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub flat: bool,
+    /// Its own interfacial bending rigidity κ_if (None: the mesh's [`BvmMesh::kappa`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kappa: Option<f64>,
 }
 
 /// A triangle: vertex indices (orientation gives the normal) and its polygon.
@@ -87,6 +94,122 @@ pub enum BodyKind {
 pub struct Body {
     pub kind: BodyKind,
     pub target: f64,
+}
+
+/// A set of cells named by class or listed: which cells keep flat faces (`--flat`), which carry
+/// interfacial bending (`--bending-cells`).
+#[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CellSet {
+    /// No cell.
+    #[default]
+    None,
+    /// Every cell.
+    All,
+    /// The cells with six neighbours.
+    Hexagons,
+    /// The cells with five neighbours.
+    Pentagons,
+    /// Every cell but the five-neighbour ones (on a Caspar–Klug shell, the hexagons).
+    NonPentagons,
+    /// These cells, by index.
+    Cells(Vec<usize>),
+}
+
+impl CellSet {
+    pub fn is_none(&self) -> bool {
+        *self == CellSet::None
+    }
+
+    pub fn is_all(&self) -> bool {
+        *self == CellSet::All
+    }
+
+    pub fn all() -> Self {
+        CellSet::All
+    }
+
+    /// Membership of each cell, given each cell's neighbour number; a listed cell out of range is
+    /// an error naming it.
+    pub fn members(&self, neighbours: &[usize]) -> Result<Vec<bool>> {
+        let n = neighbours.len();
+        Ok(match self {
+            CellSet::None => vec![false; n],
+            CellSet::All => vec![true; n],
+            CellSet::Hexagons => neighbours.iter().map(|&k| k == 6).collect(),
+            CellSet::Pentagons => neighbours.iter().map(|&k| k == 5).collect(),
+            CellSet::NonPentagons => neighbours.iter().map(|&k| k != 5).collect(),
+            CellSet::Cells(list) => {
+                let mut m = vec![false; n];
+                for &c in list {
+                    if c >= n {
+                        return Err(BvmError::Input(format!(
+                            "cell {c} out of range (the shell has {n} cells)"
+                        )));
+                    }
+                    m[c] = true;
+                }
+                m
+            }
+        })
+    }
+}
+
+impl std::str::FromStr for CellSet {
+    type Err = String;
+
+    /// `none`, `all`, `hexagons`, `pentagons`, `non-pentagons`, or cell indices `3,17,40`.
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        Ok(match s.trim() {
+            "none" => CellSet::None,
+            "all" => CellSet::All,
+            "hexagons" => CellSet::Hexagons,
+            "pentagons" => CellSet::Pentagons,
+            "non-pentagons" => CellSet::NonPentagons,
+            list => CellSet::Cells(
+                list.split(',')
+                    .map(|t| t.trim().parse::<usize>())
+                    .collect::<std::result::Result<_, _>>()
+                    .map_err(|_| {
+                        format!(
+                            "expected none, all, hexagons, pentagons, non-pentagons or cell \
+                             indices like 0,7,12, got '{s}'"
+                        )
+                    })?,
+            ),
+        })
+    }
+}
+
+/// The discretisation of a lateral face between a flat cell and a curved one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SharedFace {
+    /// Flat: a flat cell's faces are all the VM's, so a bubbly cell among flat ones bulges only
+    /// through its apical and basal faces, as the continuum core's lateral faces are flat.
+    #[default]
+    Flat,
+    /// Curved: only faces between flat cells stay flat (their junctions with curved faces stay
+    /// straight).
+    Curved,
+}
+
+impl SharedFace {
+    pub fn is_default(&self) -> bool {
+        *self == SharedFace::Flat
+    }
+}
+
+impl std::str::FromStr for SharedFace {
+    type Err = String;
+
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s.trim() {
+            "flat" => Ok(SharedFace::Flat),
+            "curved" => Ok(SharedFace::Curved),
+            _ => Err(format!("expected flat or curved, got '{s}'")),
+        }
+    }
 }
 
 /// The BVM shell.
@@ -147,6 +270,8 @@ impl BvmMesh {
                 bodies: [Some(c), None],
                 corners: shell.apical_face(c),
                 tension: shell.gamma_a[c],
+                flat: false,
+                kappa: None,
             });
             polygons.push(Polygon {
                 kind: FaceKind::Basal,
@@ -154,6 +279,8 @@ impl BvmMesh {
                 bodies: [Some(c), None],
                 corners: shell.basal_face(c),
                 tension: shell.gamma_b[c],
+                flat: false,
+                kappa: None,
             });
         }
         for l in &shell.laterals {
@@ -163,6 +290,8 @@ impl BvmMesh {
                 bodies: [Some(l.cells[0]), Some(l.cells[1])],
                 corners: shell.lateral_quad(l.corners[0], l.corners[1]).to_vec(),
                 tension: shell.gamma_l,
+                flat: false,
+                kappa: None,
             });
         }
         let bodies = (0..shell.n_cells())
@@ -321,6 +450,54 @@ impl BvmMesh {
         Ok(())
     }
 
+    /// Make the faces of the `flat` cells flat (the VM's), by `shared` for a lateral face between
+    /// a flat and a curved cell. Only at level 0 (a refined curved face cannot become a fan);
+    /// moves the flat faces' centres to their corners' mean.
+    pub fn set_flat_cells(&mut self, flat: &[bool], shared: SharedFace) -> Result<()> {
+        if flat.len() != self.n_cells() {
+            return Err(BvmError::Input(format!(
+                "{} flat flags for {} cells",
+                flat.len(),
+                self.n_cells()
+            )));
+        }
+        if self.level != 0 && flat.iter().any(|&f| f) {
+            return Err(BvmError::Input(format!(
+                "faces can be made flat only at level 0, this mesh is at level {}",
+                self.level
+            )));
+        }
+        for p in self.polygons.iter_mut() {
+            let mut cells = p.cells.iter().flatten().map(|&c| flat[c]);
+            p.flat = match shared {
+                SharedFace::Flat => cells.any(|f| f),
+                SharedFace::Curved => cells.all(|f| f),
+            };
+        }
+        self.sync_ties();
+        Ok(())
+    }
+
+    /// Each cell's κ_if on its own interfaces: apical and basal faces take their cell's, a lateral
+    /// face the mean of its two cells' (each cell owns half of it, as of its tension).
+    pub fn set_cell_kappa(&mut self, kappa: &[f64]) -> Result<()> {
+        if kappa.len() != self.n_cells() {
+            return Err(BvmError::Input(format!(
+                "{} bending rigidities for {} cells",
+                kappa.len(),
+                self.n_cells()
+            )));
+        }
+        for &k in kappa {
+            check_nonneg("bending rigidity kappa_if", k)?;
+        }
+        for p in self.polygons.iter_mut() {
+            let ks: Vec<f64> = p.cells.iter().flatten().map(|&c| kappa[c]).collect();
+            p.kappa = Some(ks.iter().sum::<f64>() / ks.len() as f64);
+        }
+        Ok(())
+    }
+
     pub fn set_kappa(&mut self, kappa: f64) -> Result<()> {
         check_nonneg("bending rigidity kappa_if", kappa)?;
         self.kappa = kappa;
@@ -344,10 +521,13 @@ impl BvmMesh {
         n
     }
 
-    /// Split every triangle into four at its edge midpoints. Shared edges share their midpoint; a
-    /// midpoint of a junction edge stays on the junction (and keeps it basal), one of an interior
-    /// edge is interior to that polygon.
+    /// Split every triangle of a curved polygon into four at its edge midpoints. Shared edges share
+    /// their midpoint; a midpoint of a junction edge stays on the junction (and keeps it basal), one
+    /// of an interior edge is interior to that polygon. A flat polygon is not refined inside: its
+    /// fan triangles are split only where a curved neighbour put a midpoint on its boundary (a
+    /// point of a straight junction, see [`Ties`]).
     pub fn refine(&mut self) {
+        self.sync_ties();
         let mut mid: HashMap<(usize, usize), usize> = HashMap::new();
         let junction_kind: HashMap<(usize, usize), bool> = self
             .junctions
@@ -376,6 +556,9 @@ impl BvmMesh {
         };
         let mut facets = Vec::with_capacity(4 * self.facets.len());
         for f in &self.facets {
+            if self.polygons[f.poly].flat {
+                continue;
+            }
             let [a, b, c] = f.v;
             let ab = get(a, b, f.poly, &mut x);
             let bc = get(b, c, f.poly, &mut x);
@@ -384,17 +567,60 @@ impl BvmMesh {
                 facets.push(Facet { v, poly: f.poly });
             }
         }
+        for f in &self.facets {
+            if self.polygons[f.poly].flat {
+                split_at_midpoints(f.v, f.poly, &mid, &mut facets);
+            }
+        }
         let mut junctions = Vec::with_capacity(2 * self.junctions.len());
         for &([a, b], basal) in &self.junctions {
-            let m = mid[&(a.min(b), a.max(b))];
-            junctions.push(([a, m], basal));
-            junctions.push(([m, b], basal));
+            match mid.get(&(a.min(b), a.max(b))) {
+                Some(&m) => {
+                    junctions.push(([a, m], basal));
+                    junctions.push(([m, b], basal));
+                }
+                // Between flat polygons only: not refined.
+                None => junctions.push(([a, b], basal)),
+            }
         }
         self.x = x;
         self.interior_of = interior_of;
         self.facets = facets;
         self.junctions = junctions;
         self.level += 1;
+    }
+
+    /// Whether any polygon is flat (so some vertices are tied).
+    pub fn has_flat(&self) -> bool {
+        self.polygons.iter().any(|p| p.flat)
+    }
+
+    /// The bending rigidity of polygon p: its own, else the mesh's; 0 for a flat polygon.
+    pub fn kappa_of(&self, p: usize) -> f64 {
+        let poly = &self.polygons[p];
+        if poly.flat {
+            0.0
+        } else {
+            poly.kappa.unwrap_or(self.kappa)
+        }
+    }
+
+    /// Whether any polygon carries interfacial bending.
+    pub fn has_bending(&self) -> bool {
+        (0..self.polygons.len()).any(|p| self.kappa_of(p) != 0.0)
+    }
+
+    /// The tied vertices of this mesh (see [`Ties`]), derived from its structure.
+    pub fn ties(&self) -> Ties {
+        Ties::of(self)
+    }
+
+    /// Put every tied vertex where its ties say (after anything that moved the free ones).
+    pub fn sync_ties(&mut self) {
+        if self.has_flat() {
+            let t = self.ties();
+            t.apply(&mut self.x);
+        }
     }
 
     /// For each vertex, its neighbours along junction lines (two for a point inside a junction).
@@ -441,5 +667,178 @@ impl BvmMesh {
         v.sort_unstable();
         v.dedup();
         v
+    }
+}
+
+/// Split triangle `v` (of polygon `poly`) wherever one of its edges has a midpoint in `mid`,
+/// recursively, so that it conforms to refined neighbours.
+fn split_at_midpoints(
+    v: [usize; 3],
+    poly: usize,
+    mid: &HashMap<(usize, usize), usize>,
+    out: &mut Vec<Facet>,
+) {
+    for k in 0..3 {
+        let (a, b, c) = (v[k], v[(k + 1) % 3], v[(k + 2) % 3]);
+        if let Some(&m) = mid.get(&(a.min(b), a.max(b))) {
+            split_at_midpoints([a, m, c], poly, mid, out);
+            split_at_midpoints([m, b, c], poly, mid, out);
+            return;
+        }
+    }
+    out.push(Facet { v, poly });
+}
+
+/// The vertices of a mesh whose positions are fixed linear combinations of others: the
+/// discretisation of flat polygons inside a curved mesh.
+///
+/// - The centre of a flat polygon (its one interior vertex) sits at its corners' mean, so the
+///   polygon is the VM's fan and has no degrees of freedom of its own.
+/// - A junction that borders a flat polygon is straight: its points between two nodes (vertices
+///   with other than two junction neighbours: corners) sit evenly on the segment, as refinement
+///   put them. A curved polygon beside a flat one therefore meets it along straight edges.
+///
+/// Every master is a free vertex. The minimiser sees tied vertices as points without unknowns;
+/// energies and volumes are evaluated at the tied positions and their gradients folded onto the
+/// masters (the chain rule of x = T y).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Ties {
+    /// Tied vertices, ascending; masters of `vert[i]` at `off[i]..off[i + 1]`.
+    pub vert: Vec<usize>,
+    off: Vec<usize>,
+    master: Vec<usize>,
+    weight: Vec<f64>,
+    /// For each vertex of the mesh: its index in `vert`, if tied.
+    index: Vec<Option<usize>>,
+}
+
+impl Ties {
+    fn of(mesh: &BvmMesh) -> Self {
+        let nv = mesh.n_vertices();
+        let mut ties: Vec<Option<Vec<(usize, f64)>>> = vec![None; nv];
+        if mesh.has_flat() {
+            for (v, p) in mesh.interior_of.iter().enumerate() {
+                if let Some(p) = *p {
+                    let poly = &mesh.polygons[p];
+                    if poly.flat {
+                        let w = 1.0 / poly.corners.len() as f64;
+                        ties[v] = Some(poly.corners.iter().map(|&c| (c, w)).collect());
+                    }
+                }
+            }
+            let mut flat_edges = std::collections::HashSet::new();
+            for f in &mesh.facets {
+                if mesh.polygons[f.poly].flat {
+                    for k in 0..3 {
+                        let (a, b) = (f.v[k], f.v[(k + 1) % 3]);
+                        flat_edges.insert((a.min(b), a.max(b)));
+                    }
+                }
+            }
+            let jn = mesh.junction_neighbours();
+            let node = |v: usize| jn[v].len() != 2;
+            for a in 0..nv {
+                if !node(a) {
+                    continue;
+                }
+                for &first in &jn[a] {
+                    // Walk the junction line a → … → b between two nodes.
+                    let mut chain = vec![a, first];
+                    while !node(*chain.last().unwrap()) {
+                        let (prev, cur) = (chain[chain.len() - 2], chain[chain.len() - 1]);
+                        let next = if jn[cur][0] == prev { jn[cur][1] } else { jn[cur][0] };
+                        if next == a {
+                            break;
+                        }
+                        chain.push(next);
+                    }
+                    let b = *chain.last().unwrap();
+                    if chain.len() < 3 || !node(b) || b < a || b == a {
+                        continue;
+                    }
+                    let borders_flat = chain
+                        .windows(2)
+                        .any(|w| flat_edges.contains(&(w[0].min(w[1]), w[0].max(w[1]))));
+                    if !borders_flat {
+                        continue;
+                    }
+                    let n = (chain.len() - 1) as f64;
+                    for (i, &v) in chain.iter().enumerate().take(chain.len() - 1).skip(1) {
+                        let t = i as f64 / n;
+                        ties[v] = Some(vec![(a, 1.0 - t), (b, t)]);
+                    }
+                }
+            }
+        }
+        let mut out = Ties {
+            index: vec![None; nv],
+            off: vec![0],
+            ..Ties::default()
+        };
+        for (v, t) in ties.into_iter().enumerate() {
+            if let Some(t) = t {
+                out.index[v] = Some(out.vert.len());
+                out.vert.push(v);
+                for (m, w) in t {
+                    out.master.push(m);
+                    out.weight.push(w);
+                }
+                out.off.push(out.master.len());
+            }
+        }
+        out
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.vert.is_empty()
+    }
+
+    pub fn is_tied(&self, v: usize) -> bool {
+        self.index.get(v).is_some_and(|i| i.is_some())
+    }
+
+    /// The masters and weights of tied vertex v (empty if v is free).
+    pub fn masters(&self, v: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let r = match self.index.get(v).copied().flatten() {
+            Some(i) => self.off[i]..self.off[i + 1],
+            None => 0..0,
+        };
+        r.map(|k| (self.master[k], self.weight[k]))
+    }
+
+    /// v itself with weight 1 if free, else its masters: what a derivative at v acts on.
+    pub fn expand(&self, v: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let free = !self.is_tied(v);
+        std::iter::once((v, 1.0))
+            .filter(move |_| free)
+            .chain(self.masters(v))
+    }
+
+    /// Set every tied vertex of x from its masters.
+    pub fn apply(&self, x: &mut [f64]) {
+        for (i, &v) in self.vert.iter().enumerate() {
+            let mut p = [0.0; 3];
+            for k in self.off[i]..self.off[i + 1] {
+                let (m, w) = (self.master[k], self.weight[k]);
+                for a in 0..3 {
+                    p[a] += w * x[3 * m + a];
+                }
+            }
+            x[3 * v..3 * v + 3].copy_from_slice(&p);
+        }
+    }
+
+    /// Fold a gradient at the tied positions onto the masters: g_m += w g_v, g_v = 0.
+    pub fn fold(&self, g: &mut [f64]) {
+        for (i, &v) in self.vert.iter().enumerate() {
+            let gv = [g[3 * v], g[3 * v + 1], g[3 * v + 2]];
+            for k in self.off[i]..self.off[i + 1] {
+                let (m, w) = (self.master[k], self.weight[k]);
+                for a in 0..3 {
+                    g[3 * m + a] += w * gv[a];
+                }
+            }
+            g[3 * v..3 * v + 3].iter_mut().for_each(|c| *c = 0.0);
+        }
     }
 }

@@ -100,8 +100,14 @@ impl constrained::Problem for BvmProblem<'_> {
     /// body it bounds (the area-weighted star normal), normalised; [`Motion::NormalJunctions`]
     /// adds the junction planes.
     fn bases(&mut self, x: &[f64]) -> Option<Vec<Basis>> {
+        let ties = self.ev.ties();
         if self.motion == Motion::Free {
-            return None;
+            if ties.is_empty() {
+                return None;
+            }
+            let mut bases = vec![Basis::FREE; self.mesh.n_vertices()];
+            ties.vert.iter().for_each(|&v| bases[v] = Basis::FIXED);
+            return Some(bases);
         }
         let mesh = self.mesh;
         let mut vols = vec![0.0; mesh.bodies.len()];
@@ -132,6 +138,8 @@ impl constrained::Problem for BvmProblem<'_> {
                 }
             }
         }
+        // Tied vertices (flat polygons) have no unknowns of their own.
+        ties.vert.iter().for_each(|&v| bases[v] = Basis::FIXED);
         Some(bases)
     }
 
@@ -290,6 +298,7 @@ pub fn minimise_with(
         )
     };
     mesh.x = x;
+    ev.ties().apply(&mut mesh.x);
     let parts = ev.energy(mesh, &mesh.x, None);
     reuse.ev = Some(ev);
     Ok(BvmReport {

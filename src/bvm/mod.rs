@@ -53,4 +53,4 @@ pub mod newton;
 pub mod regularise;
 pub mod t1;
 
-pub use mesh::{BvmError, BvmMesh, Result};
+pub use mesh::{BvmError, BvmMesh, CellSet, Result, SharedFace, Ties};

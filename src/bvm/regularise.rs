@@ -133,6 +133,8 @@ pub fn average_tangentially(mesh: &mut BvmMesh, sweeps: usize) -> f64 {
     let nv = mesh.n_vertices();
     let h = mesh.mean_edge(&mesh.x).max(f64::MIN_POSITIVE);
     let line_nbrs = mesh.junction_neighbours();
+    // Tied vertices (flat polygons) follow their masters, not the averaging.
+    let ties = mesh.ties();
     let mut last = 0.0;
     for _ in 0..sweeps {
         let x = &mesh.x;
@@ -159,6 +161,9 @@ pub fn average_tangentially(mesh: &mut BvmMesh, sweeps: usize) -> f64 {
         let mut dx = vec![[0.0; 3]; nv];
         let mut max_move: f64 = 0.0;
         for v in 0..nv {
+            if ties.is_tied(v) {
+                continue;
+            }
             let d = if mesh.interior_of[v].is_some() {
                 let nl = dot(nsum[v], nsum[v]).sqrt();
                 if !(asum[v] > 0.0 && nl > 0.0) {
@@ -189,6 +194,7 @@ pub fn average_tangentially(mesh: &mut BvmMesh, sweeps: usize) -> f64 {
                 mesh.x[3 * v + k] += d[k];
             }
         }
+        ties.apply(&mut mesh.x);
         last = max_move / h;
     }
     last

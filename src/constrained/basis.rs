@@ -19,6 +19,12 @@ impl Basis {
         cols: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
     };
 
+    /// No motion at all (a point whose position follows others).
+    pub const FIXED: Basis = Basis {
+        dim: 0,
+        cols: [[0.0; 3]; 3],
+    };
+
     /// P v = B Bᵀ v: the part of v in the allowed space.
     pub fn project(&self, v: V3) -> V3 {
         if self.dim == 3 {

@@ -253,6 +253,19 @@ fn bvm_options(spec: &RunSpec, mut mesh: BvmMesh) -> Result<BvmMesh> {
         mesh.add_lumen(r)?;
     }
     mesh.set_kappa(spec.kappa)?;
+    let neighbours = mesh.neighbours();
+    if !spec.bending_cells.is_all() {
+        let bends = spec.bending_cells.members(&neighbours)?;
+        let k: Vec<f64> = bends
+            .iter()
+            .map(|&b| if b { spec.kappa } else { 0.0 })
+            .collect();
+        mesh.set_cell_kappa(&k)?;
+    }
+    if !spec.flat.is_none() {
+        let flat = spec.flat.members(&neighbours)?;
+        mesh.set_flat_cells(&flat, spec.shared_face)?;
+    }
     mesh.set_line_tension(spec.line_tension)?;
     Ok(mesh)
 }

@@ -4,6 +4,7 @@
 
 use super::error::{PipelineError, Result};
 use crate::bvm::minimise::Method;
+pub use crate::bvm::{CellSet, SharedFace};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -282,6 +283,16 @@ pub struct RunSpec {
     /// nothing a comparison can use.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub stop_unconverged: bool,
+    /// The cells whose faces stay flat (the VM's) in the BVM: a bubbly cell in a VM tissue when
+    /// the others are flat ([`CellSet::None`], the default, is absent from the JSON).
+    #[serde(default, skip_serializing_if = "CellSet::is_none")]
+    pub flat: CellSet,
+    /// A lateral face between a flat and a curved cell (default flat; absent from the JSON then).
+    #[serde(default, skip_serializing_if = "SharedFace::is_default")]
+    pub shared_face: SharedFace,
+    /// The cells whose interfaces carry κ_if (default every cell; absent from the JSON then).
+    #[serde(default = "CellSet::all", skip_serializing_if = "CellSet::is_all")]
+    pub bending_cells: CellSet,
 }
 
 impl RunSpec {
@@ -310,6 +321,9 @@ impl RunSpec {
             vm: VmStart::default(),
             cell_tensions: Vec::new(),
             stop_unconverged: false,
+            flat: CellSet::None,
+            shared_face: SharedFace::Flat,
+            bending_cells: CellSet::All,
         }
     }
 

@@ -69,6 +69,8 @@ fn double_cube() -> BvmMesh {
                 bodies: [Some(0), Some(1)],
                 corners: f.clone(),
                 tension: 1.0,
+                flat: false,
+                kappa: None,
             });
         } else {
             polys.push(Polygon {
@@ -77,6 +79,8 @@ fn double_cube() -> BvmMesh {
                 bodies: [Some(0), None],
                 corners: f.clone(),
                 tension: 1.0,
+                flat: false,
+                kappa: None,
             });
         }
         if fi != 4 {
@@ -86,6 +90,8 @@ fn double_cube() -> BvmMesh {
                 bodies: [Some(1), None],
                 corners: f.iter().map(|&v| map[v]).collect(),
                 tension: 1.0,
+                flat: false,
+                kappa: None,
             });
         }
     }

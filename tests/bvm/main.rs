@@ -7,6 +7,7 @@ mod collapse;
 mod common;
 mod evolver;
 mod gradients;
+mod hybrid;
 mod io;
 mod limits;
 mod mesh;

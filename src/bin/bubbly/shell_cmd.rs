@@ -205,6 +205,19 @@ pub struct BvmExtras {
     /// what cannot flip is contracted (implies --collapses)].
     #[arg(long, value_enum)]
     pub topology: Option<TopologyArg>,
+    /// BVM: the cells whose faces stay flat (the VM's: no free points, straight edges), so a
+    /// bubbly cell sits in a VM tissue: none, all, hexagons, pentagons, non-pentagons, or cell
+    /// indices 0,7,12 [default: none].
+    #[arg(long, value_parser = clap::value_parser!(bubbly::bvm::CellSet))]
+    pub flat: Option<bubbly::bvm::CellSet>,
+    /// BVM: a lateral face between a flat and a curved cell: flat (the continuum core's flat
+    /// lateral faces) or curved [default: flat].
+    #[arg(long)]
+    pub shared_face: Option<bubbly::bvm::SharedFace>,
+    /// BVM: the cells whose interfaces carry --bending (a lateral face takes the mean of its two
+    /// cells'): the classes of --flat or indices [default: all].
+    #[arg(long)]
+    pub bending_cells: Option<bubbly::bvm::CellSet>,
     /// BVM: save the run's state to this file after the VM start and every level (its folder must
     /// exist).
     #[arg(long)]
@@ -316,6 +329,9 @@ impl ShellArgs {
             from_vtp: self.import.from_vtp.clone(),
             from_json: self.import.from_json.clone(),
             cell_tensions: self.import.cell_tensions.clone(),
+            flat: b.flat.clone(),
+            shared_face: b.shared_face,
+            bending_cells: b.bending_cells.clone(),
         })
     }
 

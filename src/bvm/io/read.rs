@@ -51,6 +51,8 @@ pub fn mesh_from_monolayer(mono: &Monolayer) -> BvmMesh {
                 bodies,
                 corners: p.corners.clone(),
                 tension: p.tension,
+                flat: false,
+                kappa: None,
             }
         })
         .collect();

@@ -32,6 +32,8 @@ pub fn cube(gamma: f64) -> BvmMesh {
             bodies: [Some(0), None],
             corners,
             tension: gamma,
+            flat: false,
+            kappa: None,
         })
         .collect();
     BvmMesh::from_polygons(
