@@ -197,3 +197,23 @@ fn vtp_files_have_the_right_counts() {
     bubbly::bvm::io::write_vtp(path.to_str().unwrap(), &mesh).unwrap();
     assert_eq!(std::fs::read_to_string(&path).unwrap(), b);
 }
+
+/// Cache keys and file hashes are pinned: a change of the hash or of the spec's JSON would orphan
+/// every cached run (values from the tree before the hash became one function, `bubbly::hash`).
+#[test]
+fn cache_keys_are_pinned() {
+    let random = RunSpec::new(ShellSpec::Random { n: 100, seed: 7 }, 1.1, 2);
+    let file = RunSpec::new(
+        ShellSpec::File {
+            path: "shell.fe".into(),
+            format: bubbly::pipeline::FileFormat::Fe,
+            hash: "0123456789abcdef".into(),
+        },
+        0.8,
+        1,
+    );
+    let keys: Vec<String> = [tiny(), random, file].iter().map(RunSpec::key).collect();
+    let hash = bubbly::pipeline::content_hash(b"bubbly cell complex\n");
+    assert_eq!(keys, ["45e080e76d998a9e", "223fb02ebd7a0699", "6e883ff1ec4e6a8c"]);
+    assert_eq!(hash, "01eb596e67296959");
+}
