@@ -11,7 +11,8 @@
 //! - [`api`]: each CLI subcommand as a function of plain serde input (the flags), returning the
 //!   JSON report: what the CLI and the Python package call.
 //!
-//! Below all: [`params`] and [`geom`] (3-vectors, triangles, atomic file writes).
+//! Below all: [`params`], [`geom`] (3-vectors, triangles, atomic file writes) and [`hash`] (the
+//! one FNV-1a of cache keys and file hashes).
 //!
 //! Dimensionless units throughout: lateral tension Γ_l = 1 and cell volume V = 1.
 //!
@@ -25,6 +26,7 @@ pub mod constrained;
 pub mod continuum;
 pub mod estimates;
 pub mod geom;
+pub mod hash;
 pub mod params;
 pub mod pipeline;
 #[cfg(feature = "render")]

@@ -109,16 +109,6 @@ fn plan_err(path: &Path, msg: impl std::fmt::Display) -> SweepError {
     }
 }
 
-/// FNV-1a, 64 bits: a stable key of a run's input (not a security hash).
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x100000001b3);
-    }
-    h
-}
-
 impl Axis {
     fn values(&self, path: &Path) -> Result<Vec<Value>> {
         match (&self.values, self.range) {
@@ -300,7 +290,7 @@ fn key(kind: Kind, input: &Value) -> String {
         _ => {
             let canon =
                 serde_json::to_string(&json!({ "kind": kind, "input": input })).unwrap_or_default();
-            format!("{:016x}", fnv1a(canon.as_bytes()))
+            crate::hash::fnv1a_hex(canon.as_bytes())
         }
     }
 }

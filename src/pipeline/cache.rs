@@ -19,12 +19,7 @@ impl RunSpec {
             "v{PRODUCTS_VERSION}:{}",
             serde_json::to_string(self).unwrap_or_default()
         );
-        let mut h: u64 = 0xcbf29ce484222325;
-        for b in text.bytes() {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x100000001b3);
-        }
-        format!("{h:016x}")
+        crate::hash::fnv1a_hex(text.as_bytes())
     }
 }
 

@@ -56,14 +56,9 @@ impl FileFormat {
     }
 }
 
-/// FNV-1a 64-bit hash of bytes, as 16 hex digits.
+/// A file's content hash ([`ShellSpec::File`]): FNV-1a 64-bit of its bytes, as 16 hex digits.
 pub fn content_hash(bytes: &[u8]) -> String {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x100000001b3);
-    }
-    format!("{h:016x}")
+    crate::hash::fnv1a_hex(bytes)
 }
 
 /// The file's bytes, with the error naming it.
