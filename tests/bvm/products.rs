@@ -214,6 +214,9 @@ fn cache_keys_are_pinned() {
     );
     let keys: Vec<String> = [tiny(), random, file].iter().map(RunSpec::key).collect();
     let hash = bubbly::pipeline::content_hash(b"bubbly cell complex\n");
-    assert_eq!(keys, ["45e080e76d998a9e", "223fb02ebd7a0699", "6e883ff1ec4e6a8c"]);
+    assert_eq!(
+        keys,
+        ["45e080e76d998a9e", "223fb02ebd7a0699", "6e883ff1ec4e6a8c"]
+    );
     assert_eq!(hash, "01eb596e67296959");
 }
