@@ -24,7 +24,6 @@ pub mod api;
 pub mod bvm;
 pub mod constrained;
 pub mod continuum;
-pub mod estimates;
 pub mod geom;
 pub mod hash;
 pub mod params;
