@@ -12,8 +12,8 @@ use super::hessian::Hessian;
 use super::mesh::{BvmError, BvmMesh, Result};
 use super::newton::Kkt;
 use crate::constrained::{
-    self, Basis, Control, Progress, Report, SecondOrder, Session, SolverOptions, SolverState,
-    Workspace,
+    self, Basis, Control, Progress, Report, SecondOrder, SecondOrderError, Session, SolverOptions,
+    SolverState, Workspace,
 };
 use serde::Serialize;
 
@@ -146,7 +146,7 @@ impl SecondOrder for BvmProblem<'_> {
         x: &[f64],
         lambda: &[f64],
         bases: Option<&[Basis]>,
-    ) -> std::result::Result<(), String> {
+    ) -> std::result::Result<(), SecondOrderError> {
         // A kept KKT system serves while every vertex keeps its number of unknowns.
         if !self.bases_checked {
             self.bases_checked = true;
@@ -158,8 +158,7 @@ impl SecondOrder for BvmProblem<'_> {
         }
         if self.newton.is_none() {
             let h = Hessian::new(self.mesh, self.ev);
-            let k =
-                Kkt::new(&h, self.ev, self.mesh.bodies.len(), bases).map_err(|e| e.to_string())?;
+            let k = Kkt::new(&h, self.ev, self.mesh.bodies.len(), bases)?;
             *self.newton = Some((h, k));
         }
         let (hess, _) = self.newton.as_mut().expect("built above");
@@ -173,8 +172,8 @@ impl SecondOrder for BvmProblem<'_> {
         mu: f64,
         p: &[f64],
         d: &mut [f64],
-    ) -> std::result::Result<f64, String> {
-        let (hess, kkt) = self.newton.as_mut().ok_or("KKT system not prepared")?;
+    ) -> std::result::Result<f64, SecondOrderError> {
+        let (hess, kkt) = self.newton.as_mut().ok_or(SecondOrderError::NotPrepared)?;
         kkt.solve(hess, jac, mu, p, d)
     }
 

@@ -18,8 +18,7 @@
 
 use super::energy::Evaluator;
 use super::hessian::Hessian;
-use super::mesh::{BvmError, Result};
-use crate::constrained::Basis;
+use crate::constrained::{Basis, SecondOrderError};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::sparse::linalg::cholesky::{
@@ -67,7 +66,7 @@ impl Kkt {
         ev: &Evaluator,
         nb: usize,
         bases: Option<&[Basis]>,
-    ) -> Result<Self> {
+    ) -> Result<Self, SecondOrderError> {
         let nv = hess.nbr_off.len() - 1;
         let dim = |v: usize| bases.map_or(3, |b| b[v].dim as usize);
         let mut off = Vec::with_capacity(nv + 1);
@@ -131,14 +130,13 @@ impl Kkt {
             SymmetricOrdering::Amd,
             Default::default(),
         )
-        .map_err(|e| BvmError::Input(format!("sparse symbolic factorisation failed: {e:?}")))?;
+        .map_err(|e| SecondOrderError::Symbolic(format!("{e:?}")))?;
         let lval = vec![0.0; symbolic.len_val()];
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
         ]);
-        let mem = MemBuffer::try_new(req)
-            .map_err(|_| BvmError::Input("out of memory for the sparse factorisation".into()))?;
+        let mem = MemBuffer::try_new(req).map_err(|_| SecondOrderError::OutOfMemory)?;
         let nnz = row_idx.len();
         let mut block_rows = vec![0u32; hess.nbr.len()];
         for v in 0..nv {
@@ -239,7 +237,7 @@ impl Kkt {
         mu: f64,
         p: &[f64],
         d: &mut [f64],
-    ) -> std::result::Result<f64, String> {
+    ) -> Result<f64, SecondOrderError> {
         self.fill(hess, jac, mu);
         self.factorisations += 1;
         let n = self.n;
@@ -258,7 +256,7 @@ impl Kkt {
                 MemStack::new(&mut self.mem),
                 Default::default(),
             )
-            .map_err(|e| format!("{e:?}"))?;
+            .map_err(|e| SecondOrderError::Numeric(format!("{e:?}")))?;
         let mut rhs = vec![0.0; n];
         match &self.bases {
             None => rhs[..nx].iter_mut().zip(p).for_each(|(r, q)| *r = -q),
@@ -291,7 +289,7 @@ impl Kkt {
         let bn = rhs.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
         let r0 = resid(&sol, &mut r);
         if !r0.is_finite() {
-            return Err("non-finite solution".into());
+            return Err(SecondOrderError::NonFinite);
         }
         ldlt.solve_in_place_with_conj(
             Conj::No,

@@ -27,7 +27,7 @@ pub use driver::{
     Control, Method, Progress, Report, Session, SolverOptions, SolverState, Stall, StallTest,
     Termination, minimise,
 };
-pub use problem::{Problem, SecondOrder};
+pub use problem::{Problem, SecondOrder, SecondOrderError};
 pub use workspace::Workspace;
 
 /// A point's 3-vector.
@@ -51,7 +51,7 @@ pub enum SolveError {
     #[error("a resumed state does not fit the problem: {0}")]
     Resume(&'static str),
     #[error("Hessian or KKT set-up failed: {0}")]
-    SecondOrder(String),
+    SecondOrder(#[from] SecondOrderError),
 }
 
 pub type Result<T> = std::result::Result<T, SolveError>;

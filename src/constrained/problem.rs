@@ -28,16 +28,43 @@ pub trait Problem {
     }
 }
 
+/// Why a [`SecondOrder`] step could not be set up or solved: the solver's failure, never the
+/// user's input (the driver raises μ on a failed solve; a failed set-up ends the run).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SecondOrderError {
+    #[error("sparse symbolic factorisation failed: {0}")]
+    Symbolic(String),
+    #[error("out of memory for the sparse factorisation")]
+    OutOfMemory,
+    /// A zero pivot (or another failure of the numeric LDLᵀ).
+    #[error("numeric factorisation failed: {0}")]
+    Numeric(String),
+    #[error("non-finite solution")]
+    NonFinite,
+    #[error("KKT system not prepared")]
+    NotPrepared,
+}
+
 /// The KKT system of a projected Newton step,
 /// `[H + μI, Jᵀ; J, 0] [d; ν] = [−p; 0]`, H the Hessian of the Lagrangian E − λ·V.
 pub trait SecondOrder {
     /// Assemble H at x with multipliers λ (the KKT's symbolic analysis on first use; `bases` the
     /// driver's, so the system is solved in their coordinates).
-    fn prepare(&mut self, x: &[f64], lambda: &[f64], bases: Option<&[Basis]>)
-    -> Result<(), String>;
+    fn prepare(
+        &mut self,
+        x: &[f64],
+        lambda: &[f64],
+        bases: Option<&[Basis]>,
+    ) -> Result<(), SecondOrderError>;
     /// Solve for the tangent step d with shift μ, `jac` the (projected) Jacobian at x; returns
     /// the relative residual, or Err on a failed factorisation.
-    fn solve(&mut self, jac: &[V3], mu: f64, p: &[f64], d: &mut [f64]) -> Result<f64, String>;
+    fn solve(
+        &mut self,
+        jac: &[V3],
+        mu: f64,
+        p: &[f64],
+        d: &mut [f64],
+    ) -> Result<f64, SecondOrderError>;
     /// Numeric factorisations so far.
     fn factorisations(&self) -> usize;
 }
