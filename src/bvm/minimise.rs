@@ -9,12 +9,13 @@
 
 use super::energy::{EnergyParts, Evaluator, V3};
 use super::hessian::Hessian;
-use super::mesh::{BvmError, BvmMesh, Result};
+use super::mesh::{BodyKind, BvmError, BvmMesh, Result};
 use super::newton::Kkt;
 use crate::constrained::{
     self, Basis, Control, Progress, Report, SecondOrder, SecondOrderError, Session, SolverOptions,
     SolverState, Workspace,
 };
+use crate::hash::Fnv1a;
 use serde::Serialize;
 
 pub use crate::constrained::Method;
@@ -208,15 +209,56 @@ impl std::ops::Deref for BvmReport {
     }
 }
 
-/// The setup one minimisation leaves for the next on the same mesh topology (same vertices,
-/// facets and bodies): the evaluator, the Gram and Hessian patterns and the KKT system's
-/// symbolic factorisation. `super::regularise` minimises once a round.
+/// The setup one minimisation leaves for the next on the same mesh topology: the evaluator, the
+/// Gram and Hessian patterns and the KKT system's symbolic factorisation. `super::regularise`
+/// minimises once a round. Keyed on [`topology_key`], not on element counts: a T1 flip keeps
+/// every count and changes the patterns.
 #[derive(Default)]
 pub struct Reuse {
     ev: Option<Evaluator>,
     ws: Option<Workspace>,
     newton: Option<(Hessian, Kkt)>,
-    key: (usize, usize, usize),
+    key: Option<u64>,
+}
+
+/// A hash of everything the reused setup is built from: the vertex count, the facets (vertices
+/// and polygon), the polygons' kinds, cells and bodies, the bodies' kinds, the junctions and the
+/// interior points. Equal keys: the same patterns (a collision is 2⁻⁶⁴-unlikely).
+pub fn topology_key(mesh: &BvmMesh) -> u64 {
+    let mut h = Fnv1a::default();
+    let opt = |h: &mut Fnv1a, v: Option<usize>| h.write_usize(v.map_or(usize::MAX, |v| v));
+    h.write_usize(mesh.n_vertices());
+    h.write_usize(mesh.facets.len());
+    for f in &mesh.facets {
+        f.v.iter().for_each(|&v| h.write_usize(v));
+        h.write_usize(f.poly);
+    }
+    h.write_usize(mesh.polygons.len());
+    for p in &mesh.polygons {
+        h.write_usize(p.kind as usize);
+        p.cells
+            .iter()
+            .chain(&p.bodies)
+            .for_each(|&c| opt(&mut h, c));
+    }
+    h.write_usize(mesh.bodies.len());
+    for b in &mesh.bodies {
+        opt(
+            &mut h,
+            match b.kind {
+                BodyKind::Cell(c) => Some(c),
+                BodyKind::Lumen => None,
+            },
+        );
+    }
+    h.write_usize(mesh.junctions.len());
+    for &([a, b], basal) in &mesh.junctions {
+        [a, b, basal as usize]
+            .iter()
+            .for_each(|&v| h.write_usize(v));
+    }
+    mesh.interior_of.iter().for_each(|&p| opt(&mut h, p));
+    h.finish()
 }
 
 /// Minimise the energy of `mesh` at fixed body volumes, every vertex free; updates `mesh.x`.
@@ -266,7 +308,7 @@ pub fn minimise_with(
     if mesh.x.iter().any(|v| !v.is_finite()) {
         return Err(BvmError::Input("mesh has non-finite positions".into()));
     }
-    let key = (mesh.n_vertices(), mesh.facets.len(), mesh.bodies.len());
+    let key = Some(topology_key(mesh));
     if reuse.key != key {
         *reuse = Reuse {
             key,

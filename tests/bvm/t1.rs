@@ -316,3 +316,53 @@ fn a_random_shell_converges_at_level_1_under_both_policies() {
     assert!(flips > 0, "no T1 flip");
     assert!(e_t1 != e_fixed);
 }
+
+/// A T1 flip keeps every element count but changes the connectivity: the reused setup of a
+/// minimisation (`Reuse`, keyed on `topology_key`) is rebuilt, so a minimisation after the flip
+/// with the setup of one before it ends exactly where one with a fresh setup does.
+#[test]
+fn a_t1_flip_changes_the_topology_key_and_the_setup_is_rebuilt() {
+    use bubbly::bvm::minimise::{Motion, Reuse, minimise_with, topology_key};
+    use bubbly::constrained::Control;
+    let mut m = level0(1, 20);
+    let li = flippable(&to_shell(&m).unwrap());
+    squash(&mut m, li, 1e-4);
+    let opts = SolverOptions {
+        max_iter: 30,
+        ..SolverOptions::bvm()
+    };
+    let run = |m: &mut BvmMesh, reuse: &mut Reuse| {
+        minimise_with(
+            m,
+            &opts,
+            Motion::Free,
+            &mut |_| Control::Continue,
+            reuse,
+            None,
+        )
+        .unwrap()
+    };
+    let mut reuse = Reuse::default();
+    run(&mut m.clone(), &mut reuse);
+    let counts = |m: &BvmMesh| {
+        (
+            m.n_vertices(),
+            m.facets.len(),
+            m.bodies.len(),
+            m.polygons.len(),
+        )
+    };
+    let (before, key) = (counts(&m), topology_key(&m));
+    let mut flips = JunctionFlips::new(T1Options {
+        rlen: 1.01 * width(&m, li) / mean_junction(&m),
+        ..Default::default()
+    });
+    assert_eq!(flips.flip(&mut m).unwrap(), 1);
+    assert_eq!(counts(&m), before, "a T1 keeps every count");
+    assert_ne!(topology_key(&m), key);
+    let (mut reused, mut fresh) = (m.clone(), m.clone());
+    let a = run(&mut reused, &mut reuse);
+    let b = run(&mut fresh, &mut Reuse::default());
+    assert_eq!((a.energy, a.iterations), (b.energy, b.iterations));
+    assert_eq!(reused.x, fresh.x);
+}
