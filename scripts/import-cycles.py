@@ -1,18 +1,22 @@
 #!/usr/bin/env python3
 """Import cycles between the modules of src/: reads every `use crate::..`/`use super::..` (and
-bubbly::.. in the binaries), maps it to the longest module prefix, and prints the strongly connected
+bubbly::.. in the binaries, whose `crate::` is the binary's own root: src/bin/NAME is module
+bin::NAME), maps it to the longest module prefix, and prints the strongly connected
 components with more than one module (an edge from a module to its own ancestor, e.g. a child
 importing its parent's error type, is not counted). Run from the repository root:
 `python3 scripts/import-cycles.py`; exits 1 if there is a cycle."""
 import re,os,sys
 # module path of each file
 mods={}
+# the crate root each file's `crate::` names: the library's, or its binary's (src/bin/NAME/...)
+roots={}
 for root,_,fs in os.walk('src'):
     for f in fs:
         if not f.endswith('.rs'): continue
         p=os.path.join(root,f)
         if p.startswith('src/bin/'):
             parts=p[len('src/bin/'):-3].split('/'); name='bin::'+'::'.join(x for x in parts if x not in('main','mod'))
+            roots[p]=['bin',parts[0]]
         else:
             parts=p[4:-3].split('/'); parts=[x for x in parts if x not in ('mod','lib')]
             name='::'.join(parts) or 'crate'
@@ -31,7 +35,8 @@ for p,m in mods.items():
         head=re.match(r'((?:crate|super|self|bubbly)(?:::\w+)*)',u)
         if not head: continue
         segs=head.group(1).split('::')
-        if segs[0] in('crate','bubbly'): abs_=segs[1:]
+        if segs[0]=='crate': abs_=roots.get(p,[])+segs[1:]
+        elif segs[0]=='bubbly': abs_=segs[1:]
         elif segs[0]=='super':
             cur=base[:-1] if not p.endswith('mod.rs') else base[:-1]
             # file module: super = parent

@@ -14,11 +14,11 @@
 //! With `--checkpoint FILE` the pipeline saves the run's state (atomically: temporary file, then
 //! rename) after the VM start, every `--checkpoint-every` seconds inside a level and after every
 //! level; `--resume` continues from that file: finished levels are not redone, a plain level
-//! continues from the minimiser's saved state, bit for bit (a collapse or regularised level restarts
-//! from its saved positions). The file records the inputs and a resume with different inputs is
-//! refused.
+//! continues from the minimiser's saved state and a collapse or regularised level (not saved
+//! inside) is redone from its start, so the result is the uninterrupted run's, bit for bit. The
+//! file records the inputs and a resume with different inputs is refused.
 
-use crate::shell_cmd::verbose_line;
+use crate::report::verbose_line;
 use bubbly::bvm::io::Report;
 use bubbly::pipeline::Event;
 

@@ -166,6 +166,15 @@ pub fn progress(len: u64, what: &str) -> Option<indicatif::ProgressBar> {
     Some(bar)
 }
 
+/// `--verbose N`: one progress line on stderr every N iterations of a minimisation.
+pub fn verbose_line(every: usize, iteration: usize, energy: f64, grad_norm: f64, seconds: f64) {
+    if every > 0 && iteration.is_multiple_of(every) {
+        eprintln!(
+            "iter {iteration:6}  E = {energy:.12e}  |p| = {grad_norm:.3e}  t = {seconds:.2}s"
+        );
+    }
+}
+
 /// A spinner on stderr for runs of unknown length, if stderr is a terminal.
 pub fn spinner() -> Option<indicatif::ProgressBar> {
     use std::io::IsTerminal;

@@ -339,15 +339,6 @@ impl ShellArgs {
     }
 }
 
-/// `--verbose N`: one progress line on stderr every N iterations of a minimisation.
-pub fn verbose_line(every: usize, iteration: usize, energy: f64, grad_norm: f64, seconds: f64) {
-    if every > 0 && iteration.is_multiple_of(every) {
-        eprintln!(
-            "iter {iteration:6}  E = {energy:.12e}  |p| = {grad_norm:.3e}  t = {seconds:.2}s"
-        );
-    }
-}
-
 /// `bubbly shell` (and `bubbly bvm`): the VM or the BVM run of the flags; the
 /// `--halt-after-checkpoints` hook exits with code 1, as if killed.
 pub fn shell(args: &ShellArgs) -> Outcome {
