@@ -439,8 +439,8 @@ fn run_outputs(r: &RunResult) -> Value {
 
 /// Run one run unless its result exists; returns whether it ran. A failed run leaves `KEY.err`
 /// with the one-line message (an input error there is the plan's); a BVM run (a BVM shell run or
-/// a `kind = "run"` spec) saves its checkpoint as `KEY.ckpt.json` and resumes from it (a resumed
-/// level ends where an uninterrupted one does to the minimiser's tolerance, not bit for bit).
+/// a `kind = "run"` spec) saves its checkpoint as `KEY.ckpt.json` and resumes from it (bit for bit,
+/// [`crate::pipeline::checkpoint`]).
 /// A `kind = "run"` record keeps the whole [`RunResult`] under `"run"`.
 pub fn run_one(kind: Kind, run: &Run, dir: &Path) -> Result<bool> {
     if result_path(dir, run).exists() {

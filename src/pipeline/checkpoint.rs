@@ -1,9 +1,13 @@
 //! Checkpoints of a run ([`super::run_observed`]): the state is saved atomically (temporary file,
 //! then rename) after the VM start, after every level and, inside a plain level, every
-//! [`CheckpointOptions::every_seconds`] with the current positions. A resumed run skips the
-//! finished levels and restarts the current one from its saved positions (a fresh minimiser state:
-//! the resumed level ends where the uninterrupted one does to the minimiser's tolerance, not
-//! bit for bit). The file records the spec, and a resume with another spec is refused.
+//! [`CheckpointOptions::every_seconds`] with the current positions and the minimiser's whole
+//! [`crate::constrained::SolverState`]. A resumed run skips the finished levels and continues a
+//! plain level from that state; a collapse or regularised level is not saved inside, so it is
+//! redone from its start (positions round-trip exactly: serde_json's `float_roundtrip`). Either
+//! way the resumed run is the uninterrupted one bit for bit, a wall-clock limit aside (tested on
+//! plain levels: `library_run_halts_and_resumes`, `a_resumed_level_is_the_uninterrupted_level`
+//! in tests/cli/pipeline.rs). The file records the spec, and a resume with
+//! another spec is refused.
 
 use super::error::{CheckpointProblem, PipelineError, Result};
 use super::result::{CellRow, CollapseStats, Side};
