@@ -7,38 +7,24 @@
 use super::energy::cell_areas;
 use super::mesh::{BvmMesh, FaceKind};
 use crate::geom::{V3, at, dot, norm, sub, tri_area_grad};
-use crate::shell::measure::pca_normal;
+use crate::shell::measure::{CellRow, ClassStats, class_stats, pca_normal};
 use serde::Serialize;
-use std::collections::BTreeMap;
 
 /// Per-cell measurements: the VM shells' type (the same quantities, measured on the BVM's facets).
 pub use crate::shell::measure::CellMeasure as BvmCellMeasure;
-
-/// Statistics of one neighbour class.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct BvmClassStats {
-    pub neighbours: usize,
-    pub count: usize,
-    pub half_angle_deg_mean: f64,
-    pub half_angle_deg_std: f64,
-    pub half_angle_deg_min: f64,
-    pub half_angle_deg_max: f64,
-    /// Mean of A_apical / A_basal over the class.
-    pub area_ratio_mean: f64,
-}
 
 /// Whole-shell measurements.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BvmMeasure {
     pub cells: Vec<BvmCellMeasure>,
-    pub classes: Vec<BvmClassStats>,
+    pub classes: Vec<ClassStats>,
     /// α = ⟨(R − ⟨R⟩)²⟩ / ⟨R²⟩.
     pub asphericity: f64,
     pub mean_radius: f64,
 }
 
 impl BvmMeasure {
-    pub fn class(&self, n: usize) -> Option<&BvmClassStats> {
+    pub fn class(&self, n: usize) -> Option<&ClassStats> {
         self.classes.iter().find(|c| c.neighbours == n)
     }
 }
@@ -131,32 +117,7 @@ pub fn measure(mesh: &BvmMesh) -> BvmMeasure {
     let rm = cells.iter().map(|c| c.radius).sum::<f64>() / nc as f64;
     let r2 = cells.iter().map(|c| c.radius * c.radius).sum::<f64>() / nc as f64;
     let var = cells.iter().map(|c| (c.radius - rm).powi(2)).sum::<f64>() / nc as f64;
-    let mut by: BTreeMap<usize, Vec<&BvmCellMeasure>> = BTreeMap::new();
-    for c in &cells {
-        by.entry(c.neighbours).or_default().push(c);
-    }
-    let classes = by
-        .into_iter()
-        .map(|(n, cs)| {
-            let k = cs.len() as f64;
-            let deg: Vec<f64> = cs.iter().map(|c| c.half_angle.to_degrees()).collect();
-            let mean = deg.iter().sum::<f64>() / k;
-            let std = (deg.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / k).sqrt();
-            BvmClassStats {
-                neighbours: n,
-                count: cs.len(),
-                half_angle_deg_mean: mean,
-                half_angle_deg_std: std,
-                half_angle_deg_min: deg.iter().cloned().fold(f64::INFINITY, f64::min),
-                half_angle_deg_max: deg.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-                area_ratio_mean: cs
-                    .iter()
-                    .map(|c| c.apical_area / c.basal_area.max(1e-300))
-                    .sum::<f64>()
-                    / k,
-            }
-        })
-        .collect();
+    let classes = class_stats(&cells.iter().map(CellRow::from).collect::<Vec<_>>());
     BvmMeasure {
         cells,
         classes,

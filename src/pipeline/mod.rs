@@ -27,7 +27,7 @@ pub mod spec;
 pub use cache::{PRODUCTS_VERSION, cache_path, load_cached, run_cached, store};
 pub use checkpoint::CheckpointOptions;
 pub use error::{CheckpointProblem, PipelineError, Result};
-pub use result::{BvmRun, CellRow, ClassSummary, CollapseStats, RunResult, Side, VmRun, quantile};
+pub use result::{BvmRun, CellRow, CollapseStats, RunResult, Side, VmRun, quantile};
 pub use run::{
     Event, FileStart, RunOptions, bvm_start, bvm_start_from_file, read_file_shell, rebuild,
     relax_vm, run, run_observed,

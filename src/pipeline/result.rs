@@ -12,33 +12,9 @@ use crate::constrained::Report as VmReport;
 use crate::params::{Tensions, Tissue};
 use crate::shell::Shell;
 use crate::shell::io::Summary;
-use crate::shell::measure::{CellMeasure, ShellMeasure};
+pub use crate::shell::measure::{CellRow, quantile};
+use crate::shell::measure::{ClassStats, ShellMeasure, class_stats};
 use serde::{Deserialize, Serialize};
-
-/// One cell's measurements (degrees for the angle).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CellRow {
-    pub neighbours: usize,
-    pub half_angle_deg: f64,
-    /// Luminal (apical) and outer (basal) interface areas.
-    pub apical_area: f64,
-    pub basal_area: f64,
-    pub height: f64,
-    pub radius: f64,
-}
-
-impl From<&CellMeasure> for CellRow {
-    fn from(c: &CellMeasure) -> Self {
-        Self {
-            neighbours: c.neighbours,
-            half_angle_deg: c.half_angle.to_degrees(),
-            apical_area: c.apical_area,
-            basal_area: c.basal_area,
-            height: c.height,
-            radius: c.radius,
-        }
-    }
-}
 
 /// One model's side of a run (VM or BVM).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -51,22 +27,6 @@ pub struct Side {
     pub cells: Vec<CellRow>,
     /// Final vertex positions (for [`super::rebuild`]).
     pub x: Vec<f64>,
-}
-
-/// Statistics of one neighbour class of one side.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ClassSummary {
-    pub neighbours: usize,
-    pub count: usize,
-    pub half_angle_deg_mean: f64,
-    pub half_angle_deg_q05: f64,
-    pub half_angle_deg_q95: f64,
-    pub half_angle_deg_min: f64,
-    pub half_angle_deg_max: f64,
-    pub apical_area_mean: f64,
-    pub basal_area_mean: f64,
-    /// Mean of A_apical / A_basal over the class.
-    pub area_ratio_mean: f64,
 }
 
 /// What collapse handling did over a run's levels ([`crate::bvm::collapse`]).
@@ -121,53 +81,13 @@ pub struct RunResult {
 }
 
 impl Side {
-    /// Per-class statistics, classes in increasing neighbour number.
-    pub fn classes(&self) -> Vec<ClassSummary> {
-        let mut ns: Vec<usize> = self.cells.iter().map(|c| c.neighbours).collect();
-        ns.sort_unstable();
-        ns.dedup();
-        ns.into_iter()
-            .map(|n| {
-                let rows: Vec<&CellRow> = self.cells.iter().filter(|c| c.neighbours == n).collect();
-                let mut a: Vec<f64> = rows.iter().map(|c| c.half_angle_deg).collect();
-                a.sort_by(f64::total_cmp);
-                let k = rows.len() as f64;
-                ClassSummary {
-                    neighbours: n,
-                    count: rows.len(),
-                    half_angle_deg_mean: a.iter().sum::<f64>() / k,
-                    half_angle_deg_q05: quantile(&a, 0.05),
-                    half_angle_deg_q95: quantile(&a, 0.95),
-                    half_angle_deg_min: a[0],
-                    half_angle_deg_max: a[a.len() - 1],
-                    apical_area_mean: rows.iter().map(|c| c.apical_area).sum::<f64>() / k,
-                    basal_area_mean: rows.iter().map(|c| c.basal_area).sum::<f64>() / k,
-                    area_ratio_mean: rows
-                        .iter()
-                        .map(|c| c.apical_area / c.basal_area.max(1e-300))
-                        .sum::<f64>()
-                        / k,
-                }
-            })
-            .collect()
+    /// Per-class statistics ([`class_stats`]), classes in increasing neighbour number.
+    pub fn classes(&self) -> Vec<ClassStats> {
+        class_stats(&self.cells)
     }
 
-    pub fn class(&self, n: usize) -> Option<ClassSummary> {
+    pub fn class(&self, n: usize) -> Option<ClassStats> {
         self.classes().into_iter().find(|c| c.neighbours == n)
-    }
-}
-
-/// Linear-interpolation quantile of sorted data (q in [0, 1]).
-pub fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let t = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
-    let (i, f) = (t.floor() as usize, t.fract());
-    if i + 1 < sorted.len() {
-        sorted[i] * (1.0 - f) + sorted[i + 1] * f
-    } else {
-        sorted[i]
     }
 }
 

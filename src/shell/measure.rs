@@ -1,11 +1,12 @@
 //! Measurements of a shell (SPEC.md "Discrete shells"): neighbour numbers, opening angles from a PCA
-//! of each lateral face, apical/basal areas, heights, asphericity, and statistics per class.
+//! of each lateral face, apical/basal areas, heights, asphericity, and statistics per class (the
+//! one [`class_stats`], the BVM's and the pipeline's too).
 
 use super::energy::face_area;
 use super::mesh::Shell;
 use crate::geom::{V3, add, dot, norm, scale, sub};
 use nalgebra::{Matrix3, SymmetricEigen};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// Per-cell measurements.
@@ -23,18 +24,99 @@ pub struct CellMeasure {
     pub radius: f64,
 }
 
-/// Statistics of one neighbour class.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// Statistics of one neighbour class: the one summary of the VM's and the BVM's cells and of a
+/// pipeline result's rows ([`class_stats`] of [`CellRow`]s).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClassStats {
     pub neighbours: usize,
     pub count: usize,
     pub half_angle_deg_mean: f64,
+    /// Population standard deviation.
     pub half_angle_deg_std: f64,
+    pub half_angle_deg_min: f64,
+    pub half_angle_deg_max: f64,
+    /// 5 % and 95 % quantiles ([`quantile`]).
+    pub half_angle_deg_q05: f64,
+    pub half_angle_deg_q95: f64,
     /// Mean over the class of A_apical / A_basal.
     pub area_ratio_mean: f64,
     pub apical_area_mean: f64,
     pub basal_area_mean: f64,
     pub height_mean: f64,
+}
+
+/// One cell's measurements, degrees for the angle: a pipeline result's rows and what
+/// [`class_stats`] reads.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellRow {
+    pub neighbours: usize,
+    pub half_angle_deg: f64,
+    /// Luminal (apical) and outer (basal) interface areas.
+    pub apical_area: f64,
+    pub basal_area: f64,
+    pub height: f64,
+    pub radius: f64,
+}
+
+impl From<&CellMeasure> for CellRow {
+    fn from(c: &CellMeasure) -> Self {
+        Self {
+            neighbours: c.neighbours,
+            half_angle_deg: c.half_angle.to_degrees(),
+            apical_area: c.apical_area,
+            basal_area: c.basal_area,
+            height: c.height,
+            radius: c.radius,
+        }
+    }
+}
+
+/// Statistics per neighbour class, classes in increasing neighbour number; every mean sums its
+/// class's cells in their order.
+pub fn class_stats(cells: &[CellRow]) -> Vec<ClassStats> {
+    let mut by: BTreeMap<usize, Vec<&CellRow>> = BTreeMap::new();
+    for c in cells {
+        by.entry(c.neighbours).or_default().push(c);
+    }
+    by.into_iter()
+        .map(|(n, cs)| {
+            let k = cs.len() as f64;
+            let mean = |f: &dyn Fn(&CellRow) -> f64| cs.iter().map(|c| f(c)).sum::<f64>() / k;
+            let deg: Vec<f64> = cs.iter().map(|c| c.half_angle_deg).collect();
+            let ang_mean = deg.iter().sum::<f64>() / k;
+            let ang_var = deg.iter().map(|d| (d - ang_mean).powi(2)).sum::<f64>() / k;
+            let mut sorted = deg;
+            sorted.sort_by(f64::total_cmp);
+            ClassStats {
+                neighbours: n,
+                count: cs.len(),
+                half_angle_deg_mean: ang_mean,
+                half_angle_deg_std: ang_var.sqrt(),
+                half_angle_deg_min: sorted[0],
+                half_angle_deg_max: sorted[sorted.len() - 1],
+                half_angle_deg_q05: quantile(&sorted, 0.05),
+                half_angle_deg_q95: quantile(&sorted, 0.95),
+                area_ratio_mean: mean(&|c| c.apical_area / c.basal_area.max(1e-300)),
+                apical_area_mean: mean(&|c| c.apical_area),
+                basal_area_mean: mean(&|c| c.basal_area),
+                height_mean: mean(&|c| c.height),
+            }
+        })
+        .collect()
+}
+
+/// Linear-interpolation quantile of sorted data (q in [0, 1]).
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let t = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
+    let (i, f) = (t.floor() as usize, t.fract());
+    if i + 1 < sorted.len() {
+        sorted[i] * (1.0 - f) + sorted[i + 1] * f
+    } else {
+        sorted[i]
+    }
 }
 
 /// Whole-shell measurements.
@@ -146,29 +228,7 @@ pub fn measure(shell: &Shell) -> ShellMeasure {
         .sum::<f64>()
         / n as f64;
     let asphericity = var / (r2_sum / n as f64);
-    let mut by: BTreeMap<usize, Vec<&CellMeasure>> = BTreeMap::new();
-    for c in &cells {
-        by.entry(c.neighbours).or_default().push(c);
-    }
-    let classes = by
-        .into_iter()
-        .map(|(k, cs)| {
-            let m = cs.len() as f64;
-            let mean = |f: &dyn Fn(&CellMeasure) -> f64| cs.iter().map(|c| f(c)).sum::<f64>() / m;
-            let ang_mean = mean(&|c| c.half_angle.to_degrees());
-            let ang_var = mean(&|c| (c.half_angle.to_degrees() - ang_mean).powi(2));
-            ClassStats {
-                neighbours: k,
-                count: cs.len(),
-                half_angle_deg_mean: ang_mean,
-                half_angle_deg_std: ang_var.sqrt(),
-                area_ratio_mean: mean(&|c| c.apical_area / c.basal_area),
-                apical_area_mean: mean(&|c| c.apical_area),
-                basal_area_mean: mean(&|c| c.basal_area),
-                height_mean: mean(&|c| c.height),
-            }
-        })
-        .collect();
+    let classes = class_stats(&cells.iter().map(CellRow::from).collect::<Vec<_>>());
     ShellMeasure {
         cells,
         classes,
