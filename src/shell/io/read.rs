@@ -432,18 +432,146 @@ pub fn read_monolayer(path: &Path) -> Result<Monolayer> {
     parse_monolayer(path, &text)
 }
 
-/// [`read_monolayer`] of a datafile's text (`path` only names it in errors).
+/// [`read_monolayer`] of a datafile's text (`path` only names it in errors). The steps below run
+/// in this order, each refusing what it cannot take with the line to blame.
 pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
     let ctx = Ctx { path };
     let sec = parse_sections(&ctx, text)?;
-    // Vertices.
+    let (vid, pos) = read_vertices(&ctx, &sec)?;
+    let edges = read_edges(&ctx, &sec, &vid)?;
+    let mut surf = read_faces(&ctx, &sec, &edges, pos)?;
+    let bodies = read_bodies(&ctx, &sec, &surf)?;
+    let lumen = find_lumen(&ctx, &bodies)?;
+    let nb = bodies.volume.len();
+    // Cell numbering: the other bodies in file order.
+    let mut cell_of = vec![None; nb];
+    let mut n_cells = 0;
+    for (b, c) in cell_of.iter_mut().enumerate() {
+        if Some(b) != lumen {
+            *c = Some(n_cells);
+            n_cells += 1;
+        }
+    }
+    let cell_line: Vec<usize> = (0..nb)
+        .filter(|&b| Some(b) != lumen)
+        .map(|b| bodies.line[b])
+        .collect();
+    let keep_lumen = lumen.is_some_and(|l| bodies.volume[l].is_some());
+    let sig = orient_faces(&ctx, &mut surf, &bodies, lumen, keep_lumen, &cell_of)?;
+    let (pos, tris) = (&surf.pos, &surf.tris);
+    let (comps, tri_comp) = interfaces(&ctx, &sec, tris, &sig)?;
+    let comp_tension = interface_tensions(&ctx, tris, &comps)?;
+    let sides = cell_sides(&ctx, pos, tris, &comps, &sig, n_cells, &cell_line)?;
+    let (loops, comp_verts) = boundary_loops(&ctx, tris, &comps)?;
+    // The corners: the points where four or more interfaces meet.
+    let mut n_interfaces = vec![0usize; pos.len()];
+    for lp in &loops {
+        for &v in lp {
+            n_interfaces[v] += 1;
+        }
+    }
+    let corners: Vec<Vec<usize>> = loops
+        .iter()
+        .map(|lp| {
+            lp.iter()
+                .copied()
+                .filter(|&v| n_interfaces[v] >= 4)
+                .collect()
+        })
+        .collect();
+    let (new_ix, m, nv) = pair_corners(&ctx, &sec, pos.len(), tris, &comps, &corners, &sides)?;
+    let cells = cell_cycles(&ctx, &corners, &sides, &new_ix, m, &cell_line)?;
+    let s = volume_scale(&ctx, tris, pos, &bodies, lumen, n_cells)?;
+    let mut x = vec![0.0; 3 * nv];
+    for v in 0..pos.len() {
+        if new_ix[v] != usize::MAX {
+            for k in 0..3 {
+                x[3 * new_ix[v] + k] = if s == 1.0 { pos[v][k] } else { s * pos[v][k] };
+            }
+        }
+    }
+    let (polygons, poly_of_comp) = polygons(
+        &ctx,
+        tris,
+        &comps,
+        &sig,
+        &corners,
+        sides,
+        &new_ix,
+        &comp_tension,
+    )?;
+    let triangles: Vec<([usize; 3], usize)> = tris
+        .iter()
+        .enumerate()
+        .map(|(t, tri)| (tri.v.map(|v| new_ix[v]), poly_of_comp[tri_comp[t]]))
+        .collect();
+    Ok(Monolayer {
+        n_corners: m,
+        cells,
+        x,
+        triangles,
+        polygons,
+        lumen_volume: if keep_lumen {
+            lumen.and_then(|l| bodies.volume[l]).map(|v| v * s * s * s)
+        } else {
+            None
+        },
+        level: level(&comps, &corners),
+        flat: flat(pos, &comps, &comp_verts, &loops, &corners),
+        scale: s,
+    })
+}
+
+/// The surface as read: positions (the file's vertices, then a centre per face of more than three
+/// edges), triangles (polygons as fans around their corner mean), and per face its triangles and
+/// line.
+struct Surface {
+    pos: Vec<V3>,
+    tris: Vec<Tri>,
+    face_ix: HashMap<i64, usize>,
+    face_tris: Vec<Vec<usize>>,
+    face_line: Vec<usize>,
+}
+
+/// The bodies as read: per face the body on each side, per body its stated volume, line and faces.
+struct Bodies {
+    side: Vec<[Option<usize>; 2]>,
+    volume: Vec<Option<f64>>,
+    line: Vec<usize>,
+    faces: Vec<Vec<usize>>,
+}
+
+/// What is on the other side of a cell's face.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum Other {
+    Free,
+    Lumen,
+    Cell(usize),
+}
+
+/// Per cell its apical and basal interface, and the lateral interfaces.
+struct CellSides {
+    apical: Vec<usize>,
+    basal: Vec<usize>,
+    laterals: Vec<usize>,
+}
+
+/// A point's name in errors: the file's vertex number, or a face centre.
+fn vname(sec: &FeSections, v: usize) -> String {
+    match sec.vertices.get(v) {
+        Some(e) => format!("vertex {}", e.id),
+        None => "a face's centre point".to_string(),
+    }
+}
+
+fn read_vertices(ctx: &Ctx<'_>, sec: &FeSections) -> Result<(HashMap<i64, usize>, Vec<V3>)> {
     let mut vid: HashMap<i64, usize> = HashMap::new();
     let mut pos: Vec<V3> = Vec::new();
     for el in &sec.vertices {
         let mut p = [0.0; 3];
         for (k, name) in ["x", "y", "z"].iter().enumerate() {
             p[k] = number(
-                &ctx,
+                ctx,
                 el.line,
                 &format!("vertex {} coordinate {name}", el.id),
                 el.tokens.get(k),
@@ -454,7 +582,14 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
         }
         pos.push(p);
     }
-    // Edges.
+    Ok((vid, pos))
+}
+
+fn read_edges(
+    ctx: &Ctx<'_>,
+    sec: &FeSections,
+    vid: &HashMap<i64, usize>,
+) -> Result<HashMap<i64, ([usize; 2], usize)>> {
     let mut edges: HashMap<i64, ([usize; 2], usize)> = HashMap::new();
     for el in &sec.edges {
         let (ends, _) = leading_ints(&el.tokens);
@@ -480,7 +615,15 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
             return Err(ctx.at(el.line, format!("edge {} is defined twice", el.id)));
         }
     }
-    // Faces: their vertex loops, triangles (polygons as fans around their corner mean).
+    Ok(edges)
+}
+
+fn read_faces(
+    ctx: &Ctx<'_>,
+    sec: &FeSections,
+    edges: &HashMap<i64, ([usize; 2], usize)>,
+    mut pos: Vec<V3>,
+) -> Result<Surface> {
     let mut face_ix: HashMap<i64, usize> = HashMap::new();
     let mut face_tris: Vec<Vec<usize>> = Vec::new();
     let mut face_line: Vec<usize> = Vec::new();
@@ -493,7 +636,7 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
                 format!("face {} needs at least three edges", el.id),
             ));
         }
-        let tension = keyword_value(&ctx, el.line, &el.tokens[rest..], &["tension", "density"])?
+        let tension = keyword_value(ctx, el.line, &el.tokens[rest..], &["tension", "density"])?
             .unwrap_or(1.0);
         if tension < 0.0 {
             return Err(ctx.at(
@@ -570,8 +713,19 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
         face_tris.push(mine);
         face_line.push(el.line);
     }
-    // Bodies: which side of each face they are on.
-    let nf = face_tris.len();
+    Ok(Surface {
+        pos,
+        tris,
+        face_ix,
+        face_tris,
+        face_line,
+    })
+}
+
+/// Which side of each face the bodies are on; every face bounds one.
+fn read_bodies(ctx: &Ctx<'_>, sec: &FeSections, surf: &Surface) -> Result<Bodies> {
+    let (face_ix, face_line) = (&surf.face_ix, &surf.face_line);
+    let nf = surf.face_tris.len();
     let mut side: Vec<[Option<usize>; 2]> = vec![[None; 2]; nf];
     let mut body_volume: Vec<Option<f64>> = Vec::new();
     let mut body_line: Vec<usize> = Vec::new();
@@ -586,7 +740,7 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
         if fs.is_empty() {
             return Err(ctx.at(el.line, format!("body {} lists no faces", el.id)));
         }
-        let vol = keyword_value(&ctx, el.line, &el.tokens[rest..], &["volume"])?;
+        let vol = keyword_value(ctx, el.line, &el.tokens[rest..], &["volume"])?;
         if let Some(v) = vol.filter(|&v| v <= 0.0) {
             return Err(ctx.at(
                 el.line,
@@ -638,8 +792,18 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
             ));
         }
     }
-    // The lumen: the one body without a free face.
-    let nb = body_volume.len();
+    Ok(Bodies {
+        side,
+        volume: body_volume,
+        line: body_line,
+        faces: body_faces,
+    })
+}
+
+/// The lumen: the one body without a free face (None: no such body).
+fn find_lumen(ctx: &Ctx<'_>, bodies: &Bodies) -> Result<Option<usize>> {
+    let (side, body_line, body_faces) = (&bodies.side, &bodies.line, &bodies.faces);
+    let nb = bodies.volume.len();
     let enclosed: Vec<usize> = (0..nb)
         .filter(|&b| {
             body_faces[b]
@@ -656,28 +820,21 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
             ),
         ));
     }
-    let lumen = enclosed.first().copied();
-    // Cell numbering: the other bodies in file order.
-    let mut cell_of = vec![None; nb];
-    let mut n_cells = 0;
-    for (b, c) in cell_of.iter_mut().enumerate() {
-        if Some(b) != lumen {
-            *c = Some(n_cells);
-            n_cells += 1;
-        }
-    }
-    let cell_line: Vec<usize> = (0..nb)
-        .filter(|&b| Some(b) != lumen)
-        .map(|b| body_line[b])
-        .collect();
-    let keep_lumen = lumen.is_some_and(|l| body_volume[l].is_some());
-    // Each face's (cell it is outward for, other side), its triangles turned accordingly.
-    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-    enum Other {
-        Free,
-        Lumen,
-        Cell(usize),
-    }
+    Ok(enclosed.first().copied())
+}
+
+/// Each face's (cell it is outward for, other side), per triangle; its triangles turned so that
+/// they are outward for that cell.
+fn orient_faces(
+    ctx: &Ctx<'_>,
+    surf: &mut Surface,
+    bodies: &Bodies,
+    lumen: Option<usize>,
+    keep_lumen: bool,
+    cell_of: &[Option<usize>],
+) -> Result<Vec<(usize, Other)>> {
+    let (tris, face_tris, face_line) = (&mut surf.tris, &surf.face_tris, &surf.face_line);
+    let (nf, side) = (face_tris.len(), &bodies.side);
     let mut sig: Vec<(usize, Other)> = vec![(0, Other::Free); tris.len()];
     for fi in 0..nf {
         let as_side = |b: Option<usize>| match b {
@@ -718,7 +875,17 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
             sig[t] = (c0, other);
         }
     }
-    // Interface polygons: triangles of one signature joined across edges only they share.
+    Ok(sig)
+}
+
+/// Interface polygons: triangles of one signature joined across edges only they share. Returns
+/// the components' triangles and each triangle's component.
+fn interfaces(
+    ctx: &Ctx<'_>,
+    sec: &FeSections,
+    tris: &[Tri],
+    sig: &[(usize, Other)],
+) -> Result<(Vec<Vec<usize>>, Vec<usize>)> {
     let nt = tris.len();
     let ekey = |a: usize, b: usize| (a.min(b), a.max(b));
     let mut edge_tris: HashMap<(usize, usize), Vec<usize>> = HashMap::new();
@@ -730,10 +897,6 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
                 .push(t);
         }
     }
-    let vname = |v: usize| match sec.vertices.get(v) {
-        Some(e) => format!("vertex {}", e.id),
-        None => "a face's centre point".to_string(),
-    };
     let mut dsu = Dsu((0..nt).collect());
     for ts in edge_tris.values() {
         if ts.len() == 2 && sig[ts[0]] == sig[ts[1]] {
@@ -746,8 +909,8 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
                 tris[ts[0]].line,
                 format!(
                     "the edge between {} and {} belongs to this face only: the surface is not closed",
-                    vname(a),
-                    vname(b)
+                    vname(sec, a),
+                    vname(sec, b)
                 ),
             ));
         }
@@ -764,9 +927,13 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
         comps[c].push(t);
         *tc = c;
     }
-    // Each component's tension (one per interface).
+    Ok((comps, tri_comp))
+}
+
+/// Each component's tension (one per interface).
+fn interface_tensions(ctx: &Ctx<'_>, tris: &[Tri], comps: &[Vec<usize>]) -> Result<Vec<f64>> {
     let mut comp_tension = Vec::with_capacity(comps.len());
-    for ts in &comps {
+    for ts in comps {
         let t0 = tris[ts[0]].tension;
         for &t in ts {
             if (tris[t].tension - t0).abs() > 1e-12 * t0.abs().max(1.0) {
@@ -781,10 +948,23 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
         }
         comp_tension.push(t0);
     }
-    // Apical and basal faces of each cell.
+    Ok(comp_tension)
+}
+
+/// Apical and basal faces of each cell (against the lumen, or by orientation about the centre),
+/// and the lateral ones.
+fn cell_sides(
+    ctx: &Ctx<'_>,
+    pos: &[V3],
+    tris: &[Tri],
+    comps: &[Vec<usize>],
+    sig: &[(usize, Other)],
+    n_cells: usize,
+    cell_line: &[usize],
+) -> Result<CellSides> {
     let centre = {
         let mut m = [0.0; 3];
-        for p in &pos {
+        for p in pos {
             m = add(m, vscale(*p, 1.0 / pos.len() as f64));
         }
         m
@@ -846,11 +1026,24 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
             basal[c] = Some(b);
         }
     }
-    // Boundary loops of the components, and the corners (points where four or more interfaces meet).
+    // Every cell has both by now (or the loop above returned).
+    Ok(CellSides {
+        apical: apical.into_iter().map(Option::unwrap).collect(),
+        basal: basal.into_iter().map(Option::unwrap).collect(),
+        laterals,
+    })
+}
+
+/// Each component's boundary loop (it must be a disc) and its points.
+fn boundary_loops(
+    ctx: &Ctx<'_>,
+    tris: &[Tri],
+    comps: &[Vec<usize>],
+) -> Result<(Vec<Vec<usize>>, Vec<Vec<usize>>)> {
     let ncomp = comps.len();
     let mut loops: Vec<Vec<usize>> = Vec::with_capacity(ncomp);
     let mut comp_verts: Vec<Vec<usize>> = Vec::with_capacity(ncomp);
-    for (ci, ts) in comps.iter().enumerate() {
+    for ts in comps {
         let mut directed: HashMap<(usize, usize), usize> = HashMap::new();
         for &t in ts {
             let v = tris[t].v;
@@ -901,44 +1094,44 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
         vs.dedup();
         comp_verts.push(vs);
         loops.push(lp);
-        let _ = ci;
     }
-    let mut n_interfaces = vec![0usize; pos.len()];
-    for lp in &loops {
-        for &v in lp {
-            n_interfaces[v] += 1;
-        }
-    }
-    let corners_of = |ci: usize| -> Vec<usize> {
-        loops[ci]
-            .iter()
-            .copied()
-            .filter(|&v| n_interfaces[v] >= 4)
-            .collect()
-    };
-    // Apical–basal pairing of corners along the lateral faces.
-    let mut is_apical = vec![false; pos.len()];
-    let mut is_basal = vec![false; pos.len()];
+    Ok((loops, comp_verts))
+}
+
+/// Apical–basal pairing of corners along the lateral faces, and the new numbering: apical corner
+/// j, its basal partner M + j, then the other points in use. Returns (numbering, M, points).
+fn pair_corners(
+    ctx: &Ctx<'_>,
+    sec: &FeSections,
+    n_pos: usize,
+    tris: &[Tri],
+    comps: &[Vec<usize>],
+    corners: &[Vec<usize>],
+    sides: &CellSides,
+) -> Result<(Vec<usize>, usize, usize)> {
+    let n_cells = sides.apical.len();
+    let mut is_apical = vec![false; n_pos];
+    let mut is_basal = vec![false; n_pos];
     for c in 0..n_cells {
-        for v in corners_of(apical[c].unwrap()) {
+        for &v in &corners[sides.apical[c]] {
             is_apical[v] = true;
         }
-        for v in corners_of(basal[c].unwrap()) {
+        for &v in &corners[sides.basal[c]] {
             is_basal[v] = true;
         }
     }
-    for v in 0..pos.len() {
+    for v in 0..n_pos {
         if is_apical[v] && is_basal[v] {
             return Err(ctx.whole(format!(
                 "{} is a corner of an apical and of a basal face: not a monolayer of prism-like cells",
-                vname(v)
+                vname(sec, v)
             )));
         }
     }
     let mut partner: HashMap<usize, usize> = HashMap::new();
     let mut partner_b: HashMap<usize, usize> = HashMap::new();
-    for &ci in &laterals {
-        let cs = corners_of(ci);
+    for &ci in &sides.laterals {
+        let cs = &corners[ci];
         let k = cs.len();
         for i in 0..k {
             let (u, w) = (cs[i], cs[(i + 1) % k]);
@@ -960,7 +1153,7 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
             }
         }
     }
-    let mut apical_corners: Vec<usize> = (0..pos.len()).filter(|&v| is_apical[v]).collect();
+    let mut apical_corners: Vec<usize> = (0..n_pos).filter(|&v| is_apical[v]).collect();
     apical_corners.sort_unstable();
     let m = apical_corners.len();
     let n_basal = is_basal.iter().filter(|&&b| b).count();
@@ -970,32 +1163,44 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
             partner.len()
         )));
     }
-    let mut new_ix = vec![usize::MAX; pos.len()];
+    let mut new_ix = vec![usize::MAX; n_pos];
     for (j, &a) in apical_corners.iter().enumerate() {
         new_ix[a] = j;
         new_ix[partner[&a]] = m + j;
     }
-    let mut used = vec![false; pos.len()];
-    for t in &tris {
+    let mut used = vec![false; n_pos];
+    for t in tris {
         for &v in &t.v {
             used[v] = true;
         }
     }
     let mut nv = 2 * m;
-    for v in 0..pos.len() {
+    for v in 0..n_pos {
         if used[v] && new_ix[v] == usize::MAX {
             new_ix[v] = nv;
             nv += 1;
         }
     }
-    // Cells' corner cycles from the basal faces; the apical faces must run the other way.
+    Ok((new_ix, m, nv))
+}
+
+/// Cells' corner cycles from the basal faces; the apical faces must run the other way.
+fn cell_cycles(
+    ctx: &Ctx<'_>,
+    corners: &[Vec<usize>],
+    sides: &CellSides,
+    new_ix: &[usize],
+    m: usize,
+    cell_line: &[usize],
+) -> Result<Vec<Vec<usize>>> {
+    let n_cells = sides.apical.len();
     let mut cells = Vec::with_capacity(n_cells);
     for c in 0..n_cells {
-        let b: Vec<usize> = corners_of(basal[c].unwrap())
+        let b: Vec<usize> = corners[sides.basal[c]]
             .iter()
             .map(|&v| new_ix[v] - m)
             .collect();
-        let a: Vec<usize> = corners_of(apical[c].unwrap())
+        let a: Vec<usize> = corners[sides.apical[c]]
             .iter()
             .rev()
             .map(|&v| new_ix[v])
@@ -1016,7 +1221,19 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
         }
         cells.push(b);
     }
-    // Volumes and scale.
+    Ok(cells)
+}
+
+/// The length scale that makes the cells' mean volume 1: from the stated volumes, else measured.
+fn volume_scale(
+    ctx: &Ctx<'_>,
+    tris: &[Tri],
+    pos: &[V3],
+    bodies: &Bodies,
+    lumen: Option<usize>,
+    n_cells: usize,
+) -> Result<f64> {
+    let (nb, body_volume) = (bodies.volume.len(), &bodies.volume);
     let stated: Vec<f64> = (0..nb)
         .filter(|&b| Some(b) != lumen)
         .filter_map(|b| body_volume[b])
@@ -1025,7 +1242,7 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
         stated.iter().sum::<f64>() / stated.len() as f64
     } else {
         let mut v = vec![0.0; n_cells];
-        for t in &tris {
+        for t in tris {
             let p = t.v.map(|i| pos[i]);
             let v6 = dot(p[0], cross(p[1], p[2])) / 6.0;
             if let Some(c) = t.out {
@@ -1043,20 +1260,32 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
         }
         mean
     };
-    let s = if (mean_volume - 1.0).abs() <= 1e-12 {
+    Ok(if (mean_volume - 1.0).abs() <= 1e-12 {
         1.0
     } else {
         mean_volume.powf(-1.0 / 3.0)
-    };
-    let mut x = vec![0.0; 3 * nv];
-    for v in 0..pos.len() {
-        if new_ix[v] != usize::MAX {
-            for k in 0..3 {
-                x[3 * new_ix[v] + k] = if s == 1.0 { pos[v][k] } else { s * pos[v][k] };
-            }
-        }
-    }
-    // Polygons: apical 2c, basal 2c + 1, then the laterals by their cells.
+    })
+}
+
+/// Polygons: apical 2c, basal 2c + 1, then the laterals by their cells. Returns them and each
+/// component's polygon.
+#[allow(clippy::too_many_arguments)]
+fn polygons(
+    ctx: &Ctx<'_>,
+    tris: &[Tri],
+    comps: &[Vec<usize>],
+    sig: &[(usize, Other)],
+    corners: &[Vec<usize>],
+    sides: CellSides,
+    new_ix: &[usize],
+    comp_tension: &[f64],
+) -> Result<(Vec<ImportedPolygon>, Vec<usize>)> {
+    let CellSides {
+        apical,
+        basal,
+        mut laterals,
+    } = sides;
+    let (n_cells, ncomp) = (apical.len(), comps.len());
     laterals.sort_by_key(|&ci| {
         let (c, o) = sig[comps[ci][0]];
         let d = match o {
@@ -1067,8 +1296,8 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
     });
     let mut order: Vec<(usize, Interface)> = Vec::new();
     for c in 0..n_cells {
-        order.push((apical[c].unwrap(), Interface::Apical));
-        order.push((basal[c].unwrap(), Interface::Basal));
+        order.push((apical[c], Interface::Apical));
+        order.push((basal[c], Interface::Basal));
     }
     for &ci in &laterals {
         order.push((ci, Interface::Lateral));
@@ -1078,7 +1307,7 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
     for (pi, &(ci, kind)) in order.iter().enumerate() {
         poly_of_comp[ci] = pi;
         let (c, o) = sig[comps[ci][0]];
-        let corners: Vec<usize> = corners_of(ci).iter().map(|&v| new_ix[v]).collect();
+        let corners: Vec<usize> = corners[ci].iter().map(|&v| new_ix[v]).collect();
         if corners.len() < 3 {
             return Err(ctx.at(
                 tris[comps[ci][0]].line,
@@ -1099,16 +1328,15 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
             line: tris[comps[ci][0]].line,
         });
     }
-    let triangles: Vec<([usize; 3], usize)> = tris
-        .iter()
-        .enumerate()
-        .map(|(t, tri)| (tri.v.map(|v| new_ix[v]), poly_of_comp[tri_comp[t]]))
-        .collect();
-    // Level and flatness.
+    Ok((polygons, poly_of_comp))
+}
+
+/// The refinement level: every interface has (its corners) × 4^level triangles (None: no one level).
+fn level(comps: &[Vec<usize>], corners: &[Vec<usize>]) -> Option<usize> {
     let mut level: Option<usize> = None;
     let mut consistent = true;
     for (ci, ts) in comps.iter().enumerate() {
-        let k = corners_of(ci).len();
+        let k = corners[ci].len();
         let (mut l, mut n) = (0usize, k);
         while n < ts.len() {
             n *= 4;
@@ -1123,12 +1351,23 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
     if !consistent {
         level = None;
     }
+    level
+}
+
+/// Every interface is one triangle, or a fan around a point at its corners' mean (a VM file).
+fn flat(
+    pos: &[V3],
+    comps: &[Vec<usize>],
+    comp_verts: &[Vec<usize>],
+    loops: &[Vec<usize>],
+    corners: &[Vec<usize>],
+) -> bool {
     let span = pos
         .iter()
         .flat_map(|p| p.iter())
         .fold(0.0f64, |a, v| a.max(v.abs()))
         .max(1e-300);
-    let flat = comps.iter().enumerate().all(|(ci, ts)| {
+    comps.iter().enumerate().all(|(ci, ts)| {
         let inner: Vec<usize> = comp_verts[ci]
             .iter()
             .copied()
@@ -1137,32 +1376,17 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
         if ts.len() == 1 && inner.is_empty() {
             return true;
         }
-        let cs = corners_of(ci);
+        let cs = &corners[ci];
         if inner.len() != 1 || ts.len() != cs.len() || cs.len() != loops[ci].len() {
             return false;
         }
         let k = cs.len() as f64;
         let mut mean = [0.0; 3];
-        for &v in &cs {
+        for &v in cs {
             mean = add(mean, vscale(pos[v], 1.0 / k));
         }
         let d = sub(pos[inner[0]], mean);
         dot(d, d).sqrt() <= 1e-12 * span
-    });
-    Ok(Monolayer {
-        n_corners: m,
-        cells,
-        x,
-        triangles,
-        polygons,
-        lumen_volume: if keep_lumen {
-            lumen.and_then(|l| body_volume[l]).map(|v| v * s * s * s)
-        } else {
-            None
-        },
-        level,
-        flat,
-        scale: s,
     })
 }
 
