@@ -1,4 +1,13 @@
-//! The bubbly arbiter: Caspar–Klug (T,0) BVM shells against the continuum `tip` scene.
+//! The bubbly arbiter: Caspar–Klug (T,0) BVM shells against the continuum `tip` scene, over
+//! shell models that differ in what the tissue around the pentagons is:
+//!
+//! - `flat-hexagons`: every hexagon's faces flat (the VM's), the twelve pentagons curved — the
+//!   discrete counterpart of the tip scene (a bubbly defect cell in a VM tissue);
+//! - `paper`: every cell curved, κ_if = 5 on the hexagons' interfaces only (a lateral face between
+//!   a pentagon and a hexagon takes the mean, 2.5) — the paper's Fig. energy_landscapes_extrusion
+//!   (g–i) reading "a bubbly defect cell surrounded by VM cells";
+//! - `paper-all`: κ_if = 5 on every interface (the sentence's other reading);
+//! - `bubbly`: every cell curved, no bending (the measured effect of a bubbly tissue).
 //!
 //! Every shell (T, Γ) is one pipeline run (`bubbly::pipeline`, cached under
 //! `data/bvm_arbiter_runs/`, so a rerun resumes): VM start, then BVM levels 0–2 with collapse
@@ -13,11 +22,16 @@
 //! `data/bvm_arbiter_rms.csv` (per continuum option set: the tip local minimum from the VM
 //! reference against those shells, RMS over Γ, and the continuum's luminal-collapse Γ).
 //!
-//! Usage: `cargo run --release --example bvm_arbiter [-- --t 2,3,4,6 --jobs 2]` ((8,0) runs take
-//! minutes each, and at Γ = 0.6 its level 1 stopped at the round limit).
+//! Every CSV row names its model.
+//!
+//! Usage: `cargo run --release --example bvm_arbiter [-- --models flat-hexagons,bubbly --t 2,3,4,6
+//! --jobs 2]` ((8,0) all-bubbly runs take minutes each, and at Γ = 0.6 its level 1 stopped at the
+//! round limit).
 use bubbly::continuum::{scene::*, solve};
 use bubbly::params::*;
-use bubbly::pipeline::{CellRow, Method, RunResult, RunSpec, ShellSpec, Tangential, run_cached};
+use bubbly::pipeline::{
+    CellRow, CellSet, Method, RunResult, RunSpec, ShellSpec, Tangential, run_cached,
+};
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
@@ -33,8 +47,20 @@ const V_TOL: f64 = 1e-10;
 /// A luminal face counts as collapsed below this fraction of the outer face's area.
 const COLLAPSED: f64 = 1e-6;
 
-fn spec(t: u32, gamma: f64) -> RunSpec {
+/// The shell models (module docs), by their CSV names.
+const MODELS: [&str; 4] = ["flat-hexagons", "paper", "paper-all", "bubbly"];
+
+fn spec(model: &str, t: u32, gamma: f64) -> RunSpec {
     let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: t, t2: 0 }, gamma, LEVEL);
+    match model {
+        "flat-hexagons" => s.flat = CellSet::Hexagons,
+        "paper" => {
+            s.kappa = 5.0;
+            s.bending_cells = CellSet::Hexagons;
+        }
+        "paper-all" => s.kappa = 5.0,
+        _ => {}
+    }
     s.collapses = true;
     s.stop_unconverged = true;
     s.tangential = Tangential::AverageAll;
@@ -90,31 +116,46 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(|s| s.trim().parse())
         .collect::<Result<_, _>>()?;
     let jobs: usize = arg("--jobs").map_or(Ok(2), |s| s.parse())?;
+    let models: Vec<&'static str> = match arg("--models") {
+        None => MODELS.to_vec(),
+        Some(list) => list
+            .split(',')
+            .map(|m| {
+                MODELS
+                    .iter()
+                    .copied()
+                    .find(|k| *k == m.trim())
+                    .ok_or_else(|| format!("--models: unknown model '{m}' (know {MODELS:?})"))
+            })
+            .collect::<Result<_, _>>()?,
+    };
     let cache = Path::new("data/bvm_arbiter_runs");
     std::fs::create_dir_all(cache)?;
     // Largest shells first, so the pool's last runs are short.
-    let mut todo: Vec<(u32, f64)> = ts
+    let mut todo: Vec<(&str, u32, f64)> = models
         .iter()
-        .rev()
-        .flat_map(|&t| GAMMAS.iter().map(move |&g| (t, g)))
+        .flat_map(|&m| {
+            ts.iter()
+                .flat_map(move |&t| GAMMAS.iter().map(move |&g| (m, t, g)))
+        })
         .collect();
-    todo.sort_by_key(|&(t, _)| std::cmp::Reverse(t));
+    todo.sort_by_key(|&(_, t, _)| std::cmp::Reverse(t));
     let clock = Instant::now();
     let next = AtomicUsize::new(0);
-    let done: Mutex<BTreeMap<(u32, i64), RunResult>> = Mutex::new(BTreeMap::new());
+    let done: Mutex<BTreeMap<(&str, u32, i64), RunResult>> = Mutex::new(BTreeMap::new());
     let failed: Mutex<Vec<String>> = Mutex::new(Vec::new());
     std::thread::scope(|s| {
         for _ in 0..jobs.max(1) {
             s.spawn(|| {
                 loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(&(t, g)) = todo.get(i) else { break };
+                    let Some(&(model, t, g)) = todo.get(i) else { break };
                     let t0 = Instant::now();
-                    match run_cached(&spec(t, g), cache) {
+                    match run_cached(&spec(model, t, g), cache) {
                         Ok((r, cached)) => {
                             if !cached {
                                 eprintln!(
-                                    "({t},0) Γ = {g}: converged = {} in {:.1} s ({})",
+                                    "{model} ({t},0) Γ = {g}: converged = {} in {:.1} s ({})",
                                     r.converged,
                                     t0.elapsed().as_secs_f64(),
                                     r.message
@@ -122,9 +163,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             }
                             done.lock()
                                 .unwrap()
-                                .insert((t, (g * 1000.0).round() as i64), r);
+                                .insert((model, t, (g * 1000.0).round() as i64), r);
                         }
-                        Err(e) => failed.lock().unwrap().push(format!("({t},0) Γ = {g}: {e}")),
+                        Err(e) => failed
+                            .lock()
+                            .unwrap()
+                            .push(format!("{model} ({t},0) Γ = {g}: {e}")),
                     }
                 }
             });
@@ -140,12 +184,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut out = std::fs::File::create("data/bvm_arbiter.csv")?;
     writeln!(
         out,
-        "t,gamma,level,n_cells,converged,usable,grad_norm,max_volume_error,energy,\
+        "model,t,gamma,level,n_cells,converged,usable,grad_norm,max_volume_error,energy,\
          pent_half_angle_deg,pent_a,pent_area_ratio,pent_outer_area,pent_collapsed,seconds,message"
     )?;
-    // usable[(Γ key)] = (T, [Pent per level])
-    let mut best: BTreeMap<i64, (u32, Vec<Pent>)> = BTreeMap::new();
-    for (&(t, gk), r) in &done {
+    // best[(model, Γ key)] = (T, [Pent per level])
+    let mut best: BTreeMap<(&str, i64), (u32, Vec<Pent>)> = BTreeMap::new();
+    for (&(model, t, gk), r) in &done {
         let mut ok_so_far = true;
         let mut pents = Vec::new();
         for (l, (lev, cells)) in r.levels.iter().zip(&r.level_cells).enumerate() {
@@ -160,7 +204,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             writeln!(
                 out,
-                "{t},{},{l},{},{},{},{:e},{:e},{},{},{},{},{},{},{:.3},\"{}\"",
+                "{model},{t},{},{l},{},{},{},{:e},{:e},{},{},{},{},{},{},{:.3},\"{}\"",
                 gk as f64 / 1000.0,
                 r.n_cells,
                 lev.converged as u8,
@@ -178,8 +222,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             )?;
         }
         // The largest shell whose levels 0..=LEVEL are all usable.
-        if pents.len() == LEVEL + 1 && best.get(&gk).is_none_or(|b| b.0 < t) {
-            best.insert(gk, (t, pents));
+        if pents.len() == LEVEL + 1 && best.get(&(model, gk)).is_none_or(|b| b.0 < t) {
+            best.insert((model, gk), (t, pents));
         }
     }
 
@@ -188,7 +232,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut lim = std::fs::File::create("data/bvm_arbiter_limit.csv")?;
     writeln!(
         lim,
-        "gamma,t,quantity,level0,level1,level2,change_1_2,converging,limit"
+        "model,gamma,t,quantity,level0,level1,level2,change_1_2,converging,limit"
     )?;
     type Get = fn(&Pent) -> f64;
     let quantities: [(&str, Get); 4] = [
@@ -197,13 +241,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("area_ratio", |p| p.ratio),
         ("outer_area", |p| p.outer_area),
     ];
-    let mut limits: BTreeMap<i64, [f64; 4]> = BTreeMap::new();
-    println!("BVM shells (largest usable T per Γ; values at h → 0 where levels converge):");
+    let mut limits: BTreeMap<(&str, i64), [f64; 4]> = BTreeMap::new();
+    println!("BVM shells (largest usable T per model and Γ; values at h → 0 where levels converge):");
     println!(
-        "{:>5} {:>4} {:>10} {:>8} {:>8} {:>9} {:>10}",
-        "Γ", "T", "δ/2 (°)", "a", "ratio", "outer A", "collapsed"
+        "{:<14} {:>5} {:>4} {:>10} {:>8} {:>8} {:>9} {:>10}",
+        "model", "Γ", "T", "δ/2 (°)", "a", "ratio", "outer A", "collapsed"
     );
-    for (&gk, (t, p)) in &best {
+    for (&(model, gk), (t, p)) in &best {
         let mut vals = [0.0; 4];
         for (qi, (name, get)) in quantities.iter().enumerate() {
             let v: Vec<f64> = p.iter().map(get).collect();
@@ -213,7 +257,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             vals[qi] = limit;
             writeln!(
                 lim,
-                "{},{t},{name},{},{},{},{},{},{}",
+                "{model},{},{t},{name},{},{},{},{},{},{}",
                 gk as f64 / 1000.0,
                 v[0],
                 v[1],
@@ -223,9 +267,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 limit
             )?;
         }
-        limits.insert(gk, vals);
+        limits.insert((model, gk), vals);
         println!(
-            "{:>5.2} {:>4} {:>10.3} {:>8.4} {:>8.4} {:>9.4} {:>10}",
+            "{model:<14} {:>5.2} {:>4} {:>10.3} {:>8.4} {:>8.4} {:>9.4} {:>10}",
             gk as f64 / 1000.0,
             t,
             vals[0],
@@ -243,14 +287,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rms = std::fs::File::create("data/bvm_arbiter_rms.csv")?;
     writeln!(
         rms,
-        "r0,free_cap,k_ico,formulas,bndry_faces,rms_half_angle_deg,rms_a,rms_area_ratio,\
+        "model,r0,free_cap,k_ico,formulas,bndry_faces,rms_half_angle_deg,rms_a,rms_area_ratio,\
          rms_outer_area,luminal_collapse_gamma,points,unconverged"
     )?;
     println!("\ncontinuum tip local minimum against the shells above (RMS over Γ):");
     println!(
-        "{:<7} {:<7} {:<10} {:<10} {:<5} {:>9} {:>7} {:>7} {:>8} {:>9}",
-        "r0", "cap", "k_ico", "formulas", "faces", "δ/2 (°)", "a", "ratio", "outer A", "collapse Γ"
+        "{:<14} {:<7} {:<7} {:<10} {:<10} {:<5} {:>9} {:>7} {:>7} {:>8} {:>9}",
+        "model", "r0", "cap", "k_ico", "formulas", "faces", "δ/2 (°)", "a", "ratio", "outer A",
+        "collapse Γ"
     );
+    for &model in &models {
     for r0 in [R0Choice::Mid, R0Choice::Apical, R0Choice::Basal] {
         for free_cap in [FreeCap::Basal, FreeCap::Apical] {
             for k_ico in [KIco::Off, KIco::InYoung, KIco::InKappa, KIco::InBending] {
@@ -265,7 +311,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         };
                         let mut sq = [0.0; 4];
                         let (mut n, mut skipped) = (0usize, 0usize);
-                        for (&gk, v) in &limits {
+                        for (&(_, gk), v) in limits.iter().filter(|(k, _)| k.0 == model) {
                             let mut sp = SceneSpec::new(SceneKind::Tip, 5, gk as f64 / 1000.0)?;
                             sp.options = options;
                             let Ok(scene) = Scene::new(sp) else { continue };
@@ -313,7 +359,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         let v = serde_json::to_value(options)?;
                         let name = |k: &str| v[k].as_str().unwrap_or("?").to_string();
                         println!(
-                            "{:<7} {:<7} {:<10} {:<10} {:<5} {:>9.2} {:>7.4} {:>7.4} {:>8.4} {:>9}  ({n} Γ, {skipped} unconverged)",
+                            "{model:<14} {:<7} {:<7} {:<10} {:<10} {:<5} {:>9.2} {:>7.4} {:>7.4} {:>8.4} {:>9}  ({n} Γ, {skipped} unconverged)",
                             name("r0"),
                             name("free_cap"),
                             name("k_ico"),
@@ -327,7 +373,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         );
                         writeln!(
                             rms,
-                            "{},{},{},{},{},{},{},{},{},{},{n},{skipped}",
+                            "{model},{},{},{},{},{},{},{},{},{},{},{n},{skipped}",
                             name("r0"),
                             name("free_cap"),
                             name("k_ico"),
@@ -343,6 +389,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
         }
+    }
     }
     eprintln!("total {:.1} s wall", clock.elapsed().as_secs_f64());
     Ok(())

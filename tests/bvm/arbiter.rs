@@ -5,7 +5,7 @@
 //! shell, so that axis is its apico-basal one), with the area-weighted face normals beside it.
 
 use bubbly::bvm::mesh::FaceKind;
-use bubbly::pipeline::{Method, RunOptions, RunSpec, ShellSpec, Tangential, run_observed};
+use bubbly::pipeline::{CellSet, Method, RunOptions, RunSpec, ShellSpec, Tangential, run_observed};
 use nalgebra::{Matrix3, Vector3};
 
 /// The unit normal of the least-squares plane through `pts`: the covariance's smallest
@@ -36,7 +36,19 @@ fn cross(u: [f64; 3], w: [f64; 3]) -> [f64; 3] {
 
 #[test]
 fn pentagon_areas_and_opening_angle_match_a_hand_computation() {
+    pentagon_against_hand(CellSet::None);
+}
+
+/// The arbiter's model (a): the hexagons flat, the pentagons curved (their lateral faces flat too,
+/// as faces shared with flat cells).
+#[test]
+fn flat_hexagons_pentagon_matches_a_hand_computation() {
+    pentagon_against_hand(CellSet::Hexagons);
+}
+
+fn pentagon_against_hand(flat: CellSet) {
     let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: 2, t2: 0 }, 0.9, 1);
+    s.flat = flat;
     s.collapses = true;
     s.tangential = Tangential::AverageAll;
     s.method = Method::NewtonOrLbfgs;

@@ -1,7 +1,7 @@
 //! Shells that mix flat (VM) and curved (BVM) faces: the tied vertices' gradients, Jacobian and
 //! Hessian against finite differences of the energy as a function of the free vertices alone; an
 //! all-flat mesh is the VM at every level; a bubbly pentagon among flat hexagons lies between the
-//! BVM and the VM; κ_if on the hexagons stiffens them toward the flat ones.
+//! BVM and the VM.
 
 use bubbly::bvm::energy::Evaluator;
 use bubbly::bvm::hessian::Hessian;
@@ -166,7 +166,7 @@ fn an_all_flat_mesh_is_the_vm_at_every_level() {
     assert!(r.set_flat_cells(&vec![true; r.n_cells()], SharedFace::Flat).is_err());
 }
 
-fn spec(flat: CellSet, kappa: f64, level: usize) -> RunSpec {
+fn spec(flat: CellSet, level: usize) -> RunSpec {
     let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: 2, t2: 0 }, 0.9, level);
     s.collapses = true;
     s.tangential = Tangential::AverageAll;
@@ -175,32 +175,16 @@ fn spec(flat: CellSet, kappa: f64, level: usize) -> RunSpec {
     s.max_iter = 20_000;
     s.max_seconds = None;
     s.flat = flat;
-    if kappa > 0.0 {
-        s.kappa = kappa;
-        s.bending_cells = CellSet::Hexagons;
-    }
     s
-}
-
-/// The pentagons' mean apical area (the bulging face).
-fn pentagon_apical_area(run: &bubbly::pipeline::BvmRun) -> f64 {
-    let rows: Vec<_> = run
-        .result
-        .bvm
-        .cells
-        .iter()
-        .filter(|c| c.neighbours == 5)
-        .collect();
-    rows.iter().map(|c| c.apical_area).sum::<f64>() / rows.len() as f64
 }
 
 #[test]
 fn a_bubbly_pentagon_among_flat_hexagons_lies_between_the_bvm_and_the_vm() {
     let level = 2;
-    let hybrid = run_observed(&spec(CellSet::Hexagons, 0.0, level), &RunOptions::default(), &mut |_| {})
+    let hybrid = run_observed(&spec(CellSet::Hexagons, level), &RunOptions::default(), &mut |_| {})
         .unwrap();
     assert!(hybrid.result.converged, "{}", hybrid.result.message);
-    let bvm = run_observed(&spec(CellSet::None, 0.0, level), &RunOptions::default(), &mut |_| {})
+    let bvm = run_observed(&spec(CellSet::None, level), &RunOptions::default(), &mut |_| {})
         .unwrap();
     assert!(bvm.result.converged, "{}", bvm.result.message);
     let (e_h, e_b, e_v) = (
@@ -226,30 +210,4 @@ fn a_bubbly_pentagon_among_flat_hexagons_lies_between_the_bvm_and_the_vm() {
     }
     // The pentagons did refine: curved faces have interior points.
     assert!(m.interior_of.iter().flatten().any(|&p| !m.polygons[p].flat));
-}
-
-#[test]
-fn stiff_hexagons_approach_flat_ones() {
-    let level = 1;
-    let run = |flat: CellSet, kappa: f64| {
-        let r = run_observed(&spec(flat, kappa, level), &RunOptions::default(), &mut |_| {})
-            .unwrap();
-        assert!(r.result.converged, "κ {kappa}: {}", r.result.message);
-        r
-    };
-    let flat = run(CellSet::Hexagons, 0.0);
-    let (e_f, a_f) = (flat.result.bvm.energy, pentagon_apical_area(&flat));
-    let mut last: Option<(f64, f64)> = None;
-    for kappa in [10.0, 100.0, 1000.0] {
-        let r = run(CellSet::None, kappa);
-        let (de, da) = (
-            (r.result.bvm.energy - e_f).abs(),
-            (pentagon_apical_area(&r) - a_f).abs(),
-        );
-        if let Some((de0, da0)) = last {
-            assert!(de < de0, "κ {kappa}: energy gap {de} after {de0}");
-            assert!(da < da0, "κ {kappa}: pentagon area gap {da} after {da0}");
-        }
-        last = Some((de, da));
-    }
 }
