@@ -1,7 +1,10 @@
 //! `bvm_arbiter`: the Caspar–Klug BVM shells of `examples/bvm_arbiter.rs` (its
 //! `data/bvm_arbiter.csv`) as symbols on the continuum `tip` scene's local minimum against Γ:
 //! the pentagon's δ/2, luminal edge a, outer area and luminal/outer area ratio. Continuum curves:
-//! the default option set and the one with the smallest δ/2 RMS in `data/bvm_arbiter_rms.csv`.
+//! the default option set and the one with the smallest δ/2 RMS in `data/bvm_arbiter_rms.csv`
+//! (against the flat-hexagons shells where there are any: the tip scene's own model). Symbols:
+//! colour per T, shape per shell model (the CSV's `model` column; files without one are the
+//! all-bubbly shells).
 
 use super::finish;
 use crate::out::{Cell, R, Table, read_csv};
@@ -51,16 +54,26 @@ fn best_options(ctx: &Ctx) -> R<Option<(Options, String)>> {
         return Ok(None);
     }
     let (header, rows) = read_csv(&p)?;
-    let col = header
-        .iter()
-        .position(|h| h == "rms_half_angle_deg")
+    let find = |name: &str| header.iter().position(|h| h == name);
+    let col = find("rms_half_angle_deg")
         .ok_or_else(|| format!("{RMS}: no column rms_half_angle_deg"))?;
-    let best = rows
-        .iter()
+    let first = find("r0").ok_or_else(|| format!("{RMS}: no column r0"))?;
+    let model = find("model");
+    let flat = |r: &&Vec<String>| model.is_some_and(|m| r[m] == "flat-hexagons");
+    let pool: Vec<&Vec<String>> = if rows.iter().any(|r| flat(&r)) {
+        rows.iter().filter(flat).collect()
+    } else {
+        rows.iter().collect()
+    };
+    let best = pool
+        .into_iter()
         .filter_map(|r| Some((r.get(col)?.parse::<f64>().ok()?, r)))
         .filter(|(v, _)| v.is_finite())
         .min_by(|a, b| a.0.total_cmp(&b.0));
-    Ok(best.and_then(|(_, r)| parse_options(r).map(|o| (o, r[..5].join("/")))))
+    Ok(best.and_then(|(_, r)| {
+        let o = &r[first..first + 5];
+        parse_options(o).map(|opt| (opt, o.join("/")))
+    }))
 }
 
 pub fn run(ctx: &Ctx) -> R<Outcome> {
@@ -72,6 +85,8 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             .ok_or_else(|| format!("{INPUT}: no column {name}"))
     };
     let (ct, cg, cl, cu) = (col("t")?, col("gamma")?, col("level")?, col("usable")?);
+    let cm = header.iter().position(|h| h == "model");
+    let model_of = |r: &[String]| cm.map_or("bubbly".to_string(), |c| r[c].clone());
     let qcols: Vec<usize> = QUANTITIES
         .iter()
         .map(|(c, _)| col(c))
@@ -89,12 +104,14 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     for r in &rows {
         let level: u32 = r[cl].parse()?;
         let t_cell: u32 = r[ct].parse()?;
-        if r[cu] != "1" || !(level == 2 || (level == 0 && t_cell == largest)) {
+        let model = model_of(r);
+        let level0 = level == 0 && t_cell == largest && model == "bubbly";
+        if r[cu] != "1" || !(level == 2 || level0) {
             continue;
         }
         for (qi, &c) in qcols.iter().enumerate() {
             t.push(vec![
-                "bvm".into(),
+                format!("bvm {model}").into(),
                 format!("({t_cell},0)").into(),
                 (level as f64).into(),
                 r[cg].parse::<f64>()?.into(),
@@ -162,7 +179,7 @@ impl Draw for Fig {
     {
         let areas = plot::grid(
             root,
-            "bvm_arbiter — CK (T,0) BVM shells (converged; level 2, and level 0 open) against the tip scene's minimum",
+            "bvm_arbiter — CK (T,0) shells by model (converged; level 2, all-bubbly level 0 open) against the tip scene's minimum",
             2,
             2,
         )?;
@@ -170,14 +187,22 @@ impl Draw for Fig {
             let tq = self.t.filter("quantity", q);
             let mut series = Vec::new();
             let sources = tq.distinct("source");
-            for (k, src) in sources.iter().filter(|s| *s != "bvm").enumerate() {
+            for (k, src) in sources.iter().filter(|s| !s.starts_with("bvm")).enumerate() {
                 let mut pts = tq.filter("source", src).xy("gamma", "value");
                 pts.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let style = if k == 0 { Style::Solid } else { Style::Dashed };
                 series.push(Series::new(src.clone(), pts, RGBColor(0, 0, 0), style));
             }
-            let bvm = tq.filter("source", "bvm");
-            for (k, tt) in bvm.distinct("t").iter().enumerate() {
+            let models: Vec<String> = sources
+                .iter()
+                .filter(|s| s.starts_with("bvm"))
+                .cloned()
+                .collect();
+            let all_t = tq.distinct("t");
+            for (mi, src) in models.iter().enumerate() {
+            let bvm = tq.filter("source", src);
+            for tt in bvm.distinct("t").iter() {
+                let k = all_t.iter().position(|x| x == tt).unwrap_or(0);
                 let bt = bvm.filter("t", tt);
                 for level in [2.0, 0.0] {
                     let rows = bt
@@ -191,17 +216,19 @@ impl Draw for Fig {
                     }
                     let pts = Table { rows, ..bt.clone() }.xy("gamma", "value");
                     let style = if level == 2.0 {
-                        Style::Markers((k % 4) as u8)
+                        Style::Markers((mi % 4) as u8)
                     } else {
                         Style::Open
                     };
+                    let name = src.trim_start_matches("bvm ");
                     series.push(Series::new(
-                        format!("BVM {tt}, level {level}"),
+                        format!("{name} {tt}, level {level}"),
                         pts,
                         PALETTE[k % PALETTE.len()],
                         style,
                     ));
                 }
+            }
             }
             let p = LinePanel {
                 title: format!("({}) pentagon {label}", (b'a' + qi as u8) as char),
