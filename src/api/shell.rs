@@ -78,7 +78,9 @@ pub struct ShellInput {
     pub gamma_defect: Option<f64>,
     pub gamma_defect_b: Option<f64>,
     pub method: Option<MethodName>,
-    pub collapses: bool,
+    /// BVM: contract vanishing elements [default: true; false is the CLI's `--no-collapses`].
+    pub collapses: Option<bool>,
+    /// BVM: vertex placement [default: average-all, regularised from level 1 on].
     pub tangential: Option<Tangential>,
     /// BVM: the topology policy [default: fixed].
     pub topology: Option<Topology>,
@@ -114,7 +116,7 @@ impl Default for ShellInput {
             gamma_defect: None,
             gamma_defect_b: None,
             method: None,
-            collapses: false,
+            collapses: None,
             tangential: None,
             topology: None,
             from_fe: None,
@@ -163,7 +165,8 @@ impl ShellInput {
             ("method", self.method.is_some()),
             ("tangential", self.tangential.is_some()),
             ("topology", self.topology.is_some()),
-            ("collapses", self.collapses),
+            ("collapses", self.collapses == Some(true)),
+            ("no-collapses", self.collapses == Some(false)),
         ]
         .into_iter()
         .find_map(|(name, g)| g.then_some(name))
@@ -274,8 +277,10 @@ impl ShellInput {
         spec.max_iter = self.max_iter;
         spec.max_seconds = self.max_seconds;
         spec.method = self.method.map_or(Method::default(), MethodName::method);
-        spec.tangential = self.tangential.unwrap_or(Tangential::Average);
-        spec.collapses = self.collapses;
+        // The scheme that converges Caspar–Klug shells whose luminal faces shut (docs/shells.md);
+        // `RunSpec::new` (the figures' cached runs) keeps its own defaults.
+        spec.tangential = self.tangential.unwrap_or(DEFAULT_TANGENTIAL);
+        spec.collapses = self.collapses.unwrap_or(true);
         spec.topology = self.topology.unwrap_or_default();
         spec.vm = VmStart {
             tol: match self.model {
@@ -365,6 +370,32 @@ impl ShellInput {
     }
 }
 
+/// The BVM's vertex placement when none is given.
+pub const DEFAULT_TANGENTIAL: Tangential = Tangential::AverageAll;
+
+/// What to try when `level` of the run `spec` stopped unconverged with `message`: the flag that
+/// helps, as the CLI prints it the moment the level ends.
+pub fn stall_hint(spec: &RunSpec, level: usize, message: &str) -> String {
+    if level >= 1 && !spec.tangential.averages_at(level) {
+        let c = if spec.contracts() { "" } else { " --collapses" };
+        return format!("try --tangential average-all{c} (free vertices fold beside a shutting face)");
+    }
+    if !spec.contracts() {
+        return "try --collapses (contract the vanishing junction edges and faces)".into();
+    }
+    if message.contains("iteration limit") {
+        return "try a larger --max-iter".into();
+    }
+    if message.contains("time limit") {
+        return "try a larger --max-seconds (or none)".into();
+    }
+    if spec.topology == Topology::Fixed {
+        return "the fixed-topology minimum has no smooth end here; try --topology t1 (docs/shells.md)"
+            .into();
+    }
+    "no flag converges this level yet (docs/shells.md, \"Not reached\")".into()
+}
+
 /// A relaxed shell: the VM's run (shell, report, measurements) or the BVM's (mesh, result).
 pub enum Relaxed {
     Vm(Box<VmRelaxed>),
@@ -412,11 +443,17 @@ pub fn relax(
         Model::Bvm => {
             let done = pipeline::run_observed(&spec, opts, observer).map_err(pipeline_error)?;
             let r = done.report();
+            let hint = r
+                .levels
+                .iter()
+                .find(|l| !l.converged)
+                .map(|l| format!("; level {}: {}", l.level, stall_hint(&spec, l.level, &l.message)))
+                .unwrap_or_default();
             let report = Report {
                 input,
                 result: serde_json::to_value(&r).map_err(ser)?,
                 not_converged: (!r.converged)
-                    .then(|| format!("not every level converged: {}", r.message)),
+                    .then(|| format!("not every level converged: {}{hint}", r.message)),
             };
             Ok((report, Relaxed::Bvm(Box::new(done))))
         }

@@ -737,11 +737,25 @@ pub fn minimise_with_collapses(
     opts: &SolverOptions,
     copts: &CollapseOptions,
 ) -> Result<CollapseReport> {
+    minimise_with_collapses_observed(mesh, opts, copts, &mut |_, _, _| {})
+}
+
+/// [`minimise_with_collapses`], calling `progress` after every accepted step ([`RoundProgress`]).
+pub fn minimise_with_collapses_observed(
+    mesh: &mut BvmMesh,
+    opts: &SolverOptions,
+    copts: &CollapseOptions,
+    progress: RoundProgress<'_>,
+) -> Result<CollapseReport> {
     let clock = Instant::now();
     let mut change = Collapses::new(copts.clone());
-    let out = minimise_changing(mesh, opts, &mut change, copts.max_rounds)?;
+    let out = minimise_changing_observed(mesh, opts, &mut change, copts.max_rounds, progress)?;
     Ok(change.report(out, clock.elapsed().as_secs_f64()))
 }
+
+/// A progress observer of a run made of several minimisations: the mesh of the current round
+/// (its topology; positions are the step's), the run's iteration count so far, the step.
+pub type RoundProgress<'a> = &'a mut dyn FnMut(&BvmMesh, usize, &Progress<'_>);
 
 impl Collapses {
     /// The report of a [`minimise_changing`] run with this change.
@@ -771,6 +785,17 @@ pub fn minimise_changing(
     change: &mut dyn Change<BvmMesh, BvmError>,
     max_rounds: usize,
 ) -> Result<Outcome<BvmReport>> {
+    minimise_changing_observed(mesh, opts, change, max_rounds, &mut |_, _, _| {})
+}
+
+/// [`minimise_changing`], calling `progress` after every accepted step of every round.
+pub fn minimise_changing_observed(
+    mesh: &mut BvmMesh,
+    opts: &SolverOptions,
+    change: &mut dyn Change<BvmMesh, BvmError>,
+    max_rounds: usize,
+    progress: RoundProgress<'_>,
+) -> Result<Outcome<BvmReport>> {
     let clock = Instant::now();
     let mut used = 0usize;
     minimise_with_changes(
@@ -787,11 +812,22 @@ pub fn minimise_changing(
                 ..opts.clone()
             };
             let topo = mesh.clone();
-            let mut r = minimise_observed(mesh, &round_opts, &mut |pr| watch(&topo, pr))?;
+            let base = used;
+            let mut r = minimise_observed(mesh, &round_opts, &mut |pr| {
+                progress(&topo, base + pr.iteration, pr);
+                watch(&topo, pr)
+            })?;
             used += r.solve.iterations;
-            // The limit reached is the run's budget, not what was left of it for this round.
-            if let Termination::IterationLimit { limit, .. } = &mut r.solve.termination {
-                *limit = opts.max_iter;
+            // The limits reached are the run's budgets, not what was left of them for this round
+            // (a time limit once read "time limit 0 s" after the whole budget was spent).
+            match &mut r.solve.termination {
+                Termination::IterationLimit { limit, .. } => *limit = opts.max_iter,
+                Termination::TimeLimit { seconds, .. } => {
+                    if let Some(t) = opts.max_seconds {
+                        *seconds = t;
+                    }
+                }
+                _ => {}
             }
             Ok(r)
         },

@@ -23,7 +23,7 @@
 //! [`super::collapse`] (vanishing junction edges and faces contracted, folds resolved): a random
 //! shell's fixed-topology minimum has such elements at every level.
 
-use super::collapse::{CollapseOptions, Collapses};
+use super::collapse::{CollapseOptions, Collapses, RoundProgress};
 use super::energy::V3;
 use super::mesh::{BvmError, BvmMesh, Result};
 use super::minimise::{BvmReport, Motion, Reuse, minimise, minimise_with};
@@ -200,6 +200,16 @@ pub fn minimise_regularised(
     mesh: &mut BvmMesh,
     opts: &RegulariseOptions,
 ) -> Result<RegularisedReport> {
+    minimise_regularised_observed(mesh, opts, &mut |_, _, _| {})
+}
+
+/// [`minimise_regularised`], calling `progress` after every accepted step of the inner solves
+/// (the iteration count is summed over the rounds).
+pub fn minimise_regularised_observed(
+    mesh: &mut BvmMesh,
+    opts: &RegulariseOptions,
+    progress: RoundProgress<'_>,
+) -> Result<RegularisedReport> {
     if opts.max_rounds == 0 || opts.sweeps == 0 {
         return Err(BvmError::Input(
             "regularised minimisation needs max_rounds >= 1 and sweeps >= 1".into(),
@@ -235,11 +245,14 @@ pub fn minimise_regularised(
         // The last projected gradient, for the collapse check's "pulled shut" test.
         let mut last_p: Option<Vec<f64>> = None;
         let want_p = opts.collapses.is_some();
+        let done_before: usize = rounds.iter().map(|r: &Round| r.iterations).sum();
+        let topo = mesh.clone();
         let r = minimise_with(
             mesh,
             &inner,
             Motion::NormalJunctions,
             &mut |pr| {
+                progress(&topo, done_before + pr.iteration, pr);
                 if want_p {
                     let buf = last_p.get_or_insert_with(Vec::new);
                     buf.clear();

@@ -8,12 +8,12 @@ use super::error::{PipelineError, Result};
 use super::result::{BvmRun, CellRow, CollapseStats, RunResult, Side, VmRun};
 use super::spec::{FileFormat, RunSpec, ShellSpec, Topology, content_hash, file_bytes};
 use crate::bvm::collapse::{
-    CollapseOptions, Collapses, minimise_changing, minimise_with_collapses,
+    CollapseOptions, Collapses, minimise_changing_observed, minimise_with_collapses_observed,
 };
 use crate::bvm::io::LevelSummary;
 use crate::bvm::mesh::FaceKind;
 use crate::bvm::minimise::{BvmReport, Motion, Reuse, minimise_with};
-use crate::bvm::regularise::{RegulariseOptions, minimise_regularised};
+use crate::bvm::regularise::{RegulariseOptions, minimise_regularised_observed};
 use crate::bvm::t1::{FlipsThenCollapses, JunctionFlips, T1Options, is_plain_level0};
 use crate::bvm::{BvmError, BvmMesh};
 use crate::constrained::{Control, Report as VmReport, SolverOptions};
@@ -21,6 +21,23 @@ use crate::shell::t1::minimise_with_t1;
 use crate::shell::{self, Shell, caspar_klug, random_shell};
 use std::path::Path;
 use std::time::Instant;
+
+/// A step's max |V − 1| (every body against its target), computed only when asked: a progress
+/// line needs it every N steps, and a volume pass on every step would slow the minimisation.
+#[derive(Clone, Copy)]
+pub struct VolumeError<'a>(pub &'a dyn Fn() -> f64);
+
+impl VolumeError<'_> {
+    pub fn get(&self) -> f64 {
+        (self.0)()
+    }
+}
+
+impl std::fmt::Debug for VolumeError<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("VolumeError(..)")
+    }
+}
 
 /// What a run tells its observer, in order.
 #[derive(Debug, Clone, Copy)]
@@ -33,6 +50,7 @@ pub enum Event<'a> {
         energy: f64,
         grad_norm: f64,
         seconds: f64,
+        max_volume_error: VolumeError<'a>,
     },
     /// The VM start is done.
     VmRelaxed {
@@ -45,8 +63,9 @@ pub enum Event<'a> {
         levels_done: usize,
         levels: usize,
     },
-    /// An accepted step of a plain minimisation at `level` (of `last_level`); `iteration` counts
-    /// the level's steps, before a resume included.
+    /// An accepted step at `level` (of `last_level`); `iteration` counts the level's steps, over
+    /// its collapse or averaging rounds and before a resume included; `seconds` since the
+    /// current minimisation (round) began.
     Step {
         level: usize,
         last_level: usize,
@@ -54,8 +73,9 @@ pub enum Event<'a> {
         energy: f64,
         grad_norm: f64,
         seconds: f64,
+        max_volume_error: VolumeError<'a>,
     },
-    /// A level ≥ 2 starts its averaging + normal-Newton rounds (no steps reported inside).
+    /// A regularised level starts its averaging + normal-Newton rounds.
     Regularising { level: usize, last_level: usize },
     /// What collapse handling did at `level` (only when the spec asks for collapses).
     Collapses {
@@ -192,12 +212,20 @@ fn relax_shell(
             minimise_with_t1(&mut shell, &opts, spec.vm.t1_length, spec.vm.t1_rounds)?
         }
         _ => {
+            let topo = shell.clone();
             let r = shell::minimise::minimise_observed(&mut shell, &opts, &mut |p| {
+                let dv = || {
+                    let t = topo.target_volume;
+                    shell::energy::volumes_at(&topo, &p.state.x)
+                        .iter()
+                        .fold(0.0f64, |a, v| a.max((v - t).abs()))
+                };
                 observer(&Event::VmStep {
                     iteration: p.iteration,
                     energy: p.energy,
                     grad_norm: p.grad_norm,
                     seconds: p.seconds,
+                    max_volume_error: VolumeError(&dv),
                 });
                 Control::Continue
             })?;
@@ -344,12 +372,28 @@ pub fn run_observed(
         } else {
             st.level_iterations
         };
-        let (mut r, stats) = if spec.tangential.averages_at(l) {
+        let averaging = spec.tangential.averages_at(l);
+        if averaging {
             observer(&Event::Regularising {
                 level: l,
                 last_level,
             });
-            regularised_level(&mut mesh, &lopts, spec.contracts())?
+        }
+        // Steps of a collapse or averaging level (checkpoints there come between levels only).
+        let mut round_step = |topo: &BvmMesh, iteration: usize, p: &crate::constrained::Progress<'_>| {
+            let dv = || crate::bvm::energy::max_volume_error(topo, &p.state.x);
+            observer(&Event::Step {
+                level: l,
+                last_level,
+                iteration,
+                energy: p.energy,
+                grad_norm: p.grad_norm,
+                seconds: p.seconds,
+                max_volume_error: VolumeError(&dv),
+            });
+        };
+        let (mut r, stats) = if averaging {
+            regularised_level(&mut mesh, &lopts, spec.contracts(), &mut round_step)?
         } else if spec.contracts() {
             let copts = CollapseOptions::default();
             let (c, t1_flips) = if spec.topology == Topology::T1 && is_plain_level0(&mesh) {
@@ -358,14 +402,23 @@ pub fn run_observed(
                     flips: JunctionFlips::new(T1Options::default()),
                     collapses: Collapses::new(copts.clone()),
                 };
-                let out = minimise_changing(&mut mesh, &lopts, &mut change, copts.max_rounds)?;
+                let out = minimise_changing_observed(
+                    &mut mesh,
+                    &lopts,
+                    &mut change,
+                    copts.max_rounds,
+                    &mut round_step,
+                )?;
                 let n = change.flips.flips.len();
                 (
                     change.collapses.report(out, clock.elapsed().as_secs_f64()),
                     n,
                 )
             } else {
-                (minimise_with_collapses(&mut mesh, &lopts, &copts)?, 0)
+                (
+                    minimise_with_collapses_observed(&mut mesh, &lopts, &copts, &mut round_step)?,
+                    0,
+                )
             };
             let stats = CollapseStats {
                 rounds: c.rounds,
@@ -374,7 +427,10 @@ pub fn run_observed(
                 folds_resolved: c.folds_split,
                 t1_flips,
             };
-            (c.report, Some(stats))
+            let mut r = c.report;
+            // The level's time, not its last round's.
+            r.solve.wall_seconds = c.wall_seconds;
+            (r, Some(stats))
         } else {
             let mut last_save = Instant::now();
             let mut failed: Option<PipelineError> = None;
@@ -383,6 +439,8 @@ pub fn run_observed(
                 &lopts,
                 Motion::Free,
                 &mut |p| {
+                    let topo = &st.mesh;
+                    let dv = || crate::bvm::energy::max_volume_error(topo, &p.state.x);
                     observer(&Event::Step {
                         level: l,
                         last_level,
@@ -390,6 +448,7 @@ pub fn run_observed(
                         energy: p.energy,
                         grad_norm: p.grad_norm,
                         seconds: p.seconds,
+                        max_volume_error: VolumeError(&dv),
                     });
                     if ck.is_some() && last_save.elapsed().as_secs_f64() >= every {
                         st.mesh.x.copy_from_slice(&p.state.x);
@@ -454,6 +513,7 @@ fn regularised_level(
     mesh: &mut BvmMesh,
     opts: &SolverOptions,
     collapses: bool,
+    progress: crate::bvm::collapse::RoundProgress<'_>,
 ) -> Result<(BvmReport, Option<CollapseStats>)> {
     let ropts = RegulariseOptions {
         inner: SolverOptions {
@@ -464,7 +524,7 @@ fn regularised_level(
         collapses: collapses.then(CollapseOptions::default),
         ..Default::default()
     };
-    let rr = minimise_regularised(mesh, &ropts)?;
+    let rr = minimise_regularised_observed(mesh, &ropts, progress)?;
     let stats = collapses.then_some(CollapseStats {
         rounds: rr.collapse_rounds,
         edges_contracted: rr.edges_contracted,

@@ -18,81 +18,140 @@
 //! from its saved positions). The file records the inputs and a resume with different inputs is
 //! refused.
 
-use crate::shell_cmd::verbose_line;
 use bubbly::bvm::io::Report;
+use bubbly::api::shell::ShellInput;
 use bubbly::pipeline::Event;
+use std::time::Instant;
 
-/// Progress of a run on stderr: one line per stage, the spinner inside a level, and with
-/// `--verbose N` a line every N iterations of the VM start and of each plain level.
-pub fn show(bar: Option<&indicatif::ProgressBar>, verbose: usize, e: &Event<'_>) {
-    match *e {
-        Event::Built { name, n_cells } => eprintln!("bvm: {name}, {n_cells} cells: VM start ..."),
-        Event::VmStep {
-            iteration,
-            energy,
-            grad_norm,
-            seconds,
-        } => verbose_line(verbose, iteration, energy, grad_norm, seconds),
-        Event::VmRelaxed { report, t1_flips } => eprintln!(
-            "bvm: VM E = {:.10} ({} iterations, {t1_flips} T1 flips, converged = {})",
-            report.energy,
-            report.iterations,
-            report.converged()
-        ),
-        Event::Resumed {
-            path,
-            levels_done,
-            levels,
-        } => eprintln!(
-            "bvm: resuming from {} ({levels_done} of {levels} levels done)",
-            path.display()
-        ),
-        Event::Step {
-            level,
-            last_level,
-            iteration,
-            energy,
-            grad_norm,
-            seconds,
-        } => {
-            verbose_line(verbose, iteration, energy, grad_norm, seconds);
-            if let Some(bar) = bar {
-                bar.set_message(format!(
-                    "level {level}/{last_level}: iteration {iteration}, E = {energy:.10}, |p| = {grad_norm:.2e}"
+/// Default progress: a line every this many steps of a BVM level (a (4,0) level-1 Newton step
+/// took 0.11 s, so a line every ~1 s there; 10 s needs steps of 1 s, a level-2 (6,0) one) ...
+pub const BVM_EVERY: usize = 10;
+/// ... and of the VM start (an L-BFGS step of the (20,0) VM takes ~2 ms).
+pub const VM_EVERY: usize = 1000;
+
+/// How a run reports its progress on stderr: `prefix` names the model (`vm:`, `bvm:`), `every`
+/// the step lines (None: none; `--quiet` silences everything), `input` the stall hints' spec.
+pub struct Progress {
+    pub prefix: &'static str,
+    pub vm_every: Option<usize>,
+    pub bvm_every: Option<usize>,
+    pub quiet: bool,
+    pub input: Option<ShellInput>,
+    pub clock: Instant,
+    pub bar: Option<indicatif::ProgressBar>,
+}
+
+impl Progress {
+    fn line(&self, msg: std::fmt::Arguments<'_>) {
+        if self.quiet {
+            return;
+        }
+        match &self.bar {
+            Some(b) => b.println(format!("{}: {msg}", self.prefix)),
+            None => eprintln!("{}: {msg}", self.prefix),
+        }
+    }
+
+    /// Whether step `iteration` gets a line (the volume error is computed only then).
+    fn due(every: Option<usize>, iteration: usize) -> bool {
+        every.is_some_and(|n| n > 0 && iteration > 0 && iteration.is_multiple_of(n))
+    }
+
+    fn step(&self, stage: &str, iteration: usize, energy: f64, grad: f64, dv: f64) {
+        self.line(format_args!(
+            "{stage} iter {iteration:6}  E = {energy:.10}  |p| = {grad:.3e}  max|V-1| = {dv:.1e}  {:.1} s",
+            self.clock.elapsed().as_secs_f64()
+        ));
+    }
+
+    /// One event of the run: a line per stage, every N steps, the spinner inside a level.
+    pub fn show(&self, e: &Event<'_>) {
+        match *e {
+            Event::Built { name, n_cells } => {
+                self.line(format_args!("{name}, {n_cells} cells: VM start ..."))
+            }
+            Event::VmStep {
+                iteration,
+                energy,
+                grad_norm,
+                max_volume_error,
+                ..
+            } => {
+                if Self::due(self.vm_every, iteration) {
+                    self.step("VM", iteration, energy, grad_norm, max_volume_error.get());
+                }
+            }
+            Event::VmRelaxed { report, t1_flips } => self.line(format_args!(
+                "VM E = {:.10} ({} iterations, {t1_flips} T1 flips, converged = {})",
+                report.energy,
+                report.iterations,
+                report.converged()
+            )),
+            Event::Resumed {
+                path,
+                levels_done,
+                levels,
+            } => self.line(format_args!(
+                "resuming from {} ({levels_done} of {levels} levels done)",
+                path.display()
+            )),
+            Event::Step {
+                level,
+                last_level,
+                iteration,
+                energy,
+                grad_norm,
+                max_volume_error,
+                ..
+            } => {
+                if Self::due(self.bvm_every, iteration) {
+                    let stage = format!("level {level}/{last_level}");
+                    self.step(&stage, iteration, energy, grad_norm, max_volume_error.get());
+                }
+                if let Some(bar) = &self.bar {
+                    bar.set_message(format!(
+                        "level {level}/{last_level}: iteration {iteration}, E = {energy:.10}, |p| = {grad_norm:.2e}"
+                    ));
+                }
+            }
+            Event::Regularising { level, last_level } => {
+                self.line(format_args!(
+                    "level {level}/{last_level}: tangential averaging + normal Newton rounds"
                 ));
             }
-        }
-        Event::Regularising { level, last_level } => {
-            if let Some(bar) = bar {
-                bar.set_message(format!(
-                    "level {level}/{last_level}: averaging + normal Newton rounds"
+            Event::Collapses { level, stats } => self.line(format_args!(
+                "level {level}: {} topology rounds, {} T1 flips, {} junction edges and {} faces contracted, {} folds resolved",
+                stats.rounds,
+                stats.t1_flips,
+                stats.edges_contracted,
+                stats.faces_contracted,
+                stats.folds_resolved
+            )),
+            Event::LevelDone { summary: r } => {
+                if let Some(bar) = &self.bar {
+                    bar.set_message(String::new());
+                }
+                self.line(format_args!(
+                    "level {}: E = {:.10}, {} iterations, |p| = {:.2e}, max|dV| = {:.1e}, converged = {}, {:.1}s",
+                    r.level,
+                    r.energy,
+                    r.iterations,
+                    r.grad_norm,
+                    r.max_volume_error,
+                    r.converged,
+                    r.wall_seconds
                 ));
+                if !r.converged {
+                    // The spec is rebuilt only here, when a level stalls.
+                    let spec = self.input.as_ref().and_then(|i| i.spec().ok());
+                    let hint = spec.map_or(String::new(), |s| {
+                        format!(": {}", bubbly::api::shell::stall_hint(&s, r.level, &r.message))
+                    });
+                    self.line(format_args!("level {} stalled ({}){hint}", r.level, r.message));
+                }
             }
+            Event::Saved { .. } => {}
         }
-        Event::Collapses { level, stats } => eprintln!(
-            "bvm: level {level}: {} topology rounds, {} T1 flips, {} junction edges and {} faces contracted, {} folds resolved",
-            stats.rounds,
-            stats.t1_flips,
-            stats.edges_contracted,
-            stats.faces_contracted,
-            stats.folds_resolved
-        ),
-        Event::LevelDone { summary: r } => {
-            if let Some(bar) = bar {
-                bar.set_message(String::new());
-            }
-            eprintln!(
-                "bvm: level {}: E = {:.10}, {} iterations, |p| = {:.2e}, max|dV| = {:.1e}, converged = {}, {:.1}s",
-                r.level,
-                r.energy,
-                r.iterations,
-                r.grad_norm,
-                r.max_volume_error,
-                r.converged,
-                r.wall_seconds
-            );
-        }
-        Event::Saved { .. } => {}
     }
 }
 

@@ -86,9 +86,13 @@ pub struct ShellArgs {
     /// Evolver).
     #[arg(long)]
     pub fe_unpinned: bool,
-    /// Progress on stderr every this many iterations (0: none; the BVM reports each level anyway).
-    #[arg(long, default_value_t = 0)]
-    pub verbose: usize,
+    /// Progress on stderr every this many iterations of each minimisation (0: none; a line per
+    /// stage and level anyway) [default: every 10 steps of a BVM level, 1000 of the VM start].
+    #[arg(long)]
+    pub verbose: Option<usize>,
+    /// No progress on stderr (errors only).
+    #[arg(long, short = 'q', conflicts_with = "verbose")]
+    pub quiet: bool,
     #[command(flatten)]
     pub bvm: BvmExtras,
     #[command(flatten)]
@@ -193,11 +197,16 @@ pub struct BvmExtras {
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
     /// BVM: contract junction edges and faces that vanish and resolve folded triangles, then
-    /// minimise again (`bubbly::bvm::collapse`; at levels >= 2 between the averaging rounds; no
-    /// checkpoints inside a level).
-    #[arg(long)]
+    /// minimise again (`bubbly::bvm::collapse`; between the averaging rounds of a regularised
+    /// level; no checkpoints inside a level) [default: on; --no-collapses: off].
+    /// Now the default; the flag stays for old scripts.
+    #[arg(long, conflicts_with = "no_collapses")]
     pub collapses: bool,
-    /// BVM: vertex placement at refined levels [default: average].
+    /// BVM: keep vanishing elements (the scheme before collapses became the default).
+    #[arg(long)]
+    pub no_collapses: bool,
+    /// BVM: vertex placement at refined levels [default: average-all: regularised from level 1,
+    /// the scheme that converges Caspar–Klug shells; average: free vertices at level 1].
     #[arg(long, value_enum)]
     pub tangential: Option<TangentialArg>,
     /// BVM: topology policy [default: fixed: the VM's topology, as in the paper (contractions
@@ -302,7 +311,11 @@ impl ShellArgs {
             gamma_defect: b.gamma_defect,
             gamma_defect_b: b.gamma_defect_b,
             method: b.method.map(MethodArg::name),
-            collapses: b.collapses,
+            collapses: if b.no_collapses {
+                Some(false)
+            } else {
+                b.collapses.then_some(true)
+            },
             tangential: b.tangential.map(|t| match t {
                 TangentialArg::Average => Tangential::Average,
                 TangentialArg::AverageAll => Tangential::AverageAll,
@@ -339,25 +352,22 @@ impl ShellArgs {
     }
 }
 
-/// `--verbose N`: one progress line on stderr every N iterations of a minimisation.
-pub fn verbose_line(every: usize, iteration: usize, energy: f64, grad_norm: f64, seconds: f64) {
-    if every > 0 && iteration.is_multiple_of(every) {
-        eprintln!(
-            "iter {iteration:6}  E = {energy:.12e}  |p| = {grad_norm:.3e}  t = {seconds:.2}s"
-        );
-    }
-}
-
 /// `bubbly shell` (and `bubbly bvm`): the VM or the BVM run of the flags; the
 /// `--halt-after-checkpoints` hook exits with code 1, as if killed.
 pub fn shell(args: &ShellArgs) -> Outcome {
     let i = args.validate()?;
-    let bar = spinner();
-    let verbose = args.verbose;
-    let relaxed = api::relax(&i, &args.bvm.run_options(), &mut |e| {
-        crate::bvm_cmd::show(bar.as_ref(), verbose, e)
-    });
-    if let Some(b) = &bar {
+    let bvm = args.model == Model::Bvm;
+    let progress = crate::bvm_cmd::Progress {
+        prefix: if bvm { "bvm" } else { "vm" },
+        vm_every: Some(args.verbose.unwrap_or(crate::bvm_cmd::VM_EVERY)),
+        bvm_every: Some(args.verbose.unwrap_or(crate::bvm_cmd::BVM_EVERY)),
+        quiet: args.quiet,
+        input: bvm.then(|| i.clone()),
+        clock: std::time::Instant::now(),
+        bar: if args.quiet { None } else { spinner() },
+    };
+    let relaxed = api::relax(&i, &args.bvm.run_options(), &mut |e| progress.show(e));
+    if let Some(b) = &progress.bar {
         b.finish_and_clear();
     }
     let (report, relaxed) = match relaxed {
