@@ -387,29 +387,45 @@ pub fn critical(i: &CriticalInput, on_point: &mut dyn FnMut()) -> Result<Critica
     }
     let mut s = i.model.spec(SceneKind::Screened)?;
     let mut rows = Vec::new();
+    let mut none = Vec::new();
     for &r in &i.rbg_over_h {
         s.rbg_over_h = Some(r);
-        let c = Scene::new(s)
-            .and_then(|_| solve::critical_defect_tension(&s, i.tol))
-            .map_err(|e| failed(format!("R_bg/h̃ = {r}: {e}")))?;
-        rows.push((r, c));
+        match Scene::new(s).and_then(|_| solve::critical_defect_tension(&s, i.tol)) {
+            Ok(c) => rows.push((r, c)),
+            // No crossing is an answer: null, with why.
+            Err(e @ ContinuumError::NoCrossing { .. }) => none.push((r, e.to_string())),
+            Err(e) => return Err(failed(format!("R_bg/h̃ = {r}: {e}"))),
+        }
         on_point();
     }
     let crit = |k: usize| rows[k].1.gamma_defect_crit;
-    let result = if rows.len() == 1 {
-        let c = &rows[0].1;
-        json!({ "gamma_defect_crit": c.gamma_defect_crit, "bracket": c.bracket,
+    let result = if i.rbg_over_h.len() == 1 {
+        match (rows.first(), none.first()) {
+            (Some((_, c)), _) => json!({ "gamma_defect_crit": c.gamma_defect_crit, "bracket": c.bracket,
                 "last_bulged_half_angle_deg": c.last_bulged.half_angle.to_degrees(),
-                "last_bulged_a": c.last_bulged.a, "descents": c.evaluations })
+                "last_bulged_a": c.last_bulged.a, "descents": c.evaluations }),
+            (None, Some((_, why))) => json!({ "gamma_defect_crit": null, "why": why }),
+            (None, None) => unreachable!("one value, one outcome"),
+        }
     } else {
-        let (lo, hi) = (0..rows.len()).fold((0, 0), |(lo, hi), k| {
-            (
-                if crit(k) < crit(lo) { k } else { lo },
-                if crit(k) > crit(hi) { k } else { hi },
-            )
-        });
         let point = |k: usize| json!({ "rbg_over_h": rows[k].0, "gamma_defect_crit": crit(k) });
-        json!({ "curve": (0..rows.len()).map(point).collect::<Vec<_>>(), "min": point(lo), "max": point(hi) })
+        let mut curve: Vec<(f64, Value)> = (0..rows.len()).map(|k| (rows[k].0, point(k))).collect();
+        curve.extend(none.iter().map(|(r, why)| {
+            (*r, json!({ "rbg_over_h": r, "gamma_defect_crit": null, "why": why }))
+        }));
+        curve.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let curve: Vec<Value> = curve.into_iter().map(|(_, v)| v).collect();
+        if rows.is_empty() {
+            json!({ "curve": curve, "min": null, "max": null })
+        } else {
+            let (lo, hi) = (0..rows.len()).fold((0, 0), |(lo, hi), k| {
+                (
+                    if crit(k) < crit(lo) { k } else { lo },
+                    if crit(k) > crit(hi) { k } else { hi },
+                )
+            });
+            json!({ "curve": curve, "min": point(lo), "max": point(hi) })
+        }
     };
     Ok(Critical {
         report: Report {

@@ -370,6 +370,60 @@ impl ShellInput {
     }
 }
 
+/// A VM minimisation that stalled because faces shrank to points: the minimum sits on the kink
+/// of the area at zero (the dodecahedron at Γ = 0.9, whose 12 apical faces shut: the projected
+/// gradient there is the kink's one-sided slope and cannot vanish). Reported as converged, with
+/// why; a stall without a collapsed face stays unconverged.
+fn collapsed_minimum(vm: &VmRun) -> Option<String> {
+    use crate::constrained::Termination;
+    if !matches!(vm.report.termination, Termination::Stalled { .. }) {
+        return None;
+    }
+    let cells = &vm.measure.cells;
+    let mean = cells.iter().map(|c| c.apical_area + c.basal_area).sum::<f64>() / (2 * cells.len().max(1)) as f64;
+    let tiny = |a: f64| a <= 1e-9 * mean;
+    let apical = cells.iter().filter(|c| tiny(c.apical_area)).count();
+    let basal = cells.iter().filter(|c| tiny(c.basal_area)).count();
+    (apical + basal > 0).then(|| {
+        format!(
+            "converged to collapsed faces ({apical} apical, {basal} basal of {} cells shut to points; \
+             |p| = {:.3e} is the kink's slope there)",
+            cells.len(),
+            vm.report.grad_norm
+        )
+    })
+}
+
+/// How a BVM run saves and resumes (`--checkpoint FILE`, `--resume`, `--checkpoint-every S`),
+/// checked before any work: the messages name the flags.
+pub fn run_options(
+    checkpoint: Option<&std::path::Path>,
+    resume: bool,
+    every_seconds: f64,
+    halt_after: Option<usize>,
+) -> Result<RunOptions> {
+    if !(every_seconds.is_finite() && every_seconds >= 0.0) {
+        return Err(input(format!(
+            "--checkpoint-every must be a finite number >= 0, got {every_seconds}"
+        )));
+    }
+    match checkpoint {
+        None if resume => Err(input("--resume needs --checkpoint FILE")),
+        Some(p) if resume && !p.is_file() => Err(input(format!(
+            "--resume: the --checkpoint file {} does not exist (run without --resume to start one)",
+            p.display()
+        ))),
+        _ => Ok(RunOptions {
+            checkpoint: checkpoint.map(|path| pipeline::CheckpointOptions {
+                path: path.to_path_buf(),
+                resume,
+                every_seconds,
+                halt_after,
+            }),
+        }),
+    }
+}
+
 /// The BVM's vertex placement when none is given.
 pub const DEFAULT_TANGENTIAL: Tangential = Tangential::AverageAll;
 
@@ -428,8 +482,12 @@ pub fn relax(
     match i.model {
         Model::Vm => {
             let vm = pipeline::relax_vm(&spec, observer).map_err(pipeline_error)?;
-            let summary = vm.summary(&spec).map_err(pipeline_error)?;
-            let converged = vm.report.converged() || i.no_minimise;
+            let mut summary = vm.summary(&spec).map_err(pipeline_error)?;
+            if let Some(why) = collapsed_minimum(&vm) {
+                summary.converged = true;
+                summary.message = why;
+            }
+            let converged = summary.converged || i.no_minimise;
             let report = Report {
                 input,
                 result: serde_json::to_value(&summary).map_err(ser)?,
@@ -449,9 +507,12 @@ pub fn relax(
                 .find(|l| !l.converged)
                 .map(|l| format!("; level {}: {}", l.level, stall_hint(&spec, l.level, &l.message)))
                 .unwrap_or_default();
+            let mut result = serde_json::to_value(&r).map_err(ser)?;
+            // Per-level measurements (each level's cells), as the figures' results keep them.
+            result["level_cells"] = serde_json::to_value(&done.result.level_cells).map_err(ser)?;
             let report = Report {
                 input,
-                result: serde_json::to_value(&r).map_err(ser)?,
+                result,
                 not_converged: (!r.converged)
                     .then(|| format!("not every level converged: {}{hint}", r.message)),
             };

@@ -35,6 +35,10 @@ pub enum ContinuumError {
     Domain(String),
     #[error("solver failed: {0}")]
     Solver(String),
+    /// `critical`: the bulged minimum was tracked down to Γ_defect = `lowest` and never gave way,
+    /// so there is no critical tension (an answer, not a failure).
+    #[error("no critical tension: the bulged minimum survives down to Γ_defect = {lowest:.3e}")]
+    NoCrossing { lowest: f64 },
 }
 
 pub type Result<T> = std::result::Result<T, ContinuumError>;

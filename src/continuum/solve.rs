@@ -473,10 +473,30 @@ pub fn summarise(scene: &Scene, reference: &Scene) -> Result<SceneSummary> {
     } else {
         vm_reference(scene)?
     };
-    let lm = local_minimum(scene, own_ref.half_angle, own_ref.a)?;
+    let mut lm = local_minimum(scene, own_ref.half_angle, own_ref.a)?;
+    let fb = fully_bulged(scene)?;
+    // A descent that starts on a = 0 (a collapsed VM reference, e.g. Γ = 100) stalls there: the
+    // coordinate s = a / a_max degenerates. Along a = 0 it slides, without a barrier, to the fully
+    // bulged minimum when that is lower; then that is the local minimum.
+    if let Some((x, e)) = fb {
+        let on_edge = lm.a <= 1e-12 * scene.cell.a_max(0.0).unwrap_or(1.0).max(1.0);
+        let downhill = (1..32).all(|k| {
+            let t = lm.half_angle + (x - lm.half_angle) * k as f64 / 32.0;
+            scene.energy(t, 0.0).is_ok_and(|v| v <= lm.energy)
+        });
+        if on_edge && !lm.extruded && e < lm.energy && downhill {
+            lm = LocalMinimum {
+                half_angle: x,
+                a: 0.0,
+                energy: e,
+                projected_gradient: 0.0,
+                converged: true,
+                ..lm
+            };
+        }
+    }
     let st = scene.evaluate(lm.half_angle, lm.a)?;
     let e_ex = scene.energy(0.0, 0.0)?;
-    let fb = fully_bulged(scene)?;
     Ok(SceneSummary {
         vm_reference: vm_ref,
         reference_energy: vm_ref.energy,
@@ -569,10 +589,9 @@ pub fn critical_defect_tension_with(
     loop {
         let g = hi - step;
         if g <= 1e-6 {
-            return Err(ContinuumError::Solver(format!(
-                "the bulged minimum survives down to Γ_defect = {:.3e}",
-                g.max(0.0)
-            )));
+            return Err(ContinuumError::NoCrossing {
+                lowest: hi,
+            });
         }
         let m = descend(g, (hi_min.half_angle, hi_min.a))?;
         evals += 1;

@@ -218,6 +218,11 @@ impl VmRun {
         );
         s.t1_flips = self.t1_flips;
         s.wall_seconds = self.wall_seconds;
+        // The run's tensions, not the per-cell mean (0.9000000000000027 after a sum, or a mean
+        // that hides the --cell-tensions cells).
+        s.gamma_a = spec.gamma_a;
+        s.gamma_b = spec.gamma_b;
+        s.cells_with_own_tensions = spec.cell_tensions.len();
         Ok(s)
     }
 }

@@ -18,9 +18,12 @@ use std::fmt::Write as _;
 pub struct Summary {
     pub shell: String,
     pub n_cells: usize,
+    /// The run's Γ_a, Γ_b (cells listed with their own tensions aside: `cells_with_own_tensions`).
     pub gamma_a: f64,
     pub gamma_b: f64,
     pub gamma_l: f64,
+    /// Cells whose tensions a `--cell-tensions` file sets.
+    pub cells_with_own_tensions: usize,
     /// h̃ of the mean-field tissue at these tensions.
     pub h_tilde: f64,
     pub energy: f64,
@@ -60,6 +63,7 @@ impl Summary {
             gamma_a: shell.gamma_a.iter().sum::<f64>() / n,
             gamma_b: shell.gamma_b.iter().sum::<f64>() / n,
             gamma_l: shell.gamma_l,
+            cells_with_own_tensions: 0,
             h_tilde,
             energy: rep.energy,
             initial_energy: rep.initial_energy,

@@ -17,10 +17,16 @@ pub struct CellMeasure {
     /// Distance between apical and basal face centroids (corner means).
     pub height: f64,
     /// Opening half-angle δ/2 in radians, averaged over the cell's lateral faces; > 0 when the cell
-    /// widens from apical (luminal) to basal.
+    /// widens from apical (luminal) to basal. Written in degrees, as `half_angle_deg`, like every
+    /// angle bubbly outputs.
+    #[serde(rename = "half_angle_deg", serialize_with = "degrees")]
     pub half_angle: f64,
     /// Distance of the cell centre (mean of apical and basal centroids) from the shell centre.
     pub radius: f64,
+}
+
+fn degrees<S: serde::Serializer>(rad: &f64, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_f64(rad.to_degrees())
 }
 
 /// Statistics of one neighbour class.

@@ -11,3 +11,4 @@ mod readme;
 mod render;
 mod shell_cli;
 mod sweep_cli;
+mod first_hour;

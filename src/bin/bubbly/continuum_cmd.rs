@@ -232,8 +232,10 @@ pub struct LandscapeArgs {
     /// Grid NHALFxNA: points along δ/2 and along a, e.g. 201x201.
     #[arg(long, default_value = "201x201")]
     grid: String,
-    /// δ/2 range LO:HI in degrees [default: 0 to the scene's largest δ/2, arccos(1 − q_s) at a tip,
-    /// arcsin(R_B/R_bg) in a screened sphere].
+    /// δ/2 range LO:HI in degrees [default: 0 to the scene's largest feasible δ/2: where the
+    /// vertex line reaches a = 0, capped below arccos(1 − q_s) = 33.56° (pentagon) at a tip or
+    /// arcsin(R_B/R_bg) in a screened sphere; e.g. 30.39° for the tip at Γ = 0.9; the JSON echoes
+    /// it].
     #[arg(long)]
     half_angle_deg: Option<String>,
     /// Apical edge range LO:HI (units of V^{1/3}) [default: 0 to the vertex line at δ/2 = 0].

@@ -104,6 +104,7 @@ fn main() -> ExitCode {
     match outcome {
         Ok(Done::Ok) => ExitCode::SUCCESS,
         Ok(Done::NotConverged(why)) => {
+            let why = why.strip_prefix("not converged: ").unwrap_or(&why);
             eprintln!("bubbly: not converged: {why}");
             ExitCode::from(3)
         }

@@ -9,7 +9,7 @@
 
 use crate::report::{Failure, Outcome, check_optional_output, emit, input, other, spinner};
 use bubbly::api::shell::{self as api, MethodName, Relaxed, ShellInput};
-use bubbly::pipeline::{CheckpointOptions, RunOptions, Tangential, Topology};
+use bubbly::pipeline::{RunOptions, Tangential, Topology};
 use bubbly::shell::io::{write_fe, write_vtk, write_vtp};
 use serde_json::json;
 use std::path::PathBuf;
@@ -244,27 +244,17 @@ impl BvmExtras {
     }
 
     fn validate(&self) -> Result<(), Failure> {
-        if !(self.checkpoint_every.is_finite() && self.checkpoint_every >= 0.0) {
-            return Err(input(format!(
-                "--checkpoint-every must be a finite number >= 0, got {}",
-                self.checkpoint_every
-            )));
-        }
-        if self.resume && self.checkpoint.is_none() {
-            return Err(input("--resume needs --checkpoint FILE"));
-        }
+        self.run_options()?;
         check_optional_output("checkpoint", self.checkpoint.as_ref())
     }
 
-    fn run_options(&self) -> RunOptions {
-        RunOptions {
-            checkpoint: self.checkpoint.as_ref().map(|path| CheckpointOptions {
-                path: path.clone(),
-                resume: self.resume,
-                every_seconds: self.checkpoint_every,
-                halt_after: self.halt_after_checkpoints,
-            }),
-        }
+    fn run_options(&self) -> Result<RunOptions, Failure> {
+        Ok(api::run_options(
+            self.checkpoint.as_deref(),
+            self.resume,
+            self.checkpoint_every,
+            self.halt_after_checkpoints,
+        )?)
     }
 }
 
@@ -366,7 +356,8 @@ pub fn shell(args: &ShellArgs) -> Outcome {
         clock: std::time::Instant::now(),
         bar: if args.quiet { None } else { spinner() },
     };
-    let relaxed = api::relax(&i, &args.bvm.run_options(), &mut |e| progress.show(e));
+    let opts = if bvm { args.bvm.run_options()? } else { RunOptions::default() };
+    let relaxed = api::relax(&i, &opts, &mut |e| progress.show(e));
     if let Some(b) = &progress.bar {
         b.finish_and_clear();
     }
@@ -421,33 +412,36 @@ pub fn shell(args: &ShellArgs) -> Outcome {
         .map_or(crate::report::Done::Ok, crate::report::Done::NotConverged))
 }
 
-/// The VM's text report, from the summary its JSON was made of.
+/// The VM's text report, from the summary its JSON was made of: `key = value` lines, as every
+/// other report.
 fn print_vm(summary: &bubbly::shell::io::Summary) {
-    let (ga, gb, h) = (summary.gamma_a, summary.gamma_b, summary.h_tilde);
-    println!("shell            {}", summary.shell);
-    println!("n_cells          {}", summary.n_cells);
-    println!("gamma_a, gamma_b {}, {}  (h~ = {:.6})", ga, gb, h);
-    println!("energy           {:.12}", summary.energy);
-    println!("iterations       {}", summary.iterations);
-    println!("t1_flips         {}", summary.t1_flips);
-    println!("grad_norm        {:.3e}", summary.grad_norm);
-    println!("max_volume_error {:.3e}", summary.max_volume_error);
-    println!(
-        "converged        {}  ({})",
-        summary.converged, summary.message
-    );
-    println!("asphericity      {:.6e}", summary.asphericity);
-    println!("wall_time        {:.3} s", summary.wall_seconds);
-    println!("class  count  half_angle_deg(mean±std)  area_ratio_a/b  height");
-    for c in &summary.classes {
-        println!(
-            "{:5}  {:5}  {:10.5} ± {:8.5}      {:10.6}  {:8.5}",
-            c.neighbours,
-            c.count,
-            c.half_angle_deg_mean,
-            c.half_angle_deg_std,
-            c.area_ratio_mean,
-            c.height_mean
+    let kv = |k: &str, v: String| println!("{k:<28} = {v}");
+    kv("shell", summary.shell.clone());
+    kv("n_cells", summary.n_cells.to_string());
+    kv("gamma_a", summary.gamma_a.to_string());
+    kv("gamma_b", summary.gamma_b.to_string());
+    if summary.cells_with_own_tensions > 0 {
+        kv(
+            "cells_with_own_tensions",
+            format!("{} (--cell-tensions)", summary.cells_with_own_tensions),
         );
     }
+    kv("h_tilde", format!("{:.6}", summary.h_tilde));
+    kv("energy", format!("{:.12}", summary.energy));
+    kv("iterations", summary.iterations.to_string());
+    kv("t1_flips", summary.t1_flips.to_string());
+    kv("grad_norm", format!("{:.3e}", summary.grad_norm));
+    kv("max_volume_error", format!("{:.3e}", summary.max_volume_error));
+    kv("converged", summary.converged.to_string());
+    kv("message", summary.message.clone());
+    kv("asphericity", format!("{:.6e}", summary.asphericity));
+    for c in &summary.classes {
+        let n = c.neighbours;
+        kv(&format!("class[{n}].count"), c.count.to_string());
+        kv(&format!("class[{n}].half_angle_deg_mean"), format!("{:.5}", c.half_angle_deg_mean));
+        kv(&format!("class[{n}].half_angle_deg_std"), format!("{:.5}", c.half_angle_deg_std));
+        kv(&format!("class[{n}].area_ratio_a_b"), format!("{:.6}", c.area_ratio_mean));
+        kv(&format!("class[{n}].height"), format!("{:.5}", c.height_mean));
+    }
+    kv("wall_seconds", format!("{:.3}", summary.wall_seconds));
 }

@@ -21,7 +21,7 @@ use std::time::Instant;
 #[derive(Parser, Debug)]
 #[command(
     name = "fig",
-    about = "Draw the continuum figures of the paper (PNG + SVG) and their data (CSV)."
+    about = "Draw the paper's figures, continuum and shell (PNG + SVG), and every plotted number (CSV)."
 )]
 struct Cli {
     /// List the figures (name, files, status) and exit.
