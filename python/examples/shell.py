@@ -8,7 +8,7 @@ shell = bubbly.Shell.caspar_klug(4, 0)
 for model, kw in (("vm", {}), ("bvm", {"refine": 0})):
     r = bubbly.relax(shell, model, gamma=0.9, on_unconverged="warn", **kw)
     cells = r.cells
-    angles = np.degrees(np.asarray(cells["half_angle"]))
+    angles = np.asarray(cells["half_angle_deg"])
     nb = np.asarray(cells["neighbours"])
     print(f"{model}: E = {r.energy:.6f}, converged = {r.converged} ({r.termination})")
     for n in sorted(set(nb)):

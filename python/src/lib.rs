@@ -135,7 +135,7 @@ impl Relaxed {
         }
     }
 
-    /// Per-cell measurements as JSON records (neighbours, areas, half_angle in radians, …).
+    /// Per-cell measurements as JSON records (neighbours, areas, half_angle_deg, …).
     fn cells(&self) -> PyResult<String> {
         let v = match &self.inner {
             api::shell::Relaxed::Vm(vm) => serde_json::to_string(&vm.measure.cells),
@@ -171,38 +171,64 @@ impl Relaxed {
     }
 }
 
-/// Relax a shell (the CLI's `bubbly shell` input as JSON). `progress`, if given, is called with
-/// (level, iteration, energy, |p|) every `every` iterations (level −1: the VM start).
+/// Check a shell input now (a file shell is read and parsed): the error names the flag.
 #[pyfunction]
-#[pyo3(signature = (input, progress=None, every=100))]
+fn check_shell(py: Python<'_>, input: &str) -> PyResult<()> {
+    let i: api::shell::ShellInput = parse(input)?;
+    py.detach(move || i.spec().map(|_| ()).map_err(py_err))
+}
+
+/// Relax a shell (the CLI's `bubbly shell` input as JSON). `progress`, if given, is called with
+/// (level, iteration, energy, |p|) every `every` iterations and at the end of every stage
+/// (level −1: the VM start), whichever minimiser runs. `checkpoint`, `resume`,
+/// `checkpoint_every`: the CLI's flags of the same names.
+#[pyfunction]
+#[pyo3(signature = (input, progress=None, every=100, checkpoint=None, resume=false, checkpoint_every=30.0))]
 fn relax(
     py: Python<'_>,
     input: &str,
     progress: Option<Py<PyAny>>,
     every: usize,
+    checkpoint: Option<std::path::PathBuf>,
+    resume: bool,
+    checkpoint_every: f64,
 ) -> PyResult<(String, Option<String>, Relaxed)> {
+    use bubbly::pipeline::Event;
     let i: api::shell::ShellInput = parse(input)?;
     let every = every.max(1);
+    let opts = api::shell::run_options(checkpoint.as_deref(), resume, checkpoint_every, None)
+        .map_err(py_err)?;
     py.detach(move || {
         let mut callback_error: Option<PyErr> = None;
-        let mut observer = |e: &bubbly::pipeline::Event<'_>| {
-            let (level, iteration, energy, grad) = match *e {
-                bubbly::pipeline::Event::VmStep {
+        let mut observer = |e: &Event<'_>| {
+            // (level, iteration, energy, |p|, whether a stage ended).
+            let (level, iteration, energy, grad, last) = match *e {
+                Event::VmStep {
                     iteration,
                     energy,
                     grad_norm,
                     ..
-                } => (-1i64, iteration, energy, grad_norm),
-                bubbly::pipeline::Event::Step {
+                } => (-1i64, iteration, energy, grad_norm, false),
+                Event::VmRelaxed { report, .. } => {
+                    (-1, report.iterations, report.energy, report.grad_norm, true)
+                }
+                Event::Step {
                     level,
                     iteration,
                     energy,
                     grad_norm,
                     ..
-                } => (level as i64, iteration, energy, grad_norm),
+                } => (level as i64, iteration, energy, grad_norm, false),
+                Event::LevelDone { summary } => (
+                    summary.level as i64,
+                    summary.iterations,
+                    summary.energy,
+                    summary.grad_norm,
+                    true,
+                ),
                 _ => return,
             };
-            if iteration % every != 0 || callback_error.is_some() {
+            if !(last || iteration % every == 0) || callback_error.is_some() {
                 return;
             }
             if let Some(cb) = &progress {
@@ -214,7 +240,7 @@ fn relax(
             }
         };
         let (r, relaxed) =
-            api::shell::relax(&i, &Default::default(), &mut observer).map_err(py_err)?;
+            api::shell::relax(&i, &opts, &mut observer).map_err(py_err)?;
         if let Some(err) = callback_error {
             return Err(err);
         }
@@ -228,6 +254,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(continuum, m)?)?;
     m.add_function(wrap_pyfunction!(landscape, m)?)?;
     m.add_function(wrap_pyfunction!(relax, m)?)?;
+    m.add_function(wrap_pyfunction!(check_shell, m)?)?;
     m.add_class::<Relaxed>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -164,3 +164,84 @@ def test_cli_message_is_the_python_message():
     with pytest.raises(ValueError) as e:
         bubbly.tip(gamma=1e308)
     assert str(e.value) in p.stderr
+
+
+@pytest.mark.parametrize("call, words", [
+    (lambda: bubbly.tip_vm(gamma=float("nan")), ["--gamma"]),
+    (lambda: bubbly.tip(n=5.5), ["--n", "5.5"]),
+    (lambda: bubbly.landscape("tipp"), ["--scene", "tipp", "tip"]),
+    (lambda: bubbly.Shell.caspar_klug(-1, 0), ["--ck", "-1,0"]),
+    (lambda: bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", tangential="sideways"),
+     ["--tangential", "average-all"]),
+    (lambda: bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", resume=True),
+     ["--resume", "--checkpoint"]),
+])
+def test_errors_name_the_argument_before_any_serialisation(call, words):
+    """Checked in Python (JSON cannot carry NaN), with the CLI's wording: the flag is named."""
+    with pytest.raises(ValueError) as e:
+        call()
+    for w in words:
+        assert w in str(e.value), (w, str(e.value))
+    assert "line 1 column" not in str(e.value)
+
+
+def test_cli_and_python_refuse_a_range_alike():
+    p = subprocess.run([BIN, "shell", "--ck=-1,0"], capture_output=True, text=True)
+    assert p.returncode == 2
+    with pytest.raises(ValueError) as e:
+        bubbly.Shell.caspar_klug(-1, 0)
+    assert str(e.value) in p.stderr
+
+
+def test_a_file_shell_is_read_at_once(tmp_path):
+    with pytest.raises(ValueError) as e:
+        bubbly.Shell.from_fe(tmp_path / "nofile.fe")
+    assert "nofile.fe" in str(e.value) and "--from-fe" in str(e.value)
+    bad = tmp_path / "bad.json"
+    bad.write_text("{ not json")
+    with pytest.raises(ValueError):
+        bubbly.Shell.from_json(bad)
+
+
+def test_repr_and_to_dict_of_every_result():
+    c = bubbly.critical(5, 0.9, np.linspace(4, 6, 3))
+    assert "gamma_defect_crit" in repr(c)
+    d = c.to_dict()
+    assert isinstance(d["gamma_defect_crit"], list) and len(d["gamma_defect_crit"]) == 3
+    json.dumps(d)
+    none = bubbly.critical(5, 10.0, 5.0)
+    assert none.gamma_defect_crit is None and "survives" in none.why
+    for r in (bubbly.tip(gamma=0.9), bubbly.tip_vm(), bubbly.screened(),
+              bubbly.core(half_angle_deg=10, a=0.4), bubbly.landscape("tip", grid=(3, 3)).report):
+        repr(r)
+        json.dumps(r.to_dict())
+    r = bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "vm")
+    repr(r.result)
+    json.dumps(r.result.to_dict())
+
+
+def test_progress_is_called_by_every_minimiser():
+    for model, kw in (("vm", {}), ("bvm", {"refine": 0}), ("bvm", {"refine": 1}),
+                      ("bvm", {"refine": 1, "tangential": "average", "collapses": False})):
+        seen = []
+        bubbly.relax(bubbly.Shell.caspar_klug(2, 0), model, gamma=0.9,
+                     progress=lambda *a: seen.append(a), **kw)
+        levels = {s[0] for s in seen}
+        want = {-1} if model == "vm" else {-1, *range(kw["refine"] + 1)}
+        assert levels == want, (model, kw, levels)
+
+
+def test_relax_takes_the_cli_options(tmp_path):
+    ck = tmp_path / "run.ckpt"
+    a = bubbly.relax(bubbly.Shell.caspar_klug(1, 1), "bvm", gamma=0.6, refine=1,
+                     topology="t1", tangential="average-all", collapses=True, checkpoint=ck)
+    assert ck.is_file()
+    b = bubbly.relax(bubbly.Shell.caspar_klug(1, 1), "bvm", gamma=0.6, refine=1,
+                     topology="t1", tangential="average-all", collapses=True, checkpoint=ck,
+                     resume=True)
+    close(a.energy, b.energy)
+    c = cli("shell", "--model", "bvm", "--ck", "1,1", "--gamma", "0.6", "--refine", "1",
+            "--topology", "t1", "--quiet")["result"]
+    close(a.energy, c["energy"])
+    cells = a.cells
+    assert "half_angle_deg" in cells and "half_angle" not in cells

@@ -71,14 +71,26 @@ class Result:
         return list(self._d)
 
     def __repr__(self) -> str:
-        return f"Result({json.dumps(self._d, indent=1)})"
+        return f"Result({json.dumps(self._d, indent=1, default=_plain)})"
 
     def __eq__(self, other: object) -> bool:
-        return isinstance(other, Result) and self._d == other._d
+        if not isinstance(other, Result):
+            return False
+        return json.dumps(self._d, sort_keys=True, default=_plain) == json.dumps(
+            other._d, sort_keys=True, default=_plain)
 
     def to_dict(self) -> dict:
-        """The fields as plain (nested) dicts."""
-        return json.loads(json.dumps(self._d))
+        """The fields as plain (nested) dicts and lists: numpy arrays become lists."""
+        return json.loads(json.dumps(self._d, default=_plain))
+
+
+def _plain(v: Any) -> Any:
+    """numpy arrays and scalars as JSON's lists and numbers (NaN as None)."""
+    if isinstance(v, np.ndarray):
+        return [None if isinstance(x, float) and not math.isfinite(x) else x for x in v.tolist()]
+    if isinstance(v, np.generic):
+        return v.item()
+    raise TypeError(f"Object of type {type(v).__name__} is not JSON serializable")
 
 
 _UNCONVERGED = ("warn", "raise", "ignore")
@@ -106,19 +118,58 @@ def _report(text: str) -> Result:
 
 
 def _model(n, gamma, gamma_a, gamma_b, r0, free_cap, k_ico, formulas, bndry_faces, cap_tol):
+    opts = {"r0": r0, "free_cap": free_cap, "k_ico": k_ico, "formulas": formulas,
+            "bndry_faces": bndry_faces}
+    for k, v in opts.items():
+        _choice(k, v, _OPTIONS[k])
     return {
-        "n": n, "gamma": gamma, "gamma_a": gamma_a, "gamma_b": gamma_b,
-        "options": {"r0": r0, "free_cap": free_cap, "k_ico": k_ico, "formulas": formulas,
-                    "bndry_faces": bndry_faces},
-        "cap_tol": cap_tol,
+        "n": _int("n", n), "gamma": _num("gamma", gamma),
+        "gamma_a": _opt_num("gamma_a", gamma_a), "gamma_b": _opt_num("gamma_b", gamma_b),
+        "options": opts, "cap_tol": _num("cap_tol", cap_tol),
     }
 
 
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
 def _num(name: str, v: Any) -> float:
+    """A finite number, checked here: JSON cannot carry NaN or inf to the library's checks."""
     try:
-        return float(v)
+        x = float(v)
     except (TypeError, ValueError):
-        raise ValueError(f"--{name.replace('_', '-')} must be a number, got {v!r}") from None
+        raise ValueError(f"{_flag(name)} must be a number, got {v!r}") from None
+    if not math.isfinite(x):
+        raise ValueError(f"{_flag(name)} must be a finite number, got {x}")
+    return x
+
+
+def _opt_num(name: str, v: Any) -> Optional[float]:
+    return None if v is None else _num(name, v)
+
+
+def _int(name: str, v: Any, lo: int = 0) -> int:
+    """An integer >= lo (a float with a fraction is refused, as the CLI refuses "5.5")."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise ValueError(f"invalid value {v!r} for '{_flag(name)}': expected an integer")
+    if isinstance(v, (float, np.floating)) and not float(v).is_integer():
+        raise ValueError(f"invalid value '{v}' for '{_flag(name)}': expected an integer")
+    if int(v) < lo:
+        raise ValueError(f"invalid value '{int(v)}' for '{_flag(name)}': expected an integer >= {lo}")
+    return int(v)
+
+
+def _choice(name: str, v: Any, values: Sequence[str]) -> Any:
+    """One of the CLI's values for the flag (None: its default)."""
+    if v is not None and v not in values:
+        raise ValueError(f"invalid value {v!r} for '{_flag(name)}'; possible values: "
+                         + ", ".join(values))
+    return v
+
+
+_OPTIONS = {"r0": ("mid", "apical", "basal"), "free_cap": ("basal", "apical"),
+            "k_ico": ("in-bending", "off", "in-young", "in-kappa"),
+            "formulas": ("corrected", "printed"), "bndry_faces": ("n", "five")}
 
 
 def _call(name: str, inp: dict, on_unconverged: str) -> Result:
@@ -178,7 +229,8 @@ def screened(*, n: int = 5, gamma: float = 0.9, gamma_a: Optional[float] = None,
     h̃); the line scene with line_tension > 0 (units of Γ_l V^(1/3)). Fields as for ``tip``."""
     inp = _model(n, _num("gamma", gamma), gamma_a, gamma_b, r0, free_cap, k_ico, formulas,
                  bndry_faces, cap_tol)
-    inp.update(gamma_defect=gamma_defect, rbg_over_h=_num("rbg_over_h", rbg_over_h),
+    inp.update(gamma_defect=_opt_num("gamma_defect", gamma_defect),
+               rbg_over_h=_num("rbg_over_h", rbg_over_h),
                line_tension=_num("line_tension", line_tension))
     return _call("screened", inp, on_unconverged)
 
@@ -192,23 +244,27 @@ def critical(n: int = 5, gamma: float = 0.9, rbg_over_h: Union[float, Sequence[f
 
     ``rbg_over_h`` a float: gamma_defect_crit, bracket, last_bulged_*; an array: a curve, with
     ``rbg_over_h`` and ``gamma_defect_crit`` as numpy arrays (and ``curve``, ``min``, ``max``).
+    Where the bulged minimum never gives way, gamma_defect_crit is None (NaN in the arrays) and
+    ``why`` says so.
     """
     arr = np.atleast_1d(np.asarray(rbg_over_h, dtype=float))
     if arr.ndim != 1 or arr.size == 0:
         raise ValueError("--rbg-over-h must be a number or a 1-D array of numbers")
     inp = _model(n, _num("gamma", gamma), gamma_a, gamma_b, r0, free_cap, k_ico, formulas,
                  bndry_faces, cap_tol)
-    inp.update(rbg_over_h=[float(x) for x in arr], tol=_num("tol", tol))
+    inp.update(rbg_over_h=[_num("rbg_over_h", x) for x in arr], tol=_num("tol", tol))
     r = _call("critical", inp, "ignore")
     if np.ndim(rbg_over_h) == 0:
         return r
     d = r.to_dict()
     if "curve" in d:
         d["rbg_over_h"] = np.array([p["rbg_over_h"] for p in d["curve"]])
-        d["gamma_defect_crit"] = np.array([p["gamma_defect_crit"] for p in d["curve"]])
+        d["gamma_defect_crit"] = np.array([np.nan if p["gamma_defect_crit"] is None
+                                           else p["gamma_defect_crit"] for p in d["curve"]])
     else:  # one-element array
         d["rbg_over_h"] = arr.copy()
-        d["gamma_defect_crit"] = np.array([d["gamma_defect_crit"]])
+        g = d["gamma_defect_crit"]
+        d["gamma_defect_crit"] = np.array([np.nan if g is None else g])
     return Result(d)
 
 
@@ -271,9 +327,11 @@ def landscape(scene: str = "tip", *, gamma: float = 0.9, n: int = 5,
     """
     inp = _model(n, _num("gamma", gamma), gamma_a, gamma_b, r0, free_cap, k_ico, formulas,
                  bndry_faces, cap_tol)
-    inp.update(gamma_defect=gamma_defect, rbg_over_h=_num("rbg_over_h", rbg_over_h),
+    _choice("scene", scene, ("core", "tip", "screened", "line"))
+    inp.update(gamma_defect=_opt_num("gamma_defect", gamma_defect),
+               rbg_over_h=_num("rbg_over_h", rbg_over_h),
                line_tension=_num("line_tension", line_tension), scene=scene, force=bool(force))
-    nh, na = int(grid[0]), int(grid[1])
+    nh, na = _int("grid", grid[0]), _int("grid", grid[1])
     h = _axis("half_angle_deg", half_angle_deg)
     if h is not None:
         inp["half_angle_deg"], nh = [h[0], h[1]], h[2]
@@ -295,25 +353,35 @@ class Shell:
     def __init__(self, fields: dict, label: str):
         self._fields = fields
         self.label = label
+        # Checked now, as the CLI checks its flags before any work (a file is read and parsed).
+        _native.check_shell(json.dumps({"model": "bvm", **fields}))
 
     @classmethod
     def caspar_klug(cls, t1: int, t2: int = 0) -> "Shell":
+        ok = all(isinstance(t, (int, np.integer)) and not isinstance(t, bool) and t >= 0
+                 for t in (t1, t2))
+        if not ok:
+            raise ValueError(f"--ck expects non-negative integers T1,T2, got '{t1},{t2}'")
         return cls({"ck": [int(t1), int(t2)]}, f"ck {t1},{t2}")
 
     @classmethod
     def random(cls, n: int, seed: int = 1) -> "Shell":
-        return cls({"random": int(n), "seed": int(seed)}, f"random {n} seed {seed}")
+        return cls({"random": _int("random", n), "seed": _int("seed", seed)},
+                   f"random {n} seed {seed}")
 
     @classmethod
     def from_fe(cls, path) -> "Shell":
+        """Read now: a missing or bad file raises ValueError naming it."""
         return cls({"from_fe": str(path)}, f"file {path}")
 
     @classmethod
     def from_vtp(cls, path) -> "Shell":
+        """Read now: a missing or bad file raises ValueError naming it."""
         return cls({"from_vtp": str(path)}, f"file {path}")
 
     @classmethod
     def from_json(cls, path) -> "Shell":
+        """Read now: a missing or bad file raises ValueError naming it."""
         return cls({"from_json": str(path)}, f"file {path}")
 
     def __repr__(self) -> str:
@@ -323,7 +391,7 @@ class Shell:
 class ShellReport:
     """A relaxed shell. ``result`` is the CLI's report (``energy``, ``converged``, ``message``,
     and for the BVM ``levels``); ``cells`` the per-cell measurements (a DataFrame with pandas, a
-    dict of arrays without; ``half_angle`` in radians); the mesh as numpy arrays: ``vertices``
+    dict of arrays without; ``half_angle_deg`` in degrees); the mesh as numpy arrays: ``vertices``
     (N, 3) float64, ``triangles`` (T, 3) int64, ``cell_id`` (T,) int64 (−1: none) and
     ``face_type`` (T,) int64 (0 apical, 1 basal, 2 lateral)."""
 
@@ -378,31 +446,48 @@ def relax(shell: Shell, model: str = "vm", *, gamma: float = 0.9,
           max_seconds: Optional[float] = None, bending: Optional[float] = None,
           lumen_ratio: Optional[float] = None, line_tension: Optional[float] = None,
           gamma_defect: Optional[float] = None, gamma_defect_b: Optional[float] = None,
-          method: Optional[str] = None, collapses: bool = False,
-          tangential: Optional[str] = None, t1_length: float = 0.05, no_t1: bool = False,
-          cell_tensions=None, progress: Optional[Callable[[int, int, float, float], Any]] = None,
+          method: Optional[str] = None, collapses: Optional[bool] = None,
+          tangential: Optional[str] = None, topology: Optional[str] = None,
+          t1_length: float = 0.05, no_t1: bool = False, cell_tensions=None,
+          checkpoint=None, resume: bool = False, checkpoint_every: float = 30.0,
+          progress: Optional[Callable[[int, int, float, float], Any]] = None,
           progress_every: int = 100, on_unconverged: str = "warn") -> ShellReport:
     """Relax ``shell`` as a vertex model (``model="vm"``) or bubbly vertex model (``"bvm"``) at
     fixed cell volumes V = 1, as ``bubbly shell`` does with the same flags (tensions in units of
     Γ_l; ``refine`` BVM levels after level 0; ``bending`` κ_if; ``lumen_ratio`` V/V_VM;
     ``line_tension`` τ on basal junctions; ``gamma_defect`` the pentagons' tension; ``method``
-    "lbfgs", "newton", "auto", "newton-or-lbfgs"; ``tangential`` "average", "average-all" or "free").
+    "lbfgs", "newton", "auto", "newton-or-lbfgs"; ``tangential`` "average-all" (default:
+    regularised from level 1), "average" or "free"; ``collapses`` (default True for the BVM);
+    ``topology`` "fixed" or "t1"; ``checkpoint`` a file saved after every level, ``resume``
+    from it, ``checkpoint_every`` seconds inside a plain level).
 
     ``progress(level, iteration, energy, grad_norm)`` is called every ``progress_every``
-    iterations (level −1: the VM start). The GIL is released while the shell relaxes.
+    iterations and at the end of every stage (level −1: the VM start), whichever minimiser runs.
+    The GIL is released while the shell relaxes.
     """
     _check_policy(on_unconverged)
     if model not in ("vm", "bvm"):
         raise ValueError(f"--model must be 'vm' or 'bvm', got {model!r}")
+    _choice("method", method, ("lbfgs", "newton", "auto", "newton-or-lbfgs"))
+    _choice("tangential", tangential, ("average", "average-all", "free"))
+    _choice("topology", topology, ("fixed", "t1"))
     inp = dict(shell._fields)
-    inp.update(model=model, gamma=_num("gamma", gamma), gamma_a=gamma_a, gamma_b=gamma_b,
-               tol=tol, max_iter=int(max_iter), max_seconds=max_seconds, t1_length=t1_length,
-               no_t1=bool(no_t1), refine=refine, bending=bending, lumen_ratio=lumen_ratio,
-               line_tension=line_tension, gamma_defect=gamma_defect,
-               gamma_defect_b=gamma_defect_b, method=method, collapses=bool(collapses),
-               tangential=tangential,
+    inp.update(model=model, gamma=_num("gamma", gamma), gamma_a=_opt_num("gamma_a", gamma_a),
+               gamma_b=_opt_num("gamma_b", gamma_b), tol=_opt_num("tol", tol),
+               max_iter=_int("max_iter", max_iter), max_seconds=_opt_num("max_seconds", max_seconds),
+               t1_length=_num("t1_length", t1_length), no_t1=bool(no_t1),
+               refine=None if refine is None else _int("refine", refine),
+               bending=_opt_num("bending", bending), lumen_ratio=_opt_num("lumen_ratio", lumen_ratio),
+               line_tension=_opt_num("line_tension", line_tension),
+               gamma_defect=_opt_num("gamma_defect", gamma_defect),
+               gamma_defect_b=_opt_num("gamma_defect_b", gamma_defect_b), method=method,
+               collapses=None if collapses is None else bool(collapses),
+               tangential=tangential, topology=topology,
                cell_tensions=None if cell_tensions is None else str(cell_tensions))
-    text, why, native = _native.relax(json.dumps(inp), progress, int(progress_every))
+    text, why, native = _native.relax(
+        json.dumps(inp), progress, _int("progress_every", progress_every, 1),
+        None if checkpoint is None else str(checkpoint), bool(resume),
+        _num("checkpoint_every", checkpoint_every))
     _converged_or(why, on_unconverged)
     return ShellReport(text, native)
 
