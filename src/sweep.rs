@@ -336,22 +336,44 @@ fn unknown_key(input: &Value, known: &Value, at: &str) -> Option<String> {
     })
 }
 
-/// The input's keys must be fields of its call: parse, write back, compare the keys.
+/// The input's keys must be fields of its call: parse, write back, compare the keys; then its
+/// call's range checks, so a plan fails whole at `list`/`run` time, not run by run.
 fn check_fields(kind: Kind, input: &Value) -> std::result::Result<(), String> {
     use crate::api::continuum as c;
+    type Check<T> = fn(&T) -> std::result::Result<(), String>;
     fn back<T: serde::de::DeserializeOwned + Serialize>(
         v: &Value,
+        check: Check<T>,
     ) -> std::result::Result<Value, String> {
-        let t: T = serde_json::from_value(v.clone()).map_err(|e| e.to_string())?;
+        let t: T = serde_json::from_value(v.clone()).map_err(|e| {
+            // serde_json does not say which key; the one whose removal changes the error does.
+            let msg = e.to_string();
+            let culprit = v.as_object().and_then(|m| {
+                m.keys().find(|k| {
+                    let mut w = m.clone();
+                    w.remove(*k);
+                    serde_json::from_value::<T>(Value::Object(w))
+                        .map_or_else(|e2| e2.to_string() != msg, |_| true)
+                })
+            });
+            match culprit {
+                Some(k) => format!("{k}: {msg}"),
+                None => msg,
+            }
+        })?;
+        check(&t)?;
         serde_json::to_value(t).map_err(|e| e.to_string())
     }
+    fn api(e: ApiError) -> String {
+        e.to_string()
+    }
     let known = match kind {
-        Kind::Core => back::<c::CoreInput>(input),
-        Kind::TipVm | Kind::Tip => back::<c::TipInput>(input),
-        Kind::Screened => back::<c::ScreenedInput>(input),
-        Kind::Critical => back::<c::CriticalInput>(input),
-        Kind::Shell => back::<api::shell::ShellInput>(input),
-        Kind::Run => back::<RunSpec>(input),
+        Kind::Core => back::<c::CoreInput>(input, |i| i.validate().map_err(api)),
+        Kind::TipVm | Kind::Tip => back::<c::TipInput>(input, |i| i.validate().map_err(api)),
+        Kind::Screened => back::<c::ScreenedInput>(input, |i| i.check().map_err(api)),
+        Kind::Critical => back::<c::CriticalInput>(input, |i| i.validate().map_err(api)),
+        Kind::Shell => back::<api::shell::ShellInput>(input, |i| i.spec().map(|_| ()).map_err(api)),
+        Kind::Run => back::<RunSpec>(input, |s| s.check().map_err(|e| e.to_string())),
     }?;
     match unknown_key(input, &known, "") {
         Some(k) if kind == Kind::Run => Err(format!("'{k}' is not a field of a RunSpec")),

@@ -236,15 +236,47 @@ fn check_rbg(v: f64, m: &Model) -> Result<()> {
     Ok(())
 }
 
-pub fn core(i: &CoreInput) -> Result<Report> {
-    i.model.any_n()?;
-    in_range("a", i.a, 0.0, 1e3)?;
-    if !(i.half_angle_deg.is_finite() && (0.0..90.0).contains(&i.half_angle_deg)) {
-        return Err(input(format!(
-            "--half-angle-deg must be in [0, 90), got {}",
-            i.half_angle_deg
-        )));
+impl CoreInput {
+    /// Every range, before any work (also what a sweep plan is checked with).
+    pub fn validate(&self) -> Result<()> {
+        self.model.any_n()?;
+        in_range("a", self.a, 0.0, 1e3)?;
+        if !(self.half_angle_deg.is_finite() && (0.0..90.0).contains(&self.half_angle_deg)) {
+            return Err(input(format!(
+                "--half-angle-deg must be in [0, 90), got {}",
+                self.half_angle_deg
+            )));
+        }
+        Ok(())
     }
+}
+
+impl TipInput {
+    /// Every range, before any work.
+    pub fn validate(&self) -> Result<()> {
+        self.model.tip_n()
+    }
+}
+
+impl CriticalInput {
+    /// Every range, before any work.
+    pub fn validate(&self) -> Result<()> {
+        self.model.any_n()?;
+        if self.rbg_over_h.is_empty() {
+            return Err(input("--rbg-over-h: no value given"));
+        }
+        for &r in &self.rbg_over_h {
+            check_rbg(r, &self.model)?;
+        }
+        if !(self.tol > 0.0 && self.tol < 0.1) {
+            return Err(input(format!("--tol must be in (0, 0.1), got {}", self.tol)));
+        }
+        Ok(())
+    }
+}
+
+pub fn core(i: &CoreInput) -> Result<Report> {
+    i.validate()?;
     let scene = Scene::new(i.model.spec(SceneKind::Core)?).map_err(lib)?;
     let h = i.half_angle_deg.to_radians();
     let a_max = finite_or_null(scene.cell.a_max(h).unwrap_or(f64::NAN));
@@ -274,7 +306,7 @@ fn vm_json(r: &solve::VmReference) -> Value {
 }
 
 pub fn tip_vm(i: &TipInput) -> Result<Report> {
-    i.model.tip_n()?;
+    i.validate()?;
     let scene = Scene::new(i.model.spec(SceneKind::TipVm)?).map_err(lib)?;
     let r = solve::vm_reference(&scene).map_err(lib)?;
     Ok(Report {
@@ -321,13 +353,18 @@ fn summary(input: Value, s: &solve::SceneSummary) -> Report {
 }
 
 pub fn tip(i: &TipInput) -> Result<Report> {
-    i.model.tip_n()?;
+    i.validate()?;
     let scene = Scene::new(i.model.spec(SceneKind::Tip)?).map_err(lib)?;
     let s = solve::summarise(&scene, &scene).map_err(lib)?;
     Ok(summary(echo(i, "tip"), &s))
 }
 
 impl ScreenedInput {
+    /// Every range of `screened` (and `line`), before any work.
+    pub fn check(&self) -> Result<()> {
+        self.validate(true)
+    }
+
     /// `with_rbg`: the scene has a background sphere (screened, line).
     fn validate(&self, with_rbg: bool) -> Result<()> {
         self.model.any_n()?;
@@ -375,16 +412,7 @@ pub struct Critical {
 
 /// Γ_defect^crit at each R_bg/h̃; `on_point` is called after each (progress).
 pub fn critical(i: &CriticalInput, on_point: &mut dyn FnMut()) -> Result<Critical> {
-    i.model.any_n()?;
-    if i.rbg_over_h.is_empty() {
-        return Err(input("--rbg-over-h: no value given"));
-    }
-    for &r in &i.rbg_over_h {
-        check_rbg(r, &i.model)?;
-    }
-    if !(i.tol > 0.0 && i.tol < 0.1) {
-        return Err(input(format!("--tol must be in (0, 0.1), got {}", i.tol)));
-    }
+    i.validate()?;
     let mut s = i.model.spec(SceneKind::Screened)?;
     let mut rows = Vec::new();
     let mut none = Vec::new();

@@ -291,6 +291,27 @@ pub fn minimise_regularised_observed(
             && rounds.len() > 1
             && shape_move < opts.move_tol
             && de <= opts.energy_rtol * r.energy.abs();
+        // A start already at the fixed point (a mesh read back at its level): the first solve
+        // took no step, and a whole round (averaging, then the solve) run on a copy changes
+        // neither shape nor energy beyond the tolerances. Done, unmoved: a round trip through a
+        // file relaxes in 0 iterations to the same energy (the copy's steps moved nothing kept).
+        let settled = !repaired && rounds.len() == 1 && r.iterations == 0 && r.converged() && {
+            let mut probe = mesh.clone();
+            average_tangentially(&mut probe, opts.sweeps);
+            let pr = minimise_with(
+                &mut probe,
+                &inner,
+                Motion::NormalJunctions,
+                &mut |_| Control::Continue,
+                &mut reuse,
+                None,
+            )?;
+            pr.converged()
+                && non_rigid_move(&mesh.x, &probe.x) / mesh.mean_edge(&mesh.x).max(f64::MIN_POSITIVE)
+                    < opts.move_tol
+                && (pr.energy - r.energy).abs() <= opts.energy_rtol * r.energy.abs()
+        };
+        let done = done || settled;
         let secs = clock.elapsed().as_secs_f64();
         let out_of_time = opts.max_seconds.is_some_and(|t| secs > t);
         if done || rounds.len() >= opts.max_rounds || out_of_time {

@@ -194,6 +194,17 @@ pub fn sweep(cmd: &SweepCommand) -> Outcome {
         SweepCommand::Merge(a) => {
             check_output("out", &a.out)?;
             let (_, runs) = load(&a.r.plan)?;
+            let dir = &a.r.results;
+            if !dir.is_dir() {
+                return Err(input(format!("--results {}: no such folder", dir.display())));
+            }
+            if !runs.iter().any(|r| sweep::status(dir, r) == Status::Done) {
+                return Err(input(format!(
+                    "--results {}: none of the plan's {} runs has a result there (a misspelt folder, or run `bubbly sweep run` first)",
+                    dir.display(),
+                    runs.len()
+                )));
+            }
             let csv = sweep::merge(&runs, &a.r.results).map_err(other)?;
             write_file(&a.out, csv.as_bytes())?;
             println!("{} rows -> {}", runs.len(), a.out.display());

@@ -123,12 +123,68 @@ pub fn mesh_from_monolayer(mono: &Monolayer) -> BvmMesh {
 pub fn read_fe(path: &Path) -> Result<BvmImport, ImportError> {
     let mono = read_monolayer(path)?;
     let shell = mono.shell(path)?;
+    let mut mesh = mesh_from_monolayer(&mono);
+    // bubbly's own file states its level and sizes: a contracted or refined mesh is not a plain
+    // refined fan, so its level cannot be counted from the triangles (once read as level 0, it
+    // was minimised with free vertices and refined again).
+    if let Some(h) = bubbly_header(path) {
+        let why = |m: String| ImportError {
+            path: path.to_path_buf(),
+            line: Some(1),
+            message: format!("cannot be read faithfully: {m}"),
+        };
+        let rebuilt = (mesh.bodies.len(), mesh.n_vertices(), mesh.facets.len());
+        if rebuilt != (h.bodies, h.vertices, h.facets) {
+            return Err(why(format!(
+                "bubbly wrote {} bodies, {} vertices, {} facets; {} bodies, {} vertices, {} facets were rebuilt",
+                h.bodies, h.vertices, h.facets, rebuilt.0, rebuilt.1, rebuilt.2
+            )));
+        }
+        if mono.level.is_some_and(|l| l != h.level) && h.level == 0 {
+            return Err(why(format!(
+                "a level-0 mesh in the header, a level-{} fan in the file",
+                mono.level.unwrap_or(0)
+            )));
+        }
+        mesh.level = h.level;
+    }
     Ok(BvmImport {
-        mesh: mesh_from_monolayer(&mono),
+        mesh,
         shell,
         flat: mono.flat,
         scale: mono.scale,
     })
+}
+
+/// The first line `bubbly::bvm::io::write_fe` writes.
+struct Header {
+    bodies: usize,
+    vertices: usize,
+    facets: usize,
+    level: usize,
+}
+
+fn bubbly_header(path: &Path) -> Option<Header> {
+    use std::io::BufRead;
+    let f = std::fs::File::open(path).ok()?;
+    let mut line = String::new();
+    std::io::BufReader::new(f).read_line(&mut line).ok()?;
+    let rest = line.trim().strip_prefix("// bubbly BVM mesh:")?;
+    // "{b} bodies, {v} vertices, {f} facets, refinement level {l}"
+    let nums: Vec<usize> = rest
+        .split(|c: char| !c.is_ascii_digit())
+        .filter(|t| !t.is_empty())
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    match nums[..] {
+        [bodies, vertices, facets, level] => Some(Header {
+            bodies,
+            vertices,
+            facets,
+            level,
+        }),
+        _ => None,
+    }
 }
 
 /// The whole BVM mesh stored in a JSON file, if it stores one: the file itself a serialised
