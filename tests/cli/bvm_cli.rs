@@ -143,8 +143,8 @@ fn level_2_converges_with_tangential_averaging() {
     assert!((ea - ef).abs() < 1e-3 * ea, "average {ea} vs free {ef}");
 }
 
-/// A small random shell whose BVM minimum has a vanishing junction edge: `--collapses` contracts
-/// it and converges; the plain run does not (measured: 140.7234533 converged with 1 edge
+/// A small random shell whose BVM minimum has a vanishing junction edge: collapses (the default)
+/// contract it and converge; the plain run (`--no-collapses`) does not (measured: 140.7234533 converged with 1 edge
 /// contracted and 3 folds resolved; 140.7246072 unconverged, |p| = 0.26 after 2000 iterations).
 #[test]
 fn collapses_converge_a_random_shell() {
@@ -153,7 +153,7 @@ fn collapses_converge_a_random_shell() {
     ];
     let c = run_json(&[&["bvm", "--collapses"], &common[..]].concat());
     assert_eq!(c["converged"], true, "{}", c["message"]);
-    let plain = run_json(&[&["bvm", "--max-iter", "2000"], &common[..]].concat());
+    let plain = run_json(&[&["bvm", "--no-collapses", "--max-iter", "2000"], &common[..]].concat());
     assert_eq!(plain["converged"], false, "{}", plain["message"]);
     let (ec, ep) = (
         c["energy"].as_f64().unwrap(),
@@ -165,13 +165,18 @@ fn collapses_converge_a_random_shell() {
 /// A run halted right after one of its checkpoints (exit 1, as if killed there: the file is
 /// replaced atomically, so a kill leaves the previous or the next one) and resumed gives the
 /// uninterrupted run's result. With --checkpoint-every 0 a checkpoint follows every accepted step,
-/// so the halts below land after the VM start, inside levels and between them.
+/// so the halts below land after the VM start, inside levels and between them. Plain levels
+/// (free vertices, no collapses) save inside a level; the default's collapse and averaging
+/// rounds only between levels.
 #[test]
 fn halted_run_resumes_to_the_same_result() {
     let dir = tempfile::tempdir().unwrap();
     let ck = dir.path().join("run.ckpt.json");
     let ck = ck.to_str().unwrap();
-    let common = ["--ck", "1,1", "--gamma", "0.6", "--refine", "1", "--json"];
+    let common = [
+        "--ck", "1,1", "--gamma", "0.6", "--refine", "1", "--json", "--tangential", "average",
+        "--no-collapses",
+    ];
     let whole = run_json(&[&["shell", "--model", "bvm"], &common[..]].concat());
     let mut mid_level = 0;
     let mut halted = 0;

@@ -77,9 +77,9 @@ fn text_summary_of_a_random_shell() {
         String::from_utf8_lossy(&out.stderr)
     );
     let s = String::from_utf8_lossy(&out.stdout);
-    assert!(s.contains("n_cells          60"), "{s}");
+    assert!(s.contains("n_cells                      = 60"), "{s}");
     assert!(!s.contains("NaN"), "{s}");
-    assert!(s.contains("converged        true"), "{s}");
+    assert!(s.contains("converged                    = true"), "{s}");
 }
 
 /// A run stopped by its iteration limit prints its report and exits 3, so a script can tell.
