@@ -74,9 +74,8 @@ fn cli_args(spec: &RunSpec) -> Vec<String> {
     opt("--gamma-defect", spec.defect_gamma);
     opt("--gamma-defect-b", spec.defect_gamma_b);
     opt("--lumen-ratio", spec.lumen_ratio);
-    if spec.collapses {
-        a.push("--collapses".into());
-    }
+    // The CLI's default is collapses on; the spec's own value either way.
+    a.push(if spec.collapses { "--collapses" } else { "--no-collapses" }.into());
     a
 }
 
@@ -122,11 +121,7 @@ fn same_both_ways(spec: &RunSpec) -> pipeline::RunResult {
     let cells = cli["measure"]["cells"].as_array().unwrap();
     assert_eq!(cells.len(), lib.bvm.cells.len());
     for (c, l) in cells.iter().zip(&lib.bvm.cells) {
-        close(
-            f(&c["half_angle"]).to_degrees(),
-            l.half_angle_deg,
-            "cell angle",
-        );
+        close(f(&c["half_angle_deg"]), l.half_angle_deg, "cell angle");
     }
     for c in cli["measure"]["classes"].as_array().unwrap() {
         let n = c["neighbours"].as_u64().unwrap() as usize;

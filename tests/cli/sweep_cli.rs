@@ -182,7 +182,8 @@ fn bad_plans_are_one_line_errors() {
         assert_eq!(err.trim().lines().count(), 1, "{name}: {err}");
         assert!(err.contains(&format!("{name}.toml")), "{name}: {err}");
     }
-    // A run whose input is out of range fails alone, with its message in the merge.
+    // A run whose input is out of range fails the whole plan up front (issue 21), at `run` as at
+    // `list`: exit 2, the run and the flag named, nothing written.
     let plan = tmp.path().join("range.toml");
     std::fs::write(
         &plan,
@@ -197,12 +198,10 @@ fn bad_plans_are_one_line_errors() {
         "--results",
         dir.to_str().unwrap(),
     ]);
-    assert_eq!(out.status.code(), Some(1));
-    let csv = merged(&plan, &dir);
-    assert!(
-        csv.contains(",failed,") && csv.contains("--gamma must be in"),
-        "{csv}"
-    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("run 1") && err.contains("--gamma must be in"), "{err}");
+    assert!(!dir.exists() || std::fs::read_dir(&dir).unwrap().next().is_none());
 }
 
 /// The README's example plans are valid plans.
