@@ -109,16 +109,6 @@ fn plan_err(path: &Path, msg: impl std::fmt::Display) -> SweepError {
     }
 }
 
-/// FNV-1a, 64 bits: a stable key of a run's input (not a security hash).
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x100000001b3);
-    }
-    h
-}
-
 impl Axis {
     fn values(&self, path: &Path) -> Result<Vec<Value>> {
         match (&self.values, self.range) {
@@ -300,7 +290,7 @@ fn key(kind: Kind, input: &Value) -> String {
         _ => {
             let canon =
                 serde_json::to_string(&json!({ "kind": kind, "input": input })).unwrap_or_default();
-            format!("{:016x}", fnv1a(canon.as_bytes()))
+            crate::hash::fnv1a_hex(canon.as_bytes())
         }
     }
 }
@@ -471,8 +461,8 @@ fn run_outputs(r: &RunResult) -> Value {
 
 /// Run one run unless its result exists; returns whether it ran. A failed run leaves `KEY.err`
 /// with the one-line message (an input error there is the plan's); a BVM run (a BVM shell run or
-/// a `kind = "run"` spec) saves its checkpoint as `KEY.ckpt.json` and resumes from it (a resumed
-/// level ends where an uninterrupted one does to the minimiser's tolerance, not bit for bit).
+/// a `kind = "run"` spec) saves its checkpoint as `KEY.ckpt.json` and resumes from it (bit for bit,
+/// [`crate::pipeline::checkpoint`]).
 /// A `kind = "run"` record keeps the whole [`RunResult`] under `"run"`.
 pub fn run_one(kind: Kind, run: &Run, dir: &Path) -> Result<bool> {
     if result_path(dir, run).exists() {

@@ -27,12 +27,12 @@ pub mod spec;
 pub use cache::{PRODUCTS_VERSION, cache_path, load_cached, run_cached, store};
 pub use checkpoint::CheckpointOptions;
 pub use error::{CheckpointProblem, PipelineError, Result};
-pub use result::{BvmRun, CellRow, ClassSummary, CollapseStats, RunResult, Side, VmRun, quantile};
+pub use result::{BvmRun, CellRow, CollapseStats, RunResult, Side, VmRun, quantile};
 pub use run::{
     Event, FileStart, RunOptions, bvm_start, bvm_start_from_file, read_file_shell, rebuild,
     relax_vm, run, run_observed,
 };
-pub use spec::{FileFormat, RunSpec, ShellSpec, Tangential, Topology, VmStart, content_hash};
+pub use spec::{CellSet, FileFormat, RunSpec, SharedFace, ShellSpec, Tangential, Topology, VmStart, content_hash};
 
 pub use crate::bvm::io::LevelSummary;
 pub use crate::bvm::minimise::Method;
