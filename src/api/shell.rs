@@ -78,7 +78,9 @@ pub struct ShellInput {
     pub gamma_defect: Option<f64>,
     pub gamma_defect_b: Option<f64>,
     pub method: Option<MethodName>,
-    pub collapses: bool,
+    /// BVM: contract vanishing elements [default: true; false is the CLI's `--no-collapses`].
+    pub collapses: Option<bool>,
+    /// BVM: vertex placement [default: average-all, regularised from level 1 on].
     pub tangential: Option<Tangential>,
     /// BVM: the topology policy [default: fixed].
     pub topology: Option<Topology>,
@@ -120,7 +122,7 @@ impl Default for ShellInput {
             gamma_defect: None,
             gamma_defect_b: None,
             method: None,
-            collapses: false,
+            collapses: None,
             tangential: None,
             topology: None,
             from_fe: None,
@@ -172,7 +174,8 @@ impl ShellInput {
             ("method", self.method.is_some()),
             ("tangential", self.tangential.is_some()),
             ("topology", self.topology.is_some()),
-            ("collapses", self.collapses),
+            ("collapses", self.collapses == Some(true)),
+            ("no-collapses", self.collapses == Some(false)),
             ("flat", self.flat.is_some()),
             ("shared-face", self.shared_face.is_some()),
             ("bending-cells", self.bending_cells.is_some()),
@@ -289,8 +292,10 @@ impl ShellInput {
         spec.max_iter = self.max_iter;
         spec.max_seconds = self.max_seconds;
         spec.method = self.method.map_or(Method::default(), MethodName::method);
-        spec.tangential = self.tangential.unwrap_or(Tangential::Average);
-        spec.collapses = self.collapses;
+        // The scheme that converges Caspar–Klug shells whose luminal faces shut (docs/shells.md);
+        // `RunSpec::new` (the figures' cached runs) keeps its own defaults.
+        spec.tangential = self.tangential.unwrap_or(DEFAULT_TANGENTIAL);
+        spec.collapses = self.collapses.unwrap_or(true);
         spec.topology = self.topology.unwrap_or_default();
         spec.flat = self.flat.clone().unwrap_or_default();
         spec.shared_face = self.shared_face.unwrap_or_default();
@@ -383,6 +388,86 @@ impl ShellInput {
     }
 }
 
+/// A VM minimisation that stalled because faces shrank to points: the minimum sits on the kink
+/// of the area at zero (the dodecahedron at Γ = 0.9, whose 12 apical faces shut: the projected
+/// gradient there is the kink's one-sided slope and cannot vanish). Reported as converged, with
+/// why; a stall without a collapsed face stays unconverged.
+fn collapsed_minimum(vm: &VmRun) -> Option<String> {
+    use crate::constrained::Termination;
+    if !matches!(vm.report.termination, Termination::Stalled { .. }) {
+        return None;
+    }
+    let cells = &vm.measure.cells;
+    let mean = cells.iter().map(|c| c.apical_area + c.basal_area).sum::<f64>() / (2 * cells.len().max(1)) as f64;
+    let tiny = |a: f64| a <= 1e-9 * mean;
+    let apical = cells.iter().filter(|c| tiny(c.apical_area)).count();
+    let basal = cells.iter().filter(|c| tiny(c.basal_area)).count();
+    (apical + basal > 0).then(|| {
+        format!(
+            "converged to collapsed faces ({apical} apical, {basal} basal of {} cells shut to points; \
+             |p| = {:.3e} is the kink's slope there)",
+            cells.len(),
+            vm.report.grad_norm
+        )
+    })
+}
+
+/// How a BVM run saves and resumes (`--checkpoint FILE`, `--resume`, `--checkpoint-every S`),
+/// checked before any work: the messages name the flags.
+pub fn run_options(
+    checkpoint: Option<&std::path::Path>,
+    resume: bool,
+    every_seconds: f64,
+    halt_after: Option<usize>,
+) -> Result<RunOptions> {
+    if !(every_seconds.is_finite() && every_seconds >= 0.0) {
+        return Err(input(format!(
+            "--checkpoint-every must be a finite number >= 0, got {every_seconds}"
+        )));
+    }
+    match checkpoint {
+        None if resume => Err(input("--resume needs --checkpoint FILE")),
+        Some(p) if resume && !p.is_file() => Err(input(format!(
+            "--resume: the --checkpoint file {} does not exist (run without --resume to start one)",
+            p.display()
+        ))),
+        _ => Ok(RunOptions {
+            checkpoint: checkpoint.map(|path| pipeline::CheckpointOptions {
+                path: path.to_path_buf(),
+                resume,
+                every_seconds,
+                halt_after,
+            }),
+        }),
+    }
+}
+
+/// The BVM's vertex placement when none is given.
+pub const DEFAULT_TANGENTIAL: Tangential = Tangential::AverageAll;
+
+/// What to try when `level` of the run `spec` stopped unconverged with `message`: the flag that
+/// helps, as the CLI prints it the moment the level ends.
+pub fn stall_hint(spec: &RunSpec, level: usize, message: &str) -> String {
+    if level >= 1 && !spec.tangential.averages_at(level) {
+        let c = if spec.contracts() { "" } else { " --collapses" };
+        return format!("try --tangential average-all{c} (free vertices fold beside a shutting face)");
+    }
+    if !spec.contracts() {
+        return "try --collapses (contract the vanishing junction edges and faces)".into();
+    }
+    if message.contains("iteration limit") {
+        return "try a larger --max-iter".into();
+    }
+    if message.contains("time limit") {
+        return "try a larger --max-seconds (or none)".into();
+    }
+    if spec.topology == Topology::Fixed {
+        return "the fixed-topology minimum has no smooth end here; try --topology t1 (docs/shells.md)"
+            .into();
+    }
+    "no flag converges this level yet (docs/shells.md, \"Not reached\")".into()
+}
+
 /// A relaxed shell: the VM's run (shell, report, measurements) or the BVM's (mesh, result).
 pub enum Relaxed {
     Vm(Box<VmRelaxed>),
@@ -415,8 +500,12 @@ pub fn relax(
     match i.model {
         Model::Vm => {
             let vm = pipeline::relax_vm(&spec, observer).map_err(pipeline_error)?;
-            let summary = vm.summary(&spec).map_err(pipeline_error)?;
-            let converged = vm.report.converged() || i.no_minimise;
+            let mut summary = vm.summary(&spec).map_err(pipeline_error)?;
+            if let Some(why) = collapsed_minimum(&vm) {
+                summary.converged = true;
+                summary.message = why;
+            }
+            let converged = summary.converged || i.no_minimise;
             let report = Report {
                 input,
                 result: serde_json::to_value(&summary).map_err(ser)?,
@@ -430,11 +519,20 @@ pub fn relax(
         Model::Bvm => {
             let done = pipeline::run_observed(&spec, opts, observer).map_err(pipeline_error)?;
             let r = done.report();
+            let hint = r
+                .levels
+                .iter()
+                .find(|l| !l.converged)
+                .map(|l| format!("; level {}: {}", l.level, stall_hint(&spec, l.level, &l.message)))
+                .unwrap_or_default();
+            let mut result = serde_json::to_value(&r).map_err(ser)?;
+            // Per-level measurements (each level's cells), as the figures' results keep them.
+            result["level_cells"] = serde_json::to_value(&done.result.level_cells).map_err(ser)?;
             let report = Report {
                 input,
-                result: serde_json::to_value(&r).map_err(ser)?,
+                result,
                 not_converged: (!r.converged)
-                    .then(|| format!("not every level converged: {}", r.message)),
+                    .then(|| format!("not every level converged: {}{hint}", r.message)),
             };
             Ok((report, Relaxed::Bvm(Box::new(done))))
         }

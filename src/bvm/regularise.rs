@@ -23,7 +23,7 @@
 //! [`super::collapse`] (vanishing junction edges and faces contracted, folds resolved): a random
 //! shell's fixed-topology minimum has such elements at every level.
 
-use super::collapse::{CollapseOptions, Collapses};
+use super::collapse::{CollapseOptions, Collapses, RoundProgress};
 use super::energy::V3;
 use super::mesh::{BvmError, BvmMesh, Result};
 use super::minimise::{BvmReport, Motion, Reuse, minimise, minimise_with};
@@ -206,6 +206,16 @@ pub fn minimise_regularised(
     mesh: &mut BvmMesh,
     opts: &RegulariseOptions,
 ) -> Result<RegularisedReport> {
+    minimise_regularised_observed(mesh, opts, &mut |_, _, _| {})
+}
+
+/// [`minimise_regularised`], calling `progress` after every accepted step of the inner solves
+/// (the iteration count is summed over the rounds).
+pub fn minimise_regularised_observed(
+    mesh: &mut BvmMesh,
+    opts: &RegulariseOptions,
+    progress: RoundProgress<'_>,
+) -> Result<RegularisedReport> {
     if opts.max_rounds == 0 || opts.sweeps == 0 {
         return Err(BvmError::Input(
             "regularised minimisation needs max_rounds >= 1 and sweeps >= 1".into(),
@@ -241,11 +251,14 @@ pub fn minimise_regularised(
         // The last projected gradient, for the collapse check's "pulled shut" test.
         let mut last_p: Option<Vec<f64>> = None;
         let want_p = opts.collapses.is_some();
+        let done_before: usize = rounds.iter().map(|r: &Round| r.iterations).sum();
+        let topo = mesh.clone();
         let r = minimise_with(
             mesh,
             &inner,
             Motion::NormalJunctions,
             &mut |pr| {
+                progress(&topo, done_before + pr.iteration, pr);
                 if want_p {
                     let buf = last_p.get_or_insert_with(Vec::new);
                     buf.clear();
@@ -284,6 +297,27 @@ pub fn minimise_regularised(
             && rounds.len() > 1
             && shape_move < opts.move_tol
             && de <= opts.energy_rtol * r.energy.abs();
+        // A start already at the fixed point (a mesh read back at its level): the first solve
+        // took no step, and a whole round (averaging, then the solve) run on a copy changes
+        // neither shape nor energy beyond the tolerances. Done, unmoved: a round trip through a
+        // file relaxes in 0 iterations to the same energy (the copy's steps moved nothing kept).
+        let settled = !repaired && rounds.len() == 1 && r.iterations == 0 && r.converged() && {
+            let mut probe = mesh.clone();
+            average_tangentially(&mut probe, opts.sweeps);
+            let pr = minimise_with(
+                &mut probe,
+                &inner,
+                Motion::NormalJunctions,
+                &mut |_| Control::Continue,
+                &mut reuse,
+                None,
+            )?;
+            pr.converged()
+                && non_rigid_move(&mesh.x, &probe.x) / mesh.mean_edge(&mesh.x).max(f64::MIN_POSITIVE)
+                    < opts.move_tol
+                && (pr.energy - r.energy).abs() <= opts.energy_rtol * r.energy.abs()
+        };
+        let done = done || settled;
         let secs = clock.elapsed().as_secs_f64();
         let out_of_time = opts.max_seconds.is_some_and(|t| secs > t);
         if done || rounds.len() >= opts.max_rounds || out_of_time {

@@ -9,7 +9,7 @@
 
 use crate::report::{Failure, Outcome, check_optional_output, emit, input, other, spinner};
 use bubbly::api::shell::{self as api, MethodName, Relaxed, ShellInput};
-use bubbly::pipeline::{CheckpointOptions, RunOptions, Tangential, Topology};
+use bubbly::pipeline::{RunOptions, Tangential, Topology};
 use bubbly::shell::io::{write_fe, write_vtk, write_vtp};
 use serde_json::json;
 use std::path::PathBuf;
@@ -86,9 +86,13 @@ pub struct ShellArgs {
     /// Evolver).
     #[arg(long)]
     pub fe_unpinned: bool,
-    /// Progress on stderr every this many iterations (0: none; the BVM reports each level anyway).
-    #[arg(long, default_value_t = 0)]
-    pub verbose: usize,
+    /// Progress on stderr every this many iterations of each minimisation (0: none; a line per
+    /// stage and level anyway) [default: every 10 steps of a BVM level, 1000 of the VM start].
+    #[arg(long)]
+    pub verbose: Option<usize>,
+    /// No progress on stderr (errors only).
+    #[arg(long, short = 'q', conflicts_with = "verbose")]
+    pub quiet: bool,
     #[command(flatten)]
     pub bvm: BvmExtras,
     #[command(flatten)]
@@ -193,11 +197,16 @@ pub struct BvmExtras {
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
     /// BVM: contract junction edges and faces that vanish and resolve folded triangles, then
-    /// minimise again (`bubbly::bvm::collapse`; at levels >= 2 between the averaging rounds; no
-    /// checkpoints inside a level).
-    #[arg(long)]
+    /// minimise again (`bubbly::bvm::collapse`; between the averaging rounds of a regularised
+    /// level; no checkpoints inside a level) [default: on; --no-collapses: off].
+    /// Now the default; the flag stays for old scripts.
+    #[arg(long, conflicts_with = "no_collapses")]
     pub collapses: bool,
-    /// BVM: vertex placement at refined levels [default: average].
+    /// BVM: keep vanishing elements (the scheme before collapses became the default).
+    #[arg(long)]
+    pub no_collapses: bool,
+    /// BVM: vertex placement at refined levels [default: average-all: regularised from level 1,
+    /// the scheme that converges Caspar–Klug shells; average: free vertices at level 1].
     #[arg(long, value_enum)]
     pub tangential: Option<TangentialArg>,
     /// BVM: topology policy [default: fixed: the VM's topology, as in the paper (contractions
@@ -248,27 +257,17 @@ impl BvmExtras {
     }
 
     fn validate(&self) -> Result<(), Failure> {
-        if !(self.checkpoint_every.is_finite() && self.checkpoint_every >= 0.0) {
-            return Err(input(format!(
-                "--checkpoint-every must be a finite number >= 0, got {}",
-                self.checkpoint_every
-            )));
-        }
-        if self.resume && self.checkpoint.is_none() {
-            return Err(input("--resume needs --checkpoint FILE"));
-        }
+        self.run_options()?;
         check_optional_output("checkpoint", self.checkpoint.as_ref())
     }
 
-    fn run_options(&self) -> RunOptions {
-        RunOptions {
-            checkpoint: self.checkpoint.as_ref().map(|path| CheckpointOptions {
-                path: path.clone(),
-                resume: self.resume,
-                every_seconds: self.checkpoint_every,
-                halt_after: self.halt_after_checkpoints,
-            }),
-        }
+    fn run_options(&self) -> Result<RunOptions, Failure> {
+        Ok(api::run_options(
+            self.checkpoint.as_deref(),
+            self.resume,
+            self.checkpoint_every,
+            self.halt_after_checkpoints,
+        )?)
     }
 }
 
@@ -315,7 +314,11 @@ impl ShellArgs {
             gamma_defect: b.gamma_defect,
             gamma_defect_b: b.gamma_defect_b,
             method: b.method.map(MethodArg::name),
-            collapses: b.collapses,
+            collapses: if b.no_collapses {
+                Some(false)
+            } else {
+                b.collapses.then_some(true)
+            },
             tangential: b.tangential.map(|t| match t {
                 TangentialArg::Average => Tangential::Average,
                 TangentialArg::AverageAll => Tangential::AverageAll,
@@ -359,12 +362,19 @@ impl ShellArgs {
 /// `--halt-after-checkpoints` hook exits with code 1, as if killed.
 pub fn shell(args: &ShellArgs) -> Outcome {
     let i = args.validate()?;
-    let bar = spinner();
-    let verbose = args.verbose;
-    let relaxed = api::relax(&i, &args.bvm.run_options(), &mut |e| {
-        crate::bvm_cmd::show(bar.as_ref(), verbose, e)
-    });
-    if let Some(b) = &bar {
+    let bvm = args.model == Model::Bvm;
+    let progress = crate::bvm_cmd::Progress {
+        prefix: if bvm { "bvm" } else { "vm" },
+        vm_every: Some(args.verbose.unwrap_or(crate::bvm_cmd::VM_EVERY)),
+        bvm_every: Some(args.verbose.unwrap_or(crate::bvm_cmd::BVM_EVERY)),
+        quiet: args.quiet,
+        input: bvm.then(|| i.clone()),
+        clock: std::time::Instant::now(),
+        bar: if args.quiet { None } else { spinner() },
+    };
+    let opts = if bvm { args.bvm.run_options()? } else { RunOptions::default() };
+    let relaxed = api::relax(&i, &opts, &mut |e| progress.show(e));
+    if let Some(b) = &progress.bar {
         b.finish_and_clear();
     }
     let (report, relaxed) = match relaxed {
@@ -418,33 +428,36 @@ pub fn shell(args: &ShellArgs) -> Outcome {
         .map_or(crate::report::Done::Ok, crate::report::Done::NotConverged))
 }
 
-/// The VM's text report, from the summary its JSON was made of.
+/// The VM's text report, from the summary its JSON was made of: `key = value` lines, as every
+/// other report.
 fn print_vm(summary: &bubbly::shell::io::Summary) {
-    let (ga, gb, h) = (summary.gamma_a, summary.gamma_b, summary.h_tilde);
-    println!("shell            {}", summary.shell);
-    println!("n_cells          {}", summary.n_cells);
-    println!("gamma_a, gamma_b {}, {}  (h~ = {:.6})", ga, gb, h);
-    println!("energy           {:.12}", summary.energy);
-    println!("iterations       {}", summary.iterations);
-    println!("t1_flips         {}", summary.t1_flips);
-    println!("grad_norm        {:.3e}", summary.grad_norm);
-    println!("max_volume_error {:.3e}", summary.max_volume_error);
-    println!(
-        "converged        {}  ({})",
-        summary.converged, summary.message
-    );
-    println!("asphericity      {:.6e}", summary.asphericity);
-    println!("wall_time        {:.3} s", summary.wall_seconds);
-    println!("class  count  half_angle_deg(mean±std)  area_ratio_a/b  height");
-    for c in &summary.classes {
-        println!(
-            "{:5}  {:5}  {:10.5} ± {:8.5}      {:10.6}  {:8.5}",
-            c.neighbours,
-            c.count,
-            c.half_angle_deg_mean,
-            c.half_angle_deg_std,
-            c.area_ratio_mean,
-            c.height_mean
+    let kv = |k: &str, v: String| println!("{k:<28} = {v}");
+    kv("shell", summary.shell.clone());
+    kv("n_cells", summary.n_cells.to_string());
+    kv("gamma_a", summary.gamma_a.to_string());
+    kv("gamma_b", summary.gamma_b.to_string());
+    if summary.cells_with_own_tensions > 0 {
+        kv(
+            "cells_with_own_tensions",
+            format!("{} (--cell-tensions)", summary.cells_with_own_tensions),
         );
     }
+    kv("h_tilde", format!("{:.6}", summary.h_tilde));
+    kv("energy", format!("{:.12}", summary.energy));
+    kv("iterations", summary.iterations.to_string());
+    kv("t1_flips", summary.t1_flips.to_string());
+    kv("grad_norm", format!("{:.3e}", summary.grad_norm));
+    kv("max_volume_error", format!("{:.3e}", summary.max_volume_error));
+    kv("converged", summary.converged.to_string());
+    kv("message", summary.message.clone());
+    kv("asphericity", format!("{:.6e}", summary.asphericity));
+    for c in &summary.classes {
+        let n = c.neighbours;
+        kv(&format!("class[{n}].count"), c.count.to_string());
+        kv(&format!("class[{n}].half_angle_deg_mean"), format!("{:.5}", c.half_angle_deg_mean));
+        kv(&format!("class[{n}].half_angle_deg_std"), format!("{:.5}", c.half_angle_deg_std));
+        kv(&format!("class[{n}].area_ratio_a_b"), format!("{:.6}", c.area_ratio_mean));
+        kv(&format!("class[{n}].height"), format!("{:.5}", c.height_mean));
+    }
+    kv("wall_seconds", format!("{:.3}", summary.wall_seconds));
 }
