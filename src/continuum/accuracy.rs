@@ -88,13 +88,32 @@ pub fn speed_vs_error(reps: usize) -> Result<Vec<SpeedError>> {
 
 #[cfg(test)]
 mod tests {
-    /// Errors shrink with the tolerance and stay within a small factor of it.
+    /// Errors shrink with the tolerance (never grow along a solver's ladder, until they reach
+    /// rounding, 1e-14) and stay within a small factor of it.
     #[test]
     fn errors_follow_the_tolerance() {
         let rows = super::speed_vs_error(1).unwrap();
         for r in &rows {
             assert!(r.time_us > 0.0 && r.error.is_finite(), "{r:?}");
             assert!(r.error <= 10.0 * r.tolerance, "{r:?}");
+        }
+        for solver in ["cap root (E_core, per point)", "critical tension"] {
+            let ladder: Vec<_> = rows.iter().filter(|r| r.solver == solver).collect();
+            assert!(ladder.len() >= 5, "{solver}");
+            for w in ladder.windows(2) {
+                assert!(w[1].tolerance < w[0].tolerance);
+                assert!(
+                    w[1].error <= w[0].error.max(1e-14),
+                    "{solver}: error grew from {:?} to {:?}",
+                    w[0],
+                    w[1]
+                );
+            }
+            let (first, last) = (ladder[0], ladder[ladder.len() - 1]);
+            assert!(
+                last.error < 1e-3 * first.error.max(1e-11),
+                "{solver}: {first:?} -> {last:?}"
+            );
         }
     }
 }

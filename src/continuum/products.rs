@@ -404,8 +404,19 @@ mod tests {
         let sc = scene(SceneKind::Core, 1.0);
         let band = feasible_band(&sc, sc.half_angle_max(), 21, 41).unwrap();
         assert!(band.len() >= 20);
+        // At each a, the vertex-line point (δ*(a), a) and the flat one (0, a), solved here on their
+        // own, lie within the band's [min, max].
         for b in &band {
-            assert!(b.energy_min <= b.energy_max);
+            let h = vertex_line_half_angle(&sc, b.a).min(sc.half_angle_max());
+            let on_line = sc.energy(h, b.a.min(sc.cell.a_max(h).unwrap())).unwrap();
+            let flat = sc.energy(0.0, b.a).unwrap();
+            for e in [on_line, flat] {
+                let tol = 1e-12 * e.abs();
+                assert!(
+                    b.energy_min - tol <= e && e <= b.energy_max + tol,
+                    "{b:?}: {e} outside"
+                );
+            }
         }
     }
 

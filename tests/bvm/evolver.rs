@@ -3,7 +3,9 @@
 //! refined), both programs evaluate it (energy, every term, volumes: 1e-12), both relax it from
 //! that same start, and the relaxed energies agree within 1e-6 relative per level; so do their
 //! Richardson extrapolations (1e-4). Also Γ = 0.9, the lumen (V/V_VM), bending and line-tension
-//! variants at level 0. Skipped with a message if evolver-nox-d is not on PATH.
+//! variants at level 0. Evolver's energies are stored in `tests/data/evolver/bvm_*.txt` (with the
+//! script): without the binary bubbly is compared with them and the live run is skipped visibly
+//! (an error where BUBBLY_REQUIRE_EVOLVER is set).
 //!
 //! Γ = 0.6 for the refined levels: at Γ = 0.9 the pentagons' luminal faces of this small shell
 //! collapse in the BVM (the paper's fig:fig_ico_shells_bubbly d) once they can curve, the minimum
@@ -24,28 +26,36 @@ use bubbly::constrained::SolverOptions;
 use bubbly::shell::{caspar_klug, minimise as vm_minimise};
 use std::process::Command;
 
-fn evolver() -> bool {
-    let ok = Command::new("evolver-nox-d")
-        .arg("-h")
-        .stdin(std::process::Stdio::null())
-        .output()
-        .is_ok();
-    if !ok {
-        println!("SKIPPED: evolver-nox-d is not on PATH");
-    }
-    ok
-}
+use crate::evolver_support as evolver;
 
 struct EvolverRun {
     /// Energy before any step, then after each block of conjugate-gradient steps.
     energies: Vec<f64>,
-    volumes: Vec<f64>,
+    /// Live runs only (the stored outputs keep energies).
+    volumes: Option<Vec<f64>>,
     bend: Option<f64>,
     seconds: f64,
 }
 
-/// Evaluate `mesh` in Evolver and relax it with `blocks` blocks of 200 conjugate-gradient steps.
-fn run_evolver(dir: &std::path::Path, name: &str, mesh: &BvmMesh, blocks: usize) -> EvolverRun {
+/// Evaluate `mesh` in Evolver and relax it with `blocks` blocks of 200 conjugate-gradient steps
+/// (`live`), or read that run's stored energies; a live run is checked against the stored one.
+fn run_evolver(
+    dir: &std::path::Path,
+    name: &str,
+    mesh: &BvmMesh,
+    blocks: usize,
+    live: bool,
+) -> EvolverRun {
+    let data = format!("bvm_{name}");
+    if !live {
+        let st = evolver::Stored::load(&data);
+        return EvolverRun {
+            energies: st.values("E"),
+            volumes: None,
+            bend: st.values("B").first().copied(),
+            seconds: 0.0,
+        };
+    }
     let fe = dir.join(format!("{name}.fe"));
     write_fe(fe.to_str().unwrap(), mesh).unwrap();
     let bend = if mesh.kappa > 0.0 {
@@ -60,9 +70,9 @@ fn run_evolver(dir: &std::path::Path, name: &str, mesh: &BvmMesh, blocks: usize)
          foreach body bb do printf \"BUBBLY_W %d %.17g\\n\", bb.id, bb.volume\nq\nq\n"
     );
     let cmd = dir.join(format!("{name}.cmd"));
-    std::fs::write(&cmd, script).unwrap();
+    std::fs::write(&cmd, &script).unwrap();
     let t = std::time::Instant::now();
-    let out = Command::new("evolver-nox-d")
+    let out = Command::new(evolver::BINARY)
         .arg("-x")
         .arg("-f")
         .arg(&cmd)
@@ -93,9 +103,21 @@ fn run_evolver(dir: &std::path::Path, name: &str, mesh: &BvmMesh, blocks: usize)
         .zip(&mesh.bodies)
         .fold(0.0f64, |m, (v, b)| m.max((v - b.target).abs()));
     assert!(dv < 1e-8, "Evolver volumes drift by {dv}");
+    let stored: Vec<(String, f64)> = bendv
+        .iter()
+        .map(|&b| ("B".to_string(), b))
+        .chain(energies.iter().map(|&e| ("E".to_string(), e)))
+        .collect();
+    let header = format!(
+        "Surface Evolver on bubbly's BVM mesh `{name}` (tests/bvm/evolver.rs writes {name}.fe):\n\
+         {} -x -f {name}.cmd {name}.fe, with {name}.cmd:\n{script}\n\
+         B: bending energy at the start; E: total energy at the start, then after each `g 200`",
+        evolver::BINARY
+    );
+    evolver::check_stored(&data, &header, &stored, 1e-9);
     EvolverRun {
         energies,
-        volumes: vols,
+        volumes: Some(vols),
         bend: bendv,
         seconds,
     }
@@ -115,6 +137,7 @@ fn compare(
     mesh: &mut BvmMesh,
     blocks: usize,
     tol: f64,
+    live: bool,
 ) -> (f64, f64) {
     compare_with(
         dir,
@@ -126,6 +149,7 @@ fn compare(
             ..Default::default()
         },
         true,
+        live,
     )
 }
 
@@ -137,12 +161,13 @@ fn compare_with(
     blocks: usize,
     opts: &SolverOptions,
     converge: bool,
+    live: bool,
 ) -> (f64, f64) {
     let ev = Evaluator::new(mesh);
     let parts = ev.energy(mesh, &mesh.x, None);
     let e0 = parts.total();
     let v0 = volumes(mesh, &mesh.x);
-    let evo = run_evolver(dir, name, mesh, blocks);
+    let evo = run_evolver(dir, name, mesh, blocks, live);
     assert!(
         ((evo.energies[0] - e0) / e0).abs() <= 1e-12,
         "{name}: start energy Evolver {} vs bubbly {e0}",
@@ -156,12 +181,14 @@ fn compare_with(
             parts.bending
         );
     }
-    assert_eq!(evo.volumes.len(), v0.len());
-    for (a, b) in evo.volumes.iter().zip(&v0) {
-        assert!(
-            (a - b).abs() <= 1e-12 * b.abs().max(1.0),
-            "{name}: volume {a} vs {b}"
-        );
+    if let Some(vols) = &evo.volumes {
+        assert_eq!(vols.len(), v0.len());
+        for (a, b) in vols.iter().zip(&v0) {
+            assert!(
+                (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                "{name}: volume {a} vs {b}"
+            );
+        }
     }
     let t = std::time::Instant::now();
     let rep = minimise(mesh, opts).unwrap();
@@ -188,10 +215,8 @@ fn compare_with(
 
 /// `levels`: (level, Evolver blocks of 200 CG steps, `Ok(bubbly's gradient tolerance)`, or
 /// `Err(n)` for a level without a smooth minimum: bubbly runs n L-BFGS iterations, unconverged).
-fn ladder_agreement(levels: &[(usize, usize, Result<f64, usize>)]) {
-    if !evolver() {
-        return;
-    }
+fn ladder_agreement(check: &str, levels: &[(usize, usize, Result<f64, usize>)]) {
+    let live = evolver::available(check);
     let dir = tempfile::tempdir().unwrap();
     let mut m = vm_start(2, 0, 0.6);
     let mut eb = Vec::new();
@@ -202,7 +227,7 @@ fn ladder_agreement(levels: &[(usize, usize, Result<f64, usize>)]) {
         }
         let name = format!("gamma06_l{level}");
         let (b, e) = match tol {
-            Ok(tol) => compare(dir.path(), &name, &mut m, blocks, tol),
+            Ok(tol) => compare(dir.path(), &name, &mut m, blocks, tol, live),
             Err(iters) => compare_with(
                 dir.path(),
                 &name,
@@ -214,6 +239,7 @@ fn ladder_agreement(levels: &[(usize, usize, Result<f64, usize>)]) {
                     ..Default::default()
                 },
                 false,
+                live,
             ),
         };
         eb.push(b);
@@ -231,27 +257,29 @@ fn ladder_agreement(levels: &[(usize, usize, Result<f64, usize>)]) {
 
 #[test]
 fn evolver_agrees_per_level_and_extrapolated() {
-    ladder_agreement(&[(0, 4, Ok(1e-7)), (1, 8, Ok(1e-7)), (2, 5, Err(1500))]);
+    ladder_agreement(
+        "bvm::evolver::evolver_agrees_per_level_and_extrapolated",
+        &[(0, 4, Ok(1e-7)), (1, 8, Ok(1e-7)), (2, 5, Err(1500))],
+    );
 }
 
 #[test]
 fn evolver_agrees_at_gamma_09_with_lumen_and_bending_at_level_0() {
-    if !evolver() {
-        return;
-    }
+    let live =
+        evolver::available("bvm::evolver::evolver_agrees_at_gamma_09_with_lumen_and_bending_at_level_0");
     let dir = tempfile::tempdir().unwrap();
     let mut m = vm_start(2, 0, 0.9);
-    compare(dir.path(), "gamma09", &mut m, 4, 1e-7);
+    compare(dir.path(), "gamma09", &mut m, 4, 1e-7, live);
     let mut m = vm_start(2, 0, 0.9);
     m.add_lumen(1.5).unwrap();
-    compare(dir.path(), "gamma09_lumen15", &mut m, 4, 1e-7);
+    compare(dir.path(), "gamma09_lumen15", &mut m, 4, 1e-7, live);
     // Bending: start from the relaxed BVM (curved fans) so the bending term is not zero.
     let mut m = vm_start(2, 0, 0.9);
     minimise(&mut m, &SolverOptions::bvm()).unwrap();
     m.set_kappa(0.5).unwrap();
-    compare(dir.path(), "gamma09_kappa05", &mut m, 4, 1e-7);
+    compare(dir.path(), "gamma09_kappa05", &mut m, 4, 1e-7, live);
     // Line tension on the basal junctions.
     let mut m = vm_start(2, 0, 0.9);
     m.set_line_tension(0.1).unwrap();
-    compare(dir.path(), "gamma09_tau01", &mut m, 4, 1e-7);
+    compare(dir.path(), "gamma09_tau01", &mut m, 4, 1e-7, live);
 }

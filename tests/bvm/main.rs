@@ -6,6 +6,8 @@ mod arbiter;
 mod collapse;
 mod common;
 mod evolver;
+#[path = "../support/evolver.rs"]
+mod evolver_support;
 mod gradients;
 mod io;
 mod limits;

@@ -248,8 +248,9 @@ fn newton_converges_levels_0_and_1_and_agrees_with_lbfgs() {
 
 /// Level 2 has no smooth minimum with free vertices: lateral triangles slide into zero area and
 /// the energy keeps falling in small steps (Surface Evolver's conjugate gradients drift the same
-/// way). L-BFGS must still lower the energy into that plateau (within 1e-6 of 117.5418859, where
-/// Evolver is after 2000 conjugate-gradient steps), keep the volumes and stop honestly.
+/// way). L-BFGS must still lower the energy into that plateau (within 1e-6 of where Evolver is
+/// after its 1000 conjugate-gradient steps on the same level, stored by `evolver.rs` in
+/// tests/data/evolver/bvm_gamma06_l2.txt), keep the volumes and stop honestly.
 #[test]
 fn level_2_lowers_the_energy_and_reports_not_converged() {
     let mut m = start(0.6);
@@ -272,9 +273,13 @@ fn level_2_lowers_the_energy_and_reports_not_converged() {
         e0, r.energy, r.grad_norm, r.iterations, r.newton_iterations, r.wall_seconds, r.termination
     );
     assert!(r.energy < e0 - 1e-3 * e0);
+    let evolver = *crate::evolver_support::Stored::load("bvm_gamma06_l2")
+        .values("E")
+        .last()
+        .unwrap();
     assert!(
-        ((r.energy - 117.5418859) / 117.5418859).abs() <= 1e-6,
-        "{}",
+        ((r.energy - evolver) / evolver).abs() <= 1e-6,
+        "{} vs Evolver {evolver}",
         r.energy
     );
     assert!(max_vol_err(&m) <= 1e-12);
@@ -418,43 +423,3 @@ fn bad_options_are_errors() {
     assert!(minimise(&mut m, &SolverOptions::bvm()).is_err());
 }
 
-/// Measurement, not a check (run with --ignored): a 400-cell random shell relaxed as a VM with
-/// T1s, then the BVM to level 2 (minimising at every level). Prints time and gradient norms.
-#[test]
-#[ignore]
-fn measure_random_400_to_level_2() {
-    let t0 = std::time::Instant::now();
-    let mut s = bubbly::shell::random_shell(400, 1, 0.9, 0.9).unwrap();
-    let (vr, flips) =
-        bubbly::shell::t1::minimise_with_t1(&mut s, &SolverOptions::vm(), 0.05, 50).unwrap();
-    println!(
-        "VM: converged {}, E {:.10}, {flips} flips, {:.1}s",
-        vr.converged(),
-        vr.energy,
-        t0.elapsed().as_secs_f64()
-    );
-    let mut m = BvmMesh::from_shell(&s).unwrap();
-    let t1 = std::time::Instant::now();
-    let opts = SolverOptions {
-        max_seconds: Some(60.0),
-        ..Default::default()
-    };
-    for level in 0..=2 {
-        if level > 0 {
-            m.refine();
-        }
-        let r = minimise(&mut m, &opts).unwrap();
-        println!(
-            "level {level}: {} vertices, E {:.12}, |p| {:.2e}, {} iterations ({} Newton), {:.1}s, max|V-1| {:.1e}: {}",
-            r.n_vertices,
-            r.energy,
-            r.grad_norm,
-            r.iterations,
-            r.newton_iterations,
-            r.wall_seconds,
-            max_vol_err(&m),
-            r.termination
-        );
-    }
-    println!("BVM levels 0-2: {:.1}s", t1.elapsed().as_secs_f64());
-}

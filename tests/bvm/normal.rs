@@ -5,7 +5,8 @@
 //! allowed directions match the analytic gradient; one free cell still tends to the sphere with
 //! h² convergence; the (2,0) shell at Γ = 0.6 (levels 0–2) measured against the free-vertex run.
 //!
-//! Measured (ignored tests, 2-core machine, 2026-12-13), (2,0) shell at Γ = 0.6, each level
+//! Measured (`cargo run --release --example bvm_measure -- normal-vs-free` and `-- normal-alternation`,
+//! 2-core machine, 2026-12-13), (2,0) shell at Γ = 0.6, each level
 //! refined from the free L-BFGS minimum of the level below:
 //! - one Normal call from the refined mesh is NOT a good discretisation: level 1 converges
 //!   (Newton 21 steps, |p| 3e-13) but to E = 118.697555 vs the free minimum 118.610812 (7e-4
@@ -26,12 +27,11 @@
 use crate::common as bvm_common;
 
 use bubbly::bvm::BvmMesh;
-use bubbly::bvm::collapse::min_relative_facet_area;
 use bubbly::bvm::energy::{Evaluator, energy};
 use bubbly::bvm::minimise::{Method, Motion, ladder, minimise, minimise_moving, richardson};
 use bubbly::constrained::SolverOptions;
 use bubbly::shell::build::SplitMix64;
-use bvm_common::{check_sphere_ladder, cube, env_or, relaxed_ck, sphere_energy};
+use bvm_common::{check_sphere_ladder, cube, sphere_energy};
 
 /// The normals `Motion::Normal` uses at positions x (volume gradient of the first body).
 fn normals(m: &BvmMesh, x: &[f64]) -> Vec<Option<[f64; 3]>> {
@@ -167,149 +167,5 @@ fn one_free_cell_with_normal_motion_tends_to_the_sphere_with_h2_convergence() {
     );
 }
 
-fn max_vol_err(m: &BvmMesh) -> f64 {
-    bubbly::bvm::energy::max_volume_error(m, &m.x)
-}
 
-/// Measurement on the (2,0) shell at Γ = 0.6: free and normal motion level by level (each level
-/// refined from the free run's minimum, so both start from the same positions).
-#[test]
-#[ignore = "measurement, minutes: cargo test --release --test bvm normal:: -- --ignored --nocapture"]
-fn shell_2_0_normal_vs_free() {
-    let max_level: usize = env_or("BVM_LEVEL", 2);
-    let secs: f64 = env_or("BVM_SECONDS", 120.0);
-    let mut m = relaxed_ck(2, 0, 0.6);
-    for level in 0..=max_level {
-        if level > 0 {
-            m.refine();
-        }
-        let m0 = m.clone();
-        let mut free_mesh = None;
-        for (motion, method) in [
-            (Motion::Free, Method::Lbfgs),
-            (Motion::Normal, Method::Newton),
-            (Motion::Normal, Method::Lbfgs),
-            (Motion::NormalJunctions, Method::Newton),
-            (Motion::NormalJunctions, Method::Lbfgs),
-        ] {
-            let mut mm = m0.clone();
-            let r = minimise_moving(
-                &mut mm,
-                &SolverOptions {
-                    method,
-                    tol: 1e-8,
-                    max_iter: if motion == Motion::Free && level >= 2 {
-                        1500
-                    } else {
-                        100_000
-                    },
-                    max_seconds: Some(secs),
-                    ..Default::default()
-                },
-                motion,
-            )
-            .unwrap();
-            println!(
-                "level {level} {motion:?} {method:?}: {} vertices, E = {:.12}, |p| = {:.2e}, {} iterations ({} Newton), {:.2}s, max|dV| = {:.1e}, min area/mean {:.1e}: {}",
-                r.n_vertices,
-                r.energy,
-                r.grad_norm,
-                r.iterations,
-                r.newton_iterations,
-                r.wall_seconds,
-                max_vol_err(&mm),
-                min_relative_facet_area(&mm),
-                r.termination
-            );
-            if motion == Motion::Free {
-                free_mesh = Some(mm);
-            }
-        }
-        m = free_mesh.unwrap();
-    }
-}
 
-/// Measurement: Evolver-like alternation on the (2,0) shell at Γ = 0.6. From the refined free
-/// minimum of the level below, repeated Normal calls (normals re-solved at every call), and
-/// repeated (free L-BFGS for `BVM_FREE_ITERS` iterations, then Normal) rounds.
-#[test]
-#[ignore = "measurement, minutes: cargo test --release --test bvm normal:: -- --ignored --nocapture"]
-fn shell_2_0_normal_alternation() {
-    let level: usize = env_or("BVM_LEVEL", 1);
-    let rounds: usize = env_or("BVM_ROUNDS", 6);
-    let free_iters: usize = env_or("BVM_FREE_ITERS", 200);
-    let secs: f64 = env_or("BVM_SECONDS", 30.0);
-    let method = match std::env::var("BVM_METHOD").as_deref() {
-        Ok("newton") => Method::Newton,
-        _ => Method::Lbfgs,
-    };
-    let mut m = relaxed_ck(2, 0, 0.6);
-    for l in 0..level {
-        minimise(
-            &mut m,
-            &SolverOptions {
-                method: Method::Lbfgs,
-                tol: 1e-8,
-                max_seconds: Some(secs),
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        println!("free level {l} done");
-        m.refine();
-    }
-    let start = m.clone();
-    let motion = match std::env::var("BVM_MOTION").as_deref() {
-        Ok("junctions") => Motion::NormalJunctions,
-        _ => Motion::Normal,
-    };
-    for with_free in [false, true] {
-        let mut mm = start.clone();
-        let mut total = 0.0;
-        for k in 0..rounds {
-            if with_free {
-                let r = minimise(
-                    &mut mm,
-                    &SolverOptions {
-                        method: Method::Lbfgs,
-                        max_iter: free_iters,
-                        tol: 1e-8,
-                        ..Default::default()
-                    },
-                )
-                .unwrap();
-                total += r.wall_seconds;
-                println!(
-                    "  round {k} free L-BFGS {free_iters}: E = {:.12}, |p| = {:.2e}",
-                    r.energy, r.grad_norm
-                );
-            }
-            let r = minimise_moving(
-                &mut mm,
-                &SolverOptions {
-                    method,
-                    tol: 1e-8,
-                    max_seconds: Some(secs),
-                    ..Default::default()
-                },
-                motion,
-            )
-            .unwrap();
-            total += r.wall_seconds;
-            println!(
-                "level {level} {} round {k} {motion:?} {method:?}: E = {:.12}, |p| = {:.2e}, {} iterations, {:.2}s (total {total:.1}s), min area/mean {:.1e}: {}",
-                if with_free {
-                    "free+normal"
-                } else {
-                    "normal only"
-                },
-                r.energy,
-                r.grad_norm,
-                r.iterations,
-                r.wall_seconds,
-                min_relative_facet_area(&mm),
-                r.termination
-            );
-        }
-    }
-}

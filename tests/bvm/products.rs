@@ -9,7 +9,7 @@ use bubbly::pipeline::{
 fn tiny() -> RunSpec {
     let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: 1, t2: 1 }, 0.9, 0);
     s.max_iter = 300;
-    s.max_seconds = Some(20.0);
+    s.max_seconds = None; // iteration limits only
     s
 }
 

@@ -3,8 +3,8 @@
 //! a fixed point (the same energy whatever the number of sweeps per round), a stationary point of
 //! the normal-motion problem with healthy triangles, and lies above the free-vertex plateau.
 //!
-//! Measured (`BVM_SWEEPS=S BVM_LEVEL=L cargo test --release --test bvm regularise:: -- --ignored
-//! --nocapture`, 2-core machine, 2026-12-13), (2,0) at Γ = 0.6, levels 0–1 free Newton
+//! Measured (`BVM_SWEEPS=S BVM_LEVEL=L cargo run --release --example bvm_measure --
+//! regularised-ladder`, 2-core machine, 2026-12-13), (2,0) at Γ = 0.6, levels 0–1 free Newton
 //! (122.128713568, 118.610817824): level 2 regularised E = 117.553042377 (7084 vertices; 85
 //! rounds with 1 sweep per round, 21 with 5, 11 with 20 or 40, since the convergence test measures
 //! the whole round's non-rigid move; they agree to 2e-12 relative; smallest triangle 0.23 of the
@@ -22,7 +22,7 @@ use bubbly::bvm::regularise::{
     RegulariseOptions, average_tangentially, minimise_regularised, non_rigid_move,
 };
 use bubbly::constrained::SolverOptions;
-use bvm_common::{env_or, relaxed_ck};
+use bvm_common::relaxed_ck;
 
 fn shell_level_2(gamma: f64) -> BvmMesh {
     let mut m = relaxed_ck(2, 0, gamma);
@@ -135,6 +135,17 @@ fn the_regularised_minimum_is_a_fixed_point_whatever_the_sweeps() {
         },
     )
     .unwrap();
+    // The numbers the module doc and docs/shells.md quote, to the digits they show.
+    assert!(
+        (energies[1] - 117.553042377).abs() <= 5e-10,
+        "regularised level 2: {:.12}",
+        energies[1]
+    );
+    assert!(
+        (fr.energy - 117.54189).abs() <= 5e-6,
+        "free plateau: {:.8}",
+        fr.energy
+    );
     let gap = (energies[1] - fr.energy) / fr.energy;
     println!(
         "free L-BFGS plateau {:.12}: regularised {gap:.2e} above",
@@ -143,70 +154,6 @@ fn the_regularised_minimum_is_a_fixed_point_whatever_the_sweeps() {
     assert!(gap > 0.0 && gap < 1e-3, "gap {gap:e}");
 }
 
-/// Measurement: (2,0) at Γ = BVM_GAMMA (0.6): free Newton at levels 0–1, then regularised
-/// rounds at levels 2.. BVM_LEVEL (2).
-#[test]
-#[ignore = "measurement: cargo test --release --test bvm regularise:: -- --ignored --nocapture"]
-fn shell_2_0_regularised_ladder() {
-    let gamma: f64 = env_or("BVM_GAMMA", 0.6);
-    let top: usize = env_or("BVM_LEVEL", 2);
-    let sweeps: usize = env_or("BVM_SWEEPS", 1);
-    let steps: usize = env_or("BVM_STEPS", 8);
-    let mut m = relaxed_ck(2, 0, gamma);
-    for level in 0..=top {
-        if level > 0 {
-            m.refine();
-        }
-        if level < 2 {
-            let r = minimise(
-                &mut m,
-                &SolverOptions {
-                    method: Method::Newton,
-                    ..Default::default()
-                },
-            )
-            .unwrap();
-            println!(
-                "level {level} free: E = {:.12}, |p| = {:.2e}, {} its, {:.2}s",
-                r.energy, r.grad_norm, r.iterations, r.wall_seconds
-            );
-            continue;
-        }
-        let opts = RegulariseOptions {
-            inner: SolverOptions {
-                method: Method::Newton,
-                max_iter: steps,
-                ..Default::default()
-            },
-            sweeps,
-            max_seconds: Some(300.0),
-            ..Default::default()
-        };
-        let r = minimise_regularised(&mut m, &opts).unwrap();
-        for (k, rd) in r.rounds.iter().enumerate() {
-            if k < 10 || k % 10 == 0 || k + 1 == r.rounds.len() {
-                println!(
-                    "  round {k}: move {:.2e}, shape move {:.2e}, E = {:.12}, |p| = {:.2e}, {} its, \
-                     inner converged {}",
-                    rd.max_move,
-                    rd.shape_move,
-                    rd.energy,
-                    rd.grad_norm,
-                    rd.iterations,
-                    rd.inner_converged
-                );
-            }
-        }
-        println!(
-            "level {level} regularised: {} vertices, E = {:.12}, {:.2}s, min area/mean {:.1e}: {}",
-            m.n_vertices(),
-            r.last.energy,
-            r.wall_seconds,
-            min_relative_facet_area(&m),
-            r.termination
-        );
-    }
-}
 
 #[test]
 fn non_rigid_move_ignores_rigid_motions_and_sees_deformations() {

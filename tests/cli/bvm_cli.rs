@@ -117,8 +117,8 @@ fn shell_model_bvm_is_bvm() {
 }
 
 /// Level 2 converges by default (tangential averaging + normal Newton); with every vertex free
-/// it stops on its iteration limit, unconverged, nearby (measured: 89.64332 averaged in 2 s; free
-/// 89.64395 after 300 iterations).
+/// it stops on its iteration limit, unconverged, nearby. The energies are bubbly's own regression
+/// values (89.64332 averaged, 89.64395 free after 300 iterations), asserted to the digits shown.
 #[test]
 fn level_2_converges_with_tangential_averaging() {
     let common = ["--ck", "1,1", "--gamma", "0.6", "--refine", "2", "--json"];
@@ -141,11 +141,14 @@ fn level_2_converges_with_tangential_averaging() {
     );
     assert_eq!(free["converged"], false);
     assert!((ea - ef).abs() < 1e-3 * ea, "average {ea} vs free {ef}");
+    assert!((ea - 89.64332).abs() <= 5e-6, "average {ea:.7}");
+    assert!((ef - 89.64395).abs() <= 5e-6, "free {ef:.7}");
 }
 
 /// A small random shell whose BVM minimum has a vanishing junction edge: `--collapses` contracts
-/// it and converges; the plain run does not (measured: 140.7234533 converged with 1 edge
-/// contracted and 3 folds resolved; 140.7246072 unconverged, |p| = 0.26 after 2000 iterations).
+/// it and converges; the plain run does not. bubbly's own regression values, asserted to the
+/// digits shown (docs/shells.md quotes the counts and |p|): 140.7234533 converged with 1 edge
+/// contracted and 3 folds resolved; 140.7246072 unconverged, |p| = 0.26 after 2000 iterations.
 #[test]
 fn collapses_converge_a_random_shell() {
     let common = [
@@ -160,6 +163,12 @@ fn collapses_converge_a_random_shell() {
         plain["energy"].as_f64().unwrap(),
     );
     assert!(ec < ep, "contracted {ec} vs plain {ep}");
+    assert!((ec - 140.7234533).abs() <= 5e-8, "contracted {ec:.9}");
+    assert!((ep - 140.7246072).abs() <= 5e-8, "plain {ep:.9}");
+    let gp = plain["grad_norm"].as_f64().unwrap();
+    assert!((gp - 0.26).abs() <= 5e-3, "plain |p| {gp}");
+    assert_eq!(c["collapses"]["edges_contracted"], 1, "{}", c["collapses"]);
+    assert_eq!(c["collapses"]["folds_resolved"], 3, "{}", c["collapses"]);
 }
 
 /// A run halted right after one of its checkpoints (exit 1, as if killed there: the file is

@@ -178,6 +178,7 @@ fn cell_tensions_change_the_run_as_the_library_does() {
     ]));
     assert_eq!(cli["converged"], true);
     let mut spec = RunSpec::new(ShellSpec::CasparKlug { t1: 2, t2: 0 }, 0.9, 0);
+    spec.max_seconds = None; // iteration limits only
     spec.cell_tensions = vec![(0, 0.8, 0.95), (7, 1.0, 0.85)];
     let lib = pipeline::relax_vm(&spec, &mut |_| {}).unwrap();
     assert_eq!(lib.shell.gamma_a[0], 0.8);
@@ -201,7 +202,8 @@ fn a_file_spec_is_keyed_by_content_and_refuses_a_changed_file() {
     let fe = dir.path().join("s.fe");
     let shell = bubbly::shell::caspar_klug(2, 0, 0.9, 0.9).unwrap();
     bubbly::shell::io::write_fe(s(&fe), &shell, true).unwrap();
-    let spec = RunSpec::new(ShellSpec::file(&fe, FileFormat::Fe).unwrap(), 0.9, 0);
+    let mut spec = RunSpec::new(ShellSpec::file(&fe, FileFormat::Fe).unwrap(), 0.9, 0);
+    spec.max_seconds = None;
     let key = spec.key();
     assert!(
         pipeline::relax_vm(&spec, &mut |_| {})
@@ -219,7 +221,8 @@ fn a_file_spec_is_keyed_by_content_and_refuses_a_changed_file() {
             r.map(|v| v.report.energy)
         ),
     }
-    let respec = RunSpec::new(ShellSpec::file(&fe, FileFormat::Fe).unwrap(), 0.9, 0);
+    let mut respec = RunSpec::new(ShellSpec::file(&fe, FileFormat::Fe).unwrap(), 0.9, 0);
+    respec.max_seconds = None;
     assert_ne!(respec.key(), key, "another content, another key");
     // Specs without per-cell tensions keep their JSON (and so their cache keys).
     let ck = RunSpec::new(ShellSpec::CasparKlug { t1: 2, t2: 0 }, 0.9, 1);

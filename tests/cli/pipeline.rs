@@ -217,7 +217,8 @@ fn resume(spec: &RunSpec, opts: &mut RunOptions) -> pipeline::RunResult {
 /// uninterrupted run does (energy, positions, iterations to the last bit); another spec is refused.
 #[test]
 fn library_run_halts_and_resumes() {
-    let spec = RunSpec::new(ShellSpec::CasparKlug { t1: 1, t2: 1 }, 0.6, 1);
+    let mut spec = RunSpec::new(ShellSpec::CasparKlug { t1: 1, t2: 1 }, 0.6, 1);
+    spec.max_seconds = None; // iteration limits only
     let whole = pipeline::run(&spec).unwrap();
     assert!(whole.converged, "{}", whole.message);
     let dir = tempfile::tempdir().unwrap();
@@ -276,6 +277,7 @@ fn library_run_halts_and_resumes() {
 fn a_resumed_level_is_the_uninterrupted_level() {
     let mut spec = RunSpec::new(ShellSpec::CasparKlug { t1: 2, t2: 0 }, 0.9, 1);
     spec.max_iter = 300;
+    spec.max_seconds = None;
     spec.tol = 1e-10;
     spec.method = Method::Lbfgs;
     let whole = pipeline::run(&spec).unwrap();

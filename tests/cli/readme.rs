@@ -2,9 +2,11 @@
 //! README.md is run (in a scratch folder) and its stdout compared with the lines under it.
 //!
 //! Rules: each expected line is matched, in order, to the next output line with the same first
-//! token (the key), so a block may show a subset of the lines. Within a line, numbers agree to 9
-//! significant digits; an expected number below 1e-6 in size (a residual) only requires the
-//! output's to be below 1e-6 too; `…` matches any one token (timings); other tokens are equal.
+//! token (the key), so a block may show a subset of the lines. Within a line, a number matches when
+//! the output's, rounded to the digits the README shows (in its notation), is the README's text:
+//! every digit shown is compared, residuals too; `…` matches any one token (timings); other
+//! tokens are equal. The README's Python block is run by python/tests/test_readme.py (in
+//! scripts/test.sh, where the package is built).
 
 use std::process::Command;
 
@@ -18,10 +20,18 @@ fn same_token(want: &str, got: &str) -> bool {
     if want == "…" || want == got {
         return true;
     }
-    match (want.parse::<f64>(), got.parse::<f64>()) {
-        (Ok(w), Ok(g)) if w.abs() < 1e-6 => g.abs() < 1e-6,
-        (Ok(w), Ok(g)) => (w - g).abs() <= 1e-9 * w.abs(),
-        _ => false,
+    let (Ok(_), Ok(g)) = (want.parse::<f64>(), got.parse::<f64>()) else {
+        return false;
+    };
+    // The output rounded to the README's digits, written the README's way.
+    let (mantissa, exp) = match want.split_once(['e', 'E']) {
+        Some((m, e)) => (m, Some(e)),
+        None => (want, None),
+    };
+    let decimals = mantissa.split_once('.').map_or(0, |(_, d)| d.len());
+    match exp {
+        Some(_) => format!("{g:.decimals$e}") == want.replace('E', "e"),
+        None => format!("{g:.decimals$}") == want,
     }
 }
 
@@ -115,14 +125,19 @@ fn the_comparison_rejects_a_changed_output() {
         check(
             "x",
             &want,
-            "a = 1\nenergy = 3.0834738221\nfeasible = true\n"
+            "a = 1\nenergy = 3.083473822140024\nfeasible = true\n"
         )
         .is_ok()
     );
     assert!(check("x", &want, "energy = 3.0834739\nfeasible = true\n").is_err());
+    assert!(check("x", &want, "energy = 3.0834738221\nfeasible = true\n").is_err());
     assert!(check("x", &want, "energy = 3.083473822140024\n").is_err());
     assert!(check("x", &want, "energy = 3.083473822140024\nfeasible = false\n").is_err());
-    let tiny = vec!["grad_norm 1.072e-9".to_string()];
-    assert!(check("x", &tiny, "grad_norm 3.0e-9").is_ok());
-    assert!(check("x", &tiny, "grad_norm 2.0e-5").is_err());
+    // Every digit shown counts, residuals too; more output digits round to the shown ones.
+    assert!(check("x", &want, "energy = 3.083473822140025\nfeasible = true\n").is_err());
+    let tiny = vec!["grad_norm 1.072e-9 ± 0.21134".to_string()];
+    assert!(check("x", &tiny, "grad_norm 1.0724e-9 ± 0.211344").is_ok());
+    assert!(check("x", &tiny, "grad_norm 1.073e-9 ± 0.21134").is_err());
+    assert!(check("x", &tiny, "grad_norm 3.0e-9 ± 0.21134").is_err());
+    assert!(check("x", &tiny, "grad_norm 1.072e-9 ± 0.21135").is_err());
 }

@@ -126,8 +126,49 @@ fn one_job_shards_and_a_pool_merge_alike_and_a_killed_run_resumes() {
     {
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
+    // Killed while running, with a checkpoint on disk (else "resumes" would not be exercised).
+    let running = child.try_wait().unwrap().is_none();
     let _ = child.kill();
     let _ = child.wait();
+    assert!(running, "the shard ended before it wrote a checkpoint");
+    let ckpts: Vec<std::path::PathBuf> = std::fs::read_dir(&killed)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().ends_with(".ckpt.json"))
+        .collect();
+    assert_eq!(ckpts.len(), 1, "one checkpoint after the kill: {ckpts:?}");
+    // The resumed run starts from it: in a copy of the folder whose checkpoint says the VM start's
+    // energy is 12345, the run reports that number (a fresh run would compute the VM again).
+    let probe = tmp.path().join("probe");
+    std::fs::create_dir(&probe).unwrap();
+    for e in std::fs::read_dir(&killed).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), probe.join(e.file_name())).unwrap();
+    }
+    let name = ckpts[0].file_name().unwrap().to_string_lossy().to_string();
+    let mut ck: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(probe.join(&name)).unwrap()).unwrap();
+    ck["vm"]["energy"] = 12345.0.into();
+    std::fs::write(probe.join(&name), ck.to_string()).unwrap();
+    ok(&[
+        "sweep",
+        "run",
+        p,
+        "--results",
+        probe.to_str().unwrap(),
+        "--shard",
+        "1/3",
+    ]);
+    let key = name.trim_end_matches(".ckpt.json");
+    let record: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(probe.join(format!("{key}.json"))).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(
+        record["report"]["result"]["vm_energy"], 12345.0,
+        "the resumed run did not start from its checkpoint"
+    );
+    assert!(!probe.join(&name).exists(), "a finished run removes its checkpoint");
     let status = bubbly(&["sweep", "status", p, "--results", killed.to_str().unwrap()]);
     assert_eq!(status.status.code(), Some(3), "not all done yet");
     for i in 0..3 {

@@ -143,33 +143,43 @@ proptest! {
     }
 }
 
-proptest! {
-    // Scene points cost an R_B minimisation each: fewer cases.
-    #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
-
-    #[test]
-    fn scene_energies_finite_or_err(
-        kind in prop_oneof![Just(SceneKind::Core), Just(SceneKind::TipVm), Just(SceneKind::Tip), Just(SceneKind::Screened), Just(SceneKind::Line)],
-        n in 3u32..=12,
-        g in 0.05..5.0f64,
-        g_def in prop_oneof![Just(None), (0.05..5.0f64).prop_map(Some)],
-        rbg in prop_oneof![1.0..30.0f64, 0.01..1.0f64],
-        tau in 0.0..1.0f64,
-        fc in free_cap(),
-        d in half_angle(),
-        e in edge(),
-    ) {
+/// Every scene over (and beyond) its parameters and domain: never NaN; in the domain
+/// (`Scene::new` accepts the parameters, 0 ≤ δ/2 < δ/2_max, 0 ≤ a ≤ a_max(δ/2)) finite terms,
+/// V = 1 and R_B > r0, or an `Infeasible` error; parameters are refused with a parameter or domain
+/// error. Scene points cost an R_B minimisation each: 600 cases, at least 150 in the domain.
+#[test]
+fn scene_energies_finite_or_err() {
+    let strategy = (
+        prop_oneof![Just(SceneKind::Core), Just(SceneKind::TipVm), Just(SceneKind::Tip), Just(SceneKind::Screened), Just(SceneKind::Line)],
+        3u32..=12,
+        0.05..5.0f64,
+        prop_oneof![Just(None), (0.05..5.0f64).prop_map(Some)],
+        prop_oneof![1.0..30.0f64, 0.01..1.0f64],
+        0.0..1.0f64,
+        free_cap(),
+        half_angle(),
+        edge(),
+    );
+    continuum_common::run_counting(file!(), 600, 150, strategy, |(kind, n, g, g_def, rbg, tau, fc, d, e)| {
         let mut spec = SceneSpec::new(kind, n, g).unwrap();
         spec.rbg_over_h = Some(rbg);
         spec.tau = tau;
         spec.options.free_cap = fc;
         spec.defect = g_def.map(|x| Tensions::equal(x).unwrap());
-        let Ok(sc) = Scene::new(spec) else { return Ok(()) };
+        let sc = match Scene::new(spec) {
+            Ok(sc) => sc,
+            Err(err) => {
+                prop_assert!(matches!(err, ContinuumError::Param(_) | ContinuumError::Domain(_)), "Scene::new: {}", err);
+                return Ok(false);
+            }
+        };
         let d = d.value(sc.half_angle_max());
+        let a_max = sc.cell.a_max(d);
         let a = match e {
-            Edge::Fraction(s) => s * sc.cell.a_max(d).unwrap_or(1.0),
+            Edge::Fraction(s) => s * a_max.unwrap_or(1.0),
             Edge::Raw(a) => a,
         };
+        let in_domain = d >= 0.0 && d < sc.half_angle_max() && a >= 0.0 && a_max.is_some_and(|m| a <= m);
         match sc.evaluate(d, a) {
             Ok(ev) => {
                 let t = ev.terms;
@@ -182,12 +192,16 @@ proptest! {
                 }
             }
             Err(err) => {
+                if in_domain {
+                    prop_assert!(matches!(err, ContinuumError::Infeasible { .. }), "in the domain: {} at {:?} δ/2 {} a {}", err, kind, d, a);
+                }
                 // A NaN may only be echoed back from a NaN input.
                 let msg = err.to_string();
                 prop_assert!(!msg.contains("NaN") || d.is_nan() || a.is_nan(), "{}", msg);
             }
         }
-    }
+        Ok(in_domain)
+    });
 }
 
 #[test]

@@ -49,7 +49,9 @@ fn ck_shell_minimises_at_fixed_volumes() {
 
 /// Random shells keep their topology here (no T1 transitions), so short edges may want to shrink
 /// through zero and the minimum can sit on a kink of the area function: the run must then say it did
-/// not converge, and the volumes must still be exact at every accepted step.
+/// not converge, and the volumes must still be exact at every accepted step. This shell (200 cells,
+/// seed 3) is such a case: its stall test fires (|p| stays ~3 after 2000 iterations) well inside
+/// the 3000-iteration limit.
 #[test]
 fn random_shell_reports_honestly() {
     let mut s = random_shell(200, 3, 1.0, 1.0).unwrap();
@@ -67,17 +69,12 @@ fn random_shell_reports_honestly() {
         "{} iters {} t {:.2}",
         rep.termination, rep.iterations, rep.wall_seconds
     );
-    assert_eq!(rep.converged(), rep.grad_norm < 1e-8);
-    if !rep.converged() {
-        assert!(
-            matches!(
-                rep.termination,
-                Termination::IterationLimit { .. } | Termination::Stalled { .. }
-            ),
-            "{}",
-            rep.termination
-        );
-    }
+    assert!(
+        matches!(rep.termination, Termination::Stalled { .. }),
+        "{}",
+        rep.termination
+    );
+    assert!(!rep.converged() && rep.grad_norm > 1e-8, "{}", rep.termination);
     assert!(rep.energy < rep.initial_energy);
     let v = volumes(&s);
     let err = v.iter().fold(0.0f64, |m, v| m.max((v - 1.0).abs()));

@@ -1,7 +1,8 @@
 //! T1 transitions let random shells reach a smooth, converged minimum: the topology stays a closed
-//! shell (Σ(6 − n) = 12), volumes stay exact, and the energy ends below the fixed-topology run.
+//! shell (Σ(6 − n) = 12), volumes stay exact, and the energy ends below the fixed-topology run,
+//! which stalls. Iteration limits only.
 
-use bubbly::constrained::SolverOptions;
+use bubbly::constrained::{SolverOptions, Termination};
 use bubbly::shell::energy::volumes;
 use bubbly::shell::t1::minimise_with_t1;
 use bubbly::shell::{minimise, random_shell};
@@ -12,13 +13,13 @@ fn random_shell_relaxes_with_t1() {
     let mut fixed = s.clone();
     let o = SolverOptions {
         tol: 1e-8,
-        max_seconds: Some(20.0),
         ..SolverOptions::vm()
     };
+    // Iteration limits only (no wall clock): the fixed topology gets 3000 iterations.
     let rf = minimise(
         &mut fixed,
         &SolverOptions {
-            max_seconds: Some(3.0),
+            max_iter: 3000,
             ..o.clone()
         },
     )
@@ -27,6 +28,12 @@ fn random_shell_relaxes_with_t1() {
     println!(
         "fixed topology: {} (E = {}); with {flips} T1s: {} (E = {}, {} iters)",
         rf.termination, rf.energy, rep.termination, rep.energy, rep.iterations
+    );
+    // Without T1s this shell stalls (as in minimise.rs), inside its 3000 iterations.
+    assert!(
+        matches!(rf.termination, Termination::Stalled { .. }),
+        "{}",
+        rf.termination
     );
     assert!(flips > 0);
     assert!(rep.converged(), "{}", rep.termination);

@@ -436,3 +436,41 @@ pub fn check_state(cell: &DefectCell, d: f64, a: f64, s: &CoreState) -> Result<(
     }
     Ok(())
 }
+
+/// Run `cases` proptest cases of `strategy` (failures persisted next to `source_file`, as
+/// `proptest!` does); `case` returns whether its point was in the domain (and so fully checked).
+/// Panics on a failed case, and when fewer than `floor` in-domain points were exercised.
+pub fn run_counting<S: proptest::strategy::Strategy>(
+    source_file: &'static str,
+    cases: u32,
+    floor: usize,
+    strategy: S,
+    case: impl Fn(S::Value) -> Result<bool, proptest::test_runner::TestCaseError>,
+) -> usize {
+    use proptest::test_runner::{Config, FileFailurePersistence, TestRunner};
+    let mut runner = TestRunner::new(Config {
+        cases,
+        source_file: Some(source_file),
+        failure_persistence: Some(Box::new(FileFailurePersistence::SourceParallel(
+            "proptest-regressions",
+        ))),
+        ..Config::default()
+    });
+    let in_domain = std::cell::Cell::new(0usize);
+    let result = runner.run(&strategy, |v| {
+        if case(v)? {
+            in_domain.set(in_domain.get() + 1);
+        }
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+    let n = in_domain.get();
+    println!("{n} of {cases} cases in the domain");
+    assert!(
+        n >= floor,
+        "only {n} of {cases} cases were in the domain (floor {floor})"
+    );
+    n
+}

@@ -1,0 +1,287 @@
+//! BVM measurements (timings, gradient norms, energies) quoted in docs/shells.md and in the module
+//! docs of tests/bvm/{normal,regularise}.rs; not checks, so not tests. Wall-clock caps are allowed
+//! here (they are in the settings printed), never in tests.
+//!
+//! `cargo run --release --example bvm_measure -- NAME`, NAME one of `random-400` (the 400-cell
+//! random shell to level 2), `normal-vs-free`, `normal-alternation` (the (2,0) shell at Γ = 0.6,
+//! free against normal motion; BVM_LEVEL, BVM_SECONDS, BVM_ROUNDS, BVM_FREE_ITERS, BVM_METHOD,
+//! BVM_MOTION) and `regularised-ladder` (BVM_GAMMA, BVM_LEVEL, BVM_SWEEPS, BVM_STEPS).
+
+use bubbly::bvm::BvmMesh;
+use bubbly::bvm::collapse::min_relative_facet_area;
+use bubbly::bvm::minimise::{Method, minimise, minimise_moving, Motion};
+use bubbly::bvm::regularise::{RegulariseOptions, minimise_regularised};
+use bubbly::constrained::SolverOptions;
+
+fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T
+where
+    T::Err: std::fmt::Debug,
+{
+    std::env::var(name).map_or(default, |s| s.parse().unwrap())
+}
+
+/// The VM minimum of the (t1, t2) shell at Γ, as a BVM mesh.
+fn relaxed_ck(t1: u32, t2: u32, gamma: f64) -> BvmMesh {
+    let mut s = bubbly::shell::caspar_klug(t1, t2, gamma, gamma).unwrap();
+    let r = bubbly::shell::minimise(&mut s, &SolverOptions::vm()).unwrap();
+    assert!(r.converged(), "VM start: {}", r.termination);
+    BvmMesh::from_shell(&s).unwrap()
+}
+
+fn max_vol_err(m: &BvmMesh) -> f64 {
+    bubbly::bvm::energy::max_volume_error(m, &m.x)
+}
+
+fn main() {
+    match std::env::args().nth(1).as_deref() {
+        Some("random-400") => measure_random_400_to_level_2(),
+        Some("normal-vs-free") => shell_2_0_normal_vs_free(),
+        Some("normal-alternation") => shell_2_0_normal_alternation(),
+        Some("regularised-ladder") => shell_2_0_regularised_ladder(),
+        _ => {
+            eprintln!("usage: bvm_measure random-400|normal-vs-free|normal-alternation|regularised-ladder");
+            std::process::exit(2);
+        }
+    }
+}
+
+/// A 400-cell random shell relaxed as a VM with
+/// T1s, then the BVM to level 2 (minimising at every level). Prints time and gradient norms.
+fn measure_random_400_to_level_2() {
+    let t0 = std::time::Instant::now();
+    let mut s = bubbly::shell::random_shell(400, 1, 0.9, 0.9).unwrap();
+    let (vr, flips) =
+        bubbly::shell::t1::minimise_with_t1(&mut s, &SolverOptions::vm(), 0.05, 50).unwrap();
+    println!(
+        "VM: converged {}, E {:.10}, {flips} flips, {:.1}s",
+        vr.converged(),
+        vr.energy,
+        t0.elapsed().as_secs_f64()
+    );
+    let mut m = BvmMesh::from_shell(&s).unwrap();
+    let t1 = std::time::Instant::now();
+    let opts = SolverOptions {
+        max_seconds: Some(60.0),
+        ..Default::default()
+    };
+    for level in 0..=2 {
+        if level > 0 {
+            m.refine();
+        }
+        let r = minimise(&mut m, &opts).unwrap();
+        println!(
+            "level {level}: {} vertices, E {:.12}, |p| {:.2e}, {} iterations ({} Newton), {:.1}s, max|V-1| {:.1e}: {}",
+            r.n_vertices,
+            r.energy,
+            r.grad_norm,
+            r.iterations,
+            r.newton_iterations,
+            r.wall_seconds,
+            max_vol_err(&m),
+            r.termination
+        );
+    }
+    println!("BVM levels 0-2: {:.1}s", t1.elapsed().as_secs_f64());
+}
+
+/// Measurement on the (2,0) shell at Γ = 0.6: free and normal motion level by level (each level
+/// refined from the free run's minimum, so both start from the same positions).
+fn shell_2_0_normal_vs_free() {
+    let max_level: usize = env_or("BVM_LEVEL", 2);
+    let secs: f64 = env_or("BVM_SECONDS", 120.0);
+    let mut m = relaxed_ck(2, 0, 0.6);
+    for level in 0..=max_level {
+        if level > 0 {
+            m.refine();
+        }
+        let m0 = m.clone();
+        let mut free_mesh = None;
+        for (motion, method) in [
+            (Motion::Free, Method::Lbfgs),
+            (Motion::Normal, Method::Newton),
+            (Motion::Normal, Method::Lbfgs),
+            (Motion::NormalJunctions, Method::Newton),
+            (Motion::NormalJunctions, Method::Lbfgs),
+        ] {
+            let mut mm = m0.clone();
+            let r = minimise_moving(
+                &mut mm,
+                &SolverOptions {
+                    method,
+                    tol: 1e-8,
+                    max_iter: if motion == Motion::Free && level >= 2 {
+                        1500
+                    } else {
+                        100_000
+                    },
+                    max_seconds: Some(secs),
+                    ..Default::default()
+                },
+                motion,
+            )
+            .unwrap();
+            println!(
+                "level {level} {motion:?} {method:?}: {} vertices, E = {:.12}, |p| = {:.2e}, {} iterations ({} Newton), {:.2}s, max|dV| = {:.1e}, min area/mean {:.1e}: {}",
+                r.n_vertices,
+                r.energy,
+                r.grad_norm,
+                r.iterations,
+                r.newton_iterations,
+                r.wall_seconds,
+                max_vol_err(&mm),
+                min_relative_facet_area(&mm),
+                r.termination
+            );
+            if motion == Motion::Free {
+                free_mesh = Some(mm);
+            }
+        }
+        m = free_mesh.unwrap();
+    }
+}
+
+/// Measurement: Evolver-like alternation on the (2,0) shell at Γ = 0.6. From the refined free
+/// minimum of the level below, repeated Normal calls (normals re-solved at every call), and
+/// repeated (free L-BFGS for `BVM_FREE_ITERS` iterations, then Normal) rounds.
+fn shell_2_0_normal_alternation() {
+    let level: usize = env_or("BVM_LEVEL", 1);
+    let rounds: usize = env_or("BVM_ROUNDS", 6);
+    let free_iters: usize = env_or("BVM_FREE_ITERS", 200);
+    let secs: f64 = env_or("BVM_SECONDS", 30.0);
+    let method = match std::env::var("BVM_METHOD").as_deref() {
+        Ok("newton") => Method::Newton,
+        _ => Method::Lbfgs,
+    };
+    let mut m = relaxed_ck(2, 0, 0.6);
+    for l in 0..level {
+        minimise(
+            &mut m,
+            &SolverOptions {
+                method: Method::Lbfgs,
+                tol: 1e-8,
+                max_seconds: Some(secs),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        println!("free level {l} done");
+        m.refine();
+    }
+    let start = m.clone();
+    let motion = match std::env::var("BVM_MOTION").as_deref() {
+        Ok("junctions") => Motion::NormalJunctions,
+        _ => Motion::Normal,
+    };
+    for with_free in [false, true] {
+        let mut mm = start.clone();
+        let mut total = 0.0;
+        for k in 0..rounds {
+            if with_free {
+                let r = minimise(
+                    &mut mm,
+                    &SolverOptions {
+                        method: Method::Lbfgs,
+                        max_iter: free_iters,
+                        tol: 1e-8,
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
+                total += r.wall_seconds;
+                println!(
+                    "  round {k} free L-BFGS {free_iters}: E = {:.12}, |p| = {:.2e}",
+                    r.energy, r.grad_norm
+                );
+            }
+            let r = minimise_moving(
+                &mut mm,
+                &SolverOptions {
+                    method,
+                    tol: 1e-8,
+                    max_seconds: Some(secs),
+                    ..Default::default()
+                },
+                motion,
+            )
+            .unwrap();
+            total += r.wall_seconds;
+            println!(
+                "level {level} {} round {k} {motion:?} {method:?}: E = {:.12}, |p| = {:.2e}, {} iterations, {:.2}s (total {total:.1}s), min area/mean {:.1e}: {}",
+                if with_free {
+                    "free+normal"
+                } else {
+                    "normal only"
+                },
+                r.energy,
+                r.grad_norm,
+                r.iterations,
+                r.wall_seconds,
+                min_relative_facet_area(&mm),
+                r.termination
+            );
+        }
+    }
+}
+
+/// Measurement: (2,0) at Γ = BVM_GAMMA (0.6): free Newton at levels 0–1, then regularised
+/// rounds at levels 2.. BVM_LEVEL (2).
+fn shell_2_0_regularised_ladder() {
+    let gamma: f64 = env_or("BVM_GAMMA", 0.6);
+    let top: usize = env_or("BVM_LEVEL", 2);
+    let sweeps: usize = env_or("BVM_SWEEPS", 1);
+    let steps: usize = env_or("BVM_STEPS", 8);
+    let mut m = relaxed_ck(2, 0, gamma);
+    for level in 0..=top {
+        if level > 0 {
+            m.refine();
+        }
+        if level < 2 {
+            let r = minimise(
+                &mut m,
+                &SolverOptions {
+                    method: Method::Newton,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            println!(
+                "level {level} free: E = {:.12}, |p| = {:.2e}, {} its, {:.2}s",
+                r.energy, r.grad_norm, r.iterations, r.wall_seconds
+            );
+            continue;
+        }
+        let opts = RegulariseOptions {
+            inner: SolverOptions {
+                method: Method::Newton,
+                max_iter: steps,
+                ..Default::default()
+            },
+            sweeps,
+            max_seconds: Some(300.0),
+            ..Default::default()
+        };
+        let r = minimise_regularised(&mut m, &opts).unwrap();
+        for (k, rd) in r.rounds.iter().enumerate() {
+            if k < 10 || k % 10 == 0 || k + 1 == r.rounds.len() {
+                println!(
+                    "  round {k}: move {:.2e}, shape move {:.2e}, E = {:.12}, |p| = {:.2e}, {} its, \
+                     inner converged {}",
+                    rd.max_move,
+                    rd.shape_move,
+                    rd.energy,
+                    rd.grad_norm,
+                    rd.iterations,
+                    rd.inner_converged
+                );
+            }
+        }
+        println!(
+            "level {level} regularised: {} vertices, E = {:.12}, {:.2}s, min area/mean {:.1e}: {}",
+            m.n_vertices(),
+            r.last.energy,
+            r.wall_seconds,
+            min_relative_facet_area(&m),
+            r.termination
+        );
+    }
+}
