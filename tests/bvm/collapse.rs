@@ -18,7 +18,7 @@ use bubbly::bvm::collapse::{
 use bubbly::bvm::energy::{Evaluator, max_volume_error, volumes};
 use bubbly::bvm::mesh::FaceKind;
 use bubbly::bvm::minimise::{Method, minimise};
-use bubbly::constrained::{SolverOptions, Termination};
+use bubbly::constrained::{SolverOptions, StallTest, Termination};
 use bubbly::shell::build::SplitMix64;
 use bubbly::shell::{caspar_klug, minimise as vm_minimise};
 use std::collections::HashSet;
@@ -335,13 +335,24 @@ fn driver_converges_where_the_fixed_topology_minimiser_stalls() {
         ("(2,0), pentagons' Γa = 3", shell_20_tense_pentagons()),
         ("random 40", random_40()),
     ] {
-        // Iteration limits only: the stall test decides the plain run.
+        // Iteration limits only: the stall test (over 300 iterations, to keep it quick) decides
+        // the plain run.
         let opts = SolverOptions {
             method: Method::Newton,
             ..Default::default()
         };
         let mut plain = m0.clone();
-        let rp = minimise(&mut plain, &opts).unwrap();
+        let rp = minimise(
+            &mut plain,
+            &SolverOptions {
+                stall: StallTest::EnergyWindow {
+                    window: 300,
+                    rtol: 1e-12,
+                },
+                ..opts.clone()
+            },
+        )
+        .unwrap();
         assert!(
             matches!(rp.termination, Termination::Stalled { .. }),
             "{name}: the plain minimiser should stall: {}",
