@@ -9,7 +9,7 @@
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::min_relative_facet_area;
-use bubbly::bvm::minimise::{Method, minimise, minimise_moving, Motion};
+use bubbly::bvm::minimise::{Method, Motion, minimise, minimise_moving};
 use bubbly::bvm::regularise::{RegulariseOptions, minimise_regularised};
 use bubbly::constrained::SolverOptions;
 
@@ -39,7 +39,9 @@ fn main() {
         Some("normal-alternation") => shell_2_0_normal_alternation(),
         Some("regularised-ladder") => shell_2_0_regularised_ladder(),
         _ => {
-            eprintln!("usage: bvm_measure random-400|normal-vs-free|normal-alternation|regularised-ladder");
+            eprintln!(
+                "usage: bvm_measure random-400|normal-vs-free|normal-alternation|regularised-ladder"
+            );
             std::process::exit(2);
         }
     }

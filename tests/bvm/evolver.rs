@@ -265,8 +265,9 @@ fn evolver_agrees_per_level_and_extrapolated() {
 
 #[test]
 fn evolver_agrees_at_gamma_09_with_lumen_and_bending_at_level_0() {
-    let live =
-        evolver::available("bvm::evolver::evolver_agrees_at_gamma_09_with_lumen_and_bending_at_level_0");
+    let live = evolver::available(
+        "bvm::evolver::evolver_agrees_at_gamma_09_with_lumen_and_bending_at_level_0",
+    );
     let dir = tempfile::tempdir().unwrap();
     let mut m = vm_start(2, 0, 0.9);
     compare(dir.path(), "gamma09", &mut m, 4, 1e-7, live);

@@ -422,4 +422,3 @@ fn bad_options_are_errors() {
     m.x[0] = f64::INFINITY;
     assert!(minimise(&mut m, &SolverOptions::bvm()).is_err());
 }
-

@@ -166,6 +166,3 @@ fn one_free_cell_with_normal_motion_tends_to_the_sphere_with_h2_convergence() {
         rich.extrapolated.unwrap() - sphere
     );
 }
-
-
-

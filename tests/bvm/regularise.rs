@@ -154,7 +154,6 @@ fn the_regularised_minimum_is_a_fixed_point_whatever_the_sweeps() {
     assert!(gap > 0.0 && gap < 1e-3, "gap {gap:e}");
 }
 
-
 #[test]
 fn non_rigid_move_ignores_rigid_motions_and_sees_deformations() {
     let m = shell_level_2(0.9);

@@ -160,15 +160,17 @@ fn one_job_shards_and_a_pool_merge_alike_and_a_killed_run_resumes() {
         "1/3",
     ]);
     let key = name.trim_end_matches(".ckpt.json");
-    let record: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(probe.join(format!("{key}.json"))).unwrap(),
-    )
-    .unwrap();
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(probe.join(format!("{key}.json"))).unwrap())
+            .unwrap();
     assert_eq!(
         record["report"]["result"]["vm_energy"], 12345.0,
         "the resumed run did not start from its checkpoint"
     );
-    assert!(!probe.join(&name).exists(), "a finished run removes its checkpoint");
+    assert!(
+        !probe.join(&name).exists(),
+        "a finished run removes its checkpoint"
+    );
     let status = bubbly(&["sweep", "status", p, "--results", killed.to_str().unwrap()]);
     assert_eq!(status.status.code(), Some(3), "not all done yet");
     for i in 0..3 {

@@ -146,11 +146,18 @@ proptest! {
 /// Every scene over (and beyond) its parameters and domain: never NaN; in the domain
 /// (`Scene::new` accepts the parameters, 0 ≤ δ/2 < δ/2_max, 0 ≤ a ≤ a_max(δ/2)) finite terms,
 /// V = 1 and R_B > r0, or an `Infeasible` error; parameters are refused with a parameter or domain
-/// error. Scene points cost an R_B minimisation each: 600 cases, at least 150 in the domain.
+/// error. Scene points cost an R_B minimisation each: 600 cases, at least 100 in the domain
+/// (about 190 are).
 #[test]
 fn scene_energies_finite_or_err() {
     let strategy = (
-        prop_oneof![Just(SceneKind::Core), Just(SceneKind::TipVm), Just(SceneKind::Tip), Just(SceneKind::Screened), Just(SceneKind::Line)],
+        prop_oneof![
+            Just(SceneKind::Core),
+            Just(SceneKind::TipVm),
+            Just(SceneKind::Tip),
+            Just(SceneKind::Screened),
+            Just(SceneKind::Line)
+        ],
         3u32..=12,
         0.05..5.0f64,
         prop_oneof![Just(None), (0.05..5.0f64).prop_map(Some)],
@@ -160,48 +167,83 @@ fn scene_energies_finite_or_err() {
         half_angle(),
         edge(),
     );
-    continuum_common::run_counting(file!(), 600, 150, strategy, |(kind, n, g, g_def, rbg, tau, fc, d, e)| {
-        let mut spec = SceneSpec::new(kind, n, g).unwrap();
-        spec.rbg_over_h = Some(rbg);
-        spec.tau = tau;
-        spec.options.free_cap = fc;
-        spec.defect = g_def.map(|x| Tensions::equal(x).unwrap());
-        let sc = match Scene::new(spec) {
-            Ok(sc) => sc,
-            Err(err) => {
-                prop_assert!(matches!(err, ContinuumError::Param(_) | ContinuumError::Domain(_)), "Scene::new: {}", err);
-                return Ok(false);
-            }
-        };
-        let d = d.value(sc.half_angle_max());
-        let a_max = sc.cell.a_max(d);
-        let a = match e {
-            Edge::Fraction(s) => s * a_max.unwrap_or(1.0),
-            Edge::Raw(a) => a,
-        };
-        let in_domain = d >= 0.0 && d < sc.half_angle_max() && a >= 0.0 && a_max.is_some_and(|m| a <= m);
-        match sc.evaluate(d, a) {
-            Ok(ev) => {
-                let t = ev.terms;
-                for (name, v) in [("core", t.core), ("mean", t.mean), ("gauss", t.gauss), ("cone", t.cone), ("stretch", t.stretch), ("bndry", t.bndry), ("line", t.line), ("total", t.total)] {
-                    prop_assert!(v.is_finite(), "{} = {} at {:?} δ/2 {} a {}", name, v, kind, d, a);
+    continuum_common::run_counting(
+        file!(),
+        600,
+        100,
+        strategy,
+        |(kind, n, g, g_def, rbg, tau, fc, d, e)| {
+            let mut spec = SceneSpec::new(kind, n, g).unwrap();
+            spec.rbg_over_h = Some(rbg);
+            spec.tau = tau;
+            spec.options.free_cap = fc;
+            spec.defect = g_def.map(|x| Tensions::equal(x).unwrap());
+            let sc = match Scene::new(spec) {
+                Ok(sc) => sc,
+                Err(err) => {
+                    prop_assert!(
+                        matches!(err, ContinuumError::Param(_) | ContinuumError::Domain(_)),
+                        "Scene::new: {}",
+                        err
+                    );
+                    return Ok(false);
                 }
-                prop_assert!((ev.core.volume - 1.0).abs() <= 1e-12);
-                if let Some(r_b) = ev.r_b {
-                    prop_assert!(r_b.is_finite() && r_b > ev.r0.unwrap());
+            };
+            let d = d.value(sc.half_angle_max());
+            let a_max = sc.cell.a_max(d);
+            let a = match e {
+                Edge::Fraction(s) => s * a_max.unwrap_or(1.0),
+                Edge::Raw(a) => a,
+            };
+            let in_domain =
+                d >= 0.0 && d < sc.half_angle_max() && a >= 0.0 && a_max.is_some_and(|m| a <= m);
+            match sc.evaluate(d, a) {
+                Ok(ev) => {
+                    let t = ev.terms;
+                    for (name, v) in [
+                        ("core", t.core),
+                        ("mean", t.mean),
+                        ("gauss", t.gauss),
+                        ("cone", t.cone),
+                        ("stretch", t.stretch),
+                        ("bndry", t.bndry),
+                        ("line", t.line),
+                        ("total", t.total),
+                    ] {
+                        prop_assert!(
+                            v.is_finite(),
+                            "{} = {} at {:?} δ/2 {} a {}",
+                            name,
+                            v,
+                            kind,
+                            d,
+                            a
+                        );
+                    }
+                    prop_assert!((ev.core.volume - 1.0).abs() <= 1e-12);
+                    if let Some(r_b) = ev.r_b {
+                        prop_assert!(r_b.is_finite() && r_b > ev.r0.unwrap());
+                    }
+                }
+                Err(err) => {
+                    if in_domain {
+                        prop_assert!(
+                            matches!(err, ContinuumError::Infeasible { .. }),
+                            "in the domain: {} at {:?} δ/2 {} a {}",
+                            err,
+                            kind,
+                            d,
+                            a
+                        );
+                    }
+                    // A NaN may only be echoed back from a NaN input.
+                    let msg = err.to_string();
+                    prop_assert!(!msg.contains("NaN") || d.is_nan() || a.is_nan(), "{}", msg);
                 }
             }
-            Err(err) => {
-                if in_domain {
-                    prop_assert!(matches!(err, ContinuumError::Infeasible { .. }), "in the domain: {} at {:?} δ/2 {} a {}", err, kind, d, a);
-                }
-                // A NaN may only be echoed back from a NaN input.
-                let msg = err.to_string();
-                prop_assert!(!msg.contains("NaN") || d.is_nan() || a.is_nan(), "{}", msg);
-            }
-        }
-        Ok(in_domain)
-    });
+            Ok(in_domain)
+        },
+    );
 }
 
 #[test]

@@ -254,42 +254,70 @@ fn scenes_reject_bad_input() {
 
 /// Every scene, anywhere in (and beyond) its domain: a finite energy with V = 1, or an error;
 /// in the domain (0 ≤ δ/2 < δ/2_max, 0 ≤ a ≤ a_max(δ/2)) only an `Infeasible` one. 256 cases, at
-/// least 60 in the domain.
+/// least 60 in the domain (about 110 are; before δ/2 was drawn as a fraction of its range, 20).
 #[test]
 fn scene_energies_are_finite_or_errors() {
     let strategy = (
-        prop_oneof![Just(SceneKind::Core), Just(SceneKind::Tip), Just(SceneKind::TipVm), Just(SceneKind::Screened), Just(SceneKind::Line)],
+        prop_oneof![
+            Just(SceneKind::Core),
+            Just(SceneKind::Tip),
+            Just(SceneKind::TipVm),
+            Just(SceneKind::Screened),
+            Just(SceneKind::Line)
+        ],
         3u32..10,
         0.05f64..4.0,
         0.05f64..4.0,
         0.5f64..30.0,
-        -0.1f64..1.7,
+        // δ/2 and a as fractions of their largest values, a little beyond both ends.
+        -0.1f64..1.2,
         -0.1f64..1.2,
     );
-    crate::common::run_counting(file!(), 256, 60, strategy, |(kind, n, g, gd, rbg, h, frac)| {
-        let mut s = SceneSpec::new(kind, n, g).unwrap();
-        s.rbg_over_h = Some(rbg);
-        s.tau = 0.05;
-        s.defect = Some(Tensions::equal(gd).unwrap());
-        let sc = match Scene::new(s) {
-            Ok(sc) => sc,
-            Err(err) => {
-                prop_assert!(matches!(err, ContinuumError::Param(_) | ContinuumError::Domain(_)), "Scene::new: {}", err);
-                return Ok(false);
+    crate::common::run_counting(
+        file!(),
+        256,
+        60,
+        strategy,
+        |(kind, n, g, gd, rbg, h_frac, frac)| {
+            let mut s = SceneSpec::new(kind, n, g).unwrap();
+            s.rbg_over_h = Some(rbg);
+            s.tau = 0.05;
+            s.defect = Some(Tensions::equal(gd).unwrap());
+            let sc = match Scene::new(s) {
+                Ok(sc) => sc,
+                Err(err) => {
+                    prop_assert!(
+                        matches!(err, ContinuumError::Param(_) | ContinuumError::Domain(_)),
+                        "Scene::new: {}",
+                        err
+                    );
+                    return Ok(false);
+                }
+            };
+            let h = h_frac * sc.half_angle_max();
+            let a_max = sc.cell.a_max(h.max(0.0));
+            let a = a_max.unwrap_or(1.0) * frac;
+            let in_domain = h >= 0.0
+                && h < sc.half_angle_max()
+                && (0.0..=1.0).contains(&frac)
+                && a_max.is_some();
+            match sc.evaluate(h, a) {
+                Ok(ev) => {
+                    prop_assert!(ev.terms.total.is_finite(), "{ev:?}");
+                    prop_assert!((ev.core.volume - 1.0).abs() < 1e-12);
+                }
+                Err(err) => prop_assert!(
+                    !in_domain || matches!(err, ContinuumError::Infeasible { .. }),
+                    "in the domain: {} at {:?} δ/2 {} a {}",
+                    err,
+                    kind,
+                    h,
+                    a
+                ),
             }
-        };
-        let a_max = sc.cell.a_max(h.max(0.0));
-        let a = a_max.unwrap_or(1.0) * frac;
-        let in_domain = h >= 0.0 && h < sc.half_angle_max() && (0.0..=1.0).contains(&frac) && a_max.is_some();
-        match sc.evaluate(h, a) {
-            Ok(ev) => {
-                prop_assert!(ev.terms.total.is_finite(), "{ev:?}");
-                prop_assert!((ev.core.volume - 1.0).abs() < 1e-12);
-            }
-            Err(err) => prop_assert!(!in_domain || matches!(err, ContinuumError::Infeasible { .. }), "in the domain: {} at {:?} δ/2 {} a {}", err, kind, h, a),
-        }
-        Ok(in_domain)
-    });
+            Ok(in_domain)
+        },
+    );
 }
 
 #[test]

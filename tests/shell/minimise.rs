@@ -74,7 +74,11 @@ fn random_shell_reports_honestly() {
         "{}",
         rep.termination
     );
-    assert!(!rep.converged() && rep.grad_norm > 1e-8, "{}", rep.termination);
+    assert!(
+        !rep.converged() && rep.grad_norm > 1e-8,
+        "{}",
+        rep.termination
+    );
     assert!(rep.energy < rep.initial_energy);
     let v = volumes(&s);
     let err = v.iter().fold(0.0f64, |m, v| m.max((v - 1.0).abs()));

@@ -53,8 +53,8 @@ fn data_path(name: &str) -> PathBuf {
 impl Stored {
     pub fn load(name: &str) -> Stored {
         let path = data_path(name);
-        let text = std::fs::read_to_string(&path)
-            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let lines = text
             .lines()
             .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
