@@ -366,6 +366,10 @@ fn driver_converges_where_the_fixed_topology_minimiser_stalls() {
         let vmax = max_volume_error(&m, &m.x);
         assert!(vmax <= 1e-10, "{name}: max |V - V0| = {vmax}");
         assert!(r.rounds >= 1);
+        if name == "random 40" {
+            // docs/shells.md quotes these counts.
+            assert_eq!((r.edges_contracted, r.folds_split), (1, 3), "{name}");
+        }
         assert!(
             r.report.energy < rp.energy,
             "{name}: converged energy {} not below the stalled {}",

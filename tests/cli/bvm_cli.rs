@@ -147,8 +147,8 @@ fn level_2_converges_with_tangential_averaging() {
 
 /// A small random shell whose BVM minimum has a vanishing junction edge: `--collapses` contracts
 /// it and converges; the plain run does not. bubbly's own regression values, asserted to the
-/// digits shown (docs/shells.md quotes the counts and |p|): 140.7234533 converged with 1 edge
-/// contracted and 3 folds resolved; 140.7246072 unconverged, |p| = 0.26 after 2000 iterations.
+/// digits shown (docs/shells.md quotes |p|): 140.7234533 converged; 140.7246072 unconverged,
+/// |p| = 0.26 after 2000 iterations. (The 1 edge and 3 folds: tests/bvm/collapse.rs.)
 #[test]
 fn collapses_converge_a_random_shell() {
     let common = [
@@ -167,8 +167,6 @@ fn collapses_converge_a_random_shell() {
     assert!((ep - 140.7246072).abs() <= 5e-8, "plain {ep:.9}");
     let gp = plain["grad_norm"].as_f64().unwrap();
     assert!((gp - 0.26).abs() <= 5e-3, "plain |p| {gp}");
-    assert_eq!(c["collapses"]["edges_contracted"], 1, "{}", c["collapses"]);
-    assert_eq!(c["collapses"]["folds_resolved"], 3, "{}", c["collapses"]);
 }
 
 /// A run halted right after one of its checkpoints (exit 1, as if killed there: the file is
