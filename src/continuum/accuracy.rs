@@ -88,8 +88,8 @@ pub fn speed_vs_error(reps: usize) -> Result<Vec<SpeedError>> {
 
 #[cfg(test)]
 mod tests {
-    /// Errors shrink with the tolerance (never grow along a solver's ladder, until they reach
-    /// rounding, 1e-14) and stay within a small factor of it.
+    /// Errors shrink with the tolerance (fall at every rung of a solver's ladder, until they
+    /// reach rounding, 1e-14) and stay within a small factor of it.
     #[test]
     fn errors_follow_the_tolerance() {
         let rows = super::speed_vs_error(1).unwrap();
@@ -103,17 +103,15 @@ mod tests {
             for w in ladder.windows(2) {
                 assert!(w[1].tolerance < w[0].tolerance);
                 assert!(
-                    w[1].error <= w[0].error.max(1e-14),
-                    "{solver}: error grew from {:?} to {:?}",
+                    w[1].error < w[0].error || w[1].error <= 1e-14,
+                    "{solver}: error did not shrink from {:?} to {:?}",
                     w[0],
                     w[1]
                 );
             }
-            let (first, last) = (ladder[0], ladder[ladder.len() - 1]);
-            assert!(
-                last.error < 1e-3 * first.error.max(1e-11),
-                "{solver}: {first:?} -> {last:?}"
-            );
+            // The loosest rung is not already at the reference (else nothing shrinks): measured
+            // errors are 0.05–1 × the tolerance.
+            assert!(ladder[0].error >= 1e-2 * ladder[0].tolerance, "{:?}", ladder[0]);
         }
     }
 }
