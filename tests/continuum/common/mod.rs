@@ -451,7 +451,7 @@ pub fn run_counting<S: proptest::strategy::Strategy>(
     let mut runner = TestRunner::new(Config {
         cases,
         source_file: Some(source_file),
-        failure_persistence: Some(Box::new(FileFailurePersistence::SourceParallel(
+        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource(
             "proptest-regressions",
         ))),
         ..Config::default()
