@@ -111,7 +111,11 @@ mod tests {
             }
             // The loosest rung is not already at the reference (else nothing shrinks): measured
             // errors are 0.05–1 × the tolerance.
-            assert!(ladder[0].error >= 1e-2 * ladder[0].tolerance, "{:?}", ladder[0]);
+            assert!(
+                ladder[0].error >= 1e-2 * ladder[0].tolerance,
+                "{:?}",
+                ladder[0]
+            );
         }
     }
 }

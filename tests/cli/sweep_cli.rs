@@ -132,7 +132,8 @@ fn one_job_shards_and_a_pool_merge_alike_and_a_killed_run_resumes() {
     let _ = child.wait();
     assert!(running, "the shard ended before it wrote a checkpoint");
     let ckpts: Vec<std::path::PathBuf> = std::fs::read_dir(&killed)
-        .unwrap()
+        .into_iter()
+        .flatten()
         .map(|e| e.unwrap().path())
         .filter(|p| p.to_string_lossy().ends_with(".ckpt.json"))
         .collect();
