@@ -10,7 +10,7 @@ use bubbly::continuum::core::DefectCell;
 use bubbly::continuum::scene::{Scene, SceneKind, SceneSpec};
 use bubbly::continuum::tissue::{self, CapArc};
 use bubbly::params::{Formulas, FreeCap, Polygon, Tensions, Tissue};
-use continuum_common::{check_state, oracle_has_root};
+use continuum_common::{check_state, oracle_has_root, scene_kind, scene_or_refusal};
 use proptest::prelude::*;
 use std::f64::consts::FRAC_PI_2;
 
@@ -151,13 +151,7 @@ proptest! {
 #[test]
 fn scene_energies_finite_or_err() {
     let strategy = (
-        prop_oneof![
-            Just(SceneKind::Core),
-            Just(SceneKind::TipVm),
-            Just(SceneKind::Tip),
-            Just(SceneKind::Screened),
-            Just(SceneKind::Line)
-        ],
+        scene_kind(),
         3u32..=12,
         0.05..5.0f64,
         prop_oneof![Just(None), (0.05..5.0f64).prop_map(Some)],
@@ -178,16 +172,8 @@ fn scene_energies_finite_or_err() {
             spec.tau = tau;
             spec.options.free_cap = fc;
             spec.defect = g_def.map(|x| Tensions::equal(x).unwrap());
-            let sc = match Scene::new(spec) {
-                Ok(sc) => sc,
-                Err(err) => {
-                    prop_assert!(
-                        matches!(err, ContinuumError::Param(_) | ContinuumError::Domain(_)),
-                        "Scene::new: {}",
-                        err
-                    );
-                    return Ok(false);
-                }
+            let Some(sc) = scene_or_refusal(spec)? else {
+                return Ok(false);
             };
             let d = d.value(sc.half_angle_max());
             let a_max = sc.cell.a_max(d);

@@ -1,5 +1,6 @@
 //! Scenes and solvers: the R_B minimum, the VM reference, landscapes, descents and folds.
 
+use crate::common::{scene_kind, scene_or_refusal};
 use bubbly::continuum::ContinuumError;
 use bubbly::continuum::scene::{Scene, SceneKind, SceneSpec};
 use bubbly::continuum::solve;
@@ -258,13 +259,7 @@ fn scenes_reject_bad_input() {
 #[test]
 fn scene_energies_are_finite_or_errors() {
     let strategy = (
-        prop_oneof![
-            Just(SceneKind::Core),
-            Just(SceneKind::Tip),
-            Just(SceneKind::TipVm),
-            Just(SceneKind::Screened),
-            Just(SceneKind::Line)
-        ],
+        scene_kind(),
         3u32..10,
         0.05f64..4.0,
         0.05f64..4.0,
@@ -283,16 +278,8 @@ fn scene_energies_are_finite_or_errors() {
             s.rbg_over_h = Some(rbg);
             s.tau = 0.05;
             s.defect = Some(Tensions::equal(gd).unwrap());
-            let sc = match Scene::new(s) {
-                Ok(sc) => sc,
-                Err(err) => {
-                    prop_assert!(
-                        matches!(err, ContinuumError::Param(_) | ContinuumError::Domain(_)),
-                        "Scene::new: {}",
-                        err
-                    );
-                    return Ok(false);
-                }
+            let Some(sc) = scene_or_refusal(s)? else {
+                return Ok(false);
             };
             let h = h_frac * sc.half_angle_max();
             let a_max = sc.cell.a_max(h.max(0.0));

@@ -474,3 +474,35 @@ pub fn run_counting<S: proptest::strategy::Strategy>(
     );
     n
 }
+
+/// Every scene kind, for the scene proptests (in the order props.rs's stored seeds were drawn).
+pub fn scene_kind() -> impl proptest::strategy::Strategy<Value = bubbly::continuum::scene::SceneKind>
+{
+    use bubbly::continuum::scene::SceneKind;
+    use proptest::strategy::Just;
+    proptest::prop_oneof![
+        Just(SceneKind::Core),
+        Just(SceneKind::TipVm),
+        Just(SceneKind::Tip),
+        Just(SceneKind::Screened),
+        Just(SceneKind::Line)
+    ]
+}
+
+/// `Scene::new`, whose refusal must be a parameter or domain error (then `None`).
+pub fn scene_or_refusal(
+    spec: bubbly::continuum::scene::SceneSpec,
+) -> Result<Option<bubbly::continuum::scene::Scene>, proptest::test_runner::TestCaseError> {
+    use bubbly::continuum::ContinuumError;
+    match bubbly::continuum::scene::Scene::new(spec) {
+        Ok(sc) => Ok(Some(sc)),
+        Err(err) => {
+            proptest::prop_assert!(
+                matches!(err, ContinuumError::Param(_) | ContinuumError::Domain(_)),
+                "Scene::new: {}",
+                err
+            );
+            Ok(None)
+        }
+    }
+}
