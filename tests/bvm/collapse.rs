@@ -18,7 +18,7 @@ use bubbly::bvm::collapse::{
 use bubbly::bvm::energy::{Evaluator, max_volume_error, volumes};
 use bubbly::bvm::mesh::FaceKind;
 use bubbly::bvm::minimise::{Method, minimise};
-use bubbly::constrained::SolverOptions;
+use bubbly::constrained::{SolverOptions, StallTest, Termination};
 use bubbly::shell::build::SplitMix64;
 use bubbly::shell::{caspar_klug, minimise as vm_minimise};
 use std::collections::HashSet;
@@ -335,15 +335,26 @@ fn driver_converges_where_the_fixed_topology_minimiser_stalls() {
         ("(2,0), pentagons' Γa = 3", shell_20_tense_pentagons()),
         ("random 40", random_40()),
     ] {
+        // Iteration limits only: the stall test (over 300 iterations, to keep it quick) decides
+        // the plain run.
         let opts = SolverOptions {
             method: Method::Newton,
-            max_seconds: Some(4.0),
             ..Default::default()
         };
         let mut plain = m0.clone();
-        let rp = minimise(&mut plain, &opts).unwrap();
+        let rp = minimise(
+            &mut plain,
+            &SolverOptions {
+                stall: StallTest::EnergyWindow {
+                    window: 300,
+                    rtol: 1e-12,
+                },
+                ..opts.clone()
+            },
+        )
+        .unwrap();
         assert!(
-            !rp.converged(),
+            matches!(rp.termination, Termination::Stalled { .. }),
             "{name}: the plain minimiser should stall: {}",
             rp.termination
         );
@@ -355,6 +366,10 @@ fn driver_converges_where_the_fixed_topology_minimiser_stalls() {
         let vmax = max_volume_error(&m, &m.x);
         assert!(vmax <= 1e-10, "{name}: max |V - V0| = {vmax}");
         assert!(r.rounds >= 1);
+        if name == "random 40" {
+            // docs/shells.md quotes these counts.
+            assert_eq!((r.edges_contracted, r.folds_split), (1, 3), "{name}");
+        }
         assert!(
             r.report.energy < rp.energy,
             "{name}: converged energy {} not below the stalled {}",

@@ -436,3 +436,73 @@ pub fn check_state(cell: &DefectCell, d: f64, a: f64, s: &CoreState) -> Result<(
     }
     Ok(())
 }
+
+/// Run `cases` proptest cases of `strategy` (failures persisted next to `source_file`, as
+/// `proptest!` does); `case` returns whether its point was in the domain (and so fully checked).
+/// Panics on a failed case, and when fewer than `floor` in-domain points were exercised.
+pub fn run_counting<S: proptest::strategy::Strategy>(
+    source_file: &'static str,
+    cases: u32,
+    floor: usize,
+    strategy: S,
+    case: impl Fn(S::Value) -> Result<bool, proptest::test_runner::TestCaseError>,
+) -> usize {
+    use proptest::test_runner::{Config, FileFailurePersistence, TestRunner};
+    let mut runner = TestRunner::new(Config {
+        cases,
+        source_file: Some(source_file),
+        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource(
+            "proptest-regressions",
+        ))),
+        ..Config::default()
+    });
+    let in_domain = std::cell::Cell::new(0usize);
+    let result = runner.run(&strategy, |v| {
+        if case(v)? {
+            in_domain.set(in_domain.get() + 1);
+        }
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+    let n = in_domain.get();
+    println!("{n} of {cases} cases in the domain");
+    assert!(
+        n >= floor,
+        "only {n} of {cases} cases were in the domain (floor {floor})"
+    );
+    n
+}
+
+/// Every scene kind, for the scene proptests (in the order props.rs's stored seeds were drawn).
+pub fn scene_kind() -> impl proptest::strategy::Strategy<Value = bubbly::continuum::scene::SceneKind>
+{
+    use bubbly::continuum::scene::SceneKind;
+    use proptest::strategy::Just;
+    proptest::prop_oneof![
+        Just(SceneKind::Core),
+        Just(SceneKind::TipVm),
+        Just(SceneKind::Tip),
+        Just(SceneKind::Screened),
+        Just(SceneKind::Line)
+    ]
+}
+
+/// `Scene::new`, whose refusal must be a parameter or domain error (then `None`).
+pub fn scene_or_refusal(
+    spec: bubbly::continuum::scene::SceneSpec,
+) -> Result<Option<bubbly::continuum::scene::Scene>, proptest::test_runner::TestCaseError> {
+    use bubbly::continuum::ContinuumError;
+    match bubbly::continuum::scene::Scene::new(spec) {
+        Ok(sc) => Ok(Some(sc)),
+        Err(err) => {
+            proptest::prop_assert!(
+                matches!(err, ContinuumError::Param(_) | ContinuumError::Domain(_)),
+                "Scene::new: {}",
+                err
+            );
+            Ok(None)
+        }
+    }
+}
