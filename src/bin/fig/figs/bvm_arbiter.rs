@@ -179,7 +179,7 @@ impl Draw for Fig {
     {
         let areas = plot::grid(
             root,
-            "bvm_arbiter — CK (T,0) shells by model (converged; level 2, all-bubbly level 0 open) against the tip scene's minimum",
+            "bvm_arbiter — CK (T,0) pentagons by shell model (converged, level 2) vs the tip minimum",
             2,
             2,
         )?;
