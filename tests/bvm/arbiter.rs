@@ -18,7 +18,12 @@ fn plane_normal(pts: &[[f64; 3]], start: [f64; 3]) -> [f64; 3] {
         let d = Vector3::new(p[0] - m[0], p[1] - m[1], p[2] - m[2]);
         c += d * d.transpose();
     }
-    let inv = c.try_inverse().expect("points not coplanar to round-off");
+    // Exactly coplanar points (a flat face whose luminal edge shut: a triangle with its fan
+    // centre and straight-edge points) have a singular covariance: their plane is `start`'s.
+    let Some(inv) = c.try_inverse() else {
+        let l = (start[0] * start[0] + start[1] * start[1] + start[2] * start[2]).sqrt();
+        return start.map(|v| v / l);
+    };
     let mut v = Vector3::new(start[0], start[1], start[2]).normalize();
     for _ in 0..200 {
         v = (inv * v).normalize();
@@ -90,18 +95,44 @@ fn pentagon_against_hand(flat: CellSet) {
         .position(|c| c.neighbours == 5)
         .unwrap();
     let face = |kind: FaceKind| {
-        (0..np)
-            .find(|&q| m.polygons[q].kind == kind && m.polygons[q].cells[0] == Some(cell))
-            .unwrap()
+        (0..np).find(|&q| m.polygons[q].kind == kind && m.polygons[q].cells[0] == Some(cell))
     };
-    let (ap, ba) = (face(FaceKind::Apical), face(FaceKind::Basal));
+    let ba = face(FaceKind::Basal).expect("the outer face");
     let got = &run.measure.cells[cell];
-    assert!((got.apical_area - area[ap]).abs() <= 1e-12 * area[ap]);
     assert!((got.basal_area - area[ba]).abs() <= 1e-12 * area[ba]);
+    // A luminal face that shut was contracted away: it measures 0 (the flat-hexagons shell's
+    // pentagons at Γ = 0.9); one that stayed is its facets' sum.
+    let ap = match face(FaceKind::Apical) {
+        Some(ap) => {
+            assert!((got.apical_area - area[ap]).abs() <= 1e-12 * area[ap]);
+            ap
+        }
+        None => {
+            assert_eq!(got.apical_area, 0.0);
+            ba
+        }
+    };
+    // A point inside the cell: between the luminal and outer faces' centroids, or, with the
+    // luminal face shut, between the outer face and the mean of the lateral faces' corners.
+    let ap_centre = if ap == ba {
+        let vs: Vec<usize> = m
+            .facets
+            .iter()
+            .filter(|f| {
+                let p = &m.polygons[f.poly];
+                p.kind == FaceKind::Lateral && p.cells.contains(&Some(cell))
+            })
+            .flat_map(|f| f.v)
+            .collect();
+        let k = vs.len() as f64;
+        std::array::from_fn(|a| vs.iter().map(|&v| p(v)[a]).sum::<f64>() / k)
+    } else {
+        cen[ap]
+    };
     // The radial axis through the pentagon's outer face.
     let r: [f64; 3] = std::array::from_fn(|k| cen[ba][k] - centre[k]);
     let rl = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
-    let mid: [f64; 3] = std::array::from_fn(|k| 0.5 * (cen[ap][k] + cen[ba][k]));
+    let mid: [f64; 3] = std::array::from_fn(|k| 0.5 * (ap_centre[k] + cen[ba][k]));
     // δ/2 of a face with unit normal n (either sign): asin(n_in · r̂), n_in pointing into the cell.
     let tilt = |n: [f64; 3], q: usize| {
         let nl = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();

@@ -212,7 +212,11 @@ fn cache_keys_are_pinned() {
         0.8,
         1,
     );
-    let keys: Vec<String> = [tiny(), random, file].iter().map(RunSpec::key).collect();
+    // tiny() as it was when the keys were pinned.
+    let mut small = RunSpec::new(ShellSpec::CasparKlug { t1: 1, t2: 1 }, 0.9, 0);
+    small.max_iter = 300;
+    small.max_seconds = Some(20.0);
+    let keys: Vec<String> = [small, random, file].iter().map(RunSpec::key).collect();
     let hash = bubbly::pipeline::content_hash(b"bubbly cell complex\n");
     assert_eq!(
         keys,
