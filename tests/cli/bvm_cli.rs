@@ -117,7 +117,7 @@ fn shell_model_bvm_is_bvm() {
 }
 
 /// Level 2 converges by default (tangential averaging + normal Newton); with every vertex free
-/// it stops on its iteration limit, unconverged, nearby. The energies are bubbly's own regression
+/// (and no collapse handling, the old plain scheme) it stops on its iteration limit, unconverged, nearby. The energies are bubbly's own regression
 /// values (89.64332 averaged, 89.64395 free after 300 iterations), asserted to the digits shown.
 #[test]
 fn level_2_converges_with_tangential_averaging() {
@@ -126,7 +126,7 @@ fn level_2_converges_with_tangential_averaging() {
     assert_eq!(a["converged"], true, "{}", a["message"]);
     let free = run_json(
         &[
-            &["bvm", "--tangential", "free", "--max-iter", "300"],
+            &["bvm", "--tangential", "free", "--no-collapses", "--max-iter", "300"],
             &common[..],
         ]
         .concat(),
