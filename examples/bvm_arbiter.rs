@@ -149,7 +149,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             s.spawn(|| {
                 loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(&(model, t, g)) = todo.get(i) else { break };
+                    let Some(&(model, t, g)) = todo.get(i) else {
+                        break;
+                    };
                     let t0 = Instant::now();
                     match run_cached(&spec(model, t, g), cache) {
                         Ok((r, cached)) => {
@@ -242,7 +244,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("outer_area", |p| p.outer_area),
     ];
     let mut limits: BTreeMap<(&str, i64), [f64; 4]> = BTreeMap::new();
-    println!("BVM shells (largest usable T per model and Γ; values at h → 0 where levels converge):");
+    println!(
+        "BVM shells (largest usable T per model and Γ; values at h → 0 where levels converge):"
+    );
     println!(
         "{:<14} {:>5} {:>4} {:>10} {:>8} {:>8} {:>9} {:>10}",
         "model", "Γ", "T", "δ/2 (°)", "a", "ratio", "outer A", "collapsed"
@@ -293,103 +297,112 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("\ncontinuum tip local minimum against the shells above (RMS over Γ):");
     println!(
         "{:<14} {:<7} {:<7} {:<10} {:<10} {:<5} {:>9} {:>7} {:>7} {:>8} {:>9}",
-        "model", "r0", "cap", "k_ico", "formulas", "faces", "δ/2 (°)", "a", "ratio", "outer A",
+        "model",
+        "r0",
+        "cap",
+        "k_ico",
+        "formulas",
+        "faces",
+        "δ/2 (°)",
+        "a",
+        "ratio",
+        "outer A",
         "collapse Γ"
     );
     for &model in &models {
-    for r0 in [R0Choice::Mid, R0Choice::Apical, R0Choice::Basal] {
-        for free_cap in [FreeCap::Basal, FreeCap::Apical] {
-            for k_ico in [KIco::Off, KIco::InYoung, KIco::InKappa, KIco::InBending] {
-                for formulas in [Formulas::Corrected, Formulas::Printed] {
-                    for bndry_faces in [BndryFaces::N, BndryFaces::Five] {
-                        let options = Options {
-                            r0,
-                            free_cap,
-                            k_ico,
-                            formulas,
-                            bndry_faces,
-                        };
-                        let mut sq = [0.0; 4];
-                        let (mut n, mut skipped) = (0usize, 0usize);
-                        for (&(_, gk), v) in limits.iter().filter(|(k, _)| k.0 == model) {
-                            let mut sp = SceneSpec::new(SceneKind::Tip, 5, gk as f64 / 1000.0)?;
-                            sp.options = options;
-                            let Ok(scene) = Scene::new(sp) else { continue };
-                            let Ok(s) = solve::summarise(&scene, &scene) else {
-                                continue;
+        for r0 in [R0Choice::Mid, R0Choice::Apical, R0Choice::Basal] {
+            for free_cap in [FreeCap::Basal, FreeCap::Apical] {
+                for k_ico in [KIco::Off, KIco::InYoung, KIco::InKappa, KIco::InBending] {
+                    for formulas in [Formulas::Corrected, Formulas::Printed] {
+                        for bndry_faces in [BndryFaces::N, BndryFaces::Five] {
+                            let options = Options {
+                                r0,
+                                free_cap,
+                                k_ico,
+                                formulas,
+                                bndry_faces,
                             };
-                            let lm = s.local_min;
-                            // An unconverged descent is no minimum to compare with.
-                            if !lm.converged {
-                                skipped += 1;
-                                continue;
-                            }
-                            // Curved areas on both sides: the continuum's caps ζ a² + π h²,
-                            // the shells' triangulated faces.
-                            let Ok(ev) = scene.evaluate(lm.half_angle, lm.a) else {
-                                continue;
-                            };
-                            let c = [
-                                lm.half_angle.to_degrees(),
-                                lm.a,
-                                ev.core.area_a / ev.core.area_b,
-                                s.local_min_outer_area,
-                            ];
-                            for k in 0..4 {
-                                sq[k] += (c[k] - v[k]).powi(2);
-                            }
-                            n += 1;
-                        }
-                        let mut sp = SceneSpec::new(SceneKind::Tip, 5, 1.0)?;
-                        sp.options = options;
-                        let collapse = solve::luminal_collapse_gamma(&sp, 0.6, 3.0, 1e-5)
-                            .map(|g| format!("{g:.3}"))
-                            .unwrap_or_else(|_| "none".into());
-                        let r: Vec<f64> = sq
-                            .iter()
-                            .map(|s| {
-                                if n > 0 {
-                                    (s / n as f64).sqrt()
-                                } else {
-                                    f64::NAN
+                            let mut sq = [0.0; 4];
+                            let (mut n, mut skipped) = (0usize, 0usize);
+                            for (&(_, gk), v) in limits.iter().filter(|(k, _)| k.0 == model) {
+                                let mut sp = SceneSpec::new(SceneKind::Tip, 5, gk as f64 / 1000.0)?;
+                                sp.options = options;
+                                let Ok(scene) = Scene::new(sp) else { continue };
+                                let Ok(s) = solve::summarise(&scene, &scene) else {
+                                    continue;
+                                };
+                                let lm = s.local_min;
+                                // An unconverged descent is no minimum to compare with.
+                                if !lm.converged {
+                                    skipped += 1;
+                                    continue;
                                 }
-                            })
-                            .collect();
-                        // The options' own (serde, CLI) names, which `fig bvm_arbiter` reads back.
-                        let v = serde_json::to_value(options)?;
-                        let name = |k: &str| v[k].as_str().unwrap_or("?").to_string();
-                        println!(
-                            "{model:<14} {:<7} {:<7} {:<10} {:<10} {:<5} {:>9.2} {:>7.4} {:>7.4} {:>8.4} {:>9}  ({n} Γ, {skipped} unconverged)",
-                            name("r0"),
-                            name("free_cap"),
-                            name("k_ico"),
-                            name("formulas"),
-                            name("bndry_faces"),
-                            r[0],
-                            r[1],
-                            r[2],
-                            r[3],
-                            collapse
-                        );
-                        writeln!(
-                            rms,
-                            "{model},{},{},{},{},{},{},{},{},{},{},{n},{skipped}",
-                            name("r0"),
-                            name("free_cap"),
-                            name("k_ico"),
-                            name("formulas"),
-                            name("bndry_faces"),
-                            r[0],
-                            r[1],
-                            r[2],
-                            r[3],
-                            collapse
-                        )?;
+                                // Curved areas on both sides: the continuum's caps ζ a² + π h²,
+                                // the shells' triangulated faces.
+                                let Ok(ev) = scene.evaluate(lm.half_angle, lm.a) else {
+                                    continue;
+                                };
+                                let c = [
+                                    lm.half_angle.to_degrees(),
+                                    lm.a,
+                                    ev.core.area_a / ev.core.area_b,
+                                    s.local_min_outer_area,
+                                ];
+                                for k in 0..4 {
+                                    sq[k] += (c[k] - v[k]).powi(2);
+                                }
+                                n += 1;
+                            }
+                            let mut sp = SceneSpec::new(SceneKind::Tip, 5, 1.0)?;
+                            sp.options = options;
+                            let collapse = solve::luminal_collapse_gamma(&sp, 0.6, 3.0, 1e-5)
+                                .map(|g| format!("{g:.3}"))
+                                .unwrap_or_else(|_| "none".into());
+                            let r: Vec<f64> = sq
+                                .iter()
+                                .map(|s| {
+                                    if n > 0 {
+                                        (s / n as f64).sqrt()
+                                    } else {
+                                        f64::NAN
+                                    }
+                                })
+                                .collect();
+                            // The options' own (serde, CLI) names, which `fig bvm_arbiter` reads back.
+                            let v = serde_json::to_value(options)?;
+                            let name = |k: &str| v[k].as_str().unwrap_or("?").to_string();
+                            println!(
+                                "{model:<14} {:<7} {:<7} {:<10} {:<10} {:<5} {:>9.2} {:>7.4} {:>7.4} {:>8.4} {:>9}  ({n} Γ, {skipped} unconverged)",
+                                name("r0"),
+                                name("free_cap"),
+                                name("k_ico"),
+                                name("formulas"),
+                                name("bndry_faces"),
+                                r[0],
+                                r[1],
+                                r[2],
+                                r[3],
+                                collapse
+                            );
+                            writeln!(
+                                rms,
+                                "{model},{},{},{},{},{},{},{},{},{},{},{n},{skipped}",
+                                name("r0"),
+                                name("free_cap"),
+                                name("k_ico"),
+                                name("formulas"),
+                                name("bndry_faces"),
+                                r[0],
+                                r[1],
+                                r[2],
+                                r[3],
+                                collapse
+                            )?;
+                        }
                     }
                 }
             }
         }
-    }
     }
     eprintln!("total {:.1} s wall", clock.elapsed().as_secs_f64());
     Ok(())

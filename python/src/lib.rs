@@ -239,8 +239,7 @@ fn relax(
                 });
             }
         };
-        let (r, relaxed) =
-            api::shell::relax(&i, &opts, &mut observer).map_err(py_err)?;
+        let (r, relaxed) = api::shell::relax(&i, &opts, &mut observer).map_err(py_err)?;
         if let Some(err) = callback_error {
             return Err(err);
         }

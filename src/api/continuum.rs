@@ -269,7 +269,10 @@ impl CriticalInput {
             check_rbg(r, &self.model)?;
         }
         if !(self.tol > 0.0 && self.tol < 0.1) {
-            return Err(input(format!("--tol must be in (0, 0.1), got {}", self.tol)));
+            return Err(input(format!(
+                "--tol must be in (0, 0.1), got {}",
+                self.tol
+            )));
         }
         Ok(())
     }
@@ -429,9 +432,11 @@ pub fn critical(i: &CriticalInput, on_point: &mut dyn FnMut()) -> Result<Critica
     let crit = |k: usize| rows[k].1.gamma_defect_crit;
     let result = if i.rbg_over_h.len() == 1 {
         match (rows.first(), none.first()) {
-            (Some((_, c)), _) => json!({ "gamma_defect_crit": c.gamma_defect_crit, "bracket": c.bracket,
+            (Some((_, c)), _) => {
+                json!({ "gamma_defect_crit": c.gamma_defect_crit, "bracket": c.bracket,
                 "last_bulged_half_angle_deg": c.last_bulged.half_angle.to_degrees(),
-                "last_bulged_a": c.last_bulged.a, "descents": c.evaluations }),
+                "last_bulged_a": c.last_bulged.a, "descents": c.evaluations })
+            }
             (None, Some((_, why))) => json!({ "gamma_defect_crit": null, "why": why }),
             (None, None) => unreachable!("one value, one outcome"),
         }
@@ -439,7 +444,10 @@ pub fn critical(i: &CriticalInput, on_point: &mut dyn FnMut()) -> Result<Critica
         let point = |k: usize| json!({ "rbg_over_h": rows[k].0, "gamma_defect_crit": crit(k) });
         let mut curve: Vec<(f64, Value)> = (0..rows.len()).map(|k| (rows[k].0, point(k))).collect();
         curve.extend(none.iter().map(|(r, why)| {
-            (*r, json!({ "rbg_over_h": r, "gamma_defect_crit": null, "why": why }))
+            (
+                *r,
+                json!({ "rbg_over_h": r, "gamma_defect_crit": null, "why": why }),
+            )
         }));
         curve.sort_by(|a, b| a.0.total_cmp(&b.0));
         let curve: Vec<Value> = curve.into_iter().map(|(_, v)| v).collect();

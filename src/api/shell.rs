@@ -3,8 +3,8 @@
 
 use super::{ApiError, Report, Result, in_range, input, positive_up_to, tension, tension_opt};
 use crate::pipeline::{
-    self, BvmRun, CellSet, Event, FileFormat, SharedFace, Method, PipelineError, RunOptions, RunSpec, ShellSpec,
-    Tangential, Topology, VmRun, VmStart,
+    self, BvmRun, CellSet, Event, FileFormat, Method, PipelineError, RunOptions, RunSpec,
+    SharedFace, ShellSpec, Tangential, Topology, VmRun, VmStart,
 };
 use crate::shell::io::Summary;
 use serde::{Deserialize, Serialize};
@@ -398,7 +398,11 @@ fn collapsed_minimum(vm: &VmRun) -> Option<String> {
         return None;
     }
     let cells = &vm.measure.cells;
-    let mean = cells.iter().map(|c| c.apical_area + c.basal_area).sum::<f64>() / (2 * cells.len().max(1)) as f64;
+    let mean = cells
+        .iter()
+        .map(|c| c.apical_area + c.basal_area)
+        .sum::<f64>()
+        / (2 * cells.len().max(1)) as f64;
     let tiny = |a: f64| a <= 1e-9 * mean;
     let apical = cells.iter().filter(|c| tiny(c.apical_area)).count();
     let basal = cells.iter().filter(|c| tiny(c.basal_area)).count();
@@ -450,7 +454,9 @@ pub const DEFAULT_TANGENTIAL: Tangential = Tangential::AverageAll;
 pub fn stall_hint(spec: &RunSpec, level: usize, message: &str) -> String {
     if level >= 1 && !spec.tangential.averages_at(level) {
         let c = if spec.contracts() { "" } else { " --collapses" };
-        return format!("try --tangential average-all{c} (free vertices fold beside a shutting face)");
+        return format!(
+            "try --tangential average-all{c} (free vertices fold beside a shutting face)"
+        );
     }
     if !spec.contracts() {
         return "try --collapses (contract the vanishing junction edges and faces)".into();
@@ -523,7 +529,13 @@ pub fn relax(
                 .levels
                 .iter()
                 .find(|l| !l.converged)
-                .map(|l| format!("; level {}: {}", l.level, stall_hint(&spec, l.level, &l.message)))
+                .map(|l| {
+                    format!(
+                        "; level {}: {}",
+                        l.level,
+                        stall_hint(&spec, l.level, &l.message)
+                    )
+                })
                 .unwrap_or_default();
             let mut result = serde_json::to_value(&r).map_err(ser)?;
             // Per-level measurements (each level's cells), as the figures' results keep them.

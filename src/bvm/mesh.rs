@@ -746,7 +746,11 @@ impl Ties {
                     let mut chain = vec![a, first];
                     while !node(*chain.last().unwrap()) {
                         let (prev, cur) = (chain[chain.len() - 2], chain[chain.len() - 1]);
-                        let next = if jn[cur][0] == prev { jn[cur][1] } else { jn[cur][0] };
+                        let next = if jn[cur][0] == prev {
+                            jn[cur][1]
+                        } else {
+                            jn[cur][0]
+                        };
                         if next == a {
                             break;
                         }

@@ -313,7 +313,8 @@ pub fn minimise_regularised_observed(
                 None,
             )?;
             pr.converged()
-                && non_rigid_move(&mesh.x, &probe.x) / mesh.mean_edge(&mesh.x).max(f64::MIN_POSITIVE)
+                && non_rigid_move(&mesh.x, &probe.x)
+                    / mesh.mean_edge(&mesh.x).max(f64::MIN_POSITIVE)
                     < opts.move_tol
                 && (pr.energy - r.energy).abs() <= opts.energy_rtol * r.energy.abs()
         };

@@ -589,9 +589,7 @@ pub fn critical_defect_tension_with(
     loop {
         let g = hi - step;
         if g <= 1e-6 {
-            return Err(ContinuumError::NoCrossing {
-                lowest: hi,
-            });
+            return Err(ContinuumError::NoCrossing { lowest: hi });
         }
         let m = descend(g, (hi_min.half_angle, hi_min.a))?;
         evals += 1;

@@ -32,7 +32,10 @@ pub use run::{
     Event, FileStart, RunOptions, bvm_start, bvm_start_from_file, read_file_shell, rebuild,
     relax_vm, run, run_observed,
 };
-pub use spec::{CellSet, FileFormat, RunSpec, SharedFace, ShellSpec, Tangential, Topology, VmStart, content_hash};
+pub use spec::{
+    CellSet, FileFormat, RunSpec, SharedFace, ShellSpec, Tangential, Topology, VmStart,
+    content_hash,
+};
 
 pub use crate::bvm::io::LevelSummary;
 pub use crate::bvm::minimise::Method;

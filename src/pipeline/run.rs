@@ -393,18 +393,19 @@ pub fn run_observed(
             });
         }
         // Steps of a collapse or averaging level (checkpoints there come between levels only).
-        let mut round_step = |topo: &BvmMesh, iteration: usize, p: &crate::constrained::Progress<'_>| {
-            let dv = || crate::bvm::energy::max_volume_error(topo, &p.state.x);
-            observer(&Event::Step {
-                level: l,
-                last_level,
-                iteration,
-                energy: p.energy,
-                grad_norm: p.grad_norm,
-                seconds: p.seconds,
-                max_volume_error: VolumeError(&dv),
-            });
-        };
+        let mut round_step =
+            |topo: &BvmMesh, iteration: usize, p: &crate::constrained::Progress<'_>| {
+                let dv = || crate::bvm::energy::max_volume_error(topo, &p.state.x);
+                observer(&Event::Step {
+                    level: l,
+                    last_level,
+                    iteration,
+                    energy: p.energy,
+                    grad_norm: p.grad_norm,
+                    seconds: p.seconds,
+                    max_volume_error: VolumeError(&dv),
+                });
+            };
         let (mut r, stats) = if averaging {
             regularised_level(&mut mesh, &lopts, spec.contracts(), &mut round_step)?
         } else if spec.contracts() {

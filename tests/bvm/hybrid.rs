@@ -72,7 +72,10 @@ fn tied_vertices_fold_gradients_jacobian_and_hessian() {
                 xp[i] = m.x[i];
                 err = err.max(((ep - em) / (2.0 * h) - g[i]).abs());
             }
-            assert!(err <= 1e-7 * gmax, "{shared:?} level {refine} κ {kappa}: gradient {err:e}");
+            assert!(
+                err <= 1e-7 * gmax,
+                "{shared:?} level {refine} κ {kappa}: gradient {err:e}"
+            );
 
             // Volume Jacobian, folded onto the masters.
             let nb = m.bodies.len();
@@ -155,7 +158,10 @@ fn an_all_flat_mesh_is_the_vm_at_every_level() {
     let nv = m.n_vertices();
     for level in 0..3 {
         let e = bubbly::bvm::energy::energy(&m, &m.x);
-        assert!((e - e_vm).abs() <= 1e-12 * e_vm, "level {level}: {e} vs {e_vm}");
+        assert!(
+            (e - e_vm).abs() <= 1e-12 * e_vm,
+            "level {level}: {e} vs {e_vm}"
+        );
         // Nothing to refine: every face is a fan, every junction between flat faces.
         assert_eq!(m.n_vertices(), nv);
         m.refine();
@@ -163,7 +169,10 @@ fn an_all_flat_mesh_is_the_vm_at_every_level() {
     // Made flat only at level 0.
     let mut r = BvmMesh::from_shell(&shell).unwrap();
     r.refine();
-    assert!(r.set_flat_cells(&vec![true; r.n_cells()], SharedFace::Flat).is_err());
+    assert!(
+        r.set_flat_cells(&vec![true; r.n_cells()], SharedFace::Flat)
+            .is_err()
+    );
 }
 
 fn spec(flat: CellSet, level: usize) -> RunSpec {
@@ -181,11 +190,19 @@ fn spec(flat: CellSet, level: usize) -> RunSpec {
 #[test]
 fn a_bubbly_pentagon_among_flat_hexagons_lies_between_the_bvm_and_the_vm() {
     let level = 2;
-    let hybrid = run_observed(&spec(CellSet::Hexagons, level), &RunOptions::default(), &mut |_| {})
-        .unwrap();
+    let hybrid = run_observed(
+        &spec(CellSet::Hexagons, level),
+        &RunOptions::default(),
+        &mut |_| {},
+    )
+    .unwrap();
     assert!(hybrid.result.converged, "{}", hybrid.result.message);
-    let bvm = run_observed(&spec(CellSet::None, level), &RunOptions::default(), &mut |_| {})
-        .unwrap();
+    let bvm = run_observed(
+        &spec(CellSet::None, level),
+        &RunOptions::default(),
+        &mut |_| {},
+    )
+    .unwrap();
     assert!(bvm.result.converged, "{}", bvm.result.message);
     let (e_h, e_b, e_v) = (
         hybrid.result.bvm.energy,
@@ -205,7 +222,10 @@ fn a_bubbly_pentagon_among_flat_hexagons_lies_between_the_bvm_and_the_vm() {
         }
         assert!(p.flat, "polygon {pi} of a hexagon is curved");
         for v in m.polygon_vertices(pi) {
-            assert!(ties.is_tied(v) || jn[v].len() > 2, "polygon {pi}: vertex {v} is free");
+            assert!(
+                ties.is_tied(v) || jn[v].len() > 2,
+                "polygon {pi}: vertex {v} is free"
+            );
         }
     }
     // The pentagons did refine: curved faces have interior points.

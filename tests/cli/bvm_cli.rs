@@ -126,7 +126,14 @@ fn level_2_converges_with_tangential_averaging() {
     assert_eq!(a["converged"], true, "{}", a["message"]);
     let free = run_json(
         &[
-            &["bvm", "--tangential", "free", "--no-collapses", "--max-iter", "300"],
+            &[
+                "bvm",
+                "--tangential",
+                "free",
+                "--no-collapses",
+                "--max-iter",
+                "300",
+            ],
             &common[..],
         ]
         .concat(),
@@ -157,7 +164,13 @@ fn collapses_converge_a_random_shell() {
     ];
     let c = run_json(&[&["bvm", "--collapses"], &common[..]].concat());
     assert_eq!(c["converged"], true, "{}", c["message"]);
-    let plain = run_json(&[&["bvm", "--no-collapses", "--max-iter", "2000"], &common[..]].concat());
+    let plain = run_json(
+        &[
+            &["bvm", "--no-collapses", "--max-iter", "2000"],
+            &common[..],
+        ]
+        .concat(),
+    );
     assert_eq!(plain["converged"], false, "{}", plain["message"]);
     let (ec, ep) = (
         c["energy"].as_f64().unwrap(),
@@ -182,7 +195,15 @@ fn halted_run_resumes_to_the_same_result() {
     let ck = dir.path().join("run.ckpt.json");
     let ck = ck.to_str().unwrap();
     let common = [
-        "--ck", "1,1", "--gamma", "0.6", "--refine", "1", "--json", "--tangential", "average",
+        "--ck",
+        "1,1",
+        "--gamma",
+        "0.6",
+        "--refine",
+        "1",
+        "--json",
+        "--tangential",
+        "average",
         "--no-collapses",
     ];
     let whole = run_json(&[&["shell", "--model", "bvm"], &common[..]].concat());

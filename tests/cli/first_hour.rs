@@ -13,9 +13,8 @@ fn bubbly(args: &[&str]) -> Output {
 
 fn json(args: &[&str]) -> Value {
     let out = bubbly(args);
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
-        panic!("{args:?}: {e}: {}", String::from_utf8_lossy(&out.stderr))
-    })
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("{args:?}: {e}: {}", String::from_utf8_lossy(&out.stderr)))
 }
 
 /// Every key that names an angle, anywhere in `v`, carries its unit (`_deg` or `_rad`).
@@ -24,7 +23,9 @@ fn angle_keys_without_unit(prefix: &str, v: &Value, out: &mut Vec<String>) {
         Value::Object(m) => {
             for (k, x) in m {
                 let lk = k.to_lowercase();
-                let angle = ["angle", "theta", "phi", "psi"].iter().any(|a| lk.contains(a));
+                let angle = ["angle", "theta", "phi", "psi"]
+                    .iter()
+                    .any(|a| lk.contains(a));
                 if angle && !(lk.contains("_deg") || lk.contains("_rad")) {
                     out.push(format!("{prefix}.{k}"));
                 }
@@ -46,14 +47,34 @@ fn every_angle_in_the_json_outputs_names_its_unit() {
     let land = dir.path().join("l.csv");
     let land = land.to_str().unwrap();
     let runs: Vec<Vec<&str>> = vec![
-        vec!["core", "--n", "5", "--gamma", "0.65", "--half-angle-deg", "10", "--a", "0.4"],
+        vec![
+            "core",
+            "--n",
+            "5",
+            "--gamma",
+            "0.65",
+            "--half-angle-deg",
+            "10",
+            "--a",
+            "0.4",
+        ],
         vec!["tip-vm", "--gamma", "0.9"],
         vec!["tip", "--gamma", "0.9"],
         vec!["screened", "--gamma", "0.9", "--gamma-defect", "0.6"],
         vec!["critical", "--gamma", "0.9", "--rbg-over-h", "5"],
-        vec!["landscape", "--scene", "tip", "--grid", "5x5", "--out", land],
+        vec![
+            "landscape",
+            "--scene",
+            "tip",
+            "--grid",
+            "5x5",
+            "--out",
+            land,
+        ],
         vec!["shell", "--ck", "2,0"],
-        vec!["shell", "--model", "bvm", "--ck", "1,1", "--refine", "0", "--quiet"],
+        vec![
+            "shell", "--model", "bvm", "--ck", "1,1", "--refine", "0", "--quiet",
+        ],
     ];
     let mut bad = Vec::new();
     for args in runs {
@@ -63,20 +84,34 @@ fn every_angle_in_the_json_outputs_names_its_unit() {
     // The per-cell rows of a BVM shell are in degrees: their class mean is the class's.
     let v = json(&["bvm", "--ck", "1,1", "--refine", "0", "--quiet", "--json"]);
     let m = &v["result"]["measure"];
-    let fives: Vec<f64> = m["cells"].as_array().unwrap().iter()
+    let fives: Vec<f64> = m["cells"]
+        .as_array()
+        .unwrap()
+        .iter()
         .filter(|c| c["neighbours"] == 5)
         .map(|c| c["half_angle_deg"].as_f64().unwrap())
         .collect();
-    let class = m["classes"].as_array().unwrap().iter().find(|c| c["neighbours"] == 5).unwrap();
+    let class = m["classes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["neighbours"] == 5)
+        .unwrap();
     let mean = fives.iter().sum::<f64>() / fives.len() as f64;
-    assert!((mean - class["half_angle_deg_mean"].as_f64().unwrap()).abs() < 1e-9, "{mean} vs {class}");
+    assert!(
+        (mean - class["half_angle_deg_mean"].as_f64().unwrap()).abs() < 1e-9,
+        "{mean} vs {class}"
+    );
     assert!(bad.is_empty(), "angle fields without a unit: {bad:?}");
     let csv = std::fs::read_to_string(land).unwrap();
     let header = csv.lines().next().unwrap();
     for col in header.split(',') {
         let c = col.to_lowercase();
         if c.contains("angle") {
-            assert!(c.contains("_deg") || c.contains("_rad"), "landscape column {col}");
+            assert!(
+                c.contains("_deg") || c.contains("_rad"),
+                "landscape column {col}"
+            );
         }
     }
 }
@@ -94,7 +129,11 @@ fn reports_are_key_value_and_runs_log_under_their_model() {
         assert!(line.contains(" = "), "not key = value: {line}");
     }
     // The run's Γ, not a per-cell mean (once 0.9000000000000002).
-    assert!(text.lines().any(|l| l.split_whitespace().collect::<Vec<_>>() == ["gamma_a", "=", "0.9"]), "{text}");
+    assert!(
+        text.lines()
+            .any(|l| l.split_whitespace().collect::<Vec<_>>() == ["gamma_a", "=", "0.9"]),
+        "{text}"
+    );
     let err = stderr(&vm);
     assert!(!err.contains("bvm:") && err.contains("vm:"), "{err}");
     let quiet = bubbly(&["shell", "--ck", "2,0", "--quiet"]);
@@ -103,11 +142,23 @@ fn reports_are_key_value_and_runs_log_under_their_model() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("t.csv");
     std::fs::write(&csv, "cell,gamma_a,gamma_b\n0,0.5,0.5\n3,0.6,0.7\n").unwrap();
-    let ct = bubbly(&["shell", "--ck", "2,0", "--cell-tensions", csv.to_str().unwrap()]);
+    let ct = bubbly(&[
+        "shell",
+        "--ck",
+        "2,0",
+        "--cell-tensions",
+        csv.to_str().unwrap(),
+    ]);
     assert!(String::from_utf8_lossy(&ct.stdout).contains("cells_with_own_tensions      = 2"));
     // Tensions beyond --gamma's range are refused as --gamma's are.
     std::fs::write(&csv, "0,5000,1\n").unwrap();
-    let bad = bubbly(&["shell", "--ck", "2,0", "--cell-tensions", csv.to_str().unwrap()]);
+    let bad = bubbly(&[
+        "shell",
+        "--ck",
+        "2,0",
+        "--cell-tensions",
+        csv.to_str().unwrap(),
+    ]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(stderr(&bad).contains("[0.01, 100]"), "{}", stderr(&bad));
 }
@@ -116,10 +167,20 @@ fn reports_are_key_value_and_runs_log_under_their_model() {
 fn resume_without_its_checkpoint_names_the_flags() {
     let dir = tempfile::tempdir().unwrap();
     let ck = dir.path().join("none.json");
-    let o = bubbly(&["bvm", "--ck", "1,1", "--checkpoint", ck.to_str().unwrap(), "--resume"]);
+    let o = bubbly(&[
+        "bvm",
+        "--ck",
+        "1,1",
+        "--checkpoint",
+        ck.to_str().unwrap(),
+        "--resume",
+    ]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(e.contains("--resume") && e.contains("--checkpoint") && e.contains("none.json"), "{e}");
+    assert!(
+        e.contains("--resume") && e.contains("--checkpoint") && e.contains("none.json"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -128,7 +189,12 @@ fn edge_cases_that_once_failed() {
     let o = bubbly(&["shell", "--ck", "1,0", "--json"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert!(v["result"]["message"].as_str().unwrap().contains("collapsed"));
+    assert!(
+        v["result"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("collapsed")
+    );
     // tip at Γ = 100: the local minimum is not above the fully bulged state.
     let t = json(&["tip", "--gamma", "100", "--json"]);
     let lm = t["result"]["local_min"]["delta_e"].as_f64().unwrap();
@@ -143,32 +209,70 @@ fn edge_cases_that_once_failed() {
     // Help text as the outputs: the default δ/2 range of a tip at Γ = 0.9 is 30.39°.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("l.csv");
-    let l = json(&["landscape", "--scene", "tip", "--grid", "3x3", "--out", out.to_str().unwrap(), "--json"]);
+    let l = json(&[
+        "landscape",
+        "--scene",
+        "tip",
+        "--grid",
+        "3x3",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
     let hi = l["input"]["half_angle_deg"][1].as_f64().unwrap();
     let help = String::from_utf8_lossy(&bubbly(&["landscape", "--help"]).stdout).into_owned();
     assert!(help.contains(&format!("{hi:.2}°")), "{hi} not in the help");
-    let fig = Command::new(env!("CARGO_BIN_EXE_fig")).arg("--help").output().unwrap();
+    let fig = Command::new(env!("CARGO_BIN_EXE_fig"))
+        .arg("--help")
+        .output()
+        .unwrap();
     assert!(!String::from_utf8_lossy(&fig.stdout).contains("continuum figures of"));
 }
 
 #[test]
 fn the_bvm_json_has_per_level_cells_and_a_stalled_level_says_what_helps() {
-    let v = json(&["bvm", "--ck", "1,1", "--gamma", "0.6", "--refine", "1", "--quiet", "--json"]);
+    let v = json(&[
+        "bvm", "--ck", "1,1", "--gamma", "0.6", "--refine", "1", "--quiet", "--json",
+    ]);
     let lc = v["result"]["level_cells"].as_array().unwrap();
     assert_eq!(lc.len(), 2);
     assert_eq!(lc[0].as_array().unwrap().len(), 32);
     // The old free-vertex scheme, stopped early: the level says so with the flag that helps.
     let o = bubbly(&[
-        "bvm", "--ck", "3,0", "--refine", "1", "--tangential", "average", "--no-collapses",
-        "--max-iter", "5",
+        "bvm",
+        "--ck",
+        "3,0",
+        "--refine",
+        "1",
+        "--tangential",
+        "average",
+        "--no-collapses",
+        "--max-iter",
+        "5",
     ]);
     assert_eq!(o.status.code(), Some(3));
     let e = stderr(&o);
-    assert!(e.contains("level 0 stalled") && e.contains("try --collapses"), "{e}");
+    assert!(
+        e.contains("level 0 stalled") && e.contains("try --collapses"),
+        "{e}"
+    );
     // A time limit is reported as the limit given, not what was left of it.
-    let o = bubbly(&["bvm", "--ck", "3,0", "--refine", "0", "--max-seconds", "0.01", "--quiet", "--json"]);
+    let o = bubbly(&[
+        "bvm",
+        "--ck",
+        "3,0",
+        "--refine",
+        "0",
+        "--max-seconds",
+        "0.01",
+        "--quiet",
+        "--json",
+    ]);
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
-    let m = v["result"]["levels"][0]["message"].as_str().unwrap().to_string();
+    let m = v["result"]["levels"][0]["message"]
+        .as_str()
+        .unwrap()
+        .to_string();
     if m.contains("time limit") {
         assert!(m.contains("time limit 0.01 s"), "{m}");
     }
@@ -182,14 +286,33 @@ fn a_collapsed_level_2_mesh_round_trips_through_fe_and_json() {
     let fe = dir.path().join("m.fe");
     let ck = dir.path().join("m.ckpt");
     let first = json(&[
-        "bvm", "--ck", "3,0", "--gamma", "0.9", "--refine", "2", "--quiet", "--json",
-        "--fe", fe.to_str().unwrap(), "--checkpoint", ck.to_str().unwrap(),
+        "bvm",
+        "--ck",
+        "3,0",
+        "--gamma",
+        "0.9",
+        "--refine",
+        "2",
+        "--quiet",
+        "--json",
+        "--fe",
+        fe.to_str().unwrap(),
+        "--checkpoint",
+        ck.to_str().unwrap(),
     ]);
     let r = &first["result"];
     assert_eq!(r["converged"], true, "{}", r["message"]);
     let e0 = r["energy"].as_f64().unwrap();
     for (flag, file) in [("--from-fe", &fe), ("--from-json", &ck)] {
-        let again = json(&["bvm", flag, file.to_str().unwrap(), "--gamma", "0.9", "--quiet", "--json"]);
+        let again = json(&[
+            "bvm",
+            flag,
+            file.to_str().unwrap(),
+            "--gamma",
+            "0.9",
+            "--quiet",
+            "--json",
+        ]);
         let a = &again["result"];
         let levels = a["levels"].as_array().unwrap();
         assert_eq!(levels.len(), 1, "{flag}");
@@ -212,7 +335,11 @@ fn a_collapsed_level_2_mesh_round_trips_through_fe_and_json() {
 fn sweep_plans_fail_whole_and_merge_needs_results() {
     let dir = tempfile::tempdir().unwrap();
     let plan = dir.path().join("p.toml");
-    std::fs::write(&plan, "kind = \"tip\"\n[base]\ngamma = 0.9\n[[axis]]\nname = \"gamma\"\nvalues = [0.5, -1.0]\n").unwrap();
+    std::fs::write(
+        &plan,
+        "kind = \"tip\"\n[base]\ngamma = 0.9\n[[axis]]\nname = \"gamma\"\nvalues = [0.5, -1.0]\n",
+    )
+    .unwrap();
     for sub in ["list", "run"] {
         let mut args = vec!["sweep", sub, plan.to_str().unwrap()];
         let res = dir.path().join("r");
@@ -230,8 +357,13 @@ fn sweep_plans_fail_whole_and_merge_needs_results() {
     std::fs::write(&plan, "kind = \"tip\"\n[base]\ngamma = 0.9\n").unwrap();
     let out = dir.path().join("m.csv");
     let o = bubbly(&[
-        "sweep", "merge", plan.to_str().unwrap(), "--results", dir.path().join("misspelt").to_str().unwrap(),
-        "--out", out.to_str().unwrap(),
+        "sweep",
+        "merge",
+        plan.to_str().unwrap(),
+        "--results",
+        dir.path().join("misspelt").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("misspelt") && !out.exists());

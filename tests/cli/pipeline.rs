@@ -75,7 +75,14 @@ fn cli_args(spec: &RunSpec) -> Vec<String> {
     opt("--gamma-defect-b", spec.defect_gamma_b);
     opt("--lumen-ratio", spec.lumen_ratio);
     // The CLI's default is collapses on; the spec's own value either way.
-    a.push(if spec.collapses { "--collapses" } else { "--no-collapses" }.into());
+    a.push(
+        if spec.collapses {
+            "--collapses"
+        } else {
+            "--no-collapses"
+        }
+        .into(),
+    );
     a
 }
 

@@ -244,7 +244,10 @@ fn bad_plans_are_one_line_errors() {
     ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("run 1") && err.contains("--gamma must be in"), "{err}");
+    assert!(
+        err.contains("run 1") && err.contains("--gamma must be in"),
+        "{err}"
+    );
     assert!(!dir.exists() || std::fs::read_dir(&dir).unwrap().next().is_none());
 }
 

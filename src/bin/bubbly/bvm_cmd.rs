@@ -18,8 +18,8 @@
 //! inside) is redone from its start, so the result is the uninterrupted run's, bit for bit. The
 //! file records the inputs and a resume with different inputs is refused.
 
-use bubbly::bvm::io::Report;
 use bubbly::api::shell::ShellInput;
+use bubbly::bvm::io::Report;
 use bubbly::pipeline::Event;
 use std::time::Instant;
 

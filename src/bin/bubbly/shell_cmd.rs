@@ -372,7 +372,11 @@ pub fn shell(args: &ShellArgs) -> Outcome {
         clock: std::time::Instant::now(),
         bar: if args.quiet { None } else { spinner() },
     };
-    let opts = if bvm { args.bvm.run_options()? } else { RunOptions::default() };
+    let opts = if bvm {
+        args.bvm.run_options()?
+    } else {
+        RunOptions::default()
+    };
     let relaxed = api::relax(&i, &opts, &mut |e| progress.show(e));
     if let Some(b) = &progress.bar {
         b.finish_and_clear();
@@ -447,17 +451,32 @@ fn print_vm(summary: &bubbly::shell::io::Summary) {
     kv("iterations", summary.iterations.to_string());
     kv("t1_flips", summary.t1_flips.to_string());
     kv("grad_norm", format!("{:.3e}", summary.grad_norm));
-    kv("max_volume_error", format!("{:.3e}", summary.max_volume_error));
+    kv(
+        "max_volume_error",
+        format!("{:.3e}", summary.max_volume_error),
+    );
     kv("converged", summary.converged.to_string());
     kv("message", summary.message.clone());
     kv("asphericity", format!("{:.6e}", summary.asphericity));
     for c in &summary.classes {
         let n = c.neighbours;
         kv(&format!("class[{n}].count"), c.count.to_string());
-        kv(&format!("class[{n}].half_angle_deg_mean"), format!("{:.5}", c.half_angle_deg_mean));
-        kv(&format!("class[{n}].half_angle_deg_std"), format!("{:.5}", c.half_angle_deg_std));
-        kv(&format!("class[{n}].area_ratio_a_b"), format!("{:.6}", c.area_ratio_mean));
-        kv(&format!("class[{n}].height"), format!("{:.5}", c.height_mean));
+        kv(
+            &format!("class[{n}].half_angle_deg_mean"),
+            format!("{:.5}", c.half_angle_deg_mean),
+        );
+        kv(
+            &format!("class[{n}].half_angle_deg_std"),
+            format!("{:.5}", c.half_angle_deg_std),
+        );
+        kv(
+            &format!("class[{n}].area_ratio_a_b"),
+            format!("{:.6}", c.area_ratio_mean),
+        );
+        kv(
+            &format!("class[{n}].height"),
+            format!("{:.5}", c.height_mean),
+        );
     }
     kv("wall_seconds", format!("{:.3}", summary.wall_seconds));
 }

@@ -196,7 +196,10 @@ pub fn sweep(cmd: &SweepCommand) -> Outcome {
             let (_, runs) = load(&a.r.plan)?;
             let dir = &a.r.results;
             if !dir.is_dir() {
-                return Err(input(format!("--results {}: no such folder", dir.display())));
+                return Err(input(format!(
+                    "--results {}: no such folder",
+                    dir.display()
+                )));
             }
             if !runs.iter().any(|r| sweep::status(dir, r) == Status::Done) {
                 return Err(input(format!(

@@ -55,8 +55,8 @@ fn best_options(ctx: &Ctx) -> R<Option<(Options, String)>> {
     }
     let (header, rows) = read_csv(&p)?;
     let find = |name: &str| header.iter().position(|h| h == name);
-    let col = find("rms_half_angle_deg")
-        .ok_or_else(|| format!("{RMS}: no column rms_half_angle_deg"))?;
+    let col =
+        find("rms_half_angle_deg").ok_or_else(|| format!("{RMS}: no column rms_half_angle_deg"))?;
     let first = find("r0").ok_or_else(|| format!("{RMS}: no column r0"))?;
     let model = find("model");
     let flat = |r: &&Vec<String>| model.is_some_and(|m| r[m] == "flat-hexagons");
@@ -200,35 +200,35 @@ impl Draw for Fig {
                 .collect();
             let all_t = tq.distinct("t");
             for (mi, src) in models.iter().enumerate() {
-            let bvm = tq.filter("source", src);
-            for tt in bvm.distinct("t").iter() {
-                let k = all_t.iter().position(|x| x == tt).unwrap_or(0);
-                let bt = bvm.filter("t", tt);
-                for level in [2.0, 0.0] {
-                    let rows = bt
-                        .rows
-                        .iter()
-                        .filter(|r| r[2] == Cell::Num(level))
-                        .cloned()
-                        .collect::<Vec<_>>();
-                    if rows.is_empty() {
-                        continue;
+                let bvm = tq.filter("source", src);
+                for tt in bvm.distinct("t").iter() {
+                    let k = all_t.iter().position(|x| x == tt).unwrap_or(0);
+                    let bt = bvm.filter("t", tt);
+                    for level in [2.0, 0.0] {
+                        let rows = bt
+                            .rows
+                            .iter()
+                            .filter(|r| r[2] == Cell::Num(level))
+                            .cloned()
+                            .collect::<Vec<_>>();
+                        if rows.is_empty() {
+                            continue;
+                        }
+                        let pts = Table { rows, ..bt.clone() }.xy("gamma", "value");
+                        let style = if level == 2.0 {
+                            Style::Markers((mi % 4) as u8)
+                        } else {
+                            Style::Open
+                        };
+                        let name = src.trim_start_matches("bvm ");
+                        series.push(Series::new(
+                            format!("{name} {tt}, level {level}"),
+                            pts,
+                            PALETTE[k % PALETTE.len()],
+                            style,
+                        ));
                     }
-                    let pts = Table { rows, ..bt.clone() }.xy("gamma", "value");
-                    let style = if level == 2.0 {
-                        Style::Markers((mi % 4) as u8)
-                    } else {
-                        Style::Open
-                    };
-                    let name = src.trim_start_matches("bvm ");
-                    series.push(Series::new(
-                        format!("{name} {tt}, level {level}"),
-                        pts,
-                        PALETTE[k % PALETTE.len()],
-                        style,
-                    ));
                 }
-            }
             }
             let p = LinePanel {
                 title: format!("({}) pentagon {label}", (b'a' + qi as u8) as char),
