@@ -50,6 +50,8 @@ pub struct Evaluator {
     /// Bending vertices, each one's κ_if, and, CSR, the facets of each one's star.
     bend_verts: Vec<usize>,
     bend_kappa: Vec<f64>,
+    /// Some bending vertex has κ_if ≠ 0 (fixed per topology: not rescanned per evaluation).
+    bending: bool,
     star_off: Vec<usize>,
     star_facets: Vec<usize>,
     /// Volume Jacobian: for body b, entries `jac_off[b]..jac_off[b+1]` name vertices `jac_vert`.
@@ -135,6 +137,7 @@ impl Evaluator {
             }
         }
         Self {
+            bending: bend_kappa.iter().any(|&k| k != 0.0),
             bend_verts,
             bend_kappa,
             star_off,
@@ -190,7 +193,7 @@ impl Evaluator {
 
     /// Whether some bending vertex has κ_if ≠ 0.
     pub fn has_bending(&self) -> bool {
-        self.bend_kappa.iter().any(|&k| k != 0.0)
+        self.bending
     }
 
     /// Energy parts at x; if `grad` is given, it is overwritten with ∇E with respect to the free

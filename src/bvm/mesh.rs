@@ -757,7 +757,7 @@ impl Ties {
                         chain.push(next);
                     }
                     let b = *chain.last().unwrap();
-                    if chain.len() < 3 || !node(b) || b < a || b == a {
+                    if chain.len() < 3 || !node(b) || b <= a {
                         continue;
                     }
                     let borders_flat = chain

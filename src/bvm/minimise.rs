@@ -102,40 +102,37 @@ impl constrained::Problem for BvmProblem<'_> {
     /// adds the junction planes.
     fn bases(&mut self, x: &[f64]) -> Option<Vec<Basis>> {
         let ties = self.ev.ties();
-        if self.motion == Motion::Free {
-            if ties.is_empty() {
-                return None;
-            }
-            let mut bases = vec![Basis::FREE; self.mesh.n_vertices()];
-            ties.vert.iter().for_each(|&v| bases[v] = Basis::FIXED);
-            return Some(bases);
+        if self.motion == Motion::Free && ties.is_empty() {
+            return None;
         }
         let mesh = self.mesh;
-        let mut vols = vec![0.0; mesh.bodies.len()];
-        let mut jac = vec![[0.0; 3]; self.ev.jac_vert.len()];
-        self.ev.volumes(mesh, x, &mut vols, Some(&mut jac));
         let mut bases = vec![Basis::FREE; mesh.n_vertices()];
-        for (e, j) in jac.iter().enumerate() {
-            let v = self.ev.jac_vert[e];
-            // The first body's entry only (dim 3: not set yet).
-            if mesh.interior_of[v].is_some() && bases[v].dim == 3 {
-                let l = (j[0] * j[0] + j[1] * j[1] + j[2] * j[2]).sqrt();
-                if l > 0.0 {
-                    bases[v] = Basis::line([j[0] / l, j[1] / l, j[2] / l]);
+        if self.motion != Motion::Free {
+            let mut vols = vec![0.0; mesh.bodies.len()];
+            let mut jac = vec![[0.0; 3]; self.ev.jac_vert.len()];
+            self.ev.volumes(mesh, x, &mut vols, Some(&mut jac));
+            for (e, j) in jac.iter().enumerate() {
+                let v = self.ev.jac_vert[e];
+                // The first body's entry only (dim 3: not set yet).
+                if mesh.interior_of[v].is_some() && bases[v].dim == 3 {
+                    let l = (j[0] * j[0] + j[1] * j[1] + j[2] * j[2]).sqrt();
+                    if l > 0.0 {
+                        bases[v] = Basis::line([j[0] / l, j[1] / l, j[2] / l]);
+                    }
                 }
             }
-        }
-        if self.motion == Motion::NormalJunctions {
-            for (v, nb) in mesh.junction_neighbours().iter().enumerate() {
-                if v < mesh.n_corners || nb.len() != 2 || mesh.interior_of[v].is_some() {
-                    continue;
-                }
-                let t: Vec<f64> = (0..3)
-                    .map(|a| x[3 * nb[1] + a] - x[3 * nb[0] + a])
-                    .collect();
-                let l = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
-                if l > 0.0 {
-                    bases[v] = Basis::plane_normal_to([t[0] / l, t[1] / l, t[2] / l]);
+            if self.motion == Motion::NormalJunctions {
+                for (v, nb) in mesh.junction_neighbours().iter().enumerate() {
+                    if v < mesh.n_corners || nb.len() != 2 || mesh.interior_of[v].is_some() {
+                        continue;
+                    }
+                    let t: Vec<f64> = (0..3)
+                        .map(|a| x[3 * nb[1] + a] - x[3 * nb[0] + a])
+                        .collect();
+                    let l = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+                    if l > 0.0 {
+                        bases[v] = Basis::plane_normal_to([t[0] / l, t[1] / l, t[2] / l]);
+                    }
                 }
             }
         }

@@ -5,7 +5,7 @@
 //! shell, so that axis is its apico-basal one), with the area-weighted face normals beside it.
 
 use bubbly::bvm::mesh::FaceKind;
-use bubbly::pipeline::{CellSet, Method, RunOptions, RunSpec, ShellSpec, Tangential, run_observed};
+use bubbly::pipeline::{CellSet, RunOptions, run_observed};
 use nalgebra::{Matrix3, Vector3};
 
 /// The unit normal of the least-squares plane through `pts`: the covariance's smallest
@@ -52,14 +52,8 @@ fn flat_hexagons_pentagon_matches_a_hand_computation() {
 }
 
 fn pentagon_against_hand(flat: CellSet) {
-    let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: 2, t2: 0 }, 0.9, 1);
+    let mut s = crate::common::converging_spec(2, 0.9, 1);
     s.flat = flat;
-    s.collapses = true;
-    s.tangential = Tangential::AverageAll;
-    s.method = Method::NewtonOrLbfgs;
-    s.tol = 1e-6;
-    s.max_iter = 20_000;
-    s.max_seconds = None;
     let run = run_observed(&s, &RunOptions::default(), &mut |_| {}).unwrap();
     assert!(run.result.converged, "{}", run.result.message);
     let m = &run.mesh;

@@ -3,10 +3,11 @@
 //! all-flat mesh is the VM at every level; a bubbly pentagon among flat hexagons lies between the
 //! BVM and the VM.
 
+use crate::common::{converging_spec, lagrangian_gradient};
 use bubbly::bvm::energy::Evaluator;
 use bubbly::bvm::hessian::Hessian;
 use bubbly::bvm::{BvmMesh, CellSet, SharedFace};
-use bubbly::pipeline::{Method, RunOptions, RunSpec, ShellSpec, Tangential, run_observed};
+use bubbly::pipeline::{RunOptions, RunSpec, run_observed};
 use bubbly::shell::build::SplitMix64;
 use bubbly::shell::caspar_klug;
 
@@ -106,21 +107,7 @@ fn tied_vertices_fold_gradients_jacobian_and_hessian() {
 
             // Hessian of the Lagrangian E − λ·V against differences of its folded gradient.
             let lambda: Vec<f64> = (0..nb).map(|b| 0.3 + 0.01 * b as f64).collect();
-            let lgrad = |x: &[f64]| -> Vec<f64> {
-                let mut g = vec![0.0; n];
-                ev.energy(&m, x, Some(&mut g));
-                let mut vols = vec![0.0; nb];
-                let mut jac = vec![[0.0; 3]; ev.jac_vert.len()];
-                ev.volumes(&m, x, &mut vols, Some(&mut jac));
-                for b in 0..nb {
-                    for e in ev.jac_off[b]..ev.jac_off[b + 1] {
-                        for a in 0..3 {
-                            g[3 * ev.jac_vert[e] + a] -= lambda[b] * jac[e][a];
-                        }
-                    }
-                }
-                g
-            };
+            let lgrad = |x: &[f64]| lagrangian_gradient(&ev, &m, &lambda, x);
             let mut hess = Hessian::new(&m, &ev);
             hess.assemble(&m, &ev, &m.x, 1.0, &lambda);
             let hh = 1e-5;
@@ -176,13 +163,7 @@ fn an_all_flat_mesh_is_the_vm_at_every_level() {
 }
 
 fn spec(flat: CellSet, level: usize) -> RunSpec {
-    let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: 2, t2: 0 }, 0.9, level);
-    s.collapses = true;
-    s.tangential = Tangential::AverageAll;
-    s.method = Method::NewtonOrLbfgs;
-    s.tol = 1e-6;
-    s.max_iter = 20_000;
-    s.max_seconds = None;
+    let mut s = converging_spec(2, 0.9, level);
     s.flat = flat;
     s
 }

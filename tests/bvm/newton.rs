@@ -149,22 +149,7 @@ fn lagrangian_hessian_product_matches_directional_difference() {
     h.assemble(&m, &ev, &m.x, 1.0, &lam);
     let n = m.x.len();
     let v: Vec<f64> = (0..n).map(|_| rng.uniform() - 0.5).collect();
-    let lgrad = |x: &[f64]| -> Vec<f64> {
-        let mut g = vec![0.0; n];
-        ev.energy(&m, x, Some(&mut g));
-        let mut vols = vec![0.0; nb];
-        let mut jac = vec![[0.0; 3]; ev.jac_vert.len()];
-        ev.volumes(&m, x, &mut vols, Some(&mut jac));
-        for b in 0..nb {
-            for e in ev.jac_off[b]..ev.jac_off[b + 1] {
-                let w = ev.jac_vert[e];
-                for a in 0..3 {
-                    g[3 * w + a] -= lam[b] * jac[e][a];
-                }
-            }
-        }
-        g
-    };
+    let lgrad = |x: &[f64]| crate::common::lagrangian_gradient(&ev, &m, &lam, x);
     let t = 1e-6;
     let xp: Vec<f64> = m.x.iter().zip(&v).map(|(x, d)| x + t * d).collect();
     let xm: Vec<f64> = m.x.iter().zip(&v).map(|(x, d)| x - t * d).collect();

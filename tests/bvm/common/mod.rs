@@ -121,3 +121,40 @@ where
 {
     std::env::var(name).map_or(default, |s| s.parse().unwrap())
 }
+
+/// ∇(E − Σ_b λ_b V_b) at x: the gradient whose differences the Hessian tests compare with.
+pub fn lagrangian_gradient(
+    ev: &bubbly::bvm::energy::Evaluator,
+    m: &BvmMesh,
+    lambda: &[f64],
+    x: &[f64],
+) -> Vec<f64> {
+    let nb = m.bodies.len();
+    let mut g = vec![0.0; x.len()];
+    ev.energy(m, x, Some(&mut g));
+    let mut vols = vec![0.0; nb];
+    let mut jac = vec![[0.0; 3]; ev.jac_vert.len()];
+    ev.volumes(m, x, &mut vols, Some(&mut jac));
+    for b in 0..nb {
+        for e in ev.jac_off[b]..ev.jac_off[b + 1] {
+            for a in 0..3 {
+                g[3 * ev.jac_vert[e] + a] -= lambda[b] * jac[e][a];
+            }
+        }
+    }
+    g
+}
+
+/// A (T1,T2) run that converges in the arbiter's way: collapses, the regularised scheme from
+/// level 1, Newton falling back to L-BFGS, |p| ≤ 1e-6, iteration limits only.
+pub fn converging_spec(t1: u32, gamma: f64, level: usize) -> bubbly::pipeline::RunSpec {
+    use bubbly::pipeline::{Method, RunSpec, ShellSpec, Tangential};
+    let mut s = RunSpec::new(ShellSpec::CasparKlug { t1, t2: 0 }, gamma, level);
+    s.collapses = true;
+    s.tangential = Tangential::AverageAll;
+    s.method = Method::NewtonOrLbfgs;
+    s.tol = 1e-6;
+    s.max_iter = 20_000;
+    s.max_seconds = None;
+    s
+}
