@@ -97,6 +97,8 @@ pub struct ShellInput {
     pub shared_face: Option<SharedFace>,
     /// BVM: the cells whose interfaces carry `bending` [default: all].
     pub bending_cells: Option<CellSet>,
+    /// BVM: continuation in κ_if, decades per level (`RunSpec::bending_ramp`) [default: 0].
+    pub bending_ramp: Option<u32>,
 }
 
 impl Default for ShellInput {
@@ -132,6 +134,7 @@ impl Default for ShellInput {
             flat: None,
             shared_face: None,
             bending_cells: None,
+            bending_ramp: None,
         }
     }
 }
@@ -179,6 +182,7 @@ impl ShellInput {
             ("flat", self.flat.is_some()),
             ("shared-face", self.shared_face.is_some()),
             ("bending-cells", self.bending_cells.is_some()),
+            ("bending-ramp", self.bending_ramp.is_some()),
         ]
         .into_iter()
         .find_map(|(name, g)| g.then_some(name))
@@ -227,6 +231,17 @@ impl ShellInput {
                 tension_opt("gamma-defect-b", self.gamma_defect_b)?;
                 if self.bending_cells.is_some() && self.bending.is_none() {
                     return Err(input("--bending-cells needs --bending K"));
+                }
+                if let Some(r) = self.bending_ramp {
+                    if self.bending.is_none() {
+                        return Err(input("--bending-ramp needs --bending K"));
+                    }
+                    if r > crate::pipeline::spec::MAX_BENDING_RAMP {
+                        return Err(input(format!(
+                            "--bending-ramp {r} is more decades than make a difference; use <= {}",
+                            crate::pipeline::spec::MAX_BENDING_RAMP
+                        )));
+                    }
                 }
                 if self.refine() > 5 {
                     return Err(input(format!(
@@ -300,6 +315,7 @@ impl ShellInput {
         spec.flat = self.flat.clone().unwrap_or_default();
         spec.shared_face = self.shared_face.unwrap_or_default();
         spec.bending_cells = self.bending_cells.clone().unwrap_or(CellSet::All);
+        spec.bending_ramp = self.bending_ramp.unwrap_or(0);
         spec.vm = VmStart {
             tol: match self.model {
                 Model::Vm => self.tol(),

@@ -33,13 +33,33 @@ pub fn fe_string(mesh: &BvmMesh) -> String {
         s,
         "// lateral facets carry gamma_l once (1/2 from each cell); apical = inner side\n"
     );
-    let bend = mesh.kappa > 0.0;
+    // One Evolver quantity per distinct κ_if (per-cell bending): a vertex carries the quantity of
+    // the polygon it lies inside; Evolver's modulus is 2κ_if (its mean curvature is half of H).
+    let (off, _) = mesh.vertex_facets();
+    let mut moduli: Vec<f64> = Vec::new();
+    let bend_vertex: Vec<Option<usize>> = (0..mesh.n_vertices())
+        .map(|v| {
+            let p = mesh.interior_of[v]?;
+            let k = mesh.kappa_of(p);
+            if k <= 0.0 || off[v + 1] - off[v] < 3 {
+                return None;
+            }
+            Some(match moduli.iter().position(|&m| m == k) {
+                Some(i) => i,
+                None => {
+                    moduli.push(k);
+                    moduli.len() - 1
+                }
+            })
+        })
+        .collect();
     let line = mesh.line_tension > 0.0;
-    if bend {
+    for (i, k) in moduli.iter().enumerate() {
         let _ = writeln!(
             s,
-            "quantity bend energy modulus {:.17e} method star_perp_sq_mean_curvature",
-            2.0 * mesh.kappa
+            "quantity {} energy modulus {:.17e} method star_perp_sq_mean_curvature",
+            bend_name(i),
+            2.0 * k
         );
     }
     if line {
@@ -49,20 +69,12 @@ pub fn fe_string(mesh: &BvmMesh) -> String {
             mesh.line_tension
         );
     }
-    let bend_vertex: Vec<bool> = if bend {
-        let (off, _) = mesh.vertex_facets();
-        (0..mesh.n_vertices())
-            .map(|v| mesh.interior_of[v].is_some() && off[v + 1] - off[v] >= 3)
-            .collect()
-    } else {
-        vec![false; mesh.n_vertices()]
-    };
     let _ = writeln!(s, "\nvertices");
     for v in 0..mesh.n_vertices() {
         let p = mesh.pos(v);
         let _ = write!(s, "{} {:.17e} {:.17e} {:.17e}", v + 1, p[0], p[1], p[2]);
-        if bend_vertex[v] {
-            s.push_str(" bend");
+        if let Some(i) = bend_vertex[v] {
+            let _ = write!(s, " {}", bend_name(i));
         }
         s.push('\n');
     }
@@ -135,6 +147,16 @@ pub fn fe_string(mesh: &BvmMesh) -> String {
     }
     let _ = writeln!(s, "\nread\nhessian_normal off");
     s
+}
+
+/// The Evolver quantity of the i-th distinct κ_if: `bend` for the first (as every file with one κ
+/// had it), then `bend2`, `bend3`, …
+fn bend_name(i: usize) -> String {
+    if i == 0 {
+        "bend".into()
+    } else {
+        format!("bend{}", i + 1)
+    }
 }
 
 pub fn write_fe(path: &str, mesh: &BvmMesh) -> Result<()> {

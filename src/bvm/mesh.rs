@@ -235,6 +235,19 @@ pub struct BvmMesh {
     pub kappa: f64,
     /// Line tension on each basal junction edge (0: none).
     pub line_tension: f64,
+    /// Factor on every polygon's κ_if while a run continues in κ_if (`pipeline::RunSpec::
+    /// bending_ramp`): the stages minimise with κ_if scaled by 1/100, 1/10, 1. Always 1 outside a
+    /// ramp, so not written then.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub bending_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
 }
 
 fn check_nonneg(name: &str, v: f64) -> Result<()> {
@@ -383,6 +396,7 @@ impl BvmMesh {
             level: 0,
             kappa: 0.0,
             line_tension: 0.0,
+            bending_scale: 1.0,
         })
     }
 
@@ -595,13 +609,14 @@ impl BvmMesh {
         self.polygons.iter().any(|p| p.flat)
     }
 
-    /// The bending rigidity of polygon p: its own, else the mesh's; 0 for a flat polygon.
+    /// The bending rigidity of polygon p: its own, else the mesh's, times `bending_scale`; 0 for a
+    /// flat polygon.
     pub fn kappa_of(&self, p: usize) -> f64 {
         let poly = &self.polygons[p];
         if poly.flat {
             0.0
         } else {
-            poly.kappa.unwrap_or(self.kappa)
+            poly.kappa.unwrap_or(self.kappa) * self.bending_scale
         }
     }
 

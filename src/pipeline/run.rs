@@ -362,7 +362,11 @@ pub fn run_observed(
         method: spec.method,
         ..SolverOptions::bvm()
     };
-    let every = ck.map_or(f64::INFINITY, |c| c.every_seconds);
+    // Inside a level positions are saved only when it is one minimisation (not a κ_if ramp).
+    let every = match ck {
+        Some(c) if spec.bending_scales().len() == 1 => c.every_seconds,
+        _ => f64::INFINITY,
+    };
     let last_level = spec.level;
     // A mesh read from a file starts at its own level; built shells at level 0.
     let first = st.levels.first().map_or(st.mesh.level, |s| s.level);
@@ -393,100 +397,132 @@ pub fn run_observed(
             });
         }
         // Steps of a collapse or averaging level (checkpoints there come between levels only).
-        let mut round_step =
-            |topo: &BvmMesh, iteration: usize, p: &crate::constrained::Progress<'_>| {
-                let dv = || crate::bvm::energy::max_volume_error(topo, &p.state.x);
-                observer(&Event::Step {
-                    level: l,
-                    last_level,
-                    iteration,
-                    energy: p.energy,
-                    grad_norm: p.grad_norm,
-                    seconds: p.seconds,
-                    max_volume_error: VolumeError(&dv),
-                });
-            };
-        let (mut r, stats) = if averaging {
-            regularised_level(&mut mesh, &lopts, spec.contracts(), &mut round_step)?
-        } else if spec.contracts() {
-            let copts = CollapseOptions::default();
-            let (c, t1_flips) = if spec.topology == Topology::T1 && is_plain_level0(&mesh) {
-                let clock = Instant::now();
-                let mut change = FlipsThenCollapses {
-                    flips: JunctionFlips::new(T1Options::default()),
-                    collapses: Collapses::new(copts.clone()),
-                };
-                let out = minimise_changing_observed(
-                    &mut mesh,
-                    &lopts,
-                    &mut change,
-                    copts.max_rounds,
-                    &mut round_step,
-                )?;
-                let n = change.flips.flips.len();
-                (
-                    change.collapses.report(out, clock.elapsed().as_secs_f64()),
-                    n,
-                )
-            } else {
-                (
-                    minimise_with_collapses_observed(&mut mesh, &lopts, &copts, &mut round_step)?,
-                    0,
-                )
-            };
-            let stats = CollapseStats {
-                rounds: c.rounds,
-                edges_contracted: c.edges_contracted,
-                faces_contracted: c.faces_contracted,
-                folds_resolved: c.folds_split,
-                t1_flips,
-            };
-            let mut r = c.report;
-            // The level's time, not its last round's.
-            r.solve.wall_seconds = c.wall_seconds;
-            (r, Some(stats))
-        } else {
-            let mut last_save = Instant::now();
-            let mut failed: Option<PipelineError> = None;
-            let r = minimise_with(
-                &mut mesh,
-                &lopts,
-                Motion::Free,
-                &mut |p| {
-                    let topo = &st.mesh;
+        // Continuation in κ_if (RunSpec::bending_ramp): the level is minimised at κ_if/10^r, …,
+        // κ_if/10, κ_if, each stage from the last one's minimum; one stage (scale 1) otherwise.
+        let scales = spec.bending_scales();
+        let mut resume = resume;
+        let mut ramp: Option<(BvmReport, Option<CollapseStats>)> = None;
+        for &scale in &scales {
+            mesh.bending_scale = scale;
+            let resume = resume.take();
+            let mut round_step =
+                |topo: &BvmMesh, iteration: usize, p: &crate::constrained::Progress<'_>| {
                     let dv = || crate::bvm::energy::max_volume_error(topo, &p.state.x);
                     observer(&Event::Step {
                         level: l,
                         last_level,
-                        iteration: done_before + p.iteration,
+                        iteration,
                         energy: p.energy,
                         grad_norm: p.grad_norm,
                         seconds: p.seconds,
                         max_volume_error: VolumeError(&dv),
                     });
-                    if ck.is_some() && last_save.elapsed().as_secs_f64() >= every {
-                        st.mesh.x.copy_from_slice(&p.state.x);
-                        st.level_iterations = done_before + p.iteration;
-                        st.solver = Some(p.state.clone());
-                        st.seconds = before + clock.elapsed().as_secs_f64();
-                        let saved = save(&mut saver, &st, observer);
-                        st.solver = None;
-                        if let Err(e) = saved {
-                            failed = Some(e);
-                            return Control::Stop;
+                };
+            let (r, stats) = if averaging {
+                regularised_level(&mut mesh, &lopts, spec.contracts(), &mut round_step)?
+            } else if spec.contracts() {
+                let copts = CollapseOptions::default();
+                let (c, t1_flips) = if spec.topology == Topology::T1 && is_plain_level0(&mesh) {
+                    let clock = Instant::now();
+                    let mut change = FlipsThenCollapses {
+                        flips: JunctionFlips::new(T1Options::default()),
+                        collapses: Collapses::new(copts.clone()),
+                    };
+                    let out = minimise_changing_observed(
+                        &mut mesh,
+                        &lopts,
+                        &mut change,
+                        copts.max_rounds,
+                        &mut round_step,
+                    )?;
+                    let n = change.flips.flips.len();
+                    (
+                        change.collapses.report(out, clock.elapsed().as_secs_f64()),
+                        n,
+                    )
+                } else {
+                    (
+                        minimise_with_collapses_observed(
+                            &mut mesh,
+                            &lopts,
+                            &copts,
+                            &mut round_step,
+                        )?,
+                        0,
+                    )
+                };
+                let stats = CollapseStats {
+                    rounds: c.rounds,
+                    edges_contracted: c.edges_contracted,
+                    faces_contracted: c.faces_contracted,
+                    folds_resolved: c.folds_split,
+                    t1_flips,
+                };
+                let mut r = c.report;
+                // The level's time, not its last round's.
+                r.solve.wall_seconds = c.wall_seconds;
+                (r, Some(stats))
+            } else {
+                let mut last_save = Instant::now();
+                let mut failed: Option<PipelineError> = None;
+                let r = minimise_with(
+                    &mut mesh,
+                    &lopts,
+                    Motion::Free,
+                    &mut |p| {
+                        let topo = &st.mesh;
+                        let dv = || crate::bvm::energy::max_volume_error(topo, &p.state.x);
+                        observer(&Event::Step {
+                            level: l,
+                            last_level,
+                            iteration: done_before + p.iteration,
+                            energy: p.energy,
+                            grad_norm: p.grad_norm,
+                            seconds: p.seconds,
+                            max_volume_error: VolumeError(&dv),
+                        });
+                        if ck.is_some() && last_save.elapsed().as_secs_f64() >= every {
+                            st.mesh.x.copy_from_slice(&p.state.x);
+                            st.level_iterations = done_before + p.iteration;
+                            st.solver = Some(p.state.clone());
+                            st.seconds = before + clock.elapsed().as_secs_f64();
+                            let saved = save(&mut saver, &st, observer);
+                            st.solver = None;
+                            if let Err(e) = saved {
+                                failed = Some(e);
+                                return Control::Stop;
+                            }
+                            last_save = Instant::now();
                         }
-                        last_save = Instant::now();
-                    }
-                    Control::Continue
-                },
-                &mut Reuse::default(),
-                resume,
-            )?;
-            if let Some(e) = failed {
-                return Err(e);
-            }
-            (r, None)
-        };
+                        Control::Continue
+                    },
+                    &mut Reuse::default(),
+                    resume,
+                )?;
+                if let Some(e) = failed {
+                    return Err(e);
+                }
+                (r, None)
+            };
+            ramp = Some(match ramp.take() {
+                None => (r, stats),
+                Some((before, before_stats)) => {
+                    let mut r = r;
+                    r.solve.iterations += before.solve.iterations;
+                    r.solve.wall_seconds += before.solve.wall_seconds;
+                    let stats = match (before_stats, stats) {
+                        (Some(mut a), Some(b)) => {
+                            a.add(&b);
+                            Some(a)
+                        }
+                        (a, b) => a.or(b),
+                    };
+                    (r, stats)
+                }
+            });
+        }
+        mesh.bending_scale = 1.0;
+        let (mut r, stats) = ramp.expect("at least one stage");
         r.solve.iterations += done_before;
         if let (Some(s), Some(total)) = (&stats, &mut st.collapses) {
             observer(&Event::Collapses { level: l, stats: s });

@@ -139,6 +139,13 @@ pub enum Tangential {
     /// Written `average_all`; the CLI's spelling `average-all` is read too.
     #[serde(alias = "average-all")]
     AverageAll,
+    /// The same scheme at every level, level 0 included: a fan's centre too sits at its star's
+    /// centroid and moves only along its normal. Why: with bending, a free level-0 centre slides
+    /// toward a corner until a fan triangle has no area, where the bending gradient is singular
+    /// (the (2,0) shell with κ_if = 10 on the hexagons stops at |p| = 6e-3 after 21 000 iterations;
+    /// this converges in 28). Written `every_level`; the CLI's `every-level` is read too.
+    #[serde(alias = "every-level")]
+    EveryLevel,
     /// Every vertex free, as at levels 0–1: no smooth minimum at level ≥ 2 (triangles slide toward
     /// zero area), so runs stop on their limits on the energy plateau Surface Evolver's CG reaches.
     Free,
@@ -150,6 +157,7 @@ impl Tangential {
         match self {
             Tangential::Average => level >= 2,
             Tangential::AverageAll => level >= 1,
+            Tangential::EveryLevel => true,
             Tangential::Free => false,
         }
     }
@@ -288,6 +296,18 @@ pub struct RunSpec {
     /// The cells whose interfaces carry κ_if (default every cell; absent from the JSON then).
     #[serde(default = "CellSet::all", skip_serializing_if = "CellSet::is_all")]
     pub bending_cells: CellSet,
+    /// Continuation in κ_if: every level is minimised at κ_if/10^r, …, κ_if/10, κ_if, each stage
+    /// from the last one's minimum (0, the default: κ_if at once; absent from the JSON then).
+    /// Why: a refined level starts from the level below, whose coarse fans carry creases that
+    /// only the finer level's bending sees (the (2,0) shell with κ_if = 10 on the hexagons: 0.04
+    /// of bending before refining, 70 after), and a stiff term switched on at full strength
+    /// there tangles the mesh (docs/shells.md, "Bending by continuation").
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub bending_ramp: u32,
+}
+
+fn is_zero(v: &u32) -> bool {
+    *v == 0
 }
 
 impl RunSpec {
@@ -319,7 +339,18 @@ impl RunSpec {
             flat: CellSet::None,
             shared_face: SharedFace::Flat,
             bending_cells: CellSet::All,
+            bending_ramp: 0,
         }
+    }
+
+    /// The factors on κ_if of a level's stages ([`RunSpec::bending_ramp`]): the last is 1.
+    pub fn bending_scales(&self) -> Vec<f64> {
+        let r = if self.kappa > 0.0 {
+            self.bending_ramp
+        } else {
+            0
+        };
+        (0..=r as i32).rev().map(|k| 10f64.powi(-k)).collect()
     }
 
     /// Short label for file names and logs ([`ShellSpec::label`]).
@@ -370,6 +401,13 @@ impl RunSpec {
             .chain(self.defect_gamma_a.map(|g| ("defect_gamma_a", g)))
             .chain(self.defect_gamma_b.map(|g| ("defect_gamma_b", g)))
             .map(|(f, v)| (f, v, v >= 0.0, ">= 0"));
+        if self.bending_ramp > MAX_BENDING_RAMP {
+            return Err(PipelineError::BadValue {
+                field: "bending_ramp",
+                value: self.bending_ramp as f64,
+                need: "<= 6",
+            });
+        }
         for (field, value, ok, need) in positive.chain(nonneg) {
             if !(value.is_finite() && ok) {
                 return Err(PipelineError::BadValue { field, value, need });
@@ -405,3 +443,6 @@ impl RunSpec {
 
 /// The finest refinement level a run accepts.
 pub const MAX_LEVEL: usize = 5;
+
+/// Most decades of [`RunSpec::bending_ramp`] (κ_if/10⁶ is no bending at any tension in range).
+pub const MAX_BENDING_RAMP: u32 = 6;

@@ -58,10 +58,24 @@ fn run_evolver(
     }
     let fe = dir.join(format!("{name}.fe"));
     write_fe(fe.to_str().unwrap(), mesh).unwrap();
-    let bend = if mesh.kappa > 0.0 {
-        "printf \"BUBBLY_B %.17g\\n\", bend.value\n"
+    // The writer makes one quantity per distinct κ_if: bend, bend2, … (every non-flat polygon
+    // has an interior point at level 0, so its κ_if is among them).
+    let mut kappas: Vec<f64> = (0..mesh.polygons.len())
+        .map(|p| mesh.kappa_of(p))
+        .filter(|&k| k > 0.0)
+        .collect();
+    kappas.sort_by(f64::total_cmp);
+    kappas.dedup();
+    let bend = if kappas.is_empty() {
+        String::new()
     } else {
-        ""
+        let sum: Vec<String> = (0..kappas.len())
+            .map(|i| match i {
+                0 => "bend.value".to_string(),
+                _ => format!("bend{}.value", i + 1),
+            })
+            .collect();
+        format!("printf \"BUBBLY_B %.17g\\n\", {}\n", sum.join(" + "))
     };
     let script = format!(
         "printf \"BUBBLY_E %.17g\\n\", total_energy\n{bend}\
@@ -279,6 +293,22 @@ fn evolver_agrees_at_gamma_09_with_lumen_and_bending_at_level_0() {
     minimise(&mut m, &SolverOptions::bvm()).unwrap();
     m.set_kappa(0.5).unwrap();
     compare(dir.path(), "gamma09_kappa05", &mut m, 4, 1e-7, live);
+    // Per-cell κ_if (the paper's stiffened hexagons): one Evolver quantity per κ_if.
+    let mut m = vm_start(2, 0, 0.9);
+    minimise(&mut m, &SolverOptions::bvm()).unwrap();
+    let k: Vec<f64> = m
+        .neighbours()
+        .iter()
+        .map(|&n| if n == 6 { 0.5 } else { 0.2 })
+        .collect();
+    m.set_cell_kappa(&k).unwrap();
+    // Both evaluate it alike (every term); the relaxed minima are not compared: from this start
+    // Evolver's CG ends 2.9e-5 below bubbly's converged one (|p| 1.6e-13), another basin.
+    let parts = Evaluator::new(&m).energy(&m, &m.x, None);
+    let evo = run_evolver(dir.path(), "gamma09_kappa_cells", &m, 1, live);
+    assert!(((evo.energies[0] - parts.total()) / parts.total()).abs() <= 1e-12);
+    let b = evo.bend.expect("bending printed");
+    assert!(parts.bending > 0.0 && ((b - parts.bending) / parts.bending).abs() <= 1e-10);
     // Line tension on the basal junctions.
     let mut m = vm_start(2, 0, 0.9);
     m.set_line_tension(0.1).unwrap();

@@ -212,3 +212,81 @@ fn a_bubbly_pentagon_among_flat_hexagons_lies_between_the_bvm_and_the_vm() {
     // The pentagons did refine: curved faces have interior points.
     assert!(m.interior_of.iter().flatten().any(|&p| !m.polygons[p].flat));
 }
+
+/// The (1,1) shell at level 1, hexagons stiffened by κ_if (continuation in κ_if, fan centres
+/// averaged at level 0), or with flat hexagons: (energy, mean pentagon δ/2 in degrees).
+fn stiffened(kappa: f64, flat: bool) -> (f64, f64) {
+    let mut s = converging_spec(1, 0.9, 1);
+    s.shell = bubbly::pipeline::ShellSpec::CasparKlug { t1: 1, t2: 1 };
+    s.tangential = bubbly::pipeline::Tangential::EveryLevel;
+    if flat {
+        s.flat = CellSet::Hexagons;
+    } else {
+        s.kappa = kappa;
+        s.bending_cells = CellSet::Hexagons;
+        // Start one decade below κ_if = 1 whatever κ_if is.
+        s.bending_ramp = kappa.log10().round() as u32 + 1;
+    }
+    let r = run_observed(&s, &RunOptions::default(), &mut |_| {}).unwrap();
+    assert!(r.result.converged, "κ_if {kappa}: {}", r.result.message);
+    assert!(r.result.levels.iter().all(|l| l.grad_norm <= 1e-6));
+    let p: Vec<f64> = r
+        .result
+        .bvm
+        .cells
+        .iter()
+        .filter(|c| c.neighbours == 5)
+        .map(|c| c.half_angle_deg)
+        .collect();
+    assert_eq!(p.len(), 12);
+    (r.result.bvm.energy, p.iter().sum::<f64>() / 12.0)
+}
+
+/// Stiffening the hexagons' interfaces converges, and converges in κ_if: energy and pentagon
+/// shape change ~10x less per decade of κ_if. But its limit is not the flat-hexagon shell: as
+/// κ_if → ∞ a face tends to zero mean curvature (a minimal surface spanning junctions that still
+/// curve), while a flat face also keeps its junctions straight (measured at (1,1), level 1: E
+/// 114.186 / 114.201 / 114.203 at κ_if = 10 / 100 / 1000 against 116.002 flat; pentagon δ/2
+/// 35.4° against 31.3°). So κ_if-stiffened hexagons are the paper's reading of "VM cells", not
+/// the VM's (docs/shells.md, "Bending by continuation").
+#[test]
+fn stiffened_hexagons_converge_in_kappa_to_minimal_faces_not_to_flat_ones() {
+    let runs: Vec<(f64, f64)> = [10.0, 100.0, 1000.0]
+        .iter()
+        .map(|&k| stiffened(k, false))
+        .collect();
+    let (e_flat, d_flat) = stiffened(0.0, true);
+    println!("κ_if 10, 100, 1000: {runs:?}; flat hexagons: ({e_flat}, {d_flat})");
+    let de: Vec<f64> = runs.windows(2).map(|w| w[1].0 - w[0].0).collect();
+    let dd: Vec<f64> = runs.windows(2).map(|w| w[1].1 - w[0].1).collect();
+    // Monotone in κ_if: stiffer faces cost more and bulge the pentagon a little further.
+    assert!(de.iter().all(|&d| d > 0.0), "energy steps {de:?}");
+    assert!(
+        de[1] < 0.2 * de[0] && dd[1].abs() < 0.2 * dd[0].abs(),
+        "no convergence in κ_if: energy steps {de:?}, δ/2 steps {dd:?}"
+    );
+    // The limit stays apart from the flat-hexagon shell, by far more than the last step.
+    let (e_inf, d_inf) = runs[2];
+    assert!(e_flat - e_inf > 100.0 * de[1], "{e_flat} vs {e_inf}");
+    assert!((d_inf - d_flat).abs() > 2.0, "{d_flat}° vs {d_inf}°");
+}
+
+#[test]
+fn bending_ramp_stages_end_at_full_kappa() {
+    let mut s = RunSpec::new(
+        bubbly::pipeline::ShellSpec::CasparKlug { t1: 2, t2: 0 },
+        0.9,
+        1,
+    );
+    assert_eq!(s.bending_scales(), vec![1.0]);
+    s.bending_ramp = 2;
+    // No bending: nothing to ramp.
+    assert_eq!(s.bending_scales(), vec![1.0]);
+    s.kappa = 5.0;
+    let sc = s.bending_scales();
+    assert_eq!(sc.len(), 3);
+    assert_eq!(sc[2], 1.0);
+    assert!((sc[0] - 0.01).abs() < 1e-15 && (sc[1] - 0.1).abs() < 1e-15);
+    s.bending_ramp = 7;
+    assert!(s.check().is_err());
+}

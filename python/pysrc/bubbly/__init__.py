@@ -469,7 +469,7 @@ def relax(shell: Shell, model: str = "vm", *, gamma: float = 0.9,
     if model not in ("vm", "bvm"):
         raise ValueError(f"--model must be 'vm' or 'bvm', got {model!r}")
     _choice("method", method, ("lbfgs", "newton", "auto", "newton-or-lbfgs"))
-    _choice("tangential", tangential, ("average", "average-all", "free"))
+    _choice("tangential", tangential, ("average", "average-all", "every-level", "free"))
     _choice("topology", topology, ("fixed", "t1"))
     inp = dict(shell._fields)
     inp.update(model=model, gamma=_num("gamma", gamma), gamma_a=_opt_num("gamma_a", gamma_a),

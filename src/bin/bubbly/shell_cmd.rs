@@ -164,6 +164,9 @@ pub enum TangentialArg {
     Average,
     /// The same scheme from level 1 on (converges Caspar–Klug shells whose luminal faces shut).
     AverageAll,
+    /// The same scheme at every level, level 0's fan centres included (bending runs: a free
+    /// level-0 centre slides until a fan triangle has no area).
+    EveryLevel,
     /// Every vertex free, as at levels 0–1: no smooth minimum at level ≥ 2 (triangles slide toward
     /// zero area), so runs stop on their limits on the energy plateau Surface Evolver's CG reaches.
     Free,
@@ -227,6 +230,11 @@ pub struct BvmExtras {
     /// cells'): the classes of --flat or indices [default: all].
     #[arg(long)]
     pub bending_cells: Option<bubbly::bvm::CellSet>,
+    /// BVM: continuation in κ_if: each level minimised at --bending/10^N, …, /10, then in full,
+    /// each stage from the last one's minimum (stiff bending switched on at once on a refined
+    /// level tangles its mesh) [default: 0, at once].
+    #[arg(long, value_name = "N")]
+    pub bending_ramp: Option<u32>,
     /// BVM: save the run's state to this file after the VM start and every level (its folder must
     /// exist).
     #[arg(long)]
@@ -322,6 +330,7 @@ impl ShellArgs {
             tangential: b.tangential.map(|t| match t {
                 TangentialArg::Average => Tangential::Average,
                 TangentialArg::AverageAll => Tangential::AverageAll,
+                TangentialArg::EveryLevel => Tangential::EveryLevel,
                 TangentialArg::Free => Tangential::Free,
             }),
             topology: b.topology.map(|t| match t {
@@ -335,6 +344,7 @@ impl ShellArgs {
             flat: b.flat.clone(),
             shared_face: b.shared_face,
             bending_cells: b.bending_cells.clone(),
+            bending_ramp: b.bending_ramp,
         })
     }
 

@@ -117,6 +117,7 @@ pub fn mesh_from_monolayer(mono: &Monolayer) -> BvmMesh {
         level: mono.level.unwrap_or(0),
         kappa: 0.0,
         line_tension: 0.0,
+        bending_scale: 1.0,
     }
 }
 
