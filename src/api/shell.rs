@@ -91,6 +91,10 @@ pub struct ShellInput {
     pub from_json: Option<PathBuf>,
     /// A CSV of "cell,gamma_a,gamma_b" lines: per-cell tensions overriding `gamma*`.
     pub cell_tensions: Option<PathBuf>,
+    /// A CSV with a header naming its columns: `cell` and any of `gamma_a`, `gamma_b`,
+    /// `kappa_if`, `flat` (an empty field: the run's default); overrides `gamma*`, `flat`,
+    /// `bending`/`bending_cells` for the cells listed.
+    pub cell_attributes: Option<PathBuf>,
     /// BVM: the cells whose faces stay flat (the VM's) [default: none].
     pub flat: Option<CellSet>,
     /// BVM: a lateral face between a flat and a curved cell [default: flat].
@@ -129,6 +133,7 @@ impl Default for ShellInput {
             from_vtp: None,
             from_json: None,
             cell_tensions: None,
+            cell_attributes: None,
             flat: None,
             shared_face: None,
             bending_cells: None,
@@ -201,6 +206,12 @@ impl ShellInput {
             ("from-vtp", self.from_vtp.is_some()),
             ("from-json", self.from_json.is_some()),
         ];
+        if self.cell_tensions.is_some() && self.cell_attributes.is_some() {
+            return Err(input(
+                "give --cell-tensions or --cell-attributes, not both (a cell-attributes file \
+                 takes the columns cell,gamma_a,gamma_b too)",
+            ));
+        }
         let given: Vec<&str> = sources.iter().filter(|s| s.1).map(|s| s.0).collect();
         if given.len() > 1 {
             return Err(input(format!(
@@ -339,6 +350,7 @@ impl ShellInput {
             let mut probe = spec.clone();
             probe.level = pipeline::spec::MAX_LEVEL;
             probe.cell_tensions.clear();
+            probe.cell_attributes.clear();
             let start =
                 pipeline::read_file_shell(&probe).map_err(|e| input(format!("--{flag}: {e}")))?;
             n_cells = Some(start.shell.n_cells());
@@ -384,7 +396,68 @@ impl ShellInput {
                 .map(|r| (r.cell, r.gamma_a, r.gamma_b))
                 .collect();
         }
+        if let Some(path) = &self.cell_attributes {
+            spec.cell_attributes = self.cell_attributes(path, n_cells)?;
+        }
         Ok(())
+    }
+
+    /// The rows of a `--cell-attributes` file, checked as the flags they override are (the
+    /// errors name the flag, the file, the line and the column). A VM run's faces are all flat and
+    /// it has no bending: `flat=true` and `kappa_if=0` are accepted there (and dropped), anything
+    /// else refused.
+    fn cell_attributes(
+        &self,
+        path: &std::path::Path,
+        n_cells: Option<usize>,
+    ) -> Result<Vec<pipeline::CellAttributes>> {
+        const FLAG: &str = "--cell-attributes";
+        let rows = crate::shell::io::read_cell_attributes(path)
+            .map_err(|e| input(format!("{FLAG}: {e}")))?;
+        // A range check's message names its flag ("--gamma_a must be ..."): here the column does.
+        let at = |line: usize, column: &str, what: String| {
+            let what = what.strip_prefix(&format!("--{column} ")).unwrap_or(&what);
+            input(format!(
+                "{FLAG}: {}:{line}: column {column}: {what}",
+                path.display()
+            ))
+        };
+        let vm = self.model == Model::Vm;
+        let mut out = Vec::with_capacity(rows.len());
+        for r in rows {
+            let mut a = r.attrs;
+            if let Some(n) = n_cells.filter(|&n| a.cell >= n) {
+                let what = format!(
+                    "cell {} is out of range: the shell has cells 0..{}",
+                    a.cell,
+                    n - 1
+                );
+                return Err(at(r.line, "cell", what));
+            }
+            for (name, v) in [("gamma_a", a.gamma_a), ("gamma_b", a.gamma_b)] {
+                tension_opt(name, v).map_err(|e| at(r.line, name, e.to_string()))?;
+            }
+            if let Some(k) = a.kappa_if {
+                if vm && k != 0.0 {
+                    let what = format!("{k} needs --model bvm (the VM has no bending)");
+                    return Err(at(r.line, "kappa_if", what));
+                }
+                in_range("kappa_if", k, 0.0, 1e3)
+                    .map_err(|e| at(r.line, "kappa_if", e.to_string()))?;
+            }
+            if vm && a.flat == Some(false) {
+                let what = "false needs --model bvm (every VM face is flat)".to_string();
+                return Err(at(r.line, "flat", what));
+            }
+            if vm {
+                (a.kappa_if, a.flat) = (None, None);
+            }
+            // A row that sets nothing is the run's defaults: left out of the spec (and its key).
+            if a.has_tension() || a.kappa_if.is_some() || a.flat.is_some() {
+                out.push(a);
+            }
+        }
+        Ok(out)
     }
 }
 

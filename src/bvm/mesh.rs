@@ -450,6 +450,19 @@ impl BvmMesh {
         Ok(())
     }
 
+    /// Cell `cell`'s (apical, basal) tension (0 for a cell out of range, which has no faces).
+    pub fn cell_tensions(&self, cell: usize) -> (f64, f64) {
+        let mut t = (0.0, 0.0);
+        for p in self.polygons.iter().filter(|p| p.cells[0] == Some(cell)) {
+            match p.kind {
+                FaceKind::Apical => t.0 = p.tension,
+                FaceKind::Basal => t.1 = p.tension,
+                FaceKind::Lateral => {}
+            }
+        }
+        t
+    }
+
     /// Make the faces of the `flat` cells flat (the VM's), by `shared` for a lateral face between
     /// a flat and a curved cell. Only at level 0 (a refined curved face cannot become a fan);
     /// moves the flat faces' centres to their corners' mean.

@@ -33,9 +33,13 @@ pub enum PipelineError {
         expected: String,
         found: String,
     },
-    /// A per-cell tension the shell cannot take.
-    #[error("invalid run spec: cell_tensions: cell {cell} {problem}")]
-    CellTension { cell: usize, problem: String },
+    /// A per-cell value (of `list`: `cell_tensions`, `cell_attributes`) the shell cannot take.
+    #[error("invalid run spec: {list}: cell {cell} {problem}")]
+    CellTension {
+        list: &'static str,
+        cell: usize,
+        problem: String,
+    },
     /// A final level below the level the imported mesh already has.
     #[error(
         "invalid run spec: level {level} is below the level {file_level} of the mesh in {}; \

@@ -142,7 +142,12 @@ impl VmRun {
         // that hides the --cell-tensions cells).
         s.gamma_a = spec.gamma_a;
         s.gamma_b = spec.gamma_b;
-        s.cells_with_own_tensions = spec.cell_tensions.len();
+        s.cells_with_own_tensions = spec.cell_tensions.len()
+            + spec
+                .cell_attributes
+                .iter()
+                .filter(|a| a.has_tension())
+                .count();
         Ok(s)
     }
 }

@@ -151,20 +151,37 @@ pub fn read_file_shell(spec: &RunSpec) -> Result<FileStart> {
     Ok(FileStart { shell, mesh })
 }
 
-/// The spec's per-cell tensions on a VM shell.
+/// Every cell the spec lists (`cell_tensions`, `cell_attributes`) is one of the shell's `n`.
+fn listed_cells_in_range(spec: &RunSpec, n: usize) -> Result<()> {
+    let tensions = spec.cell_tensions.iter().map(|t| ("cell_tensions", t.0));
+    let attributes = spec
+        .cell_attributes
+        .iter()
+        .map(|a| ("cell_attributes", a.cell));
+    match tensions.chain(attributes).find(|&(_, c)| c >= n) {
+        Some((list, cell)) => Err(PipelineError::CellTension {
+            list,
+            cell,
+            problem: format!(
+                "is out of range: the shell has cells 0..{}",
+                n.saturating_sub(1)
+            ),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The spec's per-cell tensions on a VM shell: `cell_tensions`, then the tensions of
+/// `cell_attributes` (an unset one keeps the cell's).
 fn apply_cell_tensions(spec: &RunSpec, shell: &mut Shell) -> Result<()> {
-    let n = shell.n_cells();
+    listed_cells_in_range(spec, shell.n_cells())?;
     for &(c, a, b) in &spec.cell_tensions {
-        if c >= n {
-            return Err(PipelineError::CellTension {
-                cell: c,
-                problem: format!(
-                    "is out of range: the shell has cells 0..{}",
-                    n.saturating_sub(1)
-                ),
-            });
-        }
         shell.set_cell_tensions(c, a, b)?;
+    }
+    for a in spec.cell_attributes.iter().filter(|a| a.has_tension()) {
+        let c = a.cell;
+        let (ga, gb) = (shell.gamma_a[c], shell.gamma_b[c]);
+        shell.set_cell_tensions(c, a.gamma_a.unwrap_or(ga), a.gamma_b.unwrap_or(gb))?;
     }
     Ok(())
 }
@@ -274,24 +291,43 @@ fn bvm_options(spec: &RunSpec, mut mesh: BvmMesh) -> Result<BvmMesh> {
             }
         }
     }
+    listed_cells_in_range(spec, mesh.n_cells())?;
     for &(c, a, b) in &spec.cell_tensions {
         mesh.set_cell_tensions(c, a, b)?;
+    }
+    // After the defect rule, so that an unset tension of a listed pentagon stays its defect's.
+    for a in spec.cell_attributes.iter().filter(|a| a.has_tension()) {
+        let (ga, gb) = mesh.cell_tensions(a.cell);
+        mesh.set_cell_tensions(a.cell, a.gamma_a.unwrap_or(ga), a.gamma_b.unwrap_or(gb))?;
     }
     if let Some(r) = spec.lumen_ratio {
         mesh.add_lumen(r)?;
     }
     mesh.set_kappa(spec.kappa)?;
     let neighbours = mesh.neighbours();
-    if !spec.bending_cells.is_all() {
+    // The class options give every cell its default; the attribute file overrides listed cells.
+    let own_kappa = spec.cell_attributes.iter().any(|a| a.kappa_if.is_some());
+    if !spec.bending_cells.is_all() || own_kappa {
         let bends = spec.bending_cells.members(&neighbours)?;
-        let k: Vec<f64> = bends
+        let mut k: Vec<f64> = bends
             .iter()
             .map(|&b| if b { spec.kappa } else { 0.0 })
             .collect();
+        for a in &spec.cell_attributes {
+            if let Some(v) = a.kappa_if {
+                k[a.cell] = v;
+            }
+        }
         mesh.set_cell_kappa(&k)?;
     }
-    if !spec.flat.is_none() {
-        let flat = spec.flat.members(&neighbours)?;
+    let own_flat = spec.cell_attributes.iter().any(|a| a.flat.is_some());
+    if !spec.flat.is_none() || own_flat {
+        let mut flat = spec.flat.members(&neighbours)?;
+        for a in &spec.cell_attributes {
+            if let Some(f) = a.flat {
+                flat[a.cell] = f;
+            }
+        }
         mesh.set_flat_cells(&flat, spec.shared_face)?;
     }
     mesh.set_line_tension(spec.line_tension)?;

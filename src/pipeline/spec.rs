@@ -5,6 +5,7 @@
 use super::error::{PipelineError, Result};
 use crate::bvm::minimise::Method;
 pub use crate::bvm::{CellSet, SharedFace};
+pub use crate::shell::io::CellAttributes;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -272,6 +273,11 @@ pub struct RunSpec {
     /// none (and then absent from the spec's JSON, so existing cache keys are unchanged).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cell_tensions: Vec<(usize, f64, f64)>,
+    /// Per-cell attributes (Γ_a, Γ_b, κ_if, flat; an unset one is the run's default for that
+    /// cell), applied after `cell_tensions` and the class options: a listed κ_if or flatness
+    /// overrides `kappa`/`bending_cells` and `flat` for that cell. Empty: absent from the JSON.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cell_attributes: Vec<CellAttributes>,
     /// Stop the ladder at the first level that does not converge instead of refining its
     /// unconverged minimum (false, the default, is absent from the JSON: existing keys unchanged).
     /// Why: a level started from an unconverged one costs its whole round limit and measures
@@ -315,6 +321,7 @@ impl RunSpec {
             topology: Topology::Fixed,
             vm: VmStart::default(),
             cell_tensions: Vec::new(),
+            cell_attributes: Vec::new(),
             stop_unconverged: false,
             flat: CellSet::None,
             shared_face: SharedFace::Flat,
@@ -375,22 +382,49 @@ impl RunSpec {
                 return Err(PipelineError::BadValue { field, value, need });
             }
         }
-        let mut seen = std::collections::HashSet::new();
-        for &(c, a, b) in &self.cell_tensions {
-            for (field, value) in [("cell_tensions gamma_a", a), ("cell_tensions gamma_b", b)] {
-                if !(value.is_finite() && value >= 0.0) {
-                    return Err(PipelineError::BadValue {
-                        field,
-                        value,
-                        need: ">= 0",
+        let tensions = self.cell_tensions.iter().map(|&(c, a, b)| {
+            (
+                c,
+                [
+                    ("cell_tensions gamma_a", Some(a)),
+                    ("cell_tensions gamma_b", Some(b)),
+                ]
+                .to_vec(),
+            )
+        });
+        let attributes = self.cell_attributes.iter().map(|a| {
+            (
+                a.cell,
+                [
+                    ("cell_attributes gamma_a", a.gamma_a),
+                    ("cell_attributes gamma_b", a.gamma_b),
+                    ("cell_attributes kappa_if", a.kappa_if),
+                ]
+                .to_vec(),
+            )
+        });
+        for (list, rows) in [
+            ("cell_tensions", tensions.collect::<Vec<_>>()),
+            ("cell_attributes", attributes.collect()),
+        ] {
+            let mut seen = std::collections::HashSet::new();
+            for (c, values) in rows {
+                for (field, value) in values {
+                    if let Some(value) = value.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+                        return Err(PipelineError::BadValue {
+                            field,
+                            value,
+                            need: ">= 0",
+                        });
+                    }
+                }
+                if !seen.insert(c) {
+                    return Err(PipelineError::CellTension {
+                        list,
+                        cell: c,
+                        problem: "is listed twice".into(),
                     });
                 }
-            }
-            if !seen.insert(c) {
-                return Err(PipelineError::CellTension {
-                    cell: c,
-                    problem: "is listed twice".into(),
-                });
             }
         }
         if self.level > MAX_LEVEL {

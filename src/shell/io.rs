@@ -3,7 +3,10 @@
 //! JSON, per-cell tension CSVs).
 
 pub mod read;
-pub use read::{ImportError, read_cell_tensions, read_fe, read_json, read_vtp};
+pub use read::{
+    CellAttributeRow, CellAttributes, ImportError, read_cell_attributes, read_cell_tensions,
+    read_fe, read_json, read_vtp,
+};
 
 use super::measure::{ClassStats, ShellMeasure};
 use super::mesh::Shell;

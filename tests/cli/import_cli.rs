@@ -7,7 +7,7 @@ use bubbly::pipeline::{self, FileFormat, PipelineError, RunSpec, ShellSpec};
 use std::path::Path;
 use std::process::Command;
 
-fn bubbly(args: &[&str]) -> std::process::Output {
+pub(crate) fn bubbly(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_bubbly"))
         .arg("shell")
         .args(args)
@@ -16,7 +16,7 @@ fn bubbly(args: &[&str]) -> std::process::Output {
 }
 
 /// The JSON result of a successful run.
-fn result(out: &std::process::Output) -> serde_json::Value {
+pub(crate) fn result(out: &std::process::Output) -> serde_json::Value {
     assert!(
         out.status.success(),
         "exit {:?}: {}",
@@ -28,7 +28,7 @@ fn result(out: &std::process::Output) -> serde_json::Value {
 }
 
 /// Exit code 2 and a one-line message containing every needle.
-fn refused(out: &std::process::Output, needles: &[&str]) {
+pub(crate) fn refused(out: &std::process::Output, needles: &[&str]) {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
@@ -37,7 +37,7 @@ fn refused(out: &std::process::Output, needles: &[&str]) {
     }
 }
 
-fn s(p: &Path) -> &str {
+pub(crate) fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 

@@ -99,7 +99,7 @@ pub struct ShellArgs {
     pub import: ImportArgs,
 }
 
-/// Your own shell and per-cell tensions (`bubbly::shell::io::read`, `bubbly::bvm::io::read`).
+/// Your own shell and per-cell tensions or attributes (`bubbly::shell::io::read`, `bubbly::bvm::io::read`).
 #[derive(Debug, Clone, clap::Args)]
 pub struct ImportArgs {
     /// Read the shell from a Surface Evolver datafile of a cell monolayer (bodies = cells, faces
@@ -121,8 +121,14 @@ pub struct ImportArgs {
     /// Per-cell tensions: a CSV of lines "cell,gamma_a,gamma_b" (cell = bubbly's 0-based cell
     /// index, e.g. the VTK cell_id; an optional header line). Listed cells override --gamma* in
     /// the VM start and in the BVM (and the defect tensions there).
-    #[arg(long, value_name = "FILE.csv")]
+    #[arg(long, value_name = "FILE.csv", conflicts_with = "cell_attributes")]
     pub cell_tensions: Option<PathBuf>,
+    /// Per-cell attributes: a CSV whose header names its columns, "cell" and any of gamma_a,
+    /// gamma_b, kappa_if, flat (true/false/1/0); an empty field keeps the run's default for that
+    /// cell. Listed values override --gamma*, the defect tensions, --bending/--bending-cells and
+    /// --flat for those cells (kappa_if and flat=false need --model bvm).
+    #[arg(long, value_name = "FILE.csv")]
+    pub cell_attributes: Option<PathBuf>,
 }
 
 /// The BVM minimisers (`bubbly::bvm::minimise::Method`).
@@ -332,6 +338,7 @@ impl ShellArgs {
             from_vtp: self.import.from_vtp.clone(),
             from_json: self.import.from_json.clone(),
             cell_tensions: self.import.cell_tensions.clone(),
+            cell_attributes: self.import.cell_attributes.clone(),
             flat: b.flat.clone(),
             shared_face: b.shared_face,
             bending_cells: b.bending_cells.clone(),
@@ -443,7 +450,7 @@ fn print_vm(summary: &bubbly::shell::io::Summary) {
     if summary.cells_with_own_tensions > 0 {
         kv(
             "cells_with_own_tensions",
-            format!("{} (--cell-tensions)", summary.cells_with_own_tensions),
+            format!("{} (per-cell file)", summary.cells_with_own_tensions),
         );
     }
     kv("h_tilde", format!("{:.6}", summary.h_tilde));

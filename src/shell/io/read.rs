@@ -13,7 +13,8 @@
 //! - [`read_json`]: a JSON file that carries the shell's topology: a pipeline result (the figures'
 //!   cache files, `shell_cells` + `vm.x`) or a BVM checkpoint (`--checkpoint`). The summaries
 //!   `bubbly shell --json` prints carry no topology or positions and are refused with that reason.
-//! - [`read_cell_tensions`]: a CSV of per-cell tensions (cell id, Γ_a, Γ_b).
+//! - [`read_cell_tensions`]: a CSV of per-cell tensions (cell id, Γ_a, Γ_b);
+//!   [`read_cell_attributes`]: a CSV with a header naming any of Γ_a, Γ_b, κ_if and flatness per cell.
 //!
 //! Every error is an [`ImportError`] naming the file and, where one line is at fault, that line.
 //!
@@ -1743,6 +1744,155 @@ pub fn parse_cell_tensions(path: &Path, text: &str) -> Result<Vec<CellTension>> 
     }
     if out.is_empty() {
         return Err(ctx.whole("no rows: expected lines 'cell,gamma_a,gamma_b'"));
+    }
+    Ok(out)
+}
+
+// ------------------------------------------------------------------------------------------------
+// Per-cell attributes
+
+/// What a per-cell attribute file can set for one cell; `None` is the run's default for it (the
+/// tissue's or the defect's tension, the class flags' κ_if and flatness).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct CellAttributes {
+    /// bubbly's cell index (as in [`CellTension`]).
+    pub cell: usize,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma_a: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma_b: Option<f64>,
+    /// The cell's interfacial bending rigidity κ_if (BVM).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kappa_if: Option<f64>,
+    /// Whether the cell's faces stay flat, the VM's (BVM).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flat: Option<bool>,
+}
+
+impl CellAttributes {
+    /// Whether the row sets a tension.
+    pub fn has_tension(&self) -> bool {
+        self.gamma_a.is_some() || self.gamma_b.is_some()
+    }
+}
+
+/// One row of a per-cell attribute file, with its line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellAttributeRow {
+    pub attrs: CellAttributes,
+    pub line: usize,
+}
+
+/// The columns an attribute file may have (`cell` is required).
+pub const CELL_ATTRIBUTE_COLUMNS: [&str; 5] = ["cell", "gamma_a", "gamma_b", "kappa_if", "flat"];
+
+/// Per-cell attributes from a CSV file: a header row naming the columns (`cell`, and any of
+/// [`CELL_ATTRIBUTE_COLUMNS`], in any order), then one row per cell, fields separated by commas,
+/// `#` comments. An empty field leaves that attribute at the run's default. Numbers must be finite
+/// and ≥ 0, `flat` one of true/false/1/0, a cell listed once. Errors name the line and column.
+pub fn read_cell_attributes(path: &Path) -> Result<Vec<CellAttributeRow>> {
+    let text = read_text(path)?;
+    parse_cell_attributes(path, &text)
+}
+
+/// [`read_cell_attributes`] of a file's text.
+pub fn parse_cell_attributes(path: &Path, text: &str) -> Result<Vec<CellAttributeRow>> {
+    let ctx = Ctx { path };
+    let mut lines = text.lines().enumerate().filter_map(|(i, raw)| {
+        let l = raw.split('#').next().unwrap_or("").trim();
+        (!l.is_empty()).then(|| (i + 1, l.split(',').map(str::trim).collect::<Vec<_>>()))
+    });
+    let expected = "a header row naming the columns: cell and any of gamma_a, gamma_b, kappa_if, \
+                    flat, separated by commas";
+    let Some((header_line, header)) = lines.next() else {
+        return Err(ctx.whole(format!("empty: expected {expected}")));
+    };
+    let mut columns: Vec<&str> = Vec::with_capacity(header.len());
+    for name in &header {
+        if name.parse::<f64>().is_ok() {
+            return Err(ctx.at(header_line, format!("expected {expected}, got a data row")));
+        }
+        if !CELL_ATTRIBUTE_COLUMNS.contains(name) {
+            return Err(ctx.at(
+                header_line,
+                format!("unknown column '{name}': expected {expected}"),
+            ));
+        }
+        if columns.contains(name) {
+            return Err(ctx.at(header_line, format!("column {name} is named twice")));
+        }
+        columns.push(name);
+    }
+    let Some(cell_col) = columns.iter().position(|&c| c == "cell") else {
+        return Err(ctx.at(header_line, "no column 'cell' in the header"));
+    };
+    let mut out: Vec<CellAttributeRow> = Vec::new();
+    let mut seen: HashMap<usize, usize> = HashMap::new();
+    for (line, fields) in lines {
+        if fields.len() != columns.len() {
+            return Err(ctx.at(
+                line,
+                format!(
+                    "expected {} fields (the header's {}), got {}",
+                    columns.len(),
+                    columns.join(","),
+                    fields.len()
+                ),
+            ));
+        }
+        let bad = |col: &str, what: String| ctx.at(line, format!("column {col}: {what}"));
+        let c = fields[cell_col];
+        if c.is_empty() {
+            return Err(bad("cell", "empty: every row names its cell".into()));
+        }
+        let mut a = CellAttributes {
+            cell: c.parse().map_err(|_| {
+                bad(
+                    "cell",
+                    format!("'{c}' is not a non-negative integer cell index"),
+                )
+            })?,
+            ..CellAttributes::default()
+        };
+        for (&col, &f) in columns.iter().zip(&fields) {
+            if f.is_empty() || col == "cell" {
+                continue;
+            }
+            let number = || -> Result<f64> {
+                let v: f64 = f
+                    .parse()
+                    .map_err(|_| bad(col, format!("'{f}' is not a number")))?;
+                if v.is_finite() && v >= 0.0 {
+                    Ok(v)
+                } else {
+                    Err(bad(col, format!("must be finite and >= 0, got {f}")))
+                }
+            };
+            match col {
+                "gamma_a" => a.gamma_a = Some(number()?),
+                "gamma_b" => a.gamma_b = Some(number()?),
+                "kappa_if" => a.kappa_if = Some(number()?),
+                _ => {
+                    a.flat = Some(match f.to_ascii_lowercase().as_str() {
+                        "true" | "1" => true,
+                        "false" | "0" => false,
+                        _ => {
+                            return Err(bad(col, format!("'{f}' is not true, false, 1 or 0")));
+                        }
+                    })
+                }
+            }
+        }
+        if let Some(l0) = seen.insert(a.cell, line) {
+            return Err(bad(
+                "cell",
+                format!("cell {} is listed twice (first at line {l0})", a.cell),
+            ));
+        }
+        out.push(CellAttributeRow { attrs: a, line });
+    }
+    if out.is_empty() {
+        return Err(ctx.whole("no rows after the header"));
     }
     Ok(out)
 }
