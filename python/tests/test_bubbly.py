@@ -203,6 +203,21 @@ def test_a_file_shell_is_read_at_once(tmp_path):
         bubbly.Shell.from_json(bad)
 
 
+def test_cell_attributes_equal_the_cli(tmp_path):
+    attrs = tmp_path / "a.csv"
+    attrs.write_text("cell,gamma_a,kappa_if,flat\n0,0.8,,true\n5,,0.01,\n")
+    args = ("shell", "--model", "bvm", "--ck", "2,0", "--refine", "0")
+    c = cli(*args, "--cell-attributes", str(attrs))["result"]
+    r = bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", refine=0, cell_attributes=attrs)
+    close(r.energy, c["energy"])
+    assert r.energy != cli(*args)["result"]["energy"]
+    attrs.write_text("cell,gamma_a\n0,0.8\n1,fast\n")
+    with pytest.raises(ValueError) as e:
+        bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "vm", cell_attributes=attrs)
+    for w in ("--cell-attributes", "a.csv:3:", "column gamma_a"):
+        assert w in str(e.value), (w, str(e.value))
+
+
 def test_repr_and_to_dict_of_every_result():
     c = bubbly.critical(5, 0.9, np.linspace(4, 6, 3))
     assert "gamma_defect_crit" in repr(c)

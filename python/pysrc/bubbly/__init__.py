@@ -449,7 +449,7 @@ def relax(shell: Shell, model: str = "vm", *, gamma: float = 0.9,
           method: Optional[str] = None, collapses: Optional[bool] = None,
           tangential: Optional[str] = None, topology: Optional[str] = None,
           t1_length: float = 0.05, no_t1: bool = False, cell_tensions=None,
-          checkpoint=None, resume: bool = False, checkpoint_every: float = 30.0,
+          cell_attributes=None, checkpoint=None, resume: bool = False, checkpoint_every: float = 30.0,
           progress: Optional[Callable[[int, int, float, float], Any]] = None,
           progress_every: int = 100, on_unconverged: str = "warn") -> ShellReport:
     """Relax ``shell`` as a vertex model (``model="vm"``) or bubbly vertex model (``"bvm"``) at
@@ -458,7 +458,9 @@ def relax(shell: Shell, model: str = "vm", *, gamma: float = 0.9,
     ``line_tension`` τ on basal junctions; ``gamma_defect`` the pentagons' tension; ``method``
     "lbfgs", "newton", "auto", "newton-or-lbfgs"; ``tangential`` "average-all" (default:
     regularised from level 1), "average" or "free"; ``collapses`` (default True for the BVM);
-    ``topology`` "fixed" or "t1"; ``checkpoint`` a file saved after every level, ``resume``
+    ``topology`` "fixed" or "t1"; ``cell_tensions`` a CSV of cell,gamma_a,gamma_b lines;
+    ``cell_attributes`` a CSV whose header names cell and any of gamma_a, gamma_b, kappa_if, flat
+    (an empty field: the run's default for that cell; see docs/shells.md); ``checkpoint`` a file saved after every level, ``resume``
     from it, ``checkpoint_every`` seconds inside a plain level).
 
     ``progress(level, iteration, energy, grad_norm)`` is called every ``progress_every``
@@ -483,7 +485,8 @@ def relax(shell: Shell, model: str = "vm", *, gamma: float = 0.9,
                gamma_defect_b=_opt_num("gamma_defect_b", gamma_defect_b), method=method,
                collapses=None if collapses is None else bool(collapses),
                tangential=tangential, topology=topology,
-               cell_tensions=None if cell_tensions is None else str(cell_tensions))
+               cell_tensions=None if cell_tensions is None else str(cell_tensions),
+               cell_attributes=None if cell_attributes is None else str(cell_attributes))
     text, why, native = _native.relax(
         json.dumps(inp), progress, _int("progress_every", progress_every, 1),
         None if checkpoint is None else str(checkpoint), bool(resume),

@@ -101,7 +101,7 @@ def relax(shell: Shell, model: str = "vm", *, gamma: float = 0.9,
           gamma_defect: Optional[float] = None, gamma_defect_b: Optional[float] = None,
           method: Optional[str] = None, collapses: bool = False,
           tangential: Optional[str] = None, t1_length: float = 0.05, no_t1: bool = False,
-          cell_tensions: Any = None,
+          cell_tensions: Any = None, cell_attributes: Any = None,
           progress: Optional[Callable[[int, int, float, float], Any]] = None,
           progress_every: int = 100, on_unconverged: str = "warn") -> ShellReport: ...
 def write_vtp(report: ShellReport, path: Any) -> None: ...
