@@ -1,6 +1,6 @@
 //! Output: a JSON summary (serde), legacy VTK PolyData for ParaView, and a Surface Evolver `.fe`
 //! file of the same shell. Input: [`read`] (Surface Evolver datafiles, bubbly's own `.vtp` and
-//! JSON, per-cell tension CSVs).
+//! JSON, per-cell tension and attribute CSVs).
 
 pub mod read;
 pub use read::{
@@ -25,7 +25,7 @@ pub struct Summary {
     pub gamma_a: f64,
     pub gamma_b: f64,
     pub gamma_l: f64,
-    /// Cells whose tensions a `--cell-tensions` file sets.
+    /// Cells whose tensions a `--cell-tensions` or `--cell-attributes` file sets.
     pub cells_with_own_tensions: usize,
     /// h̃ of the mean-field tissue at these tensions.
     pub h_tilde: f64,
