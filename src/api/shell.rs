@@ -13,6 +13,7 @@ use std::path::PathBuf;
 
 /// Which discrete model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum Model {
     /// Vertex model: every polygon flat-triangulated around its corners' mean.
@@ -24,6 +25,7 @@ pub enum Model {
 
 /// The BVM minimisers, by the CLI's names.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum MethodName {
     /// Projected L-BFGS.

@@ -127,17 +127,19 @@ impl ShellSpec {
 
 /// How the vertices inside interfaces and along junction lines are placed at refined levels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Tangential {
+    // The variants' doc comments are also the CLI's help of `--tangential`'s values.
     /// At levels ≥ 2, tangential vertex averaging alternated with normal-motion Newton solves
-    /// ([`crate::bvm::regularise::minimise_regularised`]): a converged, well-posed minimum; level 1
-    /// free.
+    /// (`bvm::regularise::minimise_regularised`): a converged, well-posed minimum; level 1 free.
     #[default]
     Average,
-    /// The same scheme from level 1 on. Why: at level 1 with free vertices the triangles next to a
-    /// shutting luminal face fold and slide, and Caspar–Klug (3,0) and (4,0) at Γ = 0.9 stop
-    /// unconverged (|p| ≈ 0.2 after 150 s) where this converges in 4 s and 11 s (docs/shells.md).
-    /// Written `average_all`; the CLI's spelling `average-all` is read too.
+    /// The same scheme from level 1 on: it converges Caspar–Klug shells whose luminal faces shut
+    /// (with free vertices at level 1 the triangles beside a shutting face fold and slide: (3,0)
+    /// and (4,0) at Γ = 0.9 stop at |p| ≈ 0.2 after 150 s where this converges in 4 s and 11 s,
+    /// docs/shells.md).
+    // Written `average_all`; the CLI's spelling `average-all` is read too.
     #[serde(alias = "average-all")]
     AverageAll,
     /// Every vertex free, as at levels 0–1: no smooth minimum at level ≥ 2 (triangles slide toward
@@ -166,17 +168,19 @@ impl Tangential {
 /// sides (the junctions that vanish do so on one side only, apical 2e-4 against basal 1.3), so it
 /// flips nothing and equals `Fixed` with `collapses` (docs/shells.md, "Topology policies").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Topology {
-    /// The VM's topology; vanishing elements are contracted only if [`RunSpec::collapses`].
+    // The variants' doc comments are also the CLI's help of `--topology`'s values.
+    /// The VM's topology, as in the paper; vanishing elements are contracted only with
+    /// `collapses` (`--collapses`).
     #[default]
     Fixed,
-    /// At level 0, a lateral face whose width (mean of its apical and basal edge) falls below
-    /// 0.1 of the mean junction length is flipped to the other pair of cells, apical and basal
-    /// side alike, and the minimisation goes on ([`crate::bvm::t1`]; a pair that lost its face
-    /// never gets it back, so flips cannot cycle). What flips cannot resolve (faces shrinking on
-    /// one side only, vanishing polygons, folds) is contracted as with [`RunSpec::collapses`],
-    /// which this policy implies.
+    /// At level 0, a lateral face narrower (mean of its apical and basal edge) than 0.1 of the
+    /// mean junction length flips to the other pair of cells, and the minimisation goes on
+    /// (`bvm::t1`; a pair that lost its face never gets it back, so flips cannot cycle); what flips
+    /// cannot resolve (faces shrinking on one side only, vanishing polygons, folds) is contracted,
+    /// as with `collapses`, which this policy implies.
     T1,
 }
 

@@ -8,20 +8,11 @@
 //! shows the BVM's progress and prints its report.
 
 use crate::report::{Failure, Outcome, check_optional_output, emit, input, other, spinner};
-use bubbly::api::shell::{self as api, MethodName, Relaxed, ShellInput};
+use bubbly::api::shell::{self as api, MethodName, Model, Relaxed, ShellInput};
 use bubbly::pipeline::{RunOptions, Tangential, Topology};
 use bubbly::shell::io::{write_fe, write_vtk, write_vtp};
 use serde_json::json;
 use std::path::PathBuf;
-
-/// Which discrete model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Model {
-    /// Vertex model: every polygon flat-triangulated around its corners' mean.
-    Vm,
-    /// Bubbly vertex model: free triangulation points, refinement, curved interfaces.
-    Bvm,
-}
 
 /// Arguments of `bubbly shell` (and `bubbly bvm`).
 #[derive(Debug, clap::Args)]
@@ -131,50 +122,6 @@ pub struct ImportArgs {
     pub cell_attributes: Option<PathBuf>,
 }
 
-/// The BVM minimisers (`bubbly::bvm::minimise::Method`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum MethodArg {
-    /// Projected L-BFGS.
-    Lbfgs,
-    /// Projected Newton (sparse KKT, Levenberg–Marquardt shift).
-    Newton,
-    /// L-BFGS, then Newton once the projected gradient is small.
-    Auto,
-    /// Newton, falling back to L-BFGS.
-    NewtonOrLbfgs,
-}
-
-impl MethodArg {
-    fn name(self) -> MethodName {
-        match self {
-            MethodArg::Lbfgs => MethodName::Lbfgs,
-            MethodArg::Newton => MethodName::Newton,
-            MethodArg::Auto => MethodName::Auto,
-            MethodArg::NewtonOrLbfgs => MethodName::NewtonOrLbfgs,
-        }
-    }
-}
-
-/// `bubbly::pipeline::Topology`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum TopologyArg {
-    Fixed,
-    T1,
-}
-
-/// How the vertices inside interfaces and along junction lines are placed at refined levels.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum TangentialArg {
-    /// At levels >= 2, tangential vertex averaging alternated with normal-motion Newton solves
-    /// (`bubbly::bvm::regularise`): a converged, well-posed minimum; level 1 free.
-    Average,
-    /// The same scheme from level 1 on (converges Caspar–Klug shells whose luminal faces shut).
-    AverageAll,
-    /// Every vertex free, as at levels 0–1: no smooth minimum at level ≥ 2 (triangles slide toward
-    /// zero area), so runs stop on their limits on the energy plateau Surface Evolver's CG reaches.
-    Free,
-}
-
 /// The BVM-only arguments of `bubbly shell --model bvm`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct BvmExtras {
@@ -201,7 +148,7 @@ pub struct BvmExtras {
     /// BVM: minimiser [default: newton-or-lbfgs: Newton, falling back to L-BFGS from the start when
     /// it does not converge in 100 steps].
     #[arg(long, value_enum)]
-    pub method: Option<MethodArg>,
+    pub method: Option<MethodName>,
     /// BVM: contract junction edges and faces that vanish and resolve folded triangles, then
     /// minimise again (`bubbly::bvm::collapse`; between the averaging rounds of a regularised
     /// level; no checkpoints inside a level) [default: on; --no-collapses: off].
@@ -214,12 +161,10 @@ pub struct BvmExtras {
     /// BVM: vertex placement at refined levels [default: average-all: regularised from level 1,
     /// the scheme that converges Caspar–Klug shells; average: free vertices at level 1].
     #[arg(long, value_enum)]
-    pub tangential: Option<TangentialArg>,
-    /// BVM: topology policy [default: fixed: the VM's topology, as in the paper (contractions
-    /// only with --collapses); t1: lateral faces that narrow on both sides flip at level 0 and
-    /// what cannot flip is contracted (implies --collapses)].
+    pub tangential: Option<Tangential>,
+    /// BVM: topology policy [default: fixed].
     #[arg(long, value_enum)]
-    pub topology: Option<TopologyArg>,
+    pub topology: Option<Topology>,
     /// BVM: the cells whose faces stay flat (the VM's: no free points, straight edges), so a
     /// bubbly cell sits in a VM tissue: none, all, hexagons, pentagons, non-pentagons, or cell
     /// indices 0,7,12 [default: none].
@@ -297,10 +242,7 @@ impl ShellArgs {
     pub fn input(&self) -> Result<ShellInput, Failure> {
         let b = &self.bvm;
         Ok(ShellInput {
-            model: match self.model {
-                Model::Vm => api::Model::Vm,
-                Model::Bvm => api::Model::Bvm,
-            },
+            model: self.model,
             ck: self.ck.as_deref().map(parse_ck).transpose()?,
             random: self.random,
             seed: self.seed,
@@ -319,21 +261,14 @@ impl ShellArgs {
             line_tension: b.line_tension,
             gamma_defect: b.gamma_defect,
             gamma_defect_b: b.gamma_defect_b,
-            method: b.method.map(MethodArg::name),
+            method: b.method,
             collapses: if b.no_collapses {
                 Some(false)
             } else {
                 b.collapses.then_some(true)
             },
-            tangential: b.tangential.map(|t| match t {
-                TangentialArg::Average => Tangential::Average,
-                TangentialArg::AverageAll => Tangential::AverageAll,
-                TangentialArg::Free => Tangential::Free,
-            }),
-            topology: b.topology.map(|t| match t {
-                TopologyArg::Fixed => Topology::Fixed,
-                TopologyArg::T1 => Topology::T1,
-            }),
+            tangential: b.tangential,
+            topology: b.topology,
             from_fe: self.import.from_fe.clone(),
             from_vtp: self.import.from_vtp.clone(),
             from_json: self.import.from_json.clone(),
