@@ -49,60 +49,149 @@ impl MethodName {
     }
 }
 
-/// A shell run as the CLI's flags give it. `None` fields take the model's default.
+/// A shell run as the CLI's flags give it (`bubbly shell`'s arguments are this struct's, derived
+/// with the `cli` feature: each field's doc comment is its flag's help). `None` fields take the
+/// model's default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 #[serde(default)]
 pub struct ShellInput {
+    /// Discrete model.
+    #[cfg_attr(feature = "cli", arg(long, value_enum, default_value_t = Model::Vm))]
     pub model: Model,
-    /// Caspar–Klug (T1, T2) [default: (8,0) for the VM, (2,0) for the BVM, unless `random`].
+    /// Caspar–Klug indices "T1,T2" (N = 10T + 2 cells). Default 8,0 (VM) or 2,0 (BVM) unless
+    /// --random is given.
+    #[cfg_attr(feature = "cli", arg(long, value_parser = parse_ck))]
     pub ck: Option<[u32; 2]>,
-    /// A random shell of this many cells.
+    /// Random shell of this many cells (RSA + spherical Voronoi) instead of a CK shell.
+    #[cfg_attr(feature = "cli", arg(long))]
     pub random: Option<usize>,
+    /// Seed of the random shell.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = ShellInput::default().seed))]
     pub seed: u64,
+    /// Γ_a = Γ_b = Γ (units of Γ_l), in [1e-2, 1e2].
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = ShellInput::default().gamma))]
     pub gamma: f64,
+    /// Apical tension Γ_a (units of Γ_l; overrides --gamma on the apical side).
+    #[cfg_attr(feature = "cli", arg(long))]
     pub gamma_a: Option<f64>,
+    /// Basal tension Γ_b (units of Γ_l; overrides --gamma on the basal side).
+    #[cfg_attr(feature = "cli", arg(long))]
     pub gamma_b: Option<f64>,
-    /// Projected-gradient norm of convergence [default: 1e-8 (VM), 1e-6 (BVM)].
+    /// Projected-gradient norm |p| at which a minimisation has converged (each BVM level; units of
+    /// Γ_l V^{1/3}) [default: 1e-8 (VM) or 1e-6 (BVM)].
+    #[cfg_attr(feature = "cli", arg(long))]
     pub tol: Option<f64>,
+    /// Iteration limit per minimisation (per level): what decides a run's result.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = ShellInput::default().max_iter))]
     pub max_iter: usize,
-    /// Wall-clock safety net per level (a run stopped by it is unconverged).
+    /// Wall-clock safety net in seconds per level: a run stopped by it is reported unconverged
+    /// (exit 3), and its numbers depend on the machine's speed [default: none].
+    #[cfg_attr(feature = "cli", arg(long))]
     pub max_seconds: Option<f64>,
+    /// Random shells: flip edges shorter than this (units of V^{1/3}) by T1 transitions between VM
+    /// minimisation rounds.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = ShellInput::default().t1_length))]
     pub t1_length: f64,
+    /// Random shells: keep the Voronoi topology (no T1 transitions).
+    #[cfg_attr(feature = "cli", arg(long))]
     pub no_t1: bool,
-    /// VM only: measure the volume-restored start without minimising.
+    /// Skip the minimisation (measure and export the initial, volume-restored shell; VM only).
+    #[cfg_attr(feature = "cli", arg(long))]
     pub no_minimise: bool,
-    /// BVM: refinement levels after level 0 [default: 1].
+    /// BVM: refinement levels after level 0 (each triangle into four) [default: 1].
+    #[cfg_attr(feature = "cli", arg(long))]
     pub refine: Option<usize>,
-    /// BVM: interfacial bending rigidity κ_if.
+    /// BVM: interfacial bending rigidity κ_if (H = c1 + c2; units of Γ_l V^{2/3}) [default: 0].
+    #[cfg_attr(feature = "cli", arg(long))]
     pub bending: Option<f64>,
+    /// BVM: luminal volume constraint V/V_VM (a lumen body; none if not given).
+    #[cfg_attr(feature = "cli", arg(long))]
     pub lumen_ratio: Option<f64>,
+    /// BVM: line tension τ on each basal junction edge (each edge once; units of Γ_l V^{1/3})
+    /// [default: 0].
+    #[cfg_attr(feature = "cli", arg(long, alias = "tau"))]
     pub line_tension: Option<f64>,
+    /// BVM: the pentagons' own tension Γ_defect on both faces (units of Γ_l; the VM start keeps
+    /// the tissue's Γ).
+    #[cfg_attr(feature = "cli", arg(long, alias = "defect-gamma"))]
     pub gamma_defect: Option<f64>,
+    /// BVM: the pentagons' basal tension Γ_b^(5) (overrides --gamma-defect on the basal face).
+    #[cfg_attr(feature = "cli", arg(long, alias = "defect-gamma-b"))]
     pub gamma_defect_b: Option<f64>,
+    /// BVM: minimiser [default: newton-or-lbfgs: Newton, falling back to L-BFGS from the start when
+    /// it does not converge in 100 steps].
+    #[cfg_attr(feature = "cli", arg(long, value_enum))]
     pub method: Option<MethodName>,
-    /// BVM: contract vanishing elements [default: true; false is the CLI's `--no-collapses`].
+    /// BVM: contract vanishing elements [default: true; false is the CLI's `--no-collapses`]. Two
+    /// flags set it (`--collapses`, `--no-collapses`: the CLI's own).
+    #[cfg_attr(feature = "cli", arg(skip))]
     pub collapses: Option<bool>,
-    /// BVM: vertex placement [default: average-all, regularised from level 1 on].
+    /// BVM: vertex placement at refined levels [default: average-all: regularised from level 1,
+    /// the scheme that converges Caspar–Klug shells; average: free vertices at level 1].
+    #[cfg_attr(feature = "cli", arg(long, value_enum))]
     pub tangential: Option<Tangential>,
-    /// BVM: the topology policy [default: fixed].
+    /// BVM: topology policy [default: fixed].
+    #[cfg_attr(feature = "cli", arg(long, value_enum))]
     pub topology: Option<Topology>,
-    /// Your own shell: a Surface Evolver datafile of a cell monolayer, bubbly's VM .vtp, or a JSON
-    /// that carries one (a checkpoint or a pipeline result); at most one of the three.
+    /// Read the shell from a Surface Evolver datafile of a cell monolayer (bodies = cells, faces
+    /// with tensions; bubbly's --fe output or OrganoidChaste's) instead of building one. A VM
+    /// configuration starts from the VM; a curved or refined BVM mesh (--model bvm) starts the
+    /// BVM at its own level (--refine defaults to it). Topology and positions come from the file,
+    /// tensions from --gamma/--gamma-a/--gamma-b/--cell-tensions/--cell-attributes (Γ_l = 1);
+    /// positions are scaled so that the mean cell volume is 1.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "FILE",
+        conflicts_with_all = ["ck", "random", "from_vtp", "from_json"]))]
     pub from_fe: Option<PathBuf>,
+    /// Read the shell from bubbly's own VM .vtp (--vtp of --model vm). A BVM .vtp cannot be read
+    /// (it does not record a lateral facet's second cell nor the tensions): use its --fe file.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "FILE",
+        conflicts_with_all = ["ck", "random", "from_json"]))]
     pub from_vtp: Option<PathBuf>,
+    /// Read the shell from a JSON that carries one: a --checkpoint file or a pipeline result (the
+    /// figures' cache). The --json summaries carry no topology and cannot be read.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "FILE", conflicts_with_all = ["ck", "random"]))]
     pub from_json: Option<PathBuf>,
-    /// A CSV of "cell,gamma_a,gamma_b" lines: per-cell tensions overriding `gamma*`.
+    /// Per-cell tensions: a CSV of lines "cell,gamma_a,gamma_b" (cell = bubbly's 0-based cell
+    /// index, e.g. the VTK cell_id; an optional header line). Listed cells override --gamma* in
+    /// the VM start and in the BVM (and the defect tensions there).
+    #[cfg_attr(
+        feature = "cli",
+        arg(long, value_name = "FILE.csv", conflicts_with = "cell_attributes")
+    )]
     pub cell_tensions: Option<PathBuf>,
-    /// A CSV with a header naming its columns: `cell` and any of `gamma_a`, `gamma_b`,
-    /// `kappa_if`, `flat` (an empty field: the run's default); overrides `gamma*`, `flat`,
-    /// `bending`/`bending_cells` for the cells listed.
+    /// Per-cell attributes: a CSV whose header names its columns, "cell" and any of gamma_a,
+    /// gamma_b, kappa_if, flat (true/false/1/0); an empty field keeps the run's default for that
+    /// cell. Listed values override --gamma*, the defect tensions, --bending/--bending-cells and
+    /// --flat for those cells (kappa_if and flat=false need --model bvm).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "FILE.csv"))]
     pub cell_attributes: Option<PathBuf>,
-    /// BVM: the cells whose faces stay flat (the VM's) [default: none].
+    /// BVM: the cells whose faces stay flat (the VM's: no free points, straight edges), so a
+    /// bubbly cell sits in a VM tissue: none, all, hexagons, pentagons, non-pentagons, or cell
+    /// indices 0,7,12 [default: none].
+    #[cfg_attr(feature = "cli", arg(long))]
     pub flat: Option<CellSet>,
-    /// BVM: a lateral face between a flat and a curved cell [default: flat].
+    /// BVM: a lateral face between a flat and a curved cell: flat (the continuum core's flat
+    /// lateral faces) or curved [default: flat].
+    #[cfg_attr(feature = "cli", arg(long))]
     pub shared_face: Option<SharedFace>,
-    /// BVM: the cells whose interfaces carry `bending` [default: all].
+    /// BVM: the cells whose interfaces carry --bending (a lateral face takes the mean of its two
+    /// cells'): the classes of --flat or indices [default: all].
+    #[cfg_attr(feature = "cli", arg(long))]
     pub bending_cells: Option<CellSet>,
+}
+
+/// `--ck T1,T2`: the Caspar–Klug indices.
+pub fn parse_ck(s: &str) -> std::result::Result<[u32; 2], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let p = |t: &str| {
+        t.parse::<u32>()
+            .map_err(|_| format!("--ck expects non-negative integers T1,T2, got '{s}'"))
+    };
+    match parts.as_slice() {
+        [a, b] => Ok([p(a)?, p(b)?]),
+        _ => Err(format!("--ck expects T1,T2 (e.g. 8,0), got '{s}'")),
+    }
 }
 
 impl Default for ShellInput {

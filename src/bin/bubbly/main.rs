@@ -97,7 +97,7 @@ fn main() -> ExitCode {
         Command::Shell(a) => shell_cmd::shell(&a),
         Command::Sweep(c) => sweep_cmd::sweep(&c),
         Command::Bvm(mut a) => {
-            a.model = bubbly::api::shell::Model::Bvm;
+            a.input.model = bubbly::api::shell::Model::Bvm;
             shell_cmd::shell(&a)
         }
     };

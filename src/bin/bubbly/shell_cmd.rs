@@ -8,58 +8,18 @@
 //! shows the BVM's progress and prints its report.
 
 use crate::report::{Failure, Outcome, check_optional_output, emit, input, other, spinner};
-use bubbly::api::shell::{self as api, MethodName, Model, Relaxed, ShellInput};
-use bubbly::pipeline::{RunOptions, Tangential, Topology};
+use bubbly::api::shell::{self as api, Model, Relaxed, ShellInput};
+use bubbly::pipeline::RunOptions;
 use bubbly::shell::io::{write_fe, write_vtk, write_vtp};
 use serde_json::json;
 use std::path::PathBuf;
 
-/// Arguments of `bubbly shell` (and `bubbly bvm`).
+/// Arguments of `bubbly shell` (and `bubbly bvm`): the run's (the library's `ShellInput`, each
+/// flag declared there once), then the outputs and how the run is executed.
 #[derive(Debug, clap::Args)]
 pub struct ShellArgs {
-    /// Discrete model.
-    #[arg(long, value_enum, default_value_t = Model::Vm)]
-    pub model: Model,
-    /// Caspar–Klug indices "T1,T2" (N = 10T + 2 cells). Default 8,0 (VM) or 2,0 (BVM) unless
-    /// --random is given.
-    #[arg(long)]
-    pub ck: Option<String>,
-    /// Random shell of this many cells (RSA + spherical Voronoi) instead of a CK shell.
-    #[arg(long)]
-    pub random: Option<usize>,
-    /// Seed of the random shell.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Γ_a = Γ_b = Γ (units of Γ_l), in [1e-2, 1e2].
-    #[arg(long, default_value_t = 0.9)]
-    pub gamma: f64,
-    /// Apical tension Γ_a (units of Γ_l; overrides --gamma on the apical side).
-    #[arg(long)]
-    pub gamma_a: Option<f64>,
-    /// Basal tension Γ_b (units of Γ_l; overrides --gamma on the basal side).
-    #[arg(long)]
-    pub gamma_b: Option<f64>,
-    /// Projected-gradient norm |p| at which a minimisation has converged (each BVM level; units of
-    /// Γ_l V^{1/3}) [default: 1e-8 (VM) or 1e-6 (BVM)].
-    #[arg(long)]
-    pub tol: Option<f64>,
-    /// Iteration limit per minimisation (per level): what decides a run's result.
-    #[arg(long, default_value_t = 100_000)]
-    pub max_iter: usize,
-    /// Wall-clock safety net in seconds per level: a run stopped by it is reported unconverged
-    /// (exit 3), and its numbers depend on the machine's speed [default: none].
-    #[arg(long)]
-    pub max_seconds: Option<f64>,
-    /// Random shells: flip edges shorter than this (units of V^{1/3}) by T1 transitions between VM
-    /// minimisation rounds.
-    #[arg(long, default_value_t = 0.05)]
-    pub t1_length: f64,
-    /// Random shells: keep the Voronoi topology (no T1 transitions).
-    #[arg(long)]
-    pub no_t1: bool,
-    /// Skip the minimisation (measure and export the initial, volume-restored shell; VM only).
-    #[arg(long)]
-    pub no_minimise: bool,
+    #[command(flatten)]
+    pub input: ShellInput,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -86,69 +46,12 @@ pub struct ShellArgs {
     pub quiet: bool,
     #[command(flatten)]
     pub bvm: BvmExtras,
-    #[command(flatten)]
-    pub import: ImportArgs,
 }
 
-/// Your own shell and per-cell tensions or attributes (`bubbly::shell::io::read`, `bubbly::bvm::io::read`).
-#[derive(Debug, Clone, clap::Args)]
-pub struct ImportArgs {
-    /// Read the shell from a Surface Evolver datafile of a cell monolayer (bodies = cells, faces
-    /// with tensions; bubbly's --fe output or OrganoidChaste's) instead of building one. A VM
-    /// configuration starts from the VM; a curved or refined BVM mesh (--model bvm) starts the
-    /// BVM at its own level (--refine defaults to it). Topology and positions come from the file,
-    /// tensions from --gamma/--gamma-a/--gamma-b/--cell-tensions (Γ_l = 1); positions are scaled
-    /// so that the mean cell volume is 1.
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["ck", "random", "from_vtp", "from_json"])]
-    pub from_fe: Option<PathBuf>,
-    /// Read the shell from bubbly's own VM .vtp (--vtp of --model vm). A BVM .vtp cannot be read
-    /// (it does not record a lateral facet's second cell nor the tensions): use its --fe file.
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["ck", "random", "from_json"])]
-    pub from_vtp: Option<PathBuf>,
-    /// Read the shell from a JSON that carries one: a --checkpoint file or a pipeline result (the
-    /// figures' cache). The --json summaries carry no topology and cannot be read.
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["ck", "random"])]
-    pub from_json: Option<PathBuf>,
-    /// Per-cell tensions: a CSV of lines "cell,gamma_a,gamma_b" (cell = bubbly's 0-based cell
-    /// index, e.g. the VTK cell_id; an optional header line). Listed cells override --gamma* in
-    /// the VM start and in the BVM (and the defect tensions there).
-    #[arg(long, value_name = "FILE.csv", conflicts_with = "cell_attributes")]
-    pub cell_tensions: Option<PathBuf>,
-    /// Per-cell attributes: a CSV whose header names its columns, "cell" and any of gamma_a,
-    /// gamma_b, kappa_if, flat (true/false/1/0); an empty field keeps the run's default for that
-    /// cell. Listed values override --gamma*, the defect tensions, --bending/--bending-cells and
-    /// --flat for those cells (kappa_if and flat=false need --model bvm).
-    #[arg(long, value_name = "FILE.csv")]
-    pub cell_attributes: Option<PathBuf>,
-}
-
-/// The BVM-only arguments of `bubbly shell --model bvm`.
+/// The BVM-only arguments of `bubbly shell --model bvm` that are the CLI's own: the two flags of
+/// `ShellInput::collapses` and the checkpoints.
 #[derive(Debug, Clone, clap::Args)]
 pub struct BvmExtras {
-    /// BVM: refinement levels after level 0 (each triangle into four) [default: 1].
-    #[arg(long)]
-    pub refine: Option<usize>,
-    /// BVM: interfacial bending rigidity κ_if (H = c1 + c2; units of Γ_l V^{2/3}) [default: 0].
-    #[arg(long)]
-    pub bending: Option<f64>,
-    /// BVM: luminal volume constraint V/V_VM (a lumen body; none if not given).
-    #[arg(long)]
-    pub lumen_ratio: Option<f64>,
-    /// BVM: line tension τ on each basal junction edge (each edge once; units of Γ_l V^{1/3})
-    /// [default: 0].
-    #[arg(long, alias = "tau")]
-    pub line_tension: Option<f64>,
-    /// BVM: the pentagons' own tension Γ_defect on both faces (units of Γ_l; the VM start keeps
-    /// the tissue's Γ).
-    #[arg(long, alias = "defect-gamma")]
-    pub gamma_defect: Option<f64>,
-    /// BVM: the pentagons' basal tension Γ_b^(5) (overrides --gamma-defect on the basal face).
-    #[arg(long, alias = "defect-gamma-b")]
-    pub gamma_defect_b: Option<f64>,
-    /// BVM: minimiser [default: newton-or-lbfgs: Newton, falling back to L-BFGS from the start when
-    /// it does not converge in 100 steps].
-    #[arg(long, value_enum)]
-    pub method: Option<MethodName>,
     /// BVM: contract junction edges and faces that vanish and resolve folded triangles, then
     /// minimise again (`bubbly::bvm::collapse`; between the averaging rounds of a regularised
     /// level; no checkpoints inside a level) [default: on; --no-collapses: off].
@@ -158,26 +61,6 @@ pub struct BvmExtras {
     /// BVM: keep vanishing elements (the scheme before collapses became the default).
     #[arg(long)]
     pub no_collapses: bool,
-    /// BVM: vertex placement at refined levels [default: average-all: regularised from level 1,
-    /// the scheme that converges Caspar–Klug shells; average: free vertices at level 1].
-    #[arg(long, value_enum)]
-    pub tangential: Option<Tangential>,
-    /// BVM: topology policy [default: fixed].
-    #[arg(long, value_enum)]
-    pub topology: Option<Topology>,
-    /// BVM: the cells whose faces stay flat (the VM's: no free points, straight edges), so a
-    /// bubbly cell sits in a VM tissue: none, all, hexagons, pentagons, non-pentagons, or cell
-    /// indices 0,7,12 [default: none].
-    #[arg(long, value_parser = clap::value_parser!(bubbly::bvm::CellSet))]
-    pub flat: Option<bubbly::bvm::CellSet>,
-    /// BVM: a lateral face between a flat and a curved cell: flat (the continuum core's flat
-    /// lateral faces) or curved [default: flat].
-    #[arg(long)]
-    pub shared_face: Option<bubbly::bvm::SharedFace>,
-    /// BVM: the cells whose interfaces carry --bending (a lateral face takes the mean of its two
-    /// cells'): the classes of --flat or indices [default: all].
-    #[arg(long)]
-    pub bending_cells: Option<bubbly::bvm::CellSet>,
     /// BVM: save the run's state to this file after the VM start and every level (its folder must
     /// exist).
     #[arg(long)]
@@ -222,69 +105,25 @@ impl BvmExtras {
     }
 }
 
-fn parse_ck(s: &str) -> Result<[u32; 2], Failure> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    let p = |t: &str| {
-        t.parse::<u32>().map_err(|_| {
-            input(format!(
-                "--ck expects non-negative integers T1,T2, got '{s}'"
-            ))
-        })
-    };
-    match parts.as_slice() {
-        [a, b] => Ok([p(a)?, p(b)?]),
-        _ => Err(input(format!("--ck expects T1,T2 (e.g. 8,0), got '{s}'"))),
-    }
-}
-
 impl ShellArgs {
     /// The library's input of these flags.
-    pub fn input(&self) -> Result<ShellInput, Failure> {
+    pub fn input(&self) -> ShellInput {
         let b = &self.bvm;
-        Ok(ShellInput {
-            model: self.model,
-            ck: self.ck.as_deref().map(parse_ck).transpose()?,
-            random: self.random,
-            seed: self.seed,
-            gamma: self.gamma,
-            gamma_a: self.gamma_a,
-            gamma_b: self.gamma_b,
-            tol: self.tol,
-            max_iter: self.max_iter,
-            max_seconds: self.max_seconds,
-            t1_length: self.t1_length,
-            no_t1: self.no_t1,
-            no_minimise: self.no_minimise,
-            refine: b.refine,
-            bending: b.bending,
-            lumen_ratio: b.lumen_ratio,
-            line_tension: b.line_tension,
-            gamma_defect: b.gamma_defect,
-            gamma_defect_b: b.gamma_defect_b,
-            method: b.method,
+        ShellInput {
             collapses: if b.no_collapses {
                 Some(false)
             } else {
                 b.collapses.then_some(true)
             },
-            tangential: b.tangential,
-            topology: b.topology,
-            from_fe: self.import.from_fe.clone(),
-            from_vtp: self.import.from_vtp.clone(),
-            from_json: self.import.from_json.clone(),
-            cell_tensions: self.import.cell_tensions.clone(),
-            cell_attributes: self.import.cell_attributes.clone(),
-            flat: b.flat.clone(),
-            shared_face: b.shared_face,
-            bending_cells: b.bending_cells.clone(),
-        })
+            ..self.input.clone()
+        }
     }
 
     /// Check the flags, output paths included, before any work.
     fn validate(&self) -> Result<ShellInput, Failure> {
-        let i = self.input()?;
+        let i = self.input();
         i.validate()?;
-        match self.model {
+        match i.model {
             Model::Vm => self.bvm.reject_for_vm()?,
             Model::Bvm => {
                 self.bvm.validate()?;
@@ -304,7 +143,7 @@ impl ShellArgs {
 /// `--halt-after-checkpoints` hook exits with code 1, as if killed.
 pub fn shell(args: &ShellArgs) -> Outcome {
     let i = args.validate()?;
-    let bvm = args.model == Model::Bvm;
+    let bvm = args.input.model == Model::Bvm;
     let progress = crate::bvm_cmd::Progress {
         prefix: if bvm { "bvm" } else { "vm" },
         vm_every: Some(args.verbose.unwrap_or(crate::bvm_cmd::VM_EVERY)),
