@@ -5,6 +5,7 @@
 use super::error::{PipelineError, Result};
 use crate::bvm::minimise::Method;
 pub use crate::bvm::{CellSet, SharedFace};
+pub use crate::shell::io::CellAttributes;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -126,24 +127,25 @@ impl ShellSpec {
 
 /// How the vertices inside interfaces and along junction lines are placed at refined levels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Tangential {
+    // The variants' doc comments are also the CLI's help of `--tangential`'s values.
     /// At levels ≥ 2, tangential vertex averaging alternated with normal-motion Newton solves
-    /// ([`crate::bvm::regularise::minimise_regularised`]): a converged, well-posed minimum; level 1
-    /// free.
+    /// (`bvm::regularise::minimise_regularised`): a converged, well-posed minimum; level 1 free.
     #[default]
     Average,
-    /// The same scheme from level 1 on. Why: at level 1 with free vertices the triangles next to a
-    /// shutting luminal face fold and slide, and Caspar–Klug (3,0) and (4,0) at Γ = 0.9 stop
-    /// unconverged (|p| ≈ 0.2 after 150 s) where this converges in 4 s and 11 s (docs/shells.md).
-    /// Written `average_all`; the CLI's spelling `average-all` is read too.
+    /// The same scheme from level 1 on: it converges Caspar–Klug shells whose luminal faces shut
+    /// (with free vertices at level 1 the triangles beside a shutting face fold and slide: (3,0)
+    /// and (4,0) at Γ = 0.9 stop at |p| ≈ 0.2 after 150 s where this converges in 4 s and 11 s,
+    /// docs/shells.md).
+    // Written `average_all`; the CLI's spelling `average-all` is read too.
     #[serde(alias = "average-all")]
     AverageAll,
-    /// The same scheme at every level, level 0 included: a fan's centre too sits at its star's
-    /// centroid and moves only along its normal. Why: with bending, a free level-0 centre slides
-    /// toward a corner until a fan triangle has no area, where the bending gradient is singular
-    /// (the (2,0) shell with κ_if = 10 on the hexagons stops at |p| = 6e-3 after 21 000 iterations;
-    /// this converges in 28). Written `every_level`; the CLI's `every-level` is read too.
+    /// The same scheme at every level, level 0's fan centres included: for bending, where a free
+    /// level-0 centre slides until a fan triangle has no area and the bending gradient is singular
+    /// ((2,0), κ_if = 10 on the hexagons: |p| = 6e-3 after 21 000 iterations; this: 28).
+    // Written `every_level`; the CLI's `every-level` is read too.
     #[serde(alias = "every-level")]
     EveryLevel,
     /// Every vertex free, as at levels 0–1: no smooth minimum at level ≥ 2 (triangles slide toward
@@ -173,17 +175,19 @@ impl Tangential {
 /// sides (the junctions that vanish do so on one side only, apical 2e-4 against basal 1.3), so it
 /// flips nothing and equals `Fixed` with `collapses` (docs/shells.md, "Topology policies").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Topology {
-    /// The VM's topology; vanishing elements are contracted only if [`RunSpec::collapses`].
+    // The variants' doc comments are also the CLI's help of `--topology`'s values.
+    /// The VM's topology, as in the paper; vanishing elements are contracted only with
+    /// `collapses` (`--collapses`).
     #[default]
     Fixed,
-    /// At level 0, a lateral face whose width (mean of its apical and basal edge) falls below
-    /// 0.1 of the mean junction length is flipped to the other pair of cells, apical and basal
-    /// side alike, and the minimisation goes on ([`crate::bvm::t1`]; a pair that lost its face
-    /// never gets it back, so flips cannot cycle). What flips cannot resolve (faces shrinking on
-    /// one side only, vanishing polygons, folds) is contracted as with [`RunSpec::collapses`],
-    /// which this policy implies.
+    /// At level 0, a lateral face narrower (mean of its apical and basal edge) than 0.1 of the
+    /// mean junction length flips to the other pair of cells, and the minimisation goes on
+    /// (`bvm::t1`; a pair that lost its face never gets it back, so flips cannot cycle); what flips
+    /// cannot resolve (faces shrinking on one side only, vanishing polygons, folds) is contracted,
+    /// as with `collapses`, which this policy implies.
     T1,
 }
 
@@ -280,6 +284,11 @@ pub struct RunSpec {
     /// none (and then absent from the spec's JSON, so existing cache keys are unchanged).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cell_tensions: Vec<(usize, f64, f64)>,
+    /// Per-cell attributes (Γ_a, Γ_b, κ_if, flat; an unset one is the run's default for that
+    /// cell), applied after `cell_tensions` and the class options: a listed κ_if or flatness
+    /// overrides `kappa`/`bending_cells` and `flat` for that cell. Empty: absent from the JSON.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cell_attributes: Vec<CellAttributes>,
     /// Stop the ladder at the first level that does not converge instead of refining its
     /// unconverged minimum (false, the default, is absent from the JSON: existing keys unchanged).
     /// Why: a level started from an unconverged one costs its whole round limit and measures
@@ -335,6 +344,7 @@ impl RunSpec {
             topology: Topology::Fixed,
             vm: VmStart::default(),
             cell_tensions: Vec::new(),
+            cell_attributes: Vec::new(),
             stop_unconverged: false,
             flat: CellSet::None,
             shared_face: SharedFace::Flat,
@@ -413,22 +423,49 @@ impl RunSpec {
                 return Err(PipelineError::BadValue { field, value, need });
             }
         }
-        let mut seen = std::collections::HashSet::new();
-        for &(c, a, b) in &self.cell_tensions {
-            for (field, value) in [("cell_tensions gamma_a", a), ("cell_tensions gamma_b", b)] {
-                if !(value.is_finite() && value >= 0.0) {
-                    return Err(PipelineError::BadValue {
-                        field,
-                        value,
-                        need: ">= 0",
+        let tensions = self.cell_tensions.iter().map(|&(c, a, b)| {
+            (
+                c,
+                [
+                    ("cell_tensions gamma_a", Some(a)),
+                    ("cell_tensions gamma_b", Some(b)),
+                ]
+                .to_vec(),
+            )
+        });
+        let attributes = self.cell_attributes.iter().map(|a| {
+            (
+                a.cell,
+                [
+                    ("cell_attributes gamma_a", a.gamma_a),
+                    ("cell_attributes gamma_b", a.gamma_b),
+                    ("cell_attributes kappa_if", a.kappa_if),
+                ]
+                .to_vec(),
+            )
+        });
+        for (list, rows) in [
+            ("cell_tensions", tensions.collect::<Vec<_>>()),
+            ("cell_attributes", attributes.collect()),
+        ] {
+            let mut seen = std::collections::HashSet::new();
+            for (c, values) in rows {
+                for (field, value) in values {
+                    if let Some(value) = value.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+                        return Err(PipelineError::BadValue {
+                            field,
+                            value,
+                            need: ">= 0",
+                        });
+                    }
+                }
+                if !seen.insert(c) {
+                    return Err(PipelineError::CellTension {
+                        list,
+                        cell: c,
+                        problem: "is listed twice".into(),
                     });
                 }
-            }
-            if !seen.insert(c) {
-                return Err(PipelineError::CellTension {
-                    cell: c,
-                    problem: "is listed twice".into(),
-                });
             }
         }
         if self.level > MAX_LEVEL {
