@@ -128,7 +128,7 @@ pub struct ShellInput {
     #[cfg_attr(feature = "cli", arg(skip))]
     pub collapses: Option<bool>,
     /// BVM: vertex placement at refined levels [default: average-all: regularised from level 1,
-    /// the scheme that converges Caspar–Klug shells; average: free vertices at level 1].
+    /// the scheme that converges Caspar–Klug shells; with bending: every-level].
     #[cfg_attr(feature = "cli", arg(long, value_enum))]
     pub tangential: Option<Tangential>,
     /// BVM: topology policy [default: fixed].
@@ -181,7 +181,7 @@ pub struct ShellInput {
     pub bending_cells: Option<CellSet>,
     /// BVM: continuation in κ_if: each level minimised at --bending/10^N, …, /10, then in full,
     /// each stage from the last one's minimum (stiff bending switched on at once on a refined
-    /// level tangles its mesh) [default: 0, at once].
+    /// level tangles its mesh) [default with bending: ⌈log10 κ_if⌉ + 1, at least 1].
     #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
     pub bending_ramp: Option<u32>,
 }
@@ -435,6 +435,17 @@ impl ShellInput {
             t1_length: self.t1_length,
         };
         self.apply_import(&mut spec)?;
+        // With bending (from --bending or a per-cell file), every level averaged and κ_if reached
+        // by continuation: what converges bending shells (docs/shells.md, "Bending by
+        // continuation").
+        if spec.max_kappa() > 0.0 {
+            if self.tangential.is_none() {
+                spec.tangential = Tangential::EveryLevel;
+            }
+            if self.bending_ramp.is_none() {
+                spec.bending_ramp = spec.auto_bending_ramp();
+            }
+        }
         Ok(spec)
     }
 

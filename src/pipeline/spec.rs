@@ -353,9 +353,28 @@ impl RunSpec {
         }
     }
 
+    /// The largest κ_if of any cell: `kappa`, or a per-cell file's.
+    pub fn max_kappa(&self) -> f64 {
+        self.cell_attributes
+            .iter()
+            .filter_map(|c| c.kappa_if)
+            .fold(self.kappa, f64::max)
+    }
+
+    /// Decades of a κ_if ramp that start it one decade below κ_if = 1 (at most κ_if/10): the
+    /// CLI's and the API's default for a bending run.
+    pub fn auto_bending_ramp(&self) -> u32 {
+        let k = self.max_kappa();
+        if k > 0.0 {
+            (k.log10().ceil().max(0.0) as u32 + 1).min(MAX_BENDING_RAMP)
+        } else {
+            0
+        }
+    }
+
     /// The factors on κ_if of a level's stages ([`RunSpec::bending_ramp`]): the last is 1.
     pub fn bending_scales(&self) -> Vec<f64> {
-        let r = if self.kappa > 0.0 {
+        let r = if self.max_kappa() > 0.0 {
             self.bending_ramp
         } else {
             0

@@ -368,3 +368,39 @@ fn sweep_plans_fail_whole_and_merge_needs_results() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("misspelt") && !out.exists());
 }
+
+/// A bending run with the defaults converges (exit 0): every level averaged, κ_if reached by
+/// continuation. The same level 0 with free fan centres and κ_if at once stops unconverged
+/// (exit 3: |p| = 6e-3 after 21 000 iterations), which the explicit flags still reproduce.
+#[test]
+fn a_bending_run_with_the_defaults_converges() {
+    let base = [
+        "shell",
+        "--model",
+        "bvm",
+        "--ck",
+        "2,0",
+        "--gamma",
+        "0.9",
+        "--refine",
+        "0",
+        "--bending",
+        "10",
+        "--bending-cells",
+        "hexagons",
+        "--quiet",
+    ];
+    let out = bubbly(&base);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let mut free = base.to_vec();
+    free.extend([
+        "--tangential",
+        "average-all",
+        "--bending-ramp",
+        "0",
+        "--max-iter",
+        "3000",
+    ]);
+    let out = bubbly(&free);
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+}

@@ -58,8 +58,11 @@ fn cli_args(spec: &RunSpec) -> Vec<String> {
         match spec.tangential {
             Tangential::Average => "average",
             Tangential::AverageAll => "average-all",
+            Tangential::EveryLevel => "every-level",
             Tangential::Free => "free",
         },
+        "--bending-ramp",
+        &spec.bending_ramp.to_string(),
     ]
     .iter()
     .map(|s| s.to_string())
