@@ -97,6 +97,10 @@ pub struct ShellInput {
     pub shared_face: Option<SharedFace>,
     /// BVM: the cells whose interfaces carry `bending` [default: all].
     pub bending_cells: Option<CellSet>,
+    /// BVM: remesh the curved interfaces at levels >= 1 (flips, collapses, splits inside
+    /// polygons) [default: off; then absent from the JSON, so sweep keys are unchanged].
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub remesh: bool,
 }
 
 impl Default for ShellInput {
@@ -132,6 +136,7 @@ impl Default for ShellInput {
             flat: None,
             shared_face: None,
             bending_cells: None,
+            remesh: false,
         }
     }
 }
@@ -179,6 +184,7 @@ impl ShellInput {
             ("flat", self.flat.is_some()),
             ("shared-face", self.shared_face.is_some()),
             ("bending-cells", self.bending_cells.is_some()),
+            ("remesh", self.remesh),
         ]
         .into_iter()
         .find_map(|(name, g)| g.then_some(name))
@@ -300,6 +306,7 @@ impl ShellInput {
         spec.flat = self.flat.clone().unwrap_or_default();
         spec.shared_face = self.shared_face.unwrap_or_default();
         spec.bending_cells = self.bending_cells.clone().unwrap_or(CellSet::All);
+        spec.remesh = self.remesh;
         spec.vm = VmStart {
             tol: match self.model {
                 Model::Vm => self.tol(),

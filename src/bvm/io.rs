@@ -237,6 +237,10 @@ pub struct LevelSummary {
     /// The minimiser's closing message.
     pub message: String,
     pub wall_seconds: f64,
+    /// What interface remeshing did at this level (None: remeshing off; then absent from the
+    /// JSON, so stored results read and write as before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub remesh: Option<super::remesh::RemeshReport>,
 }
 
 impl From<&BvmReport> for LevelSummary {
@@ -252,6 +256,7 @@ impl From<&BvmReport> for LevelSummary {
             converged: r.converged(),
             message: r.termination.to_string(),
             wall_seconds: r.wall_seconds,
+            remesh: None,
         }
     }
 }

@@ -51,6 +51,7 @@ pub mod mesh;
 pub mod minimise;
 pub mod newton;
 pub mod regularise;
+pub mod remesh;
 pub mod t1;
 
 pub use mesh::{BvmError, BvmMesh, CellSet, Result, SharedFace, Ties};

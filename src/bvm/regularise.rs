@@ -27,6 +27,7 @@ use super::collapse::{CollapseOptions, Collapses, RoundProgress};
 use super::energy::V3;
 use super::mesh::{BvmError, BvmMesh, Result};
 use super::minimise::{BvmReport, Motion, Reuse, minimise, minimise_with};
+use super::remesh::{CollapsesThenRemesh, RemeshOptions, RemeshReport};
 use crate::constrained::topology::Change;
 use crate::constrained::{Control, SolverOptions, StallTest, Termination};
 use serde::Serialize;
@@ -51,6 +52,9 @@ pub struct RegulariseOptions {
     /// resolved ([`super::collapse::collapse_step`]) before the next round: the fixed-topology
     /// minimum of a random shell has such elements at every level.
     pub collapses: Option<CollapseOptions>,
+    /// If set, after every round (and its collapses) the curved polygons are remeshed
+    /// ([`super::remesh`]): flips, short-edge collapses, long-edge splits.
+    pub remesh: Option<RemeshOptions>,
 }
 
 impl Default for RegulariseOptions {
@@ -66,6 +70,7 @@ impl Default for RegulariseOptions {
             energy_rtol: 1e-11,
             max_seconds: None,
             collapses: None,
+            remesh: None,
         }
     }
 }
@@ -102,6 +107,11 @@ pub struct RegularisedReport {
     pub edges_contracted: usize,
     pub faces_contracted: usize,
     pub folds_resolved: usize,
+    /// What remeshing did over the rounds (with `RegulariseOptions::remesh`), and in how many
+    /// rounds it changed the mesh.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub remesh: Option<RemeshReport>,
+    pub remesh_rounds: usize,
 }
 
 impl RegularisedReport {
@@ -237,6 +247,11 @@ pub fn minimise_regularised_observed(
         ..opts.inner.clone()
     };
     let mut collapses = opts.collapses.clone().map(Collapses::new);
+    let mut remesher = opts
+        .remesh
+        .clone()
+        .map(|o| CollapsesThenRemesh::new(None, o));
+    let mut remesh_rounds = 0;
     let mut rounds = Vec::new();
     let mut e_prev = f64::NAN;
     let mut reuse = Reuse::default();
@@ -282,12 +297,19 @@ pub fn minimise_regularised_observed(
         };
         let de = (r.energy - e_prev).abs();
         rounds.push(round);
-        let repaired = match collapses.as_mut() {
+        let contracted = match collapses.as_mut() {
             Some(c) => c.apply(mesh, last_p.as_deref())? > 0,
             None => false,
         };
+        collapse_rounds += contracted as usize;
+        // Remeshed at the round's positions; the next round's solve restores the volumes.
+        let remeshed = match remesher.as_mut() {
+            Some(r) => r.remesh(mesh)? > 0,
+            None => false,
+        };
+        remesh_rounds += remeshed as usize;
+        let repaired = contracted || remeshed;
         if repaired {
-            collapse_rounds += 1;
             // New topology: new setup.
             reuse = Reuse::default();
         }
@@ -347,6 +369,8 @@ pub fn minimise_regularised_observed(
                 edges_contracted: c.edges,
                 faces_contracted: c.faces,
                 folds_resolved: c.folds,
+                remesh: remesher.and_then(|r| r.report),
+                remesh_rounds,
             });
         }
         e_prev = if repaired { f64::NAN } else { r.energy };

@@ -14,6 +14,7 @@ use crate::bvm::io::LevelSummary;
 use crate::bvm::mesh::FaceKind;
 use crate::bvm::minimise::{BvmReport, Motion, Reuse, minimise_with};
 use crate::bvm::regularise::{RegulariseOptions, minimise_regularised_observed};
+use crate::bvm::remesh::{CollapsesThenRemesh, RemeshOptions, RemeshReport};
 use crate::bvm::t1::{FlipsThenCollapses, JunctionFlips, T1Options, is_plain_level0};
 use crate::bvm::{BvmError, BvmMesh};
 use crate::constrained::{Control, Report as VmReport, SolverOptions};
@@ -406,8 +407,45 @@ pub fn run_observed(
                     max_volume_error: VolumeError(&dv),
                 });
             };
+        // Remeshing from its first level on (RemeshOptions::min_level), never on a plain level 0.
+        let remesh =
+            (spec.remesh && l >= RemeshOptions::default().min_level).then(RemeshOptions::default);
+        let mut remeshed: Option<RemeshReport> = None;
         let (mut r, stats) = if averaging {
-            regularised_level(&mut mesh, &lopts, spec.contracts(), &mut round_step)?
+            let (r, stats, rm) =
+                regularised_level(&mut mesh, &lopts, spec.contracts(), remesh, &mut round_step)?;
+            remeshed = rm;
+            (r, stats)
+        } else if let Some(ropts) = remesh {
+            // Collapses (if asked) first, then remeshing, whenever a minimisation stops.
+            let clock = Instant::now();
+            let copts = CollapseOptions::default();
+            let mut change = CollapsesThenRemesh::new(
+                spec.contracts().then(|| Collapses::new(copts.clone())),
+                ropts,
+            );
+            let out = minimise_changing_observed(
+                &mut mesh,
+                &lopts,
+                &mut change,
+                copts.max_rounds,
+                &mut round_step,
+            )?;
+            remeshed = Some(change.report.unwrap_or_default());
+            let c = change
+                .collapses
+                .unwrap_or_default()
+                .report(out, clock.elapsed().as_secs_f64());
+            let stats = spec.contracts().then_some(CollapseStats {
+                rounds: c.rounds,
+                edges_contracted: c.edges_contracted,
+                faces_contracted: c.faces_contracted,
+                folds_resolved: c.folds_split,
+                t1_flips: 0,
+            });
+            let mut r = c.report;
+            r.solve.wall_seconds = c.wall_seconds;
+            (r, stats)
         } else if spec.contracts() {
             let copts = CollapseOptions::default();
             let (c, t1_flips) = if spec.topology == Topology::T1 && is_plain_level0(&mesh) {
@@ -492,7 +530,10 @@ pub fn run_observed(
             observer(&Event::Collapses { level: l, stats: s });
             total.add(s);
         }
-        let summary = LevelSummary::from(&r);
+        let summary = LevelSummary {
+            remesh: remeshed,
+            ..LevelSummary::from(&r)
+        };
         observer(&Event::LevelDone { summary: &summary });
         st.mesh = mesh;
         st.levels.push(summary);
@@ -527,8 +568,9 @@ fn regularised_level(
     mesh: &mut BvmMesh,
     opts: &SolverOptions,
     collapses: bool,
+    remesh: Option<RemeshOptions>,
     progress: crate::bvm::collapse::RoundProgress<'_>,
-) -> Result<(BvmReport, Option<CollapseStats>)> {
+) -> Result<(BvmReport, Option<CollapseStats>, Option<RemeshReport>)> {
     let ropts = RegulariseOptions {
         inner: SolverOptions {
             max_iter: 8,
@@ -536,6 +578,7 @@ fn regularised_level(
         },
         max_seconds: opts.max_seconds,
         collapses: collapses.then(CollapseOptions::default),
+        remesh: remesh.clone(),
         ..Default::default()
     };
     let rr = minimise_regularised_observed(mesh, &ropts, progress)?;
@@ -550,7 +593,9 @@ fn regularised_level(
     r.solve.termination = rr.termination;
     r.solve.iterations = rr.rounds.iter().map(|x| x.iterations).sum();
     r.solve.wall_seconds = rr.wall_seconds;
-    Ok((r, stats))
+    // With remeshing on, a level that never changed anything reports zeros, not nothing.
+    let rm = remesh.map(|_| rr.remesh.unwrap_or_default());
+    Ok((r, stats, rm))
 }
 
 /// The result of a finished state.
@@ -569,8 +614,13 @@ fn finish(spec: &RunSpec, st: State) -> BvmRun {
     };
     // A file shell's mesh is stored too: a mesh read at its own level cannot be rebuilt by
     // refining the VM shell.
-    let contracted =
-        st.collapses.is_some_and(|c| c.rounds > 0) || matches!(spec.shell, ShellSpec::File { .. });
+    let remeshed = st
+        .levels
+        .iter()
+        .any(|l| l.remesh.is_some_and(|r| r.changes() > 0));
+    let contracted = st.collapses.is_some_and(|c| c.rounds > 0)
+        || remeshed
+        || matches!(spec.shell, ShellSpec::File { .. });
     let result = RunResult {
         spec: spec.clone(),
         n_cells: st.shell_cells.len(),

@@ -288,6 +288,12 @@ pub struct RunSpec {
     /// The cells whose interfaces carry κ_if (default every cell; absent from the JSON then).
     #[serde(default = "CellSet::all", skip_serializing_if = "CellSet::is_all")]
     pub bending_cells: CellSet,
+    /// Remesh the curved interfaces at levels >= 1 ([`crate::bvm::remesh`], default options):
+    /// between the averaging rounds of a regularised level, and when a plain level's
+    /// minimisation stops (after its collapses). Off (the default) is absent from the JSON, so
+    /// existing keys are unchanged.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub remesh: bool,
 }
 
 impl RunSpec {
@@ -319,6 +325,7 @@ impl RunSpec {
             flat: CellSet::None,
             shared_face: SharedFace::Flat,
             bending_cells: CellSet::All,
+            remesh: false,
         }
     }
 

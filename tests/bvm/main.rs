@@ -17,4 +17,5 @@ mod newton;
 mod normal;
 mod products;
 mod regularise;
+mod remesh;
 mod t1;

@@ -5,6 +5,7 @@
 //! shell (Voronoi topology, not annealed as a VM, so faces do vanish on both sides) converges at
 //! level 0 and, regularised with collapses, at level 1 under both topology policies.
 
+use crate::common::restore_volumes as restore;
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{CollapseOptions, Collapses, minimise_changing};
 use bubbly::bvm::energy::{energy, max_volume_error, volumes};
@@ -115,18 +116,6 @@ fn flippable(s: &Shell) -> usize {
                 && !nb.contains(&(e.min(f), e.max(f)))
         })
         .unwrap()
-}
-
-/// Restore the volumes onto their targets (a minimisation without descent steps).
-fn restore(m: &mut BvmMesh) -> bubbly::bvm::minimise::BvmReport {
-    minimise(
-        m,
-        &SolverOptions {
-            max_iter: 0,
-            ..SolverOptions::bvm()
-        },
-    )
-    .unwrap()
 }
 
 /// Width (mean of the apical and basal edge) of lateral face `li` of the mesh's shell.

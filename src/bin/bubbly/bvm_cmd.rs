@@ -141,6 +141,9 @@ impl Progress {
                     r.converged,
                     r.wall_seconds
                 ));
+                if let Some(m) = &r.remesh {
+                    self.line(format_args!("level {}: remeshed: {}", r.level, remesh_line(m)));
+                }
                 if !r.converged {
                     // The spec is rebuilt only here, when a level stalls.
                     let spec = self.input.as_ref().and_then(|i| i.spec().ok());
@@ -153,6 +156,14 @@ impl Progress {
             Event::Saved { .. } => {}
         }
     }
+}
+
+/// A level's remeshing counts in one line.
+fn remesh_line(m: &bubbly::bvm::remesh::RemeshReport) -> String {
+    format!(
+        "{} flips, {} collapses, {} splits, min quality {:.3e} -> {:.3e}",
+        m.flips, m.collapses, m.splits, m.min_quality_before, m.min_quality_after
+    )
 }
 
 /// The BVM's text report.
@@ -176,6 +187,9 @@ pub fn print_text(report: &Report) {
             &format!("levels[{}].converged", l.level),
             l.converged.to_string(),
         );
+        if let Some(m) = &l.remesh {
+            kv(&format!("levels[{}].remesh", l.level), remesh_line(m));
+        }
     }
     kv("energy", format!("{:.12}", report.energy));
     kv("energy.surface", format!("{:.12}", report.parts.surface));

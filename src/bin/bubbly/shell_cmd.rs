@@ -227,6 +227,11 @@ pub struct BvmExtras {
     /// cells'): the classes of --flat or indices [default: all].
     #[arg(long)]
     pub bending_cells: Option<bubbly::bvm::CellSet>,
+    /// BVM: remesh the curved interfaces at levels >= 1: edge flips toward better triangles,
+    /// collapses of short edges and needles, splits of long edges, inside polygons only
+    /// (`bubbly::bvm::remesh`) [default: off].
+    #[arg(long)]
+    pub remesh: bool,
     /// BVM: save the run's state to this file after the VM start and every level (its folder must
     /// exist).
     #[arg(long)]
@@ -335,6 +340,7 @@ impl ShellArgs {
             flat: b.flat.clone(),
             shared_face: b.shared_face,
             bending_cells: b.bending_cells.clone(),
+            remesh: b.remesh,
         })
     }
 

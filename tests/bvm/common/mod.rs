@@ -158,3 +158,16 @@ pub fn converging_spec(t1: u32, gamma: f64, level: usize) -> bubbly::pipeline::R
     s.max_seconds = None;
     s
 }
+
+/// Restore the volumes onto their targets: a minimisation without descent steps (its start
+/// projects onto the volume manifold), as the next minimisation after a topology change does.
+pub fn restore_volumes(m: &mut BvmMesh) -> bubbly::bvm::minimise::BvmReport {
+    bubbly::bvm::minimise::minimise(
+        m,
+        &bubbly::constrained::SolverOptions {
+            max_iter: 0,
+            ..bubbly::constrained::SolverOptions::bvm()
+        },
+    )
+    .unwrap()
+}
