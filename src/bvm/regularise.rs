@@ -302,6 +302,10 @@ pub fn minimise_regularised_observed(
             None => false,
         };
         collapse_rounds += contracted as usize;
+        if let (true, Some(r)) = (contracted, remesher.as_mut()) {
+            // The contraction renumbered the vertices the remeshing's memory names.
+            r.tabu.clear();
+        }
         // Remeshed at the round's positions; the next round's solve restores the volumes.
         let remeshed = match remesher.as_mut() {
             Some(r) => r.remesh(mesh)? > 0,

@@ -71,10 +71,10 @@ impl Default for RemeshOptions {
         Self {
             min_level: 1,
             flip_quality: 0.3,
-            flip_angle: 0.05,
-            flip_margin: 1e-3,
-            collapse_ratio: 0.2,
-            needle_quality: 0.05,
+            flip_angle: 0.5,
+            flip_margin: 0.05,
+            collapse_ratio: 0.1,
+            needle_quality: 0.02,
             split_ratio: 2.5,
             max_passes: 8,
         }
@@ -197,6 +197,8 @@ struct Local<'a> {
     x: &'a mut Vec<f64>,
     /// Every edge of the mesh (a boundary pair may be joined in another polygon).
     edges: &'a mut HashSet<(usize, usize)>,
+    /// Edges removed by a flip or a split, never created again (see [`Tabu`]).
+    tabu: &'a mut HashSet<(usize, usize)>,
     dead: &'a mut Vec<bool>,
     opts: &'a RemeshOptions,
 }
@@ -249,6 +251,7 @@ impl Local<'_> {
             if !(q_old < o.flip_quality || non_delaunay)
                 || c == d
                 || self.edges.contains(&key(c, d))
+                || self.tabu.contains(&key(c, d))
             {
                 continue;
             }
@@ -268,6 +271,7 @@ impl Local<'_> {
             return false;
         };
         self.edges.remove(&e);
+        self.tabu.insert(e);
         self.edges.insert(key(n1[1], n1[2]));
         self.tris[i] = n1;
         self.tris[j] = n2;
@@ -307,7 +311,7 @@ impl Local<'_> {
             if !opp.contains(&w) && self.edges.contains(&key(k, w)) {
                 return false;
             }
-            if len(x, k, w) > limit {
+            if len(x, k, w) > limit || self.tabu.contains(&key(k, w)) {
                 return false;
             }
         }
@@ -432,6 +436,7 @@ impl Local<'_> {
         self.tris.push([mv, b, c]);
         self.tris.push([mv, a, d]);
         self.edges.remove(&key(a, b));
+        self.tabu.insert(key(a, b));
         for w in [a, b, c, d] {
             self.edges.insert(key(mv, w));
         }
@@ -476,6 +481,40 @@ impl Local<'_> {
 /// factorisation) must be rebuilt when the report shows changes; a call that changes nothing
 /// leaves the mesh exactly as it was.
 pub fn remesh(mesh: &mut BvmMesh, opts: &RemeshOptions) -> Result<RemeshReport> {
+    remesh_with(mesh, opts, &mut Tabu::default())
+}
+
+/// The edges a level's remeshing removed by flips and splits, as vertex pairs: a later call
+/// never creates them again (by a flip, or by a collapse that would rejoin a split edge's ends).
+/// Why: between two calls the minimiser and the averaging move the vertices, so the strict
+/// quality rule alone does not stop a pair from flipping back and forth from round to round (it
+/// did on a 40-cell random shell: every round flipped, and no round was a fixed point). With the
+/// memory, each vertex pair can be flipped away at most once, so flips stop. [`remesh_with`]
+/// renumbers it with the mesh; anything else that renumbers vertices (a contraction) must
+/// [`Tabu::clear`] it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Tabu(HashSet<(usize, usize)>);
+
+impl Tabu {
+    pub fn clear(&mut self) {
+        self.0.clear();
+    }
+
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+/// [`remesh`] with the memory of earlier calls at this level (see [`Tabu`]).
+pub fn remesh_with(
+    mesh: &mut BvmMesh,
+    opts: &RemeshOptions,
+    tabu: &mut Tabu,
+) -> Result<RemeshReport> {
     opts.check()?;
     let q0 = min_quality(mesh);
     let mut report = RemeshReport {
@@ -519,6 +558,7 @@ pub fn remesh(mesh: &mut BvmMesh, opts: &RemeshOptions) -> Result<RemeshReport> 
             ties: &ties,
             x: &mut mesh.x,
             edges: &mut edges,
+            tabu: &mut tabu.0,
             dead: &mut dead,
             opts,
         };
@@ -543,14 +583,21 @@ pub fn remesh(mesh: &mut BvmMesh, opts: &RemeshOptions) -> Result<RemeshReport> 
         }
     }
     mesh.facets = facets;
-    compact(mesh, &dead);
+    let new_index = compact(mesh, &dead);
+    tabu.0 = tabu
+        .0
+        .iter()
+        .map(|&(a, b)| (new_index[a], new_index[b]))
+        .filter(|&(a, b)| a != usize::MAX && b != usize::MAX)
+        .map(|(a, b)| key(a, b))
+        .collect();
     report.min_quality_after = min_quality(mesh);
     Ok(report)
 }
 
 /// Drop the `dead` vertices (interior points only: corners and junctions keep their order, so
 /// the first `n_corners` vertices stay the corners) and renumber everything that names vertices.
-fn compact(mesh: &mut BvmMesh, dead: &[bool]) {
+fn compact(mesh: &mut BvmMesh, dead: &[bool]) -> Vec<usize> {
     let nv = mesh.n_vertices();
     let mut new_index = vec![usize::MAX; nv];
     let mut n = 0;
@@ -578,6 +625,7 @@ fn compact(mesh: &mut BvmMesh, dead: &[bool]) {
     }
     mesh.x = x;
     mesh.interior_of = interior_of;
+    new_index
 }
 
 /// Remeshing as a topology change of [`super::collapse::minimise_changing`] (plain levels), after
@@ -590,6 +638,7 @@ pub struct CollapsesThenRemesh {
     pub opts: RemeshOptions,
     /// Over all calls (None before the first).
     pub report: Option<RemeshReport>,
+    pub tabu: Tabu,
 }
 
 impl CollapsesThenRemesh {
@@ -598,12 +647,13 @@ impl CollapsesThenRemesh {
             collapses,
             opts,
             report: None,
+            tabu: Tabu::default(),
         }
     }
 
     /// One [`remesh`] call, counted in `report`; returns its number of operations.
     pub fn remesh(&mut self, mesh: &mut BvmMesh) -> Result<usize> {
-        let r = remesh(mesh, &self.opts)?;
+        let r = remesh_with(mesh, &self.opts, &mut self.tabu)?;
         match self.report.as_mut() {
             Some(total) => total.absorb(&r),
             None => self.report = Some(r),
@@ -621,6 +671,8 @@ impl Change<BvmMesh, BvmError> for CollapsesThenRemesh {
         if let Some(c) = self.collapses.as_mut() {
             let n = c.apply(mesh, p)?;
             if n > 0 {
+                // The contraction renumbered the vertices.
+                self.tabu.clear();
                 return Ok(n);
             }
         }
