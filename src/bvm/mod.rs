@@ -16,6 +16,9 @@
 //!   motion, optionally with collapse handling between the rounds;
 //! - [`collapse`]: contraction of vanishing junction edges and polygons, fold splits and flips,
 //!   and the minimisation driver that applies them;
+//! - [`remesh`]: flips, short-edge collapses and long-edge splits inside curved polygons (their
+//!   boundaries, junction points and corners untouched), between regularised rounds or when a
+//!   plain level's minimisation stops (`--remesh`);
 //! - [`t1`]: T1 flips of lateral faces that narrow on both sides at level 0 (the `t1` topology
 //!   policy), through the VM shell's flip, with a tabu rule against cycling;
 //! - [`measure`]: opening angles and areas per neighbour class;

@@ -18,8 +18,11 @@
 //! do not drift with the operations).
 //!
 //! **No cycling.** A flip is made only if it raises the pair's minimum quality by the factor
-//! `1 + flip_margin` (so the ascending vector of all qualities grows lexicographically with every
-//! flip: no flip can be undone and flips terminate). A collapse is refused if it would create an
+//! `1 + flip_margin` (so within a call the ascending vector of all qualities grows
+//! lexicographically with every flip: flips terminate). Across calls the vertices move in
+//! between, so a level also remembers every edge a flip or split removed ([`Tabu`]) and never
+//! creates it again: each vertex pair is flipped away at most once between two contractions. A
+//! collapse is refused if it would create an
 //! edge longer than `split_ratio ℓ̄ / HYSTERESIS`, a split if it would create an edge shorter than
 //! `HYSTERESIS collapse_ratio ℓ̄` or a triangle of quality below `HYSTERESIS needle_quality`: no
 //! split creates a collapse candidate and no collapse a split candidate. A call runs at most
@@ -124,6 +127,16 @@ pub struct RemeshReport {
 }
 
 impl RemeshReport {
+    /// No operation, at the mesh's current quality (a level whose remeshing never ran).
+    pub fn idle(mesh: &BvmMesh) -> Self {
+        let q = min_quality(mesh);
+        Self {
+            min_quality_before: q,
+            min_quality_after: q,
+            ..Self::default()
+        }
+    }
+
     /// Operations made.
     pub fn changes(&self) -> usize {
         self.flips + self.collapses + self.splits
@@ -516,12 +529,7 @@ pub fn remesh_with(
     tabu: &mut Tabu,
 ) -> Result<RemeshReport> {
     opts.check()?;
-    let q0 = min_quality(mesh);
-    let mut report = RemeshReport {
-        min_quality_before: q0,
-        min_quality_after: q0,
-        ..Default::default()
-    };
+    let mut report = RemeshReport::idle(mesh);
     if mesh.level < opts.min_level {
         return Ok(report);
     }

@@ -431,7 +431,7 @@ pub fn run_observed(
                 copts.max_rounds,
                 &mut round_step,
             )?;
-            remeshed = Some(change.report.unwrap_or_default());
+            remeshed = Some(change.report.unwrap_or_else(|| RemeshReport::idle(&mesh)));
             let c = change
                 .collapses
                 .unwrap_or_default()
@@ -594,7 +594,7 @@ fn regularised_level(
     r.solve.iterations = rr.rounds.iter().map(|x| x.iterations).sum();
     r.solve.wall_seconds = rr.wall_seconds;
     // With remeshing on, a level that never changed anything reports zeros, not nothing.
-    let rm = remesh.map(|_| rr.remesh.unwrap_or_default());
+    let rm = remesh.map(|_| rr.remesh.unwrap_or_else(|| RemeshReport::idle(mesh)));
     Ok((r, stats, rm))
 }
 

@@ -570,3 +570,37 @@ fn bad_options_are_refused_by_name() {
         assert!(e.contains(name), "{e}");
     }
 }
+
+/// The pipeline with `remesh`: the (2,0) shell at Γ = 0.9 to level 1, regularised from level 1
+/// (the remeshing between its rounds) and plain (the remeshing when a minimisation stops). Each
+/// level >= 1 reports its counts, level 0 none; the result keeps the remeshed mesh, so rebuilding
+/// it gives the final mesh; the key differs from the same spec without remeshing, whose levels
+/// report nothing.
+#[test]
+fn the_pipeline_remeshes_and_reports_per_level() {
+    use bubbly::pipeline::{Tangential, rebuild, run};
+    for tangential in [Tangential::AverageAll, Tangential::Average] {
+        let mut spec = crate::common::converging_spec(2, 0.9, 1);
+        spec.tangential = tangential;
+        let plain = spec.clone();
+        spec.remesh = true;
+        assert_ne!(spec.key(), plain.key());
+        let res = run(&spec).unwrap();
+        let l = &res.levels;
+        println!("{tangential:?}: {:?}; {}", l[1].remesh, res.message);
+        assert!(l[0].remesh.is_none());
+        let r = l[1].remesh.expect("level 1 counts");
+        if r.changes() > 0 {
+            let (_, m) = rebuild(&res).unwrap();
+            assert_eq!(m.x, res.bvm.x);
+            check_valid(&m);
+            assert!(max_volume_error(&m, &m.x) <= 1e-10);
+        }
+        // The scheme of the runs (the plain level is only checked to run and report).
+        if tangential == Tangential::AverageAll {
+            assert!(res.converged, "{tangential:?}: {}", res.message);
+        }
+        let json = serde_json::to_string(&res.levels[0]).unwrap();
+        assert!(!json.contains("remesh"), "{json}");
+    }
+}
