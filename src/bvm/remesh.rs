@@ -154,7 +154,7 @@ impl RemeshReport {
 /// q = 4√3 A / Σℓ² of triangle (a, b, c); 0 for a degenerate one.
 pub fn quality(a: V3, b: V3, c: V3) -> f64 {
     let l2 = dot(sub(b, a), sub(b, a)) + dot(sub(c, b), sub(c, b)) + dot(sub(a, c), sub(a, c));
-    if !(l2 > 0.0) {
+    if l2.is_nan() || l2 <= 0.0 {
         return 0.0;
     }
     2.0 * 3f64.sqrt() * norm(cross(sub(b, a), sub(c, a))) / l2
@@ -252,7 +252,9 @@ impl Local<'_> {
     fn flip_one(&mut self) -> bool {
         let x = &*self.x;
         let o = self.opts;
-        let mut best: Option<(f64, (usize, usize), usize, usize, [usize; 3], [usize; 3])> = None;
+        // (old minimum quality, edge, triangle indices, new triangles)
+        type Flip = (f64, (usize, usize), [usize; 2], [[usize; 3]; 2]);
+        let mut best: Option<Flip> = None;
         for (e, on) in self.edge_map() {
             let Some((t1, t2, i, j)) = self.pair(e, &on) else {
                 continue;
@@ -273,14 +275,14 @@ impl Local<'_> {
             // The old pair's mean normal: the new triangles must not fold against it.
             let nm: V3 = std::array::from_fn(|k| area_vec(x, t1)[k] + area_vec(x, t2)[k]);
             let folds = dot(area_vec(x, n1), nm) <= 0.0 || dot(area_vec(x, n2), nm) <= 0.0;
-            if folds || !(q_new > (1.0 + o.flip_margin) * q_old) {
+            if folds || q_new.is_nan() || q_new <= (1.0 + o.flip_margin) * q_old {
                 continue;
             }
             if best.as_ref().is_none_or(|b| q_old < b.0) {
-                best = Some((q_old, e, i, j, n1, n2));
+                best = Some((q_old, e, [i, j], [n1, n2]));
             }
         }
-        let Some((_, e, i, j, n1, n2)) = best else {
+        let Some((_, e, [i, j], [n1, n2])) = best else {
             return false;
         };
         self.edges.remove(&e);
@@ -409,13 +411,18 @@ impl Local<'_> {
     fn split_one(&mut self) -> bool {
         let x = &*self.x;
         let o = self.opts;
-        let mut best: Option<(f64, [usize; 3], [usize; 3], usize, usize, V3)> = None;
+        // (length, triangles (a, b, c) and (b, a, d), their indices, midpoint)
+        type Split = (f64, [[usize; 3]; 2], [usize; 2], V3);
+        let mut best: Option<Split> = None;
         for (e, on) in self.edge_map() {
             let Some((t1, t2, i, j)) = self.pair(e, &on) else {
                 continue;
             };
             let l = len(x, e.0, e.1);
-            if !(l > o.split_ratio * self.lbar) || best.as_ref().is_some_and(|b| b.0 >= l) {
+            if l.is_nan()
+                || l <= o.split_ratio * self.lbar
+                || best.as_ref().is_some_and(|b| b.0 >= l)
+            {
                 continue;
             }
             let ([a, b, c], d) = (t1, t2[2]);
@@ -434,9 +441,9 @@ impl Local<'_> {
             {
                 continue;
             }
-            best = Some((l, t1, t2, i, j, m));
+            best = Some((l, [t1, t2], [i, j], m));
         }
-        let Some((_, [a, b, c], t2, i, j, m)) = best else {
+        let Some((_, [[a, b, c], t2], [i, j], m)) = best else {
             return false;
         };
         let d = t2[2];

@@ -43,6 +43,17 @@ pub struct CollapseStats {
 }
 
 impl CollapseStats {
+    /// A level's collapse handling, with its T1 flips.
+    pub(super) fn of(c: &crate::bvm::collapse::CollapseReport, t1_flips: usize) -> Self {
+        Self {
+            rounds: c.rounds,
+            edges_contracted: c.edges_contracted,
+            faces_contracted: c.faces_contracted,
+            folds_resolved: c.folds_split,
+            t1_flips,
+        }
+    }
+
     pub(super) fn add(&mut self, o: &CollapseStats) {
         self.rounds += o.rounds;
         self.edges_contracted += o.edges_contracted;

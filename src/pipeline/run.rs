@@ -418,67 +418,34 @@ pub fn run_observed(
             (r, stats)
         } else if let Some(ropts) = remesh {
             // Collapses (if asked) first, then remeshing, whenever a minimisation stops.
-            let clock = Instant::now();
-            let copts = CollapseOptions::default();
             let mut change = CollapsesThenRemesh::new(
-                spec.contracts().then(|| Collapses::new(copts.clone())),
+                spec.contracts()
+                    .then(|| Collapses::new(CollapseOptions::default())),
                 ropts,
             );
-            let out = minimise_changing_observed(
-                &mut mesh,
-                &lopts,
-                &mut change,
-                copts.max_rounds,
-                &mut round_step,
-            )?;
+            let (out, secs) = changing_level(&mut mesh, &lopts, &mut change, &mut round_step)?;
             remeshed = Some(change.report.unwrap_or_else(|| RemeshReport::idle(&mesh)));
-            let c = change
-                .collapses
-                .unwrap_or_default()
-                .report(out, clock.elapsed().as_secs_f64());
-            let stats = spec.contracts().then_some(CollapseStats {
-                rounds: c.rounds,
-                edges_contracted: c.edges_contracted,
-                faces_contracted: c.faces_contracted,
-                folds_resolved: c.folds_split,
-                t1_flips: 0,
-            });
+            let c = change.collapses.unwrap_or_default().report(out, secs);
+            let stats = spec.contracts().then(|| CollapseStats::of(&c, 0));
             let mut r = c.report;
             r.solve.wall_seconds = c.wall_seconds;
             (r, stats)
         } else if spec.contracts() {
             let copts = CollapseOptions::default();
             let (c, t1_flips) = if spec.topology == Topology::T1 && is_plain_level0(&mesh) {
-                let clock = Instant::now();
                 let mut change = FlipsThenCollapses {
                     flips: JunctionFlips::new(T1Options::default()),
                     collapses: Collapses::new(copts.clone()),
                 };
-                let out = minimise_changing_observed(
-                    &mut mesh,
-                    &lopts,
-                    &mut change,
-                    copts.max_rounds,
-                    &mut round_step,
-                )?;
-                let n = change.flips.flips.len();
-                (
-                    change.collapses.report(out, clock.elapsed().as_secs_f64()),
-                    n,
-                )
+                let (out, secs) = changing_level(&mut mesh, &lopts, &mut change, &mut round_step)?;
+                (change.collapses.report(out, secs), change.flips.flips.len())
             } else {
                 (
                     minimise_with_collapses_observed(&mut mesh, &lopts, &copts, &mut round_step)?,
                     0,
                 )
             };
-            let stats = CollapseStats {
-                rounds: c.rounds,
-                edges_contracted: c.edges_contracted,
-                faces_contracted: c.faces_contracted,
-                folds_resolved: c.folds_split,
-                t1_flips,
-            };
+            let stats = CollapseStats::of(&c, t1_flips);
             let mut r = c.report;
             // The level's time, not its last round's.
             r.solve.wall_seconds = c.wall_seconds;
@@ -559,6 +526,20 @@ fn save(saver: &mut Saver<'_>, st: &State, observer: &mut dyn FnMut(&Event<'_>))
         });
     }
     Ok(())
+}
+
+/// A plain level under a topology change ([`minimise_changing_observed`], the collapses' round
+/// limit): its outcome and wall-clock seconds.
+fn changing_level(
+    mesh: &mut BvmMesh,
+    opts: &SolverOptions,
+    change: &mut dyn crate::constrained::topology::Change<BvmMesh, BvmError>,
+    progress: crate::bvm::collapse::RoundProgress<'_>,
+) -> Result<(crate::constrained::topology::Outcome<BvmReport>, f64)> {
+    let clock = Instant::now();
+    let rounds = CollapseOptions::default().max_rounds;
+    let out = minimise_changing_observed(mesh, opts, change, rounds, progress)?;
+    Ok((out, clock.elapsed().as_secs_f64()))
 }
 
 /// One refined level by [`minimise_regularised`] (with collapse handling between rounds if asked),

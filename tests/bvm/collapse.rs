@@ -9,6 +9,7 @@
 //! |V − V₀| ≤ 1e-10) to a lower energy.
 
 use crate::common as bvm_common;
+use crate::common::check_valid;
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{
@@ -21,7 +22,6 @@ use bubbly::bvm::minimise::{Method, minimise};
 use bubbly::constrained::{SolverOptions, StallTest, Termination};
 use bubbly::shell::build::SplitMix64;
 use bubbly::shell::{caspar_klug, minimise as vm_minimise};
-use std::collections::HashSet;
 
 /// Level 0 of the VM minimum of the (1,1) shell with a lumen, one cell's own tensions, line tension
 /// and bending.
@@ -34,47 +34,6 @@ fn mesh_11() -> BvmMesh {
     m.set_kappa(0.5).unwrap();
     m.set_line_tension(0.2).unwrap();
     m
-}
-
-/// Facet, interior and junction invariants the energy, Hessian, refine and io rely on.
-fn check_valid(m: &BvmMesh) {
-    let nv = m.n_vertices();
-    assert_eq!(m.interior_of.len(), nv);
-    let mut used = vec![false; nv];
-    let mut edges = HashSet::new();
-    for f in &m.facets {
-        assert!(f.poly < m.polygons.len());
-        let [a, b, c] = f.v;
-        assert!(a < nv && b < nv && c < nv && a != b && b != c && c != a);
-        for v in f.v {
-            used[v] = true;
-            if let Some(p) = m.interior_of[v] {
-                assert_eq!(
-                    p, f.poly,
-                    "interior vertex {v} in a facet of another polygon"
-                );
-            }
-        }
-        for (p, q) in [(a, b), (b, c), (c, a)] {
-            edges.insert((p.min(q), p.max(q)));
-        }
-    }
-    assert!(used.iter().all(|&u| u), "orphan vertex");
-    for &([a, b], _) in &m.junctions {
-        assert!(
-            edges.contains(&(a.min(b), a.max(b))),
-            "junction {a}-{b} is no facet edge"
-        );
-        assert!(m.interior_of[a].is_none() && m.interior_of[b].is_none());
-    }
-    for p in &m.polygons {
-        assert!(p.corners.len() >= 3);
-        assert!(
-            p.corners
-                .iter()
-                .all(|&v| v < nv && m.interior_of[v].is_none())
-        );
-    }
 }
 
 fn parts(m: &BvmMesh) -> ([f64; 3], Vec<f64>) {

@@ -7,33 +7,12 @@
 //! by an amount that shrinks with the lift, and the volumes are restored to 1e-12. A healthy mesh
 //! (the refined cube, a mesh already remeshed) triggers nothing.
 
-use crate::common::{cube, relaxed_ck, restore_volumes};
+use crate::common::{closed, cube, relaxed_ck, restore_volumes};
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::energy::{energy, max_volume_error, volumes};
 use bubbly::bvm::remesh::{RemeshOptions, RemeshReport, min_quality, remesh};
+use bubbly::geom::{V3, cross, dot, norm, sub};
 use std::collections::{BTreeSet, HashMap};
-
-type V3 = [f64; 3];
-
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn norm(a: V3) -> f64 {
-    dot(a, a).sqrt()
-}
 
 /// The (2,0) shell's VM minimum at Γ = 0.9, refined twice.
 fn level2() -> BvmMesh {
@@ -88,75 +67,42 @@ fn junction_points(m: &BvmMesh) -> BTreeSet<[u64; 3]> {
         .collect()
 }
 
-/// The invariants the energy and the minimiser rely on.
+/// The invariants the energy and the minimiser rely on, and closed, positive bodies whose volume
+/// does not depend on the origin, and polygons that are discs.
 fn check_valid(m: &BvmMesh) {
-    let nv = m.n_vertices();
-    assert_eq!(m.interior_of.len(), nv);
-    let mut used = vec![false; nv];
-    for f in &m.facets {
-        let [a, b, c] = f.v;
-        assert!(a < nv && b < nv && c < nv && a != b && b != c && c != a);
-        for v in f.v {
-            used[v] = true;
-            if let Some(p) = m.interior_of[v] {
-                assert_eq!(
-                    p, f.poly,
-                    "interior vertex {v} in a facet of another polygon"
-                );
-            }
-        }
-    }
-    assert!(used.iter().all(|&u| u), "orphan vertex");
-    let vols = volumes(m, &m.x);
-    for b in 0..m.bodies.len() {
-        // Each edge of a closed, consistently oriented body: twice, once each way.
-        let mut count: HashMap<(usize, usize), (i64, usize)> = HashMap::new();
-        let mut centre = [0.0; 3];
-        let mut n = 0.0;
-        let mut faces = Vec::new();
-        for f in &m.facets {
-            let pb = m.polygons[f.poly].bodies;
-            let s = if pb[0] == Some(b) {
-                1
-            } else if pb[1] == Some(b) {
-                -1
-            } else {
-                continue;
-            };
-            faces.push((f.v, s));
-            for k in 0..3 {
-                let (u, v) = (f.v[k], f.v[(k + 1) % 3]);
-                let e = count.entry((u.min(v), u.max(v))).or_default();
-                e.0 += if u < v { s } else { -s };
-                e.1 += 1;
-                let p = m.pos(u);
-                for a in 0..3 {
-                    centre[a] += p[a];
-                }
-                n += 1.0;
-            }
-        }
-        for (e, (signed, times)) in &count {
-            assert!(
-                *signed == 0 && *times == 2,
-                "body {b}: edge {e:?} {signed} {times}"
-            );
-        }
+    crate::common::check_valid(m);
+    assert!(closed(m), "a body is not closed and consistently oriented");
+    for (b, &vb) in volumes(m, &m.x).iter().enumerate() {
+        let faces: Vec<([usize; 3], f64)> = m
+            .facets
+            .iter()
+            .filter_map(|f| {
+                let pb = m.polygons[f.poly].bodies;
+                (pb[0] == Some(b))
+                    .then_some(1.0)
+                    .or((pb[1] == Some(b)).then_some(-1.0))
+                    .map(|s| (f.v, s))
+            })
+            .collect();
+        let n = 3.0 * faces.len() as f64;
+        let o: V3 = std::array::from_fn(|a| {
+            faces
+                .iter()
+                .flat_map(|(t, _)| t.iter())
+                .map(|&v| m.pos(v)[a])
+                .sum::<f64>()
+                / n
+        });
         // The volume about the body's own centre, against the evaluator's about the origin.
-        let o = centre.map(|c| c / n);
         let v: f64 = faces
             .iter()
             .map(|&(t, s)| {
                 let [p, q, r] = t.map(|v| sub(m.pos(v), o));
-                s as f64 * dot(p, cross(q, r)) / 6.0
+                s * dot(p, cross(q, r)) / 6.0
             })
             .sum();
         assert!(v > 0.0, "body {b} volume {v}");
-        assert!(
-            (v - vols[b]).abs() <= 1e-12 * v,
-            "body {b}: {v} vs {}",
-            vols[b]
-        );
+        assert!((v - vb).abs() <= 1e-12 * v, "body {b}: {v} vs {vb}");
     }
     for p in 0..m.polygons.len() {
         let fs: Vec<[usize; 3]> = m
@@ -363,6 +309,19 @@ fn a_flip_is_triggered_exact_when_planar_and_continuous_when_lifted() {
     assert_shrinks(&j);
 }
 
+/// A collapse made due by `perturb` at lifts 1e-2 … 1e-4 happens each time, with energy jumps
+/// that shrink with the lift.
+fn collapses_continuously(base: &BvmMesh, perturb: &dyn Fn(&mut BvmMesh, f64)) {
+    let j = jumps(
+        base,
+        &[1e-2, 1e-3, 1e-4],
+        &RemeshOptions::default(),
+        perturb,
+    );
+    assert!(j.iter().all(|(_, _, r)| r.collapses >= 1 && r.splits == 0));
+    assert_shrinks(&j);
+}
+
 /// A planar interior vertex r and a junction point k joined to it.
 fn collapse_site(m: &BvmMesh) -> (usize, V3, usize) {
     for (r, n) in planar_interior(m) {
@@ -404,14 +363,7 @@ fn a_collapse_into_a_junction_point_is_triggered_keeps_the_boundary_and_is_conti
     let da = (surface_area(&planar) - a0).abs() / a0;
     assert!(da < 1e-10, "a planar collapse changed the area by {da:.1e}");
     assert!(dv(&before, &planar) < 1e-13);
-    let j = jumps(
-        &base,
-        &[1e-2, 1e-3, 1e-4],
-        &RemeshOptions::default(),
-        &perturb,
-    );
-    assert!(j.iter().all(|(_, _, r)| r.collapses >= 1 && r.splits == 0));
-    assert_shrinks(&j);
+    collapses_continuously(&base, &perturb);
 }
 
 #[test]
@@ -436,14 +388,7 @@ fn a_collapse_of_two_interior_points_is_continuous() {
             std::array::from_fn(|i| pk[i] + eps * (pr[i] - pk[i]) / l + eps * n[i]),
         );
     };
-    let j = jumps(
-        &base,
-        &[1e-2, 1e-3, 1e-4],
-        &RemeshOptions::default(),
-        &perturb,
-    );
-    assert!(j.iter().all(|(_, _, r)| r.collapses >= 1 && r.splits == 0));
-    assert_shrinks(&j);
+    collapses_continuously(&base, &perturb);
 }
 
 /// The longest edge with two facets in its polygon, over that polygon's mean edge.

@@ -5,6 +5,7 @@
 //! shell (Voronoi topology, not annealed as a VM, so faces do vanish on both sides) converges at
 //! level 0 and, regularised with collapses, at level 1 under both topology policies.
 
+use crate::common::closed;
 use crate::common::restore_volumes as restore;
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{CollapseOptions, Collapses, minimise_changing};
@@ -14,7 +15,7 @@ use bubbly::bvm::regularise::{RegulariseOptions, minimise_regularised};
 use bubbly::bvm::t1::{FlipsThenCollapses, JunctionFlips, T1Options, rebuild, to_shell};
 use bubbly::constrained::SolverOptions;
 use bubbly::shell::Shell;
-use std::collections::{HashMap, HashSet};
+use std::collections::HashSet;
 
 /// Level 0 of the 40-cell random shell (seed `seed`, Γ = 0.9) at its VM minimum with the Voronoi
 /// topology (no T1 annealing), minimised as a BVM for `iters` steps at fixed topology.
@@ -33,28 +34,6 @@ fn level0(seed: u64, iters: usize) -> BvmMesh {
         .unwrap();
     }
     m
-}
-
-/// Every body's facets form a closed, consistently oriented surface.
-fn closed(m: &BvmMesh) -> bool {
-    (0..m.bodies.len()).all(|b| {
-        let mut count: HashMap<(usize, usize), i64> = HashMap::new();
-        for f in &m.facets {
-            let pb = m.polygons[f.poly].bodies;
-            let s = if pb[0] == Some(b) {
-                1
-            } else if pb[1] == Some(b) {
-                -1
-            } else {
-                continue;
-            };
-            for k in 0..3 {
-                let (u, v) = (f.v[k], f.v[(k + 1) % 3]);
-                *count.entry((u.min(v), u.max(v))).or_default() += if u < v { s } else { -s };
-            }
-        }
-        count.values().all(|&c| c == 0)
-    })
 }
 
 fn pairs(s: &Shell) -> HashSet<(usize, usize)> {

@@ -171,3 +171,72 @@ pub fn restore_volumes(m: &mut BvmMesh) -> bubbly::bvm::minimise::BvmReport {
     )
     .unwrap()
 }
+
+/// Facet, interior and junction invariants the energy, Hessian, refine and io rely on.
+pub fn check_valid(m: &BvmMesh) {
+    let nv = m.n_vertices();
+    assert_eq!(m.interior_of.len(), nv);
+    let mut used = vec![false; nv];
+    let mut edges = std::collections::HashSet::new();
+    for f in &m.facets {
+        assert!(f.poly < m.polygons.len());
+        let [a, b, c] = f.v;
+        assert!(a < nv && b < nv && c < nv && a != b && b != c && c != a);
+        for v in f.v {
+            used[v] = true;
+            if let Some(p) = m.interior_of[v] {
+                assert_eq!(
+                    p, f.poly,
+                    "interior vertex {v} in a facet of another polygon"
+                );
+            }
+        }
+        for (p, q) in [(a, b), (b, c), (c, a)] {
+            edges.insert((p.min(q), p.max(q)));
+        }
+    }
+    assert!(used.iter().all(|&u| u), "orphan vertex");
+    for &([a, b], _) in &m.junctions {
+        assert!(
+            edges.contains(&(a.min(b), a.max(b))),
+            "junction {a}-{b} is no facet edge"
+        );
+        assert!(m.interior_of[a].is_none() && m.interior_of[b].is_none());
+    }
+    for p in &m.polygons {
+        assert!(p.corners.len() >= 3);
+        assert!(
+            p.corners
+                .iter()
+                .all(|&v| v < nv && m.interior_of[v].is_none())
+        );
+    }
+}
+
+/// Whether every body is closed and consistently oriented: each edge of its facets is used by
+/// exactly two of them, once in each direction.
+pub fn closed(m: &BvmMesh) -> bool {
+    (0..m.bodies.len()).all(|b| {
+        let mut count: std::collections::HashMap<(usize, usize), (i64, usize)> =
+            std::collections::HashMap::new();
+        for f in &m.facets {
+            let pb = m.polygons[f.poly].bodies;
+            let s = if pb[0] == Some(b) {
+                1
+            } else if pb[1] == Some(b) {
+                -1
+            } else {
+                continue;
+            };
+            for k in 0..3 {
+                let (u, v) = (f.v[k], f.v[(k + 1) % 3]);
+                let e = count.entry((u.min(v), u.max(v))).or_default();
+                e.0 += if u < v { s } else { -s };
+                e.1 += 1;
+            }
+        }
+        count
+            .values()
+            .all(|&(signed, times)| signed == 0 && times == 2)
+    })
+}
