@@ -184,6 +184,11 @@ pub struct ShellInput {
     /// level tangles its mesh) [default with bending: ⌈log10 κ_if⌉ + 1, at least 1].
     #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
     pub bending_ramp: Option<u32>,
+    /// BVM: remesh the curved interfaces at levels >= 1 (flips, collapses, splits inside
+    /// polygons) [default: off; then absent from the JSON, so sweep keys are unchanged].
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub remesh: bool,
 }
 
 /// `--ck T1,T2`: the Caspar–Klug indices.
@@ -234,6 +239,7 @@ impl Default for ShellInput {
             shared_face: None,
             bending_cells: None,
             bending_ramp: None,
+            remesh: false,
         }
     }
 }
@@ -282,6 +288,7 @@ impl ShellInput {
             ("shared-face", self.shared_face.is_some()),
             ("bending-cells", self.bending_cells.is_some()),
             ("bending-ramp", self.bending_ramp.is_some()),
+            ("remesh", self.remesh),
         ]
         .into_iter()
         .find_map(|(name, g)| g.then_some(name))
@@ -421,6 +428,7 @@ impl ShellInput {
         spec.shared_face = self.shared_face.unwrap_or_default();
         spec.bending_cells = self.bending_cells.clone().unwrap_or(CellSet::All);
         spec.bending_ramp = self.bending_ramp.unwrap_or(0);
+        spec.remesh = self.remesh;
         spec.vm = VmStart {
             tol: match self.model {
                 Model::Vm => self.tol(),

@@ -14,6 +14,7 @@ use crate::bvm::io::LevelSummary;
 use crate::bvm::mesh::FaceKind;
 use crate::bvm::minimise::{BvmReport, Motion, Reuse, minimise_with};
 use crate::bvm::regularise::{RegulariseOptions, minimise_regularised_observed};
+use crate::bvm::remesh::{CollapsesThenRemesh, RemeshOptions, RemeshReport};
 use crate::bvm::t1::{FlipsThenCollapses, JunctionFlips, T1Options, is_plain_level0};
 use crate::bvm::{BvmError, BvmMesh};
 use crate::constrained::{Control, Report as VmReport, SolverOptions};
@@ -438,7 +439,13 @@ pub fn run_observed(
         let scales = spec.bending_scales();
         let mut resume = resume;
         let mut ramp: Option<(BvmReport, Option<CollapseStats>)> = None;
+        // Remeshing from its first level on (RemeshOptions::min_level), never on a plain level 0.
+        let remesh_opts =
+            (spec.remesh && l >= RemeshOptions::default().min_level).then(RemeshOptions::default);
+        // The last stage's remeshing counts.
+        let mut remeshed: Option<RemeshReport> = None;
         for &scale in &scales {
+            let remesh = remesh_opts.clone();
             mesh.bending_scale = scale;
             let resume = resume.take();
             let mut round_step =
@@ -455,27 +462,39 @@ pub fn run_observed(
                     });
                 };
             let (r, stats) = if averaging {
-                regularised_level(&mut mesh, &lopts, spec.contracts(), &mut round_step)?
+                let (r, stats, rm) = regularised_level(
+                    &mut mesh,
+                    &lopts,
+                    spec.contracts(),
+                    remesh,
+                    &mut round_step,
+                )?;
+                remeshed = rm;
+                (r, stats)
+            } else if let Some(ropts) = remesh {
+                // Collapses (if asked) first, then remeshing, whenever a minimisation stops.
+                let mut change = CollapsesThenRemesh::new(
+                    spec.contracts()
+                        .then(|| Collapses::new(CollapseOptions::default())),
+                    ropts,
+                );
+                let (out, secs) = changing_level(&mut mesh, &lopts, &mut change, &mut round_step)?;
+                remeshed = Some(change.report.unwrap_or_else(|| RemeshReport::idle(&mesh)));
+                let c = change.collapses.unwrap_or_default().report(out, secs);
+                let stats = spec.contracts().then(|| CollapseStats::of(&c, 0));
+                let mut r = c.report;
+                r.solve.wall_seconds = c.wall_seconds;
+                (r, stats)
             } else if spec.contracts() {
                 let copts = CollapseOptions::default();
                 let (c, t1_flips) = if spec.topology == Topology::T1 && is_plain_level0(&mesh) {
-                    let clock = Instant::now();
                     let mut change = FlipsThenCollapses {
                         flips: JunctionFlips::new(T1Options::default()),
                         collapses: Collapses::new(copts.clone()),
                     };
-                    let out = minimise_changing_observed(
-                        &mut mesh,
-                        &lopts,
-                        &mut change,
-                        copts.max_rounds,
-                        &mut round_step,
-                    )?;
-                    let n = change.flips.flips.len();
-                    (
-                        change.collapses.report(out, clock.elapsed().as_secs_f64()),
-                        n,
-                    )
+                    let (out, secs) =
+                        changing_level(&mut mesh, &lopts, &mut change, &mut round_step)?;
+                    (change.collapses.report(out, secs), change.flips.flips.len())
                 } else {
                     (
                         minimise_with_collapses_observed(
@@ -487,13 +506,7 @@ pub fn run_observed(
                         0,
                     )
                 };
-                let stats = CollapseStats {
-                    rounds: c.rounds,
-                    edges_contracted: c.edges_contracted,
-                    faces_contracted: c.faces_contracted,
-                    folds_resolved: c.folds_split,
-                    t1_flips,
-                };
+                let stats = CollapseStats::of(&c, t1_flips);
                 let mut r = c.report;
                 // The level's time, not its last round's.
                 r.solve.wall_seconds = c.wall_seconds;
@@ -564,7 +577,10 @@ pub fn run_observed(
             observer(&Event::Collapses { level: l, stats: s });
             total.add(s);
         }
-        let summary = LevelSummary::from(&r);
+        let summary = LevelSummary {
+            remesh: remeshed,
+            ..LevelSummary::from(&r)
+        };
         observer(&Event::LevelDone { summary: &summary });
         st.mesh = mesh;
         st.levels.push(summary);
@@ -592,6 +608,20 @@ fn save(saver: &mut Saver<'_>, st: &State, observer: &mut dyn FnMut(&Event<'_>))
     Ok(())
 }
 
+/// A plain level under a topology change ([`minimise_changing_observed`], the collapses' round
+/// limit): its outcome and wall-clock seconds.
+fn changing_level(
+    mesh: &mut BvmMesh,
+    opts: &SolverOptions,
+    change: &mut dyn crate::constrained::topology::Change<BvmMesh, BvmError>,
+    progress: crate::bvm::collapse::RoundProgress<'_>,
+) -> Result<(crate::constrained::topology::Outcome<BvmReport>, f64)> {
+    let clock = Instant::now();
+    let rounds = CollapseOptions::default().max_rounds;
+    let out = minimise_changing_observed(mesh, opts, change, rounds, progress)?;
+    Ok((out, clock.elapsed().as_secs_f64()))
+}
+
 /// One refined level by [`minimise_regularised`] (with collapse handling between rounds if asked),
 /// reported like a plain minimisation: its converged flag and message are the rounds', iterations
 /// are summed over them.
@@ -599,8 +629,9 @@ fn regularised_level(
     mesh: &mut BvmMesh,
     opts: &SolverOptions,
     collapses: bool,
+    remesh: Option<RemeshOptions>,
     progress: crate::bvm::collapse::RoundProgress<'_>,
-) -> Result<(BvmReport, Option<CollapseStats>)> {
+) -> Result<(BvmReport, Option<CollapseStats>, Option<RemeshReport>)> {
     let ropts = RegulariseOptions {
         inner: SolverOptions {
             max_iter: 8,
@@ -608,6 +639,7 @@ fn regularised_level(
         },
         max_seconds: opts.max_seconds,
         collapses: collapses.then(CollapseOptions::default),
+        remesh: remesh.clone(),
         ..Default::default()
     };
     let rr = minimise_regularised_observed(mesh, &ropts, progress)?;
@@ -622,7 +654,9 @@ fn regularised_level(
     r.solve.termination = rr.termination;
     r.solve.iterations = rr.rounds.iter().map(|x| x.iterations).sum();
     r.solve.wall_seconds = rr.wall_seconds;
-    Ok((r, stats))
+    // With remeshing on, a level that never changed anything reports zeros, not nothing.
+    let rm = remesh.map(|_| rr.remesh.unwrap_or_else(|| RemeshReport::idle(mesh)));
+    Ok((r, stats, rm))
 }
 
 /// The result of a finished state.
@@ -641,8 +675,13 @@ fn finish(spec: &RunSpec, st: State) -> BvmRun {
     };
     // A file shell's mesh is stored too: a mesh read at its own level cannot be rebuilt by
     // refining the VM shell.
-    let contracted =
-        st.collapses.is_some_and(|c| c.rounds > 0) || matches!(spec.shell, ShellSpec::File { .. });
+    let remeshed = st
+        .levels
+        .iter()
+        .any(|l| l.remesh.is_some_and(|r| r.changes() > 0));
+    let contracted = st.collapses.is_some_and(|c| c.rounds > 0)
+        || remeshed
+        || matches!(spec.shell, ShellSpec::File { .. });
     let result = RunResult {
         spec: spec.clone(),
         n_cells: st.shell_cells.len(),

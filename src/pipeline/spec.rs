@@ -313,6 +313,12 @@ pub struct RunSpec {
     /// there tangles the mesh (docs/shells.md, "Bending by continuation").
     #[serde(default, skip_serializing_if = "is_zero")]
     pub bending_ramp: u32,
+    /// Remesh the curved interfaces at levels >= 1 ([`crate::bvm::remesh`], default options):
+    /// between the averaging rounds of a regularised level, and when a plain level's
+    /// minimisation stops (after its collapses). Off (the default) is absent from the JSON, so
+    /// existing keys are unchanged.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub remesh: bool,
 }
 
 fn is_zero(v: &u32) -> bool {
@@ -350,6 +356,7 @@ impl RunSpec {
             shared_face: SharedFace::Flat,
             bending_cells: CellSet::All,
             bending_ramp: 0,
+            remesh: false,
         }
     }
 
