@@ -64,6 +64,12 @@ fn spec(model: &str, t: u32, gamma: f64) -> RunSpec {
     s.collapses = true;
     s.stop_unconverged = true;
     s.tangential = Tangential::AverageAll;
+    if s.kappa > 0.0 {
+        // Bending converges only with level 0's fan centres averaged too and κ_if reached by
+        // continuation (docs/shells.md, "Bending by continuation"): the CLI's defaults.
+        s.tangential = Tangential::EveryLevel;
+        s.bending_ramp = s.auto_bending_ramp();
+    }
     // Projected Newton throughout (the inner solves of the regularised levels too): at level 0 it
     // converges shells where the default's L-BFGS fallback stalls just above the tolerance
     // ((6,0) at Γ = 0.6: |p| = 4.8e-6 after 20 000 L-BFGS steps).

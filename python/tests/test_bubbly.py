@@ -206,9 +206,12 @@ def test_a_file_shell_is_read_at_once(tmp_path):
 def test_cell_attributes_equal_the_cli(tmp_path):
     attrs = tmp_path / "a.csv"
     attrs.write_text("cell,gamma_a,kappa_if,flat\n0,0.8,,true\n5,,0.01,\n")
-    args = ("shell", "--model", "bvm", "--ck", "2,0", "--refine", "0")
+    # Free level-0 fans: with bending the default averages them too, which does not converge one
+    # flat pentagon among curved cells (docs/shells.md, "Bending by continuation").
+    args = ("shell", "--model", "bvm", "--ck", "2,0", "--refine", "0", "--tangential", "average-all")
     c = cli(*args, "--cell-attributes", str(attrs))["result"]
-    r = bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", refine=0, cell_attributes=attrs)
+    r = bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", refine=0, cell_attributes=attrs,
+                     tangential="average-all")
     close(r.energy, c["energy"])
     assert r.energy != cli(*args)["result"]["energy"]
     attrs.write_text("cell,gamma_a\n0,0.8\n1,fast\n")

@@ -345,8 +345,10 @@ impl ShellInput {
                     return Err(input("--bending-cells needs --bending K"));
                 }
                 if let Some(r) = self.bending_ramp {
-                    if self.bending.is_none() {
-                        return Err(input("--bending-ramp needs --bending K"));
+                    if self.bending.is_none() && self.cell_attributes.is_none() {
+                        return Err(input(
+                            "--bending-ramp needs --bending K (or kappa_if in --cell-attributes)",
+                        ));
                     }
                     if r > crate::pipeline::spec::MAX_BENDING_RAMP {
                         return Err(input(format!(

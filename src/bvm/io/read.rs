@@ -124,8 +124,17 @@ pub fn mesh_from_monolayer(mono: &Monolayer) -> BvmMesh {
 /// A BVM mesh from a Surface Evolver datafile of a cell monolayer (see
 /// [`crate::shell::io::read`] for what is read and how the interfaces are rebuilt).
 pub fn read_fe(path: &Path) -> Result<BvmImport, ImportError> {
-    let mono = read_monolayer(path)?;
-    let shell = mono.shell(path)?;
+    // A monolayer cell has an apical and a basal face; a bubbly mesh whose collapse handling
+    // contracted a face away has not, and only its JSON keeps that topology.
+    let hint = |mut e: ImportError| {
+        if bubbly_header(path).is_some() {
+            e.message += " (a bubbly mesh whose faces were contracted away is read back exactly \
+                          from a --checkpoint file: --from-json)";
+        }
+        e
+    };
+    let mono = read_monolayer(path).map_err(hint)?;
+    let shell = mono.shell(path).map_err(hint)?;
     let mut mesh = mesh_from_monolayer(&mono);
     // bubbly's own file states its level and sizes: a contracted or refined mesh is not a plain
     // refined fan, so its level cannot be counted from the triangles (once read as level 0, it
