@@ -78,6 +78,14 @@ pub enum Event<'a> {
     },
     /// A regularised level starts its averaging + normal-Newton rounds.
     Regularising { level: usize, last_level: usize },
+    /// A stage of a κ_if ramp starts at `level`: stage `stage` (1-based) of `stages`, κ_if times
+    /// `scale` (only when `RunSpec::bending_ramp` makes more than one stage).
+    BendingStage {
+        level: usize,
+        stage: usize,
+        stages: usize,
+        scale: f64,
+    },
     /// What collapse handling did at `level` (only when the spec asks for collapses).
     Collapses {
         level: usize,
@@ -444,8 +452,16 @@ pub fn run_observed(
             (spec.remesh && l >= RemeshOptions::default().min_level).then(RemeshOptions::default);
         // The last stage's remeshing counts.
         let mut remeshed: Option<RemeshReport> = None;
-        for &scale in &scales {
+        for (stage, &scale) in scales.iter().enumerate() {
             let remesh = remesh_opts.clone();
+            if scales.len() > 1 {
+                observer(&Event::BendingStage {
+                    level: l,
+                    stage: stage + 1,
+                    stages: scales.len(),
+                    scale,
+                });
+            }
             mesh.bending_scale = scale;
             let resume = resume.take();
             let mut round_step =

@@ -119,6 +119,14 @@ impl Progress {
                     "level {level}/{last_level}: tangential averaging + normal Newton rounds"
                 ));
             }
+            Event::BendingStage {
+                level,
+                stage,
+                stages,
+                scale,
+            } => self.line(format_args!(
+                "level {level}: κ_if × {scale:e} (stage {stage}/{stages} of the κ_if ramp)"
+            )),
             Event::Collapses { level, stats } => self.line(format_args!(
                 "level {level}: {} topology rounds, {} T1 flips, {} junction edges and {} faces contracted, {} folds resolved",
                 stats.rounds,
