@@ -125,11 +125,12 @@ pub fn mesh_from_monolayer(mono: &Monolayer) -> BvmMesh {
 /// [`crate::shell::io::read`] for what is read and how the interfaces are rebuilt).
 pub fn read_fe(path: &Path) -> Result<BvmImport, ImportError> {
     // A monolayer cell has an apical and a basal face; a bubbly mesh whose collapse handling
-    // contracted a face away has not, and only its JSON keeps that topology.
+    // contracted a face away has not, and no reader rebuilds it yet (its --checkpoint JSON
+    // neither: its corners are no longer a VM shell's).
     let hint = |mut e: ImportError| {
         if bubbly_header(path).is_some() {
-            e.message += " (a bubbly mesh whose faces were contracted away is read back exactly \
-                          from a --checkpoint file: --from-json)";
+            e.message += " (bubbly wrote this file: if its run contracted a cell's face away, \
+                          that mesh cannot be read back yet)";
         }
         e
     };
