@@ -446,7 +446,9 @@ pub fn run_observed(
         // κ_if/10, κ_if, each stage from the last one's minimum; one stage (scale 1) otherwise.
         let scales = spec.bending_scales();
         let mut resume = resume;
-        let mut ramp: Option<(BvmReport, Option<CollapseStats>)> = None;
+        let mut last: Option<BvmReport> = None;
+        let mut spent = (0usize, 0.0f64);
+        let mut repairs: Option<CollapseStats> = None;
         // Remeshing from its first level on (RemeshOptions::min_level), never on a plain level 0.
         let remesh_opts =
             (spec.remesh && l >= RemeshOptions::default().min_level).then(RemeshOptions::default);
@@ -569,25 +571,21 @@ pub fn run_observed(
                 }
                 (r, None)
             };
-            ramp = Some(match ramp.take() {
-                None => (r, stats),
-                Some((before, before_stats)) => {
-                    let mut r = r;
-                    r.solve.iterations += before.solve.iterations;
-                    r.solve.wall_seconds += before.solve.wall_seconds;
-                    let stats = match (before_stats, stats) {
-                        (Some(mut a), Some(b)) => {
-                            a.add(&b);
-                            Some(a)
-                        }
-                        (a, b) => a.or(b),
-                    };
-                    (r, stats)
-                }
-            });
+            // The stages' iterations, seconds and repairs add up; the last stage is the level's.
+            if let Some(before) = &last {
+                spent.0 += before.solve.iterations;
+                spent.1 += before.solve.wall_seconds;
+            }
+            if let Some(s) = &stats {
+                repairs.get_or_insert_with(CollapseStats::default).add(s);
+            }
+            last = Some(r);
         }
         mesh.bending_scale = 1.0;
-        let (mut r, stats) = ramp.expect("at least one stage");
+        let mut r = last.expect("at least one stage");
+        r.solve.iterations += spent.0;
+        r.solve.wall_seconds += spent.1;
+        let stats = repairs;
         r.solve.iterations += done_before;
         if let (Some(s), Some(total)) = (&stats, &mut st.collapses) {
             observer(&Event::Collapses { level: l, stats: s });
