@@ -5,7 +5,9 @@
 //! `cargo run --release --example bvm_measure -- NAME`, NAME one of `random-400` (the 400-cell
 //! random shell to level 2), `normal-vs-free`, `normal-alternation` (the (2,0) shell at Γ = 0.6,
 //! free against normal motion; BVM_LEVEL, BVM_SECONDS, BVM_ROUNDS, BVM_FREE_ITERS, BVM_METHOD,
-//! BVM_MOTION) and `regularised-ladder` (BVM_GAMMA, BVM_LEVEL, BVM_SWEEPS, BVM_STEPS).
+//! BVM_MOTION), `regularised-ladder` (BVM_GAMMA, BVM_LEVEL, BVM_SWEEPS, BVM_STEPS) and
+//! `bending-fans` (why bending needs `every-level` and a κ_if ramp: docs/shells.md, "Bending by
+//! continuation").
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::min_relative_facet_area;
@@ -38,9 +40,10 @@ fn main() {
         Some("normal-vs-free") => shell_2_0_normal_vs_free(),
         Some("normal-alternation") => shell_2_0_normal_alternation(),
         Some("regularised-ladder") => shell_2_0_regularised_ladder(),
+        Some("bending-fans") => bending_fans(),
         _ => {
             eprintln!(
-                "usage: bvm_measure random-400|normal-vs-free|normal-alternation|regularised-ladder"
+                "usage: bvm_measure random-400|normal-vs-free|normal-alternation|regularised-ladder|bending-fans"
             );
             std::process::exit(2);
         }
@@ -286,4 +289,48 @@ fn shell_2_0_regularised_ladder() {
             r.termination
         );
     }
+}
+
+/// The (2,0) shell at Γ = 0.9 with κ_if = 10 on the hexagons, level 0: with free fan centres
+/// (300 Newton steps), the smallest fan triangle and the largest bending gradient; with averaged
+/// centres (`every-level`, converged), the bending energy before and after one refinement.
+fn bending_fans() {
+    use bubbly::bvm::energy::Evaluator;
+    use bubbly::pipeline::{CellSet, RunSpec, ShellSpec, Tangential, rebuild, run};
+    let level0 = |tangential: Tangential, max_iter: usize| {
+        let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: 2, t2: 0 }, 0.9, 0);
+        s.kappa = 10.0;
+        s.bending_cells = CellSet::Hexagons;
+        s.collapses = true;
+        s.tangential = tangential;
+        s.method = Method::Newton;
+        s.max_iter = max_iter;
+        s.max_seconds = None;
+        let r = run(&s).unwrap();
+        println!(
+            "{tangential:?} level 0: converged {}, |p| {:.2e}, E {:.10}",
+            r.converged, r.levels[0].grad_norm, r.bvm.energy
+        );
+        rebuild(&r).unwrap().1
+    };
+    let m = level0(Tangential::AverageAll, 300);
+    let ev = Evaluator::new(&m);
+    let mut g = vec![0.0; m.x.len()];
+    ev.bending_gradient(&m, &m.x, &mut g);
+    let gmax = g
+        .chunks(3)
+        .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+        .fold(0.0, f64::max);
+    println!(
+        "  free fans: smallest facet / mean facet {:.2e}, largest bending gradient {gmax:.3e}",
+        min_relative_facet_area(&m)
+    );
+    let mut m = level0(Tangential::EveryLevel, 2000);
+    let before = Evaluator::new(&m).energy(&m, &m.x, None);
+    m.refine();
+    let after = Evaluator::new(&m).energy(&m, &m.x, None);
+    println!(
+        "  averaged fans: bending {:.4} -> {:.4} on refining (surface {:.10} -> {:.10})",
+        before.bending, after.bending, before.surface, after.surface
+    );
 }
