@@ -254,79 +254,119 @@ impl Evaluator {
     /// κ/2 Σ_v H_v² A_v (see the module docs); adds its gradient to `grad`.
     fn bending(&self, mesh: &BvmMesh, x: &[f64], mut grad: Option<&mut [f64]>) -> f64 {
         let mut e = 0.0;
-        for (i, &v) in self.bend_verts.iter().enumerate() {
-            let kappa = self.bend_kappa[i];
-            if kappa == 0.0 {
-                continue;
-            }
-            let star = &self.star_facets[self.star_off[i]..self.star_off[i + 1]];
-            // Each star triangle rotated so that v comes first: (v, j, k) keeps the orientation.
-            let tri = |f: usize| -> [V3; 3] {
-                let fv = mesh.facets[f].v;
-                let r = fv.iter().position(|&w| w == v).unwrap();
-                [at(x, fv[r]), at(x, fv[(r + 1) % 3]), at(x, fv[(r + 2) % 3])]
+        for i in 0..self.bend_verts.len() {
+            e += match grad.as_deref_mut() {
+                Some(g) => self.star_bending(mesh, x, i, |v, d| acc(g, v, d)),
+                None => self.star_bending_energy(mesh, x, i),
             };
-            let mut fvec = [0.0; 3];
-            let mut nvec = [0.0; 3];
-            let mut astar = 0.0;
-            for &f in star {
-                let p = tri(f);
-                let (a, g3) = tri_area_grad(p);
-                astar += a;
-                fvec = add(fvec, g3[0]);
-                nvec = add(nvec, scale(cross(p[1], p[2]), 1.0 / 6.0));
-            }
-            let av = astar / 3.0;
-            let q = dot(nvec, nvec);
-            if !(q > 1e-300) || !(av > 1e-300) {
-                continue;
-            }
-            let s = dot(fvec, nvec);
-            let h = s / q;
-            e += 0.5 * kappa * h * h * av;
-            let Some(g) = grad.as_deref_mut() else {
-                continue;
-            };
-            // E = κ/2 s² A / q², s = F·N, q = N·N.
-            let c_f = scale(nvec, kappa * s * av / (q * q));
-            let c_n = sub(
-                scale(fvec, kappa * s * av / (q * q)),
-                scale(nvec, 2.0 * kappa * s * s * av / (q * q * q)),
-            );
-            let c_a = kappa * s * s / (2.0 * q * q) / 3.0;
-            for &f in star {
-                let fv = mesh.facets[f].v;
-                let r = fv.iter().position(|&w| w == v).unwrap();
-                let ids = [fv[r], fv[(r + 1) % 3], fv[(r + 2) % 3]];
-                let p = tri(f);
-                let (_, g3) = tri_area_grad(p);
-                // Area term.
-                for k in 0..3 {
-                    acc(g, ids[k], scale(g3[k], c_a));
-                }
-                // c_N · N_t, N_t = (p1 × p2)/6: ∂/∂p1 = (p2 × c_N)/6, ∂/∂p2 = (c_N × p1)/6.
-                acc(g, ids[1], scale(cross(p[2], c_n), 1.0 / 6.0));
-                acc(g, ids[2], scale(cross(c_n, p[1]), 1.0 / 6.0));
-                // c_F · ∇_{p0} A_t: its gradient is the Hessian of A_t applied to c_F at p0, i.e.
-                // the change of each ∇_{pm} A_t when p0 moves along u = c_F.
-                let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-                let nn = norm(n);
-                if nn <= 1e-300 {
-                    continue;
-                }
-                let nh = scale(n, 1.0 / nn);
-                let u = c_f;
-                let dn = cross(u, sub(p[1], p[2]));
-                let dnh = scale(sub(dn, scale(nh, dot(nh, dn))), 1.0 / nn);
-                let d0 = scale(cross(dnh, sub(p[2], p[1])), 0.5);
-                let d1 = scale(add(cross(dnh, sub(p[0], p[2])), cross(nh, u)), 0.5);
-                let d2 = scale(sub(cross(dnh, sub(p[1], p[0])), cross(nh, u)), 0.5);
-                acc(g, ids[0], d0);
-                acc(g, ids[1], d1);
-                acc(g, ids[2], d2);
-            }
         }
         e
+    }
+
+    /// Bending star i's energy κ/2 H_v² A_v alone (no gradient).
+    fn star_bending_energy(&self, mesh: &BvmMesh, x: &[f64], i: usize) -> f64 {
+        self.star_terms(mesh, x, i).map_or(0.0, |t| t.energy)
+    }
+
+    /// F_v, N_v, A_v of star i and its energy (None where it has no area or normal, or κ = 0).
+    fn star_terms(&self, mesh: &BvmMesh, x: &[f64], i: usize) -> Option<StarTerms> {
+        let kappa = self.bend_kappa[i];
+        if kappa == 0.0 {
+            return None;
+        }
+        let v = self.bend_verts[i];
+        let mut fvec = [0.0; 3];
+        let mut nvec = [0.0; 3];
+        let mut astar = 0.0;
+        for &f in self.star(i) {
+            let (_, p) = star_triangle(mesh, x, f, v);
+            let (a, g3) = tri_area_grad(p);
+            astar += a;
+            fvec = add(fvec, g3[0]);
+            nvec = add(nvec, scale(cross(p[1], p[2]), 1.0 / 6.0));
+        }
+        let av = astar / 3.0;
+        let q = dot(nvec, nvec);
+        if !(q > 1e-300) || !(av > 1e-300) {
+            return None;
+        }
+        let s = dot(fvec, nvec);
+        let h = s / q;
+        Some(StarTerms {
+            kappa,
+            fvec,
+            nvec,
+            av,
+            s,
+            q,
+            energy: 0.5 * kappa * h * h * av,
+        })
+    }
+
+    /// The facets of bending star i.
+    fn star(&self, i: usize) -> &[usize] {
+        &self.star_facets[self.star_off[i]..self.star_off[i + 1]]
+    }
+
+    /// Star i's bending energy; its gradient is handed out as (vertex, contribution) pairs to
+    /// `add`, in a fixed order (the global gradient and the Hessian's per-star differences both
+    /// run this one kernel).
+    pub(crate) fn star_bending(
+        &self,
+        mesh: &BvmMesh,
+        x: &[f64],
+        i: usize,
+        mut add_to: impl FnMut(usize, V3),
+    ) -> f64 {
+        let Some(t) = self.star_terms(mesh, x, i) else {
+            return 0.0;
+        };
+        let StarTerms {
+            kappa,
+            fvec,
+            nvec,
+            av,
+            s,
+            q,
+            energy,
+        } = t;
+        // E = κ/2 s² A / q², s = F·N, q = N·N.
+        let c_f = scale(nvec, kappa * s * av / (q * q));
+        let c_n = sub(
+            scale(fvec, kappa * s * av / (q * q)),
+            scale(nvec, 2.0 * kappa * s * s * av / (q * q * q)),
+        );
+        let c_a = kappa * s * s / (2.0 * q * q) / 3.0;
+        let v = self.bend_verts[i];
+        for &f in self.star(i) {
+            let (ids, p) = star_triangle(mesh, x, f, v);
+            let (_, g3) = tri_area_grad(p);
+            // Area term.
+            for k in 0..3 {
+                add_to(ids[k], scale(g3[k], c_a));
+            }
+            // c_N · N_t, N_t = (p1 × p2)/6: ∂/∂p1 = (p2 × c_N)/6, ∂/∂p2 = (c_N × p1)/6.
+            add_to(ids[1], scale(cross(p[2], c_n), 1.0 / 6.0));
+            add_to(ids[2], scale(cross(c_n, p[1]), 1.0 / 6.0));
+            // c_F · ∇_{p0} A_t: its gradient is the Hessian of A_t applied to c_F at p0, i.e.
+            // the change of each ∇_{pm} A_t when p0 moves along u = c_F.
+            let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+            let nn = norm(n);
+            if nn <= 1e-300 {
+                continue;
+            }
+            let nh = scale(n, 1.0 / nn);
+            let u = c_f;
+            let dn = cross(u, sub(p[1], p[2]));
+            let dnh = scale(sub(dn, scale(nh, dot(nh, dn))), 1.0 / nn);
+            let d0 = scale(cross(dnh, sub(p[2], p[1])), 0.5);
+            let d1 = scale(add(cross(dnh, sub(p[0], p[2])), cross(nh, u)), 0.5);
+            let d2 = scale(sub(cross(dnh, sub(p[1], p[0])), cross(nh, u)), 0.5);
+            add_to(ids[0], d0);
+            add_to(ids[1], d1);
+            add_to(ids[2], d2);
+        }
+        energy
     }
 
     /// Body volumes at x into `vols`; if `jac` is given (length `jac_vert.len()`), the volume
@@ -375,6 +415,30 @@ impl Evaluator {
             }
         }
     }
+}
+
+/// A bending star's ingredients (see the module docs): κ, F_v, N_v, A_v, s = F·N, q = N·N.
+struct StarTerms {
+    kappa: f64,
+    fvec: V3,
+    nvec: V3,
+    av: f64,
+    s: f64,
+    q: f64,
+    energy: f64,
+}
+
+/// Facet f's vertex ids and positions rotated so that v comes first: (v, j, k) keeps the
+/// orientation.
+#[inline]
+fn star_triangle(mesh: &BvmMesh, x: &[f64], f: usize, v: usize) -> ([usize; 3], [V3; 3]) {
+    let fv = mesh.facets[f].v;
+    let r = fv
+        .iter()
+        .position(|&w| w == v)
+        .expect("star facet holds its centre");
+    let ids = [fv[r], fv[(r + 1) % 3], fv[(r + 2) % 3]];
+    (ids, [at(x, ids[0]), at(x, ids[1]), at(x, ids[2])])
 }
 
 /// Total energy at x (builds an [`Evaluator`]; use one directly in loops).

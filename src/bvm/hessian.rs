@@ -9,11 +9,11 @@
 //!   derivative ∂²/∂p_a∂p_b is ⅙ ε p_c (Levi-Civita contracted with the third point), zero on the
 //!   diagonal; weighted by the pressures λ (with the facet's sign for each of its bodies);
 //! - basal line tension: τ (I − û ûᵀ) / ℓ on the edge's two vertices;
-//! - interfacial bending: by central finite differences of its analytic gradient, perturbing many
-//!   vertices at once. A distance-2 colouring of the bending stencil (u ~ w when some bending star
-//!   holds both) gives each colour's perturbation at most one perturbed neighbour per row, so
-//!   3 × 2 × (number of colours) gradient evaluations recover every entry (Curtis–Powell–Reid).
-//!   An analytic Hessian of H² A would be a long formula for a term that is rarely on; the
+//! - interfacial bending: by central finite differences of its analytic gradient, star by star
+//!   (a star's energy depends on its own vertices only, so each star's block costs 6m evaluations
+//!   of that star alone, where a distance-2 colouring of whole-mesh gradients cost every star per
+//!   perturbation: `bubbly shell --model bvm --ck 2,0 --gamma 0.9 --bending 10 --bending-cells
+//!   hexagons` took 19.4 s with it, 3.1 s with this). An analytic Hessian of H² A would be a long formula; the
 //!   differences are accurate to about 1e-10 relative, which Newton does not notice.
 
 use super::energy::Evaluator;
@@ -118,11 +118,9 @@ pub struct Hessian {
     pub(crate) nbr: Vec<usize>,
     /// Block (u, nbr[k]) row-major: `blocks[k][3a + b]` = ∂²/∂x_{u,a}∂x_{w,b}.
     pub(crate) blocks: Vec<[f64; 9]>,
-    /// Distance-2 colouring of the bending stencil: vertices per colour; and for each vertex its
-    /// stencil neighbours (CSR), the rows its perturbation changes.
-    colours: Vec<Vec<usize>>,
-    sten_off: Vec<usize>,
-    sten: Vec<usize>,
+    /// Each bending star's vertices (CSR, sorted): the rows and columns of its Hessian block.
+    star_off: Vec<usize>,
+    star_verts: Vec<usize>,
     /// Tied vertices (flat polygons): every block is folded onto their masters, H_red = Tᵀ H T,
     /// so a tied vertex's own row and column stay zero.
     ties: Ties,
@@ -150,16 +148,18 @@ impl Hessian {
             couple(&mut adj, a, b);
             couple(&mut adj, b, a);
         }
-        let mut sten: Vec<Vec<usize>> = vec![Vec::new(); nv];
+        let mut star_off = vec![0];
+        let mut star_verts = Vec::new();
         if ev.has_bending() {
             for i in 0..ev.n_bending_vertices() {
                 let s = star_vertices(mesh, ev, i);
                 for &a in &s {
                     for &b in &s {
                         couple(&mut adj, a, b);
-                        sten[a].push(b);
                     }
                 }
+                star_verts.extend_from_slice(&s);
+                star_off.push(star_verts.len());
             }
         }
         let mut nbr_off = vec![0];
@@ -170,62 +170,21 @@ impl Hessian {
             nbr.extend_from_slice(a);
             nbr_off.push(nbr.len());
         }
-        let mut sten_off = vec![0];
-        let mut sten_flat = Vec::new();
-        for s in sten.iter_mut() {
-            s.sort_unstable();
-            s.dedup();
-            sten_flat.extend_from_slice(s);
-            sten_off.push(sten_flat.len());
-        }
-        // Greedy distance-2 colouring of the stencil graph.
-        let mut colour = vec![usize::MAX; nv];
-        let mut colours: Vec<Vec<usize>> = Vec::new();
-        let mut mark: Vec<usize> = Vec::new();
-        for u in 0..nv {
-            if sten_off[u] == sten_off[u + 1] {
-                continue;
-            }
-            mark.clear();
-            for &w in &sten_flat[sten_off[u]..sten_off[u + 1]] {
-                for &z in &sten_flat[sten_off[w]..sten_off[w + 1]] {
-                    if colour[z] != usize::MAX {
-                        mark.push(colour[z]);
-                    }
-                }
-            }
-            mark.sort_unstable();
-            mark.dedup();
-            let mut c = 0;
-            for &m in &mark {
-                if m == c {
-                    c += 1;
-                } else if m > c {
-                    break;
-                }
-            }
-            colour[u] = c;
-            if c == colours.len() {
-                colours.push(Vec::new());
-            }
-            colours[c].push(u);
-        }
         let nnz = nbr.len();
         Self {
             nv,
             nbr_off,
             nbr,
             blocks: vec![[0.0; 9]; nnz],
-            colours,
-            sten_off,
-            sten: sten_flat,
+            star_off,
+            star_verts,
             ties,
         }
     }
 
-    /// Number of colours of the bending stencil (0 without bending).
-    pub fn n_colours(&self) -> usize {
-        self.colours.len()
+    /// Number of bending stars whose blocks the Hessian holds (0 without bending).
+    pub fn n_bending_stars(&self) -> usize {
+        self.star_off.len() - 1
     }
 
     #[inline]
@@ -312,47 +271,65 @@ impl Hessian {
                 self.add(b, a, mscale(m, -1.0));
             }
         }
-        if ev.has_bending() && w != 0.0 && !self.colours.is_empty() {
+        if ev.has_bending() && w != 0.0 && self.n_bending_stars() > 0 {
             self.add_bending_fd(mesh, ev, x, w);
         }
     }
 
+    /// Each star's block by central differences of that star's own gradient (the one kernel
+    /// `Evaluator::star_bending`), perturbing one of its vertices at a time: a star's energy
+    /// depends on its vertices only, so its m vertices cost 6m star evaluations, where
+    /// whole-mesh gradients cost the mesh's every star per perturbation.
     fn add_bending_fd(&mut self, mesh: &BvmMesh, ev: &Evaluator, x: &[f64], w: f64) {
-        let n = x.len();
         let mut xp = x.to_vec();
-        let mut gp = vec![0.0; n];
-        let mut gm = vec![0.0; n];
         let scale = mesh.mean_edge(x).max(1e-300);
         let h = 1e-5 * scale;
-        let colours = std::mem::take(&mut self.colours);
-        for verts in &colours {
-            for a in 0..3 {
-                for &u in verts {
-                    xp[3 * u + a] = x[3 * u + a] + h;
-                }
-                ev.bending_gradient(mesh, &xp, &mut gp);
-                for &u in verts {
-                    xp[3 * u + a] = x[3 * u + a] - h;
-                }
-                ev.bending_gradient(mesh, &xp, &mut gm);
-                for &u in verts {
+        let c = w / (2.0 * h);
+        let (mut gp, mut gm, mut block) = (Vec::new(), Vec::new(), Vec::new());
+        let (star_off, star_verts) = (
+            std::mem::take(&mut self.star_off),
+            std::mem::take(&mut self.star_verts),
+        );
+        for i in 0..star_off.len() - 1 {
+            let sv = &star_verts[star_off[i]..star_off[i + 1]];
+            let m = sv.len();
+            let local = |v: usize| sv.binary_search(&v).expect("star vertex");
+            // block[(3r + b) * 3m + 3j + a] = ∂g_{r,b} / ∂x_{j,a}.
+            block.clear();
+            block.resize(9 * m * m, 0.0);
+            for (j, &u) in sv.iter().enumerate() {
+                for a in 0..3 {
+                    for (sign, g) in [(1.0, &mut gp), (-1.0, &mut gm)] {
+                        g.clear();
+                        g.resize(3 * m, 0.0);
+                        xp[3 * u + a] = x[3 * u + a] + sign * h;
+                        ev.star_bending(mesh, &xp, i, |v, d| {
+                            let r = local(v);
+                            for b in 0..3 {
+                                g[3 * r + b] += d[b];
+                            }
+                        });
+                    }
                     xp[3 * u + a] = x[3 * u + a];
-                }
-                let c = w / (2.0 * h);
-                for &u in verts {
-                    for si in self.sten_off[u]..self.sten_off[u + 1] {
-                        let r = self.sten[si];
-                        // Column a of block (r, u).
-                        let mut m = [[0.0; 3]; 3];
-                        for b in 0..3 {
-                            m[b][a] = c * (gp[3 * r + b] - gm[3 * r + b]);
-                        }
-                        self.add(r, u, m);
+                    for rb in 0..3 * m {
+                        block[rb * 3 * m + 3 * j + a] = c * (gp[rb] - gm[rb]);
                     }
                 }
             }
+            for r in 0..m {
+                for j in 0..m {
+                    let mut mb = [[0.0; 3]; 3];
+                    for (b, row) in mb.iter_mut().enumerate() {
+                        for (a, e) in row.iter_mut().enumerate() {
+                            *e = block[(3 * r + b) * 3 * m + 3 * j + a];
+                        }
+                    }
+                    self.add(sv[r], sv[j], mb);
+                }
+            }
         }
-        self.colours = colours;
+        self.star_off = star_off;
+        self.star_verts = star_verts;
     }
 
     /// out = H v.

@@ -79,7 +79,7 @@ fn energy_hessian_terms_match_finite_differences() {
             let ev = Evaluator::new(&m);
             let mut h = Hessian::new(&m, &ev);
             if kappa > 0.0 {
-                assert!(h.n_colours() > 0);
+                assert!(h.n_bending_stars() > 0);
             }
             h.assemble(&m, &ev, &m.x, 1.0, &[]);
             let grad = |x: &[f64], g: &mut [f64]| {
