@@ -124,13 +124,19 @@ impl Kkt {
             col_ptr.push(row_idx.len());
         }
         let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
-        let symbolic = factorize_symbolic_cholesky(
-            sym,
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            Default::default(),
-        )
-        .map_err(|e| SecondOrderError::Symbolic(format!("{e:?}")))?;
+        let symbolic = |ordering| {
+            factorize_symbolic_cholesky(sym, Side::Lower, ordering, Default::default())
+                .map_err(|e| SecondOrderError::Symbolic(format!("{e:?}")))
+        };
+        let mut symbolic_amd = symbolic(SymmetricOrdering::Amd)?;
+        if let Some((fwd, inv)) = symbolic_amd
+            .perm()
+            .and_then(|p| constraints_after_their_unknowns(p.arrays().0, nx, &col_ptr, &row_idx))
+        {
+            let perm = faer::perm::PermRef::<usize>::new_checked(&fwd, &inv, n);
+            symbolic_amd = symbolic(SymmetricOrdering::Custom(perm))?;
+        }
+        let symbolic = symbolic_amd;
         let lval = vec![0.0; symbolic.len_val()];
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
@@ -314,6 +320,60 @@ impl Kkt {
         }
         Ok(r1 / bn)
     }
+}
+
+/// The elimination order `amd` (position → node) with every constraint node (≥ nx) that comes
+/// before one of its unknowns moved to just after the last of them; None when none does (AMD's
+/// order is kept as is). Why: LDLᵀ without pivoting meets a constraint's pivot as the zero of
+/// the KKT matrix's (2,2) block unless its unknowns were eliminated first, and minimum degree
+/// readily picks a constraint early when its cell has few unknowns: on a flat-hexagon mesh
+/// (`--flat hexagons`, few unknowns per cell) every factorisation hit a zero pivot, so Newton
+/// never took a step of its own.
+fn constraints_after_their_unknowns(
+    amd: &[usize],
+    nx: usize,
+    col_ptr: &[usize],
+    row_idx: &[usize],
+) -> Option<(Vec<usize>, Vec<usize>)> {
+    let n = amd.len();
+    let mut pos = vec![0usize; n];
+    for (k, &v) in amd.iter().enumerate() {
+        pos[v] = k;
+    }
+    // Last position of a constraint's unknowns (the lower triangle holds constraint rows in the
+    // unknowns' columns).
+    let mut last = vec![None::<usize>; n - nx];
+    for j in 0..nx {
+        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+            if i >= nx {
+                let l = &mut last[i - nx];
+                *l = Some(l.map_or(pos[j], |p: usize| p.max(pos[j])));
+            }
+        }
+    }
+    let late = |c: usize| last[c - nx].filter(|&p| p > pos[c]);
+    if !(nx..n).any(|c| late(c).is_some()) {
+        return None;
+    }
+    // Sort key: (position, 0) for a node kept in place, (its last unknown's position, 1) for a
+    // moved constraint, so it follows that unknown; ties keep AMD's relative order.
+    let mut keyed: Vec<((usize, u8, usize), usize)> = amd
+        .iter()
+        .map(|&v| {
+            let key = match (v >= nx).then(|| late(v)).flatten() {
+                Some(p) => (p, 1, pos[v]),
+                None => (pos[v], 0, pos[v]),
+            };
+            (key, v)
+        })
+        .collect();
+    keyed.sort_unstable();
+    let fwd: Vec<usize> = keyed.into_iter().map(|(_, v)| v).collect();
+    let mut inv = vec![0usize; n];
+    for (k, &v) in fwd.iter().enumerate() {
+        inv[v] = k;
+    }
+    Some((fwd, inv))
 }
 
 /// y = K x for a symmetric matrix stored as its lower triangle (CSC).
