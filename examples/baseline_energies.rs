@@ -3,7 +3,7 @@
 //! energies at levels 0–3 (free minimisation at 0–1, regularised at 2–3), printed to 17 digits.
 //! `cargo run --release --example baseline_energies`.
 use bubbly::bvm::BvmMesh;
-use bubbly::bvm::regularise::{RegulariseOptions, ladder_regularised};
+use bubbly::bvm::ladder::{LadderOptions, Tangential, ladder};
 use bubbly::constrained::SolverOptions;
 use bubbly::shell::{caspar_klug, minimise};
 
@@ -30,11 +30,13 @@ fn main() {
     let mut s = caspar_klug(2, 0, 0.9, 0.9).expect("shell");
     minimise(&mut s, &SolverOptions::vm()).expect("VM");
     let mut m = BvmMesh::from_shell(&s).expect("BVM");
-    let out = ladder_regularised(&mut m, 3, &RegulariseOptions::default()).expect("ladder");
-    for (l, (e, t)) in out.iter().enumerate() {
+    let opts = LadderOptions::new(Tangential::Average, SolverOptions::bvm());
+    let out = ladder(&mut m, 3, &opts).expect("ladder");
+    for (l, r) in out.iter().enumerate() {
         println!(
-            "bvm (2,0) level {l} E = {e:.17e} converged {}",
-            t.is_converged()
+            "bvm (2,0) level {l} E = {:.17e} converged {}",
+            r.energy,
+            r.converged()
         );
     }
 }

@@ -9,10 +9,11 @@
 //! `bending-fans` (why bending needs `every-level` and a κ_if ramp: docs/shells.md, "Bending by
 //! continuation").
 
-use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::min_relative_facet_area;
+use bubbly::bvm::ladder::{Scheme, Tangential, climb};
 use bubbly::bvm::minimise::{Method, Motion, minimise, minimise_moving};
 use bubbly::bvm::regularise::{RegulariseOptions, minimise_regularised};
+use bubbly::bvm::{BvmError, BvmMesh};
 use bubbly::constrained::SolverOptions;
 
 fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T
@@ -236,24 +237,20 @@ fn shell_2_0_regularised_ladder() {
     let sweeps: usize = env_or("BVM_SWEEPS", 1);
     let steps: usize = env_or("BVM_STEPS", 8);
     let mut m = relaxed_ck(2, 0, gamma);
-    for level in 0..=top {
-        if level > 0 {
-            m.refine();
-        }
-        if level < 2 {
+    let each_level = |m: &mut BvmMesh, level: usize, scheme: Scheme| {
+        if scheme == Scheme::Free {
             let r = minimise(
-                &mut m,
+                m,
                 &SolverOptions {
                     method: Method::Newton,
                     ..Default::default()
                 },
-            )
-            .unwrap();
+            )?;
             println!(
                 "level {level} free: E = {:.12}, |p| = {:.2e}, {} its, {:.2}s",
                 r.energy, r.grad_norm, r.iterations, r.wall_seconds
             );
-            continue;
+            return Ok::<_, BvmError>(true);
         }
         let opts = RegulariseOptions {
             inner: SolverOptions {
@@ -265,7 +262,7 @@ fn shell_2_0_regularised_ladder() {
             max_seconds: Some(300.0),
             ..Default::default()
         };
-        let r = minimise_regularised(&mut m, &opts).unwrap();
+        let r = minimise_regularised(m, &opts)?;
         for (k, rd) in r.rounds.iter().enumerate() {
             if k < 10 || k % 10 == 0 || k + 1 == r.rounds.len() {
                 println!(
@@ -285,10 +282,13 @@ fn shell_2_0_regularised_ladder() {
             m.n_vertices(),
             r.last.energy,
             r.wall_seconds,
-            min_relative_facet_area(&m),
+            min_relative_facet_area(m),
             r.termination
         );
-    }
+        Ok(true)
+    };
+    // The default `--tangential average`: free at levels 0–1, regularised from level 2.
+    climb(&mut m, 0..=top, Tangential::Average, each_level).unwrap();
 }
 
 /// The (2,0) shell at Γ = 0.9 with κ_if = 10 on the hexagons, level 0: with free fan centres

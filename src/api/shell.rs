@@ -656,7 +656,7 @@ pub const DEFAULT_TANGENTIAL: Tangential = Tangential::AverageAll;
 /// What to try when `level` of the run `spec` stopped unconverged with `message`: the flag that
 /// helps, as the CLI prints it the moment the level ends.
 pub fn stall_hint(spec: &RunSpec, level: usize, message: &str) -> String {
-    if level >= 1 && !spec.tangential.averages_at(level) {
+    if level >= 1 && spec.tangential.scheme(level) == crate::bvm::ladder::Scheme::Free {
         let c = if spec.contracts() { "" } else { " --collapses" };
         return format!(
             "try --tangential average-all{c} (free vertices fold beside a shutting face)"

@@ -1,8 +1,8 @@
 //! The BVM mesh as a [`constrained::Problem`]: surface tension, basal line tension and
 //! interfacial bending (`super::energy`) at fixed body volumes (every cell V = its target, and the
 //! lumen if there is one), with the sparse Hessian of the Lagrangian ([`super::hessian`]) and the
-//! KKT solve ([`super::newton`]) as its second order; refinement ladders with Richardson
-//! extrapolation. The minimisation loop itself is [`constrained::minimise`], shared with the VM.
+//! KKT solve ([`super::newton`]) as its second order; Richardson extrapolation of a ladder's
+//! energies ([`super::ladder`]). The minimisation loop itself is [`constrained::minimise`], shared with the VM.
 //!
 //! L-BFGS takes thousands of cheap steps at level ≥ 1, where the soft tangential modes of
 //! vertices in nearly flat interfaces are slow; projected Newton converges them quadratically.
@@ -382,29 +382,4 @@ pub fn richardson(energies: &[f64]) -> Extrapolation {
         error_estimate,
         convergence_ratio,
     }
-}
-
-/// Minimise at level `mesh.level` with `motion`, then refine and minimise again until
-/// `max_level`; returns the report of every level (the mesh ends at `max_level`).
-pub fn ladder(
-    mesh: &mut BvmMesh,
-    max_level: usize,
-    opts: &SolverOptions,
-    motion: Motion,
-) -> Result<Vec<BvmReport>> {
-    if max_level < mesh.level {
-        return Err(BvmError::Input(format!(
-            "refinement level {max_level} is below the mesh's level {}",
-            mesh.level
-        )));
-    }
-    let mut out = Vec::new();
-    loop {
-        out.push(minimise_moving(mesh, opts, motion)?);
-        if mesh.level >= max_level {
-            break;
-        }
-        mesh.refine();
-    }
-    Ok(out)
 }

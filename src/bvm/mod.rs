@@ -6,7 +6,7 @@
 //! - [`energy`]: surface tension, basal line tension and interfacial bending, body volumes, all with
 //!   analytic gradients;
 //! - [`minimise`]: projected Newton (and L-BFGS) on the manifold of fixed body volumes, with an
-//!   observer entry point, refinement ladders and Richardson extrapolation;
+//!   observer entry point and Richardson extrapolation;
 //! - [`hessian`]: the sparse Hessian of the Lagrangian (area, volume, line tension analytic;
 //!   bending by coloured finite differences of its analytic gradient);
 //! - [`newton`]: the KKT step, factorised by faer's sparse LDLᵀ;
@@ -14,6 +14,8 @@
 //!   `hessian_normal`: tangential vertex averaging alternated with normal-motion Newton solves
 //!   (each in the vertices' allowed bases) until both are at their fixed point up to a rigid
 //!   motion, optionally with collapse handling between the rounds;
+//! - [`ladder`]: the one refinement ladder (minimise, refine, repeat) and [`ladder::Tangential`],
+//!   which decides which levels are free and which regularised;
 //! - [`collapse`]: contraction of vanishing junction edges and polygons, fold splits and flips,
 //!   and the minimisation driver that applies them;
 //! - [`remesh`]: flips, short-edge collapses and long-edge splits inside curved polygons (their
@@ -49,6 +51,7 @@ pub mod collapse;
 pub mod energy;
 pub mod hessian;
 pub mod io;
+pub mod ladder;
 pub mod measure;
 pub mod mesh;
 pub mod minimise;

@@ -26,7 +26,7 @@
 use super::collapse::{CollapseOptions, Collapses, RoundProgress};
 use super::energy::V3;
 use super::mesh::{BvmError, BvmMesh, Result};
-use super::minimise::{BvmReport, Motion, Reuse, minimise, minimise_with};
+use super::minimise::{BvmReport, Motion, Reuse, minimise_with};
 use super::remesh::{CollapsesThenRemesh, RemeshOptions, RemeshReport};
 use crate::constrained::topology::Change;
 use crate::constrained::{Control, SolverOptions, StallTest, Termination};
@@ -117,6 +117,17 @@ pub struct RegularisedReport {
 impl RegularisedReport {
     pub fn converged(&self) -> bool {
         self.termination.is_converged()
+    }
+
+    /// The level reported like a plain minimisation (a ladder's level, the pipeline's summary):
+    /// the last solve, with the rounds' termination, their summed iterations and the whole
+    /// level's seconds.
+    pub fn into_level(self) -> BvmReport {
+        let mut r = self.last;
+        r.solve.termination = self.termination;
+        r.solve.iterations = self.rounds.iter().map(|x| x.iterations).sum();
+        r.solve.wall_seconds = self.wall_seconds;
+        r
     }
 }
 
@@ -378,40 +389,6 @@ pub fn minimise_regularised_observed(
             });
         }
         e_prev = if repaired { f64::NAN } else { r.energy };
-    }
-}
-
-/// A refinement ladder up to `max_level`: levels 0–1 by a free-vertex [`minimise`] (`opts.inner`
-/// without its per-round step cap), levels ≥ 2 by [`minimise_regularised`]. Returns each level's
-/// energy and termination, for [`super::minimise::richardson`].
-pub fn ladder_regularised(
-    mesh: &mut BvmMesh,
-    max_level: usize,
-    opts: &RegulariseOptions,
-) -> Result<Vec<(f64, Termination)>> {
-    if max_level < mesh.level {
-        return Err(BvmError::Input(format!(
-            "refinement level {max_level} is below the mesh's level {}",
-            mesh.level
-        )));
-    }
-    let free = SolverOptions {
-        max_iter: SolverOptions::bvm().max_iter,
-        ..opts.inner.clone()
-    };
-    let mut out = Vec::new();
-    loop {
-        out.push(if mesh.level >= 2 {
-            let r = minimise_regularised(mesh, opts)?;
-            (r.last.energy, r.termination)
-        } else {
-            let r = minimise(mesh, &free)?;
-            (r.energy, r.termination)
-        });
-        if mesh.level >= max_level {
-            return Ok(out);
-        }
-        mesh.refine();
     }
 }
 

@@ -11,6 +11,7 @@ use crate::bvm::collapse::{
     CollapseOptions, Collapses, minimise_changing_observed, minimise_with_collapses_observed,
 };
 use crate::bvm::io::LevelSummary;
+use crate::bvm::ladder::{LadderOptions, Rungs, Scheme, climb};
 use crate::bvm::mesh::FaceKind;
 use crate::bvm::minimise::{BvmReport, Motion, Reuse, minimise_with};
 use crate::bvm::regularise::{RegulariseOptions, minimise_regularised_observed};
@@ -400,13 +401,19 @@ pub fn run_observed(
         }
     };
     let before = st.seconds;
-    let lopts = SolverOptions {
-        tol: spec.tol,
-        max_iter: spec.max_iter,
-        max_seconds: spec.max_seconds,
-        method: spec.method,
-        ..SolverOptions::bvm()
-    };
+    // The free levels' solver; the regularised levels' rounds run it too (their repairs are set
+    // per level below).
+    let ladder = LadderOptions::new(
+        spec.tangential,
+        SolverOptions {
+            tol: spec.tol,
+            max_iter: spec.max_iter,
+            max_seconds: spec.max_seconds,
+            method: spec.method,
+            ..SolverOptions::bvm()
+        },
+    );
+    let lopts = &ladder.solver;
     // Inside a level positions are saved only when it is one minimisation (not a κ_if ramp).
     let every = match ck {
         Some(c) if spec.bending_scales().len() == 1 => c.every_seconds,
@@ -415,201 +422,206 @@ pub fn run_observed(
     let last_level = spec.level;
     // A mesh read from a file starts at its own level; built shells at level 0.
     let first = st.levels.first().map_or(st.mesh.level, |s| s.level);
-    // One level at a time, each saved as soon as it is done; inside a plain level the current
-    // positions are saved every `every` seconds.
+    // One level at a time up the one ladder (a resumed run from its first unfinished level), each
+    // saved as soon as it is done; inside a plain level the current positions are saved every
+    // `every` seconds.
     let stopped =
         |st: &State| spec.stop_unconverged && st.levels.last().is_some_and(|l| !l.converged);
-    while first + st.levels.len() <= last_level && !stopped(&st) {
-        let l = first + st.levels.len();
-        if st.mesh.level < l {
-            st.mesh.refine();
-            st.level_iterations = 0;
-            st.solver = None;
-        }
-        let mut mesh = st.mesh.clone();
-        // A saved solver state counts its own iterations; positions alone restart the count.
-        let resume = st.solver.take();
-        let done_before = if resume.is_some() {
-            0
-        } else {
-            st.level_iterations
-        };
-        let averaging = spec.tangential.averages_at(l);
-        if averaging {
-            observer(&Event::Regularising {
-                level: l,
-                last_level,
-            });
-        }
-        // Steps of a collapse or averaging level (checkpoints there come between levels only).
-        // Continuation in κ_if (RunSpec::bending_ramp): the level is minimised at κ_if/10^r, …,
-        // κ_if/10, κ_if, each stage from the last one's minimum; one stage (scale 1) otherwise.
-        let scales = spec.bending_scales();
-        let mut resume = resume;
-        let mut last: Option<BvmReport> = None;
-        let mut spent = (0usize, 0.0f64);
-        let mut repairs: Option<CollapseStats> = None;
-        // Remeshing from its first level on (RemeshOptions::min_level), never on a plain level 0.
-        let remesh_opts =
-            (spec.remesh && l >= RemeshOptions::default().min_level).then(RemeshOptions::default);
-        // The last stage's remeshing counts.
-        let mut remeshed: Option<RemeshReport> = None;
-        for (stage, &scale) in scales.iter().enumerate() {
-            let remesh = remesh_opts.clone();
-            if scales.len() > 1 {
-                observer(&Event::BendingStage {
+    if stopped(&st) {
+        return Ok(finish(spec, st));
+    }
+    let levels = first + st.levels.len()..=last_level;
+    climb(
+        &mut st,
+        levels,
+        spec.tangential,
+        |st: &mut State, l: usize, scheme: Scheme| -> Result<bool> {
+            let mut mesh = st.mesh.clone();
+            // A saved solver state counts its own iterations; positions alone restart the count.
+            let resume = st.solver.take();
+            let done_before = if resume.is_some() {
+                0
+            } else {
+                st.level_iterations
+            };
+            let averaging = scheme == Scheme::Regularised;
+            if averaging {
+                observer(&Event::Regularising {
                     level: l,
-                    stage: stage + 1,
-                    stages: scales.len(),
-                    scale,
+                    last_level,
                 });
             }
-            mesh.bending_scale = scale;
-            let resume = resume.take();
-            let mut round_step =
-                |topo: &BvmMesh, iteration: usize, p: &crate::constrained::Progress<'_>| {
-                    let dv = || crate::bvm::energy::max_volume_error(topo, &p.state.x);
-                    observer(&Event::Step {
+            // Steps of a collapse or averaging level (checkpoints there come between levels only).
+            // Continuation in κ_if (RunSpec::bending_ramp): the level is minimised at κ_if/10^r, …,
+            // κ_if/10, κ_if, each stage from the last one's minimum; one stage (scale 1) otherwise.
+            let scales = spec.bending_scales();
+            let mut resume = resume;
+            let mut last: Option<BvmReport> = None;
+            let mut spent = (0usize, 0.0f64);
+            let mut repairs: Option<CollapseStats> = None;
+            // Remeshing from its first level on (RemeshOptions::min_level), never on a plain level 0.
+            let remesh_opts = (spec.remesh && l >= RemeshOptions::default().min_level)
+                .then(RemeshOptions::default);
+            // The last stage's remeshing counts.
+            let mut remeshed: Option<RemeshReport> = None;
+            for (stage, &scale) in scales.iter().enumerate() {
+                let remesh = remesh_opts.clone();
+                if scales.len() > 1 {
+                    observer(&Event::BendingStage {
                         level: l,
-                        last_level,
-                        iteration,
-                        energy: p.energy,
-                        grad_norm: p.grad_norm,
-                        seconds: p.seconds,
-                        max_volume_error: VolumeError(&dv),
+                        stage: stage + 1,
+                        stages: scales.len(),
+                        scale,
                     });
-                };
-            let (r, stats) = if averaging {
-                let (r, stats, rm) = regularised_level(
-                    &mut mesh,
-                    &lopts,
-                    spec.contracts(),
-                    remesh,
-                    &mut round_step,
-                )?;
-                remeshed = rm;
-                (r, stats)
-            } else if let Some(ropts) = remesh {
-                // Collapses (if asked) first, then remeshing, whenever a minimisation stops.
-                let mut change = CollapsesThenRemesh::new(
-                    spec.contracts()
-                        .then(|| Collapses::new(CollapseOptions::default())),
-                    ropts,
-                );
-                let (out, secs) = changing_level(&mut mesh, &lopts, &mut change, &mut round_step)?;
-                remeshed = Some(change.report.unwrap_or_else(|| RemeshReport::idle(&mesh)));
-                let c = change.collapses.unwrap_or_default().report(out, secs);
-                let stats = spec.contracts().then(|| CollapseStats::of(&c, 0));
-                let mut r = c.report;
-                r.solve.wall_seconds = c.wall_seconds;
-                (r, stats)
-            } else if spec.contracts() {
-                let copts = CollapseOptions::default();
-                let (c, t1_flips) = if spec.topology == Topology::T1 && is_plain_level0(&mesh) {
-                    let mut change = FlipsThenCollapses {
-                        flips: JunctionFlips::new(T1Options::default()),
-                        collapses: Collapses::new(copts.clone()),
-                    };
-                    let (out, secs) =
-                        changing_level(&mut mesh, &lopts, &mut change, &mut round_step)?;
-                    (change.collapses.report(out, secs), change.flips.flips.len())
-                } else {
-                    (
-                        minimise_with_collapses_observed(
-                            &mut mesh,
-                            &lopts,
-                            &copts,
-                            &mut round_step,
-                        )?,
-                        0,
-                    )
-                };
-                let stats = CollapseStats::of(&c, t1_flips);
-                let mut r = c.report;
-                // The level's time, not its last round's.
-                r.solve.wall_seconds = c.wall_seconds;
-                (r, Some(stats))
-            } else {
-                let mut last_save = Instant::now();
-                let mut failed: Option<PipelineError> = None;
-                let r = minimise_with(
-                    &mut mesh,
-                    &lopts,
-                    Motion::Free,
-                    &mut |p| {
-                        let topo = &st.mesh;
+                }
+                mesh.bending_scale = scale;
+                let resume = resume.take();
+                let mut round_step =
+                    |topo: &BvmMesh, iteration: usize, p: &crate::constrained::Progress<'_>| {
                         let dv = || crate::bvm::energy::max_volume_error(topo, &p.state.x);
                         observer(&Event::Step {
                             level: l,
                             last_level,
-                            iteration: done_before + p.iteration,
+                            iteration,
                             energy: p.energy,
                             grad_norm: p.grad_norm,
                             seconds: p.seconds,
                             max_volume_error: VolumeError(&dv),
                         });
-                        if ck.is_some() && last_save.elapsed().as_secs_f64() >= every {
-                            st.mesh.x.copy_from_slice(&p.state.x);
-                            st.level_iterations = done_before + p.iteration;
-                            st.solver = Some(p.state.clone());
-                            st.seconds = before + clock.elapsed().as_secs_f64();
-                            let saved = save(&mut saver, &st, observer);
-                            st.solver = None;
-                            if let Err(e) = saved {
-                                failed = Some(e);
-                                return Control::Stop;
+                    };
+                let (r, stats) = if averaging {
+                    let ropts = RegulariseOptions {
+                        collapses: spec.contracts().then(CollapseOptions::default),
+                        remesh,
+                        ..ladder.regularise.clone()
+                    };
+                    let (r, stats, rm) = regularised_level(&mut mesh, &ropts, &mut round_step)?;
+                    remeshed = rm;
+                    (r, stats)
+                } else if let Some(ropts) = remesh {
+                    // Collapses (if asked) first, then remeshing, whenever a minimisation stops.
+                    let mut change = CollapsesThenRemesh::new(
+                        spec.contracts()
+                            .then(|| Collapses::new(CollapseOptions::default())),
+                        ropts,
+                    );
+                    let (out, secs) =
+                        changing_level(&mut mesh, lopts, &mut change, &mut round_step)?;
+                    remeshed = Some(change.report.unwrap_or_else(|| RemeshReport::idle(&mesh)));
+                    let c = change.collapses.unwrap_or_default().report(out, secs);
+                    let stats = spec.contracts().then(|| CollapseStats::of(&c, 0));
+                    let mut r = c.report;
+                    r.solve.wall_seconds = c.wall_seconds;
+                    (r, stats)
+                } else if spec.contracts() {
+                    let copts = CollapseOptions::default();
+                    let (c, t1_flips) = if spec.topology == Topology::T1 && is_plain_level0(&mesh) {
+                        let mut change = FlipsThenCollapses {
+                            flips: JunctionFlips::new(T1Options::default()),
+                            collapses: Collapses::new(copts.clone()),
+                        };
+                        let (out, secs) =
+                            changing_level(&mut mesh, lopts, &mut change, &mut round_step)?;
+                        (change.collapses.report(out, secs), change.flips.flips.len())
+                    } else {
+                        (
+                            minimise_with_collapses_observed(
+                                &mut mesh,
+                                lopts,
+                                &copts,
+                                &mut round_step,
+                            )?,
+                            0,
+                        )
+                    };
+                    let stats = CollapseStats::of(&c, t1_flips);
+                    let mut r = c.report;
+                    // The level's time, not its last round's.
+                    r.solve.wall_seconds = c.wall_seconds;
+                    (r, Some(stats))
+                } else {
+                    let mut last_save = Instant::now();
+                    let mut failed: Option<PipelineError> = None;
+                    let r = minimise_with(
+                        &mut mesh,
+                        lopts,
+                        Motion::Free,
+                        &mut |p| {
+                            let topo = &st.mesh;
+                            let dv = || crate::bvm::energy::max_volume_error(topo, &p.state.x);
+                            observer(&Event::Step {
+                                level: l,
+                                last_level,
+                                iteration: done_before + p.iteration,
+                                energy: p.energy,
+                                grad_norm: p.grad_norm,
+                                seconds: p.seconds,
+                                max_volume_error: VolumeError(&dv),
+                            });
+                            if ck.is_some() && last_save.elapsed().as_secs_f64() >= every {
+                                st.mesh.x.copy_from_slice(&p.state.x);
+                                st.level_iterations = done_before + p.iteration;
+                                st.solver = Some(p.state.clone());
+                                st.seconds = before + clock.elapsed().as_secs_f64();
+                                let saved = save(&mut saver, &st, observer);
+                                st.solver = None;
+                                if let Err(e) = saved {
+                                    failed = Some(e);
+                                    return Control::Stop;
+                                }
+                                last_save = Instant::now();
                             }
-                            last_save = Instant::now();
-                        }
-                        Control::Continue
-                    },
-                    &mut Reuse::default(),
-                    resume,
-                )?;
-                if let Some(e) = failed {
-                    return Err(e);
+                            Control::Continue
+                        },
+                        &mut Reuse::default(),
+                        resume,
+                    )?;
+                    if let Some(e) = failed {
+                        return Err(e);
+                    }
+                    (r, None)
+                };
+                // The stages' iterations, seconds and repairs add up; the last stage is the level's.
+                if let Some(before) = &last {
+                    spent.0 += before.solve.iterations;
+                    spent.1 += before.solve.wall_seconds;
                 }
-                (r, None)
+                if let Some(s) = &stats {
+                    repairs.get_or_insert_with(CollapseStats::default).add(s);
+                }
+                last = Some(r);
+            }
+            mesh.bending_scale = 1.0;
+            let mut r = last.expect("at least one stage");
+            r.solve.iterations += spent.0;
+            r.solve.wall_seconds += spent.1;
+            let stats = repairs;
+            r.solve.iterations += done_before;
+            if let (Some(s), Some(total)) = (&stats, &mut st.collapses) {
+                observer(&Event::Collapses { level: l, stats: s });
+                total.add(s);
+            }
+            let summary = LevelSummary {
+                remesh: remeshed,
+                ..LevelSummary::from(&r)
             };
-            // The stages' iterations, seconds and repairs add up; the last stage is the level's.
-            if let Some(before) = &last {
-                spent.0 += before.solve.iterations;
-                spent.1 += before.solve.wall_seconds;
-            }
-            if let Some(s) = &stats {
-                repairs.get_or_insert_with(CollapseStats::default).add(s);
-            }
-            last = Some(r);
-        }
-        mesh.bending_scale = 1.0;
-        let mut r = last.expect("at least one stage");
-        r.solve.iterations += spent.0;
-        r.solve.wall_seconds += spent.1;
-        let stats = repairs;
-        r.solve.iterations += done_before;
-        if let (Some(s), Some(total)) = (&stats, &mut st.collapses) {
-            observer(&Event::Collapses { level: l, stats: s });
-            total.add(s);
-        }
-        let summary = LevelSummary {
-            remesh: remeshed,
-            ..LevelSummary::from(&r)
-        };
-        observer(&Event::LevelDone { summary: &summary });
-        st.mesh = mesh;
-        st.levels.push(summary);
-        st.level_cells.push(
-            crate::bvm::measure::measure(&st.mesh)
-                .cells
-                .iter()
-                .map(CellRow::from)
-                .collect(),
-        );
-        st.parts = r.parts;
-        st.level_iterations = 0;
-        st.seconds = before + clock.elapsed().as_secs_f64();
-        save(&mut saver, &st, observer)?;
-    }
+            observer(&Event::LevelDone { summary: &summary });
+            st.mesh = mesh;
+            st.levels.push(summary);
+            st.level_cells.push(
+                crate::bvm::measure::measure(&st.mesh)
+                    .cells
+                    .iter()
+                    .map(CellRow::from)
+                    .collect(),
+            );
+            st.parts = r.parts;
+            st.level_iterations = 0;
+            st.seconds = before + clock.elapsed().as_secs_f64();
+            save(&mut saver, st, observer)?;
+            Ok(!stopped(st))
+        },
+    )?;
     Ok(finish(spec, st))
 }
 
@@ -636,41 +648,40 @@ fn changing_level(
     Ok((out, clock.elapsed().as_secs_f64()))
 }
 
-/// One refined level by [`minimise_regularised`] (with collapse handling between rounds if asked),
-/// reported like a plain minimisation: its converged flag and message are the rounds', iterations
-/// are summed over them.
+/// One refined level by [`minimise_regularised_observed`] (with repairs between rounds if `ropts`
+/// asks), reported like a plain minimisation ([`crate::bvm::regularise::RegularisedReport::into_level`]), with what its
+/// collapses and remeshing did.
 fn regularised_level(
     mesh: &mut BvmMesh,
-    opts: &SolverOptions,
-    collapses: bool,
-    remesh: Option<RemeshOptions>,
+    ropts: &RegulariseOptions,
     progress: crate::bvm::collapse::RoundProgress<'_>,
 ) -> Result<(BvmReport, Option<CollapseStats>, Option<RemeshReport>)> {
-    let ropts = RegulariseOptions {
-        inner: SolverOptions {
-            max_iter: 8,
-            ..opts.clone()
-        },
-        max_seconds: opts.max_seconds,
-        collapses: collapses.then(CollapseOptions::default),
-        remesh: remesh.clone(),
-        ..Default::default()
-    };
-    let rr = minimise_regularised_observed(mesh, &ropts, progress)?;
-    let stats = collapses.then_some(CollapseStats {
+    let mut rr = minimise_regularised_observed(mesh, ropts, progress)?;
+    let stats = ropts.collapses.is_some().then_some(CollapseStats {
         rounds: rr.collapse_rounds,
         edges_contracted: rr.edges_contracted,
         faces_contracted: rr.faces_contracted,
         folds_resolved: rr.folds_resolved,
         t1_flips: 0,
     });
-    let mut r = rr.last;
-    r.solve.termination = rr.termination;
-    r.solve.iterations = rr.rounds.iter().map(|x| x.iterations).sum();
-    r.solve.wall_seconds = rr.wall_seconds;
     // With remeshing on, a level that never changed anything reports zeros, not nothing.
-    let rm = remesh.map(|_| rr.remesh.unwrap_or_else(|| RemeshReport::idle(mesh)));
-    Ok((r, stats, rm))
+    let rm = ropts
+        .remesh
+        .as_ref()
+        .map(|_| rr.remesh.take().unwrap_or_else(|| RemeshReport::idle(mesh)));
+    Ok((rr.into_level(), stats, rm))
+}
+
+/// The ladder refines the checkpoint's mesh; a refined level starts its iteration count afresh.
+impl Rungs for State {
+    fn mesh(&mut self) -> &mut BvmMesh {
+        &mut self.mesh
+    }
+
+    fn refined(&mut self) {
+        self.level_iterations = 0;
+        self.solver = None;
+    }
 }
 
 /// The result of a finished state.

@@ -3,6 +3,7 @@
 //! ([`super::checkpoint`]); `bubbly shell` builds one from its flags.
 
 use super::error::{PipelineError, Result};
+pub use crate::bvm::ladder::Tangential;
 use crate::bvm::minimise::Method;
 pub use crate::bvm::{CellSet, SharedFace};
 pub use crate::shell::io::CellAttributes;
@@ -121,46 +122,6 @@ impl ShellSpec {
             }
             ShellSpec::Random { n, .. } => Some(n),
             ShellSpec::File { .. } => None,
-        }
-    }
-}
-
-/// How the vertices inside interfaces and along junction lines are placed at refined levels.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-#[serde(rename_all = "snake_case")]
-pub enum Tangential {
-    // The variants' doc comments are also the CLI's help of `--tangential`'s values.
-    /// At levels ≥ 2, tangential vertex averaging alternated with normal-motion Newton solves
-    /// (`bvm::regularise::minimise_regularised`): a converged, well-posed minimum; level 1 free.
-    #[default]
-    Average,
-    /// The same scheme from level 1 on: it converges Caspar–Klug shells whose luminal faces shut
-    /// (with free vertices at level 1 the triangles beside a shutting face fold and slide: (3,0)
-    /// and (4,0) at Γ = 0.9 stop at |p| ≈ 0.2 after 150 s where this converges in 4 s and 11 s,
-    /// docs/shells.md).
-    // Written `average_all`; the CLI's spelling `average-all` is read too.
-    #[serde(alias = "average-all")]
-    AverageAll,
-    /// The same scheme at every level, level 0's fan centres included: for bending, where a free
-    /// level-0 centre slides until a fan triangle has no area and the bending gradient is singular
-    /// ((2,0), κ_if = 10 on the hexagons: |p| = 6e-3 after 21 000 iterations; this: 28).
-    // Written `every_level`; the CLI's `every-level` is read too.
-    #[serde(alias = "every-level")]
-    EveryLevel,
-    /// Every vertex free, as at levels 0–1: no smooth minimum at level ≥ 2 (triangles slide toward
-    /// zero area), so runs stop on their limits on the energy plateau Surface Evolver's CG reaches.
-    Free,
-}
-
-impl Tangential {
-    /// Whether refinement level `level` is minimised by the regularised scheme.
-    pub fn averages_at(self, level: usize) -> bool {
-        match self {
-            Tangential::Average => level >= 2,
-            Tangential::AverageAll => level >= 1,
-            Tangential::EveryLevel => true,
-            Tangential::Free => false,
         }
     }
 }

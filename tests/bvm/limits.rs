@@ -6,9 +6,9 @@
 use crate::common as bvm_common;
 
 use bubbly::bvm::energy::cell_areas;
+use bubbly::bvm::ladder::{LadderOptions, Tangential, ladder};
 use bubbly::bvm::mesh::{Body, BodyKind, BvmMesh, FaceKind, Polygon};
-use bubbly::bvm::minimise::{Motion, ladder, richardson};
-use bubbly::bvm::regularise::{RegulariseOptions, ladder_regularised};
+use bubbly::bvm::minimise::richardson;
 use bubbly::constrained::SolverOptions;
 use bvm_common::{check_sphere_ladder, cube, cube_corners, sphere_energy};
 
@@ -20,7 +20,7 @@ fn one_free_cell_tends_to_the_sphere_with_h2_convergence() {
         tol: 1e-9,
         ..Default::default()
     };
-    let reps = ladder(&mut m, 4, &opts, Motion::Free).unwrap();
+    let reps = ladder(&mut m, 4, &LadderOptions::new(Tangential::Free, opts)).unwrap();
     let e = check_sphere_ladder(&reps, gamma);
     let sphere = sphere_energy(gamma);
     // Monotone decrease towards the sphere.
@@ -127,7 +127,7 @@ fn two_equal_cells_tend_to_the_double_bubble() {
         tol: 1e-9,
         ..Default::default()
     };
-    let reps = ladder(&mut m, 3, &opts, Motion::Free).unwrap();
+    let reps = ladder(&mut m, 3, &LadderOptions::new(Tangential::Free, opts)).unwrap();
     let exact = double_bubble_energy();
     let e: Vec<f64> = reps.iter().map(|r| r.energy).collect();
     for r in &reps {
@@ -160,25 +160,29 @@ fn two_equal_cells_tend_to_the_double_bubble() {
 /// bubble, with h² errors and a Richardson extrapolation better than the finest level.
 #[test]
 fn regularised_levels_tend_to_the_sphere_and_the_double_bubble() {
-    let opts = RegulariseOptions {
-        inner: SolverOptions {
+    // Free levels 0–1 at tol 1e-9, regularised rounds of at most 8 steps at the same tol.
+    let opts = LadderOptions::new(
+        Tangential::Average,
+        SolverOptions {
             tol: 1e-9,
-            max_iter: 8,
             ..Default::default()
         },
-        ..Default::default()
-    };
+    );
     let sphere = sphere_energy(0.9);
     for (name, mut m, top, exact) in [
         ("sphere", cube(0.9), 4, sphere),
         ("double bubble", double_cube(), 3, double_bubble_energy()),
     ] {
-        let out = ladder_regularised(&mut m, top, &opts).unwrap();
-        let e: Vec<f64> = out.iter().map(|r| r.0).collect();
-        for (l, (el, term)) in out.iter().enumerate() {
-            println!("{name} level {l}: E - exact = {:.3e}: {term}", el - exact);
+        let out = ladder(&mut m, top, &opts).unwrap();
+        let e: Vec<f64> = out.iter().map(|r| r.energy).collect();
+        for (l, r) in out.iter().enumerate() {
+            let term = &r.termination;
+            println!(
+                "{name} level {l}: E - exact = {:.3e}: {term}",
+                r.energy - exact
+            );
             assert!(term.is_converged(), "{name} level {l}: {term}");
-            assert!(*el > exact);
+            assert!(r.energy > exact);
         }
         let err: Vec<f64> = e.iter().map(|v| v - exact).collect();
         let ratio = err[top - 1] / err[top];

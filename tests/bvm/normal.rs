@@ -28,7 +28,8 @@ use crate::common as bvm_common;
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::energy::{Evaluator, energy};
-use bubbly::bvm::minimise::{Method, Motion, ladder, minimise, minimise_moving, richardson};
+use bubbly::bvm::ladder::{LadderOptions, Tangential, ladder};
+use bubbly::bvm::minimise::{Method, Motion, minimise, minimise_moving, richardson};
 use bubbly::constrained::SolverOptions;
 use bubbly::shell::build::SplitMix64;
 use bvm_common::{check_sphere_ladder, cube, sphere_energy};
@@ -157,7 +158,11 @@ fn one_free_cell_with_normal_motion_tends_to_the_sphere_with_h2_convergence() {
         tol: 1e-9,
         ..Default::default()
     };
-    let reps = ladder(&mut m, 4, &opts, Motion::Normal).unwrap();
+    let opts = LadderOptions {
+        motion: Motion::Normal,
+        ..LadderOptions::new(Tangential::Free, opts)
+    };
+    let reps = ladder(&mut m, 4, &opts).unwrap();
     let e = check_sphere_ladder(&reps, gamma);
     let sphere = sphere_energy(gamma);
     let rich = richardson(&e);
