@@ -5,7 +5,7 @@
 //! keyword arguments and wraps the reports.
 
 use bubbly::api::{self, ApiError, Report};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
 fn py_err(e: ApiError) -> PyErr {
@@ -171,6 +171,29 @@ impl Relaxed {
     }
 }
 
+/// A shell input from `relax`'s keywords (a JSON object of `ShellInput` field names): an unknown
+/// one is a TypeError, as Python's own for a misspelt keyword, a bad value a ValueError naming its
+/// flag ([`api::from_keywords`]). The keywords are the struct's fields, so a new option needs no
+/// edit here nor in Python.
+fn shell_input(text: &str) -> PyResult<api::shell::ShellInput> {
+    let kw: serde_json::Map<String, serde_json::Value> = parse(text)?;
+    let keys = kw.keys().map(String::as_str);
+    if let Some((k, near)) = api::unknown_field::<api::shell::ShellInput>(keys) {
+        let hint = near.map_or(String::new(), |n| format!("; did you mean '{n}'?"));
+        return Err(PyTypeError::new_err(format!(
+            "relax() got an unexpected keyword argument '{k}' (bubbly shell has no {}){hint}",
+            api::flag(k)
+        )));
+    }
+    api::from_keywords(&kw).map_err(py_err)
+}
+
+/// The shell options' names (`ShellInput`'s fields): what `relax` takes as keywords.
+#[pyfunction]
+fn shell_fields() -> Vec<&'static str> {
+    api::shell::ShellInput::fields().to_vec()
+}
+
 /// Check a shell input now (a file shell is read and parsed): the error names the flag.
 #[pyfunction]
 fn check_shell(py: Python<'_>, input: &str) -> PyResult<()> {
@@ -194,7 +217,7 @@ fn relax(
     checkpoint_every: f64,
 ) -> PyResult<(String, Option<String>, Relaxed)> {
     use bubbly::pipeline::Event;
-    let i: api::shell::ShellInput = parse(input)?;
+    let i = shell_input(input)?;
     let every = every.max(1);
     let opts = api::shell::run_options(checkpoint.as_deref(), resume, checkpoint_every, None)
         .map_err(py_err)?;
@@ -254,6 +277,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(landscape, m)?)?;
     m.add_function(wrap_pyfunction!(relax, m)?)?;
     m.add_function(wrap_pyfunction!(check_shell, m)?)?;
+    m.add_function(wrap_pyfunction!(shell_fields, m)?)?;
     m.add_class::<Relaxed>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -263,3 +263,28 @@ def test_relax_takes_the_cli_options(tmp_path):
     close(a.energy, c["energy"])
     cells = a.cells
     assert "half_angle_deg" in cells and "half_angle" not in cells
+
+
+def test_relax_takes_every_shell_option_by_its_flag_name():
+    """The keywords are the library's shell options, so the newer ones need no Python edit."""
+    assert {"flat", "shared_face", "bending_cells", "bending_ramp", "remesh"} <= set(
+        bubbly.relax_options())
+    args = ("shell", "--model", "bvm", "--ck", "2,0", "--refine", "0")
+    c = cli(*args, "--flat", "hexagons")["result"]
+    r = bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", refine=0, flat="hexagons")
+    close(r.energy, c["energy"])
+    assert r.energy != cli(*args)["result"]["energy"]
+
+
+def test_an_unknown_keyword_or_value_is_named():
+    with pytest.raises(TypeError) as e:
+        bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", flatt="hexagons")
+    msg = str(e.value)
+    assert "'flatt'" in msg and "did you mean 'flat'" in msg and "\n" not in msg, msg
+    with pytest.raises(TypeError):
+        bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", ck=[3, 0])
+    with pytest.raises(ValueError) as e:
+        bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", shared_face="wavy")
+    msg = str(e.value)
+    assert "--shared-face" in msg and "'wavy'" in msg and "curved" in msg, msg
+    assert "\n" not in msg and "line 1 column" not in msg, msg

@@ -10,7 +10,8 @@
 pub mod continuum;
 pub mod shell;
 
-use serde_json::{Value, json};
+use serde::de::DeserializeOwned;
+use serde_json::{Map, Value, json};
 
 /// Why a call gave no report.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -51,6 +52,128 @@ pub(crate) fn input(msg: impl std::fmt::Display) -> ApiError {
 
 pub(crate) fn failed(msg: impl std::fmt::Display) -> ApiError {
     ApiError::Failed(msg.to_string())
+}
+
+/// `--name`, the CLI's flag of the snake_case field `name`.
+pub fn flag(name: &str) -> String {
+    format!("--{}", name.replace('_', "-"))
+}
+
+/// The field names serde's derive gives struct `T`, read from its `Deserialize` (the derive hands
+/// them to `deserialize_struct`): the input types are the one declaration of the options, so a
+/// new field is known wherever its struct is, with no list to keep beside it.
+pub fn field_names<T: DeserializeOwned>() -> &'static [&'static str] {
+    use serde::de::{self, Visitor};
+    struct Capture<'a>(&'a mut &'static [&'static str]);
+    impl<'de> de::Deserializer<'de> for Capture<'_> {
+        type Error = de::value::Error;
+        fn deserialize_any<V: Visitor<'de>>(
+            self,
+            _: V,
+        ) -> std::result::Result<V::Value, Self::Error> {
+            Err(de::Error::custom("not a struct"))
+        }
+        fn deserialize_struct<V: Visitor<'de>>(
+            self,
+            _: &'static str,
+            fields: &'static [&'static str],
+            _: V,
+        ) -> std::result::Result<V::Value, Self::Error> {
+            *self.0 = fields;
+            // Nothing to build: the names were all we wanted.
+            Err(de::Error::custom("fields read"))
+        }
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf
+            option unit unit_struct newtype_struct seq tuple tuple_struct map enum identifier
+            ignored_any
+        }
+    }
+    let mut fields: &'static [&'static str] = &[];
+    let _ = T::deserialize(Capture(&mut fields));
+    fields
+}
+
+/// The first of `keys` that is not a field of `T`, and the field nearest to it in spelling (what
+/// a misspelt key most likely meant), as clap's "a similar argument exists".
+pub fn unknown_field<'k, T: DeserializeOwned>(
+    keys: impl IntoIterator<Item = &'k str>,
+) -> Option<(&'k str, Option<&'static str>)> {
+    let fields = field_names::<T>();
+    let k = keys.into_iter().find(|k| !fields.contains(k))?;
+    // At most two edits, or a third of the name's length for long names.
+    let most = (k.chars().count() / 3).max(2);
+    let near = fields
+        .iter()
+        .map(|f| (edits(k, f), *f))
+        .filter(|&(d, _)| d <= most)
+        .min_by_key(|&(d, _)| d)
+        .map(|(_, f)| f);
+    Some((k, near))
+}
+
+/// Levenshtein distance between `a` and `b` (characters inserted, deleted or replaced).
+fn edits(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diag = row[0];
+        row[0] = i + 1;
+        for j in 0..b.len() {
+            let up = row[j + 1];
+            row[j + 1] = (diag + usize::from(ca != b[j])).min(row[j] + 1).min(up + 1);
+            diag = up;
+        }
+    }
+    row[b.len()]
+}
+
+/// `T` from keyword arguments (field name → JSON value: what the Python package's keyword calls
+/// send), with the CLI's kind of one-line errors: an unknown key is named (with the nearest
+/// field), and each value is parsed alone first so that a bad one names its flag (serde's own
+/// message names neither). `T` must default every field (`#[serde(default)]`).
+pub fn from_keywords<T: DeserializeOwned>(kw: &Map<String, Value>) -> Result<T> {
+    if let Some((k, near)) = unknown_field::<T>(kw.keys().map(String::as_str)) {
+        let hint = near.map_or(String::new(), |n| format!("; did you mean '{n}'?"));
+        return Err(input(format!(
+            "unknown option '{k}' (no {}){hint}",
+            flag(k)
+        )));
+    }
+    for (k, v) in kw {
+        let alone = Value::Object(Map::from_iter([(k.clone(), v.clone())]));
+        if let Err(e) = serde_json::from_value::<T>(alone) {
+            return Err(input(bad_value(k, v, &e.to_string())));
+        }
+    }
+    serde_json::from_value(Value::Object(kw.clone())).map_err(input)
+}
+
+/// serde's message for the bad value `v` of field `name`, in the CLI's words: an unknown variant
+/// lists the possible values as the flag spells them (`average-all`, which serde reads too).
+fn bad_value(name: &str, v: &Value, msg: &str) -> String {
+    let shown = match v {
+        Value::String(s) => format!("'{s}'"),
+        v => v.to_string(),
+    };
+    let expected = msg
+        .strip_prefix("unknown variant ")
+        .and_then(|m| m.split_once(", expected"));
+    if let Some((_, list)) = expected {
+        let mut values: Vec<String> = Vec::new();
+        for s in list.split('`').skip(1).step_by(2) {
+            let s = s.replace('_', "-");
+            if !values.contains(&s) {
+                values.push(s);
+            }
+        }
+        return format!(
+            "invalid value {shown} for '{}'; possible values: {}",
+            flag(name),
+            values.join(", ")
+        );
+    }
+    format!("invalid value {shown} for '{}': {msg}", flag(name))
 }
 
 /// A number as a message shows it: plain when moderate, in exponent form when huge or tiny.

@@ -263,6 +263,12 @@ pub fn pipeline_error(e: PipelineError) -> ApiError {
 }
 
 impl ShellInput {
+    /// The options' names (the CLI's flags in snake_case; Python's `relax` keywords), from the
+    /// struct itself ([`super::field_names`]).
+    pub fn fields() -> &'static [&'static str] {
+        super::field_names::<ShellInput>()
+    }
+
     pub fn tol(&self) -> f64 {
         self.tol.unwrap_or(match self.model {
             Model::Vm => 1e-8,

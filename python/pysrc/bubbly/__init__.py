@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import warnings
 from typing import Any, Callable, Optional, Sequence, Union
 
@@ -29,8 +30,8 @@ __version__ = _native.__version__
 
 __all__ = [
     "NotConverged", "NotConvergedError", "Result", "core", "tip_vm", "tip", "screened",
-    "critical", "landscape", "Landscape", "Shell", "ShellReport", "relax", "write_vtp",
-    "write_fe",
+    "critical", "landscape", "Landscape", "Shell", "ShellReport", "relax", "relax_options",
+    "write_vtp", "write_fe",
 ]
 
 
@@ -85,11 +86,13 @@ class Result:
 
 
 def _plain(v: Any) -> Any:
-    """numpy arrays and scalars as JSON's lists and numbers (NaN as None)."""
+    """numpy arrays and scalars as JSON's lists and numbers (NaN as None), paths as strings."""
     if isinstance(v, np.ndarray):
         return [None if isinstance(x, float) and not math.isfinite(x) else x for x in v.tolist()]
     if isinstance(v, np.generic):
         return v.item()
+    if isinstance(v, os.PathLike):
+        return os.fspath(v)
     raise TypeError(f"Object of type {type(v).__name__} is not JSON serializable")
 
 
@@ -440,28 +443,35 @@ class ShellReport:
         self._native.write_fe(str(path))
 
 
-def relax(shell: Shell, model: str = "vm", *, gamma: float = 0.9,
-          gamma_a: Optional[float] = None, gamma_b: Optional[float] = None,
-          refine: Optional[int] = None, tol: Optional[float] = None, max_iter: int = 100_000,
-          max_seconds: Optional[float] = None, bending: Optional[float] = None,
-          lumen_ratio: Optional[float] = None, line_tension: Optional[float] = None,
-          gamma_defect: Optional[float] = None, gamma_defect_b: Optional[float] = None,
-          method: Optional[str] = None, collapses: Optional[bool] = None,
-          tangential: Optional[str] = None, topology: Optional[str] = None,
-          t1_length: float = 0.05, no_t1: bool = False, cell_tensions=None,
-          cell_attributes=None, checkpoint=None, resume: bool = False, checkpoint_every: float = 30.0,
+def relax_options() -> tuple:
+    """The names ``relax`` takes as option keywords: the fields of the library's shell input
+    (``bubbly shell``'s flags in snake_case), read from the library itself."""
+    return tuple(_native.shell_fields())
+
+
+# Set by the Shell constructors, so not relax() keywords.
+_SHELL_KEYS = ("ck", "random", "seed", "from_fe", "from_vtp", "from_json")
+
+
+def relax(shell: Shell, model: str = "vm", *,
+          checkpoint=None, resume: bool = False, checkpoint_every: float = 30.0,
           progress: Optional[Callable[[int, int, float, float], Any]] = None,
-          progress_every: int = 100, on_unconverged: str = "warn") -> ShellReport:
+          progress_every: int = 100, on_unconverged: str = "warn", **options) -> ShellReport:
     """Relax ``shell`` as a vertex model (``model="vm"``) or bubbly vertex model (``"bvm"``) at
-    fixed cell volumes V = 1, as ``bubbly shell`` does with the same flags (tensions in units of
-    Γ_l; ``refine`` BVM levels after level 0; ``bending`` κ_if; ``lumen_ratio`` V/V_VM;
-    ``line_tension`` τ on basal junctions; ``gamma_defect`` the pentagons' tension; ``method``
-    "lbfgs", "newton", "auto", "newton-or-lbfgs"; ``tangential`` "average-all" (default:
-    regularised from level 1), "average" or "free"; ``collapses`` (default True for the BVM);
-    ``topology`` "fixed" or "t1"; ``cell_tensions`` a CSV of cell,gamma_a,gamma_b lines;
+    fixed cell volumes V = 1, as ``bubbly shell`` does with the same flags: each option keyword is
+    a flag's snake_case name (``relax_options()`` lists them; an unset one takes the CLI's
+    default), its value the flag's (``tangential="average-all"``, ``flat="hexagons"``,
+    ``cell_attributes=path``), and the library checks them: an unknown keyword raises TypeError
+    naming it, a bad value ValueError naming its flag. For example ``gamma`` Γ (units of Γ_l),
+    ``refine`` BVM levels after level 0, ``bending`` κ_if, ``lumen_ratio`` V/V_VM,
+    ``line_tension`` τ on basal junctions, ``gamma_defect`` the pentagons' tension, ``method``
+    "lbfgs", "newton", "auto", "newton-or-lbfgs", ``tangential`` "average-all" (default:
+    regularised from level 1), "average", "every-level" or "free", ``collapses`` (default True for
+    the BVM), ``topology`` "fixed" or "t1", ``cell_tensions`` a CSV of cell,gamma_a,gamma_b lines,
     ``cell_attributes`` a CSV whose header names cell and any of gamma_a, gamma_b, kappa_if, flat
-    (an empty field: the run's default for that cell; see docs/shells.md); ``checkpoint`` a file saved after every level, ``resume``
-    from it, ``checkpoint_every`` seconds inside a plain level).
+    (an empty field: the run's default for that cell; see docs/shells.md), ``flat`` and
+    ``bending_cells`` a class of cells, ``remesh``. Besides: ``checkpoint`` a file saved after
+    every level, ``resume`` from it, ``checkpoint_every`` seconds inside a plain level.
 
     ``progress(level, iteration, energy, grad_norm)`` is called every ``progress_every``
     iterations and at the end of every stage (level −1: the VM start), whichever minimiser runs.
@@ -470,25 +480,16 @@ def relax(shell: Shell, model: str = "vm", *, gamma: float = 0.9,
     _check_policy(on_unconverged)
     if model not in ("vm", "bvm"):
         raise ValueError(f"--model must be 'vm' or 'bvm', got {model!r}")
-    _choice("method", method, ("lbfgs", "newton", "auto", "newton-or-lbfgs"))
-    _choice("tangential", tangential, ("average", "average-all", "every-level", "free"))
-    _choice("topology", topology, ("fixed", "t1"))
-    inp = dict(shell._fields)
-    inp.update(model=model, gamma=_num("gamma", gamma), gamma_a=_opt_num("gamma_a", gamma_a),
-               gamma_b=_opt_num("gamma_b", gamma_b), tol=_opt_num("tol", tol),
-               max_iter=_int("max_iter", max_iter), max_seconds=_opt_num("max_seconds", max_seconds),
-               t1_length=_num("t1_length", t1_length), no_t1=bool(no_t1),
-               refine=None if refine is None else _int("refine", refine),
-               bending=_opt_num("bending", bending), lumen_ratio=_opt_num("lumen_ratio", lumen_ratio),
-               line_tension=_opt_num("line_tension", line_tension),
-               gamma_defect=_opt_num("gamma_defect", gamma_defect),
-               gamma_defect_b=_opt_num("gamma_defect_b", gamma_defect_b), method=method,
-               collapses=None if collapses is None else bool(collapses),
-               tangential=tangential, topology=topology,
-               cell_tensions=None if cell_tensions is None else str(cell_tensions),
-               cell_attributes=None if cell_attributes is None else str(cell_attributes))
+    for k, v in options.items():
+        if k in _SHELL_KEYS:
+            raise TypeError(f"relax() got an unexpected keyword argument {k!r} (the shell's: "
+                            "give it to Shell.caspar_klug, Shell.random or Shell.from_*)")
+        # JSON cannot carry NaN or inf to the library's checks.
+        if isinstance(v, (float, np.floating)) and not math.isfinite(v):
+            raise ValueError(f"{_flag(k)} must be a finite number, got {float(v)}")
+    inp = {**shell._fields, "model": model, **options}
     text, why, native = _native.relax(
-        json.dumps(inp), progress, _int("progress_every", progress_every, 1),
+        json.dumps(inp, default=_plain), progress, _int("progress_every", progress_every, 1),
         None if checkpoint is None else str(checkpoint), bool(resume),
         _num("checkpoint_every", checkpoint_every))
     _converged_or(why, on_unconverged)
