@@ -167,46 +167,43 @@ pub fn write_fe(path: &str, mesh: &BvmMesh) -> Result<()> {
 /// (its polygon's first cell, −1 if none), `neighbours` of that cell and `face_type` (0 apical,
 /// 1 basal, 2 lateral).
 pub fn vtk_string(mesh: &BvmMesh) -> String {
+    use crate::shell::io::{VtkScalars, vtk_polydata};
+    let points: Vec<[f64; 3]> = (0..mesh.n_vertices()).map(|v| mesh.pos(v)).collect();
+    let faces: Vec<[usize; 3]> = mesh.facets.iter().map(|f| f.v).collect();
+    let rows = facet_rows(mesh);
+    let cell_id: Vec<i64> = rows.iter().map(|r| r.0).collect();
+    let neighbours: Vec<i64> = rows.iter().map(|r| r.1 as i64).collect();
+    let face_type: Vec<i64> = rows.iter().map(|r| r.2 as i64).collect();
+    vtk_polydata(
+        &format!("bubbly BVM level {}", mesh.level),
+        &points,
+        10,
+        &faces,
+        &[
+            ("cell_id", VtkScalars::Int(&cell_id)),
+            ("neighbours", VtkScalars::Int(&neighbours)),
+            ("face_type", VtkScalars::Int(&face_type)),
+        ],
+    )
+}
+
+/// Each facet's cell data, as both exports write it: its polygon's first cell (−1 if none), that
+/// cell's neighbour number (0 if none) and the face type (0 apical, 1 basal, 2 lateral).
+fn facet_rows(mesh: &BvmMesh) -> Vec<(i64, usize, u8)> {
     let nb = mesh.neighbours();
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "# vtk DataFile Version 3.0\nbubbly BVM level {}\nASCII\nDATASET POLYDATA",
-        mesh.level
-    );
-    let _ = writeln!(s, "POINTS {} double", mesh.n_vertices());
-    for v in 0..mesh.n_vertices() {
-        let p = mesh.pos(v);
-        let _ = writeln!(s, "{:.10e} {:.10e} {:.10e}", p[0], p[1], p[2]);
-    }
-    let nf = mesh.facets.len();
-    let _ = writeln!(s, "POLYGONS {nf} {}", 4 * nf);
-    for f in &mesh.facets {
-        let _ = writeln!(s, "3 {} {} {}", f.v[0], f.v[1], f.v[2]);
-    }
-    let _ = writeln!(s, "CELL_DATA {nf}");
-    let _ = writeln!(s, "SCALARS cell_id int 1\nLOOKUP_TABLE default");
-    for f in &mesh.facets {
-        let c = mesh.polygons[f.poly].cells[0]
-            .map(|c| c as i64)
-            .unwrap_or(-1);
-        let _ = writeln!(s, "{c}");
-    }
-    let _ = writeln!(s, "SCALARS neighbours int 1\nLOOKUP_TABLE default");
-    for f in &mesh.facets {
-        let n = mesh.polygons[f.poly].cells[0].map(|c| nb[c]).unwrap_or(0);
-        let _ = writeln!(s, "{n}");
-    }
-    let _ = writeln!(s, "SCALARS face_type int 1\nLOOKUP_TABLE default");
-    for f in &mesh.facets {
-        let k = match mesh.polygons[f.poly].kind {
-            FaceKind::Apical => 0,
-            FaceKind::Basal => 1,
-            FaceKind::Lateral => 2,
-        };
-        let _ = writeln!(s, "{k}");
-    }
-    s
+    mesh.facets
+        .iter()
+        .map(|f| {
+            let p = &mesh.polygons[f.poly];
+            let c = p.cells[0];
+            let t = match p.kind {
+                FaceKind::Apical => 0,
+                FaceKind::Basal => 1,
+                FaceKind::Lateral => 2,
+            };
+            (c.map_or(-1, |c| c as i64), c.map_or(0, |c| nb[c]), t)
+        })
+        .collect()
 }
 
 pub fn write_vtk(path: &str, mesh: &BvmMesh) -> Result<()> {
@@ -293,26 +290,12 @@ pub fn lumen_volume(mesh: &BvmMesh) -> Option<f64> {
 /// `cell_id` (the facet's polygon's first cell, −1 if none), `neighbours` of that cell and
 /// `face_type` (0 apical, 1 basal, 2 lateral). Opens in ParaView.
 pub fn vtp_string(mesh: &BvmMesh) -> String {
-    let nb = mesh.neighbours();
     let points: Vec<[f64; 3]> = (0..mesh.n_vertices()).map(|v| mesh.pos(v)).collect();
     let polys: Vec<(Vec<usize>, i64, usize, u8)> = mesh
         .facets
         .iter()
-        .map(|f| {
-            let p = &mesh.polygons[f.poly];
-            let c = p.cells[0];
-            let t = match p.kind {
-                FaceKind::Apical => 0,
-                FaceKind::Basal => 1,
-                FaceKind::Lateral => 2,
-            };
-            (
-                f.v.to_vec(),
-                c.map(|c| c as i64).unwrap_or(-1),
-                c.map(|c| nb[c]).unwrap_or(0),
-                t,
-            )
-        })
+        .zip(facet_rows(mesh))
+        .map(|(f, (c, n, t))| (f.v.to_vec(), c, n, t))
         .collect();
     crate::shell::io::vtp_polydata(&points, &polys)
 }

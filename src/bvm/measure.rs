@@ -7,27 +7,13 @@
 use super::energy::cell_areas;
 use super::mesh::{BvmMesh, FaceKind};
 use crate::geom::{V3, at, dot, norm, sub, tri_area_grad};
-use crate::shell::measure::{CellRow, ClassStats, class_stats, pca_normal};
-use serde::Serialize;
+use crate::shell::measure::{pca_normal, summarise};
 
 /// Per-cell measurements: the VM shells' type (the same quantities, measured on the BVM's facets).
 pub use crate::shell::measure::CellMeasure as BvmCellMeasure;
 
-/// Whole-shell measurements.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct BvmMeasure {
-    pub cells: Vec<BvmCellMeasure>,
-    pub classes: Vec<ClassStats>,
-    /// α = ⟨(R − ⟨R⟩)²⟩ / ⟨R²⟩.
-    pub asphericity: f64,
-    pub mean_radius: f64,
-}
-
-impl BvmMeasure {
-    pub fn class(&self, n: usize) -> Option<&ClassStats> {
-        self.classes.iter().find(|c| c.neighbours == n)
-    }
-}
+/// Whole-shell measurements: the VM shells' type.
+pub use crate::shell::measure::ShellMeasure as BvmMeasure;
 
 /// Measure every cell of `mesh` and summarise by neighbour class.
 pub fn measure(mesh: &BvmMesh) -> BvmMeasure {
@@ -114,16 +100,7 @@ pub fn measure(mesh: &BvmMesh) -> BvmMeasure {
             }
         })
         .collect();
-    let rm = cells.iter().map(|c| c.radius).sum::<f64>() / nc as f64;
-    let r2 = cells.iter().map(|c| c.radius * c.radius).sum::<f64>() / nc as f64;
-    let var = cells.iter().map(|c| (c.radius - rm).powi(2)).sum::<f64>() / nc as f64;
-    let classes = class_stats(&cells.iter().map(CellRow::from).collect::<Vec<_>>());
-    BvmMeasure {
-        cells,
-        classes,
-        asphericity: var / r2,
-        mean_radius: rm,
-    }
+    summarise(cells)
 }
 
 /// `face[c]`, or where cell c has no such face (it was contracted to a point), the mean of the

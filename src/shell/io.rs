@@ -102,20 +102,63 @@ fn write_file(path: &str, text: String) -> Result<()> {
 /// cell data `cell_id` (owning cell; a lateral face's first cell), `face_type` (0 apical, 1 basal,
 /// 2 lateral), `neighbours` and `height` of the owning cell.
 pub fn vtk_string(shell: &Shell, m: &ShellMeasure) -> String {
+    let points: Vec<[f64; 3]> = (0..shell.n_vertices()).map(|v| shell.pos(v)).collect();
+    let polys = typed_faces(shell);
+    let faces: Vec<&[usize]> = polys.iter().map(|p| p.0.as_slice()).collect();
+    let cell_id: Vec<i64> = polys.iter().map(|p| p.1 as i64).collect();
+    let face_type: Vec<i64> = polys.iter().map(|p| p.2 as i64).collect();
+    let neighbours: Vec<i64> = polys
+        .iter()
+        .map(|p| m.cells[p.1].neighbours as i64)
+        .collect();
+    let height: Vec<f64> = polys.iter().map(|p| m.cells[p.1].height).collect();
+    vtk_polydata(
+        "bubbly shell",
+        &points,
+        12,
+        &faces,
+        &[
+            ("cell_id", VtkScalars::Int(&cell_id)),
+            ("face_type", VtkScalars::Int(&face_type)),
+            ("neighbours", VtkScalars::Int(&neighbours)),
+            ("height", VtkScalars::Double(&height)),
+        ],
+    )
+}
+
+/// One cell-data array of [`vtk_polydata`].
+pub enum VtkScalars<'a> {
+    Int(&'a [i64]),
+    /// Written with 12 decimals.
+    Double(&'a [f64]),
+}
+
+/// A legacy ASCII VTK PolyData document (both models' `--vtk`): `title` as its second line, the
+/// points with `digits` decimals, the polygons, then each named cell-data array in order.
+pub fn vtk_polydata(
+    title: &str,
+    points: &[[f64; 3]],
+    digits: usize,
+    polys: &[impl AsRef<[usize]>],
+    scalars: &[(&str, VtkScalars<'_>)],
+) -> String {
     let mut s = String::new();
-    let nv = shell.n_vertices();
     let _ = writeln!(
         s,
-        "# vtk DataFile Version 3.0\nbubbly shell\nASCII\nDATASET POLYDATA\nPOINTS {nv} double"
+        "# vtk DataFile Version 3.0\n{title}\nASCII\nDATASET POLYDATA\nPOINTS {} double",
+        points.len()
     );
-    for v in 0..nv {
-        let p = shell.pos(v);
-        let _ = writeln!(s, "{:.12e} {:.12e} {:.12e}", p[0], p[1], p[2]);
+    for p in points {
+        let _ = writeln!(
+            s,
+            "{:.*e} {:.*e} {:.*e}",
+            digits, p[0], digits, p[1], digits, p[2]
+        );
     }
-    let polys = typed_faces(shell);
-    let size: usize = polys.iter().map(|p| p.0.len() + 1).sum();
+    let size: usize = polys.iter().map(|p| p.as_ref().len() + 1).sum();
     let _ = writeln!(s, "POLYGONS {} {size}", polys.len());
-    for (p, _, _) in &polys {
+    for p in polys {
+        let p = p.as_ref();
         let _ = write!(s, "{}", p.len());
         for v in p {
             let _ = write!(s, " {v}");
@@ -123,21 +166,21 @@ pub fn vtk_string(shell: &Shell, m: &ShellMeasure) -> String {
         s.push('\n');
     }
     let _ = writeln!(s, "CELL_DATA {}", polys.len());
-    let _ = writeln!(s, "SCALARS cell_id int 1\nLOOKUP_TABLE default");
-    for (_, c, _) in &polys {
-        let _ = writeln!(s, "{c}");
-    }
-    let _ = writeln!(s, "SCALARS face_type int 1\nLOOKUP_TABLE default");
-    for (_, _, t) in &polys {
-        let _ = writeln!(s, "{t}");
-    }
-    let _ = writeln!(s, "SCALARS neighbours int 1\nLOOKUP_TABLE default");
-    for (_, c, _) in &polys {
-        let _ = writeln!(s, "{}", m.cells[*c].neighbours);
-    }
-    let _ = writeln!(s, "SCALARS height double 1\nLOOKUP_TABLE default");
-    for (_, c, _) in &polys {
-        let _ = writeln!(s, "{:.12e}", m.cells[*c].height);
+    for (name, column) in scalars {
+        match column {
+            VtkScalars::Int(xs) => {
+                let _ = writeln!(s, "SCALARS {name} int 1\nLOOKUP_TABLE default");
+                for x in *xs {
+                    let _ = writeln!(s, "{x}");
+                }
+            }
+            VtkScalars::Double(xs) => {
+                let _ = writeln!(s, "SCALARS {name} double 1\nLOOKUP_TABLE default");
+                for x in *xs {
+                    let _ = writeln!(s, "{x:.12e}");
+                }
+            }
+        }
     }
     s
 }

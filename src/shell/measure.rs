@@ -125,7 +125,7 @@ pub fn quantile(sorted: &[f64], q: f64) -> f64 {
     }
 }
 
-/// Whole-shell measurements.
+/// Whole-shell measurements (of either model: [`crate::bvm::measure::BvmMeasure`] is this type).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ShellMeasure {
     pub cells: Vec<CellMeasure>,
@@ -212,12 +212,8 @@ pub fn measure(shell: &Shell) -> ShellMeasure {
         ));
     }
     shell_centre = scale(shell_centre, 1.0 / n as f64);
-    let mut r_sum = 0.0;
-    let mut r2_sum = 0.0;
     for (c, (k, aa, ab, h, ang)) in pre.into_iter().enumerate() {
         let r = norm(sub(centres[c], shell_centre));
-        r_sum += r;
-        r2_sum += r * r;
         cells.push(CellMeasure {
             neighbours: k,
             apical_area: aa,
@@ -227,18 +223,25 @@ pub fn measure(shell: &Shell) -> ShellMeasure {
             radius: r,
         });
     }
-    let r_mean = r_sum / n as f64;
+    summarise(cells)
+}
+
+/// The whole-shell numbers of measured cells (each `radius` from the shell's centre): the
+/// asphericity, the mean radius and the per-class statistics. Both models' measurements end here.
+pub fn summarise(cells: Vec<CellMeasure>) -> ShellMeasure {
+    let n = cells.len() as f64;
+    let r_mean = cells.iter().map(|c| c.radius).sum::<f64>() / n;
+    let r2_mean = cells.iter().map(|c| c.radius * c.radius).sum::<f64>() / n;
     let var = cells
         .iter()
         .map(|c| (c.radius - r_mean).powi(2))
         .sum::<f64>()
-        / n as f64;
-    let asphericity = var / (r2_sum / n as f64);
+        / n;
     let classes = class_stats(&cells.iter().map(CellRow::from).collect::<Vec<_>>());
     ShellMeasure {
         cells,
         classes,
-        asphericity,
+        asphericity: var / r2_mean,
         mean_radius: r_mean,
     }
 }
