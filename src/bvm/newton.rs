@@ -323,12 +323,15 @@ impl Kkt {
 }
 
 /// The elimination order `amd` (position → node) with every constraint node (≥ nx) that comes
-/// before one of its unknowns moved to just after the last of them; None when none does (AMD's
-/// order is kept as is). Why: LDLᵀ without pivoting meets a constraint's pivot as the zero of
-/// the KKT matrix's (2,2) block unless its unknowns were eliminated first, and minimum degree
-/// readily picks a constraint early when its cell has few unknowns: on a flat-hexagon mesh
-/// (`--flat hexagons`, few unknowns per cell) every factorisation hit a zero pivot, so Newton
-/// never took a step of its own.
+/// before all of its unknowns moved to just after the last of them; None when none does (AMD's
+/// order is kept as is). Why: LDLᵀ without pivoting meets such a constraint's pivot as the exact
+/// zero of the KKT matrix's (2,2) block, and minimum degree readily picks a constraint first when
+/// its cell has few unknowns: on a flat-hexagon mesh (`--flat hexagons`, few unknowns per cell)
+/// every factorisation hit that zero pivot, so Newton never took a step of its own. Placed after
+/// only its first unknown, its pivot −J²/d is nonzero but the elimination grows without bound
+/// (measured: relative residuals 1e11); after the last it is the Schur complement of its whole
+/// cell. A constraint AMD already puts after some unknown is left in place, so every order that
+/// factorised before stays as it was (random shells' collapse paths are sensitive to rounding).
 fn constraints_after_their_unknowns(
     amd: &[usize],
     nx: usize,
@@ -340,18 +343,18 @@ fn constraints_after_their_unknowns(
     for (k, &v) in amd.iter().enumerate() {
         pos[v] = k;
     }
-    // Last position of a constraint's unknowns (the lower triangle holds constraint rows in the
-    // unknowns' columns).
-    let mut last = vec![None::<usize>; n - nx];
+    // First and last positions of a constraint's unknowns (the lower triangle holds constraint
+    // rows in the unknowns' columns).
+    let mut span = vec![None::<(usize, usize)>; n - nx];
     for j in 0..nx {
         for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
             if i >= nx {
-                let l = &mut last[i - nx];
-                *l = Some(l.map_or(pos[j], |p: usize| p.max(pos[j])));
+                let s = &mut span[i - nx];
+                *s = Some(s.map_or((pos[j], pos[j]), |(f, l)| (f.min(pos[j]), l.max(pos[j]))));
             }
         }
     }
-    let late = |c: usize| last[c - nx].filter(|&p| p > pos[c]);
+    let late = |c: usize| span[c - nx].filter(|&(f, _)| f > pos[c]).map(|(_, l)| l);
     if !(nx..n).any(|c| late(c).is_some()) {
         return None;
     }
