@@ -29,6 +29,33 @@ use std::borrow::Cow;
 pub use crate::geom::{V3, tri_area_grad};
 use crate::geom::{acc, add, at, cross, dot, norm, scale, sub};
 
+/// The terms of the BVM energy, in the order they are evaluated. Each has its energy and gradient
+/// in [`Evaluator`] (one function per term) and its Hessian block in [`super::hessian`]; a mesh
+/// evaluates only the terms it carries ([`Evaluator::terms`]). The volume constraints (cells and
+/// the lumen) are not energy terms: their multipliers are the pressures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Term {
+    /// Σ_f Γ_f A_f: apical, basal and lateral tensions (eq:continuum_bubbly_vertex_energy).
+    Tension,
+    /// τ Σ ℓ over basal junction edges, each once (eq:line_tension_energy; see the module docs).
+    LineTension,
+    /// κ_if/2 Σ_v H_v² A_v inside curved interfaces (eq:interfacial_bending_energy).
+    InterfacialBending,
+}
+
+impl Term {
+    pub const ALL: [Term; 3] = [Term::Tension, Term::LineTension, Term::InterfacialBending];
+
+    /// The paper's equation label.
+    pub fn equation(self) -> &'static str {
+        match self {
+            Term::Tension => "eq:continuum_bubbly_vertex_energy",
+            Term::LineTension => "eq:line_tension_energy",
+            Term::InterfacialBending => "eq:interfacial_bending_energy",
+        }
+    }
+}
+
 /// Energy terms separately.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct EnergyParts {
@@ -40,6 +67,23 @@ pub struct EnergyParts {
 impl EnergyParts {
     pub fn total(&self) -> f64 {
         self.surface + self.line + self.bending
+    }
+
+    /// The value of one term.
+    pub fn get(&self, term: Term) -> f64 {
+        match term {
+            Term::Tension => self.surface,
+            Term::LineTension => self.line,
+            Term::InterfacialBending => self.bending,
+        }
+    }
+
+    fn slot(&mut self, term: Term) -> &mut f64 {
+        match term {
+            Term::Tension => &mut self.surface,
+            Term::LineTension => &mut self.line,
+            Term::InterfacialBending => &mut self.bending,
+        }
     }
 }
 
@@ -207,12 +251,41 @@ impl Evaluator {
         parts
     }
 
+    /// The terms this mesh carries, in evaluation order: tensions always, the line tension where
+    /// τ ≠ 0, bending where some interface has κ_if ≠ 0.
+    pub fn terms(&self, mesh: &BvmMesh) -> impl Iterator<Item = Term> + use<> {
+        let (line, bending) = (mesh.line_tension != 0.0, self.has_bending());
+        Term::ALL.into_iter().filter(move |t| match t {
+            Term::Tension => true,
+            Term::LineTension => line,
+            Term::InterfacialBending => bending,
+        })
+    }
+
+    /// One term's energy at positions x taken as given; its gradient added to `grad`.
+    pub fn term(&self, term: Term, mesh: &BvmMesh, x: &[f64], grad: Option<&mut [f64]>) -> f64 {
+        match term {
+            Term::Tension => self.tension(mesh, x, grad),
+            Term::LineTension => self.line_tension(mesh, x, grad),
+            Term::InterfacialBending => self.bending(mesh, x, grad),
+        }
+    }
+
     /// Energy parts at positions x taken as given; `grad`, if given, overwritten with ∇E.
     fn energy_at(&self, mesh: &BvmMesh, x: &[f64], mut grad: Option<&mut [f64]>) -> EnergyParts {
         if let Some(g) = grad.as_deref_mut() {
             g.iter_mut().for_each(|v| *v = 0.0);
         }
         let mut parts = EnergyParts::default();
+        for t in self.terms(mesh) {
+            *parts.slot(t) = self.term(t, mesh, x, grad.as_deref_mut());
+        }
+        parts
+    }
+
+    /// Σ_f Γ_f A_f (eq:continuum_bubbly_vertex_energy); adds its gradient to `grad`.
+    fn tension(&self, mesh: &BvmMesh, x: &[f64], mut grad: Option<&mut [f64]>) -> f64 {
+        let mut e = 0.0;
         for f in &mesh.facets {
             let t = mesh.polygons[f.poly].tension;
             if t == 0.0 {
@@ -220,38 +293,40 @@ impl Evaluator {
             }
             let p = [at(x, f.v[0]), at(x, f.v[1]), at(x, f.v[2])];
             let (a, g3) = tri_area_grad(p);
-            parts.surface += t * a;
+            e += t * a;
             if let Some(g) = grad.as_deref_mut() {
                 for k in 0..3 {
                     acc(g, f.v[k], scale(g3[k], t));
                 }
             }
         }
-        if mesh.line_tension != 0.0 {
-            let tau = mesh.line_tension;
-            for &([a, b], basal) in &mesh.junctions {
-                if !basal {
-                    continue;
-                }
-                let d = sub(at(x, b), at(x, a));
-                let l = norm(d);
-                parts.line += tau * l;
-                if l > 1e-300 {
-                    if let Some(g) = grad.as_deref_mut() {
-                        let u = scale(d, tau / l);
-                        acc(g, b, u);
-                        acc(g, a, scale(u, -1.0));
-                    }
+        e
+    }
+
+    /// τ Σ ℓ over basal junction edges (eq:line_tension_energy); adds its gradient to `grad`.
+    fn line_tension(&self, mesh: &BvmMesh, x: &[f64], mut grad: Option<&mut [f64]>) -> f64 {
+        let tau = mesh.line_tension;
+        let mut e = 0.0;
+        for &([a, b], basal) in &mesh.junctions {
+            if !basal {
+                continue;
+            }
+            let d = sub(at(x, b), at(x, a));
+            let l = norm(d);
+            e += tau * l;
+            if l > 1e-300 {
+                if let Some(g) = grad.as_deref_mut() {
+                    let u = scale(d, tau / l);
+                    acc(g, b, u);
+                    acc(g, a, scale(u, -1.0));
                 }
             }
         }
-        if self.has_bending() {
-            parts.bending = self.bending(mesh, x, grad);
-        }
-        parts
+        e
     }
 
-    /// κ/2 Σ_v H_v² A_v (see the module docs); adds its gradient to `grad`.
+    /// κ/2 Σ_v H_v² A_v (eq:interfacial_bending_energy, see the module docs); adds its gradient
+    /// to `grad`.
     fn bending(&self, mesh: &BvmMesh, x: &[f64], mut grad: Option<&mut [f64]>) -> f64 {
         let mut e = 0.0;
         for i in 0..self.bend_verts.len() {

@@ -16,7 +16,7 @@
 //!   hexagons` took 19.4 s with it, 3.1 s with this). An analytic Hessian of H² A would be a long formula; the
 //!   differences are accurate to about 1e-10 relative, which Newton does not notice.
 
-use super::energy::Evaluator;
+use super::energy::{Evaluator, Term};
 use super::mesh::{BvmMesh, Ties};
 use crate::geom::{at, dot, norm, sub};
 
@@ -226,6 +226,23 @@ impl Hessian {
         self.blocks.iter_mut().for_each(|b| *b = [0.0; 9]);
         let xt = ev.tied(x);
         let x: &[f64] = &xt;
+        // The energy's terms, each its own block (`Term`); the facet pass also adds the volume
+        // constraints' −λ ∇²V, facet by facet as before, so every block sums in the same order.
+        for term in ev.terms(mesh) {
+            match term {
+                Term::Tension => self.add_tension_and_pressures(mesh, x, w, lambda),
+                Term::LineTension => self.add_line_tension(mesh, x, w),
+                Term::InterfacialBending => {
+                    if w != 0.0 && self.n_bending_stars() > 0 {
+                        self.add_bending_fd(mesh, ev, x, w);
+                    }
+                }
+            }
+        }
+    }
+
+    /// w Γ_f ∇²A_f (eq:continuum_bubbly_vertex_energy) and −Σ_b λ_b ∇²V_b, facet by facet.
+    fn add_tension_and_pressures(&mut self, mesh: &BvmMesh, x: &[f64], w: f64, lambda: &[f64]) {
         for (fi, f) in mesh.facets.iter().enumerate() {
             let p = [at(x, f.v[0]), at(x, f.v[1]), at(x, f.v[2])];
             let t = w * mesh.polygons[f.poly].tension;
@@ -252,27 +269,29 @@ impl Hessian {
                 }
             }
         }
+    }
+
+    /// w τ (I − û ûᵀ) / ℓ on each basal junction edge (eq:line_tension_energy).
+    fn add_line_tension(&mut self, mesh: &BvmMesh, x: &[f64], w: f64) {
         let tau = w * mesh.line_tension;
-        if tau != 0.0 {
-            for &([a, b], basal) in &mesh.junctions {
-                if !basal {
-                    continue;
-                }
-                let d = sub(at(x, b), at(x, a));
-                let l = norm(d);
-                if l <= 1e-300 {
-                    continue;
-                }
-                let u = [d[0] / l, d[1] / l, d[2] / l];
-                let m = mscale(madd(I3, mscale(outer(u, u), -1.0)), tau / l);
-                self.add(a, a, m);
-                self.add(b, b, m);
-                self.add(a, b, mscale(m, -1.0));
-                self.add(b, a, mscale(m, -1.0));
-            }
+        if tau == 0.0 {
+            return;
         }
-        if ev.has_bending() && w != 0.0 && self.n_bending_stars() > 0 {
-            self.add_bending_fd(mesh, ev, x, w);
+        for &([a, b], basal) in &mesh.junctions {
+            if !basal {
+                continue;
+            }
+            let d = sub(at(x, b), at(x, a));
+            let l = norm(d);
+            if l <= 1e-300 {
+                continue;
+            }
+            let u = [d[0] / l, d[1] / l, d[2] / l];
+            let m = mscale(madd(I3, mscale(outer(u, u), -1.0)), tau / l);
+            self.add(a, a, m);
+            self.add(b, b, m);
+            self.add(a, b, mscale(m, -1.0));
+            self.add(b, a, mscale(m, -1.0));
         }
     }
 

@@ -12,9 +12,11 @@
 //!
 //! Solved by faer's sparse LDLᵀ (supernodal, approximate-minimum-degree ordering): one symbolic
 //! analysis per topology, a numeric factorisation per step (and per μ tried), one step of iterative
-//! refinement. LDLᵀ without pivoting is used on this symmetric indefinite matrix: the ordering
-//! eliminates the dense constraint rows last, where their pivots are the (negative) Schur
-//! complement −J (H + μI)⁻¹ Jᵀ; a zero pivot or a poor residual is reported and the caller raises μ.
+//! refinement. LDLᵀ without pivoting is used on this symmetric indefinite matrix: a constraint's
+//! pivot is the (negative) Schur complement −J (H + μI)⁻¹ Jᵀ once its unknowns are eliminated, so a
+//! constraint the ordering would eliminate before all of them is moved behind them
+//! ([`constraints_after_their_unknowns`]); a zero pivot or a poor residual is reported and the
+//! caller raises μ.
 
 use super::energy::Evaluator;
 use super::hessian::Hessian;
@@ -391,5 +393,47 @@ fn kkt_mul(col_ptr: &[usize], row_idx: &[usize], vals: &[f64], x: &[f64], y: &mu
                 y[j] += v * x[i];
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::constraints_after_their_unknowns;
+
+    /// Lower-triangle CSC pattern of a KKT matrix: unknowns 0..nx (diagonal and the given
+    /// couplings), constraint rows nx.. in the unknowns' columns.
+    fn pattern(nx: usize, nb: usize, jac: &[(usize, usize)]) -> (Vec<usize>, Vec<usize>) {
+        let mut col_ptr = vec![0];
+        let mut row_idx = Vec::new();
+        for j in 0..nx {
+            row_idx.push(j);
+            row_idx.extend(jac.iter().filter(|&&(u, _)| u == j).map(|&(_, b)| nx + b));
+            col_ptr.push(row_idx.len());
+        }
+        for b in 0..nb {
+            row_idx.push(nx + b);
+            col_ptr.push(row_idx.len());
+        }
+        (col_ptr, row_idx)
+    }
+
+    #[test]
+    fn a_constraint_before_all_its_unknowns_moves_behind_the_last() {
+        // Unknowns 0..4; constraint 4 (body 0) on unknowns 1 and 3; constraint 5 (body 1) on 0.
+        let (cp, ri) = pattern(4, 2, &[(1, 0), (3, 0), (0, 1)]);
+        // Body 0 first of all (the zero pivot), body 1 after its unknown 0.
+        let amd = [4, 2, 1, 0, 5, 3];
+        let (fwd, inv) = constraints_after_their_unknowns(&amd, 4, &cp, &ri).expect("moved");
+        assert_eq!(fwd, vec![2, 1, 0, 5, 3, 4]);
+        for (k, &v) in fwd.iter().enumerate() {
+            assert_eq!(inv[v], k);
+        }
+    }
+
+    #[test]
+    fn an_order_with_every_constraint_after_an_unknown_is_kept() {
+        let (cp, ri) = pattern(4, 2, &[(1, 0), (3, 0), (0, 1)]);
+        // Body 0 after unknown 1 (not after 3): it factorises, so it stays.
+        assert!(constraints_after_their_unknowns(&[1, 4, 2, 0, 5, 3], 4, &cp, &ri).is_none());
     }
 }

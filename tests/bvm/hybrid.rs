@@ -290,3 +290,22 @@ fn bending_ramp_stages_end_at_full_kappa() {
     s.bending_ramp = 7;
     assert!(s.check().is_err());
 }
+
+/// Newton on a flat-hexagon shell takes its own steps: a hexagon's volume constraint has only the
+/// cell's corners as unknowns, and an elimination order that put it before all of them met an exact
+/// zero pivot in every factorisation (the solver then crept on its fallback: 29 / 27 / 67 steps per
+/// level here, 148 / 137 / 221 on the (4,0)). With each such constraint behind its unknowns every
+/// level converges in a handful of Newton steps.
+#[test]
+fn newton_on_flat_hexagons_converges_in_few_steps() {
+    let mut s = spec(CellSet::Hexagons, 2);
+    s.method = bubbly::pipeline::Method::Newton;
+    let run = run_observed(&s, &RunOptions::default(), &mut |_| {}).unwrap();
+    assert!(run.result.converged, "{}", run.result.message);
+    let steps: Vec<usize> = run.result.levels.iter().map(|l| l.iterations).collect();
+    assert_eq!(steps.len(), 3);
+    assert!(
+        steps.iter().all(|&n| n <= 12),
+        "Newton steps per level {steps:?}"
+    );
+}

@@ -29,11 +29,23 @@ fn csv(dir: &Path, name: &str, header: &str, cells: &[usize], value: &str) -> Pa
     path
 }
 
-/// The converged energy of a level-0 BVM run of the (2,0) shell with these flags.
+/// The converged energy of a level-0 BVM run of the (2,0) shell with these flags. Level 0's fan
+/// centres are averaged (`--tangential every-level`, bending's default): one curved hexagon among
+/// flat ones with free fan centres (`average-all`) stalls under Newton at |p| = 0.195 (measured
+/// 2026-12-23, docs/shells.md), and what is compared here is the attributes, not that scheme.
 fn bvm0(extra: &[&str]) -> f64 {
     let args = [
         &[
-            "--model", "bvm", "--ck", "2,0", "--refine", "0", "--json", "-q",
+            "--model",
+            "bvm",
+            "--ck",
+            "2,0",
+            "--refine",
+            "0",
+            "--tangential",
+            "every-level",
+            "--json",
+            "-q",
         ][..],
         extra,
     ]
