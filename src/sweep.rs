@@ -311,7 +311,10 @@ fn without_nulls(v: &Value) -> Value {
 
 /// Every key of `input` must be a field of `known` (its call's input parsed and written back),
 /// at any depth of nested tables (e.g. a spec's `vm` or `shell`).
-fn unknown_key(input: &Value, known: &Value, at: &str) -> Option<String> {
+/// The first key of `input` that `known` (the input parsed and written back) lacks; `fields` are
+/// the top level's declared names, known even when written back without them (a field skipped at
+/// its default, such as `remesh = false`, leaves the round trip).
+fn unknown_key(input: &Value, known: &Value, at: &str, fields: &[&str]) -> Option<String> {
     let m = input.as_object()?;
     m.iter().find_map(|(k, v)| {
         let name = if at.is_empty() {
@@ -320,8 +323,9 @@ fn unknown_key(input: &Value, known: &Value, at: &str) -> Option<String> {
             format!("{at}.{k}")
         };
         match known.get(k) {
+            None if fields.contains(&k.as_str()) => None,
             None => Some(name),
-            Some(kv) => unknown_key(v, kv, &name),
+            Some(kv) => unknown_key(v, kv, &name, &[]),
         }
     })
 }
@@ -334,7 +338,7 @@ fn check_fields(kind: Kind, input: &Value) -> std::result::Result<(), String> {
     fn back<T: serde::de::DeserializeOwned + Serialize>(
         v: &Value,
         check: Check<T>,
-    ) -> std::result::Result<Value, String> {
+    ) -> std::result::Result<(Value, &'static [&'static str]), String> {
         let t: T = serde_json::from_value(v.clone()).map_err(|e| {
             // serde_json does not say which key; the one whose removal changes the error does.
             let msg = e.to_string();
@@ -352,12 +356,13 @@ fn check_fields(kind: Kind, input: &Value) -> std::result::Result<(), String> {
             }
         })?;
         check(&t)?;
-        serde_json::to_value(t).map_err(|e| e.to_string())
+        let known = serde_json::to_value(t).map_err(|e| e.to_string())?;
+        Ok((known, api::field_names::<T>()))
     }
     fn api(e: ApiError) -> String {
         e.to_string()
     }
-    let known = match kind {
+    let (known, fields) = match kind {
         Kind::Core => back::<c::CoreInput>(input, |i| i.validate().map_err(api)),
         Kind::TipVm | Kind::Tip => back::<c::TipInput>(input, |i| i.validate().map_err(api)),
         Kind::Screened => back::<c::ScreenedInput>(input, |i| i.check().map_err(api)),
@@ -365,7 +370,7 @@ fn check_fields(kind: Kind, input: &Value) -> std::result::Result<(), String> {
         Kind::Shell => back::<api::shell::ShellInput>(input, |i| i.spec().map(|_| ()).map_err(api)),
         Kind::Run => back::<RunSpec>(input, |s| s.check().map_err(|e| e.to_string())),
     }?;
-    match unknown_key(input, &known, "") {
+    match unknown_key(input, &known, "", fields) {
         Some(k) if kind == Kind::Run => Err(format!("'{k}' is not a field of a RunSpec")),
         Some(k) => Err(format!(
             "'{k}' is not an input of {kind:?} (a flag's snake_case name)"
@@ -833,6 +838,20 @@ mod tests {
         assert!(
             back.listed[2].contains_key("shell") && !back.listed[2].contains_key("max_seconds")
         );
+    }
+
+    #[test]
+    fn fields_at_their_defaults_are_known_though_not_written_back() {
+        // `remesh` and `flat` are skipped when default, so the round trip drops them.
+        let mut m = json!(specs()[0]).as_object().unwrap().clone();
+        m.insert("remesh".into(), json!(false));
+        m.insert("flat".into(), json!("none"));
+        let plan = Plan::listing(Kind::Run, &[Value::Object(m.clone())]);
+        assert!(plan.runs(Path::new("p.toml")).is_ok());
+        m.insert("remesh_".into(), json!(false));
+        let plan = Plan::listing(Kind::Run, &[Value::Object(m)]);
+        let err = plan.runs(Path::new("p.toml")).unwrap_err().to_string();
+        assert!(err.contains("'remesh_'"), "{err}");
     }
 
     #[test]
