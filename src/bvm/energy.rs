@@ -332,15 +332,10 @@ impl Evaluator {
         for i in 0..self.bend_verts.len() {
             e += match grad.as_deref_mut() {
                 Some(g) => self.star_bending(mesh, x, i, |v, d| acc(g, v, d)),
-                None => self.star_bending_energy(mesh, x, i),
+                None => self.star_terms(mesh, x, i).map_or(0.0, |t| t.energy),
             };
         }
         e
-    }
-
-    /// Bending star i's energy κ/2 H_v² A_v alone (no gradient).
-    fn star_bending_energy(&self, mesh: &BvmMesh, x: &[f64], i: usize) -> f64 {
-        self.star_terms(mesh, x, i).map_or(0.0, |t| t.energy)
     }
 
     /// F_v, N_v, A_v of star i and its energy (None where it has no area or normal, or κ = 0).

@@ -10,10 +10,8 @@
 //!   diagonal; weighted by the pressures λ (with the facet's sign for each of its bodies);
 //! - basal line tension: τ (I − û ûᵀ) / ℓ on the edge's two vertices;
 //! - interfacial bending: by central finite differences of its analytic gradient, star by star
-//!   (a star's energy depends on its own vertices only, so each star's block costs 6m evaluations
-//!   of that star alone, where a distance-2 colouring of whole-mesh gradients cost every star per
-//!   perturbation: `bubbly shell --model bvm --ck 2,0 --gamma 0.9 --bending 10 --bending-cells
-//!   hexagons` took 19.4 s with it, 3.1 s with this). An analytic Hessian of H² A would be a long formula; the
+//!   (a star's energy depends on its own vertices only; timings in docs/performance.md). An
+//!   analytic Hessian of H² A would be a long formula; the
 //!   differences are accurate to about 1e-10 relative, which Newton does not notice.
 
 use super::energy::{Evaluator, Term};
