@@ -42,6 +42,7 @@ fn main() {
         Some("normal-alternation") => shell_2_0_normal_alternation(),
         Some("regularised-ladder") => shell_2_0_regularised_ladder(),
         Some("bending-fans") => bending_fans(),
+        Some("bending-rounds") => bending_rounds(),
         _ => {
             eprintln!(
                 "usage: bvm_measure random-400|normal-vs-free|normal-alternation|regularised-ladder|bending-fans"
@@ -333,4 +334,119 @@ fn bending_fans() {
         "  averaged fans: bending {:.4} -> {:.4} on refining (surface {:.10} -> {:.10})",
         before.bending, after.bending, before.surface, after.surface
     );
+}
+
+/// The regularised rounds of a bending level one by one: energy after the averaging, after the
+/// normal solve and after the collapse step, and the star with the largest bending energy
+/// (BVM_GAMMA, BVM_KAPPA, BVM_SCALE the ramp stage's factor, BVM_ROUNDS).
+fn bending_rounds() {
+    use bubbly::bvm::collapse::{CollapseOptions, Collapses};
+    use bubbly::bvm::energy::Evaluator;
+    use bubbly::bvm::minimise::{Reuse, minimise_with};
+    use bubbly::bvm::regularise::average_tangentially;
+    use bubbly::constrained::Control;
+    use bubbly::constrained::topology::Change;
+    use bubbly::pipeline::{CellSet, RunSpec, ShellSpec, Tangential, rebuild, run};
+    let gamma = env_or("BVM_GAMMA", 1.2);
+    let kappa = env_or("BVM_KAPPA", 5.0);
+    let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: 2, t2: 0 }, gamma, 0);
+    s.kappa = kappa;
+    s.bending_cells = CellSet::Hexagons;
+    s.collapses = true;
+    s.tangential = Tangential::EveryLevel;
+    s.bending_ramp = s.auto_bending_ramp();
+    s.max_seconds = None;
+    let r = run(&s).unwrap();
+    println!("level 0: converged {}, E {:.10}", r.converged, r.bvm.energy);
+    let mut m = rebuild(&r).unwrap().1;
+    m.refine();
+    let mut c = Collapses::new(CollapseOptions::default());
+    let mut reuse;
+    let inner = SolverOptions {
+        method: match std::env::var("BVM_METHOD").as_deref() {
+            Ok("newton") => Method::Newton,
+            _ => Method::NewtonOrLbfgs,
+        },
+        tol: env_or("BVM_TOL", 1e-6),
+        max_iter: env_or("BVM_STEPS", 8),
+        stall: bubbly::constrained::StallTest::Never,
+        ..SolverOptions::bvm()
+    };
+    let e_of = |m: &BvmMesh| Evaluator::new(m).energy(m, &m.x, None);
+    let scales: Vec<f64> = std::env::var("BVM_SCALES")
+        .unwrap_or("0.01,0.1,1".into())
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    for &scale in &scales {
+    m.bending_scale = scale;
+    reuse = Reuse::default();
+    println!("stage: κ_if × {scale}");
+    let mut e_last = f64::NAN;
+    for round in 0..env_or("BVM_ROUNDS", 30) {
+        let e0 = e_of(&m);
+        if round > 0 {
+            average_tangentially(&mut m, 20);
+        }
+        let e1 = e_of(&m);
+        let mut last_p = Vec::new();
+        let rep = minimise_with(
+            &mut m,
+            &inner,
+            Motion::NormalJunctions,
+            &mut |pr| {
+                last_p.clear();
+                last_p.extend_from_slice(&pr.state.p);
+                Control::Continue
+            },
+            &mut reuse,
+            None,
+        )
+        .unwrap();
+        let e2 = e_of(&m);
+        let changed = c.apply(&mut m, Some(&last_p)).unwrap();
+        if changed > 0 {
+            reuse = Reuse::default();
+        }
+        let e3 = e_of(&m);
+        // The vertex with the largest bending gradient, and what it is.
+        let ev = Evaluator::new(&m);
+        let mut g = vec![0.0; m.x.len()];
+        ev.bending_gradient(&m, &m.x, &mut g);
+        let (wv, worst) = g
+            .chunks(3)
+            .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+            .enumerate()
+            .fold((0, 0.0), |a, (v, n)| if n > a.1 { (v, n) } else { a });
+        let what = match m.interior_of[wv] {
+            Some(p) => format!("inside {:?} {:?}", m.polygons[p].kind, m.polygons[p].cells),
+            None if wv < m.n_corners => "a corner".to_string(),
+            None => "a junction point".to_string(),
+        };
+        println!(
+            "round {round}: E avg {:.6} -> {:.6} (bend {:.4} -> {:.4}), solve -> {:.6} (bend {:.4}, |p| {:.2e}, {} its, {}), repair {} -> {:.6}; folds {} edges {}, min area {:.1e}; largest bending gradient {:.2e} at {} ({})",
+            e0.surface + e0.bending,
+            e1.surface + e1.bending,
+            e0.bending,
+            e1.bending,
+            e2.surface + e2.bending,
+            e2.bending,
+            rep.grad_norm,
+            rep.iterations,
+            rep.converged(),
+            changed,
+            e3.surface + e3.bending,
+            c.folds,
+            c.edges,
+            min_relative_facet_area(&m),
+            worst,
+            wv,
+            what
+        );
+        if rep.converged() && changed == 0 && (rep.energy - e_last).abs() < 1e-11 * rep.energy {
+            break;
+        }
+        e_last = rep.energy;
+    }
+    }
 }

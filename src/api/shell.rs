@@ -3,7 +3,7 @@
 
 use super::{ApiError, Report, Result, in_range, input, positive_up_to, tension, tension_opt};
 use crate::pipeline::{
-    self, BvmRun, CellSet, Event, FileFormat, Method, PipelineError, RunOptions, RunSpec,
+    self, BendingScheme, BvmRun, CellSet, Event, FileFormat, Method, PipelineError, RunOptions, RunSpec,
     SharedFace, ShellSpec, Tangential, Topology, VmRun, VmStart,
 };
 use crate::shell::io::Summary;
@@ -184,6 +184,10 @@ pub struct ShellInput {
     /// level tangles its mesh) [default with bending: ⌈log10 κ_if⌉ + 1, at least 1].
     #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
     pub bending_ramp: Option<u32>,
+    /// BVM: the discretisation of the mean curvature H at a bending vertex [default with
+    /// bending: star, what converges stiff bending under the averaged rounds (docs/shells.md)].
+    #[cfg_attr(feature = "cli", arg(long, value_enum))]
+    pub bending_scheme: Option<BendingScheme>,
     /// BVM: remesh the curved interfaces at levels >= 1 (flips, collapses, splits inside
     /// polygons) [default: off; then absent from the JSON, so sweep keys are unchanged].
     #[serde(skip_serializing_if = "std::ops::Not::not")]
@@ -239,6 +243,7 @@ impl Default for ShellInput {
             shared_face: None,
             bending_cells: None,
             bending_ramp: None,
+            bending_scheme: None,
             remesh: false,
         }
     }
@@ -294,6 +299,7 @@ impl ShellInput {
             ("shared-face", self.shared_face.is_some()),
             ("bending-cells", self.bending_cells.is_some()),
             ("bending-ramp", self.bending_ramp.is_some()),
+            ("bending-scheme", self.bending_scheme.is_some()),
             ("remesh", self.remesh),
         ]
         .into_iter()
@@ -349,6 +355,14 @@ impl ShellInput {
                 tension_opt("gamma-defect-b", self.gamma_defect_b)?;
                 if self.bending_cells.is_some() && self.bending.is_none() {
                     return Err(input("--bending-cells needs --bending K"));
+                }
+                if self.bending_scheme.is_some()
+                    && self.bending.is_none()
+                    && self.cell_attributes.is_none()
+                {
+                    return Err(input(
+                        "--bending-scheme needs --bending K (or kappa_if in --cell-attributes)",
+                    ));
                 }
                 if let Some(r) = self.bending_ramp {
                     if self.bending.is_none() && self.cell_attributes.is_none() {
@@ -461,6 +475,7 @@ impl ShellInput {
             if self.bending_ramp.is_none() {
                 spec.bending_ramp = spec.auto_bending_ramp();
             }
+            spec.bending_scheme = self.bending_scheme.unwrap_or(BendingScheme::Star);
         }
         Ok(spec)
     }

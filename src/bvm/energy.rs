@@ -12,16 +12,21 @@
 //!   of v (its triangles, all in one polygon): F_v = ∇_v A_star, the area gradient, which is the
 //!   cotangent Laplacian ½ Σ_j (cot α_j + cot β_j)(x_v − x_j); N_v = ∇_v V_star (the volume gradient,
 //!   ⅓ Σ_t A_t n_t, the area-weighted normal); A_v = A_star / 3. Then
-//!   H_v = (F_v·N_v) / (N_v·N_v) is the total mean curvature c1 + c2 (a sphere of radius R gives
-//!   2/R), and E_v = κ_if/2 H_v² A_v. Surface Evolver's mean curvature is half of H, so its
-//!   `star_perp_sq_mean_curvature` energy h² A_v equals this with modulus 2κ_if. Only the normal
-//!   component of F enters ("perp"), so a flat but irregularly triangulated interface costs nothing.
+//!   E_v = κ_if/2 H_v² A_v, with H_v the total mean curvature c1 + c2 (a sphere of radius R gives
+//!   2/R) by one of two schemes ([`BendingScheme`]): `star_perp`, H_v = (F_v·N_v) / (N_v·N_v),
+//!   only the normal component of F; or `star`, H_v = |F_v| / A_v, the whole of it. On a smooth,
+//!   evenly triangulated surface F_v ≈ H n A_v and N_v ≈ n A_v, so both give H. They differ in
+//!   what a zigzag costs: with `star_perp` a star whose F is tangential has no energy, and the
+//!   normal solves of the averaged rounds find such stars (docs/shells.md, "Two bending schemes").
+//!   Surface Evolver's mean curvature is half of H, so its `star_perp_sq_mean_curvature` and
+//!   `star_sq_mean_curvature` energies h² A_v equal these with modulus 2κ_if. A flat star has
+//!   F = 0 in both, however irregular its triangles.
 //!
 //! Volumes by the divergence theorem: V_b = Σ_f ±⅙ x0·(x1 × x2), + for facets oriented outward for
 //! b. Every body is closed (cells, and the lumen bounded by the apical faces), so this does not
 //! depend on the origin.
 
-use super::mesh::{Body, BodyKind, BvmError, BvmMesh, FaceKind, Result, Ties};
+use super::mesh::{BendingScheme, Body, BodyKind, BvmError, BvmMesh, FaceKind, Result, Ties};
 use std::borrow::Cow;
 
 // `V3` and `tri_area_grad` are re-exported for `bvm::{minimise, regularise, collapse}`, which
@@ -96,6 +101,8 @@ pub struct Evaluator {
     bend_kappa: Vec<f64>,
     /// Some bending vertex has κ_if ≠ 0 (fixed per topology: not rescanned per evaluation).
     bending: bool,
+    /// The mesh's discretisation of H.
+    scheme: BendingScheme,
     star_off: Vec<usize>,
     star_facets: Vec<usize>,
     /// Volume Jacobian: for body b, entries `jac_off[b]..jac_off[b+1]` name vertices `jac_vert`.
@@ -182,6 +189,7 @@ impl Evaluator {
         }
         Self {
             bending: bend_kappa.iter().any(|&k| k != 0.0),
+            scheme: mesh.bending_scheme,
             bend_verts,
             bend_kappa,
             star_off,
@@ -362,6 +370,10 @@ impl Evaluator {
         }
         let s = dot(fvec, nvec);
         let h = s / q;
+        let energy = match self.scheme {
+            BendingScheme::Star => 0.5 * kappa * dot(fvec, fvec) / av,
+            BendingScheme::StarPerp => 0.5 * kappa * h * h * av,
+        };
         Some(StarTerms {
             kappa,
             fvec,
@@ -369,7 +381,7 @@ impl Evaluator {
             av,
             s,
             q,
-            energy: 0.5 * kappa * h * h * av,
+            energy,
         })
     }
 
@@ -400,13 +412,27 @@ impl Evaluator {
             q,
             energy,
         } = t;
-        // E = κ/2 s² A / q², s = F·N, q = N·N.
-        let c_f = scale(nvec, kappa * s * av / (q * q));
-        let c_n = sub(
-            scale(fvec, kappa * s * av / (q * q)),
-            scale(nvec, 2.0 * kappa * s * s * av / (q * q * q)),
-        );
-        let c_a = kappa * s * s / (2.0 * q * q) / 3.0;
+        // ∂E/∂F (c_F), ∂E/∂N (c_N), ∂E/∂A_star (c_A).
+        let (c_f, c_n, c_a) = match self.scheme {
+            // E = κ/2 F·F / A, A = A_star / 3.
+            BendingScheme::Star => {
+                let ff = dot(fvec, fvec);
+                (
+                    scale(fvec, kappa / av),
+                    [0.0; 3],
+                    -kappa * ff / (2.0 * av * av) / 3.0,
+                )
+            }
+            // E = κ/2 s² A / q², s = F·N, q = N·N.
+            BendingScheme::StarPerp => (
+                scale(nvec, kappa * s * av / (q * q)),
+                sub(
+                    scale(fvec, kappa * s * av / (q * q)),
+                    scale(nvec, 2.0 * kappa * s * s * av / (q * q * q)),
+                ),
+                kappa * s * s / (2.0 * q * q) / 3.0,
+            ),
+        };
         let v = self.bend_verts[i];
         for &f in self.star(i) {
             let (ids, p) = star_triangle(mesh, x, f, v);

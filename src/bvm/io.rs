@@ -14,9 +14,10 @@ use std::fmt::Write as _;
 
 /// Surface Evolver datafile of the mesh at its current positions: every vertex (all free), every
 /// facet edge once, every facet with its polygon's tension, one body per cell (and the lumen) with
-/// its target volume. Interfacial bending is the quantity `bend`
-/// (`star_perp_sq_mean_curvature`, modulus 2κ_if: Evolver's mean curvature is half of bubbly's H)
-/// on the vertices inside polygons; line tension is the quantity `linet` (`edge_length`, modulus τ)
+/// its target volume. Interfacial bending is the quantity `bend` (`bend2`, … per distinct κ_if),
+/// the method of the mesh's [`super::BendingScheme`] (`star_perp_sq_mean_curvature` or
+/// `star_sq_mean_curvature`), modulus 2κ_if (Evolver's mean curvature is half of bubbly's H), on
+/// the vertices inside polygons; line tension is the quantity `linet` (`edge_length`, modulus τ)
 /// on the basal junction edges. `hessian_normal` is switched off in the file's `read` section, so
 /// that Hessian commands move vertices in every direction like bubbly does.
 pub fn fe_string(mesh: &BvmMesh) -> String {
@@ -57,9 +58,10 @@ pub fn fe_string(mesh: &BvmMesh) -> String {
     for (i, k) in moduli.iter().enumerate() {
         let _ = writeln!(
             s,
-            "quantity {} energy modulus {:.17e} method star_perp_sq_mean_curvature",
+            "quantity {} energy modulus {:.17e} method {}",
             bend_name(i),
-            2.0 * k
+            2.0 * k,
+            mesh.bending_scheme.evolver_method()
         );
     }
     if line {

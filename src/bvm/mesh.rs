@@ -212,6 +212,51 @@ impl std::str::FromStr for SharedFace {
     }
 }
 
+/// How a bending vertex's mean curvature H is taken from its star (eq:interfacial_bending_energy;
+/// F_v = ∇_v A_star, N_v = ∇_v V_star, A_v = A_star / 3; module docs of [`super::energy`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "snake_case")]
+pub enum BendingScheme {
+    // The variants' doc comments are also the CLI's help of `--bending-scheme`'s values.
+    /// H = F·N / N·N, only the normal part of the area gradient (Surface Evolver's
+    /// star_perp_sq_mean_curvature): tangential zigzags cost nothing, and under the averaged
+    /// rounds stiff bending runs away ((2,0), κ_if = 5 on the hexagons, Γ = 1.2: E 169 → 4e4)
+    #[default]
+    #[serde(alias = "star-perp")]
+    StarPerp,
+    /// H = |F| / A_v, the whole area gradient (Surface Evolver's star_sq_mean_curvature): the
+    /// same H on a smooth surface, and a tangential zigzag costs energy (that run: converged at
+    /// levels 0–2)
+    Star,
+}
+
+impl BendingScheme {
+    pub fn is_star_perp(&self) -> bool {
+        *self == BendingScheme::StarPerp
+    }
+
+    /// Surface Evolver's method of the same energy.
+    pub fn evolver_method(self) -> &'static str {
+        match self {
+            BendingScheme::StarPerp => "star_perp_sq_mean_curvature",
+            BendingScheme::Star => "star_sq_mean_curvature",
+        }
+    }
+}
+
+impl std::str::FromStr for BendingScheme {
+    type Err = String;
+
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s.trim() {
+            "star-perp" | "star_perp" => Ok(BendingScheme::StarPerp),
+            "star" => Ok(BendingScheme::Star),
+            _ => Err(format!("expected star or star-perp, got '{s}'")),
+        }
+    }
+}
+
 /// The BVM shell.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BvmMesh {
@@ -240,6 +285,10 @@ pub struct BvmMesh {
     /// ramp, so not written then.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub bending_scale: f64,
+    /// How H is discretised (absent in older meshes: [`BendingScheme::StarPerp`], what they were
+    /// relaxed with; not written then).
+    #[serde(default, skip_serializing_if = "BendingScheme::is_star_perp")]
+    pub bending_scheme: BendingScheme,
 }
 
 fn one() -> f64 {
@@ -397,6 +446,7 @@ impl BvmMesh {
             kappa: 0.0,
             line_tension: 0.0,
             bending_scale: 1.0,
+            bending_scheme: BendingScheme::default(),
         })
     }
 

@@ -60,4 +60,4 @@ pub mod regularise;
 pub mod remesh;
 pub mod t1;
 
-pub use mesh::{BvmError, BvmMesh, CellSet, Result, SharedFace, Ties};
+pub use mesh::{BendingScheme, BvmError, BvmMesh, CellSet, Result, SharedFace, Ties};

@@ -33,7 +33,7 @@ pub use run::{
     relax_vm, run, run_observed,
 };
 pub use spec::{
-    CellAttributes, CellSet, FileFormat, RunSpec, SharedFace, ShellSpec, Tangential, Topology,
+    BendingScheme, CellAttributes, CellSet, FileFormat, RunSpec, SharedFace, ShellSpec, Tangential, Topology,
     VmStart, content_hash,
 };
 

@@ -314,6 +314,7 @@ fn bvm_options(spec: &RunSpec, mut mesh: BvmMesh) -> Result<BvmMesh> {
         mesh.add_lumen(r)?;
     }
     mesh.set_kappa(spec.kappa)?;
+    mesh.bending_scheme = spec.bending_scheme;
     let neighbours = mesh.neighbours();
     // The class options give every cell its default; the attribute file overrides listed cells.
     let own_kappa = spec.cell_attributes.iter().any(|a| a.kappa_if.is_some());

@@ -5,7 +5,7 @@
 use super::error::{PipelineError, Result};
 pub use crate::bvm::ladder::Tangential;
 use crate::bvm::minimise::Method;
-pub use crate::bvm::{CellSet, SharedFace};
+pub use crate::bvm::{BendingScheme, CellSet, SharedFace};
 pub use crate::shell::io::CellAttributes;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -274,6 +274,10 @@ pub struct RunSpec {
     /// there tangles the mesh (docs/shells.md, "Bending by continuation").
     #[serde(default, skip_serializing_if = "is_zero")]
     pub bending_ramp: u32,
+    /// The discretisation of H at a bending vertex (default `star_perp`, what runs without this
+    /// field were made with; absent from the JSON then, so existing keys are unchanged).
+    #[serde(default, skip_serializing_if = "BendingScheme::is_star_perp")]
+    pub bending_scheme: BendingScheme,
     /// Remesh the curved interfaces at levels >= 1 ([`crate::bvm::remesh`], default options):
     /// between the averaging rounds of a regularised level, and when a plain level's
     /// minimisation stops (after its collapses). Off (the default) is absent from the JSON, so
@@ -317,6 +321,7 @@ impl RunSpec {
             shared_face: SharedFace::Flat,
             bending_cells: CellSet::All,
             bending_ramp: 0,
+            bending_scheme: BendingScheme::StarPerp,
             remesh: false,
         }
     }

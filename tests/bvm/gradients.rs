@@ -3,7 +3,7 @@
 //! refined (1,1) shell with a lumen, per-cell tensions, line tension and bending; and level 0 of a
 //! VM shell reproduces the VM energy and volumes exactly.
 
-use bubbly::bvm::BvmMesh;
+use bubbly::bvm::{BendingScheme, BvmMesh};
 use bubbly::bvm::energy::Evaluator;
 use bubbly::shell::build::SplitMix64;
 use bubbly::shell::caspar_klug;
@@ -56,14 +56,16 @@ fn level0_reproduces_the_vm_energy_and_volumes() {
 
 #[test]
 fn energy_terms_gradients_match_finite_differences() {
-    for (kappa, tau, name) in [
-        (0.0, 0.0, "surface"),
-        (0.0, 0.3, "surface + line"),
-        (0.7, 0.0, "surface + bending"),
-        (0.7, 0.3, "all"),
+    for (kappa, tau, scheme, name) in [
+        (0.0, 0.0, BendingScheme::StarPerp, "surface"),
+        (0.0, 0.3, BendingScheme::StarPerp, "surface + line"),
+        (0.7, 0.0, BendingScheme::StarPerp, "surface + bending (star_perp)"),
+        (0.7, 0.0, BendingScheme::Star, "surface + bending (star)"),
+        (0.7, 0.3, BendingScheme::Star, "all"),
     ] {
         for refine in [0, 1] {
-            let m = perturbed_mesh(kappa, tau, true, refine);
+            let mut m = perturbed_mesh(kappa, tau, true, refine);
+            m.bending_scheme = scheme;
             let ev = Evaluator::new(&m);
             let mut g = vec![0.0; m.x.len()];
             let parts = ev.energy(&m, &m.x, Some(&mut g));
@@ -89,20 +91,23 @@ fn energy_terms_gradients_match_finite_differences() {
 #[test]
 fn bending_gradient_on_interior_points_only() {
     // Bending alone (zero tensions): its gradient must vanish on vertices that touch no bending star,
-    // and match finite differences everywhere.
-    let mut m = perturbed_mesh(1.0, 0.0, false, 1);
-    for p in m.polygons.iter_mut() {
-        p.tension = 0.0;
+    // and match finite differences everywhere; both schemes.
+    for scheme in [BendingScheme::StarPerp, BendingScheme::Star] {
+        let mut m = perturbed_mesh(1.0, 0.0, false, 1);
+        m.bending_scheme = scheme;
+        for p in m.polygons.iter_mut() {
+            p.tension = 0.0;
+        }
+        let ev = Evaluator::new(&m);
+        let mut g = vec![0.0; m.x.len()];
+        let e = ev.energy(&m, &m.x, Some(&mut g)).total();
+        assert!(e > 0.0);
+        let f = |x: &[f64]| ev.energy(&m, x, None).total();
+        let coords = sample(m.x.len(), 600, 5);
+        let err = fd_check(&f, &m.x, &g, &coords);
+        println!("bending only ({scheme:?}), level 1: relative gradient error {err:.2e}");
+        assert!(err <= 1e-7, "{scheme:?}: {err:.3e}");
     }
-    let ev = Evaluator::new(&m);
-    let mut g = vec![0.0; m.x.len()];
-    let e = ev.energy(&m, &m.x, Some(&mut g)).total();
-    assert!(e > 0.0);
-    let f = |x: &[f64]| ev.energy(&m, x, None).total();
-    let coords = sample(m.x.len(), 600, 5);
-    let err = fd_check(&f, &m.x, &g, &coords);
-    println!("bending only, level 1: relative gradient error {err:.2e}");
-    assert!(err <= 1e-7, "{err:.3e}");
 }
 
 #[test]

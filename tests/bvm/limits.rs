@@ -196,3 +196,52 @@ fn regularised_levels_tend_to_the_sphere_and_the_double_bubble() {
         assert!((ext - exact).abs() < 0.2 * err[top], "{name}");
     }
 }
+
+/// Both bending schemes on a round sphere: the unit cube's faces refined and every vertex put on
+/// the sphere of radius 1 about the centre, where κ/2 ∫ H² dA = 8πκ (H = 2). Junction points
+/// carry no bending, so each level misses their share (a band of width ~h along the cube's
+/// edges) and the error shrinks about 2× per level; the two schemes tend to the same value.
+#[test]
+fn both_bending_schemes_tend_to_the_spheres_8_pi_kappa() {
+    use bubbly::bvm::BendingScheme;
+    use bubbly::bvm::energy::Evaluator;
+    let kappa = 0.5;
+    let exact = 8.0 * std::f64::consts::PI * kappa;
+    let mut errors = Vec::new();
+    for level in 2..=5 {
+        let mut m = cube(0.0);
+        m.set_kappa(kappa).unwrap();
+        for _ in 0..level {
+            m.refine();
+        }
+        let n = m.n_vertices();
+        let c: [f64; 3] =
+            std::array::from_fn(|k| (0..n).map(|v| m.x[3 * v + k]).sum::<f64>() / n as f64);
+        for v in 0..n {
+            let d: [f64; 3] = std::array::from_fn(|k| m.x[3 * v + k] - c[k]);
+            let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            for k in 0..3 {
+                m.x[3 * v + k] = c[k] + d[k] / r;
+            }
+        }
+        let e: Vec<f64> = [BendingScheme::StarPerp, BendingScheme::Star]
+            .into_iter()
+            .map(|s| {
+                m.bending_scheme = s;
+                Evaluator::new(&m).energy(&m, &m.x, None).bending
+            })
+            .collect();
+        println!(
+            "level {level}: star_perp {:.6}, star {:.6}, 8πκ {exact:.6}",
+            e[0], e[1]
+        );
+        errors.push(e.iter().map(|v| (v - exact).abs() / exact).collect::<Vec<_>>());
+    }
+    for s in 0..2 {
+        // Below 8πκ (the missing band), shrinking at every level, within 5% at level 5.
+        for w in errors.windows(2) {
+            assert!(w[1][s] < 0.7 * w[0][s], "scheme {s}: {errors:?}");
+        }
+        assert!(errors.last().unwrap()[s] < 0.05, "scheme {s}: {errors:?}");
+    }
+}

@@ -5,7 +5,7 @@
 //! run, and a run resumed from the stopped positions ends where an uninterrupted one does; bad
 //! options are errors.
 
-use bubbly::bvm::BvmMesh;
+use bubbly::bvm::{BendingScheme, BvmMesh};
 use bubbly::bvm::energy::Evaluator;
 use bubbly::bvm::hessian::Hessian;
 use bubbly::bvm::minimise::{Method, minimise, minimise_observed};
@@ -65,14 +65,16 @@ fn zero_tensions(m: &mut BvmMesh) {
 
 #[test]
 fn energy_hessian_terms_match_finite_differences() {
-    for (kappa, tau, surface, name) in [
-        (0.0, 0.0, true, "surface"),
-        (0.0, 0.4, false, "line"),
-        (0.8, 0.0, false, "bending"),
-        (0.8, 0.4, true, "all"),
+    for (kappa, tau, surface, scheme, name) in [
+        (0.0, 0.0, true, BendingScheme::StarPerp, "surface"),
+        (0.0, 0.4, false, BendingScheme::StarPerp, "line"),
+        (0.8, 0.0, false, BendingScheme::StarPerp, "bending (star_perp)"),
+        (0.8, 0.0, false, BendingScheme::Star, "bending (star)"),
+        (0.8, 0.4, true, BendingScheme::Star, "all"),
     ] {
         for refine in [0, 1] {
             let mut m = perturbed(kappa, tau, false, refine);
+            m.bending_scheme = scheme;
             if !surface {
                 zero_tensions(&mut m);
             }

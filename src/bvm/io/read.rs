@@ -118,6 +118,7 @@ pub fn mesh_from_monolayer(mono: &Monolayer) -> BvmMesh {
         kappa: 0.0,
         line_tension: 0.0,
         bending_scale: 1.0,
+        bending_scheme: Default::default(),
     }
 }
 
