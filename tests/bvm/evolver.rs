@@ -309,6 +309,13 @@ fn evolver_agrees_at_gamma_09_with_lumen_and_bending_at_level_0() {
     assert!(((evo.energies[0] - parts.total()) / parts.total()).abs() <= 1e-12);
     let b = evo.bend.expect("bending printed");
     assert!(parts.bending > 0.0 && ((b - parts.bending) / parts.bending).abs() <= 1e-10);
+    // The same mesh under the `star` scheme: the .fe names star_sq_mean_curvature.
+    m.bending_scheme = bubbly::bvm::BendingScheme::Star;
+    let parts = Evaluator::new(&m).energy(&m, &m.x, None);
+    let evo = run_evolver(dir.path(), "gamma09_kappa_cells_star", &m, 1, live);
+    assert!(((evo.energies[0] - parts.total()) / parts.total()).abs() <= 1e-12);
+    let b = evo.bend.expect("bending printed");
+    assert!(parts.bending > 0.0 && ((b - parts.bending) / parts.bending).abs() <= 1e-10);
     // Line tension on the basal junctions.
     let mut m = vm_start(2, 0, 0.9);
     m.set_line_tension(0.1).unwrap();
