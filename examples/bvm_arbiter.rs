@@ -25,12 +25,13 @@
 //! Every CSV row names its model.
 //!
 //! Usage: `cargo run --release --example bvm_arbiter [-- --models flat-hexagons,bubbly --t 2,3,4,6
-//! --jobs 2]` ((8,0) all-bubbly runs take minutes each, and at Γ = 0.6 its level 1 stopped at the
+//! --t-bending 2,3 --jobs 2]` (`--t-bending`: the sizes of the bending models, default those of
+//! `--t`; (8,0) all-bubbly runs take minutes each, and at Γ = 0.6 its level 1 stopped at the
 //! round limit).
 use bubbly::continuum::{scene::*, solve};
 use bubbly::params::*;
 use bubbly::pipeline::{
-    CellRow, CellSet, Method, RunResult, RunSpec, ShellSpec, Tangential, run_cached,
+    BendingScheme, CellRow, CellSet, Method, RunResult, RunSpec, ShellSpec, Tangential, run_cached,
 };
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -69,6 +70,9 @@ fn spec(model: &str, t: u32, gamma: f64) -> RunSpec {
         // continuation (docs/shells.md, "Bending by continuation"): the CLI's defaults.
         s.tangential = Tangential::EveryLevel;
         s.bending_ramp = s.auto_bending_ramp();
+        // The scheme that converges stiff bending under the averaged rounds (docs/shells.md,
+        // "Two bending schemes"): star_perp runs away at level 1 or 2 on (2,0) at Γ = 0.4–0.6.
+        s.bending_scheme = BendingScheme::Star;
     }
     // Projected Newton throughout (the inner solves of the regularised levels too): at level 0 it
     // converges shells where the default's L-BFGS fallback stalls just above the tolerance
@@ -121,6 +125,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .split(',')
         .map(|s| s.trim().parse())
         .collect::<Result<_, _>>()?;
+    // The sizes of the bending models (`paper`, `paper-all`), if not those of --t.
+    let ts_bending: Vec<u32> = match arg("--t-bending") {
+        Some(list) => list
+            .split(',')
+            .map(|s| s.trim().parse())
+            .collect::<Result<_, _>>()?,
+        None => ts.clone(),
+    };
     let jobs: usize = arg("--jobs").map_or(Ok(2), |s| s.parse())?;
     let models: Vec<&'static str> = match arg("--models") {
         None => MODELS.to_vec(),
@@ -141,7 +153,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut todo: Vec<(&str, u32, f64)> = models
         .iter()
         .flat_map(|&m| {
-            ts.iter()
+            let sizes = if m.starts_with("paper") {
+                &ts_bending
+            } else {
+                &ts
+            };
+            sizes
+                .iter()
                 .flat_map(move |&t| GAMMAS.iter().map(move |&g| (m, t, g)))
         })
         .collect();

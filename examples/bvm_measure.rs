@@ -7,7 +7,8 @@
 //! free against normal motion; BVM_LEVEL, BVM_SECONDS, BVM_ROUNDS, BVM_FREE_ITERS, BVM_METHOD,
 //! BVM_MOTION), `regularised-ladder` (BVM_GAMMA, BVM_LEVEL, BVM_SWEEPS, BVM_STEPS) and
 //! `bending-fans` (why bending needs `every-level` and a κ_if ramp: docs/shells.md, "Bending by
-//! continuation").
+//! continuation") and `bending-rounds` (the averaged rounds of a bending level one by one: docs/
+//! shells.md, "Two bending schemes").
 
 use bubbly::bvm::collapse::min_relative_facet_area;
 use bubbly::bvm::ladder::{Scheme, Tangential, climb};
@@ -338,7 +339,8 @@ fn bending_fans() {
 
 /// The regularised rounds of a bending level one by one: energy after the averaging, after the
 /// normal solve and after the collapse step, and the star with the largest bending energy
-/// (BVM_GAMMA, BVM_KAPPA, BVM_SCALE the ramp stage's factor, BVM_ROUNDS).
+/// ((2,0), κ_if on the hexagons; BVM_GAMMA, BVM_KAPPA, BVM_SCALES the ramp's factors, BVM_ROUNDS
+/// per stage, BVM_STEPS per round, BVM_METHOD, BVM_SCHEME=star).
 fn bending_rounds() {
     use bubbly::bvm::collapse::{CollapseOptions, Collapses};
     use bubbly::bvm::energy::Evaluator;
@@ -355,9 +357,15 @@ fn bending_rounds() {
     s.collapses = true;
     s.tangential = Tangential::EveryLevel;
     s.bending_ramp = s.auto_bending_ramp();
+    if std::env::var("BVM_SCHEME").as_deref() == Ok("star") {
+        s.bending_scheme = bubbly::bvm::BendingScheme::Star;
+    }
     s.max_seconds = None;
     let r = run(&s).unwrap();
-    println!("level 0: converged {}, E {:.10}", r.converged, r.bvm.energy);
+    println!(
+        "level 0 ({:?}): converged {}, E {:.10}",
+        s.bending_scheme, r.converged, r.bvm.energy
+    );
     let mut m = rebuild(&r).unwrap().1;
     m.refine();
     let mut c = Collapses::new(CollapseOptions::default());
