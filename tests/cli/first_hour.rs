@@ -404,3 +404,36 @@ fn a_bending_run_with_the_defaults_converges() {
     let out = bubbly(&free);
     assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
 }
+
+/// Stiff bending on a shell whose pentagons' luminal faces shut (the paper's κ_if = 5 on the (2,0)
+/// hexagons at Γ = 1.2): with the defaults (the `star` scheme) level 1 converges in ~3 s; under
+/// `--bending-scheme star-perp` the same level ran away (E 169 → 4e4, 200-round limit, 127 s;
+/// docs/shells.md, "Two bending schemes"), too slow to repeat here.
+#[test]
+fn stiff_bending_on_a_shutting_shell_converges_with_the_defaults() {
+    let out = bubbly(&[
+        "shell",
+        "--model",
+        "bvm",
+        "--ck",
+        "2,0",
+        "--gamma",
+        "1.2",
+        "--refine",
+        "1",
+        "--bending",
+        "5",
+        "--bending-cells",
+        "hexagons",
+        "--json",
+        "--quiet",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = &j["result"];
+    assert_eq!(j["input"]["spec"]["bending_scheme"], "star");
+    assert_eq!(r["converged"], true);
+    assert_eq!(r["level"], 1);
+    assert!(r["grad_norm"].as_f64().unwrap() <= 1e-6);
+    assert!(r["parts"]["bending"].as_f64().unwrap() > 0.0);
+}
