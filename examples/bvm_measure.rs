@@ -387,74 +387,74 @@ fn bending_rounds() {
         .map(|v| v.parse().unwrap())
         .collect();
     for &scale in &scales {
-    m.bending_scale = scale;
-    reuse = Reuse::default();
-    println!("stage: κ_if × {scale}");
-    let mut e_last = f64::NAN;
-    for round in 0..env_or("BVM_ROUNDS", 30) {
-        let e0 = e_of(&m);
-        if round > 0 {
-            average_tangentially(&mut m, 20);
+        m.bending_scale = scale;
+        reuse = Reuse::default();
+        println!("stage: κ_if × {scale}");
+        let mut e_last = f64::NAN;
+        for round in 0..env_or("BVM_ROUNDS", 30) {
+            let e0 = e_of(&m);
+            if round > 0 {
+                average_tangentially(&mut m, 20);
+            }
+            let e1 = e_of(&m);
+            let mut last_p = Vec::new();
+            let rep = minimise_with(
+                &mut m,
+                &inner,
+                Motion::NormalJunctions,
+                &mut |pr| {
+                    last_p.clear();
+                    last_p.extend_from_slice(&pr.state.p);
+                    Control::Continue
+                },
+                &mut reuse,
+                None,
+            )
+            .unwrap();
+            let e2 = e_of(&m);
+            let changed = c.apply(&mut m, Some(&last_p)).unwrap();
+            if changed > 0 {
+                reuse = Reuse::default();
+            }
+            let e3 = e_of(&m);
+            // The vertex with the largest bending gradient, and what it is.
+            let ev = Evaluator::new(&m);
+            let mut g = vec![0.0; m.x.len()];
+            ev.bending_gradient(&m, &m.x, &mut g);
+            let (wv, worst) = g
+                .chunks(3)
+                .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+                .enumerate()
+                .fold((0, 0.0), |a, (v, n)| if n > a.1 { (v, n) } else { a });
+            let what = match m.interior_of[wv] {
+                Some(p) => format!("inside {:?} {:?}", m.polygons[p].kind, m.polygons[p].cells),
+                None if wv < m.n_corners => "a corner".to_string(),
+                None => "a junction point".to_string(),
+            };
+            println!(
+                "round {round}: E avg {:.6} -> {:.6} (bend {:.4} -> {:.4}), solve -> {:.6} (bend {:.4}, |p| {:.2e}, {} its, {}), repair {} -> {:.6}; folds {} edges {}, min area {:.1e}; largest bending gradient {:.2e} at {} ({})",
+                e0.surface + e0.bending,
+                e1.surface + e1.bending,
+                e0.bending,
+                e1.bending,
+                e2.surface + e2.bending,
+                e2.bending,
+                rep.grad_norm,
+                rep.iterations,
+                rep.converged(),
+                changed,
+                e3.surface + e3.bending,
+                c.folds,
+                c.edges,
+                min_relative_facet_area(&m),
+                worst,
+                wv,
+                what
+            );
+            if rep.converged() && changed == 0 && (rep.energy - e_last).abs() < 1e-11 * rep.energy {
+                break;
+            }
+            e_last = rep.energy;
         }
-        let e1 = e_of(&m);
-        let mut last_p = Vec::new();
-        let rep = minimise_with(
-            &mut m,
-            &inner,
-            Motion::NormalJunctions,
-            &mut |pr| {
-                last_p.clear();
-                last_p.extend_from_slice(&pr.state.p);
-                Control::Continue
-            },
-            &mut reuse,
-            None,
-        )
-        .unwrap();
-        let e2 = e_of(&m);
-        let changed = c.apply(&mut m, Some(&last_p)).unwrap();
-        if changed > 0 {
-            reuse = Reuse::default();
-        }
-        let e3 = e_of(&m);
-        // The vertex with the largest bending gradient, and what it is.
-        let ev = Evaluator::new(&m);
-        let mut g = vec![0.0; m.x.len()];
-        ev.bending_gradient(&m, &m.x, &mut g);
-        let (wv, worst) = g
-            .chunks(3)
-            .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
-            .enumerate()
-            .fold((0, 0.0), |a, (v, n)| if n > a.1 { (v, n) } else { a });
-        let what = match m.interior_of[wv] {
-            Some(p) => format!("inside {:?} {:?}", m.polygons[p].kind, m.polygons[p].cells),
-            None if wv < m.n_corners => "a corner".to_string(),
-            None => "a junction point".to_string(),
-        };
-        println!(
-            "round {round}: E avg {:.6} -> {:.6} (bend {:.4} -> {:.4}), solve -> {:.6} (bend {:.4}, |p| {:.2e}, {} its, {}), repair {} -> {:.6}; folds {} edges {}, min area {:.1e}; largest bending gradient {:.2e} at {} ({})",
-            e0.surface + e0.bending,
-            e1.surface + e1.bending,
-            e0.bending,
-            e1.bending,
-            e2.surface + e2.bending,
-            e2.bending,
-            rep.grad_norm,
-            rep.iterations,
-            rep.converged(),
-            changed,
-            e3.surface + e3.bending,
-            c.folds,
-            c.edges,
-            min_relative_facet_area(&m),
-            worst,
-            wv,
-            what
-        );
-        if rep.converged() && changed == 0 && (rep.energy - e_last).abs() < 1e-11 * rep.energy {
-            break;
-        }
-        e_last = rep.energy;
-    }
     }
 }

@@ -3,8 +3,8 @@
 
 use super::{ApiError, Report, Result, in_range, input, positive_up_to, tension, tension_opt};
 use crate::pipeline::{
-    self, BendingScheme, BvmRun, CellSet, Event, FileFormat, Method, PipelineError, RunOptions, RunSpec,
-    SharedFace, ShellSpec, Tangential, Topology, VmRun, VmStart,
+    self, BendingScheme, BvmRun, CellSet, Event, FileFormat, Method, PipelineError, RunOptions,
+    RunSpec, SharedFace, ShellSpec, Tangential, Topology, VmRun, VmStart,
 };
 use crate::shell::io::Summary;
 use serde::{Deserialize, Serialize};

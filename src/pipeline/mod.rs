@@ -33,8 +33,8 @@ pub use run::{
     relax_vm, run, run_observed,
 };
 pub use spec::{
-    BendingScheme, CellAttributes, CellSet, FileFormat, RunSpec, SharedFace, ShellSpec, Tangential, Topology,
-    VmStart, content_hash,
+    BendingScheme, CellAttributes, CellSet, FileFormat, RunSpec, SharedFace, ShellSpec, Tangential,
+    Topology, VmStart, content_hash,
 };
 
 pub use crate::bvm::io::LevelSummary;

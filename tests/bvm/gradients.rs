@@ -3,8 +3,8 @@
 //! refined (1,1) shell with a lumen, per-cell tensions, line tension and bending; and level 0 of a
 //! VM shell reproduces the VM energy and volumes exactly.
 
-use bubbly::bvm::{BendingScheme, BvmMesh};
 use bubbly::bvm::energy::Evaluator;
+use bubbly::bvm::{BendingScheme, BvmMesh};
 use bubbly::shell::build::SplitMix64;
 use bubbly::shell::caspar_klug;
 
@@ -59,7 +59,12 @@ fn energy_terms_gradients_match_finite_differences() {
     for (kappa, tau, scheme, name) in [
         (0.0, 0.0, BendingScheme::StarPerp, "surface"),
         (0.0, 0.3, BendingScheme::StarPerp, "surface + line"),
-        (0.7, 0.0, BendingScheme::StarPerp, "surface + bending (star_perp)"),
+        (
+            0.7,
+            0.0,
+            BendingScheme::StarPerp,
+            "surface + bending (star_perp)",
+        ),
         (0.7, 0.0, BendingScheme::Star, "surface + bending (star)"),
         (0.7, 0.3, BendingScheme::Star, "all"),
     ] {

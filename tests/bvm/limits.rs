@@ -235,7 +235,11 @@ fn both_bending_schemes_tend_to_the_spheres_8_pi_kappa() {
             "level {level}: star_perp {:.6}, star {:.6}, 8πκ {exact:.6}",
             e[0], e[1]
         );
-        errors.push(e.iter().map(|v| (v - exact).abs() / exact).collect::<Vec<_>>());
+        errors.push(
+            e.iter()
+                .map(|v| (v - exact).abs() / exact)
+                .collect::<Vec<_>>(),
+        );
     }
     for s in 0..2 {
         // Below 8πκ (the missing band), shrinking at every level, within 5% at level 5.

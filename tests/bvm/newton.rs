@@ -5,10 +5,10 @@
 //! run, and a run resumed from the stopped positions ends where an uninterrupted one does; bad
 //! options are errors.
 
-use bubbly::bvm::{BendingScheme, BvmMesh};
 use bubbly::bvm::energy::Evaluator;
 use bubbly::bvm::hessian::Hessian;
 use bubbly::bvm::minimise::{Method, minimise, minimise_observed};
+use bubbly::bvm::{BendingScheme, BvmMesh};
 use bubbly::constrained::{Control, SolverOptions, Termination};
 use bubbly::shell::build::SplitMix64;
 
@@ -68,7 +68,13 @@ fn energy_hessian_terms_match_finite_differences() {
     for (kappa, tau, surface, scheme, name) in [
         (0.0, 0.0, true, BendingScheme::StarPerp, "surface"),
         (0.0, 0.4, false, BendingScheme::StarPerp, "line"),
-        (0.8, 0.0, false, BendingScheme::StarPerp, "bending (star_perp)"),
+        (
+            0.8,
+            0.0,
+            false,
+            BendingScheme::StarPerp,
+            "bending (star_perp)",
+        ),
         (0.8, 0.0, false, BendingScheme::Star, "bending (star)"),
         (0.8, 0.4, true, BendingScheme::Star, "all"),
     ] {
