@@ -173,6 +173,8 @@ def test_cli_message_is_the_python_message():
     (lambda: bubbly.Shell.caspar_klug(-1, 0), ["--ck", "-1,0"]),
     (lambda: bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", tangential="sideways"),
      ["--tangential", "average-all"]),
+    (lambda: bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", bending=5, bending_scheme="zigzag"),
+     ["--bending-scheme", "star-perp"]),
     (lambda: bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", resume=True),
      ["--resume", "--checkpoint"]),
 ])
@@ -267,7 +269,7 @@ def test_relax_takes_the_cli_options(tmp_path):
 
 def test_relax_takes_every_shell_option_by_its_flag_name():
     """The keywords are the library's shell options, so the newer ones need no Python edit."""
-    assert {"flat", "shared_face", "bending_cells", "bending_ramp", "remesh"} <= set(
+    assert {"flat", "shared_face", "bending_cells", "bending_ramp", "bending_scheme", "remesh"} <= set(
         bubbly.relax_options())
     args = ("shell", "--model", "bvm", "--ck", "2,0", "--refine", "0")
     c = cli(*args, "--flat", "hexagons")["result"]
