@@ -30,7 +30,8 @@ pub enum Tangential {
     AverageAll,
     /// The same scheme at every level, level 0's fan centres included: for bending, where a free
     /// level-0 centre slides until a fan triangle has no area and the bending gradient is singular
-    /// ((2,0), κ_if = 10 on the hexagons: |p| = 6e-3 after 21 000 iterations; this: 28).
+    /// ((2,0), κ_if = 10 on the hexagons, bending scheme star-perp: |p| = 6e-3 after 21 000
+    /// iterations; this: 28).
     // Written `every_level`; the CLI's `every-level` is read too.
     #[serde(alias = "every-level")]
     EveryLevel,

@@ -245,18 +245,6 @@ impl BendingScheme {
     }
 }
 
-impl std::str::FromStr for BendingScheme {
-    type Err = String;
-
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s.trim() {
-            "star-perp" | "star_perp" => Ok(BendingScheme::StarPerp),
-            "star" => Ok(BendingScheme::Star),
-            _ => Err(format!("expected star or star-perp, got '{s}'")),
-        }
-    }
-}
-
 /// The BVM shell.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BvmMesh {

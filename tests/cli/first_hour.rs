@@ -371,7 +371,8 @@ fn sweep_plans_fail_whole_and_merge_needs_results() {
 
 /// A bending run with the defaults converges (exit 0): every level averaged, κ_if reached by
 /// continuation. The same level 0 with free fan centres and κ_if at once stops unconverged
-/// (exit 3: |p| = 6e-3 after 21 000 iterations), which the explicit flags still reproduce.
+/// (exit 3; under star-perp, the default when measured: |p| = 6e-3 after 21 000 iterations), which
+/// the explicit flags still reproduce.
 #[test]
 fn a_bending_run_with_the_defaults_converges() {
     let base = [
