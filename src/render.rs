@@ -12,12 +12,17 @@
 //! optional cut plane (for cross sections), sorts the rest by depth and paints them far to near with
 //! two-sided Lambert shading; each triangle's polygon edges are drawn right after it, so nearer
 //! triangles hide them like the faces. Images are supersampled and box-filtered down.
+//!
+//! [`section`]: a true planar cross section of a BVM mesh, each body's cut as closed polygons
+//! (for drawing as vector graphics), its segments labelled by interface kind.
 
 use crate::bvm::BvmMesh;
 use crate::bvm::mesh::FaceKind;
 use crate::geom::{V3, cross, dot, sub, try_normalize};
 use crate::shell::Shell;
 use std::collections::HashSet;
+
+pub mod section;
 
 /// Colour of a cell with `n` neighbours: 5 red, 6 light grey, 7 blue, 4 green, 8 purple, 3 orange,
 /// ≥ 9 brown.

@@ -171,6 +171,12 @@ pub struct ShellInput {
     /// indices 0,7,12 [default: none].
     #[cfg_attr(feature = "cli", arg(long))]
     pub flat: Option<CellSet>,
+    /// BVM: keep --flat's cells flat only at the levels below this one, then curved: a
+    /// continuation from the VM's faces (the κ_if → ∞ limit) for stiffened cells, e.g. --flat
+    /// hexagons --flat-below 1 --bending 5 --bending-cells hexagons [default: flat at every
+    /// level].
+    #[cfg_attr(feature = "cli", arg(long, value_name = "LEVEL"))]
+    pub flat_below: Option<usize>,
     /// BVM: a lateral face between a flat and a curved cell: flat (the continuum core's flat
     /// lateral faces) or curved [default: flat].
     #[cfg_attr(feature = "cli", arg(long))]
@@ -240,6 +246,7 @@ impl Default for ShellInput {
             cell_tensions: None,
             cell_attributes: None,
             flat: None,
+            flat_below: None,
             shared_face: None,
             bending_cells: None,
             bending_ramp: None,
@@ -296,6 +303,7 @@ impl ShellInput {
             ("collapses", self.collapses == Some(true)),
             ("no-collapses", self.collapses == Some(false)),
             ("flat", self.flat.is_some()),
+            ("flat-below", self.flat_below.is_some()),
             ("shared-face", self.shared_face.is_some()),
             ("bending-cells", self.bending_cells.is_some()),
             ("bending-ramp", self.bending_ramp.is_some()),
@@ -377,6 +385,19 @@ impl ShellInput {
                         )));
                     }
                 }
+                if let Some(b) = self.flat_below {
+                    if self.flat.is_none() && self.cell_attributes.is_none() {
+                        return Err(input(
+                            "--flat-below needs --flat CELLS (or flat in --cell-attributes)",
+                        ));
+                    }
+                    if b == 0 || b > self.refine() {
+                        return Err(input(format!(
+                            "--flat-below {b} is not a refined level of this run: use 1..={}",
+                            self.refine()
+                        )));
+                    }
+                }
                 if self.refine() > 5 {
                     return Err(input(format!(
                         "--refine {} is too fine (each level has 4x the triangles); use <= 5",
@@ -447,6 +468,7 @@ impl ShellInput {
         spec.collapses = self.collapses.unwrap_or(true);
         spec.topology = self.topology.unwrap_or_default();
         spec.flat = self.flat.clone().unwrap_or_default();
+        spec.flat_below = self.flat_below;
         spec.shared_face = self.shared_face.unwrap_or_default();
         spec.bending_cells = self.bending_cells.clone().unwrap_or(CellSet::All);
         spec.bending_ramp = self.bending_ramp.unwrap_or(0);

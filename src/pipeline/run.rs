@@ -455,7 +455,12 @@ pub fn run_observed(
             // Steps of a collapse or averaging level (checkpoints there come between levels only).
             // Continuation in κ_if (RunSpec::bending_ramp): the level is minimised at κ_if/10^r, …,
             // κ_if/10, κ_if, each stage from the last one's minimum; one stage (scale 1) otherwise.
-            let scales = spec.bending_scales();
+            // (A level whose bending cells are all flat bends nowhere: one stage.)
+            let scales = if mesh.has_bending() {
+                spec.bending_scales()
+            } else {
+                vec![1.0]
+            };
             let mut resume = resume;
             let mut last: Option<BvmReport> = None;
             let mut spent = (0usize, 0.0f64);
@@ -616,6 +621,13 @@ pub fn run_observed(
                     .map(CellRow::from)
                     .collect(),
             );
+            // Continuation from flat faces (RunSpec::flat_below): the last flat level's minimum,
+            // measured above, turns curved before the ladder refines it, so the next level has
+            // the regular triangulation of a curved face, at the same positions and energy.
+            if spec.flat_below == Some(l + 1) && l < last_level {
+                let curved = vec![false; st.mesh.n_cells()];
+                st.mesh.set_flat_cells(&curved, spec.shared_face)?;
+            }
             st.parts = r.parts;
             st.level_iterations = 0;
             st.seconds = before + clock.elapsed().as_secs_f64();

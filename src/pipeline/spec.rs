@@ -260,6 +260,14 @@ pub struct RunSpec {
     /// the others are flat ([`CellSet::None`], the default, is absent from the JSON).
     #[serde(default, skip_serializing_if = "CellSet::is_none")]
     pub flat: CellSet,
+    /// Keep `flat`'s cells (and a per-cell file's flat ones) flat only at the levels below this
+    /// one: the last of them is minimised with flat faces and made curved before it is refined
+    /// (None, the default: flat at every level; absent from the JSON then). Why: continuation
+    /// from the VM's faces, the κ_if → ∞ limit of stiffened cells, which converges where
+    /// switching on κ_if on a coarse curved level does not ((12,0), κ_if = 5 on the hexagons,
+    /// level 0: |p| = 0.2 after 220 steps; docs/shells.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flat_below: Option<usize>,
     /// A lateral face between a flat and a curved cell (default flat; absent from the JSON then).
     #[serde(default, skip_serializing_if = "SharedFace::is_default")]
     pub shared_face: SharedFace,
@@ -318,6 +326,7 @@ impl RunSpec {
             cell_attributes: Vec::new(),
             stop_unconverged: false,
             flat: CellSet::None,
+            flat_below: None,
             shared_face: SharedFace::Flat,
             bending_cells: CellSet::All,
             bending_ramp: 0,
@@ -409,6 +418,15 @@ impl RunSpec {
                 value: self.bending_ramp as f64,
                 need: "<= 6",
             });
+        }
+        if let Some(b) = self.flat_below {
+            if b == 0 || b > self.level {
+                return Err(PipelineError::BadValue {
+                    field: "flat_below",
+                    value: b as f64,
+                    need: "a refined level of the run: 1..=level",
+                });
+            }
         }
         for (field, value, ok, need) in positive.chain(nonneg) {
             if !(value.is_finite() && ok) {

@@ -309,3 +309,60 @@ fn newton_on_flat_hexagons_converges_in_few_steps() {
         "Newton steps per level {steps:?}"
     );
 }
+
+/// Continuation from flat faces (`RunSpec::flat_below`): (2,0), κ_if = 5 on the hexagons, whose
+/// faces are flat at level 0 and curved from level 1. Making a converged flat mesh curved moves
+/// nothing (same energy without bending); level 0 is the flat-hexagons shell's; level 1 converges
+/// with every face curved and the hexagons' faces refined.
+#[test]
+fn a_flat_start_turns_curved_before_it_is_refined() {
+    let mut flat = spec(CellSet::Hexagons, 0);
+    flat.method = bubbly::pipeline::Method::Newton;
+    flat.tangential = bubbly::pipeline::Tangential::EveryLevel;
+    let f = run_observed(&flat, &RunOptions::default(), &mut |_| {}).unwrap();
+    assert!(f.result.converged, "{}", f.result.message);
+    // Unflattening a converged flat mesh keeps its energy (κ_if = 0: no bending appears).
+    let mut m = f.mesh.clone();
+    let before = Evaluator::new(&m).energy(&m, &m.x, None).total();
+    m.set_flat_cells(&vec![false; m.n_cells()], SharedFace::Flat)
+        .unwrap();
+    assert!(!m.has_flat());
+    let after = Evaluator::new(&m).energy(&m, &m.x, None).total();
+    assert!(
+        (after - before).abs() <= 1e-12 * before,
+        "{before} → {after}"
+    );
+
+    let mut s = flat.clone();
+    s.level = 1;
+    s.flat_below = Some(1);
+    s.kappa = 5.0;
+    s.bending_cells = CellSet::Hexagons;
+    s.bending_ramp = s.auto_bending_ramp();
+    s.bending_scheme = bubbly::bvm::BendingScheme::Star;
+    let r = run_observed(&s, &RunOptions::default(), &mut |_| {}).unwrap();
+    assert!(r.result.converged, "{}", r.result.message);
+    let l = &r.result.levels;
+    assert_eq!(l.len(), 2);
+    assert!(
+        (l[0].energy - f.result.bvm.energy).abs() <= 1e-10 * l[0].energy,
+        "level 0 {} against the flat shell's {}",
+        l[0].energy,
+        f.result.bvm.energy
+    );
+    assert!(l[1].grad_norm <= 1e-6, "|p| = {}", l[1].grad_norm);
+    let m = &r.mesh;
+    assert!(!m.has_flat(), "a face stayed flat");
+    assert!(m.has_bending());
+    let n = m.neighbours();
+    let hex_interior = m.interior_of.iter().flatten().any(|&p| {
+        m.polygons[p].kind != bubbly::bvm::mesh::FaceKind::Lateral
+            && m.polygons[p].cells.iter().flatten().all(|&c| n[c] == 6)
+    });
+    assert!(hex_interior, "the hexagons' faces have no free points");
+    // flat_below must name a refined level of the run.
+    s.flat_below = Some(2);
+    assert!(s.check().is_err());
+    s.flat_below = Some(0);
+    assert!(s.check().is_err());
+}

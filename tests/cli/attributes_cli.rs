@@ -257,3 +257,24 @@ fn bad_attribute_files_are_refused_naming_flag_file_line_and_column() {
         &["--cell-attributes", "/no/such.csv"],
     );
 }
+
+/// `--flat-below LEVEL` is refused (exit 2, one line naming the flag) without flat cells to turn
+/// curved, outside the run's refined levels, and on the VM.
+#[test]
+fn flat_below_is_refused_where_it_means_nothing() {
+    let base = ["--model", "bvm", "--ck", "2,0", "--refine", "1"];
+    let with = |extra: &[&str]| bubbly(&[&base[..], extra].concat());
+    refused(&with(&["--flat-below", "1"]), &["--flat-below", "--flat"]);
+    refused(
+        &with(&["--flat", "hexagons", "--flat-below", "2"]),
+        &["--flat-below 2", "1..=1"],
+    );
+    refused(
+        &with(&["--flat", "hexagons", "--flat-below", "0"]),
+        &["--flat-below 0"],
+    );
+    refused(
+        &bubbly(&["--ck", "2,0", "--flat-below", "1"]),
+        &["--flat-below"],
+    );
+}

@@ -20,7 +20,7 @@ const STEMS: [&str; 13] = [
     "errata",
 ];
 
-const CSVS: [&str; 27] = [
+const CSVS: [&str; 28] = [
     "fig_shells_pentagonal_collapse",
     "fig_shells_pentagonal_collapse-cells",
     "fig_ico_shells_bubbly-asphericity",
@@ -30,6 +30,7 @@ const CSVS: [&str; 27] = [
     "fig_si_stabilization_linetension",
     "fig_si_stabilization_linetension-cells",
     "fig_energy_landscapes_extrusion_bvm",
+    "fig_energy_landscapes_extrusion_bvm-sections",
     "fig_critical_tension_defect_bvm",
     "fig_critical_tension_defect_bvm-cells",
     "fig_extrusion_core_energy",

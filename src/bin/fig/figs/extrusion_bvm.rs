@@ -2,15 +2,22 @@
 //! interfacial bending κ_if = 5 against Γ = Γ_a = Γ_b: (g) cross sections through a pentagon at
 //! Γ = 0.5, 0.7, 1.0; (h) the pentagons' opening angle and (i) their outer (basal) interface area,
 //! BVM against the VM start.
+//!
+//! The sections are true planar cuts of the BVM mesh (`bubbly::render::section`): the plane holds
+//! the pentagon's axis and a fixed direction, every cell cut inside the window is a filled polygon
+//! in its class colour, outlined by interface (basal thick, apical dashed, lateral thin).
 
 use super::finish;
-use super::shells::{self, HEX, Model, PENT, Runs, cell_axis, draw_pic, pic, section_view};
+use super::shells::{self, HEX, Model, PENT, Runs, cell_axis, class_rgb};
 use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, Series, Style};
 use crate::{Ctx, Outcome};
-use bubbly::pipeline::{RunSpec, ShellSpec};
-use bubbly::render::Faces;
+use bubbly::bvm::mesh::{BodyKind, FaceKind};
+use bubbly::geom::{dot, scale, sub};
+use bubbly::pipeline::{RunResult, RunSpec, ShellSpec, rebuild};
+use bubbly::render::section::{Plane, clip_polygon, clip_polyline, section};
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 const STEM: &str = "fig_energy_landscapes_extrusion_bvm";
@@ -63,6 +70,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             "message",
         ],
     );
+    let mut sec_t = Table::new(format!("{STEM}-sections"), SECTION_COLUMNS);
     let mut pics = Vec::new();
     let mut level = 0;
     for (what, s) in runs(ctx) {
@@ -96,33 +104,254 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
                 .iter()
                 .position(|c| c.neighbours == 5)
                 .ok_or("no pentagon")?;
-            let (centre, axis) = cell_axis(&r, Model::Bvm, cell)?;
-            let h = r.bvm.cells[cell].height.max(0.5);
-            let v = section_view(
-                axis,
-                centre,
-                2.6 * h,
-                0.5 * r.bvm.cells[cell].basal_area.sqrt(),
-                if ctx.quick { 360 } else { 520 },
-            );
-            pics.push(pic(
-                &r,
-                Model::Bvm,
-                &v,
-                Faces::default(),
-                format!("(g) Γ = {g}: section through a pentagon"),
-            )?);
+            let p = section_pic(&r, cell, format!("(g) Γ = {g}: section through a pentagon"))?;
+            p.rows(g, &mut sec_t);
+            pics.push(p);
         }
     }
     let fig = Fig { t, pics, t1, level };
-    finish(ctx, STEM, &[&fig.t], &fig)
+    finish(ctx, STEM, &[&fig.t, &sec_t], &fig)
 }
 
 struct Fig {
     t: Table,
-    pics: Vec<shells::Pic>,
+    pics: Vec<SectionPic>,
     t1: u32,
     level: usize,
+}
+
+/// A planar section through a pentagon in the plane's coordinates (u, w), units of V^{1/3}: u the
+/// fixed in-plane direction, w the pentagon's axis (outward), the origin its basal centre.
+struct SectionPic {
+    title: String,
+    note: String,
+    /// The window to show (lower left, upper right); the panel widens one side to keep 1:1.
+    lo: [f64; 2],
+    hi: [f64; 2],
+    /// Every cut cell near the window: cell, neighbour number, one closed loop.
+    fills: Vec<(usize, usize, Vec<[f64; 2]>)>,
+    /// The outlines by interface kind (each lateral segment is in both cells' loops, drawn twice).
+    lines: Vec<(FaceKind, Vec<[f64; 2]>)>,
+}
+
+/// The fixed in-plane direction: x unless the axis is near it, then y (as `shells::section_view`).
+fn in_plane(axis: [f64; 3]) -> [f64; 3] {
+    let t = if axis[0].abs() < 0.8 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    sub(t, scale(axis, dot(t, axis)))
+}
+
+fn section_pic(r: &RunResult, cell: usize, title: String) -> R<SectionPic> {
+    let (_, mesh) = rebuild(r)?;
+    let (centre, axis) = cell_axis(r, Model::Bvm, cell)?;
+    let (plane, u, w) =
+        Plane::spanned(centre, in_plane(axis), axis).ok_or("degenerate section plane")?;
+    // The window: half-width 2.6 cell heights, shifted inward (the shell curves away below).
+    let h = r.bvm.cells[cell].height.max(0.5);
+    let half = 2.6 * h;
+    let mid = -0.35 * half;
+    let (lo, hi) = ([-half, mid - half], [half, mid + half]);
+    let s = section(&mesh, &plane);
+    let nb = mesh.neighbours();
+    let mut fills = Vec::new();
+    let mut lines = Vec::new();
+    let mut open = 0;
+    // Keep what can reach the panel once it is widened to its aspect (at most twice the window).
+    let near = |pts: &[[f64; 2]]| {
+        pts.iter()
+            .any(|p| p[0].abs() < 2.0 * half + 1e-9 && (p[1] - mid).abs() < 2.0 * half + 1e-9)
+    };
+    for b in &s.bodies {
+        let BodyKind::Cell(c) = b.kind else {
+            continue;
+        };
+        for l in b.loops.iter().chain(&b.open) {
+            let q = l.project(&plane, u, w);
+            if !near(&q) {
+                continue;
+            }
+            // An open chain (a cell whose surface is not closed) is outlined, not filled.
+            if l.closed {
+                fills.push((c, nb.get(c).copied().unwrap_or(0), q));
+            } else {
+                open += 1;
+            }
+            for (kind, pts) in l.runs() {
+                lines.push((kind, pts.iter().map(|&p| plane.to_2d(p, u, w)).collect()));
+            }
+        }
+    }
+    let note = format!(
+        "BVM level {}, {} cells{}{}",
+        r.spec.level,
+        r.n_cells,
+        if r.converged { "" } else { ", not converged" },
+        if open > 0 {
+            format!(", {open} open outlines (not filled)")
+        } else {
+            String::new()
+        }
+    );
+    Ok(SectionPic {
+        title,
+        note,
+        lo,
+        hi,
+        fills,
+        lines,
+    })
+}
+
+/// The sections table's columns: one row per loop point.
+const SECTION_COLUMNS: &[&str] = &["gamma", "cell", "neighbours", "loop", "point", "u", "w"];
+
+impl SectionPic {
+    fn rows(&self, g: f64, t: &mut Table) {
+        for (k, (c, n, q)) in self.fills.iter().enumerate() {
+            for (i, p) in q.iter().enumerate() {
+                t.push(vec![
+                    g.into(),
+                    (*c as f64).into(),
+                    (*n as f64).into(),
+                    (k as f64).into(),
+                    (i as f64).into(),
+                    p[0].into(),
+                    p[1].into(),
+                ]);
+            }
+        }
+    }
+}
+
+/// A cell's fill: a light tint of its class colour (`shells::class_rgb`; hexagons, black in the
+/// line plots, come out grey), so the black outlines stay visible.
+fn fill(n: usize) -> RGBColor {
+    let c = class_rgb(n);
+    let f = if n == 6 { 0.3 } else { 0.55 };
+    let m = |x: u8| (f * x as f64 + (1.0 - f) * 255.0).round() as u8;
+    RGBColor(m(c.0), m(c.1), m(c.2))
+}
+
+fn line_style(kind: FaceKind) -> (u32, bool) {
+    // (width in pixels, dashed)
+    match kind {
+        FaceKind::Basal => (4, false),
+        FaceKind::Apical => (3, true),
+        FaceKind::Lateral => (1, false),
+    }
+}
+
+fn draw_section<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &SectionPic) -> R<()>
+where
+    DB::ErrorType: 'static,
+{
+    let body = area.titled(&p.title, plot::font(22.0))?;
+    let (_, h) = body.dim_in_pixel();
+    let (chart_area, key) = body.split_vertically(h.saturating_sub(52));
+    let build = |lo: [f64; 2], hi: [f64; 2]| {
+        ChartBuilder::on(&chart_area)
+            .margin(10)
+            .x_label_area_size(48)
+            .y_label_area_size(62)
+            .build_cartesian_2d(lo[0]..hi[0], lo[1]..hi[1])
+    };
+    // Equal aspect: widen the window along the panel's longer side.
+    let (px, py) = build(p.lo, p.hi)?.plotting_area().get_pixel_range();
+    let (pw, ph) = ((px.end - px.start) as f64, (py.end - py.start) as f64);
+    let (mut lo, mut hi) = (p.lo, p.hi);
+    let (sx, sy) = ((hi[0] - lo[0]) / pw, (hi[1] - lo[1]) / ph);
+    let (ax, s) = if sx > sy { (1, sx * ph) } else { (0, sy * pw) };
+    let c = 0.5 * (lo[ax] + hi[ax]);
+    lo[ax] = c - 0.5 * s;
+    hi[ax] = c + 0.5 * s;
+    let mut chart = build(lo, hi)?;
+    debug_assert!({
+        let (a, b) = (
+            chart.backend_coord(&(lo[0], lo[1])),
+            chart.backend_coord(&(hi[0], hi[1])),
+        );
+        let kx = (b.0 - a.0) as f64 / (hi[0] - lo[0]);
+        let ky = (a.1 - b.1) as f64 / (hi[1] - lo[1]);
+        (kx - ky).abs() < 0.01 * kx
+    });
+    chart
+        .configure_mesh()
+        .x_labels(7)
+        .y_labels(7)
+        .x_label_formatter(&|v| plot::tick(*v))
+        .y_label_formatter(&|v| plot::tick(*v))
+        .x_desc("in-plane distance (V^{1/3})")
+        .y_desc("along the pentagon's axis (V^{1/3})")
+        .label_style(plot::font(15.0))
+        .axis_desc_style(plot::font(16.0))
+        .light_line_style(RGBColor(240, 240, 240))
+        .bold_line_style(RGBColor(222, 222, 222))
+        .draw()?;
+    // Fills first, then the outlines: lateral, apical, basal on top.
+    for (_, n, q) in &p.fills {
+        let q = clip_polygon(q, lo, hi);
+        if q.is_empty() {
+            continue;
+        }
+        chart.draw_series(std::iter::once(Polygon::new(
+            q.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(),
+            fill(*n).filled(),
+        )))?;
+    }
+    for want in [FaceKind::Lateral, FaceKind::Apical, FaceKind::Basal] {
+        let (width, dashed) = line_style(want);
+        let style = BLACK.stroke_width(width);
+        for (kind, line) in &p.lines {
+            if *kind != want {
+                continue;
+            }
+            for piece in clip_polyline(line, lo, hi) {
+                let pts: Vec<(f64, f64)> = piece.iter().map(|p| (p[0], p[1])).collect();
+                if dashed {
+                    chart.draw_series(std::iter::once(DashedPathElement::new(pts, 9, 6, style)))?;
+                } else {
+                    chart.draw_series(std::iter::once(PathElement::new(pts, style)))?;
+                }
+            }
+        }
+    }
+    // Key: the interfaces on one row, the fills' classes and the note on the next.
+    let mut x = 12;
+    let y = 6;
+    for (kind, lbl) in [
+        (FaceKind::Basal, "basal (outer)"),
+        (FaceKind::Apical, "apical (luminal)"),
+        (FaceKind::Lateral, "lateral"),
+    ] {
+        let (width, dashed) = line_style(kind);
+        let pts = vec![(x, y + 8), (x + 34, y + 8)];
+        let style = BLACK.stroke_width(width);
+        if dashed {
+            key.draw(&DashedPathElement::new(pts, 9, 6, style))?;
+        } else {
+            key.draw(&PathElement::new(pts, style))?;
+        }
+        key.draw(&Text::new(lbl, (x + 40, y), plot::font(15.0)))?;
+        x += 40 + 8 * lbl.chars().count() as i32 + 18;
+    }
+    let (mut x, y) = (12, y + 24);
+    for (n, lbl) in [(5usize, "pentagon"), (6, "hexagon")] {
+        key.draw(&Rectangle::new(
+            [(x, y), (x + 16, y + 16)],
+            fill(n).filled(),
+        ))?;
+        key.draw(&Rectangle::new(
+            [(x, y), (x + 16, y + 16)],
+            BLACK.stroke_width(1),
+        ))?;
+        key.draw(&Text::new(lbl, (x + 20, y), plot::font(15.0)))?;
+        x += 20 + 8 * lbl.chars().count() as i32 + 14;
+    }
+    key.draw(&Text::new(p.note.clone(), (x + 6, y), plot::font(15.0)))?;
+    Ok(())
 }
 
 impl Draw for Fig {
@@ -141,7 +370,7 @@ impl Draw for Fig {
         let (top, bottom) = body.split_vertically(body.dim_in_pixel().1 * 52 / 100);
         let tops = top.split_evenly((1, 3));
         for (a, p) in tops.iter().zip(&self.pics) {
-            draw_pic(a, p)?;
+            draw_section(a, p)?;
         }
         let bots = bottom.split_evenly((1, 2));
         let conv = self.t.opt("bvm_converged");
