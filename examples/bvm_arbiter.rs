@@ -7,6 +7,10 @@
 //!   a pentagon and a hexagon takes the mean, 2.5) — the paper's Fig. energy_landscapes_extrusion
 //!   (g–i) reading "a bubbly defect cell surrounded by VM cells";
 //! - `paper-all`: κ_if = 5 on every interface (the sentence's other reading);
+//!
+//!   both bending models start flat: level 0 has the stiffened cells' faces flat (κ_if → ∞) and
+//!   turns them curved before refining (`RunSpec::flat_below`), so their level-0 rows are that
+//!   limit, not level 0 with bending;
 //! - `bubbly`: every cell curved, no bending (the measured effect of a bubbly tissue).
 //!
 //! Every shell (T, Γ) is one pipeline run (`bubbly::pipeline`, cached under
@@ -58,8 +62,20 @@ fn spec(model: &str, t: u32, gamma: f64) -> RunSpec {
         "paper" => {
             s.kappa = 5.0;
             s.bending_cells = CellSet::Hexagons;
+            // Level 0 is the κ_if → ∞ limit (the hexagons flat: model (a)'s level 0), turned
+            // curved before the first refinement: from there levels 1–2 converge where bending
+            // on level 0's fans ran away ((2,0) at Γ = 0.6) and reach the same minimum where both
+            // converge ((2,0) Γ = 0.9, level 2: 13 digits; docs/shells.md).
+            s.flat = CellSet::Hexagons;
+            s.flat_below = Some(1);
         }
-        "paper-all" => s.kappa = 5.0,
+        "paper-all" => {
+            s.kappa = 5.0;
+            // The same continuation: level 0 all flat (the VM on level 0's mesh), every face
+            // curved from level 1.
+            s.flat = CellSet::All;
+            s.flat_below = Some(1);
+        }
         _ => {}
     }
     s.collapses = true;

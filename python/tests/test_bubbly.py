@@ -216,6 +216,11 @@ def test_cell_attributes_equal_the_cli(tmp_path):
                      tangential="average-all")
     close(r.energy, c["energy"])
     assert r.energy != cli(*args)["result"]["energy"]
+    # A cell list as the CLI's text or as a Python list.
+    c = cli(*args, "--flat", "0,7,12")["result"]
+    for cells in ("0,7,12", [0, 7, 12]):
+        r = bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", refine=0, flat=cells)
+        close(r.energy, c["energy"])
     attrs.write_text("cell,gamma_a\n0,0.8\n1,fast\n")
     with pytest.raises(ValueError) as e:
         bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "vm", cell_attributes=attrs)
@@ -269,8 +274,8 @@ def test_relax_takes_the_cli_options(tmp_path):
 
 def test_relax_takes_every_shell_option_by_its_flag_name():
     """The keywords are the library's shell options, so the newer ones need no Python edit."""
-    assert {"flat", "shared_face", "bending_cells", "bending_ramp", "bending_scheme", "remesh"} <= set(
-        bubbly.relax_options())
+    assert {"flat", "flat_below", "shared_face", "bending_cells", "bending_ramp", "bending_scheme",
+            "remesh"} <= set(bubbly.relax_options())
     args = ("shell", "--model", "bvm", "--ck", "2,0", "--refine", "0")
     c = cli(*args, "--flat", "hexagons")["result"]
     r = bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", refine=0, flat="hexagons")

@@ -173,7 +173,75 @@ fn bad_value(name: &str, v: &Value, msg: &str) -> String {
             values.join(", ")
         );
     }
+    // A wrong type or out-of-range number: serde names Rust's types ("usize"); say what to give.
+    let wanted = msg
+        .strip_prefix("invalid type: ")
+        .or_else(|| msg.strip_prefix("invalid value: "))
+        .and_then(|m| m.split_once(", expected "));
+    if let Some((_, what)) = wanted {
+        return format!(
+            "invalid value {shown} for '{}': expected {}",
+            flag(name),
+            plain(what)
+        );
+    }
     format!("invalid value {shown} for '{}': {msg}", flag(name))
+}
+
+/// A Rust type in serde's "expected …" as a user would say it.
+fn plain(what: &str) -> String {
+    match what {
+        "usize" | "u64" | "u32" | "u16" | "u8" => "a whole number ≥ 0".into(),
+        "isize" | "i64" | "i32" => "a whole number".into(),
+        "f64" | "f32" => "a number".into(),
+        "a boolean" => "true or false".into(),
+        "a string" => "text".into(),
+        w if w.starts_with("a sequence") => "a list".into(),
+        w if w.starts_with("struct ") || w.starts_with("a map") => "a table of options".into(),
+        w => w.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(serde::Deserialize, Debug, Default)]
+    #[serde(default)]
+    #[allow(dead_code)]
+    struct Opts {
+        refine: Option<usize>,
+        gamma: Option<f64>,
+        collapses: Option<bool>,
+    }
+
+    fn says(k: &str, v: Value) -> String {
+        let kw = Map::from_iter([(k.to_string(), v)]);
+        from_keywords::<Opts>(&kw).unwrap_err().to_string()
+    }
+
+    /// A value of the wrong type names the flag and what to give, not Rust's type names.
+    #[test]
+    fn wrong_types_name_the_flag_and_what_it_takes() {
+        let e = says("refine", Value::from("two"));
+        assert!(
+            e.contains("'two' for '--refine': expected a whole number ≥ 0"),
+            "{e}"
+        );
+        let e = says("refine", Value::from(-1));
+        assert!(
+            e.contains("-1 for '--refine': expected a whole number ≥ 0"),
+            "{e}"
+        );
+        let e = says("gamma", Value::from(vec![1.0]));
+        assert!(e.contains("for '--gamma': expected a number"), "{e}");
+        let e = says("collapses", Value::from("yes"));
+        assert!(
+            e.contains("for '--collapses': expected true or false"),
+            "{e}"
+        );
+        assert!(!e.contains("usize") && !e.contains('\n'), "{e}");
+    }
 }
 
 /// A number as a message shows it: plain when moderate, in exponent form when huge or tiny.

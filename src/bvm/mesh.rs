@@ -97,8 +97,10 @@ pub struct Body {
 }
 
 /// A set of cells named by class or listed: which cells keep flat faces (`--flat`), which carry
-/// interfacial bending (`--bending-cells`).
-#[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+/// interfacial bending (`--bending-cells`). Serialised as `"hexagons"` or `{"cells": [0, 7]}`;
+/// read from those, from the CLI's text (`"0,7,12"`) and from a bare list (`[0, 7, 12]`, as Python
+/// passes one).
+#[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum CellSet {
     /// No cell.
@@ -178,6 +180,51 @@ impl std::str::FromStr for CellSet {
                     })?,
             ),
         })
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for CellSet {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        use serde::de::{Error, MapAccess, SeqAccess, Visitor};
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = CellSet;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "none, all, hexagons, pentagons, non-pentagons or cell indices like 0,7,12",
+                )
+            }
+            fn visit_str<E: Error>(self, v: &str) -> std::result::Result<CellSet, E> {
+                v.parse().map_err(E::custom)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> std::result::Result<CellSet, A::Error> {
+                let mut cells = Vec::new();
+                while let Some(c) = a.next_element::<usize>()? {
+                    cells.push(c);
+                }
+                Ok(CellSet::Cells(cells))
+            }
+            fn visit_map<A: MapAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> std::result::Result<CellSet, A::Error> {
+                let Some(key) = a.next_key::<String>()? else {
+                    return Err(A::Error::custom("an empty map is not a cell set"));
+                };
+                if key != "cells" {
+                    return Err(A::Error::unknown_field(&key, &["cells"]));
+                }
+                let cells: Vec<usize> = a.next_value()?;
+                if a.next_key::<String>()?.is_some() {
+                    return Err(A::Error::custom("a cell set has one key, cells"));
+                }
+                Ok(CellSet::Cells(cells))
+            }
+        }
+        d.deserialize_any(V)
     }
 }
 

@@ -366,3 +366,33 @@ fn a_flat_start_turns_curved_before_it_is_refined() {
     s.flat_below = Some(0);
     assert!(s.check().is_err());
 }
+
+/// A cell set reads from its serialised form, the CLI's text and a bare list (Python's), and
+/// writes as before (cache keys unchanged); a bad one names what it expects.
+#[test]
+fn cell_sets_read_from_names_text_and_lists() {
+    let read = |j: &str| serde_json::from_str::<CellSet>(j);
+    let list = CellSet::Cells(vec![0, 7, 12]);
+    assert_eq!(read(r#""hexagons""#).unwrap(), CellSet::Hexagons);
+    assert_eq!(read(r#""non-pentagons""#).unwrap(), CellSet::NonPentagons);
+    assert_eq!(read(r#""0,7,12""#).unwrap(), list);
+    assert_eq!(read("[0, 7, 12]").unwrap(), list);
+    assert_eq!(read(r#"{"cells": [0, 7, 12]}"#).unwrap(), list);
+    assert_eq!(
+        serde_json::to_string(&list).unwrap(),
+        r#"{"cells":[0,7,12]}"#
+    );
+    assert_eq!(
+        serde_json::to_string(&CellSet::Hexagons).unwrap(),
+        r#""hexagons""#
+    );
+    for (bad, says) in [
+        (r#""hexagon""#, "cell indices like 0,7,12"),
+        ("[0, -1]", "-1"),
+        ("3", "cell indices like 0,7,12"),
+        (r#"{"cell": [1]}"#, "cells"),
+    ] {
+        let e = read(bad).unwrap_err().to_string();
+        assert!(e.contains(says), "{bad}: {e}");
+    }
+}

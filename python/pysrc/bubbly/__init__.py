@@ -470,7 +470,8 @@ def relax(shell: Shell, model: str = "vm", *,
     the BVM), ``topology`` "fixed" or "t1", ``cell_tensions`` a CSV of cell,gamma_a,gamma_b lines,
     ``cell_attributes`` a CSV whose header names cell and any of gamma_a, gamma_b, kappa_if, flat
     (an empty field: the run's default for that cell; see docs/shells.md), ``flat`` and
-    ``bending_cells`` a class of cells, ``remesh``. Besides: ``checkpoint`` a file saved after
+    ``bending_cells`` a class of cells ("hexagons") or cell indices ("0,7,12" or [0, 7, 12]),
+    ``flat_below`` the level from which ``flat``'s cells turn curved, ``remesh``. Besides: ``checkpoint`` a file saved after
     every level, ``resume`` from it, ``checkpoint_every`` seconds inside a plain level.
 
     ``progress(level, iteration, energy, grad_norm)`` is called every ``progress_every``

@@ -14,7 +14,9 @@ use crate::plot::{self, Draw, LinePanel, Series, Style};
 use crate::{Ctx, Outcome};
 use bubbly::bvm::mesh::{BodyKind, FaceKind};
 use bubbly::geom::{dot, scale, sub};
-use bubbly::pipeline::{RunResult, RunSpec, ShellSpec, rebuild};
+use bubbly::pipeline::{
+    BendingScheme, CellSet, Method, RunResult, RunSpec, ShellSpec, Tangential, rebuild,
+};
 use bubbly::render::section::{Plane, clip_polygon, clip_polyline, section};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
@@ -28,20 +30,36 @@ fn t1(ctx: &Ctx) -> u32 {
     if ctx.quick { 2 } else { 12 }
 }
 
-/// The run at every Γ = Γ_a = Γ_b.
+/// The run at every Γ = Γ_a = Γ_b: κ_if = 5 on the hexagons (the paper's reading), BVM level 1.
+/// Bending on level 0's fans (one bending point per face) ran away or crept at (12,0); so level 0
+/// is the κ_if → ∞ limit (hexagons flat, `RunSpec::flat_below`), turned curved before refining,
+/// and level 1 reaches κ_if by the ramp under the averaged rounds (the CLI's bending defaults).
+/// The panels' Γ come first: the pool runs the list from both ends.
 pub fn runs(ctx: &Ctx) -> Runs {
     let gs: Vec<f64> = if ctx.quick {
         vec![0.5, 0.7, 1.0]
     } else {
-        vec![0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
+        vec![0.5, 0.7, 0.6, 1.0, 0.8, 0.9]
     };
     gs.into_iter()
         .map(|g| {
-            let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: t1(ctx), t2: 0 }, g, 0);
+            let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: t1(ctx), t2: 0 }, g, 1);
             shells::limits(ctx, &mut s);
             s.kappa = KAPPA;
+            s.bending_cells = CellSet::Hexagons;
+            s.flat = CellSet::Hexagons;
+            s.flat_below = Some(1);
+            s.tangential = Tangential::EveryLevel;
+            s.bending_ramp = s.auto_bending_ramp();
+            s.bending_scheme = BendingScheme::Star;
             // L-BFGS (the default's first phase) diverges with bending here.
-            shells::newton(&mut s);
+            s.method = Method::Newton;
+            s.tol = 1e-6;
+            if !ctx.quick {
+                // (4,0) at Γ = 0.7 needs 359 Newton steps at level 1 (84 s).
+                s.max_iter = 3000;
+                s.max_seconds = Some(7200.0);
+            }
             (format!("{STEM} (Γ = {g})"), s)
         })
         .collect()
@@ -73,7 +91,9 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     let mut sec_t = Table::new(format!("{STEM}-sections"), SECTION_COLUMNS);
     let mut pics = Vec::new();
     let mut level = 0;
-    for (what, s) in runs(ctx) {
+    let mut list = runs(ctx);
+    list.sort_by(|a, b| a.1.gamma_a.total_cmp(&b.1.gamma_a));
+    for (what, s) in list {
         let g = s.gamma_a;
         level = s.level;
         let r = shells::get(ctx, &what, &s)?;
@@ -363,7 +383,7 @@ impl Draw for Fig {
         DB::ErrorType: 'static,
     {
         let title = format!(
-            "fig:energy_landscapes_extrusion (g–i, BVM) — ({},0) shell, κ_if = {KAPPA}, BVM level {}",
+            "fig:energy_landscapes_extrusion (g–i, BVM) — ({},0) shell, κ_if = {KAPPA} on the hexagons, BVM level {}",
             self.t1, self.level
         );
         let body = root.titled(&title, plot::font(28.0))?;
