@@ -29,8 +29,8 @@
 //! Every CSV row names its model.
 //!
 //! Usage: `cargo run --release --example bvm_arbiter [-- --models flat-hexagons,bubbly --t 2,3,4,6
-//! --t-bending 2,3 --jobs 2]` (`--t-bending`: the sizes of the bending models, default those of
-//! `--t`; (8,0) all-bubbly runs take minutes each, and at Γ = 0.6 its level 1 stopped at the
+//! --t-bending 2,3 --t-bubbly 2 --jobs 2]` (`--t-bending`, `--t-bubbly`: the sizes of the bending
+//! models and of `bubbly`, default those of `--t`; (8,0) all-bubbly runs take minutes each, and at Γ = 0.6 its level 1 stopped at the
 //! round limit).
 use bubbly::continuum::{scene::*, solve};
 use bubbly::params::*;
@@ -136,19 +136,18 @@ fn arg(name: &str) -> Option<String> {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let ts: Vec<u32> = arg("--t")
-        .unwrap_or_else(|| "2,3,4,6".into())
-        .split(',')
-        .map(|s| s.trim().parse())
-        .collect::<Result<_, _>>()?;
-    // The sizes of the bending models (`paper`, `paper-all`), if not those of --t.
-    let ts_bending: Vec<u32> = match arg("--t-bending") {
-        Some(list) => list
+    let sizes = |flag: &str, default: &str| -> Result<Vec<u32>, std::num::ParseIntError> {
+        arg(flag)
+            .unwrap_or_else(|| default.into())
             .split(',')
             .map(|s| s.trim().parse())
-            .collect::<Result<_, _>>()?,
-        None => ts.clone(),
+            .collect()
     };
+    let ts = sizes("--t", "2,3,4,6")?;
+    let t_list = arg("--t").unwrap_or_else(|| "2,3,4,6".into());
+    // The sizes of the bending models (`paper`, `paper-all`) and of `bubbly`, if not those of --t.
+    let ts_bending = sizes("--t-bending", &t_list)?;
+    let ts_bubbly = sizes("--t-bubbly", &t_list)?;
     let jobs: usize = arg("--jobs").map_or(Ok(2), |s| s.parse())?;
     let models: Vec<&'static str> = match arg("--models") {
         None => MODELS.to_vec(),
@@ -169,10 +168,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut todo: Vec<(&str, u32, f64)> = models
         .iter()
         .flat_map(|&m| {
-            let sizes = if m.starts_with("paper") {
-                &ts_bending
-            } else {
-                &ts
+            let sizes = match m {
+                "paper" | "paper-all" => &ts_bending,
+                "bubbly" => &ts_bubbly,
+                _ => &ts,
             };
             sizes
                 .iter()

@@ -130,8 +130,8 @@ pub struct LadderOptions {
 
 impl LadderOptions {
     /// `solver` at the free levels; at the regularised ones the same solver with each round
-    /// capped at [`RegulariseOptions`]' default steps, and `solver.max_seconds` also the budget
-    /// of each level's rounds (what `bubbly shell` runs).
+    /// capped at [`RegulariseOptions`]' default steps, `solver.max_iter` the level's steps over
+    /// all its rounds and `solver.max_seconds` also the budget of each level's rounds (what `bubbly shell` runs).
     pub fn new(tangential: Tangential, solver: SolverOptions) -> Self {
         let regularise = RegulariseOptions {
             inner: SolverOptions {
@@ -139,6 +139,7 @@ impl LadderOptions {
                 ..solver.clone()
             },
             max_seconds: solver.max_seconds,
+            max_iter: Some(solver.max_iter),
             ..Default::default()
         };
         Self {

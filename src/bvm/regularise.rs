@@ -39,6 +39,9 @@ pub struct RegulariseOptions {
     /// caps each round's steps. They run with [`Motion::NormalJunctions`] and no stall test.
     pub inner: SolverOptions,
     pub max_rounds: usize,
+    /// The whole level's budget of inner steps, summed over its rounds (None: only the rounds
+    /// limit): what `--max-iter` means at a regularised level, so that a small limit stops it.
+    pub max_iter: Option<usize>,
     /// Jacobi averaging sweeps per round (20: fewest seconds on the (2,0) shell at level 2).
     pub sweeps: usize,
     /// Converged when the round's largest displacement, rigid motion removed ([`Round::shape_move`]),
@@ -65,6 +68,7 @@ impl Default for RegulariseOptions {
                 ..SolverOptions::bvm()
             },
             max_rounds: 200,
+            max_iter: None,
             sweeps: 20,
             move_tol: 1e-6,
             energy_rtol: 1e-11,
@@ -358,11 +362,18 @@ pub fn minimise_regularised_observed(
         let done = done || settled;
         let secs = clock.elapsed().as_secs_f64();
         let out_of_time = opts.max_seconds.is_some_and(|t| secs > t);
-        if done || rounds.len() >= opts.max_rounds || out_of_time {
+        let steps: usize = rounds.iter().map(|r| r.iterations).sum();
+        let out_of_steps = opts.max_iter.is_some_and(|n| steps >= n);
+        if done || rounds.len() >= opts.max_rounds || out_of_steps || out_of_time {
             let termination = if done {
                 Termination::Converged {
                     grad_norm: r.grad_norm,
                     tol: inner.tol,
+                }
+            } else if out_of_steps {
+                Termination::IterationLimit {
+                    limit: opts.max_iter.unwrap_or(steps),
+                    grad_norm: r.grad_norm,
                 }
             } else if out_of_time {
                 Termination::TimeLimit {

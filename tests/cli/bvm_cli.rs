@@ -309,3 +309,47 @@ fn halted_run_resumes_to_the_same_result() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("not a bubbly checkpoint"));
 }
+
+/// `--max-iter` decides a regularised level too: the (2,0) level 1 under the averaged rounds
+/// needs more than 5 inner steps, so a limit of 5 stops it there (exit 3, the limit named), where
+/// it once ran on to its 200-round limit whatever the flag said.
+#[test]
+fn max_iter_stops_a_regularised_level() {
+    let out = bubbly()
+        .args([
+            "shell",
+            "--model",
+            "bvm",
+            "--ck",
+            "2,0",
+            "--refine",
+            "1",
+            "--tangential",
+            "average-all",
+            "--max-iter",
+            "5",
+            "--json",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let last = v["result"]["levels"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .clone();
+    assert_eq!(last["level"], 1);
+    let msg = last["message"].as_str().unwrap();
+    assert!(msg.contains("iteration limit 5"), "{msg}");
+    let steps = last["iterations"].as_u64().unwrap();
+    // The round in which the limit is reached finishes (at most 8 inner steps per round).
+    assert!((5..5 + 8).contains(&steps), "{steps} steps");
+}

@@ -236,7 +236,7 @@ impl Draw for Fig {
                 y_label: label.to_string(),
                 series,
                 legend: Some(SeriesLabelPosition::UpperRight),
-                headroom: 0.9,
+                headroom: 1.4,
                 ..Default::default()
             };
             plot::line_panel(&areas[qi], &p)?;
