@@ -1,5 +1,7 @@
-//! The BVM panels (g–i) of `fig:energy_landscapes_extrusion`: a (12,0) Caspar–Klug shell with
-//! interfacial bending κ_if = 5 against Γ = Γ_a = Γ_b: (g) cross sections through a pentagon at
+//! The BVM panels (g–i) of `fig:energy_landscapes_extrusion`: a Caspar–Klug shell with
+//! interfacial bending κ_if = 5 on the hexagons against Γ = Γ_a = Γ_b (the paper's is (12,0);
+//! this one is (4,0), whose level 1 converges in 1–3 min per Γ, where the (12,0) level 1 had not
+//! finished after 90 min per Γ: docs/shells.md, "Row 20"): (g) cross sections through a pentagon at
 //! Γ = 0.5, 0.7, 1.0; (h) the pentagons' opening angle and (i) their outer (basal) interface area,
 //! BVM against the VM start.
 //!
@@ -27,7 +29,7 @@ const KAPPA: f64 = 5.0;
 
 /// The (T1, 0) shell's size.
 fn t1(ctx: &Ctx) -> u32 {
-    if ctx.quick { 2 } else { 12 }
+    if ctx.quick { 2 } else { 4 }
 }
 
 /// The run at every Γ = Γ_a = Γ_b: κ_if = 5 on the hexagons (the paper's reading), BVM level 1.
@@ -56,9 +58,9 @@ pub fn runs(ctx: &Ctx) -> Runs {
             s.method = Method::Newton;
             s.tol = 1e-6;
             if !ctx.quick {
-                // (4,0) at Γ = 0.7 needs 359 Newton steps at level 1 (84 s).
-                s.max_iter = 3000;
-                s.max_seconds = Some(7200.0);
+                // The converged (4,0) stages took ≤ 470 Newton steps (Γ = 0.6, level 1, 159 s).
+                s.max_iter = 1500;
+                s.max_seconds = Some(3600.0);
             }
             (format!("{STEM} (Γ = {g})"), s)
         })
