@@ -15,7 +15,6 @@ use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, Series, Style};
 use crate::{Ctx, Outcome};
 use bubbly::bvm::mesh::{BodyKind, FaceKind};
-use bubbly::geom::{dot, scale, sub};
 use bubbly::pipeline::{
     BendingScheme, CellSet, Method, RunResult, RunSpec, ShellSpec, Tangential, rebuild,
 };
@@ -156,21 +155,11 @@ struct SectionPic {
     lines: Vec<(FaceKind, Vec<[f64; 2]>)>,
 }
 
-/// The fixed in-plane direction: x unless the axis is near it, then y (as `shells::section_view`).
-fn in_plane(axis: [f64; 3]) -> [f64; 3] {
-    let t = if axis[0].abs() < 0.8 {
-        [1.0, 0.0, 0.0]
-    } else {
-        [0.0, 1.0, 0.0]
-    };
-    sub(t, scale(axis, dot(t, axis)))
-}
-
 fn section_pic(r: &RunResult, cell: usize, title: String) -> R<SectionPic> {
     let (_, mesh) = rebuild(r)?;
     let (centre, axis) = cell_axis(r, Model::Bvm, cell)?;
-    let (plane, u, w) =
-        Plane::spanned(centre, in_plane(axis), axis).ok_or("degenerate section plane")?;
+    let (plane, u, w) = Plane::spanned(centre, shells::perpendicular(axis), axis)
+        .ok_or("degenerate section plane")?;
     // The window: half-width 2.6 cell heights, shifted inward (the shell curves away below).
     let h = r.bvm.cells[cell].height.max(0.5);
     let half = 2.6 * h;

@@ -486,6 +486,20 @@ pub fn pic(
     })
 }
 
+/// The unit direction perpendicular to a (unit) cell axis that the section views and cuts use:
+/// x made orthogonal to the axis, or y where the axis is near x.
+pub fn perpendicular(axis: [f64; 3]) -> [f64; 3] {
+    let t = if axis[0].abs() < 0.8 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let d = axis[0] * t[0] + axis[1] * t[1] + axis[2] * t[2];
+    let perp = [t[0] - d * axis[0], t[1] - d * axis[1], t[2] - d * axis[2]];
+    let n = (perp[0].powi(2) + perp[1].powi(2) + perp[2].powi(2)).sqrt();
+    [perp[0] / n, perp[1] / n, perp[2] / n]
+}
+
 /// A cross section through a cell: a slab `thickness` thick behind the plane through the shell
 /// centre that contains the cell's radial axis, seen perpendicular to it, framed around the cell.
 pub fn section_view(
@@ -495,16 +509,7 @@ pub fn section_view(
     thickness: f64,
     size: u32,
 ) -> View {
-    // A direction perpendicular to the axis.
-    let t = if axis[0].abs() < 0.8 {
-        [1.0, 0.0, 0.0]
-    } else {
-        [0.0, 1.0, 0.0]
-    };
-    let d = axis[0] * t[0] + axis[1] * t[1] + axis[2] * t[2];
-    let mut perp = [t[0] - d * axis[0], t[1] - d * axis[1], t[2] - d * axis[2]];
-    let n = (perp[0].powi(2) + perp[1].powi(2) + perp[2].powi(2)).sqrt();
-    perp = [perp[0] / n, perp[1] / n, perp[2] / n];
+    let perp = perpendicular(axis);
     View {
         dir: perp,
         up: axis,
