@@ -35,7 +35,7 @@
 use bubbly::continuum::{scene::*, solve};
 use bubbly::params::*;
 use bubbly::pipeline::{
-    BendingScheme, CellRow, CellSet, Method, RunResult, RunSpec, ShellSpec, Tangential, run_cached,
+    CellRow, CellSet, Method, RunResult, RunSpec, ShellSpec, Tangential, run_cached,
 };
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -83,12 +83,9 @@ fn spec(model: &str, t: u32, gamma: f64) -> RunSpec {
     s.tangential = Tangential::AverageAll;
     if s.kappa > 0.0 {
         // Bending converges only with level 0's fan centres averaged too and κ_if reached by
-        // continuation (docs/shells.md, "Bending by continuation"): the CLI's defaults.
-        s.tangential = Tangential::EveryLevel;
-        s.bending_ramp = s.auto_bending_ramp();
-        // The scheme that converges stiff bending under the averaged rounds (docs/shells.md,
-        // "Two bending schemes"): star_perp runs away at level 1 or 2 on (2,0) at Γ = 0.4–0.6.
-        s.bending_scheme = BendingScheme::Star;
+        // continuation, under the `star` scheme (star_perp runs away at level 1 or 2 on (2,0) at
+        // Γ = 0.4–0.6): the CLI's defaults.
+        s.bending_defaults();
     }
     // Projected Newton throughout (the inner solves of the regularised levels too): at level 0 it
     // converges shells where the default's L-BFGS fallback stalls just above the tolerance

@@ -343,6 +343,15 @@ impl RunSpec {
             .fold(self.kappa, f64::max)
     }
 
+    /// What converges a bending run, the CLI's and the API's defaults when it has κ_if: every
+    /// level averaged (level 0's fan centres too), κ_if reached by [`RunSpec::auto_bending_ramp`],
+    /// the `star` scheme (docs/shells.md, "Bending by continuation", "Two bending schemes").
+    pub fn bending_defaults(&mut self) {
+        self.tangential = Tangential::EveryLevel;
+        self.bending_ramp = self.auto_bending_ramp();
+        self.bending_scheme = crate::bvm::BendingScheme::Star;
+    }
+
     /// Decades of a κ_if ramp that start it one decade below κ_if = 1 (at most κ_if/10): the
     /// CLI's and the API's default for a bending run.
     pub fn auto_bending_ramp(&self) -> u32 {

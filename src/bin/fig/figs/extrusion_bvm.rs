@@ -15,9 +15,7 @@ use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, Series, Style};
 use crate::{Ctx, Outcome};
 use bubbly::bvm::mesh::{BodyKind, FaceKind};
-use bubbly::pipeline::{
-    BendingScheme, CellSet, Method, RunResult, RunSpec, ShellSpec, Tangential, rebuild,
-};
+use bubbly::pipeline::{CellSet, Method, RunResult, RunSpec, ShellSpec, rebuild};
 use bubbly::render::section::{Plane, clip_polygon, clip_polyline, section};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
@@ -50,9 +48,7 @@ pub fn runs(ctx: &Ctx) -> Runs {
             s.bending_cells = CellSet::Hexagons;
             s.flat = CellSet::Hexagons;
             s.flat_below = Some(1);
-            s.tangential = Tangential::EveryLevel;
-            s.bending_ramp = s.auto_bending_ramp();
-            s.bending_scheme = BendingScheme::Star;
+            s.bending_defaults();
             // L-BFGS (the default's first phase) diverges with bending here.
             s.method = Method::Newton;
             s.tol = 1e-6;
