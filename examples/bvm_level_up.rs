@@ -2,13 +2,22 @@
 //! each further level, by Newton (`free`) or the regularised scheme (`reg`), printing each level's
 //! result and the vertices an averaging sweep would still move most. Usage:
 //! `cargo run --release --example bvm_level_up -- mesh.json levels free|reg|regc seconds [max_rounds]`
-//! (`regc`: regularised with collapse handling).
+//! (`regc`: regularised with collapse handling; `BVM_RTOL`, `BVM_PULL_RTOL`, `BVM_INNER_ITER`,
+//! `BVM_REMESH=1` set its collapse thresholds, inner Newton steps per round and remeshing).
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{CollapseOptions, min_relative_facet_area};
 use bubbly::bvm::minimise::{Method, minimise};
 use bubbly::bvm::regularise::{RegulariseOptions, minimise_regularised};
 use bubbly::constrained::SolverOptions;
 use std::time::Instant;
+
+/// A numeric setting from the environment (the experiments' knobs), else `default`.
+fn env(name: &str, default: f64) -> f64 {
+    std::env::var(name)
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
@@ -23,8 +32,19 @@ fn main() {
                 &mut m,
                 &RegulariseOptions {
                     max_seconds: Some(secs),
-                    collapses: (a[3] == "regc").then(CollapseOptions::default),
+                    collapses: (a[3] == "regc").then(|| CollapseOptions {
+                        rtol: env("BVM_RTOL", 1e-4),
+                        pull_rtol: env("BVM_PULL_RTOL", 1e-3),
+                        ..Default::default()
+                    }),
                     max_rounds: a.get(5).and_then(|s| s.parse().ok()).unwrap_or(200),
+                    remesh: std::env::var("BVM_REMESH")
+                        .is_ok()
+                        .then(bubbly::bvm::remesh::RemeshOptions::default),
+                    inner: SolverOptions {
+                        max_iter: env("BVM_INNER_ITER", 8.0) as usize,
+                        ..RegulariseOptions::default().inner
+                    },
                     ..Default::default()
                 },
             )
@@ -44,6 +64,17 @@ fn main() {
                 min_relative_facet_area(&m)
             );
             largest_moves(&m);
+            if std::env::var("BVM_ROUNDS").is_ok() {
+                for (i, x) in r.rounds.iter().enumerate() {
+                    println!(
+                        "  round {i}: E {:.10} |p| {:.2e} it {} inner converged {} shape move {:.1e} {:.1} s",
+                        x.energy, x.grad_norm, x.iterations, x.inner_converged, x.shape_move, x.seconds
+                    );
+                }
+            }
+            if let Ok(path) = std::env::var("BVM_DUMP") {
+                std::fs::write(&path, serde_json::to_string(&m).unwrap()).unwrap();
+            }
         } else {
             let r = minimise(
                 &mut m,
