@@ -68,7 +68,12 @@ fn main() {
                 for (i, x) in r.rounds.iter().enumerate() {
                     println!(
                         "  round {i}: E {:.10} |p| {:.2e} it {} inner converged {} shape move {:.1e} {:.1} s",
-                        x.energy, x.grad_norm, x.iterations, x.inner_converged, x.shape_move, x.seconds
+                        x.energy,
+                        x.grad_norm,
+                        x.iterations,
+                        x.inner_converged,
+                        x.shape_move,
+                        x.seconds
                     );
                 }
             }

@@ -29,10 +29,21 @@ fn main() {
         }
         Control::Continue
     };
-    let r = minimise_with(&mut m.clone(), &opts, motion, &mut obs, &mut Reuse::default(), None)
-        .expect("minimise");
+    let r = minimise_with(
+        &mut m.clone(),
+        &opts,
+        motion,
+        &mut obs,
+        &mut Reuse::default(),
+        None,
+    )
+    .expect("minimise");
     let p = p0.expect("a step");
-    println!("level {} |p| after one step {:.3e}", m.level, r.solve.grad_norm);
+    println!(
+        "level {} |p| after one step {:.3e}",
+        m.level, r.solve.grad_norm
+    );
+    report_collapses(&m);
     let jn = m.junction_neighbours();
     let nv = m.n_vertices();
     let mut cells = vec![std::collections::BTreeSet::new(); nv];
@@ -73,6 +84,30 @@ fn main() {
             cells[u],
             jn[u].len(),
             worst[u]
+        );
+    }
+}
+
+/// The collapses a check would find at the mesh's positions, and whether each contracts alone.
+pub fn report_collapses(m: &BvmMesh) {
+    use bubbly::bvm::collapse::{CollapseOptions, contract, find_collapses, find_folds};
+    let copts = CollapseOptions::default();
+    let (groups, ne, nf) = find_collapses(m, &m.x, None, &copts);
+    println!("collapsed (no pull test): {ne} junction edges, {nf} polygons");
+    for g in groups.iter().take(12) {
+        let r = contract(&mut m.clone(), std::slice::from_ref(g));
+        println!(
+            "  group {g:?}: {}",
+            r.map_or_else(|e| e.to_string(), |_| "contracts".into())
+        );
+    }
+    let folds = find_folds(m, &m.x, None, &copts);
+    println!("folds: {}", folds.len());
+    for &(v, e) in folds.iter().take(12) {
+        let r = bubbly::bvm::collapse::resolve_fold(&mut m.clone(), v, e);
+        println!(
+            "  fold {v} on {e:?}: {}",
+            r.map_or_else(|e| e.to_string(), |_| "resolves".into())
         );
     }
 }

@@ -49,7 +49,9 @@ pub struct CollapseOptions {
     pub pull_tol: f64,
     /// How often (in accepted steps) a running minimisation checks for collapsed elements.
     pub check_every: usize,
-    /// Maximum number of contraction rounds.
+    /// Maximum number of contraction rounds (the iteration limit, shared by the rounds, bounds a
+    /// run too): 200 stopped the 400-cell random shell at Γ = 0.5 short of its level-0 minimum,
+    /// which takes 282–326 rounds (most of them fold resolutions).
     pub max_rounds: usize,
 }
 
@@ -60,7 +62,7 @@ impl Default for CollapseOptions {
             pull_rtol: 1e-3,
             pull_tol: 1e-2,
             check_every: 5,
-            max_rounds: 200,
+            max_rounds: 2000,
         }
     }
 }
@@ -645,26 +647,107 @@ pub enum Handled {
 }
 
 /// One topological repair at the current positions (projected gradient `p`, if known): contract
-/// the collapsed elements that can be contracted, or, if nothing has collapsed, resolve the folds.
-/// None if there was nothing to do (or nothing that could be done).
+/// the collapsed elements that can be contracted, or, if nothing has collapsed (or nothing
+/// collapsed can be contracted), resolve the folds. None if there was nothing to do (or nothing
+/// that could be done).
 pub fn collapse_step(
     mesh: &mut BvmMesh,
     p: Option<&[f64]>,
     copts: &CollapseOptions,
 ) -> Option<Handled> {
-    let (groups, edges, faces) = find_collapses(mesh, &mesh.x, p, copts);
-    if !groups.is_empty() {
-        return contract_what_can(mesh, &groups).map(|contraction| Handled::Contracted {
-            edges,
-            faces,
-            contraction,
-        });
+    collapse_step_except(mesh, p, copts, &mut Refused::default())
+}
+
+/// What a [`Collapses`] could not handle on the current topology: merge groups that would pinch
+/// a polygon or empty a body, folds whose flip or split is impossible. Vertex indices are the
+/// current mesh's, so the memory is cleared whenever the mesh changes.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Refused {
+    groups: std::collections::HashSet<Vec<usize>>,
+    folds: std::collections::HashSet<(usize, [usize; 2])>,
+}
+
+impl Refused {
+    pub fn len(&self) -> usize {
+        self.groups.len() + self.folds.len()
     }
-    let folds = find_folds(mesh, &mesh.x, p, copts);
-    let n = folds
-        .iter()
-        .filter(|&&(c, e)| resolve_fold(mesh, c, e).is_ok())
-        .count();
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn sorted(g: &[usize]) -> Vec<usize> {
+        let mut g = g.to_vec();
+        g.sort_unstable();
+        g
+    }
+
+    /// The collapsed elements and folds at x that are not known to be impossible.
+    fn due(
+        &self,
+        mesh: &BvmMesh,
+        x: &[f64],
+        p: Option<&[f64]>,
+        copts: &CollapseOptions,
+    ) -> (Vec<Vec<usize>>, usize, usize, Vec<(usize, [usize; 2])>) {
+        let (groups, ne, _) = find_collapses(mesh, x, p, copts);
+        let mut kept = Vec::with_capacity(groups.len());
+        let (mut edges, mut faces) = (0, 0);
+        for (i, g) in groups.into_iter().enumerate() {
+            if !self.groups.contains(&Self::sorted(&g)) {
+                if i < ne {
+                    edges += 1;
+                } else {
+                    faces += 1;
+                }
+                kept.push(g);
+            }
+        }
+        let folds = find_folds(mesh, x, p, copts)
+            .into_iter()
+            .filter(|f| !self.folds.contains(f))
+            .collect();
+        (kept, edges, faces, folds)
+    }
+}
+
+/// [`collapse_step`] skipping what `refused` names, and adding to it what cannot be handled now.
+fn collapse_step_except(
+    mesh: &mut BvmMesh,
+    p: Option<&[f64]>,
+    copts: &CollapseOptions,
+    refused: &mut Refused,
+) -> Option<Handled> {
+    let (groups, edges, faces, folds) = refused.due(mesh, &mesh.x, p, copts);
+    if !groups.is_empty() {
+        if let Some(contraction) = contract_what_can(mesh, &groups) {
+            refused.groups.clear();
+            refused.folds.clear();
+            return Some(Handled::Contracted {
+                edges,
+                faces,
+                contraction,
+            });
+        }
+        // Nothing here can be contracted (each would pinch a polygon or empty a body): remember
+        // that, and let the folds be resolved rather than blocked behind it.
+        refused
+            .groups
+            .extend(groups.iter().map(|g| Refused::sorted(g)));
+    }
+    let mut n = 0;
+    for (c, e) in folds {
+        if resolve_fold(mesh, c, e).is_ok() {
+            n += 1;
+        } else {
+            refused.folds.insert((c, e));
+        }
+    }
+    if n > 0 {
+        // Fold resolutions keep the vertex numbering, but the facets changed.
+        refused.groups.clear();
+        refused.folds.clear();
+    }
     (n > 0).then_some(Handled::Folds(n))
 }
 
@@ -678,6 +761,13 @@ pub struct Collapses {
     pub vertices_removed: usize,
     pub polygons_removed: usize,
     pub folds: usize,
+    /// What could not be handled on the current topology (not watched for again until the mesh
+    /// changes): without it one impossible fold ended the checks for the rest of a run, and
+    /// edges shrinking afterwards were never contracted (400-cell random shell, Γ = 0.5, level 0:
+    /// junctions of 1e-7 at the iteration limit).
+    pub refused: Refused,
+    /// Whether the last [`Change::apply`] added to `refused`.
+    learned: bool,
 }
 
 impl Collapses {
@@ -708,20 +798,30 @@ impl Collapses {
 impl Change<BvmMesh, BvmError> for Collapses {
     /// Checked every `check_every` steps: anything collapsed or folded at the current positions?
     fn due(&mut self, topo: &BvmMesh, pr: &Progress<'_>) -> bool {
-        let (x, p) = (&pr.state.x, &pr.state.p);
-        pr.iteration % self.opts.check_every.max(1) == 0
-            && (!find_collapses(topo, x, Some(p), &self.opts).0.is_empty()
-                || !find_folds(topo, x, Some(p), &self.opts).is_empty())
+        if !pr.iteration.is_multiple_of(self.opts.check_every.max(1)) {
+            return false;
+        }
+        let (groups, _, _, folds) =
+            self.refused
+                .due(topo, &pr.state.x, Some(&pr.state.p), &self.opts);
+        !groups.is_empty() || !folds.is_empty()
     }
 
     fn apply(&mut self, mesh: &mut BvmMesh, p: Option<&[f64]>) -> Result<usize> {
-        Ok(match collapse_step(mesh, p, &self.opts) {
+        let before = self.refused.len();
+        let step = collapse_step_except(mesh, p, &self.opts, &mut self.refused);
+        self.learned = step.is_none() && self.refused.len() > before;
+        Ok(match step {
             Some(h) => {
                 self.count(h);
                 1
             }
             None => 0,
         })
+    }
+
+    fn learned(&mut self) -> bool {
+        std::mem::take(&mut self.learned)
     }
 }
 

@@ -693,4 +693,8 @@ impl Change<BvmMesh, BvmError> for CollapsesThenRemesh {
         }
         self.remesh(mesh)
     }
+
+    fn learned(&mut self) -> bool {
+        self.collapses.as_mut().is_some_and(|c| c.learned())
+    }
 }

@@ -297,4 +297,8 @@ impl Change<BvmMesh, BvmError> for FlipsThenCollapses {
             n => Ok(n),
         }
     }
+
+    fn learned(&mut self) -> bool {
+        self.collapses.learned()
+    }
 }

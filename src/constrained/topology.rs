@@ -6,7 +6,8 @@
 //!
 //! Rounds: while fewer than `max_rounds` changes have been made, the minimisation runs "checked"
 //! (the change's watch may stop it, and the caller may bound it); after that, or once a watch
-//! fired on something the change could not handle, one last unchecked minimisation ends the run.
+//! fired on something the change could not handle and did not learn to ignore (at most
+//! `max_rounds` such refusals), one last unchecked minimisation ends the run.
 
 use super::{Control, Progress, Report};
 use std::borrow::Borrow;
@@ -21,6 +22,12 @@ pub trait Change<M, E> {
     /// Make the changes due at the mesh's positions (`p`: the last projected gradient, if
     /// known); returns how many were made (0: nothing to do, or nothing that could be done).
     fn apply(&mut self, mesh: &mut M, p: Option<&[f64]>) -> Result<usize, E>;
+    /// After an [`Change::apply`] that made no change: whether it remembered what it could not
+    /// handle, so that [`Change::due`] will not fire on that again and the checked rounds can go
+    /// on (otherwise the rest of the run is unchecked).
+    fn learned(&mut self) -> bool {
+        false
+    }
 }
 
 /// What to do when a minimisation ended unconverged (not stopped by the watch) and the change
@@ -59,7 +66,7 @@ pub fn minimise_with_changes<M, E, R: Borrow<Report>>(
         &mut dyn FnMut(&M, &Progress<'_>) -> Control,
     ) -> Result<R, E>,
 ) -> Result<Outcome<R>, E> {
-    let (mut rounds, mut changes, mut iterations) = (0, 0, 0);
+    let (mut rounds, mut changes, mut iterations, mut refusals) = (0, 0, 0, 0);
     let mut checks_on = true;
     let report = loop {
         let checked = checks_on && rounds < max_rounds;
@@ -82,6 +89,11 @@ pub fn minimise_with_changes<M, E, R: Borrow<Report>>(
         }
         let n = change.apply(mesh, last_p.as_deref())?;
         if n == 0 {
+            if fired && refusals < max_rounds && change.learned() {
+                // The watch will not fire on that again: go on checking.
+                refusals += 1;
+                continue;
+            }
             if fired || nothing == WhenNothingToChange::FinalRun {
                 // Nothing to handle: minimise on, unchecked.
                 checks_on = false;

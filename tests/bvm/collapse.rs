@@ -354,3 +354,26 @@ fn driver_converges_where_the_fixed_topology_minimiser_stalls() {
         );
     }
 }
+
+/// The random-shell figures' reference shell at Γ = 0.5 (400 cells, level 0, the figures' limits:
+/// L-BFGS then Newton, |p| ≤ 1e-4, 20 000 iterations shared by the topology rounds). A check once
+/// fired on a fold whose flip was impossible, found nothing it could do, and every later round
+/// ran unchecked: junction edges shrank to 1e-7 without being contracted and the run stopped at
+/// the iteration limit with |p| = 1.4. Now what cannot be handled is remembered and the checks go
+/// on (282 contraction and fold rounds: more than the 200 the round limit used to allow).
+#[test]
+fn an_impossible_fold_does_not_end_the_collapse_checks() {
+    use bubbly::pipeline::{RunSpec, ShellSpec};
+    let mut s = RunSpec::new(ShellSpec::Random { n: 400, seed: 1 }, 0.5, 0);
+    s.method = Method::Auto;
+    s.tol = 1e-4;
+    s.max_iter = 20_000;
+    s.collapses = true;
+    let r = bubbly::pipeline::run(&s).unwrap();
+    assert!(r.converged, "{}", r.message);
+    let l0 = &r.levels[0];
+    assert!(
+        l0.grad_norm <= 1e-4 && l0.max_volume_error <= 1e-10,
+        "{l0:?}"
+    );
+}
