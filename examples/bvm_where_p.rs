@@ -11,7 +11,7 @@ fn main() {
     let a: Vec<String> = std::env::args().collect();
     let text = std::fs::read_to_string(&a[1]).expect("read");
     let v: serde_json::Value = serde_json::from_str(&text).expect("json");
-    let mut m: BvmMesh = serde_json::from_value(v.get("mesh").cloned().unwrap_or(v)).expect("mesh");
+    let m: BvmMesh = serde_json::from_value(v.get("mesh").cloned().unwrap_or(v)).expect("mesh");
     let n: usize = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(20);
     let motion = if a.get(3).map(String::as_str) == Some("normal") {
         Motion::NormalJunctions
@@ -55,8 +55,6 @@ fn main() {
             worst[u] = worst[u].min(q);
         }
     }
-    let lbar = bubbly::bvm::collapse::short_junctions(&m, &m.x, 0.0).len();
-    let _ = lbar;
     let mut order: Vec<(f64, usize)> = (0..nv)
         .map(|u| ((0..3).map(|k| p[3 * u + k].powi(2)).sum::<f64>().sqrt(), u))
         .collect();
