@@ -1,11 +1,14 @@
 //! Where a BVM mesh's projected gradient sits: load a mesh (a `--checkpoint` file's `mesh`, or a
-//! bare BvmMesh JSON), take one step of a free minimisation and list the vertices with the largest
-//! |p| with their kind (cells around, junction degree), the shortest junction edge and the worst
-//! triangle at them. Usage: `cargo run --release --example bvm_where_p -- FILE.json [N] [normal]`.
+//! bare BvmMesh JSON), take one step of a free minimisation (the projected gradient after it),
+//! list what a collapse check finds there and whether each repair can be made, then the vertices
+//! with the largest |p| with their kind (cells around, junction degree), the shortest junction
+//! edge and the worst triangle at them.
+//! Usage: `cargo run --release --example bvm_where_p -- FILE.json [N] [normal]`.
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::minimise::{Motion, Reuse, minimise_with};
 use bubbly::bvm::remesh::quality;
 use bubbly::constrained::{Control, SolverOptions};
+use bubbly::geom::{at, norm, sub};
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
@@ -65,12 +68,7 @@ fn main() {
         acc += pv * pv;
         let shortest = jn[u]
             .iter()
-            .map(|&w| {
-                (0..3)
-                    .map(|k| (m.x[3 * u + k] - m.x[3 * w + k]).powi(2))
-                    .sum::<f64>()
-                    .sqrt()
-            })
+            .map(|&w| norm(sub(at(&m.x, u), at(&m.x, w))))
             .fold(f64::INFINITY, f64::min);
         println!(
             "|p| {pv:.3e} (cum {:.0}%) v {u} {} cells {:?} jdeg {} shortest junction {shortest:.2e} worst q {:.2e}",
@@ -87,7 +85,7 @@ fn main() {
 }
 
 /// The collapses a check would find at the mesh's positions, and whether each contracts alone.
-pub fn report_collapses(m: &BvmMesh) {
+fn report_collapses(m: &BvmMesh) {
     use bubbly::bvm::collapse::{CollapseOptions, contract, find_collapses, find_folds};
     let copts = CollapseOptions::default();
     let (groups, ne, nf) = find_collapses(m, &m.x, None, &copts);

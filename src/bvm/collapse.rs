@@ -676,6 +676,12 @@ impl Refused {
         self.len() == 0
     }
 
+    /// Forget everything (the mesh changed: its indices or its facets).
+    fn clear(&mut self) {
+        self.groups.clear();
+        self.folds.clear();
+    }
+
     fn sorted(g: &[usize]) -> Vec<usize> {
         let mut g = g.to_vec();
         g.sort_unstable();
@@ -683,31 +689,40 @@ impl Refused {
     }
 
     /// The collapsed elements and folds at x that are not known to be impossible.
-    fn due(
-        &self,
-        mesh: &BvmMesh,
-        x: &[f64],
-        p: Option<&[f64]>,
-        copts: &CollapseOptions,
-    ) -> (Vec<Vec<usize>>, usize, usize, Vec<(usize, [usize; 2])>) {
-        let (groups, ne, _) = find_collapses(mesh, x, p, copts);
-        let mut kept = Vec::with_capacity(groups.len());
-        let (mut edges, mut faces) = (0, 0);
-        for (i, g) in groups.into_iter().enumerate() {
+    fn due(&self, mesh: &BvmMesh, x: &[f64], p: Option<&[f64]>, copts: &CollapseOptions) -> Due {
+        let (all, ne, _) = find_collapses(mesh, x, p, copts);
+        let mut due = Due::default();
+        for (i, g) in all.into_iter().enumerate() {
             if !self.groups.contains(&Self::sorted(&g)) {
                 if i < ne {
-                    edges += 1;
+                    due.edges += 1;
                 } else {
-                    faces += 1;
+                    due.faces += 1;
                 }
-                kept.push(g);
+                due.groups.push(g);
             }
         }
-        let folds = find_folds(mesh, x, p, copts)
+        due.folds = find_folds(mesh, x, p, copts)
             .into_iter()
             .filter(|f| !self.folds.contains(f))
             .collect();
-        (kept, edges, faces, folds)
+        due
+    }
+}
+
+/// What a check finds to repair: merge groups (of `edges` junction edges and `faces` polygons)
+/// and folds.
+#[derive(Debug, Default)]
+struct Due {
+    groups: Vec<Vec<usize>>,
+    edges: usize,
+    faces: usize,
+    folds: Vec<(usize, [usize; 2])>,
+}
+
+impl Due {
+    fn is_empty(&self) -> bool {
+        self.groups.is_empty() && self.folds.is_empty()
     }
 }
 
@@ -718,11 +733,15 @@ fn collapse_step_except(
     copts: &CollapseOptions,
     refused: &mut Refused,
 ) -> Option<Handled> {
-    let (groups, edges, faces, folds) = refused.due(mesh, &mesh.x, p, copts);
+    let Due {
+        groups,
+        edges,
+        faces,
+        folds,
+    } = refused.due(mesh, &mesh.x, p, copts);
     if !groups.is_empty() {
         if let Some(contraction) = contract_what_can(mesh, &groups) {
-            refused.groups.clear();
-            refused.folds.clear();
+            refused.clear();
             return Some(Handled::Contracted {
                 edges,
                 faces,
@@ -745,8 +764,7 @@ fn collapse_step_except(
     }
     if n > 0 {
         // Fold resolutions keep the vertex numbering, but the facets changed.
-        refused.groups.clear();
-        refused.folds.clear();
+        refused.clear();
     }
     (n > 0).then_some(Handled::Folds(n))
 }
@@ -778,6 +796,11 @@ impl Collapses {
         }
     }
 
+    /// Whether anything not already refused has collapsed or folded at x (projected gradient p).
+    pub fn due_at(&self, mesh: &BvmMesh, x: &[f64], p: Option<&[f64]>) -> bool {
+        !self.refused.due(mesh, x, p, &self.opts).is_empty()
+    }
+
     fn count(&mut self, h: Handled) {
         match h {
             Handled::Contracted {
@@ -798,13 +821,8 @@ impl Collapses {
 impl Change<BvmMesh, BvmError> for Collapses {
     /// Checked every `check_every` steps: anything collapsed or folded at the current positions?
     fn due(&mut self, topo: &BvmMesh, pr: &Progress<'_>) -> bool {
-        if !pr.iteration.is_multiple_of(self.opts.check_every.max(1)) {
-            return false;
-        }
-        let (groups, _, _, folds) =
-            self.refused
-                .due(topo, &pr.state.x, Some(&pr.state.p), &self.opts);
-        !groups.is_empty() || !folds.is_empty()
+        pr.iteration.is_multiple_of(self.opts.check_every.max(1))
+            && self.due_at(topo, &pr.state.x, Some(&pr.state.p))
     }
 
     fn apply(&mut self, mesh: &mut BvmMesh, p: Option<&[f64]>) -> Result<usize> {

@@ -356,13 +356,12 @@ fn driver_converges_where_the_fixed_topology_minimiser_stalls() {
 }
 
 /// The random-shell figures' reference shell at Γ = 0.5 (400 cells, level 0, the figures' limits:
-/// L-BFGS then Newton, |p| ≤ 1e-4, 20 000 iterations shared by the topology rounds). A check once
-/// fired on a fold whose flip was impossible, found nothing it could do, and every later round
-/// ran unchecked: junction edges shrank to 1e-7 without being contracted and the run stopped at
-/// the iteration limit with |p| = 1.4. Now what cannot be handled is remembered and the checks go
-/// on (282 contraction and fold rounds: more than the 200 the round limit used to allow).
+/// L-BFGS then Newton, |p| ≤ 1e-4, 20 000 iterations shared by the topology rounds) needs 282
+/// contraction and fold rounds. At the old limit of 200 rounds the rest of the run went on
+/// unchecked: junction edges shrank to 1e-7 without being contracted and it stopped at the
+/// iteration limit with |p| = 1.4.
 #[test]
-fn an_impossible_fold_does_not_end_the_collapse_checks() {
+fn the_figures_gamma_05_shell_converges_within_the_collapse_round_limit() {
     use bubbly::pipeline::{RunSpec, ShellSpec};
     let mut s = RunSpec::new(ShellSpec::Random { n: 400, seed: 1 }, 0.5, 0);
     s.method = Method::Auto;
@@ -376,4 +375,61 @@ fn an_impossible_fold_does_not_end_the_collapse_checks() {
         l0.grad_norm <= 1e-4 && l0.max_volume_error <= 1e-10,
         "{l0:?}"
     );
+}
+
+/// A fold that cannot be resolved (a corner of a triangular face on the spoke to its neighbour
+/// corner: the flip would double the face's third junction edge) is remembered and no longer
+/// makes the check fire, while a fresh check still fires on it. Without the memory one such fold
+/// ended the checks of a whole run (the 400-cell shell at Γ = 0.5 under Newton: refused at round
+/// 45, its later vanishing junctions never contracted).
+#[test]
+fn a_fold_that_cannot_be_resolved_is_remembered() {
+    use bubbly::bvm::collapse::Collapses;
+    use bubbly::constrained::topology::Change;
+    let mut m = mesh_11();
+    m.set_kappa(0.0).unwrap();
+    let (edge, _) = edge_and_face(&m);
+    squash(&mut m, &edge);
+    contract(&mut m, &[edge.to_vec()]).unwrap();
+    // A triangular lateral face (beside the contracted edge): corners x, b around centre c.
+    let pi = m
+        .polygons
+        .iter()
+        .position(|p| p.kind == FaceKind::Lateral && p.corners.len() == 3)
+        .unwrap();
+    let c = (0..m.n_vertices())
+        .find(|&v| m.interior_of[v] == Some(pi))
+        .unwrap();
+    let f = *m
+        .facets
+        .iter()
+        .find(|f| f.poly == pi && f.v[0] == c)
+        .unwrap();
+    let (x, b) = (f.v[1], f.v[2]);
+    for k in 0..3 {
+        m.x[3 * x + k] = 0.5 * (m.x[3 * b + k] + m.x[3 * c + k]);
+    }
+    let opts = CollapseOptions::default();
+    let mut ch = Collapses::new(opts.clone());
+    assert!(ch.due_at(&m, &m.x, None), "the fold is due");
+    // Whatever else moving x folded is resolved first; then only the impossible fold is left.
+    let mut rounds = 0;
+    while ch.apply(&mut m, None).unwrap() > 0 {
+        rounds += 1;
+        assert!(rounds < 20, "repairs do not end");
+    }
+    assert!(ch.learned(), "the refusal is remembered");
+    assert!(!ch.refused.is_empty());
+    assert!(
+        !ch.due_at(&m, &m.x, None),
+        "a remembered refusal does not fire"
+    );
+    assert!(
+        Collapses::new(opts.clone()).due_at(&m, &m.x, None),
+        "a check without the memory still fires"
+    );
+    let before = m.clone();
+    assert_eq!(ch.apply(&mut m, None).unwrap(), 0);
+    assert!(!ch.learned(), "nothing new to remember");
+    assert_eq!(m, before, "a refused repair leaves the mesh as it was");
 }
