@@ -268,6 +268,7 @@ pub fn pipeline_error(e: PipelineError) -> ApiError {
         | PipelineError::Import(_)
         | PipelineError::FileChanged { .. }
         | PipelineError::CellTension { .. }
+        | PipelineError::Conflict(_)
         | PipelineError::LevelBelowFile { .. } => input(e),
         PipelineError::Halted { checkpoints } => ApiError::Halted { checkpoints },
         e => super::failed(e),

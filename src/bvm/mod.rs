@@ -23,6 +23,9 @@
 //!   plain level's minimisation stops (`--remesh`);
 //! - [`t1`]: T1 flips of lateral faces that narrow on both sides at level 0 (the `t1` topology
 //!   policy), through the VM shell's flip, with a tabu rule against cycling;
+//! - [`scutoid`]: one-sided neighbour changes at any level (the `scutoid` topology policy): a
+//!   vertex where four or more cells meet on one side splits the other way there when it is pulled
+//!   open, leaving a four-cell vertex inside the layer; tabu against cycling;
 //! - [`measure`]: opening angles and areas per neighbour class;
 //! - [`io`]: Surface Evolver `.fe` of the triangulated model, VTK, JSON report.
 //!
@@ -42,10 +45,10 @@
 //! shells, short edges of random shells) the minimum is not smooth: a plain run stops on a stall
 //! or time limit and says it did not converge; [`collapse`] handles these topologically
 //! (contracting vanishing junction edges and faces, splitting a junction or flipping an edge where
-//! a fan folds) and then converges, on a topology that depends on the order of the collapses. A
-//! merged fourfold vertex is never split the other way; [`t1`] flips faces before they vanish,
-//! but only faces that narrow on both sides (junctions that vanish on one side only stay to
-//! contraction).
+//! a fan folds) and then converges, on a topology that depends on the order of the collapses. Under
+//! the paper's fixed topology a merged fourfold vertex is never split the other way; [`t1`] flips
+//! faces before they vanish, but only faces that narrow on both sides; [`scutoid`] splits such
+//! vertices on one side.
 
 pub mod collapse;
 pub mod energy;
@@ -58,6 +61,7 @@ pub mod minimise;
 pub mod newton;
 pub mod regularise;
 pub mod remesh;
+pub mod scutoid;
 pub mod t1;
 
 pub use mesh::{BendingScheme, BvmError, BvmMesh, CellSet, Result, SharedFace, Ties};

@@ -28,6 +28,7 @@ use super::energy::V3;
 use super::mesh::{BvmError, BvmMesh, Result};
 use super::minimise::{BvmReport, Motion, Reuse, minimise_with};
 use super::remesh::{CollapsesThenRemesh, RemeshOptions, RemeshReport};
+use super::scutoid::{ScutoidOptions, Scutoids, apply_then_split};
 use crate::constrained::topology::Change;
 use crate::constrained::{Control, SolverOptions, StallTest, Termination};
 use serde::Serialize;
@@ -55,6 +56,9 @@ pub struct RegulariseOptions {
     /// resolved ([`super::collapse::collapse_step`]) before the next round: the fixed-topology
     /// minimum of a random shell has such elements at every level.
     pub collapses: Option<CollapseOptions>,
+    /// If set (with `collapses`), a round whose check contracted and resolved nothing ends with
+    /// the scutoid splits that are due ([`super::scutoid`]).
+    pub scutoids: Option<ScutoidOptions>,
     /// If set, after every round (and its collapses) the curved polygons are remeshed
     /// ([`super::remesh`]): flips, short-edge collapses, long-edge splits.
     pub remesh: Option<RemeshOptions>,
@@ -74,6 +78,7 @@ impl Default for RegulariseOptions {
             energy_rtol: 1e-11,
             max_seconds: None,
             collapses: None,
+            scutoids: None,
             remesh: None,
         }
     }
@@ -111,6 +116,8 @@ pub struct RegularisedReport {
     pub edges_contracted: usize,
     pub faces_contracted: usize,
     pub folds_resolved: usize,
+    /// Scutoid splits made (with `RegulariseOptions::scutoids`).
+    pub scutoids: usize,
     /// What remeshing did over the rounds (with `RegulariseOptions::remesh`), and in how many
     /// rounds it changed the mesh.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -262,6 +269,7 @@ pub fn minimise_regularised_observed(
         ..opts.inner.clone()
     };
     let mut collapses = opts.collapses.clone().map(Collapses::new);
+    let mut scutoids = opts.scutoids.clone().map(Scutoids::new);
     let mut remesher = opts
         .remesh
         .clone()
@@ -312,9 +320,10 @@ pub fn minimise_regularised_observed(
         };
         let de = (r.energy - e_prev).abs();
         rounds.push(round);
-        let contracted = match collapses.as_mut() {
-            Some(c) => c.apply(mesh, last_p.as_deref())? > 0,
-            None => false,
+        let contracted = match (collapses.as_mut(), scutoids.as_mut()) {
+            (Some(c), Some(s)) => apply_then_split(c, s, mesh, last_p.as_deref())? > 0,
+            (Some(c), None) => c.apply(mesh, last_p.as_deref())? > 0,
+            _ => false,
         };
         collapse_rounds += contracted as usize;
         if let (true, Some(r)) = (contracted, remesher.as_mut()) {
@@ -395,6 +404,7 @@ pub fn minimise_regularised_observed(
                 edges_contracted: c.edges,
                 faces_contracted: c.faces,
                 folds_resolved: c.folds,
+                scutoids: scutoids.map_or(0, |s| s.made.len()),
                 remesh: remesher.and_then(|r| r.report),
                 remesh_rounds,
             });

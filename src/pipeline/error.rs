@@ -23,6 +23,9 @@ pub enum PipelineError {
     /// A shell file that cannot be read (names the file and line).
     #[error(transparent)]
     Import(#[from] crate::shell::io::ImportError),
+    /// Two settings a run cannot honour together (names both, as the CLI spells them).
+    #[error("invalid run spec: {0}")]
+    Conflict(&'static str),
     /// A file shell whose content is not the one the spec was made for.
     #[error(
         "{}: the file changed since the run spec was made (content hash {expected}, now {found})",

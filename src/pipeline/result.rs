@@ -40,6 +40,9 @@ pub struct CollapseStats {
     /// T1 flips of short lateral faces ([`crate::bvm::t1`], the `t1` topology policy).
     #[serde(default)]
     pub t1_flips: usize,
+    /// One-sided neighbour changes ([`crate::bvm::scutoid`], the `scutoid` topology policy).
+    #[serde(default)]
+    pub scutoids: usize,
 }
 
 impl CollapseStats {
@@ -51,6 +54,7 @@ impl CollapseStats {
             faces_contracted: c.faces_contracted,
             folds_resolved: c.folds_split,
             t1_flips,
+            scutoids: 0,
         }
     }
 
@@ -60,6 +64,7 @@ impl CollapseStats {
         self.faces_contracted += o.faces_contracted;
         self.folds_resolved += o.folds_resolved;
         self.t1_flips += o.t1_flips;
+        self.scutoids += o.scutoids;
     }
 }
 

@@ -7,15 +7,14 @@ use super::checkpoint::{self, CheckpointOptions, Saver, State};
 use super::error::{PipelineError, Result};
 use super::result::{BvmRun, CellRow, CollapseStats, RunResult, Side, VmRun};
 use super::spec::{FileFormat, RunSpec, ShellSpec, Topology, content_hash, file_bytes};
-use crate::bvm::collapse::{
-    CollapseOptions, Collapses, minimise_changing_observed, minimise_with_collapses_observed,
-};
+use crate::bvm::collapse::{CollapseOptions, Collapses, minimise_changing_observed};
 use crate::bvm::io::LevelSummary;
 use crate::bvm::ladder::{LadderOptions, Rungs, Scheme, climb};
 use crate::bvm::mesh::FaceKind;
 use crate::bvm::minimise::{BvmReport, Motion, Reuse, minimise_with};
 use crate::bvm::regularise::{RegulariseOptions, minimise_regularised_observed};
 use crate::bvm::remesh::{CollapsesThenRemesh, RemeshOptions, RemeshReport};
+use crate::bvm::scutoid::{ScutoidOptions, Scutoids, WithScutoids};
 use crate::bvm::t1::{FlipsThenCollapses, JunctionFlips, T1Options, is_plain_level0};
 use crate::bvm::{BvmError, BvmMesh};
 use crate::constrained::{Control, Report as VmReport, SolverOptions};
@@ -498,6 +497,7 @@ pub fn run_observed(
                 let (r, stats) = if averaging {
                     let ropts = RegulariseOptions {
                         collapses: spec.contracts().then(CollapseOptions::default),
+                        scutoids: spec.scutoids(),
                         remesh,
                         ..ladder.regularise.clone()
                     };
@@ -506,41 +506,56 @@ pub fn run_observed(
                     (r, stats)
                 } else if let Some(ropts) = remesh {
                     // Collapses (if asked) first, then remeshing, whenever a minimisation stops.
-                    let mut change = CollapsesThenRemesh::new(
+                    let change = CollapsesThenRemesh::new(
                         spec.contracts()
                             .then(|| Collapses::new(CollapseOptions::default())),
                         ropts,
                     );
-                    let (out, secs) =
-                        changing_level(&mut mesh, lopts, &mut change, &mut round_step)?;
+                    let (out, secs, change, splits) = changing_level_with(
+                        &mut mesh,
+                        lopts,
+                        change,
+                        spec.scutoids(),
+                        &mut round_step,
+                    )?;
                     remeshed = Some(change.report.unwrap_or_else(|| RemeshReport::idle(&mesh)));
                     let c = change.collapses.unwrap_or_default().report(out, secs);
-                    let stats = spec.contracts().then(|| CollapseStats::of(&c, 0));
+                    let stats = spec.contracts().then(|| CollapseStats {
+                        scutoids: splits,
+                        ..CollapseStats::of(&c, 0)
+                    });
                     let mut r = c.report;
                     r.solve.wall_seconds = c.wall_seconds;
                     (r, stats)
                 } else if spec.contracts() {
                     let copts = CollapseOptions::default();
-                    let (c, t1_flips) = if spec.topology == Topology::T1 && is_plain_level0(&mesh) {
-                        let mut change = FlipsThenCollapses {
-                            flips: JunctionFlips::new(T1Options::default()),
-                            collapses: Collapses::new(copts.clone()),
-                        };
-                        let (out, secs) =
-                            changing_level(&mut mesh, lopts, &mut change, &mut round_step)?;
-                        (change.collapses.report(out, secs), change.flips.flips.len())
-                    } else {
-                        (
-                            minimise_with_collapses_observed(
+                    let (c, t1_flips, splits) =
+                        if spec.topology == Topology::T1 && is_plain_level0(&mesh) {
+                            let mut change = FlipsThenCollapses {
+                                flips: JunctionFlips::new(T1Options::default()),
+                                collapses: Collapses::new(copts.clone()),
+                            };
+                            let (out, secs) =
+                                changing_level(&mut mesh, lopts, &mut change, &mut round_step)?;
+                            (
+                                change.collapses.report(out, secs),
+                                change.flips.flips.len(),
+                                0,
+                            )
+                        } else {
+                            let (out, secs, change, splits) = changing_level_with(
                                 &mut mesh,
                                 lopts,
-                                &copts,
+                                Collapses::new(copts.clone()),
+                                spec.scutoids(),
                                 &mut round_step,
-                            )?,
-                            0,
-                        )
+                            )?;
+                            (change.report(out, secs), 0, splits)
+                        };
+                    let stats = CollapseStats {
+                        scutoids: splits,
+                        ..CollapseStats::of(&c, t1_flips)
                     };
-                    let stats = CollapseStats::of(&c, t1_flips);
                     let mut r = c.report;
                     // The level's time, not its last round's.
                     r.solve.wall_seconds = c.wall_seconds;
@@ -661,6 +676,37 @@ fn changing_level(
     Ok((out, clock.elapsed().as_secs_f64()))
 }
 
+/// [`changing_level`] with `inner`, wrapped in scutoid splits ([`WithScutoids`]) if `scutoids`
+/// is set: the outcome, the seconds, the inner change (its totals) and the splits made.
+fn changing_level_with<C: crate::constrained::topology::Change<BvmMesh, BvmError>>(
+    mesh: &mut BvmMesh,
+    opts: &SolverOptions,
+    inner: C,
+    scutoids: Option<ScutoidOptions>,
+    progress: crate::bvm::collapse::RoundProgress<'_>,
+) -> Result<(
+    crate::constrained::topology::Outcome<BvmReport>,
+    f64,
+    C,
+    usize,
+)> {
+    match scutoids {
+        None => {
+            let mut c = inner;
+            let (out, secs) = changing_level(mesh, opts, &mut c, progress)?;
+            Ok((out, secs, c, 0))
+        }
+        Some(so) => {
+            let mut w = WithScutoids {
+                inner,
+                scutoids: Scutoids::new(so),
+            };
+            let (out, secs) = changing_level(mesh, opts, &mut w, progress)?;
+            Ok((out, secs, w.inner, w.scutoids.made.len()))
+        }
+    }
+}
+
 /// One refined level by [`minimise_regularised_observed`] (with repairs between rounds if `ropts`
 /// asks), reported like a plain minimisation ([`crate::bvm::regularise::RegularisedReport::into_level`]), with what its
 /// collapses and remeshing did.
@@ -676,6 +722,7 @@ fn regularised_level(
         faces_contracted: rr.faces_contracted,
         folds_resolved: rr.folds_resolved,
         t1_flips: 0,
+        scutoids: rr.scutoids,
     });
     // With remeshing on, a level that never changed anything reports zeros, not nothing.
     let rm = ropts

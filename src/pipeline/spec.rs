@@ -150,6 +150,12 @@ pub enum Topology {
     /// cannot resolve (faces shrinking on one side only, vanishing polygons, folds) is contracted,
     /// as with `collapses`, which this policy implies.
     T1,
+    /// Beyond the paper: vanishing elements are contracted (as with `collapses`, which this
+    /// policy implies), and a vertex where four or more cells meet on one side splits there the
+    /// other way when the two cells that would meet pull it open (`bvm::scutoid`): apical and
+    /// basal neighbour pairs may differ. A pair that lost its junction on a side never gets one
+    /// back there, so splits cannot cycle.
+    Scutoid,
 }
 
 /// The VM start: the shell minimised as a vertex model at every cell volume 1 (the BVM's start,
@@ -397,9 +403,15 @@ impl RunSpec {
         ))
     }
 
-    /// Whether vanishing elements are contracted: asked for, or implied by [`Topology::T1`].
+    /// Whether vanishing elements are contracted: asked for, or implied by [`Topology::T1`] or
+    /// [`Topology::Scutoid`].
     pub fn contracts(&self) -> bool {
-        self.collapses || self.topology == Topology::T1
+        self.collapses || self.topology != Topology::Fixed
+    }
+
+    /// The scutoid splits' settings, if the policy makes them.
+    pub fn scutoids(&self) -> Option<crate::bvm::scutoid::ScutoidOptions> {
+        (self.topology == Topology::Scutoid).then(Default::default)
     }
 
     /// Refuse a spec no run can honour (the errors name the fields).
@@ -427,6 +439,13 @@ impl RunSpec {
                 value: self.bending_ramp as f64,
                 need: "<= 6",
             });
+        }
+        if self.topology == Topology::Scutoid && !(self.flat.is_none() && self.flat_below.is_none())
+        {
+            // The splits are made on curved faces only (a flat face's fan has no room to open).
+            return Err(PipelineError::Conflict(
+                "--topology scutoid needs curved faces (no --flat, no flat_below)",
+            ));
         }
         if let Some(b) = self.flat_below {
             if b == 0 || b > self.level {

@@ -18,4 +18,5 @@ mod normal;
 mod products;
 mod regularise;
 mod remesh;
+mod scutoid;
 mod t1;

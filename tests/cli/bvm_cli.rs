@@ -58,6 +58,7 @@ fn bad_input_is_a_clear_error() {
         vec!["bvm", "--checkpoint", "/nonexistent/dir/x.json", "--resume"],
         vec!["shell", "--model", "bvm", "--no-minimise"],
         vec!["bvm", "--tangential", "sideways"],
+        vec!["bvm", "--topology", "scutoid", "--flat", "hexagons"],
     ] {
         let out = bubbly().args(&args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);

@@ -128,9 +128,10 @@ impl Progress {
                 "level {level}: κ_if × {scale:e} (stage {stage}/{stages} of the κ_if ramp)"
             )),
             Event::Collapses { level, stats } => self.line(format_args!(
-                "level {level}: {} topology rounds, {} T1 flips, {} junction edges and {} faces contracted, {} folds resolved",
+                "level {level}: {} topology rounds, {} T1 flips, {} scutoid splits, {} junction edges and {} faces contracted, {} folds resolved",
                 stats.rounds,
                 stats.t1_flips,
+                stats.scutoids,
                 stats.edges_contracted,
                 stats.faces_contracted,
                 stats.folds_resolved
