@@ -6,29 +6,6 @@ use bubbly::bvm::energy::{energy, max_volume_error};
 use bubbly::bvm::scutoid::{ScutoidOptions, Scutoids};
 use std::collections::HashMap;
 
-/// Each body's boundary edges, oriented, must cancel: the number that do not.
-fn open_edges(m: &BvmMesh) -> usize {
-    let mut count: HashMap<(usize, usize, usize), i64> = HashMap::new();
-    for (fi, f) in m.facets.iter().enumerate() {
-        for (side, b) in m.facet_bodies(fi).into_iter().enumerate() {
-            let Some(b) = b else { continue };
-            for r in 0..3 {
-                let (mut a, mut c) = (f.v[r], f.v[(r + 1) % 3]);
-                if side == 1 {
-                    std::mem::swap(&mut a, &mut c);
-                }
-                let (k, s) = if a < c {
-                    ((b, a, c), 1)
-                } else {
-                    ((b, c, a), -1)
-                };
-                *count.entry(k).or_default() += s;
-            }
-        }
-    }
-    count.values().filter(|&&s| s != 0).count()
-}
-
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let text = std::fs::read_to_string(&a[1]).expect("read");
@@ -44,7 +21,7 @@ fn main() {
     println!(
         "level {} open edges {} survey {:.2} s: {} due",
         m.level,
-        open_edges(&m),
+        m.open_body_edges(),
         t.elapsed().as_secs_f64(),
         due.len()
     );
@@ -57,7 +34,7 @@ fn main() {
     println!(
         "made {n}: E {e0:.10} -> {e1:.10} (dE {:.3e}), max|dV| {v0:.2e} -> {v1:.2e}, open edges {}",
         e1 - e0,
-        open_edges(&m)
+        m.open_body_edges()
     );
     if let Some(out) = a.get(2) {
         std::fs::write(out, serde_json::to_string(&m).unwrap()).unwrap();

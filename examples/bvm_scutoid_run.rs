@@ -1,5 +1,7 @@
 //! A random shell at level 0 under fixed topology with contractions, then with scutoid splits:
-//! energies, rounds, splits. Usage: `cargo run --release --example bvm_scutoid_run -- N SEED GAMMA`.
+//! energies, rounds, splits. Usage: `cargo run --release --example bvm_scutoid_run -- N SEED GAMMA`
+//! (`LOUD=1`: every change; `DUMP=F`: the final mesh as JSON; `ZIP=1`: faces that collapse to a
+//! line zipped, `CollapseOptions::zip_lines`).
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{CollapseOptions, Collapses, minimise_changing};
 use bubbly::bvm::energy::max_volume_error;
@@ -85,7 +87,10 @@ fn main() {
     let mut m = m0.clone();
     let mut loud = Loud(
         WithScutoids {
-            inner: Collapses::new(CollapseOptions::default()),
+            inner: Collapses::new(CollapseOptions {
+                zip_lines: std::env::var("ZIP").is_ok(),
+                ..Default::default()
+            }),
             scutoids: Scutoids::new(ScutoidOptions::default()),
         },
         0,

@@ -53,6 +53,11 @@ pub struct CollapseOptions {
     /// run too): 200 stopped the 400-cell random shell at Γ = 0.5 short of its level-0 minimum,
     /// which takes 282–326 rounds (most of them fold resolutions).
     pub max_rounds: usize,
+    /// A face left with two corners by a contraction is zipped along its two chains instead of
+    /// merged into a point ([`contract_with`]). Off (no policy sets it): with it the `scutoid`
+    /// runs end lower but converge less often (100 cells, seed 1, level 0: E 342.53 unconverged,
+    /// 993 fold resolutions, against 345.35 converged; docs/shells.md).
+    pub zip_lines: bool,
 }
 
 impl Default for CollapseOptions {
@@ -63,6 +68,7 @@ impl Default for CollapseOptions {
             pull_tol: 1e-2,
             check_every: 5,
             max_rounds: 2000,
+            zip_lines: false,
         }
     }
 }
@@ -228,12 +234,102 @@ fn mapped_corners(corners: &[usize], uf: &mut Classes) -> std::result::Result<Ve
     Ok(out)
 }
 
+/// Zip the two boundary chains of polygon `pi` between its two remaining corner classes `c`:
+/// false (nothing merged) if its boundary is not one cycle or the chains differ in length.
+fn zip_chains(mesh: &BvmMesh, pi: usize, c: &[usize], uf: &mut Classes) -> bool {
+    let Some(cycle) = boundary_cycle(mesh, pi) else {
+        return false;
+    };
+    let mut mapped: Vec<usize> = Vec::with_capacity(cycle.len());
+    for v in cycle {
+        let r = uf.find(v);
+        if mapped.last() != Some(&r) {
+            mapped.push(r);
+        }
+    }
+    while mapped.len() > 1 && mapped.first() == mapped.last() {
+        mapped.pop();
+    }
+    let (Some(i0), Some(i1)) = (
+        mapped.iter().position(|&v| v == c[0]),
+        mapped.iter().position(|&v| v == c[1]),
+    ) else {
+        return false;
+    };
+    let n = mapped.len();
+    let chain = |from: usize, to: usize| -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut k = (from + 1) % n;
+        while k != to {
+            out.push(mapped[k]);
+            k = (k + 1) % n;
+        }
+        out
+    };
+    let (a, b) = (chain(i0, i1), chain(i1, i0));
+    if a.len() != b.len() {
+        return false;
+    }
+    for (x, y) in a.iter().zip(b.iter().rev()) {
+        uf.union(*x, *y);
+    }
+    true
+}
+
 /// Merge the vertices of each group (e.g. the two ends of a short junction edge, or all vertices of
 /// a vanishing polygon) into one vertex at their mean, and rebuild facets, polygons, junctions and
 /// `interior_of` (see the module docs). Polygons left with fewer than three corners vanish with
 /// all their vertices merged into one. Fails, leaving the mesh unchanged, if a contraction would
 /// pinch a polygon (a corner class met twice along its boundary) or empty a body.
 pub fn contract(mesh: &mut BvmMesh, groups: &[Vec<usize>]) -> Result<Contraction> {
+    contract_with(mesh, groups, false)
+}
+
+/// The boundary of polygon `pi` as a vertex cycle in its orientation (None unless it is one
+/// simple cycle).
+fn boundary_cycle(mesh: &BvmMesh, pi: usize) -> Option<Vec<usize>> {
+    let mut count: HashMap<[usize; 2], i32> = HashMap::new();
+    let mut next: HashMap<usize, usize> = HashMap::new();
+    let fs: Vec<&Facet> = mesh.facets.iter().filter(|f| f.poly == pi).collect();
+    for f in &fs {
+        for r in 0..3 {
+            let (a, b) = (f.v[r], f.v[(r + 1) % 3]);
+            *count.entry([a.min(b), a.max(b)]).or_default() += 1;
+        }
+    }
+    for f in &fs {
+        for r in 0..3 {
+            let (a, b) = (f.v[r], f.v[(r + 1) % 3]);
+            if count[&[a.min(b), a.max(b)]] == 1 && next.insert(a, b).is_some() {
+                return None;
+            }
+        }
+    }
+    let &start = next.keys().min()?;
+    let mut cycle = vec![start];
+    let mut v = next[&start];
+    while v != start {
+        cycle.push(v);
+        v = *next.get(&v)?;
+        if cycle.len() > next.len() {
+            return None;
+        }
+    }
+    (cycle.len() == next.len()).then_some(cycle)
+}
+
+/// [`contract`]; with `zip_lines`, a polygon left with two corners (a face collapsing to a line,
+/// such as a triangle whose one edge contracted) vanishes by zipping its two boundary chains
+/// together, point by point, instead of merging all its vertices into one: the faces beyond the
+/// chains meet along one junction, and a face that is long in one direction is not shrunk to a
+/// point (merging one so cost 0.15–0.8 in energy at once on a 40-cell shell under the `scutoid`
+/// policy).
+/// Chains of different lengths are merged as without it.
+pub fn contract_with(
+    mesh: &mut BvmMesh,
+    groups: &[Vec<usize>],
+    zip_lines: bool,
+) -> Result<Contraction> {
     let nv = mesh.n_vertices();
     let mut uf = Classes((0..nv).collect());
     for g in groups {
@@ -264,6 +360,9 @@ pub fn contract(mesh: &mut BvmMesh, groups: &[Vec<usize>]) -> Result<Contraction
             if c.len() < 3 {
                 gone[pi] = true;
                 changed = true;
+                if zip_lines && c.len() == 2 && zip_chains(mesh, pi, &c, &mut uf) {
+                    continue;
+                }
                 let v0 = p.corners[0];
                 for &v in &poly_verts[pi] {
                     uf.union(v0, v);
@@ -616,21 +715,25 @@ pub fn min_relative_facet_area(mesh: &BvmMesh) -> f64 {
 
 /// Contract `groups`; if that would pinch a polygon, contract only the groups that can each be
 /// contracted alone (tried on a copy). Returns None if none can.
-fn contract_what_can(mesh: &mut BvmMesh, groups: &[Vec<usize>]) -> Option<Contraction> {
+fn contract_what_can(
+    mesh: &mut BvmMesh,
+    groups: &[Vec<usize>],
+    zip_lines: bool,
+) -> Option<Contraction> {
     let mut trial = mesh.clone();
-    if let Ok(c) = contract(&mut trial, groups) {
+    if let Ok(c) = contract_with(&mut trial, groups, zip_lines) {
         *mesh = trial;
         return Some(c);
     }
     let ok: Vec<Vec<usize>> = groups
         .iter()
-        .filter(|g| contract(&mut mesh.clone(), std::slice::from_ref(*g)).is_ok())
+        .filter(|g| contract_with(&mut mesh.clone(), std::slice::from_ref(*g), zip_lines).is_ok())
         .cloned()
         .collect();
     if ok.is_empty() {
         return None;
     }
-    contract(mesh, &ok).ok()
+    contract_with(mesh, &ok, zip_lines).ok()
 }
 
 /// What one [`collapse_step`] changed.
@@ -740,7 +843,7 @@ fn collapse_step_except(
         folds,
     } = refused.due(mesh, &mesh.x, p, copts);
     if !groups.is_empty() {
-        if let Some(contraction) = contract_what_can(mesh, &groups) {
+        if let Some(contraction) = contract_what_can(mesh, &groups, copts.zip_lines) {
             refused.clear();
             return Some(Handled::Contracted {
                 edges,

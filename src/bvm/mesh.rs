@@ -736,6 +736,30 @@ impl BvmMesh {
         }
     }
 
+    /// How many oriented edges of the bodies' boundaries do not cancel: 0 when every body is a
+    /// closed surface (each edge of a body's facets met once in each direction).
+    pub fn open_body_edges(&self) -> usize {
+        let mut count: HashMap<(usize, usize, usize), i64> = HashMap::new();
+        for (fi, f) in self.facets.iter().enumerate() {
+            for (side, b) in self.facet_bodies(fi).into_iter().enumerate() {
+                let Some(b) = b else { continue };
+                for r in 0..3 {
+                    let (mut a, mut c) = (f.v[r], f.v[(r + 1) % 3]);
+                    if side == 1 {
+                        std::mem::swap(&mut a, &mut c);
+                    }
+                    let (k, s) = if a < c {
+                        ((b, a, c), 1)
+                    } else {
+                        ((b, c, a), -1)
+                    };
+                    *count.entry(k).or_default() += s;
+                }
+            }
+        }
+        count.values().filter(|&&s| s != 0).count()
+    }
+
     /// For each vertex, its neighbours along junction lines (two for a point inside a junction).
     pub fn junction_neighbours(&self) -> Vec<Vec<usize>> {
         let mut nb = vec![Vec::new(); self.n_vertices()];

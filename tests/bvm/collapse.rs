@@ -13,8 +13,8 @@ use crate::common::check_valid;
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{
-    CollapseOptions, contract, flip_edge, minimise_with_collapses, short_junctions, small_polygons,
-    split_junction,
+    CollapseOptions, contract, contract_with, flip_edge, minimise_with_collapses, short_junctions,
+    small_polygons, split_junction,
 };
 use bubbly::bvm::energy::{Evaluator, max_volume_error, volumes};
 use bubbly::bvm::mesh::FaceKind;
@@ -432,4 +432,62 @@ fn a_fold_that_cannot_be_resolved_is_remembered() {
     assert_eq!(ch.apply(&mut m, None).unwrap(), 0);
     assert!(!ch.learned(), "nothing new to remember");
     assert_eq!(m, before, "a refused repair leaves the mesh as it was");
+}
+
+fn dist(x: &[f64], a: usize, b: usize) -> f64 {
+    use bubbly::geom::{at, norm, sub};
+    norm(sub(at(x, a), at(x, b)))
+}
+
+/// A lateral face whose apical and basal edges have both shut is a line (the vertical junction
+/// its two cells' neighbours now share). Zipped (`zip_lines`, the `scutoid` policy's setting),
+/// its two vertical edges become one junction and nothing else moves: energy and volumes kept.
+/// Merged into a point as before, the whole vertical junction would shrink to nothing.
+#[test]
+fn a_face_collapsed_to_a_line_is_zipped_not_merged_into_a_point() {
+    let mut m = mesh_11();
+    let li = m
+        .polygons
+        .iter()
+        .position(|p| p.kind == FaceKind::Lateral)
+        .unwrap();
+    let q = m.polygons[li].corners.clone();
+    let (apical, basal) = ([q[0], q[1]], [q[2], q[3]]);
+    squash(&mut m, &apical);
+    squash(&mut m, &basal);
+    let centre = (0..m.n_vertices())
+        .find(|&v| m.interior_of[v] == Some(li))
+        .unwrap();
+    for a in 0..3 {
+        m.x[3 * centre + a] = 0.5 * (m.x[3 * q[0] + a] + m.x[3 * q[2] + a]);
+    }
+    let height = dist(&m.x, q[0], q[2]);
+    let before = parts(&m);
+    let groups = [apical.to_vec(), basal.to_vec()];
+    let mut zipped = m.clone();
+    contract_with(&mut zipped, &groups, true).unwrap();
+    check_valid(&zipped);
+    assert_same(&before, &parts(&zipped), "zipped");
+    assert_eq!(zipped.polygons.len(), m.polygons.len() - 1);
+    // The two vertical junctions are one now, as long as before.
+    let longest = zipped
+        .junctions
+        .iter()
+        .map(|&([a, b], _)| dist(&zipped.x, a, b))
+        .fold(0.0, f64::max);
+    assert!(longest >= height * (1.0 - 1e-12));
+    assert_eq!(zipped.junctions.len(), m.junctions.len() - 3);
+    // Merged into a point, the line's length is lost (or the contraction is refused).
+    let mut merged = m.clone();
+    if contract(&mut merged, &groups).is_ok() {
+        let (e0, e1) = (
+            before.0.iter().sum::<f64>(),
+            parts(&merged).0.iter().sum::<f64>(),
+        );
+        assert!(
+            (e1 - e0).abs() > 1e-3,
+            "merging changed the energy by only {}",
+            e1 - e0
+        );
+    }
 }

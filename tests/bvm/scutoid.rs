@@ -15,7 +15,6 @@ use bubbly::bvm::scutoid::{
     pressures, split_vertex,
 };
 use bubbly::constrained::SolverOptions;
-use std::collections::HashMap;
 
 fn newton(max_iter: usize) -> SolverOptions {
     SolverOptions {
@@ -35,29 +34,6 @@ fn random_40_fixed(seed: u64) -> (BvmMesh, f64) {
     let r = minimise_with_collapses(&mut m, &newton(20_000), &CollapseOptions::default()).unwrap();
     assert!(r.report.converged(), "{}", r.report.termination);
     (m, r.report.energy)
-}
-
-/// Oriented boundary edges of each body that do not cancel (0 for closed bodies).
-fn open_edges(m: &BvmMesh) -> usize {
-    let mut count: HashMap<(usize, usize, usize), i64> = HashMap::new();
-    for (fi, f) in m.facets.iter().enumerate() {
-        for (side, b) in m.facet_bodies(fi).into_iter().enumerate() {
-            let Some(b) = b else { continue };
-            for r in 0..3 {
-                let (mut a, mut c) = (f.v[r], f.v[(r + 1) % 3]);
-                if side == 1 {
-                    std::mem::swap(&mut a, &mut c);
-                }
-                let (k, s) = if a < c {
-                    ((b, a, c), 1)
-                } else {
-                    ((b, c, a), -1)
-                };
-                *count.entry(k).or_default() += s;
-            }
-        }
-    }
-    count.values().filter(|&&s| s != 0).count()
 }
 
 /// Every split of every fourfold-or-more vertex of `m`: closed bodies, O(ε) changes, and the
@@ -83,7 +59,11 @@ fn check_splits(m: &BvmMesh, what: &str) -> usize {
                     }
                     tried += 1;
                     check_valid(&s);
-                    assert_eq!(open_edges(&s), 0, "{what}: split {v} {pair:?} opens a body");
+                    assert_eq!(
+                        s.open_body_edges(),
+                        0,
+                        "{what}: split {v} {pair:?} opens a body"
+                    );
                     let (e1, v1) = (energy(&s, &s.x), volumes(&s, &s.x));
                     let dv = v0
                         .iter()
@@ -193,7 +173,7 @@ fn splits_lower_the_energy_below_the_fixed_minimum_and_are_kept() {
     };
     let out = minimise_changing(&mut m, &newton(5_000), &mut w, 2000).unwrap();
     check_valid(&m);
-    assert_eq!(open_edges(&m), 0);
+    assert_eq!(m.open_body_edges(), 0);
     let made = &w.scutoids.made;
     assert!(!made.is_empty(), "no split made");
     assert!(made.iter().all(|s| s.slope < 0.0));

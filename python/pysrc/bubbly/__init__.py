@@ -467,7 +467,7 @@ def relax(shell: Shell, model: str = "vm", *,
     ``line_tension`` τ on basal junctions, ``gamma_defect`` the pentagons' tension, ``method``
     "lbfgs", "newton", "auto", "newton-or-lbfgs", ``tangential`` "average-all" (default:
     regularised from level 1), "average", "every-level" or "free", ``collapses`` (default True for
-    the BVM), ``topology`` "fixed" or "t1", ``cell_tensions`` a CSV of cell,gamma_a,gamma_b lines,
+    the BVM), ``topology`` "fixed", "t1" or "scutoid", ``cell_tensions`` a CSV of cell,gamma_a,gamma_b lines,
     ``cell_attributes`` a CSV whose header names cell and any of gamma_a, gamma_b, kappa_if, flat
     (an empty field: the run's default for that cell; see docs/shells.md), ``flat`` and
     ``bending_cells`` a class of cells ("hexagons") or cell indices ("0,7,12" or [0, 7, 12]),
