@@ -58,6 +58,10 @@ pub struct CollapseOptions {
     /// runs end lower but converge less often (100 cells, seed 1, level 0: E 342.53 unconverged,
     /// 993 fold resolutions, against 345.35 converged; docs/shells.md).
     pub zip_lines: bool,
+    /// An edge that a fold's flip removed is not flipped back in again until the next contraction
+    /// (renumbering). Off (only the `scutoid` policy sets it): without it the flips cycled on a
+    /// 40-cell shell under `scutoid` (1617 fold resolutions, one fold 362 times).
+    pub fold_tabu: bool,
 }
 
 impl Default for CollapseOptions {
@@ -69,6 +73,7 @@ impl Default for CollapseOptions {
             check_every: 5,
             max_rounds: 2000,
             zip_lines: false,
+            fold_tabu: false,
         }
     }
 }
@@ -758,7 +763,7 @@ pub fn collapse_step(
     p: Option<&[f64]>,
     copts: &CollapseOptions,
 ) -> Option<Handled> {
-    collapse_step_except(mesh, p, copts, &mut Refused::default())
+    collapse_step_except(mesh, p, copts, &mut Refused::default(), None)
 }
 
 /// What a [`Collapses`] could not handle on the current topology: merge groups that would pinch
@@ -829,12 +834,15 @@ impl Due {
     }
 }
 
-/// [`collapse_step`] skipping what `refused` names, and adding to it what cannot be handled now.
+/// [`collapse_step`] skipping what `refused` names, and adding to it what cannot be handled now;
+/// with `flipped`, no fold flip puts back an edge it names, and each flip adds the edge it removed
+/// (cleared by a contraction, which renumbers the vertices).
 fn collapse_step_except(
     mesh: &mut BvmMesh,
     p: Option<&[f64]>,
     copts: &CollapseOptions,
     refused: &mut Refused,
+    mut flipped: Option<&mut std::collections::HashSet<[usize; 2]>>,
 ) -> Option<Handled> {
     let Due {
         groups,
@@ -845,6 +853,9 @@ fn collapse_step_except(
     if !groups.is_empty() {
         if let Some(contraction) = contract_what_can(mesh, &groups, copts.zip_lines) {
             refused.clear();
+            if let Some(f) = flipped.as_deref_mut() {
+                f.clear();
+            }
             return Some(Handled::Contracted {
                 edges,
                 faces,
@@ -859,6 +870,32 @@ fn collapse_step_except(
     }
     let mut n = 0;
     for (c, e) in folds {
+        if let Some(f) = flipped.as_deref_mut() {
+            let key = [e[0].min(e[1]), e[0].max(e[1])];
+            let junction = mesh
+                .junctions
+                .iter()
+                .any(|&([a, b], _)| [a.min(b), a.max(b)] == key);
+            if !junction {
+                // The flip's new edge: from c to the vertex across e.
+                let across = mesh
+                    .facets
+                    .iter()
+                    .find(|t| t.v.contains(&e[0]) && t.v.contains(&e[1]) && !t.v.contains(&c))
+                    .and_then(|t| t.v.into_iter().find(|&u| u != e[0] && u != e[1]));
+                if across.is_none_or(|w| f.contains(&[c.min(w), c.max(w)])) {
+                    refused.folds.insert((c, e));
+                    continue;
+                }
+                if resolve_fold(mesh, c, e).is_ok() {
+                    f.insert(key);
+                    n += 1;
+                } else {
+                    refused.folds.insert((c, e));
+                }
+                continue;
+            }
+        }
         if resolve_fold(mesh, c, e).is_ok() {
             n += 1;
         } else {
@@ -887,6 +924,8 @@ pub struct Collapses {
     /// edges shrinking afterwards were never contracted (400-cell random shell, Γ = 0.5, level 0:
     /// junctions of 1e-7 at the iteration limit).
     pub refused: Refused,
+    /// Edges removed by fold flips since the last contraction (`CollapseOptions::fold_tabu`).
+    flipped: std::collections::HashSet<[usize; 2]>,
     /// Whether the last [`Change::apply`] added to `refused`.
     learned: bool,
 }
@@ -930,7 +969,8 @@ impl Change<BvmMesh, BvmError> for Collapses {
 
     fn apply(&mut self, mesh: &mut BvmMesh, p: Option<&[f64]>) -> Result<usize> {
         let before = self.refused.len();
-        let step = collapse_step_except(mesh, p, &self.opts, &mut self.refused);
+        let flipped = self.opts.fold_tabu.then_some(&mut self.flipped);
+        let step = collapse_step_except(mesh, p, &self.opts, &mut self.refused, flipped);
         self.learned = step.is_none() && self.refused.len() > before;
         Ok(match step {
             Some(h) => {

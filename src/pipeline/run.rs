@@ -496,7 +496,7 @@ pub fn run_observed(
                     };
                 let (r, stats) = if averaging {
                     let ropts = RegulariseOptions {
-                        collapses: spec.contracts().then(CollapseOptions::default),
+                        collapses: spec.contracts().then(|| spec.collapse_options()),
                         scutoids: spec.scutoids(),
                         remesh,
                         ..ladder.regularise.clone()
@@ -508,7 +508,7 @@ pub fn run_observed(
                     // Collapses (if asked) first, then remeshing, whenever a minimisation stops.
                     let change = CollapsesThenRemesh::new(
                         spec.contracts()
-                            .then(|| Collapses::new(CollapseOptions::default())),
+                            .then(|| Collapses::new(spec.collapse_options())),
                         ropts,
                     );
                     let (out, secs, change, splits) = changing_level_with(
@@ -528,7 +528,7 @@ pub fn run_observed(
                     r.solve.wall_seconds = c.wall_seconds;
                     (r, stats)
                 } else if spec.contracts() {
-                    let copts = CollapseOptions::default();
+                    let copts = spec.collapse_options();
                     let (c, t1_flips, splits) =
                         if spec.topology == Topology::T1 && is_plain_level0(&mesh) {
                             let mut change = FlipsThenCollapses {

@@ -409,6 +409,15 @@ impl RunSpec {
         self.collapses || self.topology != Topology::Fixed
     }
 
+    /// The contractions' settings: the defaults, with the fold flips' tabu under the `scutoid`
+    /// policy (its splits made the flips cycle; the fixed policy's runs keep their results).
+    pub fn collapse_options(&self) -> crate::bvm::collapse::CollapseOptions {
+        crate::bvm::collapse::CollapseOptions {
+            fold_tabu: self.topology == Topology::Scutoid,
+            ..Default::default()
+        }
+    }
+
     /// The scutoid splits' settings, if the policy makes them.
     pub fn scutoids(&self) -> Option<crate::bvm::scutoid::ScutoidOptions> {
         (self.topology == Topology::Scutoid).then(Default::default)

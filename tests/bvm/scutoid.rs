@@ -211,3 +211,24 @@ fn splits_lower_the_energy_below_the_fixed_minimum_and_are_kept() {
         out.report.energy
     );
 }
+
+/// Under `scutoid` the fold flips once cycled: the 40-cell shell of seed 2 at level 0 made 1096
+/// fold resolutions in 755 rounds from the CLI (one fold flipped back and forth 362 times), 370
+/// by this spec, stalled. With the policy's tabu on fold flips (`CollapseOptions::fold_tabu`) no
+/// flip puts back an edge a flip removed: 54 resolutions (still stalled, lower, 3.5 s).
+#[test]
+fn fold_flips_do_not_cycle_under_the_scutoid_policy() {
+    use bubbly::pipeline::{RunSpec, ShellSpec, Topology};
+    let mut spec = RunSpec::new(ShellSpec::Random { n: 40, seed: 2 }, 0.9, 0);
+    spec.topology = Topology::Scutoid;
+    assert!(spec.collapse_options().fold_tabu);
+    let r = bubbly::pipeline::run(&spec).unwrap();
+    let c = r.collapses.expect("collapse stats");
+    println!("{c:?}, E = {}", r.bvm.energy);
+    assert!(c.scutoids > 0);
+    assert!(
+        c.folds_resolved < 200,
+        "{} fold resolutions",
+        c.folds_resolved
+    );
+}
