@@ -157,28 +157,26 @@ fn fan(mesh: &BvmMesh, at_v: &[usize], poly: usize, v: usize) -> Option<Vec<(usi
     (out.len() == rot.len()).then_some(out)
 }
 
-/// Vertex → facets containing it.
-fn facets_at(mesh: &BvmMesh) -> Vec<Vec<usize>> {
-    let mut at = vec![Vec::new(); mesh.n_vertices()];
-    for (fi, f) in mesh.facets.iter().enumerate() {
-        for &v in &f.v {
-            at[v].push(fi);
-        }
+/// Vertex → facets containing it ([`BvmMesh::vertex_facets`], CSR).
+struct At(Vec<usize>, Vec<usize>);
+
+impl At {
+    fn new(mesh: &BvmMesh) -> Self {
+        let (off, list) = mesh.vertex_facets();
+        Self(off, list)
     }
-    at
+
+    fn of(&self, v: usize) -> &[usize] {
+        &self.1[self.0[v]..self.0[v + 1]]
+    }
 }
 
 /// The ring of surface faces of `side` around v; None if v is not a clean junction vertex there
 /// (a face touching it twice, an edge without exactly one lateral face, a cell met twice).
-fn ring(
-    mesh: &BvmMesh,
-    at: &[Vec<usize>],
-    jnb: &[Vec<usize>],
-    v: usize,
-    side: Side,
-) -> Option<Ring> {
+fn ring(mesh: &BvmMesh, at: &At, jnb: &[Vec<usize>], v: usize, side: Side) -> Option<Ring> {
     let kind = side.kind();
-    let mut polys: Vec<usize> = at[v]
+    let mut polys: Vec<usize> = at
+        .of(v)
         .iter()
         .map(|&f| mesh.facets[f].poly)
         .filter(|&p| mesh.polygons[p].kind == kind)
@@ -192,7 +190,7 @@ fn ring(
     let mut out_end = HashMap::new();
     let mut by_in_end = HashMap::new();
     for &p in &polys {
-        let f = fan(mesh, &at[v], p, v)?;
+        let f = fan(mesh, at.of(v), p, v)?;
         let out = f.first()?.1[1];
         let inn = f.last()?.1[2];
         out_end.insert(p, out);
@@ -229,7 +227,8 @@ fn ring(
     }
     let mut laterals = Vec::with_capacity(ends.len());
     for &y in &ends {
-        let mut l: Vec<usize> = at[v]
+        let mut l: Vec<usize> = at
+            .of(v)
             .iter()
             .filter(|&&f| mesh.facets[f].v.contains(&y))
             .map(|&f| mesh.facets[f].poly)
@@ -312,7 +311,7 @@ fn unit_mean(x: &[f64], v: usize, to: impl Iterator<Item = usize>) -> Option<V3>
 }
 
 /// The split of ring `r` between ring positions i and j (not adjacent), born at size `eps`.
-fn plan(mesh: &BvmMesh, at: &[Vec<usize>], r: &Ring, i: usize, j: usize, eps: f64) -> Option<Plan> {
+fn plan(mesh: &BvmMesh, at: &At, r: &Ring, i: usize, j: usize, eps: f64) -> Option<Plan> {
     let k = r.cells.len();
     let v = r.v;
     let (a1, a2) = (mesh.n_vertices(), mesh.n_vertices() + 1);
@@ -323,7 +322,7 @@ fn plan(mesh: &BvmMesh, at: &[Vec<usize>], r: &Ring, i: usize, j: usize, eps: f6
     let mut corners1 = Vec::new();
     let mut corners2 = Vec::new();
     for (pos, &p) in r.polys.iter().enumerate() {
-        let f = fan(mesh, &at[v], p, v)?;
+        let f = fan(mesh, at.of(v), p, v)?;
         if pos == i || pos == j {
             // Out-edge is ring edge pos, in-edge ring edge pos − 1.
             let (o, n) = if on_arc1(pos) { (a1, a2) } else { (a2, a1) };
@@ -337,7 +336,7 @@ fn plan(mesh: &BvmMesh, at: &[Vec<usize>], r: &Ring, i: usize, j: usize, eps: f6
         }
     }
     for (e, &l) in r.laterals.iter().enumerate() {
-        let f = fan(mesh, &at[v], l, v)?;
+        let f = fan(mesh, at.of(v), l, v)?;
         let a = if on_arc1(e) { a1 } else { a2 };
         let surface_out = f.first()?.1[1] == r.ends[e];
         if !surface_out && f.last()?.1[2] != r.ends[e] {
@@ -528,7 +527,7 @@ fn facet_lagrangian(
 
 /// The Lagrangian's change by the split (exact: the facets and junctions it touches, and the
 /// bending over the whole mesh if there is any).
-fn lagrangian_change(mesh: &BvmMesh, at: &[Vec<usize>], plan: &Plan, lambda: &[f64]) -> f64 {
+fn lagrangian_change(mesh: &BvmMesh, at: &At, plan: &Plan, lambda: &[f64]) -> f64 {
     let v = plan.v;
     let n = mesh.n_vertices();
     let old = |u: usize| mesh.pos(u);
@@ -545,7 +544,7 @@ fn lagrangian_change(mesh: &BvmMesh, at: &[Vec<usize>], plan: &Plan, lambda: &[f
     };
     let repl: HashMap<usize, [usize; 3]> = plan.replace.iter().copied().collect();
     let mut d = 0.0;
-    for &f in &at[v] {
+    for &f in at.of(v) {
         let poly = &mesh.polygons[mesh.facets[f].poly];
         d -= facet_lagrangian(poly, mesh.facets[f].v, &old, lambda);
         let t = repl.get(&f).copied().unwrap_or(mesh.facets[f].v);
@@ -628,7 +627,7 @@ fn lateral_pairs(mesh: &BvmMesh) -> HashSet<(usize, usize)> {
 /// The vertices where four or more cells meet on one side: (vertex, side, the cells in cyclic
 /// order).
 pub fn multicellular_vertices(mesh: &BvmMesh) -> Vec<(usize, Side, Vec<usize>)> {
-    let at = facets_at(mesh);
+    let at = At::new(mesh);
     let jnb = mesh.junction_neighbours();
     (0..mesh.n_vertices())
         .filter(|&v| mesh.interior_of[v].is_none())
@@ -645,13 +644,13 @@ fn ring_and_pair(
     v: usize,
     side: Side,
     cells: [usize; 2],
-) -> Result<(Vec<Vec<usize>>, Ring, usize, usize)> {
+) -> Result<(At, Ring, usize, usize)> {
     let err = |m: &str| {
         BvmError::Input(format!(
             "no scutoid split at vertex {v} ({side:?}) between cells {cells:?}: {m}"
         ))
     };
-    let at = facets_at(mesh);
+    let at = At::new(mesh);
     let jnb = mesh.junction_neighbours();
     let r =
         ring(mesh, &at, &jnb, v, side).ok_or_else(|| err("not a junction vertex of that side"))?;
@@ -727,7 +726,7 @@ impl Scutoids {
         if self.made.len() >= self.opts.max_splits || mesh.has_flat() {
             return Vec::new();
         }
-        let at = facets_at(mesh);
+        let at = At::new(mesh);
         let jnb = mesh.junction_neighbours();
         let lbar = mean_junction_length(mesh, &mesh.x);
         let eps = self.opts.rlen * lbar;
@@ -803,30 +802,16 @@ impl Scutoids {
             if self.made.len() >= self.opts.max_splits {
                 break;
             }
-            // The facets of the candidate's star, by vertex: disjoint from what changed.
-            let near: HashSet<usize> = mesh
-                .facets
-                .iter()
-                .filter(|f| f.v.contains(&p.v))
-                .flat_map(|f| f.v)
-                .collect();
+            // Re-planned on the current mesh (its new vertices are numbered after earlier ones).
+            let Ok((at, r, i, j)) = ring_and_pair(mesh, p.v, p.side, p.cells) else {
+                continue;
+            };
+            // The vertices of the candidate's star: disjoint from what changed.
+            let near: HashSet<usize> = at.of(p.v).iter().flat_map(|&f| mesh.facets[f].v).collect();
             if near.iter().any(|u| touched.contains(u)) {
                 continue;
             }
-            // Re-planned on the current mesh (its new vertices are numbered after earlier ones).
-            let at = facets_at(mesh);
-            let jnb = mesh.junction_neighbours();
-            let Some(r) = ring(mesh, &at, &jnb, p.v, p.side) else {
-                continue;
-            };
-            let (Some(i), Some(j)) = (
-                r.cells.iter().position(|&c| c == p.cells[0]),
-                r.cells.iter().position(|&c| c == p.cells[1]),
-            ) else {
-                continue;
-            };
             let eps = norm(sub(p.pos[0], mesh.pos(p.v)));
-            let (i, j) = (i.min(j), i.max(j));
             let Some(q) = plan(mesh, &at, &r, i, j, eps) else {
                 continue;
             };
