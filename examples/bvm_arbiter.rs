@@ -29,8 +29,9 @@
 //! Every CSV row names its model.
 //!
 //! Usage: `cargo run --release --example bvm_arbiter [-- --models flat-hexagons,bubbly --t 2,3,4,6
-//! --t-bending 2,3 --t-bubbly 2 --jobs 2]` (`--t-bending`, `--t-bubbly`: the sizes of the bending
-//! models and of `bubbly`, default those of `--t`; (8,0) all-bubbly runs take minutes each, and at Γ = 0.6 its level 1 stopped at the
+//! --t-bending 2,3 --t-bubbly 2 --gammas 0.6,0.9 --jobs 2]` (`--t-bending`, `--t-bubbly`: the sizes
+//! of the bending models and of `bubbly`, default those of `--t`; `--gammas`: a subset of the Γ grid;
+//! the CSVs hold only the runs asked for, so a subset run rewrites them with fewer rows; (8,0) all-bubbly runs take minutes each, and at Γ = 0.6 its level 1 stopped at the
 //! round limit).
 use bubbly::continuum::{scene::*, solve};
 use bubbly::params::*;
@@ -86,6 +87,12 @@ fn spec(model: &str, t: u32, gamma: f64) -> RunSpec {
         // continuation, under the `star` scheme (star_perp runs away at level 1 or 2 on (2,0) at
         // Γ = 0.4–0.6): the CLI's defaults.
         s.bending_defaults();
+        // From the flat start, κ_if at once, each averaged round's normal solve let converge
+        // (60 Newton steps instead of 8): under the ramp the (3,0) level 2 at Γ = 0.6 stalled
+        // in its κ_if/100 stage, and with 8 steps per round its rounds climbed; so it converges,
+        // and the (2,0) minima are the ramp's to 10 digits (docs/shells.md, "Model (b)").
+        s.bending_ramp = 0;
+        s.round_steps = Some(60);
     }
     // Projected Newton throughout (the inner solves of the regularised levels too): at level 0 it
     // converges shells where the default's L-BFGS fallback stalls just above the tolerance
@@ -146,6 +153,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ts_bending = sizes("--t-bending", &t_list)?;
     let ts_bubbly = sizes("--t-bubbly", &t_list)?;
     let jobs: usize = arg("--jobs").map_or(Ok(2), |s| s.parse())?;
+    // A subset of the Γ grid (each must be one of GAMMAS), e.g. to rerun one failing shell.
+    let gammas: Vec<f64> = match arg("--gammas") {
+        None => GAMMAS.to_vec(),
+        Some(list) => list
+            .split(',')
+            .map(|g| {
+                g.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| GAMMAS.iter().any(|k| (k - v).abs() < 1e-9))
+                    .ok_or_else(|| format!("--gammas: '{g}' is not one of {GAMMAS:?}"))
+            })
+            .collect::<Result<_, _>>()?,
+    };
     let models: Vec<&'static str> = match arg("--models") {
         None => MODELS.to_vec(),
         Some(list) => list
@@ -170,9 +191,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "bubbly" => &ts_bubbly,
                 _ => &ts,
             };
+            let gammas = &gammas;
             sizes
                 .iter()
-                .flat_map(move |&t| GAMMAS.iter().map(move |&g| (m, t, g)))
+                .flat_map(move |&t| gammas.iter().map(move |&g| (m, t, g)))
         })
         .collect();
     todo.sort_by_key(|&(_, t, _)| std::cmp::Reverse(t));

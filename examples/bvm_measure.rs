@@ -8,7 +8,10 @@
 //! BVM_MOTION), `regularised-ladder` (BVM_GAMMA, BVM_LEVEL, BVM_SWEEPS, BVM_STEPS) and
 //! `bending-fans` (why bending needs `every-level` and a κ_if ramp: docs/shells.md, "Bending by
 //! continuation") and `bending-rounds` (the averaged rounds of a bending level one by one: docs/
-//! shells.md, "Two bending schemes").
+//! shells.md, "Two bending schemes") and `refine-bending` (the paper's model (b) of the arbiter,
+//! κ_if = 5 on the hexagons by the flat route, converged to BVM_LEVEL (default 1) on the (BVM_T,0)
+//! shell (default 3) at BVM_GAMMA (0.6): its bending, then the same positions refined once, by
+//! where the bending sits: docs/shells.md, "Model (b)").
 
 use bubbly::bvm::collapse::min_relative_facet_area;
 use bubbly::bvm::ladder::{Scheme, Tangential, climb};
@@ -44,9 +47,10 @@ fn main() {
         Some("regularised-ladder") => shell_2_0_regularised_ladder(),
         Some("bending-fans") => bending_fans(),
         Some("bending-rounds") => bending_rounds(),
+        Some("refine-bending") => refine_bending(),
         _ => {
             eprintln!(
-                "usage: bvm_measure random-400|normal-vs-free|normal-alternation|regularised-ladder|bending-fans"
+                "usage: bvm_measure random-400|normal-vs-free|normal-alternation|regularised-ladder|bending-fans|bending-rounds|refine-bending"
             );
             std::process::exit(2);
         }
@@ -457,4 +461,97 @@ fn bending_rounds() {
             e_last = rep.energy;
         }
     }
+}
+
+/// The bending κ/2 Σ H_v² A_v (the `star` scheme, H = |∇_v A_star| / A_v, A_v = A_star/3) of
+/// the bending vertices, summed in four groups: vertices numbered below `n_old` or not, and
+/// whose star touches a junction or not. [total, by group [[new: inside, touching], [old: …]]]
+fn bending_by_group(m: &BvmMesh, n_old: usize) -> (f64, [[f64; 2]; 2], [[usize; 2]; 2]) {
+    use bubbly::bvm::energy::tri_area_grad;
+    let nv = m.n_vertices();
+    let mut star: Vec<Vec<usize>> = vec![Vec::new(); nv];
+    for (fi, f) in m.facets.iter().enumerate() {
+        for &v in &f.v {
+            star[v].push(fi);
+        }
+    }
+    let mut sum = [[0.0; 2]; 2];
+    let mut count = [[0; 2]; 2];
+    for v in 0..nv {
+        let Some(poly) = m.interior_of[v] else {
+            continue;
+        };
+        let k = m.kappa_of(poly);
+        if k == 0.0 {
+            continue;
+        }
+        let (mut f, mut area, mut touches) = ([0.0; 3], 0.0, false);
+        for &fi in &star[v] {
+            let t = m.facets[fi].v;
+            let (a, g) = tri_area_grad([m.pos(t[0]), m.pos(t[1]), m.pos(t[2])]);
+            area += a;
+            let slot = t.iter().position(|&u| u == v).unwrap();
+            for c in 0..3 {
+                f[c] += g[slot][c];
+            }
+            touches |= t.iter().any(|&u| m.interior_of[u].is_none());
+        }
+        let av = area / 3.0;
+        let e = 0.5 * k * (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) / av;
+        let (old, t) = ((v < n_old) as usize, touches as usize);
+        sum[old][t] += e;
+        count[old][t] += 1;
+    }
+    (sum.iter().flatten().sum(), sum, count)
+}
+
+fn refine_bending() {
+    use bubbly::bvm::energy::Evaluator;
+    use bubbly::pipeline::{CellSet, Method as PMethod, RunSpec, ShellSpec, rebuild, run};
+    let t = env_or("BVM_T", 3u32);
+    let gamma = env_or("BVM_GAMMA", 0.6);
+    let level = env_or("BVM_LEVEL", 1usize);
+    let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: t, t2: 0 }, gamma, level);
+    s.kappa = 5.0;
+    s.bending_cells = CellSet::Hexagons;
+    s.flat = CellSet::Hexagons;
+    s.flat_below = Some(1);
+    s.collapses = true;
+    s.method = PMethod::Newton;
+    s.tol = 1e-6;
+    s.max_iter = 2000;
+    s.max_seconds = None;
+    s.bending_defaults();
+    let r = run(&s).unwrap();
+    let mut m = rebuild(&r).unwrap().1;
+    let e = Evaluator::new(&m).energy(&m, &m.x, None);
+    let (b, by, n) = bending_by_group(&m, m.n_vertices());
+    println!(
+        "({t},0) Γ = {gamma}, level {level}: converged {}, |p| {:.2e}, E {:.10} (bending {:.6}; by the \
+         star formula {b:.6}, {} bending vertices of which {} touch a junction)",
+        r.converged,
+        r.levels.last().map_or(f64::NAN, |l| l.grad_norm),
+        e.total(),
+        e.bending,
+        n[1][0] + n[1][1],
+        n[1][1]
+    );
+    let _ = by;
+    let n_old = m.n_vertices();
+    m.refine();
+    let e = Evaluator::new(&m).energy(&m, &m.x, None);
+    let (b, by, n) = bending_by_group(&m, n_old);
+    println!(
+        "refined to level {}: surface {:.10} (unchanged), bending {:.6} (star formula {b:.6}); \
+         old vertices {:.6} ({}), new inside {:.6} ({}), new touching a junction {:.6} ({})",
+        level + 1,
+        e.surface,
+        e.bending,
+        by[1][0] + by[1][1],
+        n[1][0] + n[1][1],
+        by[0][0],
+        n[0][0],
+        by[0][1],
+        n[0][1]
+    );
 }

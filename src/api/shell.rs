@@ -194,6 +194,12 @@ pub struct ShellInput {
     /// bending: star, what converges stiff bending under the averaged rounds (docs/shells.md)].
     #[cfg_attr(feature = "cli", arg(long, value_enum))]
     pub bending_scheme: Option<BendingScheme>,
+    /// BVM: Newton steps per averaged round of a regularised level before the next averaging
+    /// [default: 8]; a stiff bending level converges where 8 climb with more (docs/shells.md,
+    /// "Model (b)": (3,0), κ_if = 5 on the hexagons, level 2 with 60 and --bending-ramp 0)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
+    pub round_steps: Option<usize>,
     /// BVM: remesh the curved interfaces at levels >= 1 (flips, collapses, splits inside
     /// polygons) [default: off; then absent from the JSON, so sweep keys are unchanged].
     #[serde(skip_serializing_if = "std::ops::Not::not")]
@@ -251,6 +257,7 @@ impl Default for ShellInput {
             bending_cells: None,
             bending_ramp: None,
             bending_scheme: None,
+            round_steps: None,
             remesh: false,
         }
     }
@@ -309,6 +316,7 @@ impl ShellInput {
             ("bending-cells", self.bending_cells.is_some()),
             ("bending-ramp", self.bending_ramp.is_some()),
             ("bending-scheme", self.bending_scheme.is_some()),
+            ("round-steps", self.round_steps.is_some()),
             ("remesh", self.remesh),
         ]
         .into_iter()
@@ -385,6 +393,9 @@ impl ShellInput {
                             crate::pipeline::spec::MAX_BENDING_RAMP
                         )));
                     }
+                }
+                if self.round_steps == Some(0) {
+                    return Err(input("--round-steps must be at least 1"));
                 }
                 if let Some(b) = self.flat_below {
                     if self.flat.is_none() && self.cell_attributes.is_none() {
@@ -474,6 +485,7 @@ impl ShellInput {
         spec.bending_cells = self.bending_cells.clone().unwrap_or(CellSet::All);
         spec.bending_ramp = self.bending_ramp.unwrap_or(0);
         spec.remesh = self.remesh;
+        spec.round_steps = self.round_steps;
         spec.vm = VmStart {
             tol: match self.model {
                 Model::Vm => self.tol(),

@@ -403,7 +403,7 @@ pub fn run_observed(
     let before = st.seconds;
     // The free levels' solver; the regularised levels' rounds run it too (their repairs are set
     // per level below).
-    let ladder = LadderOptions::new(
+    let mut ladder = LadderOptions::new(
         spec.tangential,
         SolverOptions {
             tol: spec.tol,
@@ -413,6 +413,9 @@ pub fn run_observed(
             ..SolverOptions::bvm()
         },
     );
+    if let Some(n) = spec.round_steps {
+        ladder.regularise.inner.max_iter = n;
+    }
     let lopts = &ladder.solver;
     // Inside a level positions are saved only when it is one minimisation (not a κ_if ramp).
     let every = match ck {

@@ -292,6 +292,12 @@ pub struct RunSpec {
     /// field were made with; absent from the JSON then, so existing keys are unchanged).
     #[serde(default, skip_serializing_if = "BendingScheme::is_star_perp")]
     pub bending_scheme: BendingScheme,
+    /// Newton steps each averaged round of a regularised level may take before the next averaging
+    /// (None: [`crate::bvm::regularise::RegulariseOptions`]' default 8; absent from the JSON then).
+    /// Why more: a stiff bending level whose rounds never let the normal solve converge is
+    /// pushed off by every averaging and climbs (docs/shells.md, "Model (b)").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub round_steps: Option<usize>,
     /// Remesh the curved interfaces at levels >= 1 ([`crate::bvm::remesh`], default options):
     /// between the averaging rounds of a regularised level, and when a plain level's
     /// minimisation stops (after its collapses). Off (the default) is absent from the JSON, so
@@ -337,6 +343,7 @@ impl RunSpec {
             bending_cells: CellSet::All,
             bending_ramp: 0,
             bending_scheme: BendingScheme::StarPerp,
+            round_steps: None,
             remesh: false,
         }
     }
@@ -447,6 +454,13 @@ impl RunSpec {
                 field: "bending_ramp",
                 value: self.bending_ramp as f64,
                 need: "<= 6",
+            });
+        }
+        if self.round_steps == Some(0) {
+            return Err(PipelineError::BadValue {
+                field: "round_steps",
+                value: 0.0,
+                need: ">= 1",
             });
         }
         if self.topology == Topology::Scutoid && !(self.flat.is_none() && self.flat_below.is_none())

@@ -32,7 +32,7 @@ fn t1(ctx: &Ctx) -> u32 {
 /// The run at every Γ = Γ_a = Γ_b: κ_if = 5 on the hexagons (the paper's reading), BVM level 1.
 /// Bending on level 0's fans (one bending point per face) ran away or crept at (12,0); so level 0
 /// is the κ_if → ∞ limit (hexagons flat, `RunSpec::flat_below`), turned curved before refining,
-/// and level 1 reaches κ_if by the ramp under the averaged rounds (the CLI's bending defaults).
+/// and level 1 minimised at κ_if under the averaged rounds, 60 Newton steps per round.
 /// The panels' Γ come first: the pool runs the list from both ends.
 pub fn runs(ctx: &Ctx) -> Runs {
     let gs: Vec<f64> = if ctx.quick {
@@ -49,6 +49,11 @@ pub fn runs(ctx: &Ctx) -> Runs {
             s.flat = CellSet::Hexagons;
             s.flat_below = Some(1);
             s.bending_defaults();
+            // κ_if at once from the flat start, each averaged round's normal solve allowed 60
+            // Newton steps: under the ramp's stages Γ = 0.5 stopped unconverged (|p| = 92 after
+            // 1025 s), this way it converges (docs/shells.md, "Model (b)").
+            s.bending_ramp = 0;
+            s.round_steps = Some(60);
             // L-BFGS (the default's first phase) diverges with bending here.
             s.method = Method::Newton;
             s.tol = 1e-6;
