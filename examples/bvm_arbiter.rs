@@ -86,13 +86,10 @@ fn spec(model: &str, t: u32, gamma: f64) -> RunSpec {
         // Bending converges only with level 0's fan centres averaged too and κ_if reached by
         // continuation, under the `star` scheme (star_perp runs away at level 1 or 2 on (2,0) at
         // Γ = 0.4–0.6): the CLI's defaults.
+        // From the flat start these are κ_if at once with 60 Newton steps per averaged round:
+        // under the ramp the (3,0) level 2 at Γ = 0.6 stalled in its κ_if/100 stage (docs/
+        // shells.md, "Model (b)"); the (2,0) minima are the ramp's to the printed digits.
         s.bending_defaults();
-        // From the flat start, κ_if at once, each averaged round's normal solve let converge
-        // (60 Newton steps instead of 8): under the ramp the (3,0) level 2 at Γ = 0.6 stalled
-        // in its κ_if/100 stage, and with 8 steps per round its rounds climbed; so it converges,
-        // and the (2,0) minima are the ramp's to 10 digits (docs/shells.md, "Model (b)").
-        s.bending_ramp = 0;
-        s.round_steps = Some(60);
     }
     // Projected Newton throughout (the inner solves of the regularised levels too): at level 0 it
     // converges shells where the default's L-BFGS fallback stalls just above the tolerance

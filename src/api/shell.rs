@@ -187,7 +187,8 @@ pub struct ShellInput {
     pub bending_cells: Option<CellSet>,
     /// BVM: continuation in κ_if: each level minimised at --bending/10^N, …, /10, then in full,
     /// each stage from the last one's minimum (stiff bending switched on at once on a refined
-    /// level tangles its mesh) [default with bending: ⌈log10 κ_if⌉ + 1, at least 1].
+    /// level tangles its mesh) [default with bending: ⌈log10 κ_if⌉ + 1, at least 1; 0 from a flat
+    /// start, --flat-below].
     #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
     pub bending_ramp: Option<u32>,
     /// BVM: the discretisation of the mean curvature H at a bending vertex [default with
@@ -195,8 +196,8 @@ pub struct ShellInput {
     #[cfg_attr(feature = "cli", arg(long, value_enum))]
     pub bending_scheme: Option<BendingScheme>,
     /// BVM: Newton steps per averaged round of a regularised level before the next averaging
-    /// [default: 8]; a stiff bending level converges where 8 climb with more (docs/shells.md,
-    /// "Model (b)": (3,0), κ_if = 5 on the hexagons, level 2 with 60 and --bending-ramp 0)
+    /// [default: 8; 60 with bending from a flat start, --flat-below, where 8 let the rounds
+    /// climb: docs/shells.md, "Model (b)"]
     #[serde(skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
     pub round_steps: Option<usize>,
@@ -509,6 +510,9 @@ impl ShellInput {
             }
             if self.bending_ramp.is_none() {
                 spec.bending_ramp = spec.auto_bending_ramp();
+            }
+            if self.round_steps.is_none() {
+                spec.round_steps = spec.auto_round_steps();
             }
             spec.bending_scheme = self.bending_scheme.unwrap_or(BendingScheme::Star);
         }

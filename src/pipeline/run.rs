@@ -810,7 +810,12 @@ pub fn rebuild(res: &RunResult) -> Result<(Shell, BvmMesh)> {
         return Ok((shell, m.clone()));
     }
     let mut mesh = bvm_start(spec, &shell)?;
-    for _ in 0..spec.level {
+    for l in 0..spec.level {
+        // As the run did: a flat start turns curved before the refinement to `flat_below`.
+        if spec.flat_below == Some(l + 1) {
+            let curved = vec![false; mesh.n_cells()];
+            mesh.set_flat_cells(&curved, spec.shared_face)?;
+        }
         mesh.refine();
     }
     if mesh.x.len() != res.bvm.x.len() {

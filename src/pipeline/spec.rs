@@ -358,22 +358,32 @@ impl RunSpec {
 
     /// What converges a bending run, the CLI's and the API's defaults when it has κ_if: every
     /// level averaged (level 0's fan centres too), κ_if reached by [`RunSpec::auto_bending_ramp`],
-    /// the `star` scheme (docs/shells.md, "Bending by continuation", "Two bending schemes").
+    /// [`RunSpec::auto_round_steps`] per averaged round, the `star` scheme (docs/shells.md,
+    /// "Bending by continuation", "Two bending schemes", "Model (b)"). Set `flat_below` first.
     pub fn bending_defaults(&mut self) {
         self.tangential = Tangential::EveryLevel;
         self.bending_ramp = self.auto_bending_ramp();
+        self.round_steps = self.auto_round_steps();
         self.bending_scheme = crate::bvm::BendingScheme::Star;
     }
 
     /// Decades of a κ_if ramp that start it one decade below κ_if = 1 (at most κ_if/10): the
-    /// CLI's and the API's default for a bending run.
+    /// CLI's and the API's default for a bending run. None (0) from a flat start (`flat_below`):
+    /// there the ramp's first stage stalled ((3,0), κ_if = 5 on the hexagons, Γ = 0.6, level 2)
+    /// and κ_if at once converges (docs/shells.md, "Model (b)").
     pub fn auto_bending_ramp(&self) -> u32 {
         let k = self.max_kappa();
-        if k > 0.0 {
+        if k > 0.0 && self.flat_below.is_none() {
             (k.log10().ceil().max(0.0) as u32 + 1).min(MAX_BENDING_RAMP)
         } else {
             0
         }
+    }
+
+    /// Newton steps per averaged round for a bending run: 60 from a flat start, where 8 let the
+    /// rounds climb; otherwise the default (None: 8).
+    pub fn auto_round_steps(&self) -> Option<usize> {
+        (self.max_kappa() > 0.0 && self.flat_below.is_some()).then_some(FLAT_START_ROUND_STEPS)
     }
 
     /// The factors on κ_if of a level's stages ([`RunSpec::bending_ramp`]): the last is 1.
@@ -541,6 +551,9 @@ impl RunSpec {
 
 /// The finest refinement level a run accepts.
 pub const MAX_LEVEL: usize = 5;
+
+/// [`RunSpec::auto_round_steps`] of a flat start with bending.
+pub const FLAT_START_ROUND_STEPS: usize = 60;
 
 /// Most decades of [`RunSpec::bending_ramp`] (κ_if/10⁶ is no bending at any tension in range).
 pub const MAX_BENDING_RAMP: u32 = 6;

@@ -338,8 +338,9 @@ fn a_flat_start_turns_curved_before_it_is_refined() {
     s.flat_below = Some(1);
     s.kappa = 5.0;
     s.bending_cells = CellSet::Hexagons;
-    s.bending_ramp = s.auto_bending_ramp();
-    s.bending_scheme = bubbly::bvm::BendingScheme::Star;
+    // The CLI's defaults for a flat start: κ_if at once, 60 Newton steps per averaged round.
+    s.bending_defaults();
+    assert_eq!((s.bending_ramp, s.round_steps), (0, Some(60)));
     let r = run_observed(&s, &RunOptions::default(), &mut |_| {}).unwrap();
     assert!(r.result.converged, "{}", r.result.message);
     let l = &r.result.levels;
@@ -395,4 +396,26 @@ fn cell_sets_read_from_names_text_and_lists() {
         let e = read(bad).unwrap_err().to_string();
         assert!(e.contains(says), "{bad}: {e}");
     }
+}
+
+/// A flat start's result rebuilds to the mesh the run ended with: without a stored mesh (no
+/// contraction) `pipeline::rebuild` turns the flat faces curved before the refinement to
+/// `flat_below`, as the run did (the quick extrusion figure failed on a run without contractions:
+/// 4932 stored positions against a rebuilt mesh of 1812).
+#[test]
+fn a_flat_start_without_contractions_rebuilds_to_its_final_mesh() {
+    let mut s = spec(CellSet::Hexagons, 1);
+    s.collapses = false;
+    s.flat_below = Some(1);
+    s.max_iter = 30;
+    s.stop_unconverged = false;
+    let r = run_observed(&s, &RunOptions::default(), &mut |_| {}).unwrap();
+    assert!(r.result.mesh.is_none(), "no contraction, so no stored mesh");
+    assert_eq!(r.result.levels.len(), 2);
+    let (_, back) = bubbly::pipeline::rebuild(&r.result).unwrap();
+    assert!(!back.has_flat());
+    assert_eq!(back.facets.len(), r.mesh.facets.len());
+    assert_eq!(back.x, r.mesh.x);
+    let e = |m: &BvmMesh| Evaluator::new(m).energy(m, &m.x, None).total();
+    assert_eq!(e(&back), e(&r.mesh));
 }

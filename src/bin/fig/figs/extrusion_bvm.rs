@@ -48,12 +48,9 @@ pub fn runs(ctx: &Ctx) -> Runs {
             s.bending_cells = CellSet::Hexagons;
             s.flat = CellSet::Hexagons;
             s.flat_below = Some(1);
+            // From this flat start: κ_if at once, 60 Newton steps per averaged round (under the
+            // ramp Γ = 0.5 stopped unconverged, |p| = 92 after 1025 s; docs/shells.md, "Model (b)").
             s.bending_defaults();
-            // κ_if at once from the flat start, each averaged round's normal solve allowed 60
-            // Newton steps: under the ramp's stages Γ = 0.5 stopped unconverged (|p| = 92 after
-            // 1025 s), this way it converges (docs/shells.md, "Model (b)").
-            s.bending_ramp = 0;
-            s.round_steps = Some(60);
             // L-BFGS (the default's first phase) diverges with bending here.
             s.method = Method::Newton;
             s.tol = 1e-6;
