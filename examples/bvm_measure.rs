@@ -477,7 +477,7 @@ fn bending_by_group(m: &BvmMesh, n_old: usize) -> (f64, [[f64; 2]; 2], [[usize; 
     }
     let mut sum = [[0.0; 2]; 2];
     let mut count = [[0; 2]; 2];
-    for v in 0..nv {
+    for (v, own) in star.iter().enumerate() {
         let Some(poly) = m.interior_of[v] else {
             continue;
         };
@@ -486,7 +486,7 @@ fn bending_by_group(m: &BvmMesh, n_old: usize) -> (f64, [[f64; 2]; 2], [[usize; 
             continue;
         }
         let (mut f, mut area, mut touches) = ([0.0; 3], 0.0, false);
-        for &fi in &star[v] {
+        for &fi in own {
             let t = m.facets[fi].v;
             let (a, g) = tri_area_grad([m.pos(t[0]), m.pos(t[1]), m.pos(t[2])]);
             area += a;
