@@ -83,12 +83,10 @@ fn spec(model: &str, t: u32, gamma: f64) -> RunSpec {
     s.stop_unconverged = true;
     s.tangential = Tangential::AverageAll;
     if s.kappa > 0.0 {
-        // Bending converges only with level 0's fan centres averaged too and κ_if reached by
-        // continuation, under the `star` scheme (star_perp runs away at level 1 or 2 on (2,0) at
-        // Γ = 0.4–0.6): the CLI's defaults.
-        // From the flat start these are κ_if at once with 60 Newton steps per averaged round:
-        // under the ramp the (3,0) level 2 at Γ = 0.6 stalled in its κ_if/100 stage (docs/
-        // shells.md, "Model (b)"); the (2,0) minima are the ramp's to the printed digits.
+        // The CLI's bending defaults: every level averaged (level 0's fan centres too), the `star`
+        // scheme (star_perp runs away at level 1 or 2 on (2,0) at Γ = 0.4–0.6), and from this
+        // flat start κ_if at once with 60 Newton steps per averaged round (under the κ_if ramp
+        // the (3,0) level 2 at Γ = 0.6 stalled; docs/shells.md, "Model (b)").
         s.bending_defaults();
     }
     // Projected Newton throughout (the inner solves of the regularised levels too): at level 0 it

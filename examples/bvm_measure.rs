@@ -468,16 +468,11 @@ fn bending_rounds() {
 /// whose star touches a junction or not. [total, by group [[new: inside, touching], [old: …]]]
 fn bending_by_group(m: &BvmMesh, n_old: usize) -> (f64, [[f64; 2]; 2], [[usize; 2]; 2]) {
     use bubbly::bvm::energy::tri_area_grad;
-    let nv = m.n_vertices();
-    let mut star: Vec<Vec<usize>> = vec![Vec::new(); nv];
-    for (fi, f) in m.facets.iter().enumerate() {
-        for &v in &f.v {
-            star[v].push(fi);
-        }
-    }
+    let (off, star) = m.vertex_facets();
     let mut sum = [[0.0; 2]; 2];
     let mut count = [[0; 2]; 2];
-    for (v, own) in star.iter().enumerate() {
+    for v in 0..m.n_vertices() {
+        let own = &star[off[v]..off[v + 1]];
         let Some(poly) = m.interior_of[v] else {
             continue;
         };
@@ -525,7 +520,7 @@ fn refine_bending() {
     let r = run(&s).unwrap();
     let mut m = rebuild(&r).unwrap().1;
     let e = Evaluator::new(&m).energy(&m, &m.x, None);
-    let (b, by, n) = bending_by_group(&m, m.n_vertices());
+    let (b, _, n) = bending_by_group(&m, m.n_vertices());
     println!(
         "({t},0) Γ = {gamma}, level {level}: converged {}, |p| {:.2e}, E {:.10} (bending {:.6}; by the \
          star formula {b:.6}, {} bending vertices of which {} touch a junction)",
@@ -536,7 +531,6 @@ fn refine_bending() {
         n[1][0] + n[1][1],
         n[1][1]
     );
-    let _ = by;
     let n_old = m.n_vertices();
     m.refine();
     let e = Evaluator::new(&m).energy(&m, &m.x, None);

@@ -603,16 +603,19 @@ fn dist_pts(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// Resolve a fold found by [`find_folds`]: [`split_junction`] if `e` is a junction edge, else
 /// [`flip_edge`].
 pub fn resolve_fold(mesh: &mut BvmMesh, v: usize, e: [usize; 2]) -> Result<()> {
-    let key = [e[0].min(e[1]), e[0].max(e[1])];
-    if mesh
-        .junctions
-        .iter()
-        .any(|&([a, b], _)| [a.min(b), a.max(b)] == key)
-    {
+    if is_junction(mesh, e) {
         split_junction(mesh, v, e)
     } else {
         flip_edge(mesh, v, e)
     }
+}
+
+/// Whether edge `e` (either order) is a junction edge.
+fn is_junction(mesh: &BvmMesh, e: [usize; 2]) -> bool {
+    let key = [e[0].min(e[1]), e[0].max(e[1])];
+    mesh.junctions
+        .iter()
+        .any(|&([a, b], _)| [a.min(b), a.max(b)] == key)
 }
 
 /// Flip the edge `e` inside a polygon, opposite vertex `v`: its two facets (v, p, q) and (w, q, p)
@@ -870,34 +873,25 @@ fn collapse_step_except(
     }
     let mut n = 0;
     for (c, e) in folds {
-        if let Some(f) = flipped.as_deref_mut() {
-            let key = [e[0].min(e[1]), e[0].max(e[1])];
-            let junction = mesh
-                .junctions
+        // Under the tabu a flip (the fold of an interior edge) may not put back an edge that a
+        // flip removed: its new edge runs from c to the vertex across e.
+        let flips = flipped.is_some() && !is_junction(mesh, e);
+        if let (true, Some(f)) = (flips, flipped.as_deref()) {
+            let across = mesh
+                .facets
                 .iter()
-                .any(|&([a, b], _)| [a.min(b), a.max(b)] == key);
-            if !junction {
-                // The flip's new edge: from c to the vertex across e.
-                let across = mesh
-                    .facets
-                    .iter()
-                    .find(|t| t.v.contains(&e[0]) && t.v.contains(&e[1]) && !t.v.contains(&c))
-                    .and_then(|t| t.v.into_iter().find(|&u| u != e[0] && u != e[1]));
-                if across.is_none_or(|w| f.contains(&[c.min(w), c.max(w)])) {
-                    refused.folds.insert((c, e));
-                    continue;
-                }
-                if resolve_fold(mesh, c, e).is_ok() {
-                    f.insert(key);
-                    n += 1;
-                } else {
-                    refused.folds.insert((c, e));
-                }
+                .find(|t| t.v.contains(&e[0]) && t.v.contains(&e[1]) && !t.v.contains(&c))
+                .and_then(|t| t.v.into_iter().find(|&u| u != e[0] && u != e[1]));
+            if across.is_none_or(|w| f.contains(&[c.min(w), c.max(w)])) {
+                refused.folds.insert((c, e));
                 continue;
             }
         }
         if resolve_fold(mesh, c, e).is_ok() {
             n += 1;
+            if let (true, Some(f)) = (flips, flipped.as_deref_mut()) {
+                f.insert([e[0].min(e[1]), e[0].max(e[1])]);
+            }
         } else {
             refused.folds.insert((c, e));
         }
