@@ -457,10 +457,12 @@ fn run_outputs(r: &RunResult) -> Value {
         "iterations": r.levels.iter().map(|l| l.iterations).sum::<usize>(),
         "max_volume_error": last.map(|l| l.max_volume_error),
         "asphericity": r.bvm.asphericity, "mean_radius": r.bvm.mean_radius,
-        "vm": { "energy": r.vm.energy, "converged": r.vm.converged, "message": r.vm.message,
-                "asphericity": r.vm.asphericity, "mean_radius": r.vm.mean_radius },
+        // null for a run started at a file's cell complex (no VM start).
+        "vm": r.vm.as_ref().map(|vm| json!({ "energy": vm.energy, "converged": vm.converged,
+                "message": vm.message, "asphericity": vm.asphericity,
+                "mean_radius": vm.mean_radius })),
         "collapses": r.collapses,
-        "classes": { "bvm": classes(&r.bvm), "vm": classes(&r.vm) },
+        "classes": { "bvm": classes(&r.bvm), "vm": r.vm.as_ref().map(classes) },
     })
 }
 

@@ -121,6 +121,18 @@ def test_shells_equal_the_cli_and_give_arrays(tmp_path):
     assert (tmp_path / "s.vtp").read_text().count('Name="cell_id"') == 1
 
 
+def test_a_scutoid_shell_reads_back_through_fe_and_vtp(tmp_path):
+    # Scutoid splits make a complex that is no VM shell: it starts at its mesh, without a VM start.
+    s = bubbly.relax(bubbly.Shell.random(40, 3), "bvm", gamma=0.9, refine=0, topology="scutoid")
+    assert s.converged
+    for name, write, read in (("s.fe", s.write_fe, bubbly.Shell.from_fe),
+                              ("s.vtp", s.write_vtp, bubbly.Shell.from_vtp)):
+        write(tmp_path / name)
+        again = bubbly.relax(read(tmp_path / name), "bvm", gamma=0.9, topology="scutoid")
+        assert again.energy == s.energy and again.levels[0]["iterations"] == 0, name
+        assert again.result["vm_energy"] is None
+
+
 def test_progress_and_unconverged_runs():
     seen = []
     r = bubbly.relax(bubbly.Shell.caspar_klug(3, 0), "vm", progress=lambda *a: seen.append(a),

@@ -143,8 +143,9 @@ pub struct ShellInput {
     #[cfg_attr(feature = "cli", arg(long, value_name = "FILE",
         conflicts_with_all = ["ck", "random", "from_vtp", "from_json"]))]
     pub from_fe: Option<PathBuf>,
-    /// Read the shell from bubbly's own VM .vtp (--vtp of --model vm). A BVM .vtp cannot be read
-    /// (it does not record a lateral facet's second cell nor the tensions): use its --fe file.
+    /// Read the shell from bubbly's own .vtp (--vtp): a VM one, or a BVM one (started at its level,
+    /// as a --fe file; a mesh whose collapses or scutoid splits changed its topology starts there
+    /// without a VM start).
     #[cfg_attr(feature = "cli", arg(long, value_name = "FILE",
         conflicts_with_all = ["ck", "random", "from_json"]))]
     pub from_vtp: Option<PathBuf>,
@@ -544,7 +545,13 @@ impl ShellInput {
             probe.cell_attributes.clear();
             let start =
                 pipeline::read_file_shell(&probe).map_err(|e| input(format!("--{flag}: {e}")))?;
-            n_cells = Some(start.shell.n_cells());
+            n_cells = Some(start.n_cells());
+            if start.shell.is_none() && self.model == Model::Vm {
+                return Err(input(format!(
+                    "--{flag}: {}: its cell complex is no VM shell (collapses or scutoid splits changed its topology): it starts a --model bvm run at its mesh",
+                    path.display()
+                )));
+            }
             if let Some(m) = &start.mesh {
                 if self.refine.is_none() {
                     spec.level = m.level;

@@ -3,7 +3,7 @@
 //! Input: [`read`] (a mesh from a Surface Evolver datafile or a JSON that stores one).
 
 pub mod read;
-pub use read::{BvmImport, read_fe, read_json, shell_of_mesh};
+pub use read::{BvmImport, is_bvm_vtp, read_fe, read_json, read_vtp, shell_of_mesh};
 
 use super::energy::EnergyParts;
 use super::measure::BvmMeasure;
@@ -24,11 +24,12 @@ pub fn fe_string(mesh: &BvmMesh) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "// bubbly BVM mesh: {} bodies, {} vertices, {} facets, refinement level {}",
+        "// bubbly BVM mesh: {} bodies, {} vertices, {} facets, refinement level {}, {} corners",
         mesh.bodies.len(),
         mesh.n_vertices(),
         mesh.facets.len(),
-        mesh.level
+        mesh.level,
+        mesh.n_corners
     );
     let _ = writeln!(
         s,
@@ -223,9 +224,10 @@ pub struct Report {
     pub line_tension: f64,
     pub lumen_ratio: Option<f64>,
     pub defect_gamma: Option<f64>,
-    /// The VM start (level-0 BVM with centres at corner means, minimised as a VM).
-    pub vm_energy: f64,
-    pub vm_converged: bool,
+    /// The VM start (level-0 BVM with centres at corner means, minimised as a VM); None for a run
+    /// from a file's cell complex that is no VM shell.
+    pub vm_energy: Option<f64>,
+    pub vm_converged: Option<bool>,
     pub level: usize,
     pub energy: f64,
     pub parts: EnergyParts,
@@ -290,8 +292,13 @@ pub fn lumen_volume(mesh: &BvmMesh) -> Option<f64> {
 
 /// VTK XML PolyData (`.vtp`, ASCII) of the triangulation: every facet one triangle, with cell data
 /// `cell_id` (the facet's polygon's first cell, −1 if none), `neighbours` of that cell and
-/// `face_type` (0 apical, 1 basal, 2 lateral). Opens in ParaView.
+/// `face_type` (0 apical, 1 basal, 2 lateral), and what reading it back needs
+/// ([`read::read_vtp`]): `body_out`, `body_in` (the bodies the facet points out of and into, −1
+/// none; cells first, then the lumen) and `tension`; field data `level` and, with a lumen, its
+/// target `lumen_volume`, and `n_corners` (the mesh's first that many points are its corners).
+/// Positions with 17 digits. Opens in ParaView.
 pub fn vtp_string(mesh: &BvmMesh) -> String {
+    use crate::shell::io::VtkScalars;
     let points: Vec<[f64; 3]> = (0..mesh.n_vertices()).map(|v| mesh.pos(v)).collect();
     let polys: Vec<(Vec<usize>, i64, usize, u8)> = mesh
         .facets
@@ -299,7 +306,41 @@ pub fn vtp_string(mesh: &BvmMesh) -> String {
         .zip(facet_rows(mesh))
         .map(|(f, (c, n, t))| (f.v.to_vec(), c, n, t))
         .collect();
-    crate::shell::io::vtp_polydata(&points, &polys)
+    let body = |k: usize| -> Vec<i64> {
+        (0..mesh.facets.len())
+            .map(|f| mesh.facet_bodies(f)[k].map_or(-1, |b| b as i64))
+            .collect()
+    };
+    let (out, inn) = (body(0), body(1));
+    let tension: Vec<f64> = mesh
+        .facets
+        .iter()
+        .map(|f| mesh.polygons[f.poly].tension)
+        .collect();
+    let level = [mesh.level as i64];
+    let corners = [mesh.n_corners as i64];
+    let lumen: Vec<f64> = mesh
+        .lumen()
+        .map(|l| mesh.bodies[l].target)
+        .into_iter()
+        .collect();
+    let mut field = vec![
+        ("level", VtkScalars::Int(&level)),
+        ("n_corners", VtkScalars::Int(&corners)),
+    ];
+    if !lumen.is_empty() {
+        field.push(("lumen_volume", VtkScalars::Double(&lumen)));
+    }
+    crate::shell::io::vtp_polydata_with(
+        &points,
+        &polys,
+        &[
+            ("body_out", VtkScalars::Int(&out)),
+            ("body_in", VtkScalars::Int(&inn)),
+            ("tension", VtkScalars::Double(&tension)),
+        ],
+        &field,
+    )
 }
 
 /// Write [`vtp_string`] atomically ([`crate::geom::write_atomic`]).

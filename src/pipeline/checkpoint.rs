@@ -64,10 +64,11 @@ pub struct State {
     pub format: String,
     /// [`inputs`] of the spec.
     pub inputs: Value,
-    /// The relaxed VM shell's polygons and its side of the result.
+    /// The relaxed VM shell's polygons and its side of the result (None: no VM start, a run
+    /// from a file's cell complex).
     pub shell_cells: Vec<Vec<usize>>,
     pub t1_flips: usize,
-    pub vm: Side,
+    pub vm: Option<Side>,
     pub vm_half_angle_deg: Vec<(usize, f64)>,
     /// Finished levels 0..levels.len().
     pub levels: Vec<LevelSummary>,
@@ -146,7 +147,10 @@ pub fn load(path: &Path, want: &Value) -> Result<State> {
             .iter()
             .any(|p| p.bodies.iter().flatten().any(|&b| b >= nb))
         || st.levels.len() > m.level + 1
-        || st.shell_cells.len() != st.vm.cells.len()
+        || st
+            .vm
+            .as_ref()
+            .is_some_and(|vm| st.shell_cells.len() != vm.cells.len())
     {
         return Err(bad(CheckpointProblem::Inconsistent));
     }

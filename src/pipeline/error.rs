@@ -54,6 +54,12 @@ pub enum PipelineError {
         file_level: usize,
         path: PathBuf,
     },
+    /// A VM shell asked of a file's cell complex whose corners are no VM shell's.
+    #[error(
+        "{0}: its cell complex is no VM shell (collapses or scutoid splits changed its topology): \
+         it starts a BVM run at its mesh, not a VM run"
+    )]
+    NoVmShell(String),
     #[error(transparent)]
     Shell(#[from] crate::shell::ShellError),
     #[error(transparent)]

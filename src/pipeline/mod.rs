@@ -30,7 +30,7 @@ pub use error::{CheckpointProblem, PipelineError, Result};
 pub use result::{BvmRun, CellRow, CollapseStats, RunResult, Side, VmRun, quantile};
 pub use run::{
     Event, FileStart, RunOptions, bvm_start, bvm_start_from_file, read_file_shell, rebuild,
-    relax_vm, run, run_observed,
+    rebuild_mesh, relax_vm, run, run_observed,
 };
 pub use spec::{
     BendingScheme, CellAttributes, CellSet, FileFormat, RunSpec, SharedFace, ShellSpec, Tangential,

@@ -73,17 +73,21 @@ impl CollapseStats {
 pub struct RunResult {
     pub spec: RunSpec,
     pub n_cells: usize,
-    /// The VM shell's polygons after T1 flips (corner indices), for [`super::rebuild`].
+    /// The VM shell's polygons after T1 flips (corner indices), for [`super::rebuild`] (empty
+    /// without a VM start).
     pub shell_cells: Vec<Vec<usize>>,
     pub t1_flips: usize,
-    pub vm: Side,
+    /// The VM start; None for a run from a file's cell complex that is no VM shell (its topology
+    /// changed by collapses or scutoid splits): it starts at the mesh.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vm: Option<Side>,
     pub bvm: Side,
     pub levels: Vec<LevelSummary>,
     /// Every cell measured at each level's minimum, `level_cells[k]` at `levels[k]` (so the
     /// level-to-level change of a shape can be read from one run; absent in older results).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub level_cells: Vec<Vec<CellRow>>,
-    /// Every BVM level converged (the VM's state is in `vm.converged`).
+    /// Every BVM level converged (the VM's state, if it ran, is in `vm.converged`).
     pub converged: bool,
     /// The last BVM level's minimiser message.
     pub message: String,
@@ -94,6 +98,15 @@ pub struct RunResult {
     /// The final BVM mesh when collapses changed its topology (for [`super::rebuild`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mesh: Option<BvmMesh>,
+}
+
+impl RunResult {
+    /// The VM start's side; an error for a run started at a file's cell complex (no VM start).
+    pub fn vm_side(&self) -> super::Result<&Side> {
+        self.vm
+            .as_ref()
+            .ok_or_else(|| super::PipelineError::NoVmShell(self.spec.shell.name()))
+    }
 }
 
 impl Side {
@@ -197,8 +210,8 @@ impl BvmRun {
             line_tension: spec.line_tension,
             lumen_ratio: spec.lumen_ratio,
             defect_gamma: spec.defect_gamma,
-            vm_energy: r.vm.energy,
-            vm_converged: r.vm.converged,
+            vm_energy: r.vm.as_ref().map(|v| v.energy),
+            vm_converged: r.vm.as_ref().map(|v| v.converged),
             level: self.mesh.level,
             energy: last.energy,
             parts: self.parts,

@@ -105,11 +105,24 @@ pub struct RunOptions {
 }
 
 /// What a file shell starts from: the VM shell and, when the file holds a BVM mesh (curved or
-/// refined), that mesh, at its level.
+/// refined), that mesh, at its level. A mesh whose corners are no VM shell's (collapses merged
+/// corners or contracted a face away, scutoid splits) has no shell: a BVM run starts at the mesh.
+/// One of the two is always there.
 #[derive(Debug, Clone)]
 pub struct FileStart {
-    pub shell: Shell,
+    pub shell: Option<Shell>,
     pub mesh: Option<BvmMesh>,
+}
+
+impl FileStart {
+    /// The number of cells (of the shell, or of the mesh).
+    pub fn n_cells(&self) -> usize {
+        match (&self.shell, &self.mesh) {
+            (Some(s), _) => s.n_cells(),
+            (None, Some(m)) => m.n_cells(),
+            (None, None) => 0,
+        }
+    }
 }
 
 /// Read a [`ShellSpec::File`] (after checking its content hash): the VM shell with the spec's
@@ -135,21 +148,27 @@ pub fn read_file_shell(spec: &RunSpec) -> Result<FileStart> {
     let (mut shell, mesh) = match format {
         FileFormat::Fe => {
             let imp = crate::bvm::io::read_fe(path)?;
-            let mesh = (!imp.flat).then_some(imp.mesh);
+            let mesh = (!imp.flat || imp.shell.is_none()).then_some(imp.mesh);
             (imp.shell, mesh)
         }
-        FileFormat::Vtp => (shell::io::read_vtp(path)?, None),
+        FileFormat::Vtp if crate::bvm::io::is_bvm_vtp(path)? => {
+            let imp = crate::bvm::io::read_vtp(path)?;
+            (imp.shell, Some(imp.mesh))
+        }
+        FileFormat::Vtp => (Some(shell::io::read_vtp(path)?), None),
         FileFormat::Json => match crate::bvm::io::read_json(path)? {
-            Some(m) => (crate::bvm::io::shell_of_mesh(&m, path)?, Some(m)),
-            None => (shell::io::read_json(path)?, None),
+            Some(m) => (crate::bvm::io::shell_of_mesh(&m, path).ok(), Some(m)),
+            None => (Some(shell::io::read_json(path)?), None),
         },
     };
-    for c in 0..shell.n_cells() {
-        shell.set_cell_tensions(c, spec.gamma_a, spec.gamma_b)?;
+    if let Some(shell) = shell.as_mut() {
+        for c in 0..shell.n_cells() {
+            shell.set_cell_tensions(c, spec.gamma_a, spec.gamma_b)?;
+        }
+        shell.gamma_l = 1.0;
+        shell.target_volume = 1.0;
+        apply_cell_tensions(spec, shell)?;
     }
-    shell.gamma_l = 1.0;
-    shell.target_volume = 1.0;
-    apply_cell_tensions(spec, &mut shell)?;
     if let Some(m) = mesh.as_ref().filter(|m| spec.level < m.level) {
         return Err(PipelineError::LevelBelowFile {
             level: spec.level,
@@ -195,7 +214,9 @@ fn apply_cell_tensions(spec: &RunSpec, shell: &mut Shell) -> Result<()> {
     Ok(())
 }
 
-fn build_shell(spec: &RunSpec) -> Result<(Shell, Option<BvmMesh>)> {
+/// The shell of a spec, and the file's mesh if it holds one (a file's cell complex that is no VM
+/// shell gives no shell).
+fn build_shell(spec: &RunSpec) -> Result<(Option<Shell>, Option<BvmMesh>)> {
     let mut shell = match spec.shell {
         ShellSpec::CasparKlug { t1, t2 } => caspar_klug(t1, t2, spec.gamma_a, spec.gamma_b)?,
         ShellSpec::Random { n, seed } => random_shell(n, seed, spec.gamma_a, spec.gamma_b)?,
@@ -205,15 +226,17 @@ fn build_shell(spec: &RunSpec) -> Result<(Shell, Option<BvmMesh>)> {
         }
     };
     apply_cell_tensions(spec, &mut shell)?;
-    Ok((shell, None))
+    Ok((Some(shell), None))
 }
 
 /// Build the shell and minimise it as a VM ([`super::VmStart`]): random shells with T1 rounds
 /// unless `spec.vm.t1_rounds` is 0, with `spec.max_seconds` as the time budget.
 pub fn relax_vm(spec: &RunSpec, observer: &mut dyn FnMut(&Event<'_>)) -> Result<VmRun> {
     spec.check()?;
-    let (shell, _) = build_shell(spec)?;
-    relax_shell(spec, shell, observer)
+    match build_shell(spec)? {
+        (Some(shell), _) => relax_shell(spec, shell, observer),
+        (None, _) => Err(PipelineError::NoVmShell(spec.shell.name())),
+    }
 }
 
 /// [`relax_vm`] of an already built shell.
@@ -375,18 +398,22 @@ pub fn run_observed(
         }
         _ => {
             let (shell, imported) = build_shell(spec)?;
-            let vm = relax_shell(spec, shell, observer)?;
-            let mesh = match imported {
-                Some(m) => bvm_start_from_file(spec, m)?,
-                None => bvm_start(spec, &vm.shell)?,
+            // A file's cell complex that is no VM shell starts at its mesh, without a VM start.
+            let vm = shell
+                .map(|shell| relax_shell(spec, shell, observer))
+                .transpose()?;
+            let mesh = match (imported, &vm) {
+                (Some(m), _) => bvm_start_from_file(spec, m)?,
+                (None, Some(vm)) => bvm_start(spec, &vm.shell)?,
+                (None, None) => unreachable!("a file start has a shell or a mesh"),
             };
             let st = State {
                 format: checkpoint::FORMAT.into(),
                 inputs: want,
-                shell_cells: vm.shell.cells.clone(),
-                t1_flips: vm.t1_flips,
-                vm: vm.side(),
-                vm_half_angle_deg: vm.half_angle_deg(),
+                shell_cells: vm.as_ref().map_or(Vec::new(), |v| v.shell.cells.clone()),
+                t1_flips: vm.as_ref().map_or(0, |v| v.t1_flips),
+                vm: vm.as_ref().map(VmRun::side),
+                vm_half_angle_deg: vm.as_ref().map_or(Vec::new(), VmRun::half_angle_deg),
                 levels: Vec::new(),
                 parts: Default::default(),
                 collapses: spec.contracts().then(CollapseStats::default),
@@ -772,7 +799,7 @@ fn finish(spec: &RunSpec, st: State) -> BvmRun {
         || matches!(spec.shell, ShellSpec::File { .. });
     let result = RunResult {
         spec: spec.clone(),
-        n_cells: st.shell_cells.len(),
+        n_cells: st.mesh.n_cells(),
         t1_flips: st.t1_flips,
         converged,
         message: last.message.clone(),
@@ -794,13 +821,25 @@ fn finish(spec: &RunSpec, st: State) -> BvmRun {
     }
 }
 
+/// The final BVM mesh of a result (a run without a VM start too), rebuilt as [`rebuild`] does.
+pub fn rebuild_mesh(res: &RunResult) -> Result<BvmMesh> {
+    match (&res.mesh, &res.vm) {
+        (Some(m), None) => Ok(m.clone()),
+        _ => Ok(rebuild(res)?.1),
+    }
+}
+
 /// The relaxed VM shell and the final BVM mesh of a result, rebuilt from its stored topology and
-/// positions (no minimisation).
+/// positions (no minimisation). A run without a VM start has no shell: [`rebuild_mesh`].
 pub fn rebuild(res: &RunResult) -> Result<(Shell, BvmMesh)> {
     let spec = &res.spec;
+    let vm = res
+        .vm
+        .as_ref()
+        .ok_or_else(|| PipelineError::NoVmShell(spec.shell.name()))?;
     let mut shell = Shell::from_cells(
         res.shell_cells.clone(),
-        res.vm.x.clone(),
+        vm.x.clone(),
         spec.gamma_a,
         spec.gamma_b,
     )?;

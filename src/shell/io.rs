@@ -398,6 +398,27 @@ pub fn vtp_string(shell: &Shell) -> String {
     vtp_polydata(&points, &cells)
 }
 
+/// One ASCII `DataArray`, a value per line (doubles with 17 significant digits).
+fn xml_array(s: &mut String, name: &str, data: &VtkScalars<'_>, indent: &str) {
+    let (ty, n) = match data {
+        VtkScalars::Int(v) => ("Int64", v.len()),
+        VtkScalars::Double(v) => ("Float64", v.len()),
+    };
+    let _ = writeln!(
+        s,
+        "{indent}<DataArray type=\"{ty}\" Name=\"{name}\" NumberOfTuples=\"{n}\" format=\"ascii\">"
+    );
+    match data {
+        VtkScalars::Int(v) => v.iter().for_each(|x| {
+            let _ = writeln!(s, "{indent}  {x}");
+        }),
+        VtkScalars::Double(v) => v.iter().for_each(|x| {
+            let _ = writeln!(s, "{indent}  {x:.16e}");
+        }),
+    }
+    let _ = writeln!(s, "{indent}</DataArray>");
+}
+
 /// Write [`vtp_string`] atomically ([`crate::geom::write_atomic`]).
 pub fn write_vtp(path: &str, shell: &Shell) -> Result<()> {
     Ok(crate::geom::write_atomic(path, vtp_string(shell))?)
@@ -406,6 +427,18 @@ pub fn write_vtp(path: &str, shell: &Shell) -> Result<()> {
 /// A VTK XML PolyData document from points and polygons (vertex list, cell id (−1: none),
 /// neighbour number, face type), ASCII.
 pub fn vtp_polydata(points: &[[f64; 3]], polys: &[(Vec<usize>, i64, usize, u8)]) -> String {
+    vtp_polydata_with(points, polys, &[], &[])
+}
+
+/// [`vtp_polydata`] with more cell-data arrays (one value per polygon) after the three, and
+/// field-data arrays (whole-file values; a `Double` is written with 17 digits, so it reads back
+/// bit for bit).
+pub fn vtp_polydata_with(
+    points: &[[f64; 3]],
+    polys: &[(Vec<usize>, i64, usize, u8)],
+    cell_data: &[(&str, VtkScalars<'_>)],
+    field_data: &[(&str, VtkScalars<'_>)],
+) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "<?xml version=\"1.0\"?>");
     let _ = writeln!(
@@ -413,6 +446,13 @@ pub fn vtp_polydata(points: &[[f64; 3]], polys: &[(Vec<usize>, i64, usize, u8)])
         "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">"
     );
     let _ = writeln!(s, "  <PolyData>");
+    if !field_data.is_empty() {
+        let _ = writeln!(s, "    <FieldData>");
+        for (name, data) in field_data {
+            xml_array(&mut s, name, data, "      ");
+        }
+        let _ = writeln!(s, "    </FieldData>");
+    }
     let _ = writeln!(
         s,
         "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"{}\">",
@@ -467,6 +507,9 @@ pub fn vtp_polydata(points: &[[f64; 3]], polys: &[(Vec<usize>, i64, usize, u8)])
             let _ = writeln!(s, "          {}", get(p));
         }
         let _ = writeln!(s, "        </DataArray>");
+    }
+    for (name, data) in cell_data {
+        xml_array(&mut s, name, data, "        ");
     }
     let _ = writeln!(s, "      </CellData>");
     let _ = writeln!(s, "    </Piece>\n  </PolyData>\n</VTKFile>");

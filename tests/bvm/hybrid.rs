@@ -188,7 +188,7 @@ fn a_bubbly_pentagon_among_flat_hexagons_lies_between_the_bvm_and_the_vm() {
     let (e_h, e_b, e_v) = (
         hybrid.result.bvm.energy,
         bvm.result.bvm.energy,
-        hybrid.result.vm.energy,
+        hybrid.result.vm_side().unwrap().energy,
     );
     assert!(e_b < e_h && e_h < e_v, "BVM {e_b}, hybrid {e_h}, VM {e_v}");
     // The hexagons' faces have no free points: every vertex a corner or tied.

@@ -17,7 +17,8 @@ fn tiny() -> RunSpec {
 fn tiny_run_measures_finite_numbers() {
     let r = run(&tiny()).unwrap();
     assert_eq!(r.n_cells, 32);
-    for side in [&r.vm, &r.bvm] {
+    let vm = r.vm_side().unwrap();
+    for side in [vm, &r.bvm] {
         assert_eq!(side.cells.len(), 32);
         assert!(side.energy.is_finite() && side.energy > 0.0);
         assert!(side.asphericity.is_finite() && side.asphericity >= 0.0);
@@ -35,10 +36,10 @@ fn tiny_run_measures_finite_numbers() {
     }
     // The BVM relaxes from the VM minimum: its energy cannot be above the VM's.
     assert!(
-        r.bvm.energy <= r.vm.energy + 1e-9,
+        r.bvm.energy <= vm.energy + 1e-9,
         "{} > {}",
         r.bvm.energy,
-        r.vm.energy
+        vm.energy
     );
     assert_eq!(r.levels.len(), 1);
     assert!(!r.message.is_empty());

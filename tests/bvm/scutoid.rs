@@ -27,7 +27,7 @@ fn newton(max_iter: usize) -> SolverOptions {
 /// A 40-cell random shell at its fixed-topology minimum. Seed 1 (tests/bvm/collapse.rs's): one
 /// junction contracted, an apical fourfold vertex; seed 2: apical four- and fivefold vertices and
 /// a basal fourfold one.
-fn random_40_fixed(seed: u64) -> (BvmMesh, f64) {
+pub(crate) fn random_40_fixed(seed: u64) -> (BvmMesh, f64) {
     let mut shell = bubbly::shell::random_shell(40, seed, 0.9, 0.9).unwrap();
     bubbly::shell::t1::minimise_with_t1(&mut shell, &SolverOptions::vm(), 0.05, 50).unwrap();
     let mut m = BvmMesh::from_shell(&shell).unwrap();

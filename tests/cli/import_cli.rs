@@ -115,6 +115,61 @@ fn bvm_fe_export_import_starts_at_its_level_with_the_same_energy() {
 }
 
 #[test]
+fn a_scutoid_shell_reads_back_through_fe_vtp_and_json_without_a_vm_start() {
+    // 100 cells, seed 1, level 0 under scutoid: 17 splits, contractions and a contracted face (a
+    // complex that is no VM shell); every file route starts at that mesh, converged as it was.
+    let dir = tempfile::tempdir().unwrap();
+    let (fe, vtp, ck) = (
+        dir.path().join("s.fe"),
+        dir.path().join("s.vtp"),
+        dir.path().join("s.ckpt"),
+    );
+    let run = [
+        "--model",
+        "bvm",
+        "--gamma",
+        "0.9",
+        "--topology",
+        "scutoid",
+        "--json",
+    ];
+    let first = result(&bubbly(
+        &[
+            &run[..],
+            &["--random", "100", "--seed", "1", "--refine", "0"],
+            &["--fe", s(&fe), "--vtp", s(&vtp), "--checkpoint", s(&ck)],
+        ]
+        .concat(),
+    ));
+    assert_eq!(first["converged"], true);
+    assert!(first["vm_energy"].as_f64().is_some());
+    let e0 = first["energy"].as_f64().unwrap();
+    for (flag, file) in [
+        ("--from-fe", &fe),
+        ("--from-vtp", &vtp),
+        ("--from-json", &ck),
+    ] {
+        let again = result(&bubbly(&[&run[..], &[flag, s(file)]].concat()));
+        let e1 = again["energy"].as_f64().unwrap();
+        assert_eq!(e1, e0, "{flag}");
+        assert!(
+            again["vm_energy"].is_null(),
+            "{flag}: {}",
+            again["vm_energy"]
+        );
+        let levels = again["levels"].as_array().unwrap();
+        assert_eq!(levels.len(), 1, "{flag}");
+        assert_eq!(levels[0]["iterations"], 0, "{flag}");
+        assert_eq!(again["converged"], true, "{flag}");
+    }
+    // No VM shell to start a VM run from: refused in one line naming the flag and why.
+    refused(
+        &bubbly(&["--from-fe", s(&fe), "--model", "vm"]),
+        &["--from-fe", "s.fe", "no VM shell"],
+    );
+}
+
+#[test]
 fn bad_files_and_flags_are_refused_naming_them() {
     let dir = tempfile::tempdir().unwrap();
     let fe = dir.path().join("s.fe");

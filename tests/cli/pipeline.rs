@@ -114,8 +114,12 @@ fn same_both_ways(spec: &RunSpec) -> pipeline::RunResult {
     let (lib, cached) = pipeline::run_cached(spec, dir.path()).unwrap();
     assert!(!cached);
     let f = |v: &serde_json::Value| v.as_f64().unwrap();
-    close(f(&cli["vm_energy"]), lib.vm.energy, "VM energy");
-    assert_eq!(cli["vm_converged"], lib.vm.converged);
+    close(
+        f(&cli["vm_energy"]),
+        lib.vm_side().unwrap().energy,
+        "VM energy",
+    );
+    assert_eq!(cli["vm_converged"], lib.vm_side().unwrap().converged);
     close(f(&cli["energy"]), lib.bvm.energy, "BVM energy");
     let levels = cli["levels"].as_array().unwrap();
     assert_eq!(levels.len(), lib.levels.len());
@@ -141,7 +145,9 @@ fn same_both_ways(spec: &RunSpec) -> pipeline::RunResult {
     }
     for c in cli["vm_half_angle_deg"].as_array().unwrap() {
         let n = c[0].as_u64().unwrap() as usize;
-        assert!((f(&c[1]) - lib.vm.class(n).unwrap().half_angle_deg_mean).abs() < 1e-10);
+        assert!(
+            (f(&c[1]) - lib.vm_side().unwrap().class(n).unwrap().half_angle_deg_mean).abs() < 1e-10
+        );
     }
     lib
 }
@@ -155,7 +161,11 @@ fn cli_and_figures_agree_on_a_converged_run() {
     s.max_seconds = None;
     s.vm.max_iter = s.max_iter;
     let r = same_both_ways(&s);
-    assert!(r.converged && r.vm.converged, "{}", r.message);
+    assert!(
+        r.converged && r.vm_side().unwrap().converged,
+        "{}",
+        r.message
+    );
 }
 
 /// The same shell with the figures' settings (L-BFGS then Newton, collapses), its pentagons'

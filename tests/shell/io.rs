@@ -242,10 +242,10 @@ fn malformed_vtp_and_json_are_refused_with_the_reason() {
     l[line - 1] = "          0 1 x";
     let e = parse_vtp(path, &l.join("\n")).unwrap_err();
     assert_eq!(e.line, Some(line), "{e}");
-    // A BVM .vtp is triangles: refused, and the message says why and what to use.
+    // A BVM .vtp is triangles: refused as a VM shell, and the message says what reads it.
     let mesh = bubbly::bvm::BvmMesh::from_shell(&shell).unwrap();
     let e = parse_vtp(path, &bubbly::bvm::io::vtp_string(&mesh)).unwrap_err();
-    assert!(e.to_string().contains("--fe"), "{e}");
+    assert!(e.to_string().contains("--from-vtp"), "{e}");
     // A run summary carries no topology.
     let dir = tempfile::tempdir().unwrap();
     let j = dir.path().join("summary.json");

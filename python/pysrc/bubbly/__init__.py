@@ -351,7 +351,9 @@ def landscape(scene: str = "tip", *, gamma: float = 0.9, n: int = 5,
 class Shell:
     """A shell to relax: ``Shell.caspar_klug(t1, t2)``, ``Shell.random(n, seed)``,
     ``Shell.from_fe(path)`` (a Surface Evolver datafile of a monolayer), ``Shell.from_vtp(path)``
-    (bubbly's VM .vtp), ``Shell.from_json(path)`` (a checkpoint or pipeline result)."""
+    (bubbly's VM or BVM .vtp), ``Shell.from_json(path)`` (a checkpoint or pipeline result). A BVM
+    mesh whose collapses or scutoid splits changed its topology starts a "bvm" run at its mesh
+    (the result's ``vm_energy`` is None: there is no VM start)."""
 
     def __init__(self, fields: dict, label: str):
         self._fields = fields

@@ -182,7 +182,13 @@ pub fn print_text(report: &Report) {
     kv("n_cells", report.n_cells.to_string());
     kv("gamma_a", report.gamma_a.to_string());
     kv("gamma_b", report.gamma_b.to_string());
-    kv("vm_energy", format!("{:.12}", report.vm_energy));
+    kv(
+        "vm_energy",
+        report.vm_energy.map_or(
+            "none (started at the file's mesh: no VM shell)".into(),
+            |e| format!("{e:.12}"),
+        ),
+    );
     for l in &report.levels {
         kv(
             &format!("levels[{}].energy", l.level),

@@ -6,18 +6,23 @@
 
 use crate::bvm::mesh::{Body, BodyKind, BvmMesh, FaceKind, Facet, Polygon};
 use crate::shell::Shell;
-use crate::shell::io::read::{ImportError, Interface, Monolayer, read_json_value, read_monolayer};
+use crate::shell::io::read::{
+    Complex, ImportError, ImportedPolygon, Interface, Monolayer, parse_complex_fe,
+    parse_complex_vtp, parse_monolayer, parse_monolayer_vtp, read_json_value,
+};
 use std::collections::HashMap;
 use std::path::Path;
 
-/// A BVM mesh read from a file, with the VM shell of its corners.
+/// A BVM mesh read from a file, with the VM shell of its corners if it has one.
 #[derive(Debug, Clone)]
 pub struct BvmImport {
     /// The triangulation as the file has it (every point free, tensions from the file, no bending
     /// or line tension: a run sets its own), at its refinement level.
     pub mesh: BvmMesh,
-    /// The VM shell of the mesh's corners (file tensions), for a VM start.
-    pub shell: Shell,
+    /// The VM shell of the mesh's corners (file tensions), for a VM start; None for a cell complex
+    /// whose corners are no VM shell's (collapses merged corners or contracted a face away,
+    /// scutoid splits made apical and basal neighbours differ): a run then starts at the mesh.
+    pub shell: Option<Shell>,
     /// Whether the file is a VM configuration (level 0, every centre at its corners' mean): then
     /// the mesh is exactly `BvmMesh::from_shell(&shell)`'s and a run may as well start from the VM.
     pub flat: bool,
@@ -25,14 +30,51 @@ pub struct BvmImport {
     pub scale: f64,
 }
 
-/// The BVM mesh of an imported monolayer: its triangles as facets, its polygons, cell bodies of
-/// target 1 and the lumen (if the file has one with a volume); junctions are the polygons'
-/// boundary edges (basal if on a basal polygon), every other point is interior to its polygon. The
-/// level is the file's refinement level, 0 for a triangulation that is not a refined fan.
+/// The BVM mesh of an imported monolayer ([`mesh_from_parts`]).
 pub fn mesh_from_monolayer(mono: &Monolayer) -> BvmMesh {
-    let n_cells = mono.n_cells();
-    let lumen = mono.lumen_volume.map(|_| n_cells);
-    let polygons: Vec<Polygon> = mono
+    mesh_from_parts(&Parts {
+        n_cells: mono.n_cells(),
+        n_corners: mono.n_corners,
+        x: &mono.x,
+        triangles: &mono.triangles,
+        polygons: &mono.polygons,
+        lumen_volume: mono.lumen_volume,
+        level: mono.level,
+    })
+}
+
+/// The BVM mesh of an imported cell complex ([`mesh_from_parts`]).
+pub fn mesh_from_complex(cx: &Complex) -> BvmMesh {
+    mesh_from_parts(&Parts {
+        n_cells: cx.n_cells,
+        n_corners: cx.n_corners,
+        x: &cx.x,
+        triangles: &cx.triangles,
+        polygons: &cx.polygons,
+        lumen_volume: cx.lumen_volume,
+        level: cx.level,
+    })
+}
+
+/// What a BVM mesh is built from: a [`Monolayer`]'s or a [`Complex`]'s polygons and triangles.
+pub struct Parts<'a> {
+    pub n_cells: usize,
+    pub n_corners: usize,
+    pub x: &'a [f64],
+    pub triangles: &'a [([usize; 3], usize)],
+    pub polygons: &'a [ImportedPolygon],
+    pub lumen_volume: Option<f64>,
+    pub level: Option<usize>,
+}
+
+/// The BVM mesh of imported polygons: their triangles as facets, cell bodies of target 1 and the
+/// lumen (if the file has one with a volume); junctions are the polygons' boundary edges (basal if
+/// on a basal polygon), every other point is interior to its polygon. The level is the file's
+/// refinement level, 0 for a triangulation that is not a refined fan.
+pub fn mesh_from_parts(parts: &Parts<'_>) -> BvmMesh {
+    let n_cells = parts.n_cells;
+    let lumen = parts.lumen_volume.map(|_| n_cells);
+    let polygons: Vec<Polygon> = parts
         .polygons
         .iter()
         .map(|p| {
@@ -56,12 +98,12 @@ pub fn mesh_from_monolayer(mono: &Monolayer) -> BvmMesh {
             }
         })
         .collect();
-    let facets: Vec<Facet> = mono
+    let facets: Vec<Facet> = parts
         .triangles
         .iter()
         .map(|&(v, poly)| Facet { v, poly })
         .collect();
-    let nv = mono.x.len() / 3;
+    let nv = parts.x.len() / 3;
     // Boundary edges of each polygon: a directed edge whose reverse is not in the same polygon.
     let mut directed: HashMap<(usize, usize), usize> = HashMap::new();
     for f in &facets {
@@ -100,21 +142,21 @@ pub fn mesh_from_monolayer(mono: &Monolayer) -> BvmMesh {
             target: 1.0,
         })
         .collect();
-    if let Some(v) = mono.lumen_volume {
+    if let Some(v) = parts.lumen_volume {
         bodies.push(Body {
             kind: BodyKind::Lumen,
             target: v,
         });
     }
     BvmMesh {
-        x: mono.x.clone(),
-        n_corners: mono.n_corners,
+        x: parts.x.to_vec(),
+        n_corners: parts.n_corners,
         polygons,
         facets,
         bodies,
         junctions,
         interior_of,
-        level: mono.level.unwrap_or(0),
+        level: parts.level.unwrap_or(0),
         kappa: 0.0,
         line_tension: 0.0,
         bending_scale: 1.0,
@@ -122,22 +164,35 @@ pub fn mesh_from_monolayer(mono: &Monolayer) -> BvmMesh {
     }
 }
 
-/// A BVM mesh from a Surface Evolver datafile of a cell monolayer (see
-/// [`crate::shell::io::read`] for what is read and how the interfaces are rebuilt).
+/// A BVM mesh from a Surface Evolver datafile: a cell monolayer (see [`crate::shell::io::read`]
+/// for what is read and how the interfaces are rebuilt), or, if its corners pair into no VM shell,
+/// the cell complex it is ([`parse_complex_fe`]: then without a VM shell).
 pub fn read_fe(path: &Path) -> Result<BvmImport, ImportError> {
-    // A monolayer cell has an apical and a basal face; a bubbly mesh whose collapse handling
-    // contracted a face away has not, and no reader rebuilds it yet (its --checkpoint JSON
-    // neither: its corners are no longer a VM shell's).
     let hint = |mut e: ImportError| {
         if bubbly_header(path).is_some() {
-            e.message += " (bubbly wrote this file: if its run contracted a cell's face away, \
-                          that mesh cannot be read back yet)";
+            e.message +=
+                " (bubbly wrote this file, and it cannot be read as a cell complex either)";
         }
         e
     };
-    let mono = read_monolayer(path).map_err(hint)?;
-    let shell = mono.shell(path).map_err(hint)?;
-    let mut mesh = mesh_from_monolayer(&mono);
+    let text = crate::shell::io::read::read_text(path)?;
+    let (mut mesh, shell, flat, scale) =
+        match parse_monolayer(path, &text).and_then(|mono| Ok((mono.shell(path)?, mono))) {
+            Ok((shell, mono)) => (
+                mesh_from_monolayer(&mono),
+                Some(shell),
+                mono.flat,
+                mono.scale,
+            ),
+            // A complex that is no monolayer: the monolayer's complaint says why, unless the
+            // complex reads.
+            Err(e) => {
+                match parse_complex_fe(path, &text, bubbly_header(path).and_then(|h| h.corners)) {
+                    Ok(cx) => (mesh_from_complex(&cx), None, false, cx.scale),
+                    Err(_) => return Err(hint(e)),
+                }
+            }
+        };
     // bubbly's own file states its level and sizes: a contracted or refined mesh is not a plain
     // refined fan, so its level cannot be counted from the triangles (once read as level 0, it
     // was minimised with free vertices and refined again).
@@ -154,10 +209,10 @@ pub fn read_fe(path: &Path) -> Result<BvmImport, ImportError> {
                 h.bodies, h.vertices, h.facets, rebuilt.0, rebuilt.1, rebuilt.2
             )));
         }
-        if mono.level.is_some_and(|l| l != h.level) && h.level == 0 {
+        if mesh.level != h.level && h.level == 0 {
             return Err(why(format!(
                 "a level-0 mesh in the header, a level-{} fan in the file",
-                mono.level.unwrap_or(0)
+                mesh.level
             )));
         }
         mesh.level = h.level;
@@ -165,8 +220,30 @@ pub fn read_fe(path: &Path) -> Result<BvmImport, ImportError> {
     Ok(BvmImport {
         mesh,
         shell,
-        flat: mono.flat,
-        scale: mono.scale,
+        flat,
+        scale,
+    })
+}
+
+/// Whether a `.vtp` is bubbly's BVM one (it carries the `body_out` array); else a VM `.vtp`.
+pub fn is_bvm_vtp(path: &Path) -> Result<bool, ImportError> {
+    Ok(crate::shell::io::read::read_text(path)?.contains("Name=\"body_out\""))
+}
+
+/// A BVM mesh from bubbly's own BVM `.vtp` ([`parse_complex_vtp`]: exactly the mesh written),
+/// with the VM shell of its corners if they pair into one ([`parse_monolayer_vtp`], as a `.fe`'s).
+pub fn read_vtp(path: &Path) -> Result<BvmImport, ImportError> {
+    let text = crate::shell::io::read::read_text(path)?;
+    let cx = parse_complex_vtp(path, &text)?;
+    let mesh = mesh_from_complex(&cx);
+    let shell = parse_monolayer_vtp(path, &text)
+        .and_then(|mono| mono.shell(path))
+        .ok();
+    Ok(BvmImport {
+        mesh,
+        shell,
+        flat: false,
+        scale: cx.scale,
     })
 }
 
@@ -176,6 +253,8 @@ struct Header {
     vertices: usize,
     facets: usize,
     level: usize,
+    /// The mesh's corner count (files before it was written: None).
+    corners: Option<usize>,
 }
 
 fn bubbly_header(path: &Path) -> Option<Header> {
@@ -184,7 +263,7 @@ fn bubbly_header(path: &Path) -> Option<Header> {
     let mut line = String::new();
     std::io::BufReader::new(f).read_line(&mut line).ok()?;
     let rest = line.trim().strip_prefix("// bubbly BVM mesh:")?;
-    // "{b} bodies, {v} vertices, {f} facets, refinement level {l}"
+    // "{b} bodies, {v} vertices, {f} facets, refinement level {l}[, {c} corners]"
     let nums: Vec<usize> = rest
         .split(|c: char| !c.is_ascii_digit())
         .filter(|t| !t.is_empty())
@@ -196,6 +275,14 @@ fn bubbly_header(path: &Path) -> Option<Header> {
             vertices,
             facets,
             level,
+            corners: None,
+        }),
+        [bodies, vertices, facets, level, c] => Some(Header {
+            bodies,
+            vertices,
+            facets,
+            level,
+            corners: Some(c),
         }),
         _ => None,
     }

@@ -8,8 +8,11 @@
 //!   The general part is [`read_monolayer`], which rebuilds the interface polygons and the
 //!   apical/basal corner pairing; `crate::bvm::io` builds its triangulated mesh from the same.
 //! - [`read_vtp`]: bubbly's own VM `.vtp` (`bubbly shell --vtp`): one polygon per apical, basal and
-//!   lateral face with `cell_id` and `face_type`. A BVM `.vtp` (triangles) is refused: it records
-//!   only a lateral facet's first cell and no tensions, so its interfaces cannot be rebuilt.
+//!   lateral face with `cell_id` and `face_type`. A BVM `.vtp` (triangles with `body_out`,
+//!   `body_in`, `tension`) is a mesh: [`parse_complex_vtp`] and [`parse_monolayer_vtp`] read it.
+//! - [`parse_complex_fe`], [`parse_complex_vtp`]: any closed monolayer as a [`Complex`] (its
+//!   interfaces and triangles, no VM corner pairing): a BVM mesh whose collapses merged corners or
+//!   contracted a face away, or whose scutoid splits made apical and basal neighbours differ.
 //! - [`read_json`]: a JSON file that carries the shell's topology: a pipeline result (the figures'
 //!   cache files, `shell_cells` + `vm.x`) or a BVM checkpoint (`--checkpoint`). The summaries
 //!   `bubbly shell --json` prints carry no topology or positions and are refused with that reason.
@@ -56,6 +59,7 @@ impl std::error::Error for ImportError {}
 
 type Result<T> = std::result::Result<T, ImportError>;
 
+#[derive(Clone, Copy)]
 struct Ctx<'a> {
     path: &'a Path,
 }
@@ -438,31 +442,35 @@ pub fn read_monolayer(path: &Path) -> Result<Monolayer> {
 pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
     let ctx = Ctx { path };
     let sec = parse_sections(&ctx, text)?;
-    let (vid, pos) = read_vertices(&ctx, &sec)?;
-    let edges = read_edges(&ctx, &sec, &vid)?;
-    let mut surf = read_faces(&ctx, &sec, &edges, pos)?;
-    let bodies = read_bodies(&ctx, &sec, &surf)?;
-    let lumen = find_lumen(&ctx, &bodies)?;
-    let nb = bodies.volume.len();
-    // Cell numbering: the other bodies in file order.
-    let mut cell_of = vec![None; nb];
-    let mut n_cells = 0;
-    for (b, c) in cell_of.iter_mut().enumerate() {
-        if Some(b) != lumen {
-            *c = Some(n_cells);
-            n_cells += 1;
-        }
-    }
-    let cell_line: Vec<usize> = (0..nb)
-        .filter(|&b| Some(b) != lumen)
-        .map(|b| bodies.line[b])
-        .collect();
-    let keep_lumen = lumen.is_some_and(|l| bodies.volume[l].is_some());
-    let sig = orient_faces(&ctx, &mut surf, &bodies, lumen, keep_lumen, &cell_of)?;
+    let o = fe_oriented(&ctx, &sec)?;
+    monolayer_of(&ctx, &|v| vname(&sec, v), &o)
+}
+
+/// bubbly's BVM `.vtp` read as a [`Monolayer`] (what [`parse_monolayer`] rebuilds from a
+/// datafile, from the `.vtp`'s triangles and bodies; [`parse_complex_vtp`] for the arrays).
+pub fn parse_monolayer_vtp(path: &Path, text: &str) -> Result<Monolayer> {
+    let ctx = Ctx { path };
+    let (o, _) = vtp_oriented(&ctx, text)?;
+    monolayer_of(&ctx, &|v| format!("point {v}"), &o)
+}
+
+/// The monolayer of an oriented surface: interfaces, apical and basal faces, corner pairing.
+fn monolayer_of(ctx: &Ctx<'_>, name: &dyn Fn(usize) -> String, o: &Oriented) -> Result<Monolayer> {
+    let ctx = *ctx;
+    let Oriented {
+        surf,
+        bodies,
+        lumen,
+        n_cells,
+        cell_line,
+        keep_lumen,
+        sig,
+    } = &o;
+    let (n_cells, keep_lumen, lumen) = (*n_cells, *keep_lumen, *lumen);
     let (pos, tris) = (&surf.pos, &surf.tris);
-    let (comps, tri_comp) = interfaces(&ctx, &sec, tris, &sig)?;
+    let (comps, tri_comp) = interfaces(&ctx, name, tris, sig)?;
     let comp_tension = interface_tensions(&ctx, tris, &comps)?;
-    let sides = cell_sides(&ctx, pos, tris, &comps, &sig, n_cells, &cell_line)?;
+    let sides = cell_sides(&ctx, pos, tris, &comps, sig, n_cells, cell_line)?;
     let (loops, comp_verts) = boundary_loops(&ctx, tris, &comps)?;
     // The corners: the points where four or more interfaces meet.
     let mut n_interfaces = vec![0usize; pos.len()];
@@ -480,9 +488,9 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
                 .collect()
         })
         .collect();
-    let (new_ix, m, nv) = pair_corners(&ctx, &sec, pos.len(), tris, &comps, &corners, &sides)?;
-    let cells = cell_cycles(&ctx, &corners, &sides, &new_ix, m, &cell_line)?;
-    let s = volume_scale(&ctx, tris, pos, &bodies, lumen, n_cells)?;
+    let (new_ix, m, nv) = pair_corners(&ctx, name, pos.len(), tris, &comps, &corners, &sides)?;
+    let cells = cell_cycles(&ctx, &corners, &sides, &new_ix, m, cell_line)?;
+    let s = volume_scale(&ctx, tris, pos, bodies, lumen, n_cells)?;
     let mut x = vec![0.0; 3 * nv];
     for v in 0..pos.len() {
         if new_ix[v] != usize::MAX {
@@ -495,7 +503,7 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
         &ctx,
         tris,
         &comps,
-        &sig,
+        sig,
         &corners,
         sides,
         &new_ix,
@@ -520,6 +528,60 @@ pub fn parse_monolayer(path: &Path, text: &str) -> Result<Monolayer> {
         level: level(&comps, &corners),
         flat: flat(pos, &comps, &comp_verts, &loops, &corners),
         scale: s,
+    })
+}
+
+/// A surface with its bodies, each triangle turned outward for the cell it bounds: what both
+/// readers of a monolayer ([`parse_monolayer`], [`parse_complex_fe`], [`parse_complex_vtp`])
+/// start from.
+struct Oriented {
+    surf: Surface,
+    bodies: Bodies,
+    lumen: Option<usize>,
+    n_cells: usize,
+    /// Each cell's body line (for errors).
+    cell_line: Vec<usize>,
+    /// Whether the lumen is kept as a body (it states a volume).
+    keep_lumen: bool,
+    /// Per triangle: the cell it is outward for and what is on its other side.
+    sig: Vec<(usize, Other)>,
+}
+
+/// A datafile's surface and bodies, oriented.
+fn fe_oriented(ctx: &Ctx<'_>, sec: &FeSections) -> Result<Oriented> {
+    let (vid, pos) = read_vertices(ctx, sec)?;
+    let edges = read_edges(ctx, sec, &vid)?;
+    let surf = read_faces(ctx, sec, &edges, pos)?;
+    let bodies = read_bodies(ctx, sec, &surf)?;
+    oriented(ctx, surf, bodies)
+}
+
+/// Find the lumen, number the cells (the other bodies in file order) and orient every triangle.
+fn oriented(ctx: &Ctx<'_>, mut surf: Surface, bodies: Bodies) -> Result<Oriented> {
+    let lumen = find_lumen(ctx, &bodies)?;
+    let nb = bodies.volume.len();
+    let mut cell_of = vec![None; nb];
+    let mut n_cells = 0;
+    for (b, c) in cell_of.iter_mut().enumerate() {
+        if Some(b) != lumen {
+            *c = Some(n_cells);
+            n_cells += 1;
+        }
+    }
+    let cell_line: Vec<usize> = (0..nb)
+        .filter(|&b| Some(b) != lumen)
+        .map(|b| bodies.line[b])
+        .collect();
+    let keep_lumen = lumen.is_some_and(|l| bodies.volume[l].is_some());
+    let sig = orient_faces(ctx, &mut surf, &bodies, lumen, keep_lumen, &cell_of)?;
+    Ok(Oriented {
+        surf,
+        bodies,
+        lumen,
+        n_cells,
+        cell_line,
+        keep_lumen,
+        sig,
     })
 }
 
@@ -883,7 +945,7 @@ fn orient_faces(
 /// the components' triangles and each triangle's component.
 fn interfaces(
     ctx: &Ctx<'_>,
-    sec: &FeSections,
+    name: &dyn Fn(usize) -> String,
     tris: &[Tri],
     sig: &[(usize, Other)],
 ) -> Result<(Vec<Vec<usize>>, Vec<usize>)> {
@@ -910,8 +972,8 @@ fn interfaces(
                 tris[ts[0]].line,
                 format!(
                     "the edge between {} and {} belongs to this face only: the surface is not closed",
-                    vname(sec, a),
-                    vname(sec, b)
+                    name(a),
+                    name(b)
                 ),
             ));
         }
@@ -1103,7 +1165,7 @@ fn boundary_loops(
 /// j, its basal partner M + j, then the other points in use. Returns (numbering, M, points).
 fn pair_corners(
     ctx: &Ctx<'_>,
-    sec: &FeSections,
+    name: &dyn Fn(usize) -> String,
     n_pos: usize,
     tris: &[Tri],
     comps: &[Vec<usize>],
@@ -1125,7 +1187,7 @@ fn pair_corners(
         if is_apical[v] && is_basal[v] {
             return Err(ctx.whole(format!(
                 "{} is a corner of an apical and of a basal face: not a monolayer of prism-like cells",
-                vname(sec, v)
+                name(v)
             )));
         }
     }
@@ -1391,6 +1453,464 @@ fn flat(
     })
 }
 
+// ------------------------------------------------------------------------------------------------
+// A cell complex: a closed monolayer whose topology is no longer a VM shell's
+
+/// A closed cell complex read from a file: its interface polygons and their triangles, without the
+/// apical–basal corner pairing of a [`Monolayer`]. What a BVM mesh is once collapses merged corners,
+/// a cell's face was contracted away or scutoid splits made apical and basal neighbours differ.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Complex {
+    pub n_cells: usize,
+    /// The corners (points where four or more interfaces meet) are the first `n_corners` points,
+    /// in file order; then the other points, in file order.
+    pub n_corners: usize,
+    /// Every point's position, scaled by [`Self::scale`].
+    pub x: Vec<f64>,
+    /// Triangles (vertices outward for their polygon's `cells[0]`) and their polygon.
+    pub triangles: Vec<([usize; 3], usize)>,
+    /// Per cell its apical polygon (if it has one) then its basal one (if it has one); then the
+    /// lateral ones by their cells.
+    pub polygons: Vec<ImportedPolygon>,
+    /// Target volume of the lumen body (scaled), if the file has one with a volume.
+    pub lumen_volume: Option<f64>,
+    /// Refinement level as the file states it (bubbly's `.vtp` field `level`) or, failing that, as
+    /// counted from refined fans (None: neither).
+    pub level: Option<usize>,
+    /// The factor every position was multiplied by so that the mean cell volume is 1.
+    pub scale: f64,
+}
+
+/// A Surface Evolver datafile's text as a [`Complex`] (what is read: the module docs).
+/// `stated_corners`: the number of corners the writer states (bubbly's header): then the points
+/// keep the file's order and the first that many are the corners, as in the mesh that was
+/// written (so the mesh reads back exactly, its corner set too).
+pub fn parse_complex_fe(path: &Path, text: &str, stated_corners: Option<usize>) -> Result<Complex> {
+    let ctx = Ctx { path };
+    let sec = parse_sections(&ctx, text)?;
+    let o = fe_oriented(&ctx, &sec)?;
+    complex_of(&ctx, &|v| vname(&sec, v), &o, stated_corners)
+}
+
+/// The interfaces of an oriented surface as polygons: corners where four or more interfaces meet
+/// (a VM corner, a merged one, a scutoid's vertex inside the layer); a cell's face against the
+/// lumen is apical; of two free faces the one facing the shell's centre is apical, a lone free
+/// face is basal if it faces away from the centre.
+fn complex_of(
+    ctx: &Ctx<'_>,
+    name: &dyn Fn(usize) -> String,
+    o: &Oriented,
+    stated_corners: Option<usize>,
+) -> Result<Complex> {
+    let (pos, tris, sig, n_cells) = (&o.surf.pos, &o.surf.tris, &o.sig, o.n_cells);
+    let (comps, tri_comp) = interfaces(ctx, name, tris, sig)?;
+    let comp_tension = interface_tensions(ctx, tris, &comps)?;
+    let (loops, _) = boundary_loops(ctx, tris, &comps)?;
+    let mut used = vec![false; pos.len()];
+    for t in tris {
+        for &v in &t.v {
+            used[v] = true;
+        }
+    }
+    if let Some(n) = stated_corners.filter(|&n| n > pos.len() || used.iter().any(|&u| !u)) {
+        return Err(ctx.whole(format!(
+            "the file states {n} corners of {} points, and every point is used by a triangle; it does not hold",
+            pos.len()
+        )));
+    }
+    // A polygon's corner: a point of its boundary where the junction turns, i.e. where the two
+    // boundary edges at it are shared by different sets of interfaces (a junction line keeps its
+    // interfaces from corner to corner), and the points the writer states are corners (a merged
+    // VM corner can be left inside one junction line).
+    let ekey = |a: usize, b: usize| (a.min(b), a.max(b));
+    let mut edge_comps: HashMap<(usize, usize), Vec<usize>> = HashMap::new();
+    for (ci, lp) in loops.iter().enumerate() {
+        for i in 0..lp.len() {
+            edge_comps
+                .entry(ekey(lp[i], lp[(i + 1) % lp.len()]))
+                .or_default()
+                .push(ci);
+        }
+    }
+    for cs in edge_comps.values_mut() {
+        cs.sort_unstable();
+    }
+    let stated = |v: usize| stated_corners.is_some_and(|n| v < n);
+    let loop_corners: Vec<Vec<usize>> = loops
+        .iter()
+        .map(|lp| {
+            let k = lp.len();
+            (0..k)
+                .filter(|&i| {
+                    let (a, v, b) = (lp[(i + k - 1) % k], lp[i], lp[(i + 1) % k]);
+                    stated(v) || edge_comps[&ekey(a, v)] != edge_comps[&ekey(v, b)]
+                })
+                .map(|i| lp[i])
+                .collect()
+        })
+        .collect();
+    let mut is_corner = vec![false; pos.len()];
+    for &v in loop_corners.iter().flatten() {
+        is_corner[v] = true;
+    }
+    let is_corner = |v: usize| is_corner[v];
+    let mut new_ix = vec![usize::MAX; pos.len()];
+    let mut k = 0;
+    let n_corners = if let Some(n) = stated_corners {
+        for (v, ix) in new_ix.iter_mut().enumerate() {
+            *ix = v;
+        }
+        k = pos.len();
+        n
+    } else {
+        for corners_pass in [true, false] {
+            for v in 0..pos.len() {
+                if used[v] && is_corner(v) == corners_pass {
+                    new_ix[v] = k;
+                    k += 1;
+                }
+            }
+        }
+        (0..pos.len()).filter(|&v| used[v] && is_corner(v)).count()
+    };
+    let s = volume_scale(ctx, tris, pos, &o.bodies, o.lumen, n_cells)?;
+    let mut x = vec![0.0; 3 * k];
+    for v in (0..pos.len()).filter(|&v| used[v]) {
+        for d in 0..3 {
+            x[3 * new_ix[v] + d] = if s == 1.0 { pos[v][d] } else { s * pos[v][d] };
+        }
+    }
+    // Which free interface is which: as `cell_sides` tells a cell's two apart (the basal one
+    // points away from the centre), and the same test for a cell left with one.
+    let centre = {
+        let n = used.iter().filter(|&&u| u).count().max(1) as f64;
+        (0..pos.len())
+            .filter(|&v| used[v])
+            .fold([0.0; 3], |m, v| add(m, vscale(pos[v], 1.0 / n)))
+    };
+    let score = |ci: usize| -> f64 {
+        comps[ci]
+            .iter()
+            .map(|&t| {
+                let p = tris[t].v.map(|v| pos[v]);
+                let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+                let g = vscale(add(add(p[0], p[1]), p[2]), 1.0 / 3.0);
+                dot(n, sub(g, centre))
+            })
+            .sum()
+    };
+    let mut kind = vec![Interface::Lateral; comps.len()];
+    let mut free: Vec<Vec<usize>> = vec![Vec::new(); n_cells];
+    let mut luminal: Vec<Vec<usize>> = vec![Vec::new(); n_cells];
+    for (ci, ts) in comps.iter().enumerate() {
+        let (c, other) = sig[ts[0]];
+        match other {
+            Other::Cell(_) => {}
+            Other::Lumen => {
+                kind[ci] = Interface::Apical;
+                luminal[c].push(ci);
+            }
+            Other::Free => free[c].push(ci),
+        }
+    }
+    for c in 0..n_cells {
+        if luminal[c].len() > 1 {
+            return Err(ctx.at(
+                o.cell_line[c],
+                "this cell meets the lumen in two separate faces",
+            ));
+        }
+        match (free[c].as_slice(), luminal[c].is_empty()) {
+            ([], _) => {}
+            (&[b], false) => kind[b] = Interface::Basal,
+            (&[f], true) => {
+                kind[f] = if score(f) > 0.0 {
+                    Interface::Basal
+                } else {
+                    Interface::Apical
+                }
+            }
+            (&[f, g], true) => {
+                let (a, b) = if score(f) < score(g) { (f, g) } else { (g, f) };
+                kind[a] = Interface::Apical;
+                kind[b] = Interface::Basal;
+            }
+            _ => {
+                return Err(ctx.at(
+                    o.cell_line[c],
+                    format!(
+                        "this cell has {} faces not shared with another cell; a monolayer cell has at most {} (apical and basal{})",
+                        free[c].len(),
+                        if luminal[c].is_empty() { 2 } else { 1 },
+                        if luminal[c].is_empty() { "" } else { ", the apical one against the lumen" }
+                    ),
+                ));
+            }
+        }
+    }
+    let corners_of = |ci: usize| -> Vec<usize> { loop_corners[ci].clone() };
+    // Polygon order: each cell's apical, then basal, then the laterals by (cell, neighbour, line).
+    let mut order: Vec<usize> = Vec::with_capacity(comps.len());
+    for c in 0..n_cells {
+        for want in [Interface::Apical, Interface::Basal] {
+            order.extend(
+                (0..comps.len()).filter(|&ci| sig[comps[ci][0]].0 == c && kind[ci] == want),
+            );
+        }
+    }
+    let mut laterals: Vec<usize> = (0..comps.len())
+        .filter(|&ci| kind[ci] == Interface::Lateral)
+        .collect();
+    laterals.sort_by_key(|&ci| {
+        let (c, o) = sig[comps[ci][0]];
+        let d = match o {
+            Other::Cell(d) => d,
+            _ => 0,
+        };
+        (c, d, tris[comps[ci][0]].line)
+    });
+    order.extend(laterals);
+    let mut poly_of_comp = vec![0; comps.len()];
+    let mut polygons = Vec::with_capacity(order.len());
+    for (pi, &ci) in order.iter().enumerate() {
+        poly_of_comp[ci] = pi;
+        let (c, other) = sig[comps[ci][0]];
+        let corners: Vec<usize> = corners_of(ci).iter().map(|&v| new_ix[v]).collect();
+        if corners.len() < 3 {
+            return Err(ctx.at(
+                tris[comps[ci][0]].line,
+                format!(
+                    "an interface has {} corners (points where four or more interfaces meet); a polygon needs three",
+                    corners.len()
+                ),
+            ));
+        }
+        polygons.push(ImportedPolygon {
+            kind: kind[ci],
+            cells: [
+                Some(c),
+                match other {
+                    Other::Cell(d) => Some(d),
+                    _ => None,
+                },
+            ],
+            corners,
+            tension: comp_tension[ci],
+            line: tris[comps[ci][0]].line,
+        });
+    }
+    let triangles = tris
+        .iter()
+        .enumerate()
+        .map(|(t, tri)| (tri.v.map(|v| new_ix[v]), poly_of_comp[tri_comp[t]]))
+        .collect();
+    let corners: Vec<Vec<usize>> = (0..comps.len()).map(corners_of).collect();
+    Ok(Complex {
+        n_cells,
+        n_corners,
+        x,
+        triangles,
+        polygons,
+        lumen_volume: if o.keep_lumen {
+            o.lumen
+                .and_then(|l| o.bodies.volume[l])
+                .map(|v| v * s * s * s)
+        } else {
+            None
+        },
+        level: level(&comps, &corners),
+        scale: s,
+    })
+}
+
+/// bubbly's BVM `.vtp` (`bubbly shell --model bvm --vtp`) as a [`Complex`]: its triangles with
+/// `body_out`, `body_in` and `tension`, and the field data `level`, `n_corners` (as
+/// [`parse_complex_fe`]'s stated corners) and `lumen_volume`. Bodies are numbered as the mesh
+/// numbers them (cells, then the lumen); every cell's target volume is 1.
+pub fn parse_complex_vtp(path: &Path, text: &str) -> Result<Complex> {
+    let ctx = Ctx { path };
+    let (o, arrays) = vtp_oriented(&ctx, text)?;
+    let need = "bubbly's BVM .vtp has Points, connectivity, offsets, body_out, body_in, tension";
+    let field = |name: &str| -> Result<Option<usize>> {
+        if !arrays.contains_key(name) {
+            return Ok(None);
+        }
+        let (l, line) = vtp_ints(&ctx, &arrays, name, need)?[0];
+        usize::try_from(l)
+            .map(Some)
+            .map_err(|_| ctx.at(line, format!("{name} {l} is negative")))
+    };
+    let mut cx = complex_of(&ctx, &|v| format!("point {v}"), &o, field("n_corners")?)?;
+    if let Some(l) = field("level")? {
+        cx.level = Some(l);
+    }
+    Ok(cx)
+}
+
+/// The triangles and bodies of bubbly's BVM `.vtp`, oriented, and its arrays.
+fn vtp_oriented(ctx: &Ctx<'_>, text: &str) -> Result<(Oriented, VtpArrays)> {
+    let ctx = *ctx;
+    if !text.contains("<VTKFile") || !text.contains("PolyData") {
+        return Err(ctx.whole("not a VTK XML PolyData (.vtp) file"));
+    }
+    let arrays = vtp_arrays(&ctx, text)?;
+    let need = "bubbly's BVM .vtp has Points, connectivity, offsets, body_out, body_in, tension";
+    let pts = vtp_floats(&ctx, &arrays, "Points", need)?;
+    if pts.len() % 3 != 0 || pts.is_empty() {
+        return Err(ctx.whole(format!("{} point coordinates: 3 per point", pts.len())));
+    }
+    let pos: Vec<V3> = pts.chunks(3).map(|c| [c[0].0, c[1].0, c[2].0]).collect();
+    let conn = vtp_ints(&ctx, &arrays, "connectivity", need)?;
+    let offs = vtp_ints(&ctx, &arrays, "offsets", need)?;
+    let out = vtp_ints(&ctx, &arrays, "body_out", need)?;
+    let inn = vtp_ints(&ctx, &arrays, "body_in", need)?;
+    let tension = vtp_floats(&ctx, &arrays, "tension", need)?;
+    if [out.len(), inn.len(), tension.len()] != [offs.len(); 3] {
+        return Err(ctx.whole(format!(
+            "{} triangles but {} body_out, {} body_in and {} tension values",
+            offs.len(),
+            out.len(),
+            inn.len(),
+            tension.len()
+        )));
+    }
+    let n_bodies = out.iter().chain(&inn).map(|b| b.0).max().unwrap_or(-1) + 1;
+    let body = |(b, l): (i64, usize)| -> Result<Option<usize>> {
+        match b {
+            -1 => Ok(None),
+            b if b >= 0 => Ok(Some(b as usize)),
+            _ => Err(ctx.at(
+                l,
+                format!("body {b}: bubbly writes -1 (none) or a body index"),
+            )),
+        }
+    };
+    let mut tris = Vec::with_capacity(offs.len());
+    let mut side = Vec::with_capacity(offs.len());
+    let mut body_faces: Vec<Vec<usize>> = vec![Vec::new(); n_bodies.max(0) as usize];
+    let mut body_line = vec![0; body_faces.len()];
+    let mut start = 0usize;
+    for (i, &(end, line)) in offs.iter().enumerate() {
+        if end != start as i64 + 3 || end as usize > conn.len() {
+            return Err(ctx.at(
+                line,
+                format!("offset {end}: bubbly's BVM .vtp holds triangles (3 points each) within the connectivity"),
+            ));
+        }
+        let mut v = [0usize; 3];
+        for (k, &(p, l)) in conn[start..start + 3].iter().enumerate() {
+            v[k] = usize::try_from(p)
+                .ok()
+                .filter(|&p| p < pos.len())
+                .ok_or_else(|| ctx.at(l, format!("point {p} out of range (0..{})", pos.len())))?;
+        }
+        start += 3;
+        let t = tension[i].0;
+        if t < 0.0 {
+            return Err(ctx.at(tension[i].1, format!("negative tension {t}")));
+        }
+        let s = [body(out[i])?, body(inn[i])?];
+        if s == [None, None] || s[0] == s[1] {
+            return Err(ctx.at(
+                out[i].1,
+                "this triangle bounds no body, or one body from both sides",
+            ));
+        }
+        for b in s.into_iter().flatten() {
+            if body_faces[b].is_empty() {
+                body_line[b] = out[i].1;
+            }
+            body_faces[b].push(i);
+        }
+        tris.push(Tri {
+            v,
+            out: None,
+            inn: None,
+            tension: t,
+            line,
+        });
+        side.push(s);
+    }
+    if let Some(b) = body_faces.iter().position(|f| f.is_empty()) {
+        return Err(ctx.whole(format!("body {b} bounds no triangle")));
+    }
+    let n = tris.len();
+    let lines: Vec<usize> = tris.iter().map(|t| t.line).collect();
+    let surf = Surface {
+        pos,
+        tris,
+        face_ix: (0..n).map(|i| (i as i64, i)).collect(),
+        face_tris: (0..n).map(|i| vec![i]).collect(),
+        face_line: lines,
+    };
+    let nb = body_faces.len();
+    let mut bodies = Bodies {
+        side,
+        volume: vec![Some(1.0); nb],
+        line: body_line,
+        faces: body_faces,
+    };
+    // The lumen states its target in the field data; without one it is dropped (as a .fe lumen
+    // without a volume).
+    if let Some(l) = find_lumen(&ctx, &bodies)? {
+        bodies.volume[l] = match arrays.get("lumen_volume") {
+            Some(_) => Some(vtp_floats(&ctx, &arrays, "lumen_volume", need)?[0].0),
+            None => None,
+        };
+    }
+    Ok((oriented(&ctx, surf, bodies)?, arrays))
+}
+
+/// A `.vtp`'s arrays by name: each value's token and line.
+type VtpArrays = HashMap<String, Vec<(String, usize)>>;
+
+/// A `.vtp` array's integers with their lines.
+fn vtp_ints(
+    ctx: &Ctx<'_>,
+    arrays: &VtpArrays,
+    name: &str,
+    need: &str,
+) -> Result<Vec<(i64, usize)>> {
+    vtp_array(ctx, arrays, name, need)?
+        .iter()
+        .map(|(t, l)| {
+            t.parse::<i64>()
+                .map(|v| (v, *l))
+                .map_err(|_| ctx.at(*l, format!("'{t}' in {name} is not an integer")))
+        })
+        .collect()
+}
+
+/// A `.vtp` array's finite numbers with their lines.
+fn vtp_floats(
+    ctx: &Ctx<'_>,
+    arrays: &VtpArrays,
+    name: &str,
+    need: &str,
+) -> Result<Vec<(f64, usize)>> {
+    let vals = vtp_array(ctx, arrays, name, need)?;
+    if vals.is_empty() {
+        return Err(ctx.whole(format!("the '{name}' array is empty")));
+    }
+    vals.iter()
+        .map(|(t, l)| match t.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok((v, *l)),
+            _ => Err(ctx.at(*l, format!("'{t}' in {name} is not a finite number"))),
+        })
+        .collect()
+}
+
+fn vtp_array<'a>(
+    ctx: &Ctx<'_>,
+    arrays: &'a VtpArrays,
+    name: &str,
+    need: &str,
+) -> Result<&'a Vec<(String, usize)>> {
+    arrays
+        .get(name)
+        .ok_or_else(|| ctx.whole(format!("no '{name}' array ({need})")))
+}
+
 /// A VM shell from a Surface Evolver datafile: the corners of [`read_monolayer`]'s monolayer
 /// with the file's tensions ([`Monolayer::shell`]); the points inside the faces (fan centres,
 /// refinement points of a BVM file) are dropped: the VM puts each face's centre at its corners'
@@ -1457,8 +1977,7 @@ fn vtp_arrays(ctx: &Ctx<'_>, text: &str) -> Result<HashMap<String, Vec<(String, 
 /// A VM shell from bubbly's own `.vtp` (`bubbly shell --vtp` with `--model vm`): apical polygons
 /// (face_type 0) over vertices 0..M, basal ones (1) over M..2M, lateral quads (2). A `.vtp` holds
 /// no tensions: the shell gets Γ_a = Γ_b = Γ_l = 1 (a run sets its own). A BVM `.vtp` (triangles)
-/// is refused: it names only the first cell of a lateral facet and holds no tensions, so its
-/// interfaces cannot be rebuilt; import the BVM run's `--fe` file instead.
+/// is refused here: it is a mesh ([`parse_monolayer_vtp`], [`parse_complex_vtp`]).
 pub fn read_vtp(path: &Path) -> Result<Shell> {
     let text = read_text(path)?;
     parse_vtp(path, &text)
@@ -1553,7 +2072,7 @@ pub fn parse_vtp(path: &Path, text: &str) -> Result<Shell> {
             0 | 1 if verts.len() == 3 && apical[c].is_some() => {
                 return Err(ctx.at(
                     tl,
-                    "a cell with several apical triangles: this is a BVM .vtp (triangulated), which names only a lateral facet's first cell and holds no tensions, so its interfaces cannot be rebuilt; import the BVM run's --fe file instead",
+                    "a cell with several apical triangles: this is a BVM .vtp (triangulated), not a VM shell's: bubbly::bvm::io::read_vtp reads it (the CLI's --from-vtp does)",
                 ));
             }
             0 => {

@@ -15,7 +15,7 @@ use crate::out::{R, Table};
 use crate::plot::{self, Draw, LinePanel, Series, Style};
 use crate::{Ctx, Outcome};
 use bubbly::bvm::mesh::{BodyKind, FaceKind};
-use bubbly::pipeline::{CellSet, Method, RunResult, RunSpec, ShellSpec, rebuild};
+use bubbly::pipeline::{CellSet, Method, RunResult, RunSpec, ShellSpec, rebuild_mesh};
 use bubbly::render::section::{Plane, clip_polygon, clip_polyline, section};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
@@ -96,8 +96,9 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         let g = s.gamma_a;
         level = s.level;
         let r = shells::get(ctx, &what, &s)?;
-        let (p5v, p5b) = (r.vm.class(5), r.bvm.class(5));
-        let (p6v, p6b) = (r.vm.class(6), r.bvm.class(6));
+        let vm = r.vm_side()?;
+        let (p5v, p5b) = (vm.class(5), r.bvm.class(5));
+        let (p6v, p6b) = (vm.class(6), r.bvm.class(6));
         t.push(vec![
             (t1 as f64).into(),
             0.0.into(),
@@ -112,7 +113,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             p5v.as_ref().map(|c| c.basal_area_mean).into(),
             p5b.as_ref().map(|c| c.basal_area_mean).into(),
             p5b.as_ref().map(|c| c.apical_area_mean).into(),
-            r.vm.converged.into(),
+            vm.converged.into(),
             r.converged.into(),
             r.message.clone().into(),
         ]);
@@ -154,7 +155,7 @@ struct SectionPic {
 }
 
 fn section_pic(r: &RunResult, cell: usize, title: String) -> R<SectionPic> {
-    let (_, mesh) = rebuild(r)?;
+    let mesh = rebuild_mesh(r)?;
     let (centre, axis) = cell_axis(r, Model::Bvm, cell)?;
     let (plane, u, w) = Plane::spanned(centre, shells::perpendicular(axis), axis)
         .ok_or("degenerate section plane")?;

@@ -137,7 +137,8 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         } else {
             shells::get(ctx, &name_c(t), s)?
         };
-        let rad = r.vm.mean_radius;
+        let vm = r.vm_side()?;
+        let rad = vm.mean_radius;
         let fvk = tissue.k_ico * tissue.young * rad * rad / tissue.kappa;
         asph.push(vec![
             (t as f64).into(),
@@ -147,9 +148,9 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             (r.spec.level as f64).into(),
             rad.into(),
             fvk.into(),
-            r.vm.asphericity.into(),
+            vm.asphericity.into(),
             r.bvm.asphericity.into(),
-            r.vm.converged.into(),
+            r.vm_side()?.converged.into(),
             r.converged.into(),
         ]);
     }
@@ -176,11 +177,11 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         areas.push(vec![
             g.into(),
             (level_d as f64).into(),
-            ratio(&r.vm).into(),
+            ratio(r.vm_side()?).into(),
             ratio(&r.bvm).into(),
-            p5(&r.vm).into(),
+            p5(r.vm_side()?).into(),
             p5(&r.bvm).into(),
-            r.vm.converged.into(),
+            r.vm_side()?.converged.into(),
             r.converged.into(),
         ]);
         if (g - 1.0).abs() < 1e-9 {

@@ -185,11 +185,11 @@ fn seed_of(spec: &RunSpec) -> f64 {
 /// per-cell table.
 pub fn add_run(summary: &mut Table, cells: Option<&mut Table>, panel: &str, x: f64, r: &RunResult) {
     let run = run_name(&r.spec);
-    let sides: [(&str, &Side, bool, f64); 2] = [
-        ("VM", &r.vm, r.vm.converged, 0.0),
-        ("BVM", &r.bvm, r.converged, r.spec.level as f64),
-    ];
-    for (model, side, conv, level) in sides {
+    // A run without a VM start (a file's cell complex) has the BVM row only.
+    let vm = r.vm.as_ref().map(|vm| ("VM", vm, vm.converged, 0.0));
+    let bvm = ("BVM", &r.bvm, r.converged, r.spec.level as f64);
+    let sides: Vec<(&str, &Side, bool, f64)> = vm.into_iter().chain([bvm]).collect();
+    for &(model, side, conv, level) in &sides {
         for c in side.classes() {
             summary.push(vec![
                 panel.into(),
@@ -215,7 +215,7 @@ pub fn add_run(summary: &mut Table, cells: Option<&mut Table>, panel: &str, x: f
         }
     }
     if let Some(t) = cells {
-        for (model, side, conv, level) in sides {
+        for &(model, side, conv, level) in &sides {
             for (i, c) in side.cells.iter().enumerate() {
                 t.push(vec![
                     panel.into(),
@@ -462,7 +462,7 @@ pub fn pic(
     v.supersample = 1;
     let list = paint_list(&soup, &v)?;
     let conv = match model {
-        Model::Vm => r.vm.converged,
+        Model::Vm => r.vm_side()?.converged,
         Model::Bvm => r.converged,
     };
     let note = match model {
