@@ -31,12 +31,13 @@
 //! Usage: `cargo run --release --example bvm_arbiter [-- --models flat-hexagons,bubbly --t 2,3,4,6
 //! --t-bending 2,3 --t-bubbly 2 --gammas 0.6,0.9 --jobs 2]` (`--t-bending`, `--t-bubbly`: the sizes
 //! of the bending models and of `bubbly`, default those of `--t`; `--gammas`: a subset of the Γ grid;
-//! the CSVs hold only the runs asked for, so a subset run rewrites them with fewer rows; (8,0) all-bubbly runs take minutes each, and at Γ = 0.6 its level 1 stopped at the
+//! the CSVs hold only the runs asked for, so a subset run rewrites them with fewer rows;
+//! `--cached-only`: only the runs already cached, the others listed as not run; (8,0) all-bubbly runs take minutes each, and at Γ = 0.6 its level 1 stopped at the
 //! round limit).
 use bubbly::continuum::{scene::*, solve};
 use bubbly::params::*;
 use bubbly::pipeline::{
-    CellRow, CellSet, Method, RunResult, RunSpec, ShellSpec, Tangential, run_cached,
+    CellRow, CellSet, Method, RunResult, RunSpec, ShellSpec, Tangential, load_cached, run_cached,
 };
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -148,6 +149,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ts_bending = sizes("--t-bending", &t_list)?;
     let ts_bubbly = sizes("--t-bubbly", &t_list)?;
     let jobs: usize = arg("--jobs").map_or(Ok(2), |s| s.parse())?;
+    // Only the runs already in the cache: the CSVs from what is done, nothing computed (the runs
+    // left out are listed).
+    let cached_only = std::env::args().any(|a| a == "--cached-only");
     // A subset of the Γ grid (each must be one of GAMMAS), e.g. to rerun one failing shell.
     let gammas: Vec<f64> = match arg("--gammas") {
         None => GAMMAS.to_vec(),
@@ -206,6 +210,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         break;
                     };
                     let t0 = Instant::now();
+                    if cached_only && load_cached(&spec(model, t, g), cache).is_none() {
+                        failed
+                            .lock()
+                            .unwrap()
+                            .push(format!("{model} ({t},0) Γ = {g}: not run (--cached-only)"));
+                        continue;
+                    }
                     match run_cached(&spec(model, t, g), cache) {
                         Ok((r, cached)) => {
                             if !cached {

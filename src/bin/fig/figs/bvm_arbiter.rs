@@ -184,6 +184,10 @@ impl Draw for Fig {
             2,
         )?;
         for (qi, (q, label)) in QUANTITIES.iter().enumerate() {
+            // One legend, on panel (b), whose values leave its upper half empty; the other panels
+            // keep their data range.
+            let legend = qi == 1;
+            let lbl = |s: String| if legend { s } else { String::new() };
             let tq = self.t.filter("quantity", q);
             let mut series = Vec::new();
             let sources = tq.distinct("source");
@@ -191,7 +195,7 @@ impl Draw for Fig {
                 let mut pts = tq.filter("source", src).xy("gamma", "value");
                 pts.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let style = if k == 0 { Style::Solid } else { Style::Dashed };
-                series.push(Series::new(src.clone(), pts, RGBColor(0, 0, 0), style));
+                series.push(Series::new(lbl(src.clone()), pts, RGBColor(0, 0, 0), style));
             }
             let models: Vec<String> = sources
                 .iter()
@@ -222,7 +226,7 @@ impl Draw for Fig {
                         };
                         let name = src.trim_start_matches("bvm ");
                         series.push(Series::new(
-                            format!("{name} {tt}, level {level}"),
+                            lbl(format!("{name} {tt}, level {level}")),
                             pts,
                             PALETTE[k % PALETTE.len()],
                             style,
@@ -236,7 +240,7 @@ impl Draw for Fig {
                 y_label: label.to_string(),
                 series,
                 legend: Some(SeriesLabelPosition::UpperRight),
-                headroom: 1.4,
+                headroom: if legend { 1.6 } else { 0.05 },
                 ..Default::default()
             };
             plot::line_panel(&areas[qi], &p)?;
