@@ -1068,17 +1068,7 @@ fn cell_sides(
         } else {
             // Outward for the cell: the basal face points away from the shell's centre, the apical
             // one toward it.
-            let score = |ci: usize| -> f64 {
-                comps[ci]
-                    .iter()
-                    .map(|&t| {
-                        let p = tris[t].v.map(|v| pos[v]);
-                        let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-                        let g = vscale(add(add(p[0], p[1]), p[2]), 1.0 / 3.0);
-                        dot(n, sub(g, centre))
-                    })
-                    .sum()
-            };
+            let score = |ci: usize| outward_score(pos, tris, &comps[ci], centre);
             let (s0, s1) = (score(singles[c][0]), score(singles[c][1]));
             let (a, b) = if s0 < s1 {
                 (singles[c][0], singles[c][1])
@@ -1095,6 +1085,29 @@ fn cell_sides(
         basal: basal.into_iter().map(Option::unwrap).collect(),
         laterals,
     })
+}
+
+/// How far an interface faces away from `centre`: Σ over its triangles of (outward normal ×
+/// 2 area) · (centroid − centre); the basal face of a cell scores higher than its apical one.
+fn outward_score(pos: &[V3], tris: &[Tri], comp: &[usize], centre: V3) -> f64 {
+    comp.iter()
+        .map(|&t| {
+            let p = tris[t].v.map(|v| pos[v]);
+            let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+            let g = vscale(add(add(p[0], p[1]), p[2]), 1.0 / 3.0);
+            dot(n, sub(g, centre))
+        })
+        .sum()
+}
+
+/// The order of lateral interfaces: by their cells, then the line of their first triangle.
+fn lateral_order(tris: &[Tri], sig: &[(usize, Other)], comp: &[usize]) -> (usize, usize, usize) {
+    let (c, o) = sig[comp[0]];
+    let d = match o {
+        Other::Cell(d) => d,
+        _ => 0,
+    };
+    (c, d, tris[comp[0]].line)
 }
 
 /// Each component's boundary loop (it must be a disc) and its points.
@@ -1349,14 +1362,7 @@ fn polygons(
         mut laterals,
     } = sides;
     let (n_cells, ncomp) = (apical.len(), comps.len());
-    laterals.sort_by_key(|&ci| {
-        let (c, o) = sig[comps[ci][0]];
-        let d = match o {
-            Other::Cell(d) => d,
-            _ => 0,
-        };
-        (c, d, tris[comps[ci][0]].line)
-    });
+    laterals.sort_by_key(|&ci| lateral_order(tris, sig, &comps[ci]));
     let mut order: Vec<(usize, Interface)> = Vec::new();
     for c in 0..n_cells {
         order.push((apical[c], Interface::Apical));
@@ -1588,17 +1594,7 @@ fn complex_of(
             .filter(|&v| used[v])
             .fold([0.0; 3], |m, v| add(m, vscale(pos[v], 1.0 / n)))
     };
-    let score = |ci: usize| -> f64 {
-        comps[ci]
-            .iter()
-            .map(|&t| {
-                let p = tris[t].v.map(|v| pos[v]);
-                let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-                let g = vscale(add(add(p[0], p[1]), p[2]), 1.0 / 3.0);
-                dot(n, sub(g, centre))
-            })
-            .sum()
-    };
+    let score = |ci: usize| outward_score(pos, tris, &comps[ci], centre);
     let mut kind = vec![Interface::Lateral; comps.len()];
     let mut free: Vec<Vec<usize>> = vec![Vec::new(); n_cells];
     let mut luminal: Vec<Vec<usize>> = vec![Vec::new(); n_cells];
@@ -1661,14 +1657,7 @@ fn complex_of(
     let mut laterals: Vec<usize> = (0..comps.len())
         .filter(|&ci| kind[ci] == Interface::Lateral)
         .collect();
-    laterals.sort_by_key(|&ci| {
-        let (c, o) = sig[comps[ci][0]];
-        let d = match o {
-            Other::Cell(d) => d,
-            _ => 0,
-        };
-        (c, d, tris[comps[ci][0]].line)
-    });
+    laterals.sort_by_key(|&ci| lateral_order(tris, sig, &comps[ci]));
     order.extend(laterals);
     let mut poly_of_comp = vec![0; comps.len()];
     let mut polygons = Vec::with_capacity(order.len());
@@ -1990,24 +1979,10 @@ pub fn parse_vtp(path: &Path, text: &str) -> Result<Shell> {
         return Err(ctx.whole("not a VTK XML PolyData (.vtp) file"));
     }
     let arrays = vtp_arrays(&ctx, text)?;
-    let get = |name: &str| {
-        arrays.get(name).ok_or_else(|| {
-            ctx.whole(format!(
-                "no '{name}' array: not a bubbly shell .vtp (bubbly writes Points, connectivity, offsets, cell_id, face_type)"
-            ))
-        })
-    };
-    let ints = |name: &str| -> Result<Vec<(i64, usize)>> {
-        get(name)?
-            .iter()
-            .map(|(t, l)| {
-                t.parse::<i64>()
-                    .map(|v| (v, *l))
-                    .map_err(|_| ctx.at(*l, format!("'{t}' in {name} is not an integer")))
-            })
-            .collect()
-    };
-    let pts = get("Points")?;
+    let need =
+        "not a bubbly shell .vtp (bubbly writes Points, connectivity, offsets, cell_id, face_type)";
+    let ints = |name: &str| vtp_ints(&ctx, &arrays, name, need);
+    let pts = vtp_array(&ctx, &arrays, "Points", need)?;
     let mut x = Vec::with_capacity(pts.len());
     for (t, l) in pts {
         let v: f64 = t
