@@ -137,7 +137,8 @@ pub fn read_file_shell(spec: &RunSpec) -> Result<FileStart> {
             need: "a file",
         });
     };
-    let found = content_hash(&file_bytes(path)?);
+    let bytes = file_bytes(path)?;
+    let found = content_hash(&bytes);
     if &found != hash {
         return Err(PipelineError::FileChanged {
             path: path.clone(),
@@ -151,7 +152,7 @@ pub fn read_file_shell(spec: &RunSpec) -> Result<FileStart> {
             let mesh = (!imp.flat || imp.shell.is_none()).then_some(imp.mesh);
             (imp.shell, mesh)
         }
-        FileFormat::Vtp if crate::bvm::io::is_bvm_vtp(path)? => {
+        FileFormat::Vtp if crate::bvm::io::is_bvm_vtp(&bytes) => {
             let imp = crate::bvm::io::read_vtp(path)?;
             (imp.shell, Some(imp.mesh))
         }

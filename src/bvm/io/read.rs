@@ -225,9 +225,11 @@ pub fn read_fe(path: &Path) -> Result<BvmImport, ImportError> {
     })
 }
 
-/// Whether a `.vtp` is bubbly's BVM one (it carries the `body_out` array); else a VM `.vtp`.
-pub fn is_bvm_vtp(path: &Path) -> Result<bool, ImportError> {
-    Ok(crate::shell::io::read::read_text(path)?.contains("Name=\"body_out\""))
+/// Whether a `.vtp`'s bytes are bubbly's BVM one (it carries the `body_out` array); else a VM
+/// `.vtp`.
+pub fn is_bvm_vtp(bytes: &[u8]) -> bool {
+    let name = b"Name=\"body_out\"";
+    bytes.windows(name.len()).any(|w| w == name)
 }
 
 /// A BVM mesh from bubbly's own BVM `.vtp` ([`parse_complex_vtp`]: exactly the mesh written),
