@@ -89,4 +89,12 @@ fn main() {
         r.folds_resolved,
         clock.elapsed().as_secs_f64()
     );
+    if std::env::var_os("ROUNDS").is_some() {
+        for (i, x) in r.rounds.iter().enumerate() {
+            println!(
+                "  round {i}: max_move {:.3e} shape_move {:.3e} E {:.12} |p| {:.2e} it {} conv {}",
+                x.max_move, x.shape_move, x.energy, x.grad_norm, x.iterations, x.inner_converged
+            );
+        }
+    }
 }

@@ -414,10 +414,13 @@ pub fn minimise_regularised_observed(
 }
 
 /// Largest displacement between two configurations of the same mesh (flat position arrays) once
-/// the best-fitting infinitesimal rigid motion (translation t and rotation ω, least squares
-/// d_v ≈ t + ω × (x_v − c)) is removed. Why: on a shell without symmetry the averaging rounds can
-/// drift the whole shell by a slow rotation (a zero-energy mode), so positions never settle even
-/// when the shape has; the shape's fixed point is what the convergence test asks for.
+/// the best-fitting rigid motion (translation and proper rotation, least squares: the Kabsch
+/// solution by SVD) is removed. Why: on a shell without symmetry the averaging rounds can drift
+/// the whole shell by a slow rotation (a zero-energy mode), so positions never settle even when the
+/// shape has; the shape's fixed point is what the convergence test asks for. The rotation is fitted
+/// exactly, not linearised: a linearised fit leaves ~θ² r of a rotation by θ, and a random 100-cell
+/// shell rotating by 2e-2 of an edge per round then never passes a 1e-6 shape test (measured: it
+/// floored at 1.46e-6 while the energy had settled to 1e-12).
 pub fn non_rigid_move(x0: &[f64], x1: &[f64]) -> f64 {
     use nalgebra::{Matrix3, Vector3};
     debug_assert_eq!(x0.len(), x1.len(), "configurations of different meshes");
@@ -426,24 +429,22 @@ pub fn non_rigid_move(x0: &[f64], x1: &[f64]) -> f64 {
         return 0.0;
     }
     let p = |x: &[f64], v: usize| Vector3::new(x[3 * v], x[3 * v + 1], x[3 * v + 2]);
-    let c = (0..n).map(|v| p(x0, v)).sum::<Vector3<f64>>() / n as f64;
-    let t = (0..n).map(|v| p(x1, v) - p(x0, v)).sum::<Vector3<f64>>() / n as f64;
-    // Normal equations for ω: Σ (|r|² I − r rᵀ) ω = Σ r × (d − t).
-    let mut inertia = Matrix3::zeros();
-    let mut torque = Vector3::zeros();
+    let c0 = (0..n).map(|v| p(x0, v)).sum::<Vector3<f64>>() / n as f64;
+    let c1 = (0..n).map(|v| p(x1, v)).sum::<Vector3<f64>>() / n as f64;
+    // Cross-covariance H = Σ (x1 − c1)(x0 − c0)ᵀ; the best rotation is U diag(1, 1, ±1) Vᵀ.
+    let mut h = Matrix3::zeros();
     for v in 0..n {
-        let r = p(x0, v) - c;
-        let d = p(x1, v) - p(x0, v) - t;
-        inertia += Matrix3::identity() * r.norm_squared() - r * r.transpose();
-        torque += r.cross(&d);
+        h += (p(x1, v) - c1) * (p(x0, v) - c0).transpose();
     }
-    let omega = inertia
-        .try_inverse()
-        .map_or(Vector3::zeros(), |inv| inv * torque);
+    let svd = h.svd(true, true);
+    let rot = match (svd.u, svd.v_t) {
+        (Some(u), Some(vt)) => {
+            let d = (u * vt).determinant().signum();
+            u * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * vt
+        }
+        _ => Matrix3::identity(),
+    };
     (0..n)
-        .map(|v| {
-            let r = p(x0, v) - c;
-            (p(x1, v) - p(x0, v) - t - omega.cross(&r)).norm()
-        })
+        .map(|v| (p(x1, v) - c1 - rot * (p(x0, v) - c0)).norm())
         .fold(0.0, f64::max)
 }

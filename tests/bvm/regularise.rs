@@ -157,7 +157,8 @@ fn the_regularised_minimum_is_a_fixed_point_whatever_the_sweeps() {
 #[test]
 fn non_rigid_move_ignores_rigid_motions_and_sees_deformations() {
     let m = shell_level_2(0.9);
-    let (th, t) = (1e-4f64, [0.3, -0.2, 0.1]);
+    // A finite angle: the fit is exact, not linearised (a linearised fit leaves ~θ² r = 1e-2 r).
+    let (th, t) = (0.1f64, [0.3, -0.2, 0.1]);
     let (c, s) = (th.cos(), th.sin());
     let rotated: Vec<f64> =
         m.x.chunks(3)
@@ -173,9 +174,12 @@ fn non_rigid_move_ignores_rigid_motions_and_sees_deformations() {
         m.x.chunks(3)
             .map(|p| p[0].hypot(p[1]).hypot(p[2]))
             .fold(0.0, f64::max);
-    // An exact rotation is rigid to second order in the angle: residual ~ θ² r.
     let rigid = non_rigid_move(&m.x, &rotated);
-    assert!(rigid < 4.0 * th * th * r, "rigid motion left {rigid:.3e}");
+    assert!(rigid < 1e-12 * r, "rigid motion left {rigid:.3e}");
+    // A mirror image is no rigid motion.
+    let mirrored: Vec<f64> = m.x.chunks(3).flat_map(|p| [-p[0], p[1], p[2]]).collect();
+    let d = non_rigid_move(&m.x, &mirrored);
+    assert!(d > 0.1 * r, "mirror seen as rigid: {d:.3e}");
     let eps = 1e-3;
     let stretched: Vec<f64> =
         m.x.chunks(3)
