@@ -2,7 +2,7 @@
 //! interfacial bending κ_if = 5 on the hexagons against Γ = Γ_a = Γ_b (the paper's is (12,0);
 //! this one is (4,0), whose level 1 converges in 1–3 min per Γ, where the (12,0) level 1 had not
 //! finished after 90 min per Γ: docs/shells.md, "Row 20"): (g) cross sections through a pentagon at
-//! Γ = 0.5, 0.7, 1.0; (h) the pentagons' opening angle and (i) their outer (basal) interface area,
+//! every Γ run (0.5 … 1.0; the claims table decides row 20 per Γ); (h) the pentagons' opening angle and (i) their outer (basal) interface area,
 //! BVM against the VM start.
 //!
 //! The sections are true planar cuts of the BVM mesh (`bubbly::render::section`): the plane holds
@@ -117,7 +117,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             r.converged.into(),
             r.message.clone().into(),
         ]);
-        if [0.5, 0.7, 1.0].iter().any(|&x| (x - g).abs() < 1e-9) {
+        {
             let cell = r
                 .bvm
                 .cells
@@ -138,6 +138,12 @@ struct Fig {
     pics: Vec<SectionPic>,
     t1: u32,
     level: usize,
+}
+
+impl Fig {
+    fn section_rows(&self) -> usize {
+        self.pics.len().div_ceil(3).max(1)
+    }
 }
 
 /// A planar section through a pentagon in the plane's coordinates (u, w), units of V^{1/3}: u the
@@ -366,7 +372,8 @@ where
 
 impl Draw for Fig {
     fn size(&self) -> (u32, u32) {
-        (1800, 1250)
+        // One row of sections per three Γ, above the two line panels.
+        (1800, 650 + 600 * self.section_rows() as u32)
     }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> R<()>
     where
@@ -377,8 +384,11 @@ impl Draw for Fig {
             self.t1, self.level
         );
         let body = root.titled(&title, plot::font(28.0))?;
-        let (top, bottom) = body.split_vertically(body.dim_in_pixel().1 * 52 / 100);
-        let tops = top.split_evenly((1, 3));
+        let rows = self.section_rows();
+        let height = body.dim_in_pixel().1;
+        let (top, bottom) =
+            body.split_vertically(height - height * 600 / (600 + 600 * rows as u32));
+        let tops = top.split_evenly((rows, 3));
         for (a, p) in tops.iter().zip(&self.pics) {
             draw_section(a, p)?;
         }
