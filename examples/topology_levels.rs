@@ -71,6 +71,8 @@ fn main() {
         &RegulariseOptions {
             max_rounds: rounds,
             collapses: Some(copts),
+            sweeps: std::env::var("SWEEPS").map_or(20, |s| s.parse().unwrap()),
+            anderson: std::env::var("ANDERSON").map_or(0, |s| s.parse().unwrap()),
             ..Default::default()
         },
     )

@@ -62,6 +62,12 @@ pub struct RegulariseOptions {
     /// If set, after every round (and its collapses) the curved polygons are remeshed
     /// ([`super::remesh`]): flips, short-edge collapses, long-edge splits.
     pub remesh: Option<RemeshOptions>,
+    /// Anderson acceleration of the rounds' fixed-point map (round start → round end), with this
+    /// many earlier rounds remembered (0: plain rounds). The rounds converge only linearly (a
+    /// shape-move factor of 0.81 per round on a 100-cell random shell at level 1, 0.96 on the
+    /// 400-cell one); mixing changes the path, not the fixed point. The memory is cleared by
+    /// every repair (new topology), and by a round whose solve did not converge.
+    pub anderson: usize,
 }
 
 impl Default for RegulariseOptions {
@@ -80,6 +86,7 @@ impl Default for RegulariseOptions {
             collapses: None,
             scutoids: None,
             remesh: None,
+            anderson: 0,
         }
     }
 }
@@ -279,6 +286,7 @@ pub fn minimise_regularised_observed(
     let mut e_prev = f64::NAN;
     let mut reuse = Reuse::default();
     let mut collapse_rounds = 0;
+    let mut mixer = Anderson::new(opts.anderson);
     loop {
         let x_start = mesh.x.clone();
         let max_move = if rounds.is_empty() {
@@ -410,6 +418,84 @@ pub fn minimise_regularised_observed(
             });
         }
         e_prev = if repaired { f64::NAN } else { r.energy };
+        if repaired || !r.converged() {
+            mixer.clear();
+        } else if let Some(x) = mixer.mix(&x_start, &mesh.x) {
+            mesh.x = x;
+            mesh.sync_ties();
+        }
+    }
+}
+
+/// Anderson acceleration (type II, "Anderson mixing") of a fixed-point map x ↦ g(x): from the last
+/// m pairs (x_i, g_i) the next start is g_k − ΔG γ, γ the least-squares fit of the residual
+/// f_k = g_k − x_k by the residual differences ΔF (Walker & Ni, SIAM J. Numer. Anal. 49, 2011).
+struct Anderson {
+    m: usize,
+    /// The last rounds' (start, end) positions, oldest first.
+    hist: std::collections::VecDeque<(Vec<f64>, Vec<f64>)>,
+}
+
+impl Anderson {
+    fn new(m: usize) -> Self {
+        Self {
+            m,
+            hist: Default::default(),
+        }
+    }
+
+    fn clear(&mut self) {
+        self.hist.clear();
+    }
+
+    /// Records the round (x, g) and returns the mixed next start, if there is history to mix.
+    fn mix(&mut self, x: &[f64], g: &[f64]) -> Option<Vec<f64>> {
+        if self.m == 0 {
+            return None;
+        }
+        if self.hist.front().is_some_and(|(h, _)| h.len() != x.len()) {
+            self.hist.clear();
+        }
+        // The end placed where the start was: the shell's slow rigid drift is no residual.
+        self.hist.push_back((x.to_vec(), aligned_to(x, g)));
+        if self.hist.len() > self.m + 1 {
+            self.hist.pop_front();
+        }
+        let k = self.hist.len() - 1;
+        if k == 0 {
+            return None;
+        }
+        let f = |i: usize| -> Vec<f64> {
+            let (x, g) = &self.hist[i];
+            g.iter().zip(x).map(|(g, x)| g - x).collect()
+        };
+        let fs: Vec<Vec<f64>> = (0..=k).map(f).collect();
+        let n = x.len();
+        let df = nalgebra::DMatrix::from_fn(n, k, |r, c| fs[c + 1][r] - fs[c][r]);
+        let fk = nalgebra::DVector::from_column_slice(&fs[k]);
+        // Least squares by the normal equations, with a small ridge: the columns can be nearly
+        // dependent once the rounds have converged.
+        let mut a = df.transpose() * &df;
+        let scale = (0..k).map(|i| a[(i, i)]).fold(0.0, f64::max);
+        if !(scale > 0.0) {
+            return None;
+        }
+        for i in 0..k {
+            a[(i, i)] += 1e-10 * scale;
+        }
+        let gamma = a.cholesky()?.solve(&(df.transpose() * fk));
+        if gamma.iter().any(|v| !v.is_finite()) {
+            self.clear();
+            return None;
+        }
+        let mut out = self.hist[k].1.clone();
+        for c in 0..k {
+            let (g1, g0) = (&self.hist[c + 1].1, &self.hist[c].1);
+            for r in 0..n {
+                out[r] -= gamma[c] * (g1[r] - g0[r]);
+            }
+        }
+        Some(out)
     }
 }
 
@@ -422,29 +508,64 @@ pub fn minimise_regularised_observed(
 /// shell rotating by 2e-2 of an edge per round then never passes a 1e-6 shape test (measured: it
 /// floored at 1.46e-6 while the energy had settled to 1e-12).
 pub fn non_rigid_move(x0: &[f64], x1: &[f64]) -> f64 {
-    use nalgebra::{Matrix3, Vector3};
     debug_assert_eq!(x0.len(), x1.len(), "configurations of different meshes");
-    let n = x0.len() / 3;
-    if n == 0 {
+    let Some(fit) = RigidFit::new(x0, x1) else {
         return 0.0;
-    }
-    let p = |x: &[f64], v: usize| Vector3::new(x[3 * v], x[3 * v + 1], x[3 * v + 2]);
-    let c0 = (0..n).map(|v| p(x0, v)).sum::<Vector3<f64>>() / n as f64;
-    let c1 = (0..n).map(|v| p(x1, v)).sum::<Vector3<f64>>() / n as f64;
-    // Cross-covariance H = Σ (x1 − c1)(x0 − c0)ᵀ; the best rotation is U diag(1, 1, ±1) Vᵀ.
-    let mut h = Matrix3::zeros();
-    for v in 0..n {
-        h += (p(x1, v) - c1) * (p(x0, v) - c0).transpose();
-    }
-    let svd = h.svd(true, true);
-    let rot = match (svd.u, svd.v_t) {
-        (Some(u), Some(vt)) => {
-            let d = (u * vt).determinant().signum();
-            u * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * vt
-        }
-        _ => Matrix3::identity(),
     };
-    (0..n)
-        .map(|v| (p(x1, v) - c1 - rot * (p(x0, v) - c0)).norm())
+    (0..x0.len() / 3)
+        .map(|v| (fit.p(x1, v) - fit.c1 - fit.rot * (fit.p(x0, v) - fit.c0)).norm())
         .fold(0.0, f64::max)
+}
+
+/// `x1` moved back by the rigid motion that best maps `x0` onto it: the same shape, placed where
+/// `x0` was.
+pub fn aligned_to(x0: &[f64], x1: &[f64]) -> Vec<f64> {
+    let Some(fit) = RigidFit::new(x0, x1) else {
+        return x1.to_vec();
+    };
+    let back = fit.rot.transpose();
+    (0..x1.len() / 3)
+        .flat_map(|v| {
+            let q = back * (fit.p(x1, v) - fit.c1) + fit.c0;
+            [q[0], q[1], q[2]]
+        })
+        .collect()
+}
+
+/// The least-squares rigid motion x ↦ c1 + rot (x − c0) from one configuration onto another.
+struct RigidFit {
+    c0: nalgebra::Vector3<f64>,
+    c1: nalgebra::Vector3<f64>,
+    rot: nalgebra::Matrix3<f64>,
+}
+
+impl RigidFit {
+    fn p(&self, x: &[f64], v: usize) -> nalgebra::Vector3<f64> {
+        nalgebra::Vector3::new(x[3 * v], x[3 * v + 1], x[3 * v + 2])
+    }
+
+    fn new(x0: &[f64], x1: &[f64]) -> Option<Self> {
+        use nalgebra::{Matrix3, Vector3};
+        let n = x0.len() / 3;
+        if n == 0 {
+            return None;
+        }
+        let p = |x: &[f64], v: usize| Vector3::new(x[3 * v], x[3 * v + 1], x[3 * v + 2]);
+        let c0 = (0..n).map(|v| p(x0, v)).sum::<Vector3<f64>>() / n as f64;
+        let c1 = (0..n).map(|v| p(x1, v)).sum::<Vector3<f64>>() / n as f64;
+        // Cross-covariance H = Σ (x1 − c1)(x0 − c0)ᵀ; the best rotation is U diag(1, 1, ±1) Vᵀ.
+        let mut h = Matrix3::zeros();
+        for v in 0..n {
+            h += (p(x1, v) - c1) * (p(x0, v) - c0).transpose();
+        }
+        let svd = h.svd(true, true);
+        let rot = match (svd.u, svd.v_t) {
+            (Some(u), Some(vt)) => {
+                let d = (u * vt).determinant().signum();
+                u * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * vt
+            }
+            _ => Matrix3::identity(),
+        };
+        Some(Self { c0, c1, rot })
+    }
 }

@@ -240,3 +240,40 @@ fn random_shell_level_1_regularised_with_collapses_converges() {
     let vmax = max_volume_error(&m, &m.x);
     assert!(vmax < 1e-10, "volume error {vmax:.1e}");
 }
+
+/// Anderson mixing of the rounds changes the path, not the fixed point: the (2,0) shell's level 2
+/// (no topology change) reaches the plain rounds' minimum, and in fewer rounds. Fails if the
+/// mixing's extrapolation is applied wrongly (it then wanders: a sign error in γ or mixing the
+/// ends unaligned with the starts, which the shell's rigid drift turns into a residual that never
+/// falls, measured at shape moves of 5e-3 on a 100-cell shell).
+#[test]
+fn anderson_mixing_reaches_the_same_fixed_point_in_fewer_rounds() {
+    let start = shell_level_2(0.6);
+    let run = |anderson: usize| {
+        let mut m = start.clone();
+        let r = minimise_regularised(
+            &mut m,
+            &RegulariseOptions {
+                anderson,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        println!(
+            "anderson {anderson}: E = {:.12}, {} rounds: {}",
+            r.last.energy,
+            r.rounds.len(),
+            r.termination
+        );
+        assert!(r.converged(), "{}", r.termination);
+        assert!(r.last.max_volume_error <= 1e-10);
+        (r.last.energy, r.rounds.len(), m)
+    };
+    let (e0, n0, m0) = run(0);
+    let (e5, n5, m5) = run(5);
+    let rel = (e0 - e5).abs() / e0;
+    assert!(rel < 1e-10, "fixed points differ by {rel:e}");
+    let shape = non_rigid_move(&m0.x, &m5.x) / m0.mean_edge(&m0.x);
+    assert!(shape < 1e-4, "shapes differ by {shape:e} of an edge");
+    assert!(n5 < n0, "mixing took {n5} rounds, plain {n0}");
+}
