@@ -63,7 +63,7 @@ pub struct RegulariseOptions {
     /// ([`super::remesh`]): flips, short-edge collapses, long-edge splits.
     pub remesh: Option<RemeshOptions>,
     /// Anderson acceleration of the rounds' fixed-point map (round start → round end), with this
-    /// many earlier rounds remembered (0: plain rounds). The rounds converge only linearly (a
+    /// many earlier rounds remembered (0: plain rounds; default 5). The rounds converge only linearly (a
     /// shape-move factor of 0.81 per round on a 100-cell random shell at level 1, 0.96 on the
     /// 400-cell one); mixing changes the path, not the fixed point. The memory is cleared by
     /// every repair (new topology), and by a round whose solve did not converge.
@@ -77,7 +77,11 @@ impl Default for RegulariseOptions {
                 max_iter: 8,
                 ..SolverOptions::bvm()
             },
-            max_rounds: 200,
+            // The 400-cell random shell's level 1 (seed 1, Γ = 0.9, fixed topology with
+            // contractions) converges after 958 rounds (Anderson mixing) or 1109 (plain), 207 of
+            // them ending in a contraction; 200 stopped it at |p| = 0.17. The level's step budget
+            // (`max_iter`, `--max-iter`) bounds a run as well.
+            max_rounds: 2000,
             max_iter: None,
             sweeps: 20,
             move_tol: 1e-6,
@@ -86,7 +90,7 @@ impl Default for RegulariseOptions {
             collapses: None,
             scutoids: None,
             remesh: None,
-            anderson: 0,
+            anderson: 5,
         }
     }
 }
