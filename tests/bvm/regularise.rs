@@ -277,3 +277,46 @@ fn anderson_mixing_reaches_the_same_fixed_point_in_fewer_rounds() {
     assert!(shape < 1e-4, "shapes differ by {shape:e} of an edge");
     assert!(n5 < n0, "mixing took {n5} rounds, plain {n0}");
 }
+
+/// The 100-cell random shell (seed 1, Γ = 0.9): its level 1 under regularised rounds with
+/// contractions converges. It drifts by a slow rotation (~2e-2 of an edge per round); with the
+/// rigid fit linearised the shape test floored at 1.46e-6 > 1e-6 and the run ended at any round
+/// limit (measured: 200 rounds, |p| = 3.6e-7), so the test fails without the exact fit.
+#[test]
+fn a_drifting_random_shell_converges_at_level_1() {
+    use bubbly::bvm::collapse::{CollapseOptions, Collapses, minimise_changing};
+    use bubbly::bvm::energy::max_volume_error;
+    let mut s = bubbly::shell::random_shell(100, 1, 0.9, 0.9).unwrap();
+    bubbly::shell::t1::minimise_with_t1(&mut s, &SolverOptions::vm(), 0.05, 100).unwrap();
+    let mut m = BvmMesh::from_shell(&s).unwrap();
+    let opts = SolverOptions {
+        tol: 1e-6,
+        max_iter: 20_000,
+        ..SolverOptions::bvm()
+    };
+    let copts = CollapseOptions::default();
+    let mut ch = Collapses::new(copts.clone());
+    let r0 = minimise_changing(&mut m, &opts, &mut ch, copts.max_rounds).unwrap();
+    assert!(r0.report.solve.termination.is_converged());
+    m.refine();
+    let r = minimise_regularised(
+        &mut m,
+        &RegulariseOptions {
+            max_rounds: 400,
+            collapses: Some(copts),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    println!(
+        "level 1: {} E {:.10}, {} rounds ({} with a contraction)",
+        r.termination,
+        r.last.energy,
+        r.rounds.len(),
+        r.collapse_rounds
+    );
+    assert!(r.converged(), "{}", r.termination);
+    assert!(r.last.energy < r0.report.solve.energy);
+    let vmax = max_volume_error(&m, &m.x);
+    assert!(vmax < 1e-10, "volume error {vmax:.1e}");
+}
