@@ -72,7 +72,10 @@ fn main() {
             max_rounds: rounds,
             collapses: Some(copts),
             sweeps: std::env::var("SWEEPS").map_or(20, |s| s.parse().unwrap()),
-            anderson: std::env::var("ANDERSON").map_or(RegulariseOptions::default().anderson, |s| s.parse().unwrap()),
+            anderson: std::env::var("ANDERSON")
+                .map_or(RegulariseOptions::default().anderson, |s| {
+                    s.parse().unwrap()
+                }),
             inner: SolverOptions {
                 max_iter: std::env::var("STEPS").map_or(8, |s| s.parse().unwrap()),
                 ..RegulariseOptions::default().inner

@@ -481,7 +481,7 @@ impl Anderson {
         // dependent once the rounds have converged.
         let mut a = df.transpose() * &df;
         let scale = (0..k).map(|i| a[(i, i)]).fold(0.0, f64::max);
-        if !(scale > 0.0) {
+        if scale.is_nan() || scale <= 0.0 {
             return None;
         }
         for i in 0..k {
