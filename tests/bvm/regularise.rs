@@ -284,20 +284,18 @@ fn anderson_mixing_reaches_the_same_fixed_point_in_fewer_rounds() {
 /// limit (measured: 200 rounds, |p| = 3.6e-7), so the test fails without the exact fit.
 #[test]
 fn a_drifting_random_shell_converges_at_level_1() {
-    use bubbly::bvm::collapse::{CollapseOptions, Collapses, minimise_changing};
+    use bubbly::bvm::collapse::{CollapseOptions, minimise_with_collapses};
     use bubbly::bvm::energy::max_volume_error;
     let mut s = bubbly::shell::random_shell(100, 1, 0.9, 0.9).unwrap();
     bubbly::shell::t1::minimise_with_t1(&mut s, &SolverOptions::vm(), 0.05, 100).unwrap();
     let mut m = BvmMesh::from_shell(&s).unwrap();
     let opts = SolverOptions {
         tol: 1e-6,
-        max_iter: 20_000,
         ..SolverOptions::bvm()
     };
     let copts = CollapseOptions::default();
-    let mut ch = Collapses::new(copts.clone());
-    let r0 = minimise_changing(&mut m, &opts, &mut ch, copts.max_rounds).unwrap();
-    assert!(r0.report.solve.termination.is_converged());
+    let r0 = minimise_with_collapses(&mut m, &opts, &copts).unwrap();
+    assert!(r0.report.converged(), "{}", r0.report.solve.termination);
     m.refine();
     let r = minimise_regularised(
         &mut m,
