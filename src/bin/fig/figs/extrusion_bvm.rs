@@ -2,8 +2,8 @@
 //! interfacial bending κ_if = 5 on the hexagons against Γ = Γ_a = Γ_b (the paper's is (12,0);
 //! this one is (4,0), whose level 1 converges in 1–3 min per Γ, where the (12,0) level 1 had not
 //! finished after 90 min per Γ: docs/shells.md, "Row 20"): (g) cross sections through a pentagon at
-//! every Γ run (0.5 … 1.0; the claims table decides row 20 per Γ); (h) the pentagons' opening angle and (i) their outer (basal) interface area,
-//! BVM against the VM start.
+//! every Γ run (0.5 … 1.0; the claims table decides row 20 per Γ); (h) the pentagons' opening
+//! angle and (i) their outer (basal) interface area, BVM against the VM start.
 //!
 //! The sections are true planar cuts of the BVM mesh (`bubbly::render::section`): the plane holds
 //! the pentagon's axis and a fixed direction, every cell cut inside the window is a filled polygon
@@ -117,17 +117,15 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             r.converged.into(),
             r.message.clone().into(),
         ]);
-        {
-            let cell = r
-                .bvm
-                .cells
-                .iter()
-                .position(|c| c.neighbours == 5)
-                .ok_or("no pentagon")?;
-            let p = section_pic(&r, cell, format!("(g) Γ = {g}: section through a pentagon"))?;
-            p.rows(g, &mut sec_t);
-            pics.push(p);
-        }
+        let cell = r
+            .bvm
+            .cells
+            .iter()
+            .position(|c| c.neighbours == 5)
+            .ok_or("no pentagon")?;
+        let p = section_pic(&r, cell, format!("(g) Γ = {g}: section through a pentagon"))?;
+        p.rows(g, &mut sec_t);
+        pics.push(p);
     }
     let fig = Fig { t, pics, t1, level };
     finish(ctx, STEM, &[&fig.t, &sec_t], &fig)
@@ -384,11 +382,10 @@ impl Draw for Fig {
             self.t1, self.level
         );
         let body = root.titled(&title, plot::font(28.0))?;
-        let rows = self.section_rows();
-        let height = body.dim_in_pixel().1;
-        let (top, bottom) =
-            body.split_vertically(height - height * 600 / (600 + 600 * rows as u32));
-        let tops = top.split_evenly((rows, 3));
+        // The sections take `rows` shares of 600 px, the line panels one.
+        let rows = self.section_rows() as u32;
+        let (top, bottom) = body.split_vertically(body.dim_in_pixel().1 * rows / (rows + 1));
+        let tops = top.split_evenly((rows as usize, 3));
         for (a, p) in tops.iter().zip(&self.pics) {
             draw_section(a, p)?;
         }
