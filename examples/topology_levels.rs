@@ -7,7 +7,7 @@ use bubbly::bvm::collapse::{
     CollapseOptions, Collapses, min_relative_facet_area, minimise_changing,
 };
 use bubbly::bvm::energy::max_volume_error;
-use bubbly::bvm::regularise::{RegulariseOptions, minimise_regularised};
+use bubbly::bvm::regularise::RegulariseOptions;
 use bubbly::bvm::t1::{FlipsThenCollapses, JunctionFlips, T1Options};
 use bubbly::constrained::SolverOptions;
 use std::time::Instant;
@@ -66,11 +66,43 @@ fn main() {
         clock.elapsed().as_secs_f64()
     );
     m.refine();
-    let r = minimise_regularised(
+    // TRACE=1: after every step, the junction edges below 1e-2 and 1e-3 of the mean junction
+    // length, the shortest one, E and |p| (where the rounds' unconverged solves come from).
+    let trace = std::env::var_os("TRACE").is_some();
+    let mut step = |topo: &BvmMesh, it: usize, p: &bubbly::constrained::Progress<'_>| {
+        if !trace {
+            return;
+        }
+        let x = &p.state.x;
+        let len = |&([a, b], _): &([usize; 2], bool)| {
+            (0..3)
+                .map(|k| (x[3 * a + k] - x[3 * b + k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let ls: Vec<f64> = topo.junctions.iter().map(len).collect();
+        let mean = ls.iter().sum::<f64>() / ls.len() as f64;
+        let below = |t: f64| ls.iter().filter(|&&l| l < t * mean).count();
+        let min = ls.iter().copied().fold(f64::INFINITY, f64::min) / mean;
+        println!(
+            "  step {it}: E {:.12} |p| {:.2e} below1e-2 {} below1e-3 {} min {:.2e}",
+            p.energy,
+            p.grad_norm,
+            below(1e-2),
+            below(1e-3),
+            min
+        );
+    };
+    let r = bubbly::bvm::regularise::minimise_regularised_observed(
         &mut m,
         &RegulariseOptions {
             max_rounds: rounds,
-            collapses: Some(copts),
+            // PULL_RTOL: the level-1 contractions' pull threshold (level 0 keeps the default).
+            collapses: Some(CollapseOptions {
+                pull_rtol: std::env::var("PULL_RTOL")
+                    .map_or(copts.pull_rtol, |s| s.parse().unwrap()),
+                ..copts
+            }),
             sweeps: std::env::var("SWEEPS").map_or(20, |s| s.parse().unwrap()),
             anderson: std::env::var("ANDERSON")
                 .map_or(RegulariseOptions::default().anderson, |s| {
@@ -82,6 +114,7 @@ fn main() {
             },
             ..Default::default()
         },
+        &mut step,
     )
     .unwrap();
     println!(
