@@ -84,13 +84,59 @@ fn main() {
         let mean = ls.iter().sum::<f64>() / ls.len() as f64;
         let below = |t: f64| ls.iter().filter(|&&l| l < t * mean).count();
         let min = ls.iter().copied().fold(f64::INFINITY, f64::min) / mean;
+        // The share of |p|² at the ends of the junction edges below 1e-2 of the mean.
+        let mut at_short = vec![false; x.len() / 3];
+        for (j, &l) in topo.junctions.iter().zip(&ls) {
+            if l < 1e-2 * mean {
+                at_short[j.0[0]] = true;
+                at_short[j.0[1]] = true;
+            }
+        }
+        let pv = &p.state.p;
+        let p2 = |v: usize| (0..3).map(|k| pv[3 * v + k].powi(2)).sum::<f64>();
+        let total: f64 = (0..at_short.len()).map(p2).sum();
+        let short: f64 = (0..at_short.len()).filter(|&v| at_short[v]).map(p2).sum();
+        // TRACE_EVERY=k: every k-th step, each short edge: its ends (corner or not, junction
+        // degree), basal, length over the mean, and the projected gradient at each end along the
+        // edge (> 0: pushing the ends apart) and across it.
+        let every: usize = std::env::var("TRACE_EVERY").map_or(0, |s| s.parse().unwrap());
+        if every > 0 && it % every == 0 {
+            let jn = topo.junction_neighbours();
+            for (&([a, b], basal), &l) in topo.junctions.iter().zip(&ls) {
+                if l >= 1e-2 * mean {
+                    continue;
+                }
+                let u: Vec<f64> = (0..3).map(|k| (x[3 * b + k] - x[3 * a + k]) / l).collect();
+                let along = |v: usize, sgn: f64| {
+                    let pa: f64 = (0..3).map(|k| pv[3 * v + k] * u[k]).sum::<f64>() * sgn;
+                    let n2: f64 = (0..3).map(|k| pv[3 * v + k].powi(2)).sum();
+                    (pa, (n2 - pa * pa).max(0.0).sqrt())
+                };
+                let kind = |v: usize| {
+                    format!(
+                        "{v}{}/{}",
+                        if v < topo.n_corners { "c" } else { "j" },
+                        jn[v].len()
+                    )
+                };
+                let (pa, qa) = along(a, -1.0);
+                let (pb, qb) = along(b, 1.0);
+                println!(
+                    "    edge {} {} basal {basal} len {:.2e} p_along {pa:.2e} {pb:.2e} p_across {qa:.2e} {qb:.2e}",
+                    kind(a),
+                    kind(b),
+                    l / mean
+                );
+            }
+        }
         println!(
-            "  step {it}: E {:.12} |p| {:.2e} below1e-2 {} below1e-3 {} min {:.2e}",
+            "  step {it}: E {:.12} |p| {:.2e} below1e-2 {} below1e-3 {} min {:.2e} p2short {:.2}",
             p.energy,
             p.grad_norm,
             below(1e-2),
             below(1e-3),
-            min
+            min,
+            short / total.max(f64::MIN_POSITIVE)
         );
     };
     let r = bubbly::bvm::regularise::minimise_regularised_observed(

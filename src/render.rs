@@ -7,6 +7,9 @@
 //! polygon edges are the mesh's junctions. Cells are coloured by neighbour number
 //! ([`class_color`]: pentagons red, hexagons light grey, heptagons blue, other classes distinct),
 //! lateral faces a neutral tan, tinted next to pentagons and heptagons ([`lateral_color`]).
+//! Junctions between two cells that are neighbours on that surface only (apical and basal
+//! neighbours differ: a junction contracted on the other surface, or a `scutoid` split's new
+//! junction) are drawn thicker, in [`ONE_SIDED_COLOR`].
 //!
 //! [`render`] projects orthographically along [`View::dir`], drops the triangles in front of an
 //! optional cut plane (for cross sections), sorts the rest by depth and paints them far to near with
@@ -68,6 +71,9 @@ pub struct Tri {
     pub color: [u8; 3],
     /// `edges[i]`: side p[i] → p[(i + 1) % 3] is a polygon edge (drawn as a line).
     pub edges: [bool; 3],
+    /// `one_sided[i]`: that edge is a junction between two cells that neighbour on this surface
+    /// only (a scutoid's; drawn in [`ONE_SIDED_COLOR`]).
+    pub one_sided: [bool; 3],
     /// The cell it belongs to (the first cell for lateral faces), if any.
     pub cell: Option<usize>,
 }
@@ -139,6 +145,7 @@ impl Soup {
                 p: [m, shell.pos(verts[i]), shell.pos(verts[(i + 1) % k])],
                 color,
                 edges: [false, true, false],
+                one_sided: [false; 3],
                 cell,
             });
         }
@@ -153,6 +160,7 @@ impl Soup {
             .iter()
             .map(|&([a, b], _)| (a.min(b), a.max(b)))
             .collect();
+        let one_sided = one_sided_junctions(mesh);
         let mut soup = Soup::default();
         for f in &mesh.facets {
             let poly = &mesh.polygons[f.poly];
@@ -173,15 +181,19 @@ impl Soup {
                     .unwrap_or(class_color(nb.get(c).copied().unwrap_or(0))),
                 (_, None) => LATERAL_COLOR,
             };
-            let mut edges = [false; 3];
-            for (i, e) in edges.iter_mut().enumerate() {
+            let key = |i: usize| {
                 let (a, b) = (f.v[i], f.v[(i + 1) % 3]);
-                *e = junctions.contains(&(a.min(b), a.max(b)));
-            }
+                (a.min(b), a.max(b))
+            };
+            let edges = std::array::from_fn(|i| junctions.contains(&key(i)));
+            let one_sided = std::array::from_fn(|i| {
+                poly.kind != FaceKind::Lateral && one_sided.contains(&key(i))
+            });
             soup.tris.push(Tri {
                 p: [mesh.pos(f.v[0]), mesh.pos(f.v[1]), mesh.pos(f.v[2])],
                 color,
                 edges,
+                one_sided,
                 cell,
             });
         }
@@ -201,6 +213,46 @@ impl Soup {
         }
         m
     }
+}
+
+/// Colour of a junction between cells that neighbour on one surface only.
+pub const ONE_SIDED_COLOR: [u8; 3] = [230, 0, 160];
+
+/// The apical and basal junction edges (sorted vertex pairs) between two cells that are
+/// neighbours on that surface only ([`crate::bvm::scutoid::one_sided_pairs`]).
+pub fn one_sided_junctions(mesh: &BvmMesh) -> HashSet<(usize, usize)> {
+    let pairs = crate::bvm::scutoid::one_sided_pairs(mesh);
+    let key = |a: usize, b: usize| (a.min(b), a.max(b));
+    // Each surface's edges, and the cell pair of the lateral face along each edge.
+    let mut surface: [HashSet<(usize, usize)>; 2] = Default::default();
+    let mut across = std::collections::HashMap::new();
+    for f in &mesh.facets {
+        let p = &mesh.polygons[f.poly];
+        for r in 0..3 {
+            let e = key(f.v[r], f.v[(r + 1) % 3]);
+            match (p.kind, p.cells) {
+                (FaceKind::Apical, _) => {
+                    surface[0].insert(e);
+                }
+                (FaceKind::Basal, _) => {
+                    surface[1].insert(e);
+                }
+                (FaceKind::Lateral, [Some(a), Some(b)]) => {
+                    across.insert(e, key(a, b));
+                }
+                _ => {}
+            }
+        }
+    }
+    let mut out = HashSet::new();
+    for (edges, pairs) in surface.iter().zip(&pairs) {
+        out.extend(
+            edges
+                .iter()
+                .filter(|e| across.get(e).is_some_and(|p| pairs.contains(p))),
+        );
+    }
+    out
 }
 
 /// A cut plane: triangles whose centroid lies on the side `normal` (a unit vector) points to are
@@ -344,6 +396,7 @@ pub struct ScreenTri {
     pub p: [(f64, f64); 3],
     pub color: [u8; 3],
     pub edges: [bool; 3],
+    pub one_sided: [bool; 3],
 }
 
 /// Project, cut, shade and depth-sort a soup: the triangles in painting order (far first), in
@@ -452,6 +505,7 @@ pub fn paint_list(soup: &Soup, view: &View) -> Result<Vec<ScreenTri>, String> {
             p: [to_screen(t.p[0]), to_screen(t.p[1]), to_screen(t.p[2])],
             color: c,
             edges: t.edges,
+            one_sided: t.one_sided,
         });
     }
     Ok(out)
@@ -468,7 +522,9 @@ pub fn render(soup: &Soup, view: &View) -> Result<Image, String> {
         let s = t.p.map(|(x, y)| (x * k, y * k));
         fill_triangle(&mut img, s, t.color);
         for e in 0..3 {
-            if t.edges[e] {
+            if t.one_sided[e] {
+                draw_line(&mut img, s[e], s[(e + 1) % 3], 2.5 * lw, ONE_SIDED_COLOR);
+            } else if t.edges[e] {
                 draw_line(&mut img, s[e], s[(e + 1) % 3], lw, view.edge_color);
             }
         }

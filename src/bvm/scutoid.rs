@@ -614,6 +614,17 @@ pub fn neighbour_pairs(mesh: &BvmMesh, side: Side) -> HashSet<(usize, usize)> {
     pairs
 }
 
+/// The pairs of cells that are neighbours on one surface only, per side ([`Side::BOTH`]'s
+/// order): apical and basal neighbours differ there (a junction contracted on the other side, or
+/// a split's new junction).
+pub fn one_sided_pairs(mesh: &BvmMesh) -> [HashSet<(usize, usize)>; 2] {
+    let [a, b] = Side::BOTH.map(|s| neighbour_pairs(mesh, s));
+    [
+        a.difference(&b).copied().collect(),
+        b.difference(&a).copied().collect(),
+    ]
+}
+
 /// Pairs of cells that share a lateral face anywhere.
 fn lateral_pairs(mesh: &BvmMesh) -> HashSet<(usize, usize)> {
     mesh.polygons

@@ -11,8 +11,8 @@ use bubbly::bvm::collapse::{
 use bubbly::bvm::energy::{energy, volumes};
 use bubbly::bvm::minimise::Method;
 use bubbly::bvm::scutoid::{
-    ScutoidOptions, Scutoids, WithScutoids, multicellular_vertices, neighbour_pairs, opening_rate,
-    pressures, split_vertex,
+    ScutoidOptions, Scutoids, WithScutoids, multicellular_vertices, neighbour_pairs,
+    one_sided_pairs, opening_rate, pressures, split_vertex,
 };
 use bubbly::constrained::SolverOptions;
 
@@ -231,4 +231,58 @@ fn fold_flips_do_not_cycle_under_the_scutoid_policy() {
         "{} fold resolutions",
         c.folds_resolved
     );
+}
+
+#[test]
+fn a_split_junction_is_one_sided_and_drawn_as_such() {
+    use bubbly::bvm::scutoid::Side;
+    use bubbly::render::{Faces, Soup, one_sided_junctions};
+    let (m, _) = random_40_fixed(2);
+    // The fixed topology's own one-sided pairs: a junction contracted on one side leaves its two
+    // cells neighbours on the other only.
+    let before = one_sided_junctions(&m);
+    assert!(
+        !before.is_empty(),
+        "seed 2's minimum has contracted junctions"
+    );
+    let (v, side, cells) = multicellular_vertices(&m)
+        .into_iter()
+        .find(|(_, s, c)| *s == Side::Apical && c.len() == 4)
+        .expect("seed 2 has an apical fourfold vertex");
+    let pair = [cells[0], cells[2]];
+    let mut s = m.clone();
+    split_vertex(&mut s, v, side, pair, 1e-2).unwrap();
+    let after = one_sided_junctions(&s);
+    // By cell pairs (the split renumbers the vertex it moves): the fixed minimum's one-sided
+    // pairs and the split's pair, apical only.
+    let one_sided = |mesh: &BvmMesh| {
+        let [a, b] = one_sided_pairs(mesh);
+        let mut out: std::collections::BTreeSet<_> = a.into_iter().map(|p| (true, p)).collect();
+        out.extend(b.into_iter().map(|p| (false, p)));
+        out
+    };
+    let key = (pair[0].min(pair[1]), pair[0].max(pair[1]));
+    let mut want = one_sided(&m);
+    assert!(
+        want.insert((true, key)),
+        "the pair was apical neighbours already"
+    );
+    assert_eq!(one_sided(&s), want);
+    assert!(neighbour_pairs(&s, Side::Apical).contains(&key));
+    assert!(!neighbour_pairs(&s, Side::Basal).contains(&key));
+    // The new junction is one edge at level 0, between two new apical vertices.
+    assert_eq!(after.len(), before.len() + 1);
+    // The picture marks each one-sided junction edge on both surface facets along it.
+    let soup = Soup::from_bvm(&s, Faces::default(), None);
+    let marked: usize = soup
+        .tris
+        .iter()
+        .map(|t| t.one_sided.iter().filter(|&&x| x).count())
+        .sum();
+    let marked_before: usize = Soup::from_bvm(&m, Faces::default(), None)
+        .tris
+        .iter()
+        .map(|t| t.one_sided.iter().filter(|&&x| x).count())
+        .sum();
+    assert_eq!((marked_before, marked), (2 * before.len(), 2 * after.len()));
 }

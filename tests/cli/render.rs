@@ -11,12 +11,14 @@ fn square(z: f64, half: f64, color: [u8; 3]) -> Vec<Tri> {
             p: [p(-half, -half), p(half, -half), p(half, half)],
             color,
             edges: [true, true, false],
+            one_sided: [false; 3],
             cell: None,
         },
         Tri {
             p: [p(-half, -half), p(half, half), p(-half, half)],
             color,
             edges: [false, true, true],
+            one_sided: [false; 3],
             cell: None,
         },
     ]

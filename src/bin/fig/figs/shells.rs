@@ -472,9 +472,13 @@ pub fn pic(
             if conv { "" } else { ", not converged" }
         ),
         Model::Bvm => format!(
-            "BVM level {}, {} cells{}",
+            "BVM level {}, {} cells, {} one-sided neighbour pairs (magenta){}",
             r.spec.level,
             r.n_cells,
+            bubbly::bvm::scutoid::one_sided_pairs(&mesh)
+                .iter()
+                .map(|s| s.len())
+                .sum::<usize>(),
             if conv { "" } else { ", not converged" }
         ),
     };
@@ -571,12 +575,15 @@ where
             let c = RGBColor(t.color[0], t.color[1], t.color[2]);
             body.draw(&Polygon::new(pts.clone(), c.filled()))?;
             for e in 0..3 {
-                if t.edges[e] {
-                    body.draw(&PathElement::new(
-                        vec![pts[e], pts[(e + 1) % 3]],
-                        RGBColor(40, 40, 40).stroke_width(1),
-                    ))?;
-                }
+                let [r, g, b] = bubbly::render::ONE_SIDED_COLOR;
+                let style = if t.one_sided[e] {
+                    RGBColor(r, g, b).stroke_width(3)
+                } else if t.edges[e] {
+                    RGBColor(40, 40, 40).stroke_width(1)
+                } else {
+                    continue;
+                };
+                body.draw(&PathElement::new(vec![pts[e], pts[(e + 1) % 3]], style))?;
             }
         }
     } else if let Some(el) =
