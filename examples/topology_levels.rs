@@ -1,7 +1,9 @@
 //! Measurement (not a test): a random shell's level 0 under a topology policy (collapses only, or
 //! T1 flips then collapses), then level 1 by regularised rounds with collapse handling (round
 //! limit decides). Usage: `cargo run --release --example topology_levels -- N SEED GAMMA
-//! fixed|t1 ANNEAL(0|1) ROUNDS`.
+//! fixed|t1 ANNEAL(0|1) ROUNDS`. Environment: ROUNDS=1 (print every round), ANDERSON, SWEEPS,
+//! STEPS (the rounds' settings), PULL_RTOL (level 1's contraction threshold), TRACE=1 and
+//! TRACE_EVERY=k (every step's short junction edges).
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{
     CollapseOptions, Collapses, min_relative_facet_area, minimise_changing,
@@ -100,7 +102,7 @@ fn main() {
         // degree), basal, length over the mean, and the projected gradient at each end along the
         // edge (> 0: pushing the ends apart) and across it.
         let every: usize = std::env::var("TRACE_EVERY").map_or(0, |s| s.parse().unwrap());
-        if every > 0 && it % every == 0 {
+        if every > 0 && it.is_multiple_of(every) {
             let jn = topo.junction_neighbours();
             for (&([a, b], basal), &l) in topo.junctions.iter().zip(&ls) {
                 if l >= 1e-2 * mean {
