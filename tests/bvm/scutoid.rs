@@ -233,6 +233,7 @@ fn fold_flips_do_not_cycle_under_the_scutoid_policy() {
     );
 }
 
+#[cfg(feature = "render")]
 #[test]
 fn a_split_junction_is_one_sided_and_drawn_as_such() {
     use bubbly::bvm::scutoid::Side;
