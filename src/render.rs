@@ -72,7 +72,7 @@ pub struct Tri {
     /// `edges[i]`: side p[i] → p[(i + 1) % 3] is a polygon edge (drawn as a line).
     pub edges: [bool; 3],
     /// `one_sided[i]`: that edge is a junction between two cells that neighbour on this surface
-    /// only (a scutoid's; drawn in [`ONE_SIDED_COLOR`]).
+    /// only (apical and basal neighbours differ there; drawn in [`ONE_SIDED_COLOR`]).
     pub one_sided: [bool; 3],
     /// The cell it belongs to (the first cell for lateral faces), if any.
     pub cell: Option<usize>,
