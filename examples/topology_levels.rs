@@ -3,7 +3,7 @@
 //! limit decides). Usage: `cargo run --release --example topology_levels -- N SEED GAMMA
 //! fixed|t1 ANNEAL(0|1) ROUNDS`. Environment: ROUNDS=1 (print every round), ANDERSON, SWEEPS,
 //! STEPS (the rounds' settings), PULL_RTOL (level 1's contraction threshold), TRACE=1 and
-//! TRACE_EVERY=k (every step's short junction edges).
+//! TRACE_EVERY=k (every step's short junction edges), DUMP=F (the level-1 mesh as JSON).
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{
     CollapseOptions, Collapses, min_relative_facet_area, minimise_changing,
@@ -179,6 +179,10 @@ fn main() {
         r.folds_resolved,
         clock.elapsed().as_secs_f64()
     );
+    // DUMP=F: the level-1 mesh as JSON, for `bvm_where_p F`.
+    if let Some(f) = std::env::var_os("DUMP") {
+        std::fs::write(f, serde_json::to_string(&m).unwrap()).unwrap();
+    }
     if std::env::var_os("ROUNDS").is_some() {
         for (i, x) in r.rounds.iter().enumerate() {
             println!(

@@ -30,7 +30,7 @@ use super::minimise::{BvmReport, Motion, Reuse, minimise_with};
 use super::remesh::{CollapsesThenRemesh, RemeshOptions, RemeshReport};
 use super::scutoid::{ScutoidOptions, Scutoids, apply_then_split};
 use crate::constrained::topology::Change;
-use crate::constrained::{Control, SolverOptions, StallTest, Termination};
+use crate::constrained::{Control, SolverOptions, Stall, StallTest, Termination};
 use serde::Serialize;
 
 /// Settings of [`minimise_regularised`].
@@ -68,6 +68,12 @@ pub struct RegulariseOptions {
     /// 400-cell one); mixing changes the path, not the fixed point. The memory is cleared by
     /// every repair (new topology), and by a round whose solve did not converge.
     pub anderson: usize,
+    /// Stop as stalled after this many rounds in a row whose solves did not converge, that
+    /// repaired nothing and whose energies all lie within `energy_rtol` × |E| of each other (0:
+    /// never). Such rounds repeat one state: a random shell's fixed-topology level 1 (100 cells,
+    /// seed 2, Γ = 0.9) sat at E = 342.552459010644, |p| = 0.229 for 2000 steps, 99 % of |p|² at
+    /// a face corner closed to 0° beside a five-cell vertex, until its safety net.
+    pub stall_rounds: usize,
 }
 
 impl Default for RegulariseOptions {
@@ -91,6 +97,7 @@ impl Default for RegulariseOptions {
             scutoids: None,
             remesh: None,
             anderson: 5,
+            stall_rounds: 50,
         }
     }
 }
@@ -291,6 +298,9 @@ pub fn minimise_regularised_observed(
     let mut reuse = Reuse::default();
     let mut collapse_rounds = 0;
     let mut mixer = Anderson::new(opts.anderson);
+    // The current run of still rounds (unconverged, unrepaired): its first round, its energies'
+    // range and its steps.
+    let mut still: Option<(usize, f64, f64, usize)> = None;
     loop {
         let x_start = mesh.x.clone();
         let max_move = if rounds.is_empty() {
@@ -381,15 +391,43 @@ pub fn minimise_regularised_observed(
                 && (pr.energy - r.energy).abs() <= opts.energy_rtol * r.energy.abs()
         };
         let done = done || settled;
+        still = if repaired || r.converged() {
+            None
+        } else {
+            match still {
+                Some((first, lo, hi, n))
+                    if hi.max(r.energy) - lo.min(r.energy) <= opts.energy_rtol * r.energy.abs() =>
+                {
+                    Some((first, lo.min(r.energy), hi.max(r.energy), n + r.iterations))
+                }
+                _ => Some((rounds.len(), r.energy, r.energy, r.iterations)),
+            }
+        };
+        let stalled = still.filter(|&(first, ..)| {
+            opts.stall_rounds > 0 && rounds.len() + 1 - first >= opts.stall_rounds
+        });
         let secs = clock.elapsed().as_secs_f64();
         let out_of_time = opts.max_seconds.is_some_and(|t| secs > t);
         let steps: usize = rounds.iter().map(|r| r.iterations).sum();
         let out_of_steps = opts.max_iter.is_some_and(|n| steps >= n);
-        if done || rounds.len() >= opts.max_rounds || out_of_steps || out_of_time {
+        if done
+            || rounds.len() >= opts.max_rounds
+            || out_of_steps
+            || out_of_time
+            || stalled.is_some()
+        {
             let termination = if done {
                 Termination::Converged {
                     grad_norm: r.grad_norm,
                     tol: inner.tol,
+                }
+            } else if let Some((_, lo, hi, window)) = stalled {
+                Termination::Stalled {
+                    stall: Stall::EnergyWindow {
+                        fell: hi - lo,
+                        window,
+                    },
+                    grad_norm: r.grad_norm,
                 }
             } else if out_of_steps {
                 Termination::IterationLimit {

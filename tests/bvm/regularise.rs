@@ -318,3 +318,55 @@ fn a_drifting_random_shell_converges_at_level_1() {
     let vmax = max_volume_error(&m, &m.x);
     assert!(vmax < 1e-10, "volume error {vmax:.1e}");
 }
+
+/// Rounds that repeat one unconverged state end as stalled, not at the round limit: the (2,0)
+/// shell's level-2 fixed point with a solve tolerance no step can meet (1e-300), so every round's
+/// solve stops at its step cap with the energy unchanged. With the test off the same run goes
+/// on to its round limit, so the test can fail.
+#[test]
+fn rounds_that_repeat_an_unconverged_state_stop_as_stalled() {
+    use bubbly::constrained::Termination;
+    let start = shell_level_2(0.6);
+    let run = |stall_rounds: usize| {
+        let mut m = start.clone();
+        minimise_regularised(
+            &mut m,
+            &RegulariseOptions {
+                inner: SolverOptions {
+                    tol: 1e-300,
+                    ..RegulariseOptions::default().inner
+                },
+                max_rounds: 25,
+                stall_rounds,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    };
+    let r = run(5);
+    println!("{} after {} rounds", r.termination, r.rounds.len());
+    assert!(
+        matches!(r.termination, Termination::Stalled { .. }),
+        "{}",
+        r.termination
+    );
+    assert!(!r.converged());
+    assert!(r.rounds.len() < 25);
+    let last: Vec<f64> = r.rounds.iter().rev().take(5).map(|x| x.energy).collect();
+    let (lo, hi) = last
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &e| {
+            (a.min(e), b.max(e))
+        });
+    assert!(
+        hi - lo <= 1e-11 * hi.abs(),
+        "the window's energies span {}",
+        hi - lo
+    );
+    let never = run(0);
+    assert!(
+        matches!(never.termination, Termination::RoundLimit { rounds: 25 }),
+        "{}",
+        never.termination
+    );
+}
