@@ -326,3 +326,22 @@ fn a_resumed_level_is_the_uninterrupted_level() {
     assert_eq!(resumed.bvm.energy, whole.bvm.energy);
     assert_eq!(resumed.bvm.x, whole.bvm.x);
 }
+
+/// A fixed-topology level that stalls gets the hint that fits its level: `t1` flips act on a
+/// plain level 0 only, so above it the hint names the one-sided policy instead.
+#[test]
+fn a_stalled_fixed_level_is_pointed_to_the_policy_that_acts_there() {
+    use bubbly::api::shell::stall_hint;
+    let mut spec = RunSpec::new(ShellSpec::Random { n: 40, seed: 1 }, 0.9, 1);
+    spec.collapses = true;
+    // The CLI's default: regularised rounds from level 1.
+    spec.tangential = Tangential::AverageAll;
+    let stalled = "not converged: stalled, energy fell by 2.84e-13 over the last 400 iterations";
+    let l0 = stall_hint(&spec, 0, stalled);
+    let l1 = stall_hint(&spec, 1, stalled);
+    assert!(l0.contains("--topology t1"), "{l0}");
+    assert!(
+        l1.contains("--topology scutoid") && !l1.contains("t1"),
+        "{l1}"
+    );
+}
