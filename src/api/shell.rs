@@ -740,15 +740,15 @@ pub fn stall_hint(spec: &RunSpec, level: usize, message: &str) -> String {
     }
     // `t1` flips only on a plain level 0; above it the change that is due (e.g. a face corner
     // closed to 0° beside a five-cell vertex) is one-sided.
-    if spec.topology == Topology::Fixed && level == 0 {
-        return "the fixed-topology minimum has no smooth end here; try --topology t1 (docs/shells.md)"
-            .into();
-    }
     if spec.topology == Topology::Fixed {
-        return "the fixed-topology minimum has no smooth end here (a neighbour change is due); \
-                --topology scutoid makes one-sided ones but converges few random shells above \
-                level 0 yet (docs/shells.md)"
-            .into();
+        return if level == 0 {
+            "the fixed-topology minimum has no smooth end here; try --topology t1 (docs/shells.md)"
+        } else {
+            "the fixed-topology minimum has no smooth end here (a neighbour change is due); \
+             --topology scutoid makes one-sided ones but converges few random shells above level \
+             0 yet (docs/shells.md)"
+        }
+        .into();
     }
     "no flag converges this level yet (docs/shells.md, \"Not reached\")".into()
 }
