@@ -21,6 +21,9 @@
 //! there eventually), stopped after `--evolver-cap` seconds (default 600; then the speed-up is a
 //! lower bound).
 //! Writes `data/bench_bvm.csv` and prints the table.
+//!
+//! `--speed-error [--ck T1,T2 | --random N --seed S] [--gamma G] [--max-level L]`: speed against
+//! error for the shells (see [`speed_error`]), written to `data/bench_bvm_speed_error.csv`.
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::io::write_fe;
@@ -138,6 +141,9 @@ fn evolver_hessian(
 }
 
 fn main() {
+    if std::env::args().any(|a| a == "--speed-error") {
+        return speed_error();
+    }
     let max_level: usize = arg("--max-level").and_then(|s| s.parse().ok()).unwrap_or(2);
     let gamma: f64 = arg("--gamma").and_then(|s| s.parse().ok()).unwrap_or(0.6);
     let tol: f64 = arg("--tol").and_then(|s| s.parse().ok()).unwrap_or(1e-8);
@@ -351,5 +357,203 @@ fn main() {
     }
     std::fs::create_dir_all(path.parent().unwrap()).unwrap();
     std::fs::write(&path, out).unwrap();
+    println!("wrote {}", path.display());
+}
+
+/// The pentagons' mean opening δ/2 (degrees) of a measured mesh.
+fn pentagon_half_angle(cells: &[bubbly::pipeline::CellRow]) -> f64 {
+    let p: Vec<f64> = cells
+        .iter()
+        .filter(|c| c.neighbours == 5)
+        .map(|c| c.half_angle_deg)
+        .collect();
+    p.iter().sum::<f64>() / p.len().max(1) as f64
+}
+
+/// Speed against error for a BVM shell, bubbly against Surface Evolver from the same start.
+///
+/// bubbly runs the CLI's defaults (`bubbly shell --model bvm … --refine L`: every level to
+/// |p| ≤ 1e-6, the regularised scheme above level 0); the h → 0 values of the energy and of the
+/// pentagons' mean δ/2 are the Richardson extrapolation of its levels (`bvm::minimise::richardson`,
+/// error ∝ h²; its error estimate is the change between the last two pairs of levels). Evolver
+/// starts from bubbly's level-0 minimum written as .fe (the same start as bubbly's level 1),
+/// refines it (`r`, l times) and runs conjugate gradients (`U`, blocks of `g 10`, equiangulation
+/// `u` every 50 steps), for 10× bubbly's time from the level-0 minimum to its level-l minimum; its
+/// mesh is dumped at the first block end past bubbly's time and at the end, and read back to
+/// measure δ/2. Times: bubbly's wall time per level (refinement included); Evolver's own `clock`
+/// from the file read. Both run one at a time, so each has a core.
+fn speed_error() {
+    use bubbly::api::shell::{Model, ShellInput};
+    use bubbly::bvm::minimise::richardson;
+    use bubbly::pipeline::{CellRow, RunOptions, run_observed};
+    let max_level: usize = arg("--max-level").and_then(|s| s.parse().ok()).unwrap_or(3);
+    let gamma: f64 = arg("--gamma").and_then(|s| s.parse().ok()).unwrap_or(0.9);
+    let random: Option<usize> = arg("--random").and_then(|s| s.parse().ok());
+    let seed: u64 = arg("--seed").and_then(|s| s.parse().ok()).unwrap_or(1);
+    let ck: [u32; 2] = {
+        let p: Vec<u32> = arg("--ck")
+            .unwrap_or("4,0".into())
+            .split(',')
+            .filter_map(|s| s.trim().parse().ok())
+            .collect();
+        [p[0], *p.get(1).unwrap_or(&0)]
+    };
+    let label = match random {
+        // No commas: a CSV field.
+        Some(n) => format!("random-{n}-seed-{seed}"),
+        None => format!("ck-{}-{}", ck[0], ck[1]),
+    };
+    let input = |level: usize| ShellInput {
+        model: Model::Bvm,
+        ck: random.is_none().then_some(ck),
+        random,
+        seed,
+        gamma,
+        refine: Some(level),
+        ..Default::default()
+    };
+    let run = |level: usize| {
+        let spec = input(level).spec().expect("a valid shell spec");
+        run_observed(&spec, &RunOptions::default(), &mut |_| {}).expect("a bubbly run")
+    };
+    println!("{label}, Γ = {gamma}: bubbly levels 0–{max_level}");
+    let b = run(max_level);
+    let levels = &b.result.levels;
+    let energies: Vec<f64> = levels.iter().map(|l| l.energy).collect();
+    let deltas: Vec<f64> = b
+        .result
+        .level_cells
+        .iter()
+        .map(|c| pentagon_half_angle(c))
+        .collect();
+    // From level 1 on: level 0's fans (a free centre point per face) are another discretisation.
+    let (e_ext, d_ext) = (richardson(&energies[1..]), richardson(&deltas[1..]));
+    let (e_inf, d_inf) = (
+        e_ext.extrapolated.unwrap_or(f64::NAN),
+        d_ext.extrapolated.unwrap_or(f64::NAN),
+    );
+    let (e_err, d_err) = (
+        e_ext.error_estimate.unwrap_or(f64::NAN),
+        d_ext.error_estimate.unwrap_or(f64::NAN),
+    );
+    println!(
+        "h → 0 (levels 1–{max_level}): E = {e_inf:.10} ± {e_err:.2e}, pentagon δ/2 = {d_inf:.4}° ± {d_err:.2e}"
+    );
+    let mut rows: Vec<String> = Vec::new();
+    let mut row = |solver: &str,
+                   level: usize,
+                   point: &str,
+                   secs: f64,
+                   e: f64,
+                   d: f64,
+                   nv: usize,
+                   converged: bool| {
+        // An unmeasured value (δ/2 along Evolver's run) is an empty field, never NaN.
+        let f = |x: f64, p: usize, sci: bool| match (x.is_finite(), sci) {
+            (false, _) => String::new(),
+            (true, true) => format!("{x:.p$e}"),
+            (true, false) => format!("{x:.p$}"),
+        };
+        let line = format!(
+            "{solver},{label},{gamma},{level},{point},{secs:.6},{},{},{},{},{nv},{converged},{},{},{},{}",
+            f(e, 15, true),
+            f(((e - e_inf) / e_inf).abs(), 6, true),
+            f(d, 9, false),
+            f((d - d_inf).abs(), 6, true),
+            f(e_inf, 15, true),
+            f(e_err, 3, true),
+            f(d_inf, 9, false),
+            f(d_err, 3, true),
+        );
+        println!("{line}");
+        rows.push(line);
+    };
+    // bubbly's time from its level-0 minimum (the common start) to each level's minimum.
+    let mut since_l0 = 0.0;
+    let mut times = Vec::new();
+    for (l, s) in levels.iter().enumerate() {
+        if l > 0 {
+            since_l0 += s.wall_seconds;
+        }
+        times.push(since_l0);
+        row(
+            "bubbly",
+            l,
+            "minimum",
+            since_l0,
+            s.energy,
+            deltas[l],
+            s.n_vertices,
+            s.converged,
+        );
+    }
+    let have_evolver = Command::new("evolver-nox-d")
+        .arg("-h")
+        .stdin(std::process::Stdio::null())
+        .output()
+        .is_ok();
+    if !have_evolver {
+        println!("evolver-nox-d not on PATH: bubbly only");
+    } else {
+        let dir = tempfile::tempdir().unwrap();
+        let start = dir.path().join("l0.fe");
+        let l0 = run(0);
+        write_fe(start.to_str().unwrap(), &l0.mesh).unwrap();
+        let read = |p: &std::path::Path| -> Option<f64> {
+            let m = bubbly::bvm::io::read::read_fe(p).ok()?.mesh;
+            let cells: Vec<CellRow> = bubbly::bvm::measure::measure(&m)
+                .cells
+                .iter()
+                .map(CellRow::from)
+                .collect();
+            Some(pentagon_half_angle(&cells))
+        };
+        // Two scripts, both reported: plain conjugate gradients, and the same with
+        // equiangulation every 50 steps (Surface Evolver users' mesh hygiene).
+        for (solver, hygiene) in [
+            ("evolver-cg", ""),
+            ("evolver-cg-u", "if inx imod 5 == 0 then u; "),
+        ] {
+            for level in 1..=max_level {
+                let same = times[level];
+                let cap = 10.0 * same;
+                let d_same = dir.path().join(format!("{solver}{level}_same.dmp"));
+                let d_end = dir.path().join(format!("{solver}{level}_end.dmp"));
+                let body = format!(
+                    "bubbly_t0 := clock\n{}U\nbubbly_dumped := 0\nfor (inx := 1; inx <= 100000000; inx += 1) {{ g 10; {hygiene}{PRINT}; if bubbly_dumped == 0 and clock - bubbly_t0 >= {same} then {{ dump \"{}\"; bubbly_dumped := 1 }}; if clock - bubbly_t0 >= {cap} then break }}\ndump \"{}\"",
+                    "r\n".repeat(level),
+                    d_same.display(),
+                    d_end.display()
+                );
+                let Some(ev) = run_evolver(&start, &format!("{solver}{level}"), &body) else {
+                    println!("level {level}: {solver} did not run");
+                    continue;
+                };
+                // The points' times count from the file read, bubbly's from its level-0 minimum.
+                let nv = bubbly::bvm::io::read::read_fe(&d_end).map_or(0, |i| i.mesh.x.len() / 3);
+                for &(t, e) in &ev.points {
+                    row(solver, level, "trace", t, e, f64::NAN, nv, false);
+                }
+                if let Some(&(t, e)) = ev.points.iter().find(|p| p.0 >= same) {
+                    let d = read(&d_same).unwrap_or(f64::NAN);
+                    row(solver, level, "same_time", t, e, d, nv, false);
+                }
+                if let Some(&(t, e)) = ev.points.last() {
+                    let d = read(&d_end).unwrap_or(f64::NAN);
+                    row(solver, level, "ten_times", t, e, d, nv, false);
+                }
+            }
+        }
+    }
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/bench_bvm_speed_error.csv");
+    let mut out = String::from(
+        "solver,shell,gamma,level,point,seconds,energy,energy_rel_error,pent_half_angle_deg,pent_half_angle_error_deg,n_vertices,converged,energy_h0,energy_h0_error,pent_half_angle_h0_deg,pent_half_angle_h0_error_deg\n",
+    );
+    for r in rows {
+        out.push_str(&r);
+        out.push('\n');
+    }
+    bubbly::geom::write_atomic(&path, out.as_bytes()).unwrap();
     println!("wrote {}", path.display());
 }

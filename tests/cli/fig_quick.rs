@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::Command;
 
-const STEMS: [&str; 13] = [
+const STEMS: [&str; 14] = [
     "fig_shells_pentagonal_collapse",
     "fig_ico_shells_bubbly",
     "fig_modulation_pressure_rigidity",
@@ -17,10 +17,11 @@ const STEMS: [&str; 13] = [
     "fig_energy_landscapes_linetension",
     "fig_extrusion_comparison_mean_field_VM",
     "speed_vs_error",
+    "shell_speed_vs_error",
     "errata",
 ];
 
-const CSVS: [&str; 28] = [
+const CSVS: [&str; 30] = [
     "fig_shells_pentagonal_collapse",
     "fig_shells_pentagonal_collapse-cells",
     "fig_ico_shells_bubbly-asphericity",
@@ -47,9 +48,11 @@ const CSVS: [&str; 28] = [
     "fig_extrusion_comparison_mean_field_VM-marks",
     "fig_extrusion_comparison_mean_field_VM-vm_shells",
     "speed_vs_error",
+    "shell_speed_vs_error",
     "errata",
     // inputs written by this test
     "bench_speed_error",
+    "bench_bvm_speed_error",
 ];
 
 fn fig() -> Command {
@@ -89,6 +92,23 @@ fn quick_run_writes_every_file() {
     std::fs::write(
         data.join("bench_speed_error.csv"),
         "solver,tolerance,time_us,error\nbrent,1e-6,12.5,3e-7\nbrent,1e-10,20.1,2e-11\nbisect,1e-6,40,8e-7\nbisect,1e-10,75,9e-11\n",
+    )
+    .unwrap();
+    // The BVM benchmark's speed-against-error table (`cargo bench --bench bvm -- --speed-error`):
+    // two bubbly levels, an Evolver trace (no δ/2 measured: empty fields) and its two marks.
+    let h = "solver,shell,gamma,level,point,seconds,energy,energy_rel_error,pent_half_angle_deg,\
+             pent_half_angle_error_deg,n_vertices,converged,energy_h0,energy_h0_error,\
+             pent_half_angle_h0_deg,pent_half_angle_h0_error_deg";
+    let tail = "1.4399e2,2.1e-1,30.2,5.1e-1";
+    std::fs::write(
+        data.join("bench_bvm_speed_error.csv"),
+        format!(
+            "{h}\nbubbly,ck-2-0,0.9,1,minimum,0.2,1.4484e2,5.9e-3,28.19,2.03,1644,true,{tail}\n\
+             bubbly,ck-2-0,0.9,2,minimum,0.9,1.4420e2,1.5e-3,29.71,0.51,7084,true,{tail}\n\
+             evolver-cg,ck-2-0,0.9,2,trace,0.5,1.4430e2,2.1e-3,,,7084,false,{tail}\n\
+             evolver-cg,ck-2-0,0.9,2,same_time,1.2,1.4429e2,2.0e-3,24.6,5.6,7084,false,{tail}\n\
+             evolver-cg,ck-2-0,0.9,2,ten_times,9.5,1.4421e2,1.5e-3,28.0,2.2,7084,false,{tail}\n"
+        ),
     )
     .unwrap();
     std::fs::write(

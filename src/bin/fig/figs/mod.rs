@@ -20,6 +20,7 @@ mod pentagonal;
 pub mod shells;
 mod si_linetension;
 mod speed;
+mod speed_shell;
 
 pub struct Figure {
     /// The paper's label (or our own name for figures the paper has not).
@@ -149,6 +150,14 @@ pub fn registry() -> Vec<Figure> {
             about: "solver time against error, from the benchmark's data/bench_speed_error.csv",
             run: speed::run,
             available: speed::available,
+            runs: None,
+        },
+        Figure {
+            name: "shell_speed_vs_error",
+            stem: "shell_speed_vs_error",
+            about: "BVM shells: time against error (energy, pentagon δ/2 vs h → 0), bubbly and Surface Evolver from the same start, from data/bench_bvm_speed_error.csv",
+            run: speed_shell::run,
+            available: speed_shell::available,
             runs: None,
         },
         Figure {
