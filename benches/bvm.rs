@@ -22,8 +22,8 @@
 //! lower bound).
 //! Writes `data/bench_bvm.csv` and prints the table.
 //!
-//! `--speed-error [--ck T1,T2 | --random N --seed S] [--gamma G] [--max-level L]`: speed against
-//! error for the shells (see [`speed_error`]), written to `data/bench_bvm_speed_error.csv`.
+//! `--speed-error [--ck T1,T2 | --random N --seed S] [--gamma G] [--max-level L] [--paper]`: speed
+//! against error for the shells (see [`speed_error`]), written to `data/bench_bvm_speed_error.csv`.
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::io::write_fe;
@@ -382,11 +382,22 @@ fn pentagon_half_angle(cells: &[bubbly::pipeline::CellRow]) -> f64 {
 /// mesh is dumped at the first block end past bubbly's time and at the end, and read back to
 /// measure δ/2. Times: bubbly's wall time per level (refinement included); Evolver's own `clock`
 /// from the file read. Both run one at a time, so each has a core.
+///
+/// `--paper`: the paper's model of its extrusion check (κ_if = 5 on the hexagons, from the flat
+/// start: `--flat hexagons --flat-below 1 --bending 5 --bending-cells hexagons`), level 1 only.
+/// Evolver then starts from bubbly's own level-1 start (the flat level-0 minimum turned curved and
+/// refined, written by bubbly: Evolver's `r` would not give the new vertices their bending
+/// quantity), so it runs no `r`.
 fn speed_error() {
     use bubbly::api::shell::{Model, ShellInput};
     use bubbly::bvm::minimise::richardson;
-    use bubbly::pipeline::{CellRow, RunOptions, run_observed};
-    let max_level: usize = arg("--max-level").and_then(|s| s.parse().ok()).unwrap_or(3);
+    use bubbly::pipeline::{CellRow, CellSet, RunOptions, run_observed};
+    let paper = std::env::args().any(|a| a == "--paper");
+    let max_level: usize = if paper {
+        1
+    } else {
+        arg("--max-level").and_then(|s| s.parse().ok()).unwrap_or(3)
+    };
     let gamma: f64 = arg("--gamma").and_then(|s| s.parse().ok()).unwrap_or(0.9);
     let random: Option<usize> = arg("--random").and_then(|s| s.parse().ok());
     let seed: u64 = arg("--seed").and_then(|s| s.parse().ok()).unwrap_or(1);
@@ -402,7 +413,7 @@ fn speed_error() {
         // No commas: a CSV field.
         Some(n) => format!("random-{n}-seed-{seed}"),
         None => format!("ck-{}-{}", ck[0], ck[1]),
-    };
+    } + if paper { "-kappa5-hexagons" } else { "" };
     let input = |level: usize| ShellInput {
         model: Model::Bvm,
         ck: random.is_none().then_some(ck),
@@ -410,6 +421,10 @@ fn speed_error() {
         seed,
         gamma,
         refine: Some(level),
+        flat: paper.then_some(CellSet::Hexagons),
+        flat_below: (paper && level > 0).then_some(1),
+        bending: paper.then_some(5.0),
+        bending_cells: paper.then_some(CellSet::Hexagons),
         ..Default::default()
     };
     let run = |level: usize| {
@@ -427,17 +442,24 @@ fn speed_error() {
         .map(|c| pentagon_half_angle(c))
         .collect();
     // From level 1 on: level 0's fans (a free centre point per face) are another discretisation.
-    let (e_ext, d_ext) = (richardson(&energies[1..]), richardson(&deltas[1..]));
-    let (e_inf, d_inf) = (
-        e_ext.extrapolated.unwrap_or(f64::NAN),
-        d_ext.extrapolated.unwrap_or(f64::NAN),
-    );
-    let (e_err, d_err) = (
-        e_ext.error_estimate.unwrap_or(f64::NAN),
-        d_ext.error_estimate.unwrap_or(f64::NAN),
-    );
+    // With one such level there is no h → 0 value: the errors are against bubbly's minimum of
+    // that level (a same-level comparison), with no error estimate.
+    let (reference, e_inf, d_inf, e_err, d_err) = if max_level >= 2 {
+        let (e, d) = (richardson(&energies[1..]), richardson(&deltas[1..]));
+        let v = |x: Option<f64>| x.unwrap_or(f64::NAN);
+        (
+            "h->0",
+            v(e.extrapolated),
+            v(d.extrapolated),
+            v(e.error_estimate),
+            v(d.error_estimate),
+        )
+    } else {
+        let (e, d) = (energies[max_level], deltas[max_level]);
+        ("bubbly-minimum", e, d, f64::NAN, f64::NAN)
+    };
     println!(
-        "h → 0 (levels 1–{max_level}): E = {e_inf:.10} ± {e_err:.2e}, pentagon δ/2 = {d_inf:.4}° ± {d_err:.2e}"
+        "reference ({reference}): E = {e_inf:.10} ± {e_err:.2e}, pentagon δ/2 = {d_inf:.4}° ± {d_err:.2e}"
     );
     let mut rows: Vec<String> = Vec::new();
     let mut row = |solver: &str,
@@ -455,7 +477,7 @@ fn speed_error() {
             (true, false) => format!("{x:.p$}"),
         };
         let line = format!(
-            "{solver},{label},{gamma},{level},{point},{secs:.6},{},{},{},{},{nv},{converged},{},{},{},{}",
+            "{solver},{label},{gamma},{level},{point},{secs:.6},{},{},{},{},{nv},{converged},{reference},{},{},{},{}",
             f(e, 15, true),
             f(((e - e_inf) / e_inf).abs(), 6, true),
             f(d, 9, false),
@@ -496,9 +518,15 @@ fn speed_error() {
         println!("evolver-nox-d not on PATH: bubbly only");
     } else {
         let dir = tempfile::tempdir().unwrap();
-        let start = dir.path().join("l0.fe");
-        let l0 = run(0);
-        write_fe(start.to_str().unwrap(), &l0.mesh).unwrap();
+        let start = dir.path().join("start.fe");
+        let mut l0 = run(0).mesh;
+        if paper {
+            // As the ladder does at `flat_below`: curved, then refined.
+            let curved = vec![false; l0.n_cells()];
+            l0.set_flat_cells(&curved, Default::default()).unwrap();
+            l0.refine();
+        }
+        write_fe(start.to_str().unwrap(), &l0).unwrap();
         let read = |p: &std::path::Path| -> Option<f64> {
             let m = bubbly::bvm::io::read::read_fe(p).ok()?.mesh;
             let cells: Vec<CellRow> = bubbly::bvm::measure::measure(&m)
@@ -521,7 +549,11 @@ fn speed_error() {
                 let d_end = dir.path().join(format!("{solver}{level}_end.dmp"));
                 let body = format!(
                     "bubbly_t0 := clock\n{}U\nbubbly_dumped := 0\nfor (inx := 1; inx <= 100000000; inx += 1) {{ g 10; {hygiene}{PRINT}; if bubbly_dumped == 0 and clock - bubbly_t0 >= {same} then {{ dump \"{}\"; bubbly_dumped := 1 }}; if clock - bubbly_t0 >= {cap} then break }}\ndump \"{}\"",
-                    "r\n".repeat(level),
+                    if paper {
+                        String::new()
+                    } else {
+                        "r\n".repeat(level)
+                    },
                     d_same.display(),
                     d_end.display()
                 );
@@ -547,10 +579,26 @@ fn speed_error() {
     }
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/bench_bvm_speed_error.csv");
-    let mut out = String::from(
-        "solver,shell,gamma,level,point,seconds,energy,energy_rel_error,pent_half_angle_deg,pent_half_angle_error_deg,n_vertices,converged,energy_h0,energy_h0_error,pent_half_angle_h0_deg,pent_half_angle_h0_error_deg\n",
-    );
-    for r in rows {
+    let header = "solver,shell,gamma,level,point,seconds,energy,energy_rel_error,pent_half_angle_deg,pent_half_angle_error_deg,n_vertices,converged,reference,energy_h0,energy_h0_error,pent_half_angle_h0_deg,pent_half_angle_h0_error_deg";
+    // One table for every shell measured: this run replaces its own shell's rows (same shell and
+    // Γ) and keeps the others.
+    let mine = |r: &str| {
+        let f: Vec<&str> = r.split(',').collect();
+        f.get(1) == Some(&label.as_str()) && f.get(2) == Some(&gamma.to_string().as_str())
+    };
+    let kept: Vec<String> = std::fs::read_to_string(&path)
+        .ok()
+        .filter(|t| t.lines().next() == Some(header))
+        .map(|t| {
+            t.lines()
+                .skip(1)
+                .filter(|r| !mine(r))
+                .map(String::from)
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut out = format!("{header}\n");
+    for r in kept.into_iter().chain(rows) {
         out.push_str(&r);
         out.push('\n');
     }

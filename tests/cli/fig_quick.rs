@@ -97,9 +97,9 @@ fn quick_run_writes_every_file() {
     // The BVM benchmark's speed-against-error table (`cargo bench --bench bvm -- --speed-error`):
     // two bubbly levels, an Evolver trace (no δ/2 measured: empty fields) and its two marks.
     let h = "solver,shell,gamma,level,point,seconds,energy,energy_rel_error,pent_half_angle_deg,\
-             pent_half_angle_error_deg,n_vertices,converged,energy_h0,energy_h0_error,\
+             pent_half_angle_error_deg,n_vertices,converged,reference,energy_h0,energy_h0_error,\
              pent_half_angle_h0_deg,pent_half_angle_h0_error_deg";
-    let tail = "1.4399e2,2.1e-1,30.2,5.1e-1";
+    let tail = "h->0,1.4399e2,2.1e-1,30.2,5.1e-1";
     std::fs::write(
         data.join("bench_bvm_speed_error.csv"),
         format!(

@@ -26,7 +26,7 @@ pub fn available(ctx: &Ctx) -> Result<(), String> {
 }
 
 /// The benchmark's columns read here.
-const INPUT_COLUMNS: [&str; 11] = [
+const INPUT_COLUMNS: [&str; 12] = [
     "solver",
     "shell",
     "gamma",
@@ -38,10 +38,11 @@ const INPUT_COLUMNS: [&str; 11] = [
     "energy_h0",
     "energy_h0_error",
     "pent_half_angle_h0_error_deg",
+    "reference",
 ];
 
 /// The plotted table: the h → 0 energy's error estimate made relative, as the errors are.
-const COLUMNS: [&str; 10] = [
+const COLUMNS: [&str; 11] = [
     "solver",
     "shell",
     "gamma",
@@ -52,6 +53,7 @@ const COLUMNS: [&str; 10] = [
     "pent_half_angle_error_deg",
     "energy_h0_rel_error",
     "pent_half_angle_h0_error_deg",
+    "reference",
 ];
 
 pub fn run(ctx: &Ctx) -> R<Outcome> {
@@ -84,26 +86,17 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             num(7),
             floor.into(),
             num(10),
+            get(11).into(),
         ]);
     }
     if t.rows.is_empty() {
         return Err(format!("{INPUT} has no rows").into());
     }
-    let shells = t.distinct("shell");
-    let gammas = t.distinct("gamma");
-    let fig = Fig {
-        title: format!(
-            "shell_speed_vs_error — BVM shell {} (Γ = {}): time from the level-0 minimum against error",
-            shells.join(", "),
-            gammas.join(", ")
-        ),
-        t,
-    };
+    let fig = Fig { t };
     finish(ctx, STEM, &[&fig.t], &fig)
 }
 
 struct Fig {
-    title: String,
     t: Table,
 }
 
@@ -114,112 +107,137 @@ fn positive(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     pts
 }
 
-impl Fig {
-    fn panel(
-        &self,
-        err: &str,
-        floor_col: &str,
-        title: &str,
-        y_label: &str,
-        traces: bool,
-    ) -> LinePanel {
-        let mut series = Vec::new();
-        for (k, solver) in self.t.distinct("solver").iter().enumerate() {
-            let color = PALETTE[k % PALETTE.len()];
-            let ts = self.t.filter("solver", solver);
-            if solver == "bubbly" {
-                let pts = positive(ts.filter("point", "minimum").xy("seconds", err));
-                series.push(Series::new("", pts.clone(), color, Style::Solid));
-                series.push(Series::new(
-                    "bubbly: each level's minimum (levels 1, 2, … left to right)",
-                    pts,
-                    color,
-                    Style::Markers(0),
-                ));
-                continue;
-            }
-            if traces {
-                // One line per level: the energy along Evolver's run.
-                let tr = ts.filter("point", "trace");
-                for (j, level) in tr.distinct("level").iter().enumerate() {
-                    let pts = positive(tr.filter("level", level).xy("seconds", err));
-                    let label = if j == 0 {
-                        format!("{solver}: along the run, per level")
-                    } else {
-                        String::new()
-                    };
-                    series.push(Series::new(label, pts, color, Style::Thin));
-                }
-            }
-            for (point, marker, what) in [
-                ("same_time", 1u8, "at bubbly's time for that level"),
-                ("ten_times", 2u8, "at 10× that time"),
-            ] {
-                let pts = positive(ts.filter("point", point).xy("seconds", err));
-                series.push(Series::new(
-                    format!("{solver}: {what}"),
-                    pts,
-                    color,
-                    Style::Markers(marker),
-                ));
+/// One shell's panel: `t` holds that shell's rows.
+fn panel(
+    t: &Table,
+    err: &str,
+    floor_col: &str,
+    title: &str,
+    y_label: &str,
+    traces: bool,
+) -> LinePanel {
+    let mut series = Vec::new();
+    for (k, solver) in t.distinct("solver").iter().enumerate() {
+        let color = PALETTE[k % PALETTE.len()];
+        let ts = t.filter("solver", solver);
+        if solver == "bubbly" {
+            let pts = positive(ts.filter("point", "minimum").xy("seconds", err));
+            series.push(Series::new("", pts.clone(), color, Style::Solid));
+            series.push(Series::new(
+                "bubbly: each level's minimum (levels 1, 2, … left to right)",
+                pts,
+                color,
+                Style::Markers(0),
+            ));
+            continue;
+        }
+        if traces {
+            // One line per level: the energy along Evolver's run.
+            let tr = ts.filter("point", "trace");
+            for (j, level) in tr.distinct("level").iter().enumerate() {
+                let pts = positive(tr.filter("level", level).xy("seconds", err));
+                let label = if j == 0 {
+                    format!("{solver}: along the run, per level")
+                } else {
+                    String::new()
+                };
+                series.push(Series::new(label, pts, color, Style::Thin));
             }
         }
-        let floor = self
-            .t
-            .f(floor_col)
+        for (point, marker, what) in [
+            ("same_time", 1u8, "at bubbly's time for that level"),
+            ("ten_times", 2u8, "at 10× that time"),
+        ] {
+            let pts = positive(ts.filter("point", point).xy("seconds", err));
+            series.push(Series::new(
+                format!("{solver}: {what}"),
+                pts,
+                color,
+                Style::Markers(marker),
+            ));
+        }
+    }
+    let floor = t
+        .f(floor_col)
+        .into_iter()
+        .find(|v| v.is_finite() && *v > 0.0);
+    LinePanel {
+        title: title.into(),
+        x_label: "seconds from the level-0 minimum (refinement included)".into(),
+        y_label: y_label.into(),
+        series,
+        ref_lines: floor
+            .map(|at| RefLine {
+                vertical: false,
+                at,
+                label: "h → 0 extrapolation's error estimate".into(),
+                color: RGBColor(120, 120, 120),
+            })
             .into_iter()
-            .find(|v| v.is_finite() && *v > 0.0);
-        LinePanel {
-            title: title.into(),
-            x_label: "seconds from the level-0 minimum (refinement included)".into(),
-            y_label: y_label.into(),
-            series,
-            ref_lines: floor
-                .map(|at| RefLine {
-                    vertical: false,
-                    at,
-                    label: "h → 0 extrapolation's error estimate".into(),
-                    color: RGBColor(120, 120, 120),
-                })
-                .into_iter()
-                .collect(),
-            log_x: true,
-            log_y: true,
-            legend: Some(SeriesLabelPosition::UpperRight),
-            headroom: 0.6,
-            ..Default::default()
-        }
+            .collect(),
+        log_x: true,
+        log_y: true,
+        legend: Some(SeriesLabelPosition::UpperRight),
+        headroom: 0.6,
+        ..Default::default()
     }
 }
 
 impl Draw for Fig {
     fn size(&self) -> (u32, u32) {
-        (1600, 750)
+        (
+            1600,
+            100 + 650 * self.t.distinct("shell").len().max(1) as u32,
+        )
     }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> R<()>
     where
         DB::ErrorType: 'static,
     {
-        let areas = plot::grid(root, &self.title, 1, 2)?;
-        plot::line_panel(
-            &areas[0],
-            &self.panel(
-                "energy_rel_error",
-                "energy_h0_rel_error",
-                "(a) energy",
-                "|E − E(h → 0)| / E(h → 0)",
-                true,
-            ),
+        let shells = self.t.distinct("shell");
+        let areas = plot::grid(
+            root,
+            "shell_speed_vs_error — BVM shells: time from the level-0 minimum against error",
+            shells.len(),
+            2,
         )?;
-        plot::line_panel(
-            &areas[1],
-            &self.panel(
-                "pent_half_angle_error_deg",
-                "pent_half_angle_h0_error_deg",
-                "(b) the pentagons' mean opening δ/2",
-                "|δ/2 − δ/2(h → 0)| (degrees)",
-                false,
-            ),
-        )
+        for (i, shell) in shells.iter().enumerate() {
+            let t = self.t.filter("shell", shell);
+            let gamma = t.distinct("gamma").join(", ");
+            // Against the h → 0 values, or (one level) bubbly's own minimum of that level.
+            let against = match t.distinct("reference").first().map(String::as_str) {
+                Some("h->0") | None => "h → 0",
+                Some(_) => "bubbly's minimum",
+            };
+            plot::line_panel(
+                &areas[2 * i],
+                &panel(
+                    &t,
+                    "energy_rel_error",
+                    "energy_h0_rel_error",
+                    &format!(
+                        "({}) {shell}, Γ = {gamma}: energy",
+                        (b'a' + 2 * i as u8) as char
+                    ),
+                    &format!("|E − E({against})| / E({against})"),
+                    true,
+                ),
+            )?;
+            plot::line_panel(
+                &areas[2 * i + 1],
+                &panel(
+                    &t,
+                    "pent_half_angle_error_deg",
+                    "pent_half_angle_h0_error_deg",
+                    &format!(
+                        "({}) {shell}: the pentagons' mean opening δ/2",
+                        (b'a' + 2 * i as u8 + 1) as char
+                    ),
+                    &format!("|δ/2 − δ/2({against})| (degrees)"),
+                    false,
+                ),
+            )?;
+        }
+        Ok(())
     }
 }
