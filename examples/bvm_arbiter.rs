@@ -32,8 +32,9 @@
 //! --t-bending 2,3 --t-bubbly 2 --gammas 0.6,0.9 --jobs 2]` (`--t-bending`, `--t-bubbly`: the sizes
 //! of the bending models and of `bubbly`, default those of `--t`; `--gammas`: a subset of the Γ grid;
 //! the CSVs hold only the runs asked for, so a subset run rewrites them with fewer rows;
-//! `--cached-only`: only the runs already cached, the others listed as not run; (8,0) all-bubbly runs take minutes each, and at Γ = 0.6 its level 1 stopped at the
-//! round limit).
+//! `--cached-only`: only the runs already cached, the others listed as not run;
+//! `--bending-level-1-from T`: the bending models' shells of size T and larger run to level 1 only;
+//! (8,0) all-bubbly runs take minutes each, and at Γ = 0.6 its level 1 stopped at the round limit).
 use bubbly::continuum::{scene::*, solve};
 use bubbly::params::*;
 use bubbly::pipeline::{
@@ -57,8 +58,18 @@ const COLLAPSED: f64 = 1e-6;
 /// The shell models (module docs), by their CSV names.
 const MODELS: [&str; 4] = ["flat-hexagons", "paper", "paper-all", "bubbly"];
 
-fn spec(model: &str, t: u32, gamma: f64) -> RunSpec {
-    let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: t, t2: 0 }, gamma, LEVEL);
+/// The run of one (model, T, Γ); `level1_from`: the bending models' sizes run to level 1 only
+/// (`--bending-level-1-from`). Why: their level 2 starts from the level-1 minimum refined, far
+/// above level 2's minimum, and on (6,0) at Γ = 0.9 it was still above level 1 after 420 Newton
+/// steps and 1948 s (docs/shells.md, "Model (b)").
+fn spec(model: &str, t: u32, gamma: f64, level1_from: Option<u32>) -> RunSpec {
+    let bending = matches!(model, "paper" | "paper-all");
+    let level = if bending && level1_from.is_some_and(|t0| t >= t0) {
+        1
+    } else {
+        LEVEL
+    };
+    let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: t, t2: 0 }, gamma, level);
     match model {
         "flat-hexagons" => s.flat = CellSet::Hexagons,
         "paper" => {
@@ -149,6 +160,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ts_bending = sizes("--t-bending", &t_list)?;
     let ts_bubbly = sizes("--t-bubbly", &t_list)?;
     let jobs: usize = arg("--jobs").map_or(Ok(2), |s| s.parse())?;
+    let level1_from: Option<u32> = arg("--bending-level-1-from")
+        .map(|s| s.parse())
+        .transpose()?;
     // Only the runs already in the cache: the CSVs from what is done, nothing computed (the runs
     // left out are listed).
     let cached_only = std::env::args().any(|a| a == "--cached-only");
@@ -210,14 +224,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         break;
                     };
                     let t0 = Instant::now();
-                    if cached_only && load_cached(&spec(model, t, g), cache).is_none() {
+                    if cached_only && load_cached(&spec(model, t, g, level1_from), cache).is_none() {
                         failed
                             .lock()
                             .unwrap()
                             .push(format!("{model} ({t},0) Γ = {g}: not run (--cached-only)"));
                         continue;
                     }
-                    match run_cached(&spec(model, t, g), cache) {
+                    match run_cached(&spec(model, t, g, level1_from), cache) {
                         Ok((r, cached)) => {
                             if !cached {
                                 eprintln!(
