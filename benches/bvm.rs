@@ -527,8 +527,15 @@ fn speed_error() {
             l0.refine();
         }
         write_fe(start.to_str().unwrap(), &l0).unwrap();
+        // δ/2 of an Evolver dump read back; a dump that does not read is said, and left empty.
         let read = |p: &std::path::Path| -> Option<f64> {
-            let m = bubbly::bvm::io::read::read_fe(p).ok()?.mesh;
+            let m = match bubbly::bvm::io::read::read_fe(p) {
+                Ok(i) => i.mesh,
+                Err(e) => {
+                    println!("{}: does not read back: {e}", p.display());
+                    return None;
+                }
+            };
             let cells: Vec<CellRow> = bubbly::bvm::measure::measure(&m)
                 .cells
                 .iter()

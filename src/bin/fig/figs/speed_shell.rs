@@ -26,7 +26,7 @@ pub fn available(ctx: &Ctx) -> Result<(), String> {
 }
 
 /// The benchmark's columns read here.
-const INPUT_COLUMNS: [&str; 12] = [
+const INPUT_COLUMNS: [&str; 14] = [
     "solver",
     "shell",
     "gamma",
@@ -39,10 +39,12 @@ const INPUT_COLUMNS: [&str; 12] = [
     "energy_h0_error",
     "pent_half_angle_h0_error_deg",
     "reference",
+    "energy",
+    "pent_half_angle_deg",
 ];
 
 /// The plotted table: the h → 0 energy's error estimate made relative, as the errors are.
-const COLUMNS: [&str; 11] = [
+const COLUMNS: [&str; 13] = [
     "solver",
     "shell",
     "gamma",
@@ -54,6 +56,8 @@ const COLUMNS: [&str; 11] = [
     "energy_h0_rel_error",
     "pent_half_angle_h0_error_deg",
     "reference",
+    "energy",
+    "pent_half_angle_deg",
 ];
 
 pub fn run(ctx: &Ctx) -> R<Outcome> {
@@ -87,6 +91,8 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             floor.into(),
             num(10),
             get(11).into(),
+            num(12),
+            num(13),
         ]);
     }
     if t.rows.is_empty() {
@@ -115,6 +121,7 @@ fn panel(
     title: &str,
     y_label: &str,
     traces: bool,
+    log_y: bool,
 ) -> LinePanel {
     let mut series = Vec::new();
     for (k, solver) in t.distinct("solver").iter().enumerate() {
@@ -176,7 +183,7 @@ fn panel(
             .into_iter()
             .collect(),
         log_x: true,
-        log_y: true,
+        log_y,
         legend: Some(SeriesLabelPosition::UpperRight),
         headroom: 0.6,
         ..Default::default()
@@ -204,37 +211,50 @@ impl Draw for Fig {
         for (i, shell) in shells.iter().enumerate() {
             let t = self.t.filter("shell", shell);
             let gamma = t.distinct("gamma").join(", ");
-            // Against the h → 0 values, or (one level) bubbly's own minimum of that level.
-            let against = match t.distinct("reference").first().map(String::as_str) {
-                Some("h->0") | None => "h → 0",
-                Some(_) => "bubbly's minimum",
+            // Errors against the h → 0 values; with one level there are none, and the values
+            // themselves are drawn (bubbly's minimum among Evolver's run).
+            let h0 = matches!(
+                t.distinct("reference").first().map(String::as_str),
+                Some("h->0") | None
+            );
+            let letter = |k: usize| (b'a' + (2 * i + k) as u8) as char;
+            let (e_col, e_label, d_col, d_label) = if h0 {
+                (
+                    "energy_rel_error",
+                    "|E − E(h → 0)| / E(h → 0)",
+                    "pent_half_angle_error_deg",
+                    "|δ/2 − δ/2(h → 0)| (degrees)",
+                )
+            } else {
+                (
+                    "energy",
+                    "E (one level: bubbly's minimum against Evolver's run)",
+                    "pent_half_angle_deg",
+                    "δ/2 (degrees)",
+                )
             };
             plot::line_panel(
                 &areas[2 * i],
                 &panel(
                     &t,
-                    "energy_rel_error",
+                    e_col,
                     "energy_h0_rel_error",
-                    &format!(
-                        "({}) {shell}, Γ = {gamma}: energy",
-                        (b'a' + 2 * i as u8) as char
-                    ),
-                    &format!("|E − E({against})| / E({against})"),
+                    &format!("({}) {shell}, Γ = {gamma}: energy", letter(0)),
+                    e_label,
                     true,
+                    h0,
                 ),
             )?;
             plot::line_panel(
                 &areas[2 * i + 1],
                 &panel(
                     &t,
-                    "pent_half_angle_error_deg",
+                    d_col,
                     "pent_half_angle_h0_error_deg",
-                    &format!(
-                        "({}) {shell}: the pentagons' mean opening δ/2",
-                        (b'a' + 2 * i as u8 + 1) as char
-                    ),
-                    &format!("|δ/2 − δ/2({against})| (degrees)"),
+                    &format!("({}) {shell}: the pentagons' mean opening δ/2", letter(1)),
+                    d_label,
                     false,
+                    h0,
                 ),
             )?;
         }
