@@ -549,8 +549,7 @@ fn speed_error() {
             ("evolver-cg", ""),
             ("evolver-cg-u", "if inx imod 5 == 0 then u; "),
         ] {
-            for level in 1..=max_level {
-                let same = times[level];
+            for (level, &same) in times.iter().enumerate().skip(1) {
                 let cap = 10.0 * same;
                 let d_same = dir.path().join(format!("{solver}{level}_same.dmp"));
                 let d_end = dir.path().join(format!("{solver}{level}_end.dmp"));
