@@ -224,7 +224,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         break;
                     };
                     let t0 = Instant::now();
-                    if cached_only && load_cached(&spec(model, t, g, level1_from), cache).is_none() {
+                    if cached_only && load_cached(&spec(model, t, g, level1_from), cache).is_none()
+                    {
                         failed
                             .lock()
                             .unwrap()
