@@ -91,6 +91,15 @@ fn run_evolver(fe: &std::path::Path, tag: &str, body: &str) -> Option<EvoRun> {
     Some(EvoRun { points, total })
 }
 
+/// Whether Surface Evolver (`evolver-nox-d`) is on PATH.
+fn have_evolver() -> bool {
+    Command::new("evolver-nox-d")
+        .arg("-h")
+        .stdin(std::process::Stdio::null())
+        .output()
+        .is_ok()
+}
+
 const PRINT: &str = "printf \"BUBBLY_T %.6f %.17g\\n\", clock, total_energy";
 
 /// Evolver script: conjugate gradients in blocks of 50 steps, printing the energy after each,
@@ -165,11 +174,7 @@ fn main() {
             .collect();
         (p[0], p[1])
     };
-    let have_evolver = Command::new("evolver-nox-d")
-        .arg("-h")
-        .stdin(std::process::Stdio::null())
-        .output()
-        .is_ok();
+    let have_evolver = have_evolver();
     if !have_evolver {
         println!("evolver-nox-d not on PATH: bubbly times only");
     }
@@ -509,11 +514,7 @@ fn speed_error() {
             s.converged,
         );
     }
-    let have_evolver = Command::new("evolver-nox-d")
-        .arg("-h")
-        .stdin(std::process::Stdio::null())
-        .output()
-        .is_ok();
+    let have_evolver = have_evolver();
     if !have_evolver {
         println!("evolver-nox-d not on PATH: bubbly only");
     } else {
