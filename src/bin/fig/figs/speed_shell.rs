@@ -106,7 +106,7 @@ struct Fig {
     t: Table,
 }
 
-/// Positive (x, y) only: the axes are logarithmic.
+/// Finite positive (x, y) only, sorted by x: time is on a log axis (and errors too).
 fn positive(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     pts.retain(|&(x, y)| x > 0.0 && y > 0.0 && x.is_finite() && y.is_finite());
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
