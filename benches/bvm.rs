@@ -382,11 +382,13 @@ fn pentagon_half_angle(cells: &[bubbly::pipeline::CellRow]) -> f64 {
 /// pentagons' mean δ/2 are the Richardson extrapolation of its levels (`bvm::minimise::richardson`,
 /// error ∝ h²; its error estimate is the change between the last two pairs of levels). Evolver
 /// starts from bubbly's level-0 minimum written as .fe (the same start as bubbly's level 1),
-/// refines it (`r`, l times) and runs conjugate gradients (`U`, blocks of `g 10`, equiangulation
-/// `u` every 50 steps), for 10× bubbly's time from the level-0 minimum to its level-l minimum; its
-/// mesh is dumped at the first block end past bubbly's time and at the end, and read back to
-/// measure δ/2. Times: bubbly's wall time per level (refinement included); Evolver's own `clock`
-/// from the file read. Both run one at a time, so each has a core.
+/// refines it (`r`, l times) and runs conjugate gradients (`U`, blocks of `g 10`; once plain,
+/// `evolver-cg`, once with equiangulation `u` every 50 steps, `evolver-cg-u`) for 10× bubbly's time
+/// from the level-0 minimum to its level-l minimum; its mesh is dumped at the first block end past
+/// bubbly's time and at the end, and read back to measure δ/2. With fewer than two levels above 0
+/// the reference is bubbly's own minimum (column `reference`). Times: bubbly's wall time per level
+/// (refinement included); Evolver's own `clock` (its CPU time) from the file read. bubbly and
+/// Evolver run one after the other, never at once.
 ///
 /// `--paper`: the paper's model of its extrusion check (κ_if = 5 on the hexagons, from the flat
 /// start: `--flat hexagons --flat-below 1 --bending 5 --bending-cells hexagons`), level 1 only.
