@@ -162,6 +162,8 @@ pub enum Style {
     Dotted,
     /// Markers only: circle, triangle, square or cross (0..4).
     Markers(u8),
+    /// The same markers drawn as outlines (e.g. a coarser level where the finer one is missing).
+    Outline(u8),
     /// Open circles (e.g. runs that did not converge).
     Open,
     /// A thin solid line (individual cells behind the means).
@@ -413,8 +415,12 @@ where
                 }
                 continue;
             }
-            Style::Markers(k) => {
-                let st = color.filled();
+            Style::Markers(k) | Style::Outline(k) => {
+                let st = if matches!(s.style, Style::Outline(_)) {
+                    color.stroke_width(2)
+                } else {
+                    color.filled()
+                };
                 let lbl = s.label.clone();
                 match k % 4 {
                     0 => {
@@ -478,7 +484,7 @@ where
             Style::Dotted => anno.label(s.label.as_str()).legend(move |(x, y)| {
                 DashedPathElement::new(vec![(x, y), (x + 26, y)], 3, 4, color.stroke_width(3))
             }),
-            Style::Markers(_) | Style::Open => unreachable!(),
+            Style::Markers(_) | Style::Outline(_) | Style::Open => unreachable!(),
         };
     }
     if has_legend {

@@ -4,7 +4,7 @@
 //! the default option set and the one with the smallest δ/2 RMS in `data/bvm_arbiter_rms.csv`
 //! (against the flat-hexagons shells where there are any: the tip scene's own model). Symbols:
 //! colour per T, shape per shell model (the CSV's `model` column; files without one are the
-//! all-bubbly shells).
+//! all-bubbly shells), filled at level 2 and outlined at level 1 where a shell has no level 2.
 
 use super::finish;
 use crate::out::{Cell, R, Table, read_csv};
@@ -95,18 +95,27 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
         STEM,
         &["source", "t", "level", "gamma", "quantity", "value"],
     );
-    // Level 2 of every shell, and level 0 (flat fans around free centres) of the largest one.
+    // Level 2 of every shell; level 1 where a (model, T, Γ) has no usable level 2 (the bending
+    // models' larger shells run to level 1 only: `--bending-level-1-from`); and level 0 (flat fans
+    // around free centres) of the largest all-bubbly shell.
     let largest = rows
         .iter()
         .filter_map(|r| r[ct].parse::<u32>().ok())
         .max()
         .unwrap_or(0);
+    let has_level_2: std::collections::HashSet<(String, String, String)> = rows
+        .iter()
+        .filter(|r| r[cu] == "1" && r[cl] == "2")
+        .map(|r| (model_of(r), r[ct].clone(), r[cg].clone()))
+        .collect();
     for r in &rows {
         let level: u32 = r[cl].parse()?;
         let t_cell: u32 = r[ct].parse()?;
         let model = model_of(r);
         let level0 = level == 0 && t_cell == largest && model == "bubbly";
-        if r[cu] != "1" || !(level == 2 || level0) {
+        let level1 =
+            level == 1 && !has_level_2.contains(&(model.clone(), r[ct].clone(), r[cg].clone()));
+        if r[cu] != "1" || !(level == 2 || level1 || level0) {
             continue;
         }
         for (qi, &c) in qcols.iter().enumerate() {
@@ -179,7 +188,7 @@ impl Draw for Fig {
     {
         let areas = plot::grid(
             root,
-            "bvm_arbiter — CK (T,0) pentagons by shell model (converged, level 2) vs the tip minimum",
+            "bvm_arbiter — CK (T,0) pentagons by shell model (converged; filled level 2, outlined level 1) vs the tip minimum",
             2,
             2,
         )?;
@@ -208,7 +217,7 @@ impl Draw for Fig {
                 for tt in bvm.distinct("t").iter() {
                     let k = all_t.iter().position(|x| x == tt).unwrap_or(0);
                     let bt = bvm.filter("t", tt);
-                    for level in [2.0, 0.0] {
+                    for level in [2.0, 1.0, 0.0] {
                         let rows = bt
                             .rows
                             .iter()
@@ -221,6 +230,8 @@ impl Draw for Fig {
                         let pts = Table { rows, ..bt.clone() }.xy("gamma", "value");
                         let style = if level == 2.0 {
                             Style::Markers((mi % 4) as u8)
+                        } else if level == 1.0 {
+                            Style::Outline((mi % 4) as u8)
                         } else {
                             Style::Open
                         };
