@@ -207,6 +207,13 @@ pub struct ShellInput {
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     #[cfg_attr(feature = "cli", arg(long))]
     pub remesh: bool,
+    /// BVM: at a regularised level with contractions, look for a due contraction every N steps
+    /// of a round's solve and contract there [default: 0, at each round's end; 1 took the
+    /// 400-cell level 1 from 958 rounds to 280, to a different fixed-topology minimum:
+    /// docs/shells.md]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
+    pub collapse_check_every: Option<u32>,
 }
 
 /// `--ck T1,T2`: the Caspar–Klug indices.
@@ -261,6 +268,7 @@ impl Default for ShellInput {
             bending_scheme: None,
             round_steps: None,
             remesh: false,
+            collapse_check_every: None,
         }
     }
 }
@@ -320,6 +328,7 @@ impl ShellInput {
             ("bending-scheme", self.bending_scheme.is_some()),
             ("round-steps", self.round_steps.is_some()),
             ("remesh", self.remesh),
+            ("collapse-check-every", self.collapse_check_every.is_some()),
         ]
         .into_iter()
         .find_map(|(name, g)| g.then_some(name))
@@ -488,6 +497,7 @@ impl ShellInput {
         spec.bending_ramp = self.bending_ramp.unwrap_or(0);
         spec.remesh = self.remesh;
         spec.round_steps = self.round_steps;
+        spec.collapse_check_every = self.collapse_check_every.unwrap_or(0);
         spec.vm = VmStart {
             tol: match self.model {
                 Model::Vm => self.tol(),

@@ -56,6 +56,15 @@ pub struct RegulariseOptions {
     /// resolved ([`super::collapse::collapse_step`]) before the next round: the fixed-topology
     /// minimum of a random shell has such elements at every level.
     pub collapses: Option<CollapseOptions>,
+    /// With `collapses`: every this many accepted steps of a round's solve, whether a contraction
+    /// or fold is already due; if so the solve ends there and the round goes on to it (0: checked
+    /// at the round's end only, the default). Why: a vanishing junction segment stops each Newton
+    /// step just short of zero length (its three triangles would turn over), so a solve that
+    /// reaches the contraction size early otherwise spends the rest of its round crawling; every
+    /// step (1) took the 400-cell random shell's level 1 (seed 1, Γ = 0.9) from 958 rounds to 280,
+    /// to a different minimum of the fixed topology (4e-5 lower, 346 junction edges contracted
+    /// against 363: which junctions vanish depends on the path; docs/shells.md).
+    pub collapse_check_every: usize,
     /// If set (with `collapses`), a round whose check contracted and resolved nothing ends with
     /// the scutoid splits that are due ([`super::scutoid`]).
     pub scutoids: Option<ScutoidOptions>,
@@ -94,6 +103,7 @@ impl Default for RegulariseOptions {
             energy_rtol: 1e-11,
             max_seconds: None,
             collapses: None,
+            collapse_check_every: 0,
             scutoids: None,
             remesh: None,
             anderson: 5,
@@ -313,6 +323,7 @@ pub fn minimise_regularised_observed(
         let want_p = opts.collapses.is_some();
         let done_before: usize = rounds.iter().map(|r: &Round| r.iterations).sum();
         let topo = mesh.clone();
+        let watch = collapses.as_ref().filter(|_| opts.collapse_check_every > 0);
         let r = minimise_with(
             mesh,
             &inner,
@@ -324,7 +335,15 @@ pub fn minimise_regularised_observed(
                     buf.clear();
                     buf.extend_from_slice(&pr.state.p);
                 }
-                Control::Continue
+                match watch {
+                    Some(c)
+                        if pr.iteration.is_multiple_of(opts.collapse_check_every)
+                            && c.due_at(&topo, &pr.state.x, Some(&pr.state.p)) =>
+                    {
+                        Control::Stop
+                    }
+                    _ => Control::Continue,
+                }
             },
             &mut reuse,
             None,

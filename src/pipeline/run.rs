@@ -444,6 +444,7 @@ pub fn run_observed(
     if let Some(n) = spec.round_steps {
         ladder.regularise.inner.max_iter = n;
     }
+    ladder.regularise.collapse_check_every = spec.collapse_check_every as usize;
     let lopts = &ladder.solver;
     // Inside a level positions are saved only when it is one minimisation (not a κ_if ramp).
     let every = match ck {

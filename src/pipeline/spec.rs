@@ -304,6 +304,12 @@ pub struct RunSpec {
     /// existing keys are unchanged.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub remesh: bool,
+    /// With contractions at a regularised level: check for a due contraction or fold every this
+    /// many steps of a round's solve and end the solve there
+    /// ([`crate::bvm::regularise::RegulariseOptions::collapse_check_every`]; 0, the default: at
+    /// the round's end only, absent from the JSON then, so existing keys are unchanged).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub collapse_check_every: u32,
 }
 
 fn is_zero(v: &u32) -> bool {
@@ -345,6 +351,7 @@ impl RunSpec {
             bending_scheme: BendingScheme::StarPerp,
             round_steps: None,
             remesh: false,
+            collapse_check_every: 0,
         }
     }
 

@@ -198,10 +198,10 @@ fn non_rigid_move_ignores_rigid_motions_and_sees_deformations() {
 /// handling converge (gradient, shape and energy), at exact volumes; without it the rounds end at
 /// the limit with a finite gradient. And the whole shell drifts by a rigid rotation from round to
 /// round (no symmetry pins it), which the shape-move test ignores.
-#[test]
-fn random_shell_level_1_regularised_with_collapses_converges() {
+/// The 40-cell random shell (seed 3, Γ = 0.9) annealed as a VM, its level 0 converged with
+/// contractions, refined once; and that level 0's energy.
+fn random_40_level_1() -> (BvmMesh, f64) {
     use bubbly::bvm::collapse::{CollapseOptions, minimise_with_collapses};
-    use bubbly::bvm::energy::max_volume_error;
     let mut s = bubbly::shell::random_shell(40, 3, 0.9, 0.9).unwrap();
     let (vr, _) =
         bubbly::shell::t1::minimise_with_t1(&mut s, &SolverOptions::vm(), 0.05, 50).unwrap();
@@ -214,6 +214,14 @@ fn random_shell_level_1_regularised_with_collapses_converges() {
     let r0 = minimise_with_collapses(&mut m, &opts, &CollapseOptions::default()).unwrap();
     assert!(r0.report.converged(), "{}", r0.report.termination);
     m.refine();
+    (m, r0.report.energy)
+}
+
+#[test]
+fn random_shell_level_1_regularised_with_collapses_converges() {
+    use bubbly::bvm::collapse::CollapseOptions;
+    use bubbly::bvm::energy::max_volume_error;
+    let (mut m, e0) = random_40_level_1();
     let plain = RegulariseOptions {
         max_rounds: 60,
         ..Default::default()
@@ -236,9 +244,52 @@ fn random_shell_level_1_regularised_with_collapses_converges() {
     );
     assert!(r.converged(), "{}", r.termination);
     assert!(r.collapse_rounds > 0 && r.edges_contracted > 0);
-    assert!(r.last.energy < rp.last.energy && r.last.energy < r0.report.energy);
+    assert!(r.last.energy < rp.last.energy && r.last.energy < e0);
     let vmax = max_volume_error(&m, &m.x);
     assert!(vmax < 1e-10, "volume error {vmax:.1e}");
+}
+
+/// Looking for due contractions after every step of a round's solve (instead of at the round's
+/// end) ends the solves that crawl toward a vanishing junction: the same shell's level 1 converges
+/// in fewer Newton steps, to a fixed-topology minimum within 1e-5 of the round-end one (which
+/// junctions vanish depends on the path, so not the same one). Fails if the check never stops a
+/// solve (the same path, the same steps) or stops one it should not (no convergence).
+#[test]
+fn checking_for_contractions_every_step_converges_in_fewer_steps() {
+    use bubbly::bvm::collapse::CollapseOptions;
+    use bubbly::bvm::energy::max_volume_error;
+    let (start, _) = random_40_level_1();
+    let mut runs = Vec::new();
+    for every in [0, 1] {
+        let mut m = start.clone();
+        let opts = RegulariseOptions {
+            collapses: Some(CollapseOptions::default()),
+            collapse_check_every: every,
+            ..Default::default()
+        };
+        let r = minimise_regularised(&mut m, &opts).unwrap();
+        let steps: usize = r.rounds.iter().map(|x| x.iterations).sum();
+        println!(
+            "check every {every}: {} E {:.10}, {} rounds, {steps} steps, {} edges contracted",
+            r.termination,
+            r.last.energy,
+            r.rounds.len(),
+            r.edges_contracted
+        );
+        assert!(r.converged(), "{}", r.termination);
+        assert!(max_volume_error(&m, &m.x) < 1e-10);
+        runs.push((r.last.energy, steps));
+    }
+    let (e_end, steps_end) = runs[0];
+    let (e_step, steps_step) = runs[1];
+    assert!(
+        steps_step * 3 < steps_end * 2,
+        "{steps_step} steps against {steps_end}"
+    );
+    assert!(
+        (e_step - e_end).abs() < 1e-5 * e_end,
+        "{e_step} against {e_end}"
+    );
 }
 
 /// Anderson mixing of the rounds changes the path, not the fixed point: the (2,0) shell's level 2

@@ -137,14 +137,25 @@ fn bad_input_exits_2_with_one_line() {
         vec!["--model", "bvm", "--ck", "2,0", "--round-steps", "0"],
         // A BVM-only flag on a VM run.
         vec!["--ck", "2,0", "--round-steps", "60"],
+        vec!["--ck", "2,0", "--collapse-check-every", "1"],
+        vec![
+            "--model",
+            "bvm",
+            "--ck",
+            "2,0",
+            "--collapse-check-every",
+            "-1",
+        ],
     ] {
         let out = bubbly(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
         assert!(out.stdout.is_empty(), "{args:?}");
-        if args.contains(&"--round-steps") {
-            assert!(err.contains("round-steps"), "{args:?}: {err}");
+        for flag in ["--round-steps", "--collapse-check-every"] {
+            if args.contains(&flag) {
+                assert!(err.contains(&flag[2..]), "{args:?}: {err}");
+            }
         }
     }
 }
