@@ -433,6 +433,20 @@ where
                                 .legend(move |(x, y)| Circle::new((x + 10, y), 6, st));
                         }
                     }
+                    // plotters' TriangleMarker is always filled: the outline is a closed path.
+                    1 if !st.filled => {
+                        let tri = |x: i32, y: i32| {
+                            vec![(x, y - 7), (x - 6, y + 4), (x + 6, y + 4), (x, y - 7)]
+                        };
+                        let a =
+                            c.draw_series(pts.into_iter().map(move |q| {
+                                EmptyElement::at(q) + PathElement::new(tri(0, 0), st)
+                            }))?;
+                        if !lbl.is_empty() {
+                            a.label(lbl)
+                                .legend(move |(x, y)| PathElement::new(tri(x + 10, y), st));
+                        }
+                    }
                     1 => {
                         let a = c.draw_series(pts.into_iter().map(move |q| {
                             EmptyElement::at(q) + TriangleMarker::new((0, 0), 7, st)
