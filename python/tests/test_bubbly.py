@@ -287,7 +287,7 @@ def test_relax_takes_the_cli_options(tmp_path):
 def test_relax_takes_every_shell_option_by_its_flag_name():
     """The keywords are the library's shell options, so the newer ones need no Python edit."""
     assert {"flat", "flat_below", "shared_face", "bending_cells", "bending_ramp", "bending_scheme",
-            "remesh"} <= set(bubbly.relax_options())
+            "remesh", "collapse_check_every"} <= set(bubbly.relax_options())
     args = ("shell", "--model", "bvm", "--ck", "2,0", "--refine", "0")
     c = cli(*args, "--flat", "hexagons")["result"]
     r = bubbly.relax(bubbly.Shell.caspar_klug(2, 0), "bvm", refine=0, flat="hexagons")
