@@ -742,6 +742,23 @@ pub fn stall_hint(spec: &RunSpec, level: usize, message: &str) -> String {
     if !spec.contracts() {
         return "try --collapses (contract the vanishing junction edges and faces)".into();
     }
+    // An averaged level whose solves run on past a due contraction (docs/shells.md,
+    // "--collapse-check-every N"): fewer steps to the same kind of minimum.
+    let limited = message.contains("time limit") || message.contains("iteration limit");
+    if limited
+        && level >= 1
+        && spec.collapse_check_every == 0
+        && spec.tangential.scheme(level) != crate::bvm::ladder::Scheme::Free
+    {
+        let more = if message.contains("time limit") {
+            "--max-seconds"
+        } else {
+            "--max-iter"
+        };
+        return format!(
+            "try --collapse-check-every 1 (contract as soon as due: fewer steps) or a larger {more}"
+        );
+    }
     if message.contains("iteration limit") {
         return "try a larger --max-iter".into();
     }

@@ -344,4 +344,17 @@ fn a_stalled_fixed_level_is_pointed_to_the_policy_that_acts_there() {
         l1.contains("--topology scutoid") && !l1.contains("t1"),
         "{l1}"
     );
+    // A level 1 at its safety net is pointed to the earlier contraction check, until it is on.
+    let timed = "not converged: time limit 900 s reached, gradient norm 6.134e-8";
+    let t1 = stall_hint(&spec, 1, timed);
+    assert!(
+        t1.contains("--collapse-check-every 1") && t1.contains("--max-seconds"),
+        "{t1}"
+    );
+    assert!(!stall_hint(&spec, 0, timed).contains("collapse-check"));
+    spec.collapse_check_every = 1;
+    assert_eq!(
+        stall_hint(&spec, 1, timed),
+        "try a larger --max-seconds (or none)"
+    );
 }
