@@ -209,7 +209,7 @@ pub struct ShellInput {
     pub remesh: bool,
     /// BVM: at a regularised level with contractions, look for a due contraction every N steps
     /// of a round's solve and contract there [default: 0, at each round's end; 1 took the
-    /// 400-cell level 1 from 958 rounds to 280, to a different fixed-topology minimum:
+    /// 400-cell level 1 from 8188 Newton steps to 747, to a different fixed-topology minimum:
     /// docs/shells.md]
     #[serde(skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
@@ -742,28 +742,23 @@ pub fn stall_hint(spec: &RunSpec, level: usize, message: &str) -> String {
     if !spec.contracts() {
         return "try --collapses (contract the vanishing junction edges and faces)".into();
     }
-    // An averaged level whose solves run on past a due contraction (docs/shells.md,
-    // "--collapse-check-every N"): fewer steps to the same kind of minimum.
-    let limited = message.contains("time limit") || message.contains("iteration limit");
-    if limited
-        && level >= 1
-        && spec.collapse_check_every == 0
-        && spec.tangential.scheme(level) != crate::bvm::ladder::Scheme::Free
-    {
-        let more = if message.contains("time limit") {
-            "--max-seconds"
+    let larger = if message.contains("iteration limit") {
+        Some("--max-iter")
+    } else if message.contains("time limit") {
+        Some("--max-seconds (or none)")
+    } else {
+        None
+    };
+    if let Some(flag) = larger {
+        // Above level 0 (averaged rounds: free levels returned above) the solves otherwise run on
+        // past a due contraction (docs/shells.md, "--collapse-check-every N").
+        return if level >= 1 && spec.collapse_check_every == 0 {
+            format!(
+                "try --collapse-check-every 1 (contract as soon as due: fewer steps) or a larger {flag}"
+            )
         } else {
-            "--max-iter"
+            format!("try a larger {flag}")
         };
-        return format!(
-            "try --collapse-check-every 1 (contract as soon as due: fewer steps) or a larger {more}"
-        );
-    }
-    if message.contains("iteration limit") {
-        return "try a larger --max-iter".into();
-    }
-    if message.contains("time limit") {
-        return "try a larger --max-seconds (or none)".into();
     }
     // `t1` flips only on a plain level 0; above it the change that is due (e.g. a face corner
     // closed to 0° beside a five-cell vertex) is one-sided.

@@ -61,8 +61,8 @@ pub struct RegulariseOptions {
     /// at the round's end only, the default). Why: a vanishing junction segment stops each Newton
     /// step just short of zero length (its three triangles would turn over), so a solve that
     /// reaches the contraction size early otherwise spends the rest of its round crawling; every
-    /// step (1) took the 400-cell random shell's level 1 (seed 1, Γ = 0.9) from 958 rounds to 280,
-    /// to a different minimum of the fixed topology (4e-5 lower, 346 junction edges contracted
+    /// step (1) took the 400-cell random shell's level 1 (seed 1, Γ = 0.9) from 8188 Newton steps
+    /// to 747, to a different minimum of the fixed topology (4e-5 lower, 346 junction edges contracted
     /// against 363: which junctions vanish depends on the path; docs/shells.md).
     pub collapse_check_every: usize,
     /// If set (with `collapses`), a round whose check contracted and resolved nothing ends with
