@@ -2,8 +2,8 @@
 //! T1 flips then collapses), then level 1 by regularised rounds with collapse handling (round
 //! limit decides). Usage: `cargo run --release --example topology_levels -- N SEED GAMMA
 //! fixed|t1 ANNEAL(0|1) ROUNDS`. Environment: ROUNDS=1 (print every round), ANDERSON, SWEEPS,
-//! STEPS (the rounds' settings), PULL_RTOL (level 1's contraction threshold), TRACE=1 and
-//! TRACE_EVERY=k (every step's short junction edges), DUMP=F (the level-1 mesh as JSON).
+//! STEPS, CHECK_EVERY (the rounds' settings), PULL_RTOL (level 1's contraction threshold), NOZIP=1, TABU=1 (CollapseOptions::zip_lines off, fold_tabu on), TRACE=1 and
+//! TRACE_EVERY=k (every step's short junction edges), DUMP=F (the level-1 mesh as JSON), MOVERS=1 (what one more round moves most).
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{
     CollapseOptions, Collapses, min_relative_facet_area, minimise_changing,
@@ -38,7 +38,12 @@ fn main() {
         max_iter: 20_000,
         ..SolverOptions::bvm()
     };
-    let copts = CollapseOptions::default();
+    // NOZIP=1: a face left with two corners is merged into a point, not zipped (both levels).
+    let copts = CollapseOptions {
+        zip_lines: std::env::var_os("NOZIP").is_none(),
+        fold_tabu: std::env::var_os("TABU").is_some(),
+        ..CollapseOptions::default()
+    };
     let (out, flips, edges, folds) = if t1 {
         let mut ch = FlipsThenCollapses {
             flips: JunctionFlips::new(T1Options::default()),
@@ -151,6 +156,7 @@ fn main() {
                     .map_or(copts.pull_rtol, |s| s.parse().unwrap()),
                 ..copts
             }),
+            collapse_check_every: std::env::var("CHECK_EVERY").map_or(0, |s| s.parse().unwrap()),
             sweeps: std::env::var("SWEEPS").map_or(20, |s| s.parse().unwrap()),
             anderson: std::env::var("ANDERSON")
                 .map_or(RegulariseOptions::default().anderson, |s| {
@@ -179,6 +185,54 @@ fn main() {
         r.folds_resolved,
         clock.elapsed().as_secs_f64()
     );
+    // MOVERS=1: one more round (averaging, then the normal solve) on a copy, and the vertices it
+    // moved most (which part of the mesh keeps the rounds from their fixed point).
+    if std::env::var_os("MOVERS").is_some() {
+        let mut c = m.clone();
+        let x0 = c.x.clone();
+        bubbly::bvm::regularise::average_tangentially(&mut c, 20);
+        let xa = c.x.clone();
+        let inner = SolverOptions {
+            stall: bubbly::constrained::StallTest::Never,
+            ..RegulariseOptions::default().inner
+        };
+        let r = bubbly::bvm::minimise::minimise_with(
+            &mut c,
+            &inner,
+            bubbly::bvm::minimise::Motion::NormalJunctions,
+            &mut |_| bubbly::constrained::Control::Continue,
+            &mut Default::default(),
+            None,
+        )
+        .unwrap();
+        let h = c.mean_edge(&c.x);
+        let jn = c.junction_neighbours();
+        let d = |a: &[f64], b: &[f64], v: usize| {
+            (0..3)
+                .map(|k| (a[3 * v + k] - b[3 * v + k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                / h
+        };
+        let mut order: Vec<usize> = (0..c.n_vertices()).collect();
+        order.sort_by(|&a, &b| d(&x0, &c.x, b).total_cmp(&d(&x0, &c.x, a)));
+        println!(
+            "  movers (one more round: E {:.10} -> {:.10}, {} steps):",
+            r.initial_energy, r.energy, r.iterations
+        );
+        for &v in order.iter().take(8) {
+            let kind = match c.interior_of[v] {
+                Some(p) => format!("interior of {:?} polygon {p}", c.polygons[p].kind),
+                None if v < c.n_corners => format!("corner, {} junctions", jn[v].len()),
+                None => format!("junction point, {} junctions", jn[v].len()),
+            };
+            println!(
+                "    vertex {v} ({kind}): moved {:.3e} (averaging {:.3e}) of the mean edge",
+                d(&x0, &c.x, v),
+                d(&x0, &xa, v)
+            );
+        }
+    }
     // DUMP=F: the level-1 mesh as JSON, for `bvm_where_p F`.
     if let Some(f) = std::env::var_os("DUMP") {
         std::fs::write(f, serde_json::to_string(&m).unwrap()).unwrap();
@@ -186,8 +240,15 @@ fn main() {
     if std::env::var_os("ROUNDS").is_some() {
         for (i, x) in r.rounds.iter().enumerate() {
             println!(
-                "  round {i}: max_move {:.3e} shape_move {:.3e} E {:.12} |p| {:.2e} it {} conv {}",
-                x.max_move, x.shape_move, x.energy, x.grad_norm, x.iterations, x.inner_converged
+                "  round {i}: max_move {:.3e} shape_move {:.3e} E0 {:.12} E {:.12} |p| {:.2e} it {} conv {} repaired {}",
+                x.max_move,
+                x.shape_move,
+                x.initial_energy,
+                x.energy,
+                x.grad_norm,
+                x.iterations,
+                x.inner_converged,
+                x.repaired
             );
         }
     }

@@ -54,9 +54,12 @@ pub struct CollapseOptions {
     /// which takes 282–326 rounds (most of them fold resolutions).
     pub max_rounds: usize,
     /// A face left with two corners by a contraction is zipped along its two chains instead of
-    /// merged into a point ([`contract_with`]). Off (no policy sets it): with it the `scutoid`
-    /// runs end lower but converge less often (100 cells, seed 1, level 0: E 342.53 unconverged,
-    /// 993 fold resolutions, against 345.35 converged; docs/shells.md).
+    /// merged into a point ([`contract_with`]). On by default: merged into a point, a lateral
+    /// face whose apical and basal junctions have shut takes its whole vertical junction (both
+    /// its corners) with it, which at level 1 of a tall random shell (100 cells, seed 1, Γ = 0.5)
+    /// raised the energy by up to 13 in one contraction and made the level climb from 263 to 304
+    /// (docs/shells.md, "Faces that close onto a line"). Off, the earlier behaviour, which the
+    /// `scutoid` policy keeps (`RunSpec::collapse_options`: it converges more of its runs).
     pub zip_lines: bool,
     /// An edge that a fold's flip removed is not flipped back in again until the next contraction
     /// (renumbering). Off (only the `scutoid` policy sets it): without it the flips cycled on a
@@ -72,7 +75,7 @@ impl Default for CollapseOptions {
             pull_tol: 1e-2,
             check_every: 5,
             max_rounds: 2000,
-            zip_lines: false,
+            zip_lines: true,
             fold_tabu: false,
         }
     }
@@ -93,8 +96,11 @@ pub struct CollapseReport {
     pub polygons_removed: usize,
     /// Folded facets resolved by [`resolve_fold`] (junction splits and edge flips).
     pub folds_split: usize,
-    /// Minimisation iterations over all rounds, and total wall-clock seconds.
+    /// Minimisation iterations, sparse factorisations and energy evaluations over all rounds, and
+    /// total wall-clock seconds.
     pub iterations: usize,
+    pub factorisations: usize,
+    pub energy_evaluations: usize,
     pub wall_seconds: f64,
 }
 
@@ -239,8 +245,9 @@ fn mapped_corners(corners: &[usize], uf: &mut Classes) -> std::result::Result<Ve
     Ok(out)
 }
 
-/// Zip the two boundary chains of polygon `pi` between its two remaining corner classes `c`:
-/// false (nothing merged) if its boundary is not one cycle or the chains differ in length.
+/// Zip the two boundary chains of polygon `pi` between its two remaining corner classes `c`,
+/// point by point (equal lengths) or by arc length: false (nothing merged) if its boundary is
+/// not one cycle.
 fn zip_chains(mesh: &BvmMesh, pi: usize, c: &[usize], uf: &mut Classes) -> bool {
     let Some(cycle) = boundary_cycle(mesh, pi) else {
         return false;
@@ -272,11 +279,45 @@ fn zip_chains(mesh: &BvmMesh, pi: usize, c: &[usize], uf: &mut Classes) -> bool 
         out
     };
     let (a, b) = (chain(i0, i1), chain(i1, i0));
-    if a.len() != b.len() {
-        return false;
+    if a.len() == b.len() {
+        for (x, y) in a.iter().zip(b.iter().rev()) {
+            uf.union(*x, *y);
+        }
+        return true;
     }
-    for (x, y) in a.iter().zip(b.iter().rev()) {
-        uf.union(*x, *y);
+    // Chains of different lengths (one side refined further, or a corner passed on one side
+    // only): each point of the longer one joins the point of the other, its ends included, at
+    // the nearest fraction of arc length, so the face still closes onto a line and not a point.
+    let b: Vec<usize> = b.into_iter().rev().collect();
+    let (long, short) = if a.len() > b.len() { (a, b) } else { (b, a) };
+    let pos = |v: usize| -> [f64; 3] { std::array::from_fn(|k| mesh.x[3 * v + k]) };
+    let fractions = |inner: &[usize]| -> Vec<f64> {
+        let pts: Vec<usize> = std::iter::once(c[0])
+            .chain(inner.iter().copied())
+            .chain(std::iter::once(c[1]))
+            .collect();
+        let mut s = vec![0.0];
+        for w in pts.windows(2) {
+            let (p, q) = (pos(w[0]), pos(w[1]));
+            let d = (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt();
+            s.push(s.last().unwrap() + d);
+        }
+        let total = *s.last().unwrap();
+        s.iter()
+            .map(|t| if total > 0.0 { t / total } else { 0.0 })
+            .collect()
+    };
+    let (fl, fs) = (fractions(&long), fractions(&short));
+    let short_all: Vec<usize> = std::iter::once(c[0])
+        .chain(short.iter().copied())
+        .chain(std::iter::once(c[1]))
+        .collect();
+    for (i, &v) in long.iter().enumerate() {
+        let t = fl[i + 1];
+        let j = (0..fs.len())
+            .min_by(|&j, &k| (fs[j] - t).abs().total_cmp(&(fs[k] - t).abs()))
+            .expect("two ends at least");
+        uf.union(v, short_all[j]);
     }
     true
 }
@@ -328,8 +369,7 @@ fn boundary_cycle(mesh: &BvmMesh, pi: usize) -> Option<Vec<usize>> {
 /// together, point by point, instead of merging all its vertices into one: the faces beyond the
 /// chains meet along one junction, and a face that is long in one direction is not shrunk to a
 /// point (merging one so cost 0.15–0.8 in energy at once on a 40-cell shell under the `scutoid`
-/// policy).
-/// Chains of different lengths are merged as without it.
+/// policy). Chains of different lengths are zipped by fraction of arc length.
 pub fn contract_with(
     mesh: &mut BvmMesh,
     groups: &[Vec<usize>],
@@ -1024,6 +1064,8 @@ impl Collapses {
             polygons_removed: self.polygons_removed,
             folds_split: self.folds,
             iterations: out.iterations,
+            factorisations: out.factorisations,
+            energy_evaluations: out.energy_evaluations,
             wall_seconds,
         }
     }

@@ -254,6 +254,13 @@ pub struct LevelSummary {
     pub n_facets: usize,
     pub energy: f64,
     pub iterations: usize,
+    /// The level's sparse factorisations (every Levenberg–Marquardt shift tried counts) and
+    /// energy evaluations (every line-search trial counts), over all its rounds: what its steps
+    /// cost. (Absent from results stored before they were counted: read as 0.)
+    #[serde(default)]
+    pub factorisations: usize,
+    #[serde(default)]
+    pub energy_evaluations: usize,
     pub grad_norm: f64,
     pub max_volume_error: f64,
     pub converged: bool,
@@ -274,6 +281,8 @@ impl From<&BvmReport> for LevelSummary {
             n_facets: r.n_facets,
             energy: r.energy,
             iterations: r.iterations,
+            factorisations: r.factorisations,
+            energy_evaluations: r.energy_evaluations,
             grad_norm: r.grad_norm,
             max_volume_error: r.max_volume_error,
             converged: r.converged(),

@@ -120,10 +120,20 @@ pub struct Round {
     /// Largest displacement over the whole round (averaging and solve), rigid motion removed
     /// ([`non_rigid_move`]), over the mean edge length: the convergence test's measure.
     pub shape_move: f64,
+    /// The energy at the start of the round's solve (after the averaging) and at its end: a
+    /// round's rise from the last one's `energy` is the averaging's and the repairs' doing.
+    pub initial_energy: f64,
     pub energy: f64,
     pub grad_norm: f64,
     pub iterations: usize,
+    /// The round's solve: its sparse factorisations (every μ tried counts) and energy
+    /// evaluations (every line-search trial counts): what a step cost.
+    pub factorisations: usize,
+    pub energy_evaluations: usize,
     pub inner_converged: bool,
+    /// Whether the round ended in a repair (contraction, fold resolution, scutoid split or
+    /// remeshing).
+    pub repaired: bool,
     /// Wall-clock seconds since the start of the run, at the end of this round.
     pub seconds: f64,
 }
@@ -159,12 +169,14 @@ impl RegularisedReport {
     }
 
     /// The level reported like a plain minimisation (a ladder's level, the pipeline's summary):
-    /// the last solve, with the rounds' termination, their summed iterations and the whole
-    /// level's seconds.
+    /// the last solve, with the rounds' termination, their summed iterations, factorisations and
+    /// evaluations, and the whole level's seconds.
     pub fn into_level(self) -> BvmReport {
         let mut r = self.last;
         r.solve.termination = self.termination;
         r.solve.iterations = self.rounds.iter().map(|x| x.iterations).sum();
+        r.solve.factorisations = self.rounds.iter().map(|x| x.factorisations).sum();
+        r.solve.energy_evaluations = self.rounds.iter().map(|x| x.energy_evaluations).sum();
         r.solve.wall_seconds = self.wall_seconds;
         r
     }
@@ -353,10 +365,14 @@ pub fn minimise_regularised_observed(
         let round = Round {
             max_move,
             shape_move,
+            initial_energy: r.initial_energy,
             energy: r.energy,
             grad_norm: r.grad_norm,
             iterations: r.iterations,
+            factorisations: r.factorisations,
+            energy_evaluations: r.energy_evaluations,
             inner_converged: r.converged(),
+            repaired: false,
             seconds: clock.elapsed().as_secs_f64(),
         };
         let de = (r.energy - e_prev).abs();
@@ -378,6 +394,9 @@ pub fn minimise_regularised_observed(
         };
         remesh_rounds += remeshed as usize;
         let repaired = contracted || remeshed;
+        if let Some(last) = rounds.last_mut() {
+            last.repaired = repaired;
+        }
         if repaired {
             // New topology: new setup.
             reuse = Reuse::default();

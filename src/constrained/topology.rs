@@ -48,8 +48,10 @@ pub struct Outcome<R> {
     /// Rounds that made changes, and the changes made over all of them.
     pub rounds: usize,
     pub changes: usize,
-    /// Minimisation iterations over all rounds.
+    /// Minimisation iterations, sparse factorisations and energy evaluations over all rounds.
     pub iterations: usize,
+    pub factorisations: usize,
+    pub energy_evaluations: usize,
 }
 
 /// The loop. `minimise(mesh, checked, watch)` runs one minimisation of the mesh as it is,
@@ -67,6 +69,7 @@ pub fn minimise_with_changes<M, E, R: Borrow<Report>>(
     ) -> Result<R, E>,
 ) -> Result<Outcome<R>, E> {
     let (mut rounds, mut changes, mut iterations, mut refusals) = (0, 0, 0, 0);
+    let (mut factorisations, mut energy_evaluations) = (0, 0);
     let mut checks_on = true;
     let report = loop {
         let checked = checks_on && rounds < max_rounds;
@@ -84,6 +87,8 @@ pub fn minimise_with_changes<M, E, R: Borrow<Report>>(
             }
         })?;
         iterations += rep.borrow().iterations;
+        factorisations += rep.borrow().factorisations;
+        energy_evaluations += rep.borrow().energy_evaluations;
         if rep.borrow().converged() || !checked {
             break rep;
         }
@@ -109,5 +114,7 @@ pub fn minimise_with_changes<M, E, R: Borrow<Report>>(
         rounds,
         changes,
         iterations,
+        factorisations,
+        energy_evaluations,
     })
 }

@@ -557,6 +557,10 @@ pub fn run_observed(
                         ..CollapseStats::of(&c, 0)
                     });
                     let mut r = c.report;
+                    // The level's steps and time, not its last round's.
+                    r.solve.iterations = c.iterations;
+                    r.solve.factorisations = c.factorisations;
+                    r.solve.energy_evaluations = c.energy_evaluations;
                     r.solve.wall_seconds = c.wall_seconds;
                     (r, stats)
                 } else if spec.contracts() {
@@ -589,7 +593,10 @@ pub fn run_observed(
                         ..CollapseStats::of(&c, t1_flips)
                     };
                     let mut r = c.report;
-                    // The level's time, not its last round's.
+                    // The level's steps and time, not its last round's.
+                    r.solve.iterations = c.iterations;
+                    r.solve.factorisations = c.factorisations;
+                    r.solve.energy_evaluations = c.energy_evaluations;
                     r.solve.wall_seconds = c.wall_seconds;
                     (r, Some(stats))
                 } else {

@@ -434,10 +434,15 @@ impl RunSpec {
     }
 
     /// The contractions' settings: the defaults, with the fold flips' tabu under the `scutoid`
-    /// policy (its splits made the flips cycle; the fixed policy's runs keep their results).
+    /// policy (its splits made the flips cycle; the fixed policy's runs keep their results), and
+    /// there without the zip of faces closed onto a line: with it that policy's runs end lower
+    /// but converge less (100 cells, seed 1, Γ = 0.9, level 0: E = 339.03 with |p| = 4.4 at 300 s,
+    /// against 345.3546314138 converged; docs/shells.md).
     pub fn collapse_options(&self) -> crate::bvm::collapse::CollapseOptions {
+        let scutoid = self.topology == Topology::Scutoid;
         crate::bvm::collapse::CollapseOptions {
-            fold_tabu: self.topology == Topology::Scutoid,
+            fold_tabu: scutoid,
+            zip_lines: !scutoid,
             ..Default::default()
         }
     }

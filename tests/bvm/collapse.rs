@@ -439,6 +439,27 @@ fn dist(x: &[f64], a: usize, b: usize) -> f64 {
     norm(sub(at(x, a), at(x, b)))
 }
 
+/// Merged into a point (the zip off), a face closed onto a line takes the line's length with it:
+/// the energy changes (or the contraction is refused).
+fn assert_merging_into_a_point_loses_the_line(
+    m: &BvmMesh,
+    groups: &[Vec<usize>],
+    before: &([f64; 3], Vec<f64>),
+) {
+    let mut merged = m.clone();
+    if contract_with(&mut merged, groups, false).is_ok() {
+        let (e0, e1) = (
+            before.0.iter().sum::<f64>(),
+            parts(&merged).0.iter().sum::<f64>(),
+        );
+        assert!(
+            (e1 - e0).abs() > 1e-3,
+            "merging changed the energy by only {}",
+            e1 - e0
+        );
+    }
+}
+
 /// A lateral face whose apical and basal edges have both shut is a line (the vertical junction
 /// its two cells' neighbours now share). Zipped (`zip_lines`, the `scutoid` policy's setting),
 /// its two vertical edges become one junction and nothing else moves: energy and volumes kept.
@@ -477,17 +498,82 @@ fn a_face_collapsed_to_a_line_is_zipped_not_merged_into_a_point() {
         .fold(0.0, f64::max);
     assert!(longest >= height * (1.0 - 1e-12));
     assert_eq!(zipped.junctions.len(), m.junctions.len() - 3);
-    // Merged into a point, the line's length is lost (or the contraction is refused).
-    let mut merged = m.clone();
-    if contract(&mut merged, &groups).is_ok() {
-        let (e0, e1) = (
-            before.0.iter().sum::<f64>(),
-            parts(&merged).0.iter().sum::<f64>(),
-        );
-        assert!(
-            (e1 - e0).abs() > 1e-3,
-            "merging changed the energy by only {}",
-            e1 - e0
-        );
+    assert_merging_into_a_point_loses_the_line(&m, &groups, &before);
+}
+
+/// The same at level 1, with the face's two sides carrying different numbers of junction points
+/// (one of its fan points split onto one side, as a fold resolution does): zipped by fraction of
+/// arc length, each point of the longer side joins the point of the shorter one at the nearest
+/// fraction, so the face closes onto its line (energy and volumes kept, the points here lying
+/// on each other) and both ends of the line survive. Before, sides of unequal length were merged
+/// into one point, the line with them.
+#[test]
+fn a_face_closed_onto_a_line_with_unequal_sides_is_zipped_by_arc_length() {
+    let mut m = mesh_11();
+    m.refine();
+    let li = m
+        .polygons
+        .iter()
+        .position(|p| p.kind == FaceKind::Lateral)
+        .unwrap();
+    let q = m.polygons[li].corners.clone();
+    let jn = m.junction_neighbours();
+    let between = |a: usize, b: usize| {
+        (0..m.n_vertices())
+            .find(|&w| w >= m.n_corners && jn[w].contains(&a) && jn[w].contains(&b))
+            .unwrap()
+    };
+    let (m01, m12, m23, m30) = (
+        between(q[0], q[1]),
+        between(q[1], q[2]),
+        between(q[2], q[3]),
+        between(q[3], q[0]),
+    );
+    // The face closed onto the line from its apical side's middle to its basal side's.
+    let mid = |m: &BvmMesh, a: usize, b: usize| -> [f64; 3] {
+        std::array::from_fn(|k| 0.5 * (m.x[3 * a + k] + m.x[3 * b + k]))
+    };
+    let (top, bottom) = (mid(&m, q[0], q[1]), mid(&m, q[2], q[3]));
+    let half: [f64; 3] = std::array::from_fn(|k| 0.5 * (top[k] + bottom[k]));
+    let put = |m: &mut BvmMesh, v: usize, p: [f64; 3]| m.x[3 * v..3 * v + 3].copy_from_slice(&p);
+    for v in [q[0], m01, q[1]] {
+        put(&mut m, v, top);
     }
+    for v in [q[2], m23, q[3]] {
+        put(&mut m, v, bottom);
+    }
+    let inside: Vec<usize> = (0..m.n_vertices())
+        .filter(|&v| m.interior_of[v] == Some(li))
+        .collect();
+    for v in inside {
+        put(&mut m, v, half);
+    }
+    put(&mut m, m12, half);
+    put(&mut m, m30, half);
+    // One fan point of the face becomes a point of the side q1 → q2, on it.
+    let c = m
+        .facets
+        .iter()
+        .find(|f| f.poly == li && f.v.contains(&q[1]) && f.v.contains(&m12))
+        .and_then(|f| f.v.into_iter().find(|&v| v != q[1] && v != m12))
+        .unwrap();
+    split_junction(&mut m, c, [q[1], m12]).unwrap();
+    check_valid(&m);
+    let height = dist(&m.x, q[0], q[2]);
+    let before = parts(&m);
+    let groups = [vec![q[0], m01, q[1]], vec![q[2], m23, q[3]]];
+    let mut zipped = m.clone();
+    contract_with(&mut zipped, &groups, true).unwrap();
+    check_valid(&zipped);
+    assert_same(&before, &parts(&zipped), "zipped");
+    assert_eq!(zipped.polygons.len(), m.polygons.len() - 1);
+    let at = |x: &[f64], p: [f64; 3]| {
+        (0..x.len() / 3).any(|v| (0..3).all(|k| (x[3 * v + k] - p[k]).abs() < 1e-12))
+    };
+    assert!(
+        at(&zipped.x, top) && at(&zipped.x, bottom),
+        "an end of the line was lost"
+    );
+    assert!(height > 0.5, "the test's face is tall: {height}");
+    assert_merging_into_a_point_loses_the_line(&m, &groups, &before);
 }
