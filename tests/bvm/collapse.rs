@@ -439,6 +439,13 @@ fn dist(x: &[f64], a: usize, b: usize) -> f64 {
     norm(sub(at(x, a), at(x, b)))
 }
 
+fn first_lateral(m: &BvmMesh) -> usize {
+    m.polygons
+        .iter()
+        .position(|p| p.kind == FaceKind::Lateral)
+        .unwrap()
+}
+
 /// Merged into a point (the zip off), a face closed onto a line takes the line's length with it:
 /// the energy changes (or the contraction is refused).
 fn assert_merging_into_a_point_loses_the_line(
@@ -467,11 +474,7 @@ fn assert_merging_into_a_point_loses_the_line(
 #[test]
 fn a_face_collapsed_to_a_line_is_zipped_not_merged_into_a_point() {
     let mut m = mesh_11();
-    let li = m
-        .polygons
-        .iter()
-        .position(|p| p.kind == FaceKind::Lateral)
-        .unwrap();
+    let li = first_lateral(&m);
     let q = m.polygons[li].corners.clone();
     let (apical, basal) = ([q[0], q[1]], [q[2], q[3]]);
     squash(&mut m, &apical);
@@ -511,11 +514,7 @@ fn a_face_collapsed_to_a_line_is_zipped_not_merged_into_a_point() {
 fn a_face_closed_onto_a_line_with_unequal_sides_is_zipped_by_arc_length() {
     let mut m = mesh_11();
     m.refine();
-    let li = m
-        .polygons
-        .iter()
-        .position(|p| p.kind == FaceKind::Lateral)
-        .unwrap();
+    let li = first_lateral(&m);
     let q = m.polygons[li].corners.clone();
     let jn = m.junction_neighbours();
     let between = |a: usize, b: usize| {
