@@ -730,9 +730,9 @@ pub fn run_options(
 /// The BVM's vertex placement when none is given.
 pub const DEFAULT_TANGENTIAL: Tangential = Tangential::AverageAll;
 
-/// What to try when `level` of the run `spec` stopped unconverged with `message`: the flag that
-/// helps, as the CLI prints it the moment the level ends.
-pub fn stall_hint(spec: &RunSpec, level: usize, message: &str) -> String {
+/// What to try when `level` of the run `spec` stopped unconverged with `message` and projected
+/// gradient `grad_norm`: the flag that helps, as the CLI prints it the moment the level ends.
+pub fn stall_hint(spec: &RunSpec, level: usize, message: &str, grad_norm: f64) -> String {
     if level >= 1 && spec.tangential.scheme(level) == crate::bvm::ladder::Scheme::Free {
         let c = if spec.contracts() { "" } else { " --collapses" };
         return format!(
@@ -759,6 +759,14 @@ pub fn stall_hint(spec: &RunSpec, level: usize, message: &str) -> String {
         } else {
             format!("try a larger {flag}")
         };
+    }
+    // Rounds at their limit whose last solve converged: the averaging and the normal solve keep
+    // moving a few faces' points, not a topology that is due (docs/shells.md).
+    if level >= 1 && message.contains("round limit") && grad_norm <= spec.tol {
+        return "every round's solve converged but the rounds did not settle (the tangential \
+                averaging and the normal solve keep moving a few faces' points); no flag \
+                converges this level yet (docs/shells.md, \"Faces that close onto a line\")"
+            .into();
     }
     // `t1` flips only on a plain level 0; above it the change that is due (e.g. a face corner
     // closed to 0° beside a five-cell vertex) is one-sided.
@@ -834,7 +842,7 @@ pub fn relax(
                     format!(
                         "; level {}: {}",
                         l.level,
-                        stall_hint(&spec, l.level, &l.message)
+                        stall_hint(&spec, l.level, &l.message, l.grad_norm)
                     )
                 })
                 .unwrap_or_default();

@@ -337,8 +337,8 @@ fn a_stalled_fixed_level_is_pointed_to_the_policy_that_acts_there() {
     // The CLI's default: regularised rounds from level 1.
     spec.tangential = Tangential::AverageAll;
     let stalled = "not converged: stalled, energy fell by 2.84e-13 over the last 400 iterations";
-    let l0 = stall_hint(&spec, 0, stalled);
-    let l1 = stall_hint(&spec, 1, stalled);
+    let l0 = stall_hint(&spec, 0, stalled, 0.2);
+    let l1 = stall_hint(&spec, 1, stalled, 0.2);
     assert!(l0.contains("--topology t1"), "{l0}");
     assert!(
         l1.contains("--topology scutoid") && !l1.contains("t1"),
@@ -346,15 +346,24 @@ fn a_stalled_fixed_level_is_pointed_to_the_policy_that_acts_there() {
     );
     // A level 1 at its safety net is pointed to the earlier contraction check, until it is on.
     let timed = "not converged: time limit 900 s reached, gradient norm 6.134e-8";
-    let t1 = stall_hint(&spec, 1, timed);
+    let t1 = stall_hint(&spec, 1, timed, 6.1e-8);
     assert!(
         t1.contains("--collapse-check-every 1") && t1.contains("--max-seconds"),
         "{t1}"
     );
-    assert!(!stall_hint(&spec, 0, timed).contains("collapse-check"));
+    assert!(!stall_hint(&spec, 0, timed, 6.1e-8).contains("collapse-check"));
     spec.collapse_check_every = 1;
     assert_eq!(
-        stall_hint(&spec, 1, timed),
+        stall_hint(&spec, 1, timed, 6.1e-8),
         "try a larger --max-seconds (or none)"
+    );
+    // Rounds at their limit: a neighbour change is named only while the solve is unconverged.
+    let rounds = "not converged: round limit 2000 reached";
+    let open = stall_hint(&spec, 1, rounds, 0.2);
+    let settled = stall_hint(&spec, 1, rounds, 1.9e-10);
+    assert!(open.contains("neighbour change"), "{open}");
+    assert!(
+        settled.contains("did not settle") && !settled.contains("neighbour change"),
+        "{settled}"
     );
 }
