@@ -104,6 +104,19 @@ pub struct CollapseReport {
     pub wall_seconds: f64,
 }
 
+impl CollapseReport {
+    /// The level reported like a plain minimisation: the last round's report with the whole
+    /// level's steps, factorisations, evaluations and seconds.
+    pub fn into_level(self) -> BvmReport {
+        let mut r = self.report;
+        r.solve.iterations = self.iterations;
+        r.solve.factorisations = self.factorisations;
+        r.solve.energy_evaluations = self.energy_evaluations;
+        r.solve.wall_seconds = self.wall_seconds;
+        r
+    }
+}
+
 /// What [`contract`] removed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Contraction {
@@ -290,16 +303,17 @@ fn zip_chains(mesh: &BvmMesh, pi: usize, c: &[usize], uf: &mut Classes) -> bool 
     // the nearest fraction of arc length, so the face still closes onto a line and not a point.
     let b: Vec<usize> = b.into_iter().rev().collect();
     let (long, short) = if a.len() > b.len() { (a, b) } else { (b, a) };
-    let pos = |v: usize| -> [f64; 3] { std::array::from_fn(|k| mesh.x[3 * v + k]) };
-    let fractions = |inner: &[usize]| -> Vec<f64> {
-        let pts: Vec<usize> = std::iter::once(c[0])
+    // Each side with its ends, and each point's fraction of the side's length.
+    let whole = |inner: &[usize]| -> Vec<usize> {
+        std::iter::once(c[0])
             .chain(inner.iter().copied())
             .chain(std::iter::once(c[1]))
-            .collect();
+            .collect()
+    };
+    let fractions = |pts: &[usize]| -> Vec<f64> {
         let mut s = vec![0.0];
         for w in pts.windows(2) {
-            let (p, q) = (pos(w[0]), pos(w[1]));
-            let d = (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt();
+            let d = dist_pts(mesh_pos(&mesh.x, w[0]), mesh_pos(&mesh.x, w[1]));
             s.push(s.last().unwrap() + d);
         }
         let total = *s.last().unwrap();
@@ -307,17 +321,13 @@ fn zip_chains(mesh: &BvmMesh, pi: usize, c: &[usize], uf: &mut Classes) -> bool 
             .map(|t| if total > 0.0 { t / total } else { 0.0 })
             .collect()
     };
+    let (long, short) = (whole(&long), whole(&short));
     let (fl, fs) = (fractions(&long), fractions(&short));
-    let short_all: Vec<usize> = std::iter::once(c[0])
-        .chain(short.iter().copied())
-        .chain(std::iter::once(c[1]))
-        .collect();
-    for (i, &v) in long.iter().enumerate() {
-        let t = fl[i + 1];
+    for (i, &v) in long.iter().enumerate().take(long.len() - 1).skip(1) {
         let j = (0..fs.len())
-            .min_by(|&j, &k| (fs[j] - t).abs().total_cmp(&(fs[k] - t).abs()))
+            .min_by(|&j, &k| (fs[j] - fl[i]).abs().total_cmp(&(fs[k] - fl[i]).abs()))
             .expect("two ends at least");
-        uf.union(v, short_all[j]);
+        uf.union(v, short[j]);
     }
     true
 }

@@ -556,13 +556,8 @@ pub fn run_observed(
                         scutoids: splits,
                         ..CollapseStats::of(&c, 0)
                     });
-                    let mut r = c.report;
                     // The level's steps and time, not its last round's.
-                    r.solve.iterations = c.iterations;
-                    r.solve.factorisations = c.factorisations;
-                    r.solve.energy_evaluations = c.energy_evaluations;
-                    r.solve.wall_seconds = c.wall_seconds;
-                    (r, stats)
+                    (c.into_level(), stats)
                 } else if spec.contracts() {
                     let copts = spec.collapse_options();
                     let (c, t1_flips, splits) =
@@ -592,13 +587,8 @@ pub fn run_observed(
                         scutoids: splits,
                         ..CollapseStats::of(&c, t1_flips)
                     };
-                    let mut r = c.report;
                     // The level's steps and time, not its last round's.
-                    r.solve.iterations = c.iterations;
-                    r.solve.factorisations = c.factorisations;
-                    r.solve.energy_evaluations = c.energy_evaluations;
-                    r.solve.wall_seconds = c.wall_seconds;
-                    (r, Some(stats))
+                    (c.into_level(), Some(stats))
                 } else {
                     let mut last_save = Instant::now();
                     let mut failed: Option<PipelineError> = None;
