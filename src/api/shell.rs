@@ -208,12 +208,17 @@ pub struct ShellInput {
     #[cfg_attr(feature = "cli", arg(long))]
     pub remesh: bool,
     /// BVM: at a regularised level with contractions, look for a due contraction every N steps
-    /// of a round's solve and contract there [default: 0, at each round's end; 1 took the
-    /// 400-cell level 1 from 8188 Newton steps to 747, to a different fixed-topology minimum:
-    /// docs/shells.md]
+    /// of a round's solve and contract there [default: 1 at levels >= 1; 0: at each round's end
+    /// only. Every step took the 400-cell level 1 from 6666 steps to 684 and halved the CPU on
+    /// the random shells measured, to other fixed-topology minima: docs/shells.md]
     #[serde(skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
     pub collapse_check_every: Option<u32>,
+    /// BVM: merge a face closed onto a line into one point with its corners, as before the zip
+    /// [default: off, a two-corner face is zipped onto its line; `scutoid` never zips]
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub no_zip: bool,
 }
 
 /// `--ck T1,T2`: the Caspar–Klug indices.
@@ -269,6 +274,7 @@ impl Default for ShellInput {
             round_steps: None,
             remesh: false,
             collapse_check_every: None,
+            no_zip: false,
         }
     }
 }
@@ -329,6 +335,7 @@ impl ShellInput {
             ("round-steps", self.round_steps.is_some()),
             ("remesh", self.remesh),
             ("collapse-check-every", self.collapse_check_every.is_some()),
+            ("no-zip", self.no_zip),
         ]
         .into_iter()
         .find_map(|(name, g)| g.then_some(name))
@@ -497,7 +504,12 @@ impl ShellInput {
         spec.bending_ramp = self.bending_ramp.unwrap_or(0);
         spec.remesh = self.remesh;
         spec.round_steps = self.round_steps;
-        spec.collapse_check_every = self.collapse_check_every.unwrap_or(0);
+        // Every step above level 0: fewer steps and about half the CPU on every random shell
+        // measured (docs/shells.md); level 0 has no averaged rounds, so its keys are unchanged.
+        spec.collapse_check_every = self
+            .collapse_check_every
+            .unwrap_or(u32::from(self.refine() >= 1));
+        spec.no_zip = self.no_zip;
         spec.vm = VmStart {
             tol: match self.model {
                 Model::Vm => self.tol(),

@@ -310,6 +310,11 @@ pub struct RunSpec {
     /// the round's end only, absent from the JSON then, so existing keys are unchanged).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub collapse_check_every: u32,
+    /// Contractions merge a face closed onto a line into one point, corners included, instead
+    /// of zipping it onto the line ([`crate::bvm::collapse::CollapseOptions::zip_lines`] off).
+    /// Off (zip, the default) is absent from the JSON.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub no_zip: bool,
 }
 
 fn is_zero(v: &u32) -> bool {
@@ -352,6 +357,7 @@ impl RunSpec {
             round_steps: None,
             remesh: false,
             collapse_check_every: 0,
+            no_zip: false,
         }
     }
 
@@ -442,7 +448,7 @@ impl RunSpec {
         let scutoid = self.topology == Topology::Scutoid;
         crate::bvm::collapse::CollapseOptions {
             fold_tabu: scutoid,
-            zip_lines: !scutoid,
+            zip_lines: !scutoid && !self.no_zip,
             ..Default::default()
         }
     }

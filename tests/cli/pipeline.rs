@@ -63,6 +63,9 @@ fn cli_args(spec: &RunSpec) -> Vec<String> {
         },
         "--bending-ramp",
         &spec.bending_ramp.to_string(),
+        // The CLI's default is 1 at levels >= 1; the spec's own value either way.
+        "--collapse-check-every",
+        &spec.collapse_check_every.to_string(),
     ]
     .iter()
     .map(|s| s.to_string())
@@ -86,6 +89,9 @@ fn cli_args(spec: &RunSpec) -> Vec<String> {
         }
         .into(),
     );
+    if spec.no_zip {
+        a.push("--no-zip".into());
+    }
     a
 }
 
@@ -366,4 +372,43 @@ fn a_stalled_fixed_level_is_pointed_to_the_policy_that_acts_there() {
         settled.contains("did not settle") && !settled.contains("neighbour change"),
         "{settled}"
     );
+}
+
+/// The CLI's contraction defaults: every-step checks above level 0 only (level 0 has no averaged
+/// rounds, so its spec and cache key stay as they were), an explicit 0 kept; `--no-zip` turns
+/// the zip off in the contractions the run makes, and `scutoid` never zips.
+#[test]
+fn the_cli_checks_for_contractions_every_step_above_level_0_and_zips_unless_told() {
+    use bubbly::api::shell::{Model, ShellInput};
+    use bubbly::pipeline::Topology;
+    let input = |refine: usize| ShellInput {
+        model: Model::Bvm,
+        random: Some(40),
+        refine: Some(refine),
+        ..ShellInput::default()
+    };
+    assert_eq!(input(0).spec().unwrap().collapse_check_every, 0);
+    assert_eq!(input(1).spec().unwrap().collapse_check_every, 1);
+    let round_end = ShellInput {
+        collapse_check_every: Some(0),
+        ..input(2)
+    };
+    assert_eq!(round_end.spec().unwrap().collapse_check_every, 0);
+    let spec = input(1).spec().unwrap();
+    assert!(spec.collapse_options().zip_lines);
+    let no_zip = ShellInput {
+        no_zip: true,
+        ..input(1)
+    }
+    .spec()
+    .unwrap();
+    assert!(!no_zip.collapse_options().zip_lines);
+    let json = serde_json::to_value(&no_zip).unwrap();
+    assert_eq!(json["no_zip"], true);
+    assert!(serde_json::to_value(&spec).unwrap().get("no_zip").is_none());
+    let scutoid = ShellInput {
+        topology: Some(Topology::Scutoid),
+        ..input(1)
+    };
+    assert!(!scutoid.spec().unwrap().collapse_options().zip_lines);
 }

@@ -138,6 +138,7 @@ fn bad_input_exits_2_with_one_line() {
         // A BVM-only flag on a VM run.
         vec!["--ck", "2,0", "--round-steps", "60"],
         vec!["--ck", "2,0", "--collapse-check-every", "1"],
+        vec!["--ck", "2,0", "--no-zip"],
         vec![
             "--model",
             "bvm",
@@ -152,7 +153,7 @@ fn bad_input_exits_2_with_one_line() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
         assert!(out.stdout.is_empty(), "{args:?}");
-        for flag in ["--round-steps", "--collapse-check-every"] {
+        for flag in ["--round-steps", "--collapse-check-every", "--no-zip"] {
             if args.contains(&flag) {
                 assert!(err.contains(&flag[2..]), "{args:?}: {err}");
             }
