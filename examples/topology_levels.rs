@@ -3,7 +3,7 @@
 //! limit decides). Usage: `cargo run --release --example topology_levels -- N SEED GAMMA
 //! fixed|t1 ANNEAL(0|1) ROUNDS`. Environment: ROUNDS=1 (print every round), ANDERSON, SWEEPS,
 //! STEPS, CHECK_EVERY (the rounds' settings), PULL_RTOL (level 1's contraction threshold), NOZIP=1, TABU=1 (CollapseOptions::zip_lines off, fold_tabu on), TRACE=1 and
-//! TRACE_EVERY=k (every step's short junction edges), DUMP=F (the level-1 mesh as JSON), MOVERS=1 (what one more round moves most).
+//! TRACE_EVERY=k (every step's short junction edges), DUMP=F (the level-1 mesh as JSON), MOVERS=1 (what one more round moves most, its rigid motion removed).
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{
     CollapseOptions, Collapses, min_relative_facet_area, minimise_changing,
@@ -207,6 +207,19 @@ fn main() {
         .unwrap();
         let h = c.mean_edge(&c.x);
         let jn = c.junction_neighbours();
+        // Rigid motion removed (the shell may turn as a whole, a zero-energy mode).
+        let xa = bubbly::bvm::regularise::aligned_to(&x0, &xa);
+        let moved = bubbly::bvm::regularise::aligned_to(&x0, &c.x);
+        let rigid = (0..c.n_vertices())
+            .map(|v| {
+                (0..3)
+                    .map(|k| (c.x[3 * v + k] - moved[3 * v + k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(0.0, f64::max)
+            / h;
+        c.x = moved;
         let d = |a: &[f64], b: &[f64], v: usize| {
             (0..3)
                 .map(|k| (a[3 * v + k] - b[3 * v + k]).powi(2))
@@ -217,7 +230,7 @@ fn main() {
         let mut order: Vec<usize> = (0..c.n_vertices()).collect();
         order.sort_by(|&a, &b| d(&x0, &c.x, b).total_cmp(&d(&x0, &c.x, a)));
         println!(
-            "  movers (one more round: E {:.10} -> {:.10}, {} steps):",
+            "  movers (one more round: E {:.10} -> {:.10}, {} steps; rigid part up to {rigid:.3e} of the mean edge, removed):",
             r.initial_energy, r.energy, r.iterations
         );
         for &v in order.iter().take(8) {

@@ -775,6 +775,15 @@ pub fn stall_hint(spec: &RunSpec, level: usize, message: &str, grad_norm: f64) -
     // Rounds at their limit whose last solve converged: the averaging and the normal solve keep
     // moving a few faces' points, not a topology that is due (docs/shells.md).
     if level >= 1 && message.contains("round limit") && grad_norm <= spec.tol {
+        // At Γ ≤ Γ_l / 2 on a side the two faces of that side can no longer balance the lateral
+        // face at its junction: the lateral faces zip shut and the minimum is degenerate.
+        if spec.gamma_a.min(spec.gamma_b) <= 0.5 {
+            return "every round's solve converged but the rounds did not settle: at an apical or \
+                    basal tension <= 1/2 (half the lateral one) the lateral faces zip shut and \
+                    the minimum is degenerate; no flag converges it (docs/shells.md, \"The \
+                    lateral faces' threshold\")"
+                .into();
+        }
         return "every round's solve converged but the rounds did not settle (the tangential \
                 averaging and the normal solve keep moving a few faces' points); no flag \
                 converges this level yet (docs/shells.md, \"Faces that close onto a line\")"

@@ -369,8 +369,18 @@ fn a_stalled_fixed_level_is_pointed_to_the_policy_that_acts_there() {
     let settled = stall_hint(&spec, 1, rounds, 1.9e-10);
     assert!(open.contains("neighbour change"), "{open}");
     assert!(
-        settled.contains("did not settle") && !settled.contains("neighbour change"),
+        settled.contains("did not settle")
+            && !settled.contains("neighbour change")
+            && !settled.contains("zip shut"),
         "{settled}"
+    );
+    // At half the lateral tension on a side the lateral faces zip shut: the degenerate minimum
+    // is named, whichever side it is.
+    spec.gamma_b = 0.5;
+    let threshold = stall_hint(&spec, 1, rounds, 1.9e-10);
+    assert!(
+        threshold.contains("zip shut") && threshold.contains("degenerate"),
+        "{threshold}"
     );
 }
 
