@@ -94,7 +94,8 @@ pub struct CollapseReport {
     /// Vertices removed by merging, and polygons removed because they vanished.
     pub vertices_removed: usize,
     pub polygons_removed: usize,
-    /// Folded facets resolved by [`resolve_fold`] (junction splits and edge flips).
+    /// Folded facets resolved by [`resolve_fold`] (junction splits and edge flips) and fins
+    /// removed ([`remove_fins`]).
     pub folds_split: usize,
     /// Minimisation iterations, sparse factorisations and energy evaluations over all rounds, and
     /// total wall-clock seconds.
@@ -642,6 +643,71 @@ pub fn find_folds(
     out
 }
 
+/// Fins: interior vertices with exactly two facets, the same triangle twice (opposite ways
+/// round), whose height over the triangle's other edge is below `copts.rtol` × ℓ̄. A fold flip in
+/// a polygon with three corners leaves its fan centre so; the two facets' volumes cancel
+/// exactly, their area is a cone at zero height, so the minimisation flattens the fin and stalls
+/// on it (200-cell random shell, seed 2, Γ = 0.9, level 0: 96 % of |p|² = 0.21 at one fin).
+pub fn find_fins(mesh: &BvmMesh, x: &[f64], copts: &CollapseOptions) -> Vec<usize> {
+    let lbar = mean_junction_length(mesh, x);
+    let mut facets_of: Vec<Vec<usize>> = vec![Vec::new(); mesh.n_vertices()];
+    for (fi, f) in mesh.facets.iter().enumerate() {
+        for &v in &f.v {
+            if mesh.interior_of[v].is_some() && facets_of[v].len() < 3 {
+                facets_of[v].push(fi);
+            }
+        }
+    }
+    let sorted = |f: usize| {
+        let mut v = mesh.facets[f].v;
+        v.sort_unstable();
+        v
+    };
+    (0..mesh.n_vertices())
+        .filter(|&c| {
+            let [f1, f2] = facets_of[c][..] else {
+                return false;
+            };
+            if sorted(f1) != sorted(f2) {
+                return false;
+            }
+            let mut others = mesh.facets[f1].v.into_iter().filter(|&u| u != c);
+            let (Some(a), Some(b)) = (others.next(), others.next()) else {
+                return false;
+            };
+            let (pa, pb, pc) = (mesh_pos(x, a), mesh_pos(x, b), mesh_pos(x, c));
+            let ab: [f64; 3] = std::array::from_fn(|k| pb[k] - pa[k]);
+            let ac: [f64; 3] = std::array::from_fn(|k| pc[k] - pa[k]);
+            let cr = [
+                ab[1] * ac[2] - ab[2] * ac[1],
+                ab[2] * ac[0] - ab[0] * ac[2],
+                ab[0] * ac[1] - ab[1] * ac[0],
+            ];
+            let l = dist_pts(pa, pb);
+            l > 0.0 && cr.iter().map(|v| v * v).sum::<f64>().sqrt() / l < copts.rtol * lbar
+        })
+        .collect()
+}
+
+/// Remove the fins `fins` ([`find_fins`]): their two facets, then the vertex (the mesh is
+/// renumbered as by a contraction). Volumes unchanged exactly; the energy falls by the fins'
+/// area, below `rtol` × ℓ̄ × their length.
+pub fn remove_fins(mesh: &mut BvmMesh, fins: &[usize]) -> Result<Contraction> {
+    let gone: std::collections::HashSet<usize> = fins.iter().copied().collect();
+    let facets: Vec<Facet> = mesh
+        .facets
+        .iter()
+        .filter(|f| !f.v.iter().any(|v| gone.contains(v)))
+        .cloned()
+        .collect();
+    let mut trial = mesh.clone();
+    trial.facets = facets;
+    // No merge groups: the contraction only compacts away the vertices left without a facet.
+    let c = contract_with(&mut trial, &[], false)?;
+    *mesh = trial;
+    Ok(c)
+}
+
 fn mesh_pos(x: &[f64], v: usize) -> [f64; 3] {
     [x[3 * v], x[3 * v + 1], x[3 * v + 2]]
 }
@@ -805,6 +871,11 @@ pub enum Handled {
     },
     /// No collapse, but this many folded facets resolved.
     Folds(usize),
+    /// No collapse, but this many fins ([`find_fins`]) removed.
+    Fins {
+        removed: usize,
+        contraction: Contraction,
+    },
 }
 
 /// One topological repair at the current positions (projected gradient `p`, if known): contract
@@ -867,6 +938,7 @@ impl Refused {
             .into_iter()
             .filter(|f| !self.folds.contains(f))
             .collect();
+        due.fins = find_fins(mesh, x, copts);
         due
     }
 }
@@ -879,11 +951,12 @@ struct Due {
     edges: usize,
     faces: usize,
     folds: Vec<(usize, [usize; 2])>,
+    fins: Vec<usize>,
 }
 
 impl Due {
     fn is_empty(&self) -> bool {
-        self.groups.is_empty() && self.folds.is_empty()
+        self.groups.is_empty() && self.folds.is_empty() && self.fins.is_empty()
     }
 }
 
@@ -902,6 +975,7 @@ fn collapse_step_except(
         edges,
         faces,
         folds,
+        fins,
     } = refused.due(mesh, &mesh.x, p, copts);
     if !groups.is_empty() {
         if let Some(contraction) = contract_what_can(mesh, &groups, copts.zip_lines) {
@@ -920,6 +994,19 @@ fn collapse_step_except(
         refused
             .groups
             .extend(groups.iter().map(|g| Refused::sorted(g)));
+    }
+    // Fins before folds: a fold flip beside a fin has no new edge to make.
+    if !fins.is_empty() {
+        if let Ok(contraction) = remove_fins(mesh, &fins) {
+            refused.clear();
+            if let Some(f) = flipped.as_deref_mut() {
+                f.clear();
+            }
+            return Some(Handled::Fins {
+                removed: fins.len(),
+                contraction,
+            });
+        }
     }
     let mut n = 0;
     for (c, e) in folds {
@@ -1000,6 +1087,14 @@ impl Collapses {
                 self.polygons_removed += contraction.polygons_removed;
             }
             Handled::Folds(n) => self.folds += n,
+            // Counted with the folds they resolve.
+            Handled::Fins {
+                removed,
+                contraction,
+            } => {
+                self.folds += removed;
+                self.vertices_removed += contraction.vertices_removed;
+            }
         }
     }
 }

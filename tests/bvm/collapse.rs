@@ -13,8 +13,8 @@ use crate::common::check_valid;
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::collapse::{
-    CollapseOptions, contract, contract_with, flip_edge, minimise_with_collapses, short_junctions,
-    small_polygons, split_junction,
+    CollapseOptions, Handled, collapse_step, contract, contract_with, find_fins, flip_edge,
+    minimise_with_collapses, short_junctions, small_polygons, split_junction,
 };
 use bubbly::bvm::energy::{Evaluator, max_volume_error, volumes};
 use bubbly::bvm::mesh::FaceKind;
@@ -575,4 +575,86 @@ fn a_face_closed_onto_a_line_with_unequal_sides_is_zipped_by_arc_length() {
     );
     assert!(height > 0.5, "the test's face is tall: {height}");
     assert_merging_into_a_point_loses_the_line(&m, &groups, &before);
+}
+
+/// A fin (an interior vertex with two facets, the same triangle both ways round: what a fold
+/// flip leaves of a three-corner fan) flattened to below `rtol` × ℓ̄ is removed by the next
+/// collapse step, giving back the mesh without it exactly; its volumes never differed. A fin
+/// still standing is left alone. (Before, the fin's cone stalled the 200-cell random shell's
+/// level 0, seed 2, Γ = 0.9, at |p| = 0.47: its fold flip had no new edge to make.)
+#[test]
+fn a_flattened_fin_is_removed_and_a_standing_one_kept() {
+    let mut m = mesh_11();
+    m.set_kappa(0.0).unwrap();
+    let f = m.facets[10];
+    let (c, a, b) = (f.v[0], f.v[1], f.v[2]);
+    let with_fin = |height: f64| -> BvmMesh {
+        let mut g = m.clone();
+        let lbar = {
+            let n = g.junctions.len() as f64;
+            g.junctions
+                .iter()
+                .map(|&([p, q], _)| dist(&g.x, p, q))
+                .sum::<f64>()
+                / n
+        };
+        // The fin's tip over the middle of a-b, toward c, `height` × ℓ̄ above the edge.
+        let mid: [f64; 3] = std::array::from_fn(|k| 0.5 * (g.x[3 * a + k] + g.x[3 * b + k]));
+        let ab: [f64; 3] = std::array::from_fn(|k| g.x[3 * b + k] - g.x[3 * a + k]);
+        let mc: [f64; 3] = std::array::from_fn(|k| g.x[3 * c + k] - mid[k]);
+        let t =
+            (0..3).map(|k| mc[k] * ab[k]).sum::<f64>() / (0..3).map(|k| ab[k] * ab[k]).sum::<f64>();
+        let up: [f64; 3] = std::array::from_fn(|k| mc[k] - t * ab[k]);
+        let l = up.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let u = g.n_vertices();
+        g.x.extend((0..3).map(|k| mid[k] + height * lbar * up[k] / l));
+        g.interior_of.push(Some(f.poly));
+        g.facets.push(bubbly::bvm::mesh::Facet {
+            v: [u, a, b],
+            poly: f.poly,
+        });
+        g.facets.push(bubbly::bvm::mesh::Facet {
+            v: [u, b, a],
+            poly: f.poly,
+        });
+        g
+    };
+    let before = parts(&m);
+    let mut flat = with_fin(1e-7);
+    let fin = parts(&flat);
+    // The fin's two facets: volumes cancel exactly, the area is twice the fin's.
+    for (v, w) in before.1.iter().zip(&fin.1) {
+        assert!(
+            (v - w).abs() <= 1e-12 * v.abs().max(1.0),
+            "volume {v} vs {w}"
+        );
+    }
+    assert!(
+        fin.0[0] > before.0[0] && fin.0[0] - before.0[0] < 1e-6,
+        "{:?} {:?}",
+        fin.0,
+        before.0
+    );
+    assert_eq!(
+        find_fins(&flat, &flat.x, &CollapseOptions::default()),
+        vec![m.n_vertices()]
+    );
+    match collapse_step(&mut flat, None, &CollapseOptions::default()) {
+        Some(Handled::Fins {
+            removed: 1,
+            contraction,
+        }) => {
+            assert_eq!(contraction.vertices_removed, 1)
+        }
+        other => panic!("the fin was not removed: {other:?}"),
+    }
+    check_valid(&flat);
+    assert_eq!(flat.n_vertices(), m.n_vertices());
+    assert_eq!(flat.facets, m.facets);
+    assert_same(&before, &parts(&flat), "fin removed");
+    let mut standing = with_fin(0.1);
+    assert!(find_fins(&standing, &standing.x, &CollapseOptions::default()).is_empty());
+    let n = standing.n_vertices();
+    assert!(collapse_step(&mut standing, None, &CollapseOptions::default()).is_none());
+    assert_eq!(standing.n_vertices(), n);
 }
