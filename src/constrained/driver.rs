@@ -310,6 +310,12 @@ pub struct SolverState {
     /// Wall-clock seconds spent up to this state.
     pub seconds: f64,
     pub trace: Vec<(f64, f64)>,
+    /// [`Method::NewtonOrLbfgs`]: whether the L-BFGS fallback has had its Newton polish (one per
+    /// run), and the Newton steps made before the current Newton attempt began.
+    #[serde(default)]
+    pub polished: bool,
+    #[serde(default)]
+    pub newton_base: usize,
 }
 
 /// What the observer sees after every accepted step.
@@ -423,10 +429,33 @@ pub fn minimise(
                     st.last_check = st.iteration;
                     let fell = st.energy_window - st.energy;
                     if fell < rtol * st.energy.abs() {
-                        break Termination::Stalled {
-                            stall: Stall::EnergyWindow { fell, window },
-                            grad_norm: gnorm,
-                        };
+                        // NewtonOrLbfgs: the L-BFGS fallback stalled close to a minimum gets one
+                        // Newton attempt from where it stands (Newton from the start had failed;
+                        // from here it may converge: the 200-cell random shell's level 0, seed 2,
+                        // Γ = 0.9, stalled at |p| = 3.9e-6 where one Newton step gives 1.6e-7).
+                        if method == Method::NewtonOrLbfgs
+                            && st.current == Method::Lbfgs
+                            && has_hessian
+                            && !st.polished
+                            && gnorm < opts.newton_switch
+                        {
+                            st.polished = true;
+                            st.current = Method::Newton;
+                            st.newton_base = st.newton_iterations;
+                            st.start = Some(StartPoint {
+                                x: st.x.clone(),
+                                g: st.g.clone(),
+                                p: st.p.clone(),
+                                lambda: st.lambda.clone(),
+                                energy: st.energy,
+                                grad_norm: gnorm,
+                            });
+                        } else {
+                            break Termination::Stalled {
+                                stall: Stall::EnergyWindow { fell, window },
+                                grad_norm: gnorm,
+                            };
+                        }
                     }
                     st.energy_window = st.energy;
                 }
@@ -463,7 +492,8 @@ pub fn minimise(
         if st.current == Method::Newton
             && method == Method::NewtonOrLbfgs
             && let Some(start) = &st.start
-            && (st.newton_iterations >= opts.newton_max_steps || gnorm > 10.0 * start.grad_norm)
+            && (st.newton_iterations - st.newton_base >= opts.newton_max_steps
+                || gnorm > 10.0 * start.grad_norm)
         {
             // Newton did not converge: L-BFGS from the start.
             let start = st.start.take().expect("checked");
@@ -715,5 +745,7 @@ fn start_state(
         step_cap,
         seconds: 0.0,
         trace,
+        polished: false,
+        newton_base: 0,
     })
 }

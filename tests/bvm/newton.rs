@@ -415,3 +415,45 @@ fn bad_options_are_errors() {
     m.x[0] = f64::INFINITY;
     assert!(minimise(&mut m, &SolverOptions::bvm()).is_err());
 }
+
+/// `NewtonOrLbfgs`: when Newton from the start gives up and the L-BFGS fallback then stalls near
+/// the minimum, one Newton attempt from the stall point finishes the run (before, the run ended
+/// stalled there: the 200-cell random shell's level 0, seed 2, Γ = 0.9, at |p| = 3.9e-6). Here
+/// Newton gets 2 steps from the (2,0) VM start, too few, and the stall window is short (10 steps,
+/// 1e-6 relative; the polish allowed below |p| = 1).
+#[test]
+fn a_stalled_lbfgs_fallback_is_finished_by_newton() {
+    use bubbly::constrained::StallTest;
+    let m = start(0.6);
+    let opts = SolverOptions {
+        tol: 1e-8,
+        method: Method::NewtonOrLbfgs,
+        newton_max_steps: 2,
+        stall: StallTest::EnergyWindow {
+            window: 10,
+            rtol: 1e-6,
+        },
+        newton_switch: 1.0,
+        ..SolverOptions::bvm()
+    };
+    let mut run = m.clone();
+    let r = minimise(&mut run, &opts).unwrap();
+    assert!(r.converged(), "{}", r.termination);
+    // Newton's 2 failed steps, then the polish's.
+    assert!(
+        r.solve.newton_iterations > 2,
+        "{}",
+        r.solve.newton_iterations
+    );
+    // Without Newton the same window stops L-BFGS unconverged: the polish is what finishes.
+    let lbfgs = SolverOptions {
+        method: Method::Lbfgs,
+        ..opts
+    };
+    let r = minimise(&mut m.clone(), &lbfgs).unwrap();
+    assert!(
+        matches!(r.termination, Termination::Stalled { .. }),
+        "{}",
+        r.termination
+    );
+}
