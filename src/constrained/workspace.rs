@@ -128,6 +128,13 @@ impl Workspace {
                 return Ok(err);
             }
             if step == max_steps || (step > 2 && err > 0.5 * last) {
+                // Newton has stopped gaining: the volumes' own rounding (a body of thousands of
+                // facets sums to ~1e-12) is reached. Accepted up to 100 × tol (at most 1e-10,
+                // what a run's max |V − V₀| is held to): the 200-cell random shell (seed 3,
+                // Γ = 1.1, level 1) ended in an error at 1.232e-12 against 1e-12.
+                if err <= (100.0 * tol).min(1e-10) {
+                    return Ok(err);
+                }
                 return Err(SolveError::Restore {
                     error: err,
                     steps: step,
@@ -199,5 +206,57 @@ impl Workspace {
             .iter()
             .zip(targets)
             .fold(0.0f64, |m, (v, t)| m.max((v - t).abs()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One body whose "volume" x₀ + x₁ + x₂ is off by ±3e-12, the sign flipping at every
+    /// evaluation: Newton gains nothing below that, as on a body whose volume sum rounds.
+    struct Wiggly(u32);
+
+    impl Problem for Wiggly {
+        fn n_dof(&self) -> usize {
+            3
+        }
+        fn jacobian_pattern(&self) -> (&[usize], &[usize]) {
+            (&[0, 1], &[0])
+        }
+        fn targets(&self) -> Vec<f64> {
+            vec![1.0]
+        }
+        fn energy_grad(&mut self, _x: &[f64], g: &mut [f64]) -> f64 {
+            g.iter_mut().for_each(|v| *v = 0.0);
+            0.0
+        }
+        fn constraints(&mut self, x: &[f64], values: &mut [f64], jac: Option<&mut [V3]>) {
+            self.0 += 1;
+            let sign = if self.0 % 2 == 0 { 1.0 } else { -1.0 };
+            values[0] = x[0] + x[1] + x[2] + sign * 3e-12;
+            if let Some(j) = jac {
+                j[0] = [1.0, 1.0, 1.0];
+            }
+        }
+        fn step_scale(&self, _x: &[f64]) -> f64 {
+            1.0
+        }
+    }
+
+    #[test]
+    fn restoration_stalled_at_rounding_level_is_accepted_and_far_above_it_is_not() {
+        let mut p = Wiggly(0);
+        let mut ws = Workspace::new(&p);
+        let mut x = vec![0.5, 0.1, 0.2];
+        // Held to 1e-13, below the wiggle: Newton stops gaining within 100 × tol.
+        let err = ws.restore(&mut p, &mut x, &[1.0], 1e-13, 8).unwrap();
+        assert!(err > 1e-13 && err <= 1e-11, "{err}");
+        // Held to 1e-16, the wiggle is far above 100 × tol: still an error.
+        let mut x = vec![0.5, 0.1, 0.2];
+        assert!(matches!(
+            ws.restore(&mut p, &mut x, &[1.0], 1e-16, 8),
+            Err(SolveError::Restore { .. })
+        ));
     }
 }
