@@ -996,17 +996,17 @@ fn collapse_step_except(
             .extend(groups.iter().map(|g| Refused::sorted(g)));
     }
     // Fins before folds: a fold flip beside a fin has no new edge to make.
-    if !fins.is_empty() {
-        if let Ok(contraction) = remove_fins(mesh, &fins) {
-            refused.clear();
-            if let Some(f) = flipped.as_deref_mut() {
-                f.clear();
-            }
-            return Some(Handled::Fins {
-                removed: fins.len(),
-                contraction,
-            });
+    if !fins.is_empty()
+        && let Ok(contraction) = remove_fins(mesh, &fins)
+    {
+        refused.clear();
+        if let Some(f) = flipped.as_deref_mut() {
+            f.clear();
         }
+        return Some(Handled::Fins {
+            removed: fins.len(),
+            contraction,
+        });
     }
     let mut n = 0;
     for (c, e) in folds {
