@@ -208,9 +208,10 @@ pub struct ShellInput {
     #[cfg_attr(feature = "cli", arg(long))]
     pub remesh: bool,
     /// BVM: at a regularised level with contractions, look for a due contraction every N steps
-    /// of a round's solve and contract there [default: 1 at levels >= 1; 0: at each round's end
-    /// only. Every step took the 400-cell level 1 from 6666 steps to 684 and halved the CPU on
-    /// the random shells measured, to other fixed-topology minima: docs/shells.md]
+    /// of a round's solve and contract there [default: 0, at each round's end only. 1 took the
+    /// 400-cell level 1 from 6666 steps to 684 and halved the CPU on the random shells measured,
+    /// to other fixed-topology minima; not the default because a re-read of its (2,0) minimum
+    /// moves: docs/shells.md]
     #[serde(skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "cli", arg(long, value_name = "N"))]
     pub collapse_check_every: Option<u32>,
@@ -504,11 +505,10 @@ impl ShellInput {
         spec.bending_ramp = self.bending_ramp.unwrap_or(0);
         spec.remesh = self.remesh;
         spec.round_steps = self.round_steps;
-        // Every step above level 0: fewer steps and about half the CPU on every random shell
-        // measured (docs/shells.md); level 0 has no averaged rounds, so its keys are unchanged.
-        spec.collapse_check_every = self
-            .collapse_check_every
-            .unwrap_or(u32::from(self.refine() >= 1));
+        // Round-end checks by default: every-step checks (1) take fewer steps on random shells,
+        // but their minimum of the README's (2,0) shell is not one a re-read settles at (3 more
+        // steps, 3.9e-10 lower: docs/shells.md, "--collapse-check-every N").
+        spec.collapse_check_every = self.collapse_check_every.unwrap_or(0);
         spec.no_zip = self.no_zip;
         spec.vm = VmStart {
             tol: match self.model {

@@ -384,11 +384,12 @@ fn a_stalled_fixed_level_is_pointed_to_the_policy_that_acts_there() {
     );
 }
 
-/// The CLI's contraction defaults: every-step checks above level 0 only (level 0 has no averaged
-/// rounds, so its spec and cache key stay as they were), an explicit 0 kept; `--no-zip` turns
-/// the zip off in the contractions the run makes, and `scutoid` never zips.
+/// The CLI's contraction defaults: round-end checks at every level (every-step checks, faster on
+/// random shells, leave the README's (2,0) minimum one a re-read moves: docs/shells.md), an
+/// explicit N kept; `--no-zip` turns the zip off in the contractions the run makes, and
+/// `scutoid` never zips.
 #[test]
-fn the_cli_checks_for_contractions_every_step_above_level_0_and_zips_unless_told() {
+fn the_cli_checks_for_contractions_at_round_ends_and_zips_unless_told() {
     use bubbly::api::shell::{Model, ShellInput};
     use bubbly::pipeline::Topology;
     let input = |refine: usize| ShellInput {
@@ -398,12 +399,12 @@ fn the_cli_checks_for_contractions_every_step_above_level_0_and_zips_unless_told
         ..ShellInput::default()
     };
     assert_eq!(input(0).spec().unwrap().collapse_check_every, 0);
-    assert_eq!(input(1).spec().unwrap().collapse_check_every, 1);
-    let round_end = ShellInput {
-        collapse_check_every: Some(0),
+    assert_eq!(input(1).spec().unwrap().collapse_check_every, 0);
+    let every = ShellInput {
+        collapse_check_every: Some(1),
         ..input(2)
     };
-    assert_eq!(round_end.spec().unwrap().collapse_check_every, 0);
+    assert_eq!(every.spec().unwrap().collapse_check_every, 1);
     let spec = input(1).spec().unwrap();
     assert!(spec.collapse_options().zip_lines);
     let no_zip = ShellInput {
