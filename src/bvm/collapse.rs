@@ -649,12 +649,19 @@ pub fn find_folds(
 /// exactly, their area is a cone at zero height, so the minimisation flattens the fin and stalls
 /// on it (200-cell random shell, seed 2, Γ = 0.9, level 0: 96 % of |p|² = 0.21 at one fin).
 pub fn find_fins(mesh: &BvmMesh, x: &[f64], copts: &CollapseOptions) -> Vec<usize> {
+    use crate::geom::{at, cross, norm, sub};
     let lbar = mean_junction_length(mesh, x);
-    let mut facets_of: Vec<Vec<usize>> = vec![Vec::new(); mesh.n_vertices()];
+    // Per interior vertex: its facet count (capped at 3) and its first two facets. Checked at
+    // every step under `collapse_check_every`, so no per-vertex lists.
+    let mut count = vec![0u8; mesh.n_vertices()];
+    let mut first = vec![[0usize; 2]; mesh.n_vertices()];
     for (fi, f) in mesh.facets.iter().enumerate() {
         for &v in &f.v {
-            if mesh.interior_of[v].is_some() && facets_of[v].len() < 3 {
-                facets_of[v].push(fi);
+            if mesh.interior_of[v].is_some() && count[v] < 3 {
+                if count[v] < 2 {
+                    first[v][count[v] as usize] = fi;
+                }
+                count[v] += 1;
             }
         }
     }
@@ -665,26 +672,18 @@ pub fn find_fins(mesh: &BvmMesh, x: &[f64], copts: &CollapseOptions) -> Vec<usiz
     };
     (0..mesh.n_vertices())
         .filter(|&c| {
-            let [f1, f2] = facets_of[c][..] else {
-                return false;
-            };
-            if sorted(f1) != sorted(f2) {
+            let [f1, f2] = first[c];
+            if count[c] != 2 || sorted(f1) != sorted(f2) {
                 return false;
             }
             let mut others = mesh.facets[f1].v.into_iter().filter(|&u| u != c);
             let (Some(a), Some(b)) = (others.next(), others.next()) else {
                 return false;
             };
-            let (pa, pb, pc) = (mesh_pos(x, a), mesh_pos(x, b), mesh_pos(x, c));
-            let ab: [f64; 3] = std::array::from_fn(|k| pb[k] - pa[k]);
-            let ac: [f64; 3] = std::array::from_fn(|k| pc[k] - pa[k]);
-            let cr = [
-                ab[1] * ac[2] - ab[2] * ac[1],
-                ab[2] * ac[0] - ab[0] * ac[2],
-                ab[0] * ac[1] - ab[1] * ac[0],
-            ];
-            let l = dist_pts(pa, pb);
-            l > 0.0 && cr.iter().map(|v| v * v).sum::<f64>().sqrt() / l < copts.rtol * lbar
+            let (pa, pb, pc) = (at(x, a), at(x, b), at(x, c));
+            let l = norm(sub(pb, pa));
+            // The fin's height over a-b: twice its area over the edge.
+            l > 0.0 && norm(cross(sub(pb, pa), sub(pc, pa))) / l < copts.rtol * lbar
         })
         .collect()
 }
