@@ -22,8 +22,9 @@
 //! lower bound).
 //! Writes `data/bench_bvm.csv` and prints the table.
 //!
-//! `--speed-error [--ck T1,T2 | --random N --seed S] [--gamma G] [--max-level L] [--paper]`: speed
-//! against error for the shells (see [`speed_error`]), written to `data/bench_bvm_speed_error.csv`.
+//! `--speed-error [--ck T1,T2 | --random N --seed S] [--gamma G] [--max-level L] [--paper]
+//! [--evolver-factor F] [--evolver-scripts cg,cg-u]`: speed against error for the shells (see
+//! [`speed_error`]), written to `data/bench_bvm_speed_error.csv`.
 
 use bubbly::bvm::BvmMesh;
 use bubbly::bvm::io::write_fe;
@@ -395,6 +396,10 @@ fn pentagon_half_angle(cells: &[bubbly::pipeline::CellRow]) -> f64 {
 /// Evolver then starts from bubbly's own level-1 start (the flat level-0 minimum turned curved and
 /// refined, written by bubbly: Evolver's `r` would not give the new vertices their bending
 /// quantity), so it runs no `r`.
+///
+/// `--evolver-factor F` (default 10): Evolver runs F × bubbly's time (its end point is
+/// `ten_times` at 10, `times_F` otherwise); `--evolver-scripts` picks the scripts (default both).
+/// Both exist for the large shells, where 10 × bubbly's time of both scripts is many hours.
 fn speed_error() {
     use bubbly::api::shell::{Model, ShellInput};
     use bubbly::bvm::minimise::richardson;
@@ -406,6 +411,16 @@ fn speed_error() {
         arg("--max-level").and_then(|s| s.parse().ok()).unwrap_or(3)
     };
     let gamma: f64 = arg("--gamma").and_then(|s| s.parse().ok()).unwrap_or(0.9);
+    let factor: f64 = arg("--evolver-factor")
+        .and_then(|s| s.parse().ok())
+        .filter(|f: &f64| *f >= 1.0)
+        .unwrap_or(10.0);
+    let end_point = if factor == 10.0 {
+        "ten_times".to_string()
+    } else {
+        format!("times_{factor}")
+    };
+    let scripts = arg("--evolver-scripts").unwrap_or("cg,cg-u".into());
     let random: Option<usize> = arg("--random").and_then(|s| s.parse().ok());
     let seed: u64 = arg("--seed").and_then(|s| s.parse().ok()).unwrap_or(1);
     let ck: [u32; 2] = {
@@ -552,8 +567,12 @@ fn speed_error() {
             ("evolver-cg", ""),
             ("evolver-cg-u", "if inx imod 5 == 0 then u; "),
         ] {
+            let short = solver.trim_start_matches("evolver-");
+            if !scripts.split(',').any(|x| x.trim() == short) {
+                continue;
+            }
             for (level, &same) in times.iter().enumerate().skip(1) {
-                let cap = 10.0 * same;
+                let cap = factor * same;
                 let d_same = dir.path().join(format!("{solver}{level}_same.dmp"));
                 let d_end = dir.path().join(format!("{solver}{level}_end.dmp"));
                 let body = format!(
@@ -581,7 +600,7 @@ fn speed_error() {
                 }
                 if let Some(&(t, e)) = ev.points.last() {
                     let d = read(&d_end).unwrap_or(f64::NAN);
-                    row(solver, level, "ten_times", t, e, d, nv, false);
+                    row(solver, level, &end_point, t, e, d, nv, false);
                 }
             }
         }

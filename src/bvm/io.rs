@@ -18,7 +18,9 @@ use std::fmt::Write as _;
 /// the method of the mesh's [`super::BendingScheme`] (`star_perp_sq_mean_curvature` or
 /// `star_sq_mean_curvature`), modulus 2κ_if (Evolver's mean curvature is half of bubbly's H), on
 /// the vertices inside polygons; line tension is the quantity `linet` (`edge_length`, modulus τ)
-/// on the basal junction edges. `hessian_normal` is switched off in the file's `read` section, so
+/// on the basal junction edges. Flat faces (the VM's, whose points are tied) have no Evolver form:
+/// their facets carry the attribute `bubbly_flat 1`, so bubbly reads them back flat, while Evolver
+/// moves their points freely. `hessian_normal` is switched off in the file's `read` section, so
 /// that Hessian commands move vertices in every direction like bubbly does.
 pub fn fe_string(mesh: &BvmMesh) -> String {
     let mut s = String::new();
@@ -56,6 +58,12 @@ pub fn fe_string(mesh: &BvmMesh) -> String {
         })
         .collect();
     let line = mesh.line_tension > 0.0;
+    // Flat faces (the VM's, tied points) have no Evolver form: they are marked, so that bubbly
+    // reads them back flat; Evolver keeps the mark and moves their points freely.
+    let flat = mesh.has_flat();
+    if flat {
+        let _ = writeln!(s, "define facet attribute bubbly_flat integer\n");
+    }
     for (i, k) in moduli.iter().enumerate() {
         let _ = writeln!(
             s,
@@ -118,12 +126,17 @@ pub fn fe_string(mesh: &BvmMesh) -> String {
     for (i, (f, e)) in mesh.facets.iter().zip(&facet_edges).enumerate() {
         let _ = writeln!(
             s,
-            "{} {} {} {} tension {:.17e}",
+            "{} {} {} {} tension {:.17e}{}",
             i + 1,
             e[0],
             e[1],
             e[2],
-            mesh.polygons[f.poly].tension
+            mesh.polygons[f.poly].tension,
+            if flat && mesh.polygons[f.poly].flat {
+                " bubbly_flat 1"
+            } else {
+                ""
+            }
         );
     }
     let mut body_facets: Vec<Vec<i64>> = vec![Vec::new(); mesh.bodies.len()];
@@ -303,7 +316,8 @@ pub fn lumen_volume(mesh: &BvmMesh) -> Option<f64> {
 /// `cell_id` (the facet's polygon's first cell, −1 if none), `neighbours` of that cell and
 /// `face_type` (0 apical, 1 basal, 2 lateral), and what reading it back needs
 /// ([`read::read_vtp`]): `body_out`, `body_in` (the bodies the facet points out of and into, −1
-/// none; cells first, then the lumen) and `tension`; field data `level` and, with a lumen, its
+/// none; cells first, then the lumen), `tension` and, for a mesh with flat faces, `flat` (1 on
+/// a flat face's facets); field data `level` and, with a lumen, its
 /// target `lumen_volume`, and `n_corners` (the mesh's first that many points are its corners).
 /// Positions with 17 digits. Opens in ParaView.
 pub fn vtp_string(mesh: &BvmMesh) -> String {
@@ -340,16 +354,21 @@ pub fn vtp_string(mesh: &BvmMesh) -> String {
     if !lumen.is_empty() {
         field.push(("lumen_volume", VtkScalars::Double(&lumen)));
     }
-    crate::shell::io::vtp_polydata_with(
-        &points,
-        &polys,
-        &[
-            ("body_out", VtkScalars::Int(&out)),
-            ("body_in", VtkScalars::Int(&inn)),
-            ("tension", VtkScalars::Double(&tension)),
-        ],
-        &field,
-    )
+    let flat: Vec<i64> = mesh
+        .facets
+        .iter()
+        .map(|f| mesh.polygons[f.poly].flat as i64)
+        .collect();
+    let mut cell_data = vec![
+        ("body_out", VtkScalars::Int(&out)),
+        ("body_in", VtkScalars::Int(&inn)),
+        ("tension", VtkScalars::Double(&tension)),
+    ];
+    // Only a mesh with flat faces has the array, so other files are unchanged.
+    if mesh.has_flat() {
+        cell_data.push(("flat", VtkScalars::Int(&flat)));
+    }
+    crate::shell::io::vtp_polydata_with(&points, &polys, &cell_data, &field)
 }
 
 /// Write [`vtp_string`] atomically ([`crate::geom::write_atomic`]).

@@ -293,3 +293,59 @@ fn a_malformed_bvm_vtp_names_the_array_and_the_line() {
     assert_eq!(e.line, Some(at + 1), "{e}");
     assert!(e.to_string().contains("bounds no body"), "{e}");
 }
+
+/// A bubbly cell among VM cells (the arbiter's model (a)): the flat faces are marked in the .fe
+/// (`bubbly_flat 1`) and the .vtp (`flat`), so they read back flat, with their tied points, and
+/// the energy and every polygon's flatness are the mesh's. (Unmarked, they read back curved: the
+/// same start relaxes to another minimum.)
+#[test]
+fn flat_faces_round_trip_through_fe_and_vtp() {
+    let shell = caspar_klug(2, 0, 0.9, 0.9).unwrap();
+    let mut m = BvmMesh::from_shell(&shell).unwrap();
+    let flat: Vec<bool> = m.neighbours().iter().map(|&n| n == 6).collect();
+    m.set_flat_cells(&flat, Default::default()).unwrap();
+    m.refine();
+    let mut rng = bubbly::shell::build::SplitMix64::new(4);
+    for v in m.x.iter_mut() {
+        *v += 0.02 * (rng.uniform() - 0.5);
+    }
+    m.sync_ties();
+    let n_flat = m.polygons.iter().filter(|p| p.flat).count();
+    assert!(n_flat > 0 && n_flat < m.polygons.len());
+    let dir = tempfile::tempdir().unwrap();
+    let (fe, vtp) = (dir.path().join("m.fe"), dir.path().join("m.vtp"));
+    std::fs::write(&fe, fe_string(&m)).unwrap();
+    std::fs::write(&vtp, vtp_string(&m)).unwrap();
+    let flags = |mesh: &BvmMesh| -> Vec<bool> { mesh.polygons.iter().map(|p| p.flat).collect() };
+    let e0 = Evaluator::new(&m).energy(&m, &m.x, None).total();
+    for (what, back) in [
+        ("fe", read_fe(&fe).unwrap().mesh),
+        ("vtp", read_vtp(&vtp).unwrap().mesh),
+    ] {
+        assert_eq!(back.level, 1, "{what}");
+        assert_eq!(back.n_vertices(), m.n_vertices(), "{what}");
+        // Polygons may come back in another order: compare flatness per (kind, cells, corners).
+        let flat_keys = |mesh: &BvmMesh| -> Vec<(u8, [Option<usize>; 2], Vec<usize>)> {
+            let mut only = mesh.clone();
+            only.polygons.retain(|p| p.flat);
+            polygon_keys(&only)
+        };
+        assert_eq!(
+            flags(&back).iter().filter(|&&f| f).count(),
+            n_flat,
+            "{what}"
+        );
+        assert_eq!(flat_keys(&back), flat_keys(&m), "{what}: flat polygons");
+        let e1 = Evaluator::new(&back).energy(&back, &back.x, None).total();
+        assert!((e1 - e0).abs() <= 1e-12 * e0, "{what}: energy {e0} -> {e1}");
+        // The tied points are where their ties put them.
+        let mut synced = back.clone();
+        synced.sync_ties();
+        let moved = synced
+            .x
+            .iter()
+            .zip(&back.x)
+            .fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
+        assert!(moved <= 1e-12, "{what}: tied points off by {moved}");
+    }
+}

@@ -93,7 +93,7 @@ pub fn mesh_from_parts(parts: &Parts<'_>) -> BvmMesh {
                 bodies,
                 corners: p.corners.clone(),
                 tension: p.tension,
-                flat: false,
+                flat: p.flat,
                 kappa: None,
             }
         })
@@ -148,7 +148,7 @@ pub fn mesh_from_parts(parts: &Parts<'_>) -> BvmMesh {
             target: v,
         });
     }
-    BvmMesh {
+    let mut mesh = BvmMesh {
         x: parts.x.to_vec(),
         n_corners: parts.n_corners,
         polygons,
@@ -161,7 +161,11 @@ pub fn mesh_from_parts(parts: &Parts<'_>) -> BvmMesh {
         line_tension: 0.0,
         bending_scale: 1.0,
         bending_scheme: Default::default(),
-    }
+    };
+    // Flat faces read back: their tied points where the ties say (the file's digits put them
+    // there to rounding).
+    mesh.sync_ties();
+    mesh
 }
 
 /// A BVM mesh from a Surface Evolver datafile: a cell monolayer (see [`crate::shell::io::read`]

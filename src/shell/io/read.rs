@@ -325,6 +325,9 @@ pub struct ImportedPolygon {
     /// Corner vertices (new numbering) in boundary order, outward for `cells[0]`.
     pub corners: Vec<usize>,
     pub tension: f64,
+    /// Flat (a BVM mesh's VM face, [`crate::bvm::mesh::Polygon::flat`]): every triangle of it
+    /// carries bubbly's `bubbly_flat 1` (.fe) or `flat` = 1 (.vtp).
+    pub flat: bool,
     /// Line of the file where its first face is defined.
     pub line: usize,
 }
@@ -404,6 +407,7 @@ struct Tri {
     out: Option<usize>,
     inn: Option<usize>,
     tension: f64,
+    flat: bool,
     line: usize,
 }
 
@@ -707,6 +711,8 @@ fn read_faces(
                 format!("face {} has a negative tension {tension}", el.id),
             ));
         }
+        let flat = keyword_value(ctx, el.line, &el.tokens[rest..], &["bubbly_flat"])?
+            .is_some_and(|f| f != 0.0);
         let mut loop_v = Vec::with_capacity(es.len());
         let mut heads = Vec::with_capacity(es.len());
         for &e in &es {
@@ -752,6 +758,7 @@ fn read_faces(
                 out: None,
                 inn: None,
                 tension,
+                flat,
                 line: el.line,
             });
         } else {
@@ -769,6 +776,7 @@ fn read_faces(
                     out: None,
                     inn: None,
                     tension,
+                    flat,
                     line: el.line,
                 });
             }
@@ -1394,6 +1402,7 @@ fn polygons(
             ],
             corners,
             tension: comp_tension[ci],
+            flat: comps[ci].iter().all(|&t| tris[t].flat),
             line: tris[comps[ci][0]].line,
         });
     }
@@ -1685,6 +1694,7 @@ fn complex_of(
             ],
             corners,
             tension: comp_tension[ci],
+            flat: comps[ci].iter().all(|&t| tris[t].flat),
             line: tris[comps[ci][0]].line,
         });
     }
@@ -1754,6 +1764,18 @@ fn vtp_oriented(ctx: &Ctx<'_>, text: &str) -> Result<(Oriented, VtpArrays)> {
     let out = vtp_ints(&ctx, &arrays, "body_out", need)?;
     let inn = vtp_ints(&ctx, &arrays, "body_in", need)?;
     let tension = vtp_floats(&ctx, &arrays, "tension", need)?;
+    // Written only for a mesh with flat faces.
+    let flat = arrays
+        .contains_key("flat")
+        .then(|| vtp_ints(&ctx, &arrays, "flat", need))
+        .transpose()?;
+    if let Some(f) = flat.as_ref().filter(|f| f.len() != offs.len()) {
+        return Err(ctx.whole(format!(
+            "{} triangles but {} flat values",
+            offs.len(),
+            f.len()
+        )));
+    }
     if [out.len(), inn.len(), tension.len()] != [offs.len(); 3] {
         return Err(ctx.whole(format!(
             "{} triangles but {} body_out, {} body_in and {} tension values",
@@ -1816,6 +1838,7 @@ fn vtp_oriented(ctx: &Ctx<'_>, text: &str) -> Result<(Oriented, VtpArrays)> {
             out: None,
             inn: None,
             tension: t,
+            flat: flat.as_ref().is_some_and(|f| f[i].0 != 0),
             line,
         });
         side.push(s);

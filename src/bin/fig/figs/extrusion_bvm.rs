@@ -1,9 +1,10 @@
 //! The BVM panels (g–i) of `fig:energy_landscapes_extrusion`: a Caspar–Klug shell with
-//! interfacial bending κ_if = 5 on the hexagons against Γ = Γ_a = Γ_b (the paper's is (12,0);
-//! this one is (4,0), whose level 1 converges in 1–3 min per Γ, where the (12,0) level 1 had not
-//! finished after 90 min per Γ: docs/shells.md, "Row 20"): (g) cross sections through a pentagon at
-//! every Γ run (0.5 … 1.0; the claims table decides row 20 per Γ); (h) the pentagons' opening
-//! angle and (i) their outer (basal) interface area, BVM against the VM start.
+//! interfacial bending κ_if = 5 against Γ = Γ_a = Γ_b, on the hexagons (the paper's reading) and
+//! on every cell (the other reading its sentence admits). The paper's shell is (12,0); this one is
+//! (4,0), whose level 1 converges in 10 s–4 min per Γ, where a (12,0) level 1 takes 15–25 min
+//! (docs/shells.md, "Row 20"). (g, g′) cross sections through a pentagon at every Γ run (0.5 …
+//! 1.0; the claims table decides row 20 per Γ); (h) the opening angles, (i) the pentagons' outer
+//! (basal) and (i′) luminal (apical) interface areas, BVM against the VM start.
 //!
 //! The sections are true planar cuts of the BVM mesh (`bubbly::render::section`): the plane holds
 //! the pentagon's axis and a fixed direction, every cell cut inside the window is a filled polygon
@@ -29,38 +30,86 @@ fn t1(ctx: &Ctx) -> u32 {
     if ctx.quick { 2 } else { 4 }
 }
 
-/// The run at every Γ = Γ_a = Γ_b: κ_if = 5 on the hexagons (the paper's reading), BVM level 1.
-/// Bending on level 0's fans (one bending point per face) ran away or crept at (12,0); so level 0
-/// is the κ_if → ∞ limit (hexagons flat, `RunSpec::flat_below`), turned curved before refining,
-/// and level 1 minimised at κ_if under the averaged rounds, 60 Newton steps per round.
-/// The panels' Γ come first: the pool runs the list from both ends.
-pub fn runs(ctx: &Ctx) -> Runs {
-    let gs: Vec<f64> = if ctx.quick {
+/// Where κ_if acts: the paper's sentence admits both readings, so both are run.
+#[derive(Clone, Copy, PartialEq)]
+enum Reading {
+    /// The paper's: κ_if on the hexagons only, the pentagon "a bubbly cell surrounded by VM cells".
+    Hexagons,
+    /// κ_if on every cell, the pentagons included.
+    All,
+}
+
+impl Reading {
+    fn cells(self) -> CellSet {
+        match self {
+            Reading::Hexagons => CellSet::Hexagons,
+            Reading::All => CellSet::All,
+        }
+    }
+    /// The CSV label.
+    fn label(self) -> &'static str {
+        match self {
+            Reading::Hexagons => "hexagons",
+            Reading::All => "all",
+        }
+    }
+    fn words(self) -> &'static str {
+        match self {
+            Reading::Hexagons => "κ_if on the hexagons",
+            Reading::All => "κ_if on every cell",
+        }
+    }
+}
+
+const READINGS: [Reading; 2] = [Reading::Hexagons, Reading::All];
+
+fn gammas(ctx: &Ctx) -> Vec<f64> {
+    if ctx.quick {
         vec![0.5, 0.7, 1.0]
     } else {
         vec![0.5, 0.7, 0.6, 1.0, 0.8, 0.9]
-    };
-    gs.into_iter()
-        .map(|g| {
-            let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: t1(ctx), t2: 0 }, g, 1);
-            shells::limits(ctx, &mut s);
-            s.kappa = KAPPA;
-            s.bending_cells = CellSet::Hexagons;
-            s.flat = CellSet::Hexagons;
-            s.flat_below = Some(1);
-            // From this flat start: κ_if at once, 60 Newton steps per averaged round (under the
-            // ramp Γ = 0.5 stopped unconverged, |p| = 92 after 1025 s; docs/shells.md, "Model (b)").
-            s.bending_defaults();
-            // L-BFGS (the default's first phase) diverges with bending here.
-            s.method = Method::Newton;
-            s.tol = 1e-6;
-            if !ctx.quick {
-                // The converged (4,0) stages took ≤ 470 Newton steps (Γ = 0.6, level 1, 159 s).
-                s.max_iter = 1500;
-                s.max_seconds = Some(3600.0);
-            }
-            (format!("{STEM} (Γ = {g})"), s)
-        })
+    }
+}
+
+/// The run at one Γ = Γ_a = Γ_b and reading, BVM level 1. Bending on level 0's fans (one bending
+/// point per face) ran away or crept at (12,0); so level 0 is the κ_if → ∞ limit (the stiffened
+/// cells flat, `RunSpec::flat_below`), turned curved before refining, and level 1 minimised at
+/// κ_if under the averaged rounds, 60 Newton steps per round.
+fn spec(ctx: &Ctx, g: f64, reading: Reading) -> RunSpec {
+    let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: t1(ctx), t2: 0 }, g, 1);
+    shells::limits(ctx, &mut s);
+    s.kappa = KAPPA;
+    s.bending_cells = reading.cells();
+    s.flat = reading.cells();
+    s.flat_below = Some(1);
+    // From this flat start: κ_if at once, 60 Newton steps per averaged round (under the
+    // ramp Γ = 0.5 stopped unconverged, |p| = 92 after 1025 s; docs/shells.md, "Model (b)").
+    s.bending_defaults();
+    // L-BFGS (the default's first phase) diverges with bending here.
+    s.method = Method::Newton;
+    s.tol = 1e-6;
+    if !ctx.quick {
+        // The converged (4,0) stages took ≤ 470 Newton steps (Γ = 0.6, level 1, 159 s).
+        s.max_iter = 1500;
+        s.max_seconds = Some(3600.0);
+    }
+    s
+}
+
+fn what(g: f64, reading: Reading) -> String {
+    match reading {
+        Reading::Hexagons => format!("{STEM} (Γ = {g})"),
+        Reading::All => format!("{STEM} (Γ = {g}, κ_if on every cell)"),
+    }
+}
+
+/// Every run: the paper's reading first (the pool runs the list from both ends), the panels' Γ
+/// first within each.
+pub fn runs(ctx: &Ctx) -> Runs {
+    READINGS
+        .iter()
+        .flat_map(|&rd| gammas(ctx).into_iter().map(move |g| (g, rd)))
+        .map(|(g, rd)| (what(g, rd), spec(ctx, g, rd)))
         .collect()
 }
 
@@ -74,6 +123,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             "n_cells",
             "level",
             "kappa_if",
+            "kappa_if_cells",
             "gamma",
             "pentagon_half_angle_deg_vm",
             "pentagon_half_angle_deg_bvm",
@@ -90,42 +140,50 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     let mut sec_t = Table::new(format!("{STEM}-sections"), SECTION_COLUMNS);
     let mut pics = Vec::new();
     let mut level = 0;
-    let mut list = runs(ctx);
-    list.sort_by(|a, b| a.1.gamma_a.total_cmp(&b.1.gamma_a));
-    for (what, s) in list {
-        let g = s.gamma_a;
-        level = s.level;
-        let r = shells::get(ctx, &what, &s)?;
-        let vm = r.vm_side()?;
-        let (p5v, p5b) = (vm.class(5), r.bvm.class(5));
-        let (p6v, p6b) = (vm.class(6), r.bvm.class(6));
-        t.push(vec![
-            (t1 as f64).into(),
-            0.0.into(),
-            (r.n_cells as f64).into(),
-            (s.level as f64).into(),
-            KAPPA.into(),
-            g.into(),
-            p5v.as_ref().map(|c| c.half_angle_deg_mean).into(),
-            p5b.as_ref().map(|c| c.half_angle_deg_mean).into(),
-            p6v.as_ref().map(|c| c.half_angle_deg_mean).into(),
-            p6b.as_ref().map(|c| c.half_angle_deg_mean).into(),
-            p5v.as_ref().map(|c| c.basal_area_mean).into(),
-            p5b.as_ref().map(|c| c.basal_area_mean).into(),
-            p5b.as_ref().map(|c| c.apical_area_mean).into(),
-            vm.converged.into(),
-            r.converged.into(),
-            r.message.clone().into(),
-        ]);
-        let cell = r
-            .bvm
-            .cells
-            .iter()
-            .position(|c| c.neighbours == 5)
-            .ok_or("no pentagon")?;
-        let p = section_pic(&r, cell, format!("(g) Γ = {g}: section through a pentagon"))?;
-        p.rows(g, &mut sec_t);
-        pics.push(p);
+    let mut gs = gammas(ctx);
+    gs.sort_by(f64::total_cmp);
+    for rd in READINGS {
+        for &g in &gs {
+            let s = spec(ctx, g, rd);
+            level = s.level;
+            let r = shells::get(ctx, &what(g, rd), &s)?;
+            let vm = r.vm_side()?;
+            let (p5v, p5b) = (vm.class(5), r.bvm.class(5));
+            let (p6v, p6b) = (vm.class(6), r.bvm.class(6));
+            t.push(vec![
+                (t1 as f64).into(),
+                0.0.into(),
+                (r.n_cells as f64).into(),
+                (s.level as f64).into(),
+                KAPPA.into(),
+                rd.label().into(),
+                g.into(),
+                p5v.as_ref().map(|c| c.half_angle_deg_mean).into(),
+                p5b.as_ref().map(|c| c.half_angle_deg_mean).into(),
+                p6v.as_ref().map(|c| c.half_angle_deg_mean).into(),
+                p6b.as_ref().map(|c| c.half_angle_deg_mean).into(),
+                p5v.as_ref().map(|c| c.basal_area_mean).into(),
+                p5b.as_ref().map(|c| c.basal_area_mean).into(),
+                p5b.as_ref().map(|c| c.apical_area_mean).into(),
+                vm.converged.into(),
+                r.converged.into(),
+                r.message.clone().into(),
+            ]);
+            let cell = r
+                .bvm
+                .cells
+                .iter()
+                .position(|c| c.neighbours == 5)
+                .ok_or("no pentagon")?;
+            let tag = match rd {
+                Reading::Hexagons => "(g)",
+                Reading::All => "(g′)",
+            };
+            let title = format!("{tag} Γ = {g}, {}: section through a pentagon", rd.words());
+            let p = section_pic(&r, cell, title)?;
+            p.rows(g, rd, &mut sec_t);
+            pics.push((rd, p));
+        }
     }
     let fig = Fig { t, pics, t1, level };
     finish(ctx, STEM, &[&fig.t, &sec_t], &fig)
@@ -133,14 +191,20 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
 
 struct Fig {
     t: Table,
-    pics: Vec<SectionPic>,
+    /// Each reading's sections, in Γ order.
+    pics: Vec<(Reading, SectionPic)>,
     t1: u32,
     level: usize,
 }
 
 impl Fig {
+    /// One row of three sections per three Γ, each reading on rows of its own.
     fn section_rows(&self) -> usize {
-        self.pics.len().div_ceil(3).max(1)
+        READINGS
+            .iter()
+            .map(|&rd| self.pics.iter().filter(|p| p.0 == rd).count().div_ceil(3))
+            .sum::<usize>()
+            .max(1)
     }
 }
 
@@ -220,13 +284,23 @@ fn section_pic(r: &RunResult, cell: usize, title: String) -> R<SectionPic> {
 }
 
 /// The sections table's columns: one row per loop point.
-const SECTION_COLUMNS: &[&str] = &["gamma", "cell", "neighbours", "loop", "point", "u", "w"];
+const SECTION_COLUMNS: &[&str] = &[
+    "kappa_if_cells",
+    "gamma",
+    "cell",
+    "neighbours",
+    "loop",
+    "point",
+    "u",
+    "w",
+];
 
 impl SectionPic {
-    fn rows(&self, g: f64, t: &mut Table) {
+    fn rows(&self, g: f64, rd: Reading, t: &mut Table) {
         for (k, (c, n, q)) in self.fills.iter().enumerate() {
             for (i, p) in q.iter().enumerate() {
                 t.push(vec![
+                    rd.label().into(),
                     g.into(),
                     (*c as f64).into(),
                     (*n as f64).into(),
@@ -370,7 +444,7 @@ where
 
 impl Draw for Fig {
     fn size(&self) -> (u32, u32) {
-        // One row of sections per three Γ, above the two line panels.
+        // Rows of three sections, above the line panels.
         (1800, 650 + 600 * self.section_rows() as u32)
     }
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> R<()>
@@ -378,90 +452,123 @@ impl Draw for Fig {
         DB::ErrorType: 'static,
     {
         let title = format!(
-            "fig:energy_landscapes_extrusion (g–i, BVM) — ({},0) shell, κ_if = {KAPPA} on the hexagons, BVM level {}",
+            "fig:energy_landscapes_extrusion (g–i, BVM) — ({},0) shell, κ_if = {KAPPA} on the hexagons (the paper's reading; g) or on every cell (g′), BVM level {}",
             self.t1, self.level
         );
-        let body = root.titled(&title, plot::font(28.0))?;
+        let body = root.titled(&title, plot::font(26.0))?;
         // The sections take `rows` shares of 600 px, the line panels one.
         let rows = self.section_rows() as u32;
         let (top, bottom) = body.split_vertically(body.dim_in_pixel().1 * rows / (rows + 1));
         let tops = top.split_evenly((rows as usize, 3));
-        for (a, p) in tops.iter().zip(&self.pics) {
-            draw_section(a, p)?;
+        // Each reading starts a new row.
+        let mut slot = 0;
+        for rd in READINGS {
+            let mine: Vec<&SectionPic> = self
+                .pics
+                .iter()
+                .filter(|p| p.0 == rd)
+                .map(|p| &p.1)
+                .collect();
+            for (k, p) in mine.iter().enumerate() {
+                if let Some(a) = tops.get(slot + k) {
+                    draw_section(a, p)?;
+                }
+            }
+            slot += mine.len().div_ceil(3) * 3;
         }
-        let bots = bottom.split_evenly((1, 2));
-        let conv = self.t.opt("bvm_converged");
-        let split = |y: &str| {
-            let pts = self.t.xy("gamma", y);
-            let (a, b): (Vec<_>, Vec<_>) = pts
-                .into_iter()
-                .zip(conv.clone())
-                .partition(|(_, c)| *c == Some(1.0));
-            (
-                a.into_iter().map(|p| p.0).collect::<Vec<_>>(),
-                b.into_iter().map(|p| p.0).collect::<Vec<_>>(),
-            )
+        let bots = bottom.split_evenly((1, 3));
+        // Per reading: the line, converged points filled, unconverged open.
+        let series = |panel: &mut LinePanel, y: &str, vm: Option<&str>, who: &str, color| {
+            for (rd, style, marker) in [
+                (Reading::Hexagons, Style::Solid, 0u8),
+                (Reading::All, Style::Dotted, 1u8),
+            ] {
+                let t = self.t.filter("kappa_if_cells", rd.label());
+                let pts = t.xy("gamma", y);
+                let conv = t.opt("bvm_converged");
+                let (f, o): (Vec<_>, Vec<_>) =
+                    pts.iter().zip(conv).partition(|(_, c)| *c == Some(1.0));
+                panel.series.push(Series::new(
+                    format!("{who}, BVM, {}", rd.words()),
+                    pts.clone(),
+                    color,
+                    style,
+                ));
+                panel.series.push(Series::new(
+                    "",
+                    f.into_iter().map(|p| *p.0).collect(),
+                    color,
+                    Style::Markers(marker),
+                ));
+                if !o.is_empty() {
+                    panel.series.push(Series::new(
+                        "not converged",
+                        o.into_iter().map(|p| *p.0).collect(),
+                        color,
+                        Style::Open,
+                    ));
+                }
+            }
+            if let Some(vm) = vm {
+                // The VM start is the same for both readings.
+                let t = self.t.filter("kappa_if_cells", Reading::Hexagons.label());
+                panel.series.push(Series::new(
+                    format!("{who}, VM"),
+                    t.xy("gamma", vm),
+                    color,
+                    Style::Dashed,
+                ));
+            }
         };
         let mut h = LinePanel {
             title: "(h) opening angle".into(),
             x_label: "Γ = Γa = Γb (units of Γ_l)".into(),
             y_label: "δ/2 (°)".into(),
-            headroom: 0.3,
-            legend: Some(SeriesLabelPosition::UpperLeft),
+            headroom: 0.45,
+            legend: Some(SeriesLabelPosition::UpperRight),
             ..Default::default()
         };
-        h.series.push(Series::new(
-            "pentagons, BVM",
-            self.t.xy("gamma", "pentagon_half_angle_deg_bvm"),
+        series(
+            &mut h,
+            "pentagon_half_angle_deg_bvm",
+            Some("pentagon_half_angle_deg_vm"),
+            "pentagons",
             PENT,
-            Style::Solid,
-        ));
-        h.series.push(Series::new(
-            "pentagons, VM",
-            self.t.xy("gamma", "pentagon_half_angle_deg_vm"),
-            PENT,
-            Style::Dashed,
-        ));
-        h.series.push(Series::new(
-            "hexagons, BVM",
-            self.t.xy("gamma", "hexagon_half_angle_deg_bvm"),
+        );
+        series(
+            &mut h,
+            "hexagon_half_angle_deg_bvm",
+            Some("hexagon_half_angle_deg_vm"),
+            "hexagons",
             HEX,
-            Style::Solid,
-        ));
-        h.series.push(Series::new(
-            "hexagons, VM",
-            self.t.xy("gamma", "hexagon_half_angle_deg_vm"),
-            HEX,
-            Style::Dashed,
-        ));
-        let (f, o) = split("pentagon_half_angle_deg_bvm");
-        h.series.push(Series::new("", f, PENT, Style::Markers(0)));
-        h.series
-            .push(Series::new("not converged", o, PENT, Style::Open));
+        );
         plot::line_panel(&bots[0], &h)?;
         let mut i = LinePanel {
             title: "(i) pentagons' outer interface area".into(),
             x_label: "Γ = Γa = Γb (units of Γ_l)".into(),
             y_label: "A_outer (V^{2/3})".into(),
-            headroom: 0.3,
+            headroom: 0.35,
+            legend: Some(SeriesLabelPosition::UpperRight),
             ..Default::default()
         };
-        i.series.push(Series::new(
-            "BVM",
-            self.t.xy("gamma", "pentagon_outer_area_bvm"),
+        series(
+            &mut i,
+            "pentagon_outer_area_bvm",
+            Some("pentagon_outer_area_vm"),
+            "pentagons",
             PENT,
-            Style::Solid,
-        ));
-        i.series.push(Series::new(
-            "VM",
-            self.t.xy("gamma", "pentagon_outer_area_vm"),
-            PENT,
-            Style::Dashed,
-        ));
-        let (f, o) = split("pentagon_outer_area_bvm");
-        i.series.push(Series::new("", f, PENT, Style::Markers(0)));
-        i.series
-            .push(Series::new("not converged", o, PENT, Style::Open));
-        plot::line_panel(&bots[1], &i)
+        );
+        plot::line_panel(&bots[1], &i)?;
+        // Not a panel of the paper's: whether the luminal face is shut decides "partially extruded".
+        let mut l = LinePanel {
+            title: "(i′) pentagons' luminal interface area (0: shut)".into(),
+            x_label: "Γ = Γa = Γb (units of Γ_l)".into(),
+            y_label: "A_luminal (V^{2/3})".into(),
+            headroom: 0.35,
+            legend: Some(SeriesLabelPosition::UpperRight),
+            ..Default::default()
+        };
+        series(&mut l, "pentagon_luminal_area_bvm", None, "pentagons", PENT);
+        plot::line_panel(&bots[2], &l)
     }
 }
