@@ -742,6 +742,36 @@ pub fn run_options(
 /// The BVM's vertex placement when none is given.
 pub const DEFAULT_TANGENTIAL: Tangential = Tangential::AverageAll;
 
+/// [`stall_hint`] for an unconverged level's summary: a pinched face first
+/// ([`crate::bvm::remesh::PinchedFace`]), which no flag heals.
+pub fn level_hint(spec: &RunSpec, l: &crate::bvm::io::LevelSummary) -> String {
+    use crate::bvm::mesh::FaceKind;
+    let Some(p) = l.pinched.first() else {
+        return stall_hint(spec, l.level, &l.message, l.grad_norm);
+    };
+    let cell = |c: Option<usize>| c.map_or("?".to_string(), |c| c.to_string());
+    let face = match p.kind {
+        FaceKind::Apical => format!("cell {}'s apical face", cell(p.cells[0])),
+        FaceKind::Basal => format!("cell {}'s basal face", cell(p.cells[0])),
+        FaceKind::Lateral => format!(
+            "the lateral face between cells {} and {}",
+            cell(p.cells[0]),
+            cell(p.cells[1])
+        ),
+    };
+    let more = match l.pinched.len() {
+        1 => String::new(),
+        n => format!("; {n} faces in all"),
+    };
+    format!(
+        "{face} is pinched shut along a junction (a triangle of its boundary points has quality \
+         {:.0e}{more}): the minimum of this topology is not smooth there, so a larger --max-iter \
+         does not converge it; the face would part only by a neighbour change (docs/shells.md, \
+         \"Pinched faces\")",
+        p.quality
+    )
+}
+
 /// What to try when `level` of the run `spec` stopped unconverged with `message` and projected
 /// gradient `grad_norm`: the flag that helps, as the CLI prints it the moment the level ends.
 pub fn stall_hint(spec: &RunSpec, level: usize, message: &str, grad_norm: f64) -> String {
@@ -859,13 +889,7 @@ pub fn relax(
                 .levels
                 .iter()
                 .find(|l| !l.converged)
-                .map(|l| {
-                    format!(
-                        "; level {}: {}",
-                        l.level,
-                        stall_hint(&spec, l.level, &l.message, l.grad_norm)
-                    )
-                })
+                .map(|l| format!("; level {}: {}", l.level, level_hint(&spec, l)))
                 .unwrap_or_default();
             let mut result = serde_json::to_value(&r).map_err(ser)?;
             // Per-level measurements (each level's cells), as the figures' results keep them.

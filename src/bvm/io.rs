@@ -284,6 +284,10 @@ pub struct LevelSummary {
     /// JSON, so stored results read and write as before).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub remesh: Option<super::remesh::RemeshReport>,
+    /// An unconverged level's pinched faces ([`super::remesh::pinched_faces`]), worst first: why
+    /// its projected gradient stays finite. Empty (absent from the JSON) for a converged level.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pinched: Vec<super::remesh::PinchedFace>,
 }
 
 impl From<&BvmReport> for LevelSummary {
@@ -302,6 +306,7 @@ impl From<&BvmReport> for LevelSummary {
             message: r.termination.to_string(),
             wall_seconds: r.wall_seconds,
             remesh: None,
+            pinched: Vec::new(),
         }
     }
 }

@@ -160,6 +160,50 @@ pub fn quality(a: V3, b: V3, c: V3) -> f64 {
     2.0 * 3f64.sqrt() * norm(cross(sub(b, a), sub(c, a))) / l2
 }
 
+/// A face pinched shut along part of its boundary: a triangle whose three points all lie on the
+/// face's junctions (no interior point can move to heal it) has closed to a segment, one boundary
+/// point pressed onto the opposite junction. Level-0 fans whose centre a contraction or zip
+/// merged into the boundary end so; the energy is not smooth there (|p| stays finite while the
+/// energy does not move), and the face would part only by a neighbour change.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PinchedFace {
+    pub kind: super::mesh::FaceKind,
+    /// The face's cell and, for a lateral face, its neighbour.
+    pub cells: [Option<usize>; 2],
+    /// Its worst triangle's quality ([`quality`]).
+    pub quality: f64,
+}
+
+/// Triangles of boundary points below this quality are pinches: those measured were 1e-17 …
+/// 5e-6, the next-worst triangles of the same shells 1e-3 and above.
+pub const PINCH_QUALITY: f64 = 1e-4;
+
+/// The faces of `mesh` pinched at positions `x` ([`PinchedFace`]), worst first.
+pub fn pinched_faces(mesh: &BvmMesh, x: &[f64]) -> Vec<PinchedFace> {
+    let at = |v: usize| [x[3 * v], x[3 * v + 1], x[3 * v + 2]];
+    let mut worst: std::collections::BTreeMap<usize, f64> = Default::default();
+    for f in &mesh.facets {
+        if f.v.iter().any(|&v| mesh.interior_of[v].is_some()) {
+            continue;
+        }
+        let q = quality(at(f.v[0]), at(f.v[1]), at(f.v[2]));
+        if q < PINCH_QUALITY {
+            let w = worst.entry(f.poly).or_insert(q);
+            *w = w.min(q);
+        }
+    }
+    let mut out: Vec<PinchedFace> = worst
+        .into_iter()
+        .map(|(p, quality)| PinchedFace {
+            kind: mesh.polygons[p].kind,
+            cells: mesh.polygons[p].cells,
+            quality,
+        })
+        .collect();
+    out.sort_by(|a, b| a.quality.total_cmp(&b.quality).then(a.cells.cmp(&b.cells)));
+    out
+}
+
 /// Smallest triangle quality over the facets of curved polygons (1 if there are none).
 pub fn min_quality(mesh: &BvmMesh) -> f64 {
     mesh.facets

@@ -651,10 +651,13 @@ pub fn run_observed(
                 observer(&Event::Collapses { level: l, stats: s });
                 total.add(s);
             }
-            let summary = LevelSummary {
+            let mut summary = LevelSummary {
                 remesh: remeshed,
                 ..LevelSummary::from(&r)
             };
+            if !summary.converged {
+                summary.pinched = crate::bvm::remesh::pinched_faces(&mesh, &mesh.x);
+            }
             observer(&Event::LevelDone { summary: &summary });
             st.mesh = mesh;
             st.levels.push(summary);

@@ -549,3 +549,53 @@ fn the_pipeline_remeshes_and_reports_per_level() {
         assert!(!json.contains("remesh"), "{json}");
     }
 }
+
+/// A pinch ([`bubbly::bvm::remesh::pinched_faces`]): a lateral face of the (2,0) level-0 shell
+/// whose fan centre was merged into a corner (as a contraction leaves a face) is a fan of
+/// boundary points only; with one corner moved onto the opposite edge of its triangle it is
+/// reported (the face, its cells, quality 0 to rounding), before that it is not, and a fan with
+/// its centre is never reported however thin.
+#[test]
+fn a_face_pinched_along_its_boundary_is_found_and_a_healthy_one_not() {
+    use bubbly::bvm::collapse::contract;
+    use bubbly::bvm::mesh::FaceKind;
+    use bubbly::bvm::remesh::{PINCH_QUALITY, pinched_faces};
+    let mut m = relaxed_ck(2, 0, 0.9);
+    assert!(pinched_faces(&m, &m.x).is_empty());
+    let pi = m
+        .polygons
+        .iter()
+        .position(|p| p.kind == FaceKind::Lateral)
+        .unwrap();
+    let centre = (0..m.n_vertices())
+        .find(|&v| m.interior_of[v] == Some(pi))
+        .unwrap();
+    let corner = m.polygons[pi].corners[0];
+    let cells = m.polygons[pi].cells;
+    contract(&mut m, &[vec![corner, centre]]).unwrap();
+    let pi = m.polygons.iter().position(|p| p.cells == cells).unwrap();
+    assert!((0..m.n_vertices()).all(|v| m.interior_of[v] != Some(pi)));
+    assert!(
+        pinched_faces(&m, &m.x).is_empty(),
+        "a healthy fan of corners"
+    );
+    // The fan's first triangle (apex a, then b, c): c onto the segment a–b.
+    let f = m.facets.iter().find(|f| f.poly == pi).unwrap().v;
+    let (a, b, c) = (m.pos(f[0]), m.pos(f[1]), m.pos(f[2]));
+    let onto = [0.0, 1.0, 2.0].map(|k: f64| 0.6 * a[k as usize] + 0.4 * b[k as usize]);
+    let mut x = m.x.clone();
+    x[3 * f[2]..3 * f[2] + 3].copy_from_slice(&onto);
+    let found = pinched_faces(&m, &x);
+    assert_eq!(found.len(), 1, "{found:?}");
+    assert_eq!(found[0].cells, cells);
+    assert_eq!(found[0].kind, FaceKind::Lateral);
+    assert!(found[0].quality < 1e-12, "{found:?}");
+    // Halfway back it is a thin triangle, not a pinch.
+    let half = [0, 1, 2].map(|k| 0.5 * (onto[k] + c[k]));
+    x[3 * f[2]..3 * f[2] + 3].copy_from_slice(&half);
+    assert!(
+        pinched_faces(&m, &x).is_empty(),
+        "quality {} is above {PINCH_QUALITY}",
+        bubbly::bvm::remesh::quality(a, b, half)
+    );
+}

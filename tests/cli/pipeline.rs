@@ -384,6 +384,56 @@ fn a_stalled_fixed_level_is_pointed_to_the_policy_that_acts_there() {
     );
 }
 
+/// A level that stalled on a pinched face is told so, not to raise --max-iter; without a pinch
+/// the hint is `stall_hint`'s.
+#[test]
+fn a_level_stalled_on_a_pinched_face_names_the_face() {
+    use bubbly::api::shell::{level_hint, stall_hint};
+    use bubbly::bvm::io::LevelSummary;
+    use bubbly::bvm::mesh::FaceKind;
+    use bubbly::bvm::remesh::PinchedFace;
+    let mut spec = RunSpec::new(ShellSpec::Random { n: 40, seed: 1 }, 1.1, 0);
+    spec.collapses = true;
+    let msg = "not converged: iteration limit 20000 reached, gradient norm 2.064e-1";
+    let mut l = LevelSummary {
+        level: 0,
+        n_vertices: 0,
+        n_facets: 0,
+        energy: 0.0,
+        iterations: 20000,
+        factorisations: 0,
+        energy_evaluations: 0,
+        grad_norm: 0.2,
+        max_volume_error: 0.0,
+        converged: false,
+        message: msg.into(),
+        wall_seconds: 0.0,
+        remesh: None,
+        pinched: Vec::new(),
+    };
+    assert_eq!(level_hint(&spec, &l), stall_hint(&spec, 0, msg, 0.2));
+    assert!(level_hint(&spec, &l).contains("--max-iter"));
+    l.pinched = vec![
+        PinchedFace {
+            kind: FaceKind::Basal,
+            cells: [Some(398), None],
+            quality: 3e-15,
+        },
+        PinchedFace {
+            kind: FaceKind::Lateral,
+            cells: [Some(4), Some(56)],
+            quality: 2e-8,
+        },
+    ];
+    let h = level_hint(&spec, &l);
+    assert!(
+        h.contains("cell 398's basal face is pinched")
+            && h.contains("2 faces in all")
+            && h.contains("does not converge it"),
+        "{h}"
+    );
+}
+
 /// The CLI's contraction defaults: round-end checks at every level (every-step checks, faster on
 /// random shells, leave the README's (2,0) minimum one a re-read moves: docs/shells.md), an
 /// explicit N kept; `--no-zip` turns the zip off in the contractions the run makes, and

@@ -157,12 +157,7 @@ impl Progress {
                     // The spec is rebuilt only here, when a level stalls.
                     let spec = self.input.as_ref().and_then(|i| i.spec().ok());
                     let hint = spec.map_or(String::new(), |s| {
-                        format!(": {}", bubbly::api::shell::stall_hint(
-                            &s,
-                            r.level,
-                            &r.message,
-                            r.grad_norm,
-                        ))
+                        format!(": {}", bubbly::api::shell::level_hint(&s, r))
                     });
                     self.line(format_args!("level {} stalled ({}){hint}", r.level, r.message));
                 }
