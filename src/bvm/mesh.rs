@@ -563,8 +563,9 @@ impl BvmMesh {
     }
 
     /// Make the faces of the `flat` cells flat (the VM's), by `shared` for a lateral face between
-    /// a flat and a curved cell. Only at level 0 (a refined curved face cannot become a fan);
-    /// moves the flat faces' centres to their corners' mean.
+    /// a flat and a curved cell. Only at level 0 (a refined curved face cannot become a fan), or
+    /// as no change (a refined mesh's own flat faces); moves the flat faces' centres to their
+    /// corners' mean.
     pub fn set_flat_cells(&mut self, flat: &[bool], shared: SharedFace) -> Result<()> {
         if flat.len() != self.n_cells() {
             return Err(BvmError::Input(format!(
@@ -573,18 +574,27 @@ impl BvmMesh {
                 self.n_cells()
             )));
         }
-        if self.level != 0 && flat.iter().any(|&f| f) {
+        let wanted: Vec<bool> = self
+            .polygons
+            .iter()
+            .map(|p| {
+                let mut cells = p.cells.iter().flatten().map(|&c| flat[c]);
+                match shared {
+                    SharedFace::Flat => cells.any(|f| f),
+                    SharedFace::Curved => cells.all(|f| f),
+                }
+            })
+            .collect();
+        // A refined mesh read back keeps the flat faces it has; asking for them again is no change.
+        let same = self.polygons.iter().zip(&wanted).all(|(p, &w)| p.flat == w);
+        if self.level != 0 && !same {
             return Err(BvmError::Input(format!(
-                "faces can be made flat only at level 0, this mesh is at level {}",
+                "faces can be made flat or curved only at level 0, this mesh is at level {}",
                 self.level
             )));
         }
-        for p in self.polygons.iter_mut() {
-            let mut cells = p.cells.iter().flatten().map(|&c| flat[c]);
-            p.flat = match shared {
-                SharedFace::Flat => cells.any(|f| f),
-                SharedFace::Curved => cells.all(|f| f),
-            };
+        for (p, w) in self.polygons.iter_mut().zip(wanted) {
+            p.flat = w;
         }
         self.sync_ties();
         Ok(())

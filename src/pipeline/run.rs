@@ -362,7 +362,21 @@ fn bvm_options(spec: &RunSpec, mut mesh: BvmMesh) -> Result<BvmMesh> {
                 flat[a.cell] = f;
             }
         }
-        mesh.set_flat_cells(&flat, spec.shared_face)?;
+        // A mesh read at or past `flat_below` (a continuation from another run's curved level)
+        // is already curved there, as the ladder makes it.
+        if spec.flat_below.is_some_and(|b| mesh.level >= b) {
+            flat.fill(false);
+        }
+        let level = mesh.level;
+        mesh.set_flat_cells(&flat, spec.shared_face)
+            .map_err(|e| match level {
+                0 => e.into(),
+                _ => PipelineError::Conflict(
+                    "--flat (or a flat column of --cell-attributes) changes a refined mesh's \
+                     faces; faces turn flat only at level 0 (read a level-0 file, or say with \
+                     --flat-below where the flat start ended)",
+                ),
+            })?;
     }
     mesh.set_line_tension(spec.line_tension)?;
     Ok(mesh)

@@ -114,6 +114,60 @@ fn bvm_fe_export_import_starts_at_its_level_with_the_same_energy() {
     );
 }
 
+/// A flat start's curved level read back with the same flags continues from there (the Γ
+/// continuation of docs/shells.md, "Row 20"): (2,0), κ_if = 5 on the hexagons, `--flat hexagons
+/// --flat-below 1`, level 1 written as .fe, read at the same Γ (level 1 only, 0 steps, the same
+/// energy) and at another (converged there); the flags without `--flat-below` would make a refined
+/// mesh's faces flat, and are refused naming `--flat`.
+#[test]
+fn a_flat_start_continues_from_its_curved_level_in_a_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let fe = dir.path().join("paper.fe");
+    let model = [
+        "--model",
+        "bvm",
+        "--flat",
+        "hexagons",
+        "--bending",
+        "5",
+        "--bending-cells",
+        "hexagons",
+        "--method",
+        "newton",
+        "--refine",
+        "1",
+        "--json",
+    ];
+    let with = |extra: &[&str]| [&model[..], &["--flat-below", "1"], extra].concat();
+    let first = result(&bubbly(&with(&[
+        "--ck",
+        "2,0",
+        "--gamma",
+        "0.7",
+        "--fe",
+        s(&fe),
+    ])));
+    assert_eq!(first["converged"], true);
+    let e0 = first["energy"].as_f64().unwrap();
+    let again = result(&bubbly(&with(&["--from-fe", s(&fe), "--gamma", "0.7"])));
+    let levels = again["levels"].as_array().unwrap();
+    assert_eq!(levels.len(), 1);
+    assert_eq!(levels[0]["level"], 1);
+    let e1 = again["energy"].as_f64().unwrap();
+    assert!((e1 - e0).abs() <= 1e-9 * e0, "{e0} vs {e1}");
+    assert!(levels[0]["iterations"].as_u64().unwrap() <= 1, "{levels:?}");
+    let next = result(&bubbly(&with(&["--from-fe", s(&fe), "--gamma", "0.6"])));
+    assert_eq!(next["converged"], true, "{next}");
+    assert!(
+        next["energy"].as_f64().unwrap() < e0,
+        "a lower Γ, a lower energy"
+    );
+    refused(
+        &bubbly(&[&model[..], &["--from-fe", s(&fe), "--gamma", "0.7"]].concat()),
+        &["--flat", "level 0"],
+    );
+}
+
 #[test]
 fn a_scutoid_shell_reads_back_through_fe_vtp_and_json_without_a_vm_start() {
     // 100 cells, seed 1, level 0 under scutoid: 17 splits, contractions and a contracted face (a

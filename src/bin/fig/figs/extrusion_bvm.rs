@@ -139,6 +139,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     );
     let mut sec_t = Table::new(format!("{STEM}-sections"), SECTION_COLUMNS);
     let mut pics = Vec::new();
+    let mut cuts = Vec::new();
     let mut level = 0;
     let mut gs = gammas(ctx);
     gs.sort_by(f64::total_cmp);
@@ -180,10 +181,19 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
                 Reading::All => "(g′)",
             };
             let title = format!("{tag} Γ = {g}, {}: section through a pentagon", rd.words());
-            let p = section_pic(&r, cell, title)?;
-            p.rows(g, rd, &mut sec_t);
-            pics.push((rd, p));
+            cuts.push((g, rd, r, cell, title));
         }
+    }
+    // One window for every section, so that the panels compare at one scale: half-width 2.6
+    // of the tallest pentagon's heights.
+    let h = cuts
+        .iter()
+        .map(|(_, _, r, cell, _)| r.bvm.cells[*cell].height)
+        .fold(0.5, f64::max);
+    for (g, rd, r, cell, title) in cuts {
+        let p = section_pic(&r, cell, 2.6 * h, title)?;
+        p.rows(g, rd, &mut sec_t);
+        pics.push((rd, p));
     }
     let fig = Fig { t, pics, t1, level };
     finish(ctx, STEM, &[&fig.t, &sec_t], &fig)
@@ -222,14 +232,13 @@ struct SectionPic {
     lines: Vec<(FaceKind, Vec<[f64; 2]>)>,
 }
 
-fn section_pic(r: &RunResult, cell: usize, title: String) -> R<SectionPic> {
+/// The section through `cell`'s axis, in a window of half-width `half` (shifted inward: the
+/// shell curves away below).
+fn section_pic(r: &RunResult, cell: usize, half: f64, title: String) -> R<SectionPic> {
     let mesh = rebuild_mesh(r)?;
     let (centre, axis) = cell_axis(r, Model::Bvm, cell)?;
     let (plane, u, w) = Plane::spanned(centre, shells::perpendicular(axis), axis)
         .ok_or("degenerate section plane")?;
-    // The window: half-width 2.6 cell heights, shifted inward (the shell curves away below).
-    let h = r.bvm.cells[cell].height.max(0.5);
-    let half = 2.6 * h;
     let mid = -0.35 * half;
     let (lo, hi) = ([-half, mid - half], [half, mid + half]);
     let s = section(&mesh, &plane);
