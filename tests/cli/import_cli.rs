@@ -138,25 +138,29 @@ fn a_flat_start_continues_from_its_curved_level_in_a_file() {
         "1",
         "--json",
     ];
-    let with = |extra: &[&str]| [&model[..], &["--flat-below", "1"], extra].concat();
-    let first = result(&bubbly(&with(&[
-        "--ck",
-        "2,0",
-        "--gamma",
-        "0.7",
-        "--fe",
-        s(&fe),
-    ])));
+    fn and<'a>(model: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
+        [model, &["--flat-below", "1"], extra].concat()
+    }
+    let first = result(&bubbly(&and(
+        &model,
+        &["--ck", "2,0", "--gamma", "0.7", "--fe", s(&fe)],
+    )));
     assert_eq!(first["converged"], true);
     let e0 = first["energy"].as_f64().unwrap();
-    let again = result(&bubbly(&with(&["--from-fe", s(&fe), "--gamma", "0.7"])));
+    let again = result(&bubbly(&and(
+        &model,
+        &["--from-fe", s(&fe), "--gamma", "0.7"],
+    )));
     let levels = again["levels"].as_array().unwrap();
     assert_eq!(levels.len(), 1);
     assert_eq!(levels[0]["level"], 1);
     let e1 = again["energy"].as_f64().unwrap();
     assert!((e1 - e0).abs() <= 1e-9 * e0, "{e0} vs {e1}");
     assert!(levels[0]["iterations"].as_u64().unwrap() <= 1, "{levels:?}");
-    let next = result(&bubbly(&with(&["--from-fe", s(&fe), "--gamma", "0.6"])));
+    let next = result(&bubbly(&and(
+        &model,
+        &["--from-fe", s(&fe), "--gamma", "0.6"],
+    )));
     assert_eq!(next["converged"], true, "{next}");
     assert!(
         next["energy"].as_f64().unwrap() < e0,
