@@ -58,8 +58,7 @@ pub fn fe_string(mesh: &BvmMesh) -> String {
         })
         .collect();
     let line = mesh.line_tension > 0.0;
-    // Flat faces (the VM's, tied points) have no Evolver form: they are marked, so that bubbly
-    // reads them back flat; Evolver keeps the mark and moves their points freely.
+    // Flat faces are marked (see above).
     let flat = mesh.has_flat();
     if flat {
         let _ = writeln!(s, "define facet attribute bubbly_flat integer\n");
@@ -359,19 +358,20 @@ pub fn vtp_string(mesh: &BvmMesh) -> String {
     if !lumen.is_empty() {
         field.push(("lumen_volume", VtkScalars::Double(&lumen)));
     }
-    let flat: Vec<i64> = mesh
-        .facets
-        .iter()
-        .map(|f| mesh.polygons[f.poly].flat as i64)
-        .collect();
+    // Only a mesh with flat faces has the array, so other files are unchanged.
+    let flat: Option<Vec<i64>> = mesh.has_flat().then(|| {
+        mesh.facets
+            .iter()
+            .map(|f| mesh.polygons[f.poly].flat as i64)
+            .collect()
+    });
     let mut cell_data = vec![
         ("body_out", VtkScalars::Int(&out)),
         ("body_in", VtkScalars::Int(&inn)),
         ("tension", VtkScalars::Double(&tension)),
     ];
-    // Only a mesh with flat faces has the array, so other files are unchanged.
-    if mesh.has_flat() {
-        cell_data.push(("flat", VtkScalars::Int(&flat)));
+    if let Some(flat) = &flat {
+        cell_data.push(("flat", VtkScalars::Int(flat)));
     }
     crate::shell::io::vtp_polydata_with(&points, &polys, &cell_data, &field)
 }

@@ -180,13 +180,12 @@ pub const PINCH_QUALITY: f64 = 1e-4;
 
 /// The faces of `mesh` pinched at positions `x` ([`PinchedFace`]), worst first.
 pub fn pinched_faces(mesh: &BvmMesh, x: &[f64]) -> Vec<PinchedFace> {
-    let at = |v: usize| [x[3 * v], x[3 * v + 1], x[3 * v + 2]];
-    let mut worst: std::collections::BTreeMap<usize, f64> = Default::default();
+    let mut worst: BTreeMap<usize, f64> = BTreeMap::new();
     for f in &mesh.facets {
         if f.v.iter().any(|&v| mesh.interior_of[v].is_some()) {
             continue;
         }
-        let q = quality(at(f.v[0]), at(f.v[1]), at(f.v[2]));
+        let q = quality(at(x, f.v[0]), at(x, f.v[1]), at(x, f.v[2]));
         if q < PINCH_QUALITY {
             let w = worst.entry(f.poly).or_insert(q);
             *w = w.min(q);

@@ -53,6 +53,13 @@ impl Reading {
             Reading::All => "all",
         }
     }
+    /// The sections' panel letter.
+    fn panel(self) -> &'static str {
+        match self {
+            Reading::Hexagons => "(g)",
+            Reading::All => "(g′)",
+        }
+    }
     fn words(self) -> &'static str {
         match self {
             Reading::Hexagons => "κ_if on the hexagons",
@@ -176,11 +183,11 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
                 .iter()
                 .position(|c| c.neighbours == 5)
                 .ok_or("no pentagon")?;
-            let tag = match rd {
-                Reading::Hexagons => "(g)",
-                Reading::All => "(g′)",
-            };
-            let title = format!("{tag} Γ = {g}, {}: section through a pentagon", rd.words());
+            let title = format!(
+                "{} Γ = {g}, {}: section through a pentagon",
+                rd.panel(),
+                rd.words()
+            );
             cuts.push((g, rd, r, cell, title));
         }
     }
