@@ -83,6 +83,15 @@ pub struct RegulariseOptions {
     /// seed 2, Γ = 0.9) sat at E = 342.552459010644, |p| = 0.229 for 2000 steps, 99 % of |p|² at
     /// a face corner closed to 0° beside a five-cell vertex, until its safety net.
     pub stall_rounds: usize,
+    /// Damp the rounds once they stop contracting: after this many rounds in a row (each one's
+    /// solve converged, nothing repaired, the averaging done) whose shape move is no smaller than
+    /// the smallest since the last change, the mixing weight β is halved (from 1, down to 1/8) and
+    /// the next start is x + β (g − x) (with Anderson mixing, Walker & Ni's damped form). 0: never.
+    /// Why: (12,0), κ_if = 5 on the hexagons, Γ = 0.6, level 1: every solve converges, yet each
+    /// moves the hexagon layer by 0.55–0.64 mean edges and the averaging then re-spreads its faces
+    /// by 0.4–0.6; the rounds swing without settling, plain or mixed. With β = 1/2 the shape move
+    /// falls by 0.88 per round (docs/shells.md, "Row 20"). A repair resets it (new topology).
+    pub stagnant_rounds: usize,
 }
 
 impl Default for RegulariseOptions {
@@ -108,6 +117,7 @@ impl Default for RegulariseOptions {
             remesh: None,
             anderson: 5,
             stall_rounds: 50,
+            stagnant_rounds: 3,
         }
     }
 }
@@ -115,8 +125,12 @@ impl Default for RegulariseOptions {
 /// One round of [`minimise_regularised`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Round {
-    /// Largest averaging move over the mean edge length.
+    /// Largest move in the averaging's last sweep over the mean edge length: how far the sweeps
+    /// are from their own fixed point, not how far the averaging moved the mesh.
     pub max_move: f64,
+    /// Largest displacement of the whole averaging (all its sweeps) over the mean edge length:
+    /// how far the last solve left the mesh from the spread the averaging asks for.
+    pub averaging_move: f64,
     /// Largest displacement over the whole round (averaging and solve), rigid motion removed
     /// ([`non_rigid_move`]), over the mean edge length: the convergence test's measure.
     pub shape_move: f64,
@@ -136,6 +150,8 @@ pub struct Round {
     pub repaired: bool,
     /// Wall-clock seconds since the start of the run, at the end of this round.
     pub seconds: f64,
+    /// The weight β the next start was mixed with ([`RegulariseOptions::stagnant_rounds`]).
+    pub beta: f64,
 }
 
 /// What [`minimise_regularised`] did; `last` is the final inner solve.
@@ -320,6 +336,7 @@ pub fn minimise_regularised_observed(
     let mut reuse = Reuse::default();
     let mut collapse_rounds = 0;
     let mut mixer = Anderson::new(opts.anderson);
+    let mut damping = Damping::new(opts.stagnant_rounds);
     // The current run of still rounds (unconverged, unrepaired): its first round, its energies'
     // range and its steps.
     let mut still: Option<(usize, f64, f64, usize)> = None;
@@ -330,6 +347,8 @@ pub fn minimise_regularised_observed(
         } else {
             average_tangentially(mesh, opts.sweeps)
         };
+        let averaging_move =
+            largest_move(&x_start, &mesh.x) / mesh.mean_edge(&mesh.x).max(f64::MIN_POSITIVE);
         // The last projected gradient, for the collapse check's "pulled shut" test.
         let mut last_p: Option<Vec<f64>> = None;
         let want_p = opts.collapses.is_some();
@@ -364,6 +383,7 @@ pub fn minimise_regularised_observed(
             non_rigid_move(&x_start, &mesh.x) / mesh.mean_edge(&mesh.x).max(f64::MIN_POSITIVE);
         let round = Round {
             max_move,
+            averaging_move,
             shape_move,
             initial_energy: r.initial_energy,
             energy: r.energy,
@@ -374,6 +394,7 @@ pub fn minimise_regularised_observed(
             inner_converged: r.converged(),
             repaired: false,
             seconds: clock.elapsed().as_secs_f64(),
+            beta: 1.0,
         };
         let de = (r.energy - e_prev).abs();
         rounds.push(round);
@@ -498,12 +519,76 @@ pub fn minimise_regularised_observed(
             });
         }
         e_prev = if repaired { f64::NAN } else { r.energy };
+        if repaired {
+            damping.reset();
+        } else if r.converged() && rounds.len() > 1 && damping.record(shape_move) {
+            // A new weight: the history was mixed under the old one.
+            mixer.clear();
+        }
+        let beta = damping.beta;
+        if let Some(last) = rounds.last_mut() {
+            last.beta = beta;
+        }
         if repaired || !r.converged() {
             mixer.clear();
-        } else if let Some(x) = mixer.mix(&x_start, &mesh.x) {
+        } else if let Some(x) = mixer.mix(&x_start, &mesh.x, beta) {
             mesh.x = x;
             mesh.sync_ties();
+        } else if beta < 1.0 {
+            let g = aligned_to(&x_start, &mesh.x);
+            mesh.x = x_start
+                .iter()
+                .zip(&g)
+                .map(|(x, g)| x + beta * (g - x))
+                .collect();
+            mesh.sync_ties();
         }
+    }
+}
+
+/// The rounds' mixing weight β ([`RegulariseOptions::stagnant_rounds`]): halved when the shape
+/// move has not reached a new low for `patience` rounds, never raised within a topology.
+struct Damping {
+    patience: usize,
+    beta: f64,
+    best: f64,
+    since: usize,
+}
+
+impl Damping {
+    const MIN_BETA: f64 = 0.125;
+
+    fn new(patience: usize) -> Self {
+        Self {
+            patience,
+            beta: 1.0,
+            best: f64::INFINITY,
+            since: 0,
+        }
+    }
+
+    fn reset(&mut self) {
+        *self = Self::new(self.patience);
+    }
+
+    /// Records a clean round's shape move; true if β changed.
+    fn record(&mut self, shape_move: f64) -> bool {
+        if self.patience == 0 {
+            return false;
+        }
+        if shape_move < self.best {
+            self.best = shape_move;
+            self.since = 0;
+            return false;
+        }
+        self.since += 1;
+        if self.since < self.patience || self.beta <= Self::MIN_BETA {
+            return false;
+        }
+        self.beta = (0.5 * self.beta).max(Self::MIN_BETA);
+        self.best = f64::INFINITY;
+        self.since = 0;
+        true
     }
 }
 
@@ -528,8 +613,9 @@ impl Anderson {
         self.hist.clear();
     }
 
-    /// Records the round (x, g) and returns the mixed next start, if there is history to mix.
-    fn mix(&mut self, x: &[f64], g: &[f64]) -> Option<Vec<f64>> {
+    /// Records the round (x, g) and returns the mixed next start, if there is history to mix:
+    /// x_k + β f_k − (ΔX + β ΔF) γ, which is g_k − ΔG γ at β = 1.
+    fn mix(&mut self, x: &[f64], g: &[f64], beta: f64) -> Option<Vec<f64>> {
         if self.m == 0 {
             return None;
         }
@@ -568,11 +654,23 @@ impl Anderson {
             self.clear();
             return None;
         }
-        let mut out = self.hist[k].1.clone();
+        if beta == 1.0 {
+            let mut out = self.hist[k].1.clone();
+            for c in 0..k {
+                let (g1, g0) = (&self.hist[c + 1].1, &self.hist[c].1);
+                for r in 0..n {
+                    out[r] -= gamma[c] * (g1[r] - g0[r]);
+                }
+            }
+            return Some(out);
+        }
+        let mut out: Vec<f64> = (0..n)
+            .map(|r| self.hist[k].0[r] + beta * fs[k][r])
+            .collect();
         for c in 0..k {
-            let (g1, g0) = (&self.hist[c + 1].1, &self.hist[c].1);
+            let (x1, x0) = (&self.hist[c + 1].0, &self.hist[c].0);
             for r in 0..n {
-                out[r] -= gamma[c] * (g1[r] - g0[r]);
+                out[r] -= gamma[c] * ((x1[r] - x0[r]) + beta * (fs[c + 1][r] - fs[c][r]));
             }
         }
         Some(out)
@@ -594,6 +692,16 @@ pub fn non_rigid_move(x0: &[f64], x1: &[f64]) -> f64 {
     };
     (0..x0.len() / 3)
         .map(|v| (fit.p(x1, v) - fit.c1 - fit.rot * (fit.p(x0, v) - fit.c0)).norm())
+        .fold(0.0, f64::max)
+}
+
+/// Largest displacement of any vertex between two configurations of the same mesh.
+fn largest_move(x0: &[f64], x1: &[f64]) -> f64 {
+    x0.chunks_exact(3)
+        .zip(x1.chunks_exact(3))
+        .map(|(a, b)| {
+            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+        })
         .fold(0.0, f64::max)
 }
 
@@ -647,5 +755,78 @@ impl RigidFit {
             _ => Matrix3::identity(),
         };
         Some(Self { c0, c1, rot })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn damping_halves_after_its_patience_down_to_an_eighth_and_a_new_low_resets_the_count() {
+        let mut d = Damping::new(3);
+        // Contracting rounds: no change.
+        for m in [0.5, 0.4, 0.3] {
+            assert!(!d.record(m));
+        }
+        // Three rounds without a new low: halved on the third.
+        assert!(!d.record(0.35));
+        assert!(!d.record(0.31));
+        assert!(d.record(0.32));
+        assert_eq!(d.beta, 0.5);
+        // A new low after the change counts from scratch (best was forgotten).
+        assert!(!d.record(0.9));
+        assert!(!d.record(0.8));
+        for _ in 0..20 {
+            d.record(1.0);
+        }
+        assert_eq!(d.beta, Damping::MIN_BETA);
+        d.reset();
+        assert_eq!(d.beta, 1.0);
+        let mut never = Damping::new(0);
+        assert!((0..10).all(|_| !never.record(1.0)));
+        assert_eq!(never.beta, 1.0);
+    }
+
+    /// Anderson's damped form against the formula worked by hand for one remembered round:
+    /// γ = Δf·f₁ / Δf·Δf (the ridge is 1e-10 of Δf·Δf), next = x₁ + β f₁ − γ (Δx + β Δf).
+    #[test]
+    fn damped_anderson_mixing_is_walker_and_nis_formula() {
+        let pts = |seed: f64| -> Vec<f64> {
+            (0..30)
+                .map(|i| ((i as f64 + 1.0) * seed).sin() * 2.0)
+                .collect()
+        };
+        let (x0, x1) = (pts(0.7), pts(1.3));
+        // Ends: a non-rigid map of the starts.
+        let map = |x: &[f64]| -> Vec<f64> {
+            x.iter()
+                .enumerate()
+                .map(|(i, v)| v + 0.1 * (v * (i as f64)).cos())
+                .collect()
+        };
+        let (g0, g1) = (map(&x0), map(&x1));
+        for beta in [1.0, 0.5, 0.125] {
+            let mut a = Anderson::new(5);
+            assert!(
+                a.mix(&x0, &g0, beta).is_none(),
+                "nothing to mix after one round"
+            );
+            let got = a.mix(&x1, &g1, beta).unwrap();
+            let (g0a, g1a) = (aligned_to(&x0, &g0), aligned_to(&x1, &g1));
+            let f0: Vec<f64> = g0a.iter().zip(&x0).map(|(g, x)| g - x).collect();
+            let f1: Vec<f64> = g1a.iter().zip(&x1).map(|(g, x)| g - x).collect();
+            let df: Vec<f64> = f1.iter().zip(&f0).map(|(a, b)| a - b).collect();
+            let dd: f64 = df.iter().map(|v| v * v).sum();
+            let gamma = df.iter().zip(&f1).map(|(a, b)| a * b).sum::<f64>() / (dd * (1.0 + 1e-10));
+            for r in 0..x1.len() {
+                let want = x1[r] + beta * f1[r] - gamma * ((x1[r] - x0[r]) + beta * df[r]);
+                assert!(
+                    (got[r] - want).abs() <= 1e-9 * want.abs().max(1.0),
+                    "β = {beta}, entry {r}: {} against {want}",
+                    got[r]
+                );
+            }
+        }
     }
 }

@@ -155,6 +155,52 @@ fn the_regularised_minimum_is_a_fixed_point_whatever_the_sweeps() {
 }
 
 #[test]
+fn a_rounds_averaging_move_is_the_whole_averagings_not_its_last_sweeps() {
+    // From the free level-1 minimum refined: far from the spread the averaging asks for, so its
+    // 20 sweeps move the mesh much further than the last of them does.
+    let start = shell_level_2(0.6);
+    let opts = |max_rounds| RegulariseOptions {
+        max_rounds,
+        ..Default::default()
+    };
+    let mut one = start.clone();
+    minimise_regularised(&mut one, &opts(1)).unwrap();
+    let mut two = start.clone();
+    let r = minimise_regularised(&mut two, &opts(2)).unwrap();
+    // The second round's averaging, done by hand from the first round's end.
+    let mut avg = one.clone();
+    let last_sweep = average_tangentially(&mut avg, RegulariseOptions::default().sweeps);
+    let largest = (0..avg.n_vertices())
+        .map(|v| {
+            let (p, q) = (one.pos(v), avg.pos(v));
+            ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2)).sqrt()
+        })
+        .fold(0.0, f64::max)
+        / avg.mean_edge(&avg.x);
+    let round = &r.rounds[1];
+    println!(
+        "averaging move {:.3e} (by hand {largest:.3e}), last sweep {:.3e}",
+        round.averaging_move, round.max_move
+    );
+    assert!(
+        (round.averaging_move - largest).abs() <= 1e-12 * largest,
+        "{} against {largest}",
+        round.averaging_move
+    );
+    assert!((round.max_move - last_sweep).abs() <= 1e-12 * last_sweep);
+    assert!(
+        round.averaging_move > 10.0 * round.max_move,
+        "the whole averaging {} should dwarf its last sweep {}",
+        round.averaging_move,
+        round.max_move
+    );
+    assert_eq!(
+        r.rounds[0].averaging_move, 0.0,
+        "the first round does not average"
+    );
+}
+
+#[test]
 fn non_rigid_move_ignores_rigid_motions_and_sees_deformations() {
     let m = shell_level_2(0.9);
     // A finite angle: the fit is exact, not linearised (a linearised fit leaves ~θ² r = 1e-2 r).
