@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 /// Bump when the runner or the measurements change, so old cache files are not reused.
 /// 4: the one pipeline (typed spec, regularised levels ≥ 2, 100 T1 rounds, defect-tension rule).
 /// 5: a level's topology rounds share its iteration limit; every level's cells measured.
-pub const PRODUCTS_VERSION: u32 = 5;
+/// 6: averaged rounds damp themselves once they stop contracting (`stagnant_rounds`).
+pub const PRODUCTS_VERSION: u32 = 6;
 
 impl RunSpec {
     /// Stable 64-bit key: FNV-1a of the spec's JSON and [`PRODUCTS_VERSION`].
