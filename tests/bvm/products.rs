@@ -200,7 +200,8 @@ fn vtp_files_have_the_right_counts() {
 }
 
 /// Cache keys and file hashes are pinned: a change of the hash or of the spec's JSON would orphan
-/// every cached run (values from the tree before the hash became one function, `bubbly::hash`).
+/// every cached run (values from the tree before the hash became one function, `bubbly::hash`;
+/// re-pinned when `PRODUCTS_VERSION` went to 6, which changes every key on purpose).
 #[test]
 fn cache_keys_are_pinned() {
     let random = RunSpec::new(ShellSpec::Random { n: 100, seed: 7 }, 1.1, 2);
@@ -221,7 +222,7 @@ fn cache_keys_are_pinned() {
     let hash = bubbly::pipeline::content_hash(b"bubbly cell complex\n");
     assert_eq!(
         keys,
-        ["45e080e76d998a9e", "223fb02ebd7a0699", "6e883ff1ec4e6a8c"]
+        ["50b412791bee49c3", "a7fc674065972c98", "f709db132088fd8f"]
     );
     assert_eq!(hash, "01eb596e67296959");
 }
