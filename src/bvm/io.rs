@@ -58,7 +58,7 @@ pub fn fe_string(mesh: &BvmMesh) -> String {
         })
         .collect();
     let line = mesh.line_tension > 0.0;
-    // Flat faces are marked (see above).
+    // Flat faces are marked (this function's doc says why).
     let flat = mesh.has_flat();
     if flat {
         let _ = writeln!(s, "define facet attribute bubbly_flat integer\n");

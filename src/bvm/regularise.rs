@@ -535,12 +535,7 @@ pub fn minimise_regularised_observed(
             mesh.x = x;
             mesh.sync_ties();
         } else if beta < 1.0 {
-            let g = aligned_to(&x_start, &mesh.x);
-            mesh.x = x_start
-                .iter()
-                .zip(&g)
-                .map(|(x, g)| x + beta * (g - x))
-                .collect();
+            mesh.x = damped(&x_start, &aligned_to(&x_start, &mesh.x), beta);
             mesh.sync_ties();
         }
     }
@@ -654,6 +649,7 @@ impl Anderson {
             self.clear();
             return None;
         }
+        // β = 1 by the undamped formula, so that runs that never damp keep their paths bit for bit.
         if beta == 1.0 {
             let mut out = self.hist[k].1.clone();
             for c in 0..k {
@@ -664,9 +660,7 @@ impl Anderson {
             }
             return Some(out);
         }
-        let mut out: Vec<f64> = (0..n)
-            .map(|r| self.hist[k].0[r] + beta * fs[k][r])
-            .collect();
+        let mut out = damped(&self.hist[k].0, &self.hist[k].1, beta);
         for c in 0..k {
             let (x1, x0) = (&self.hist[c + 1].0, &self.hist[c].0);
             for r in 0..n {
@@ -695,13 +689,16 @@ pub fn non_rigid_move(x0: &[f64], x1: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// x + β (g − x): the damped step from a round's start x toward its end g.
+fn damped(x: &[f64], g: &[f64], beta: f64) -> Vec<f64> {
+    x.iter().zip(g).map(|(x, g)| x + beta * (g - x)).collect()
+}
+
 /// Largest displacement of any vertex between two configurations of the same mesh.
 fn largest_move(x0: &[f64], x1: &[f64]) -> f64 {
-    x0.chunks_exact(3)
-        .zip(x1.chunks_exact(3))
-        .map(|(a, b)| {
-            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-        })
+    use crate::geom::{at, norm, sub};
+    (0..x0.len() / 3)
+        .map(|v| norm(sub(at(x1, v), at(x0, v))))
         .fold(0.0, f64::max)
 }
 
