@@ -592,11 +592,20 @@ where
         body.draw(&el)?;
     }
     // Colour key and note (only the note in a narrow panel).
-    let ky = (y0 + ih + 8).min(h as i32 - 30);
     if w < 600 {
-        body.draw(&Text::new(p.note.clone(), (6, ky), plot::font(14.0)))?;
+        // A narrow panel (an inset) wraps its note at words: one line would run off its edge.
+        let lines = wrap_words(&p.note, ((w as usize).saturating_sub(12) / 7).max(12));
+        let ky = (y0 + ih + 8).min(h as i32 - 18 * lines.len() as i32 - 4);
+        for (i, line) in lines.iter().enumerate() {
+            body.draw(&Text::new(
+                line.clone(),
+                (6, ky + 18 * i as i32),
+                plot::font(14.0),
+            ))?;
+        }
         return Ok(());
     }
+    let ky = (y0 + ih + 8).min(h as i32 - 30);
     let mut x = 10;
     for (n, lbl) in [(4usize, "4"), (5, "5"), (6, "6"), (7, "7"), (8, "8")] {
         let c = class_color(n);
@@ -617,6 +626,21 @@ where
         plot::font(16.0),
     ))?;
     Ok(())
+}
+
+/// `text` broken at spaces into lines of at most `width` characters (a longer word keeps its line).
+fn wrap_words(text: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in text.split(' ') {
+        match lines.last_mut() {
+            Some(l) if l.len() + 1 + word.len() <= width => {
+                l.push(' ');
+                l.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
 }
 
 /// A sweep panel's runs: each x (repeated for several shells at one x) with its spec, and whether
@@ -701,4 +725,30 @@ pub fn sweep(
 /// Drop a value equal to the reference to None (so the reference run is shared through the cache).
 pub fn unless_ref(v: f64, reference: f64) -> Option<f64> {
     ((v - reference).abs() > 1e-12).then_some(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wrap_words;
+
+    #[test]
+    fn a_note_wraps_at_words_within_its_width() {
+        let note = "BVM level 1, 42 cells, 60 one-sided neighbour pairs (magenta)";
+        let lines = wrap_words(note, 24);
+        assert_eq!(
+            lines,
+            [
+                "BVM level 1, 42 cells,",
+                "60 one-sided neighbour",
+                "pairs (magenta)"
+            ]
+        );
+        assert!(lines.iter().all(|l| l.len() <= 24));
+        assert_eq!(lines.join(" "), note);
+        // A word longer than the width keeps a line of its own.
+        assert_eq!(
+            wrap_words("a verylongword b", 4),
+            ["a", "verylongword", "b"]
+        );
+    }
 }
