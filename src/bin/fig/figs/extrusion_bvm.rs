@@ -70,6 +70,35 @@ impl Reading {
 
 const READINGS: [Reading; 2] = [Reading::Hexagons, Reading::All];
 
+/// Where level 1 starts. Level 0 decides which luminal faces are contracted, and a contracted
+/// face does not reopen, so the paper's reading is run from both starts and the lower converged
+/// minimum is drawn ((4,0), Γ = 0.6: the flat start's shut minimum lies 0.118 above the VM start's
+/// open one; from Γ = 0.7 on the flat start's is the lower; docs/shells.md, "Two starts").
+#[derive(Clone, Copy, PartialEq)]
+enum Start {
+    /// Level 0 with the stiffened cells flat (κ_if → ∞), curved before refining.
+    Flat,
+    /// Level 0 the VM (every cell flat), every cell curved before refining.
+    Vm,
+}
+
+impl Start {
+    fn label(self) -> &'static str {
+        match self {
+            Start::Flat => "flat-stiffened",
+            Start::Vm => "vm",
+        }
+    }
+}
+
+/// The starts a reading is run from: on every cell the flat start is the VM already.
+fn starts(reading: Reading) -> &'static [Start] {
+    match reading {
+        Reading::Hexagons => &[Start::Flat, Start::Vm],
+        Reading::All => &[Start::Vm],
+    }
+}
+
 fn gammas(ctx: &Ctx) -> Vec<f64> {
     if ctx.quick {
         vec![0.5, 0.7, 1.0]
@@ -82,12 +111,15 @@ fn gammas(ctx: &Ctx) -> Vec<f64> {
 /// point per face) ran away or crept at (12,0); so level 0 is the κ_if → ∞ limit (the stiffened
 /// cells flat, `RunSpec::flat_below`), turned curved before refining, and level 1 minimised at
 /// κ_if under the averaged rounds, 60 Newton steps per round.
-fn spec(ctx: &Ctx, g: f64, reading: Reading) -> RunSpec {
+fn spec(ctx: &Ctx, g: f64, reading: Reading, start: Start) -> RunSpec {
     let mut s = RunSpec::new(ShellSpec::CasparKlug { t1: t1(ctx), t2: 0 }, g, 1);
     shells::limits(ctx, &mut s);
     s.kappa = KAPPA;
     s.bending_cells = reading.cells();
-    s.flat = reading.cells();
+    s.flat = match start {
+        Start::Flat => reading.cells(),
+        Start::Vm => CellSet::All,
+    };
     s.flat_below = Some(1);
     // From this flat start: κ_if at once, 60 Newton steps per averaged round (under the
     // ramp Γ = 0.5 stopped unconverged, |p| = 92 after 1025 s; docs/shells.md, "Model (b)").
@@ -103,10 +135,11 @@ fn spec(ctx: &Ctx, g: f64, reading: Reading) -> RunSpec {
     s
 }
 
-fn what(g: f64, reading: Reading) -> String {
-    match reading {
-        Reading::Hexagons => format!("{STEM} (Γ = {g})"),
-        Reading::All => format!("{STEM} (Γ = {g}, κ_if on every cell)"),
+fn what(g: f64, reading: Reading, start: Start) -> String {
+    match (reading, start) {
+        (Reading::Hexagons, Start::Flat) => format!("{STEM} (Γ = {g})"),
+        (Reading::Hexagons, Start::Vm) => format!("{STEM} (Γ = {g}, from the VM)"),
+        (Reading::All, _) => format!("{STEM} (Γ = {g}, κ_if on every cell)"),
     }
 }
 
@@ -115,8 +148,12 @@ fn what(g: f64, reading: Reading) -> String {
 pub fn runs(ctx: &Ctx) -> Runs {
     READINGS
         .iter()
-        .flat_map(|&rd| gammas(ctx).into_iter().map(move |g| (g, rd)))
-        .map(|(g, rd)| (what(g, rd), spec(ctx, g, rd)))
+        .flat_map(|&rd| {
+            starts(rd)
+                .iter()
+                .flat_map(move |&st| gammas(ctx).into_iter().map(move |g| (g, rd, st)))
+        })
+        .map(|(g, rd, st)| (what(g, rd, st), spec(ctx, g, rd, st)))
         .collect()
 }
 
@@ -141,6 +178,10 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
             "pentagon_luminal_area_bvm",
             "vm_converged",
             "bvm_converged",
+            "start",
+            "bvm_energy",
+            "other_start_bvm_energy",
+            "other_start_converged",
             "message",
         ],
     );
@@ -152,9 +193,19 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
     gs.sort_by(f64::total_cmp);
     for rd in READINGS {
         for &g in &gs {
-            let s = spec(ctx, g, rd);
-            level = s.level;
-            let r = shells::get(ctx, &what(g, rd), &s)?;
+            let mut tried = Vec::new();
+            for &st in starts(rd) {
+                let s = spec(ctx, g, rd, st);
+                level = s.level;
+                tried.push((st, shells::get(ctx, &what(g, rd, st), &s)?));
+            }
+            // The lower converged minimum; with none converged, the first start's run.
+            let best = (0..tried.len())
+                .filter(|&i| tried[i].1.converged)
+                .min_by(|&i, &j| tried[i].1.bvm.energy.total_cmp(&tried[j].1.bvm.energy))
+                .unwrap_or(0);
+            let (start, r) = tried.remove(best);
+            let other = tried.pop().map(|(_, r)| r);
             let vm = r.vm_side()?;
             let (p5v, p5b) = (vm.class(5), r.bvm.class(5));
             let (p6v, p6b) = (vm.class(6), r.bvm.class(6));
@@ -162,7 +213,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
                 (t1 as f64).into(),
                 0.0.into(),
                 (r.n_cells as f64).into(),
-                (s.level as f64).into(),
+                (r.spec.level as f64).into(),
                 KAPPA.into(),
                 rd.label().into(),
                 g.into(),
@@ -175,6 +226,13 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
                 p5b.as_ref().map(|c| c.apical_area_mean).into(),
                 vm.converged.into(),
                 r.converged.into(),
+                start.label().into(),
+                r.bvm.energy.into(),
+                other.as_ref().map(|o| o.bvm.energy).into(),
+                other
+                    .as_ref()
+                    .map(|o| f64::from(u8::from(o.converged)))
+                    .into(),
                 r.message.clone().into(),
             ]);
             let cell = r
@@ -183,10 +241,15 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
                 .iter()
                 .position(|c| c.neighbours == 5)
                 .ok_or("no pentagon")?;
+            // Short enough for a third of the figure's width.
             let title = format!(
-                "{} Γ = {g}, {}: section through a pentagon",
+                "{} Γ = {g}, {}: {}",
                 rd.panel(),
-                rd.words()
+                rd.words(),
+                match (rd, start) {
+                    (Reading::Hexagons, Start::Vm) => "section (from the VM)",
+                    _ => "section through a pentagon",
+                }
             );
             cuts.push((g, rd, r, cell, title));
         }

@@ -620,11 +620,16 @@ where
         body.draw(&Text::new(lbl, (x + 20, ky), plot::font(16.0)))?;
         x += 42;
     }
-    body.draw(&Text::new(
-        "neighbours;  ".to_string() + &p.note,
-        (x + 4, ky),
-        plot::font(16.0),
-    ))?;
+    // The note after the key, wrapped at words to the panel's width (about 8 px a character).
+    let text = "neighbours;  ".to_string() + &p.note;
+    let width = ((w as i32 - x - 8).max(96) / 8) as usize;
+    for (i, line) in wrap_words(&text, width).iter().enumerate() {
+        body.draw(&Text::new(
+            line.clone(),
+            (x + 4, ky + 18 * i as i32),
+            plot::font(16.0),
+        ))?;
+    }
     Ok(())
 }
 
