@@ -99,6 +99,15 @@ fn starts(reading: Reading) -> &'static [Start] {
     }
 }
 
+/// The index of the lower converged minimum among the starts' runs (converged, energy); with none
+/// converged, 0: the first start's run.
+fn lower_converged(runs: impl Iterator<Item = (bool, f64)>) -> usize {
+    runs.enumerate()
+        .filter(|(_, (converged, _))| *converged)
+        .min_by(|a, b| a.1.1.total_cmp(&b.1.1))
+        .map_or(0, |(i, _)| i)
+}
+
 fn gammas(ctx: &Ctx) -> Vec<f64> {
     if ctx.quick {
         vec![0.5, 0.7, 1.0]
@@ -199,11 +208,7 @@ pub fn run(ctx: &Ctx) -> R<Outcome> {
                 level = s.level;
                 tried.push((st, shells::get(ctx, &what(g, rd, st), &s)?));
             }
-            // The lower converged minimum; with none converged, the first start's run.
-            let best = (0..tried.len())
-                .filter(|&i| tried[i].1.converged)
-                .min_by(|&i, &j| tried[i].1.bvm.energy.total_cmp(&tried[j].1.bvm.energy))
-                .unwrap_or(0);
+            let best = lower_converged(tried.iter().map(|(_, r)| (r.converged, r.bvm.energy)));
             let (start, r) = tried.remove(best);
             let other = tried.pop().map(|(_, r)| r);
             let vm = r.vm_side()?;
@@ -649,5 +654,23 @@ impl Draw for Fig {
         };
         series(&mut l, "pentagon_luminal_area_bvm", None, "pentagons", PENT);
         plot::line_panel(&bots[2], &l)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::lower_converged;
+
+    #[test]
+    fn the_lower_converged_start_is_drawn_and_an_unconverged_one_never_is() {
+        let pick = |v: &[(bool, f64)]| lower_converged(v.iter().copied());
+        assert_eq!(pick(&[(true, 490.52), (true, 490.40)]), 1);
+        assert_eq!(pick(&[(true, 518.29), (true, 518.31)]), 0);
+        // A lower energy that did not converge is not a minimum.
+        assert_eq!(pick(&[(true, 490.52), (false, 480.0)]), 0);
+        assert_eq!(pick(&[(false, 490.52), (true, 495.0)]), 1);
+        // Nothing converged: the first start's run, drawn open.
+        assert_eq!(pick(&[(false, 1.0), (false, 0.5)]), 0);
+        assert_eq!(pick(&[(true, 465.69)]), 0);
     }
 }

@@ -594,16 +594,9 @@ where
     // Colour key and note (only the note in a narrow panel).
     if w < 600 {
         // A narrow panel (an inset) wraps its note at words: one line would run off its edge.
-        let lines = wrap_words(&p.note, ((w as usize).saturating_sub(12) / 7).max(12));
+        let lines = wrap_words(&p.note, chars_in(w as i32 - 12, 14.0).max(12));
         let ky = (y0 + ih + 8).min(h as i32 - 18 * lines.len() as i32 - 4);
-        for (i, line) in lines.iter().enumerate() {
-            body.draw(&Text::new(
-                line.clone(),
-                (6, ky + 18 * i as i32),
-                plot::font(14.0),
-            ))?;
-        }
-        return Ok(());
+        return draw_lines(&body, &lines, (6, ky), 14.0);
     }
     let ky = (y0 + ih + 8).min(h as i32 - 30);
     let mut x = 10;
@@ -620,14 +613,32 @@ where
         body.draw(&Text::new(lbl, (x + 20, ky), plot::font(16.0)))?;
         x += 42;
     }
-    // The note after the key, wrapped at words to the panel's width (about 8 px a character).
+    // The note after the key, wrapped at words to the panel's width.
     let text = "neighbours;  ".to_string() + &p.note;
-    let width = ((w as i32 - x - 8).max(96) / 8) as usize;
-    for (i, line) in wrap_words(&text, width).iter().enumerate() {
-        body.draw(&Text::new(
-            line.clone(),
-            (x + 4, ky + 18 * i as i32),
-            plot::font(16.0),
+    let lines = wrap_words(&text, chars_in(w as i32 - x - 8, 16.0).max(12));
+    draw_lines(&body, &lines, (x + 4, ky), 16.0)
+}
+
+/// About how many characters of the figures' font at `size` fit in `px` pixels (half an em each).
+fn chars_in(px: i32, size: f64) -> usize {
+    (px.max(0) as f64 / (0.5 * size)) as usize
+}
+
+/// Lines of text one under the other, 18 px apart, from `at` down.
+fn draw_lines<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    lines: &[String],
+    at: (i32, i32),
+    size: f64,
+) -> R<()>
+where
+    DB::ErrorType: 'static,
+{
+    for (i, line) in lines.iter().enumerate() {
+        area.draw(&Text::new(
+            line.as_str(),
+            (at.0, at.1 + 18 * i as i32),
+            plot::font(size),
         ))?;
     }
     Ok(())
